@@ -1,0 +1,20 @@
+# cavemap::daemon — cavemapd: config, event loop, wiring, API server, systemd notify.
+add_library(cavemap_daemon
+  src/api_server.cpp
+  src/app.cpp
+  src/config.cpp
+  src/notify.cpp
+)
+add_library(cavemap::daemon ALIAS cavemap_daemon)
+target_include_directories(cavemap_daemon PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
+target_link_libraries(cavemap_daemon
+  PUBLIC cavemap::drivers cavemap::mapping PkgConfig::SYSTEMD)
+target_compile_definitions(cavemap_daemon PRIVATE CAVEMAP_VERSION="${PROJECT_VERSION}")
+cavemap_target_defaults(cavemap_daemon)
+
+add_executable(cavemapd src/main.cpp)
+target_link_libraries(cavemapd PRIVATE cavemap::daemon CLI11::CLI11)
+target_compile_definitions(cavemapd PRIVATE CAVEMAP_VERSION="${PROJECT_VERSION}")
+cavemap_target_defaults(cavemapd)
+install(TARGETS cavemapd RUNTIME DESTINATION ${CMAKE_INSTALL_SBINDIR})

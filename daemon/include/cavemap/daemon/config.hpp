@@ -1,0 +1,55 @@
+#pragma once
+// cavemapd.json, parsed into typed structs and validated (docs/config.md lists every key;
+// systemd/cavemapd.sample.json shows every key with its default).
+//
+// The file is JSON; // and /* */ comments are allowed so the sample can explain itself.
+// Any unknown key, wrong type or out-of-range value is an error naming the key path.
+
+#include <chrono>
+#include <cstddef>
+#include <filesystem>
+#include <span>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include <spdlog/common.h>
+#include <nlohmann/json.hpp>
+#include <tl/expected.hpp>
+
+#include "cavemap/drivers/device_config.hpp"
+
+namespace cavemap::daemon {
+
+struct ApiConfig {
+  std::string bind = "127.0.0.1";
+  unsigned port = 4730;
+  std::string token;  // required (non-empty) when bind is not a loopback address
+  std::size_t max_clients = 16;
+  std::size_t max_line_bytes = 64 * 1024;         // a longer request is refused
+  std::size_t max_queue_bytes = 8 * 1024 * 1024;  // a client this far behind is dropped
+  std::chrono::seconds idle_timeout{300};         // clients with no request and no watch
+};
+
+struct DaemonConfig {
+  spdlog::level::level_enum log_level = spdlog::level::info;
+  std::filesystem::path state_dir = "/var/lib/cavemap";
+  ApiConfig api;
+  std::vector<drivers::DeviceConfig> devices;       // in the order sonar, rov, tether, gps
+  std::chrono::milliseconds status_interval{5000};  // STATUS= to systemd, status log line
+  nlohmann::json source;  // the file as parsed, for the acquisition log's "config at start"
+};
+
+// The device roles and their default drivers; devices.<role> is the only accepted key.
+struct DeviceRole {
+  std::string_view name;
+  std::string_view default_driver;
+};
+[[nodiscard]] std::span<const DeviceRole> device_roles();
+
+// Errors are one line naming the key: "devices.sonar.baud: 115201 is not a supported baud rate".
+[[nodiscard]] tl::expected<DaemonConfig, std::string> parse_config(std::string_view text);
+[[nodiscard]] tl::expected<DaemonConfig, std::string> load_config(
+    const std::filesystem::path& file);
+
+}  // namespace cavemap::daemon

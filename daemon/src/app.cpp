@@ -1,0 +1,164 @@
+#include "cavemap/daemon/app.hpp"
+
+#include <csignal>
+#include <filesystem>
+#include <system_error>
+
+#include <fmt/format.h>
+#include <spdlog/spdlog.h>
+
+#include "cavemap/protocol/api/version.hpp"
+#include "cavemap/protocol/common/log.hpp"
+
+#ifndef CAVEMAP_VERSION
+#define CAVEMAP_VERSION "0.0.0"
+#endif
+
+namespace cavemap::daemon {
+
+App::App(DaemonConfig config)
+    : config_(std::move(config)),
+      log_(log::get("core")),
+      signals_(io_, SIGTERM, SIGINT, SIGHUP),
+      watchdog_timer_(io_),
+      status_timer_(io_),
+      started_(std::chrono::steady_clock::now()) {}
+
+App::~App() = default;
+
+int App::run() {
+  log_->info("cavemapd {} starting; state directory {}", CAVEMAP_VERSION,
+             config_.state_dir.string());
+  std::error_code ec;
+  std::filesystem::create_directories(config_.state_dir, ec);
+  if (ec) {
+    // Not fatal: acquisition and the API still run; what needs the directory reports its fault.
+    log_->error("cannot create state directory {}: {}", config_.state_dir.string(), ec.message());
+  }
+
+  wait_for_signals();
+  start_devices();
+
+  const nlohmann::json greeting = {{"class", "VERSION"},
+                                   {"release", CAVEMAP_VERSION},
+                                   {"proto_major", protocol::api::kProtoMajor},
+                                   {"proto_minor", protocol::api::kProtoMinor}};
+  api_ = std::make_unique<ApiServer>(io_, config_.api, greeting);
+  register_commands();
+  api_->start();
+
+  arm_watchdog();
+  arm_status_timer();
+  notifier_.ready(status_line());
+  log_->info("ready: {}", status_line());
+
+  io_.run();
+  log_->info("stopped");
+  spdlog::apply_all([](const std::shared_ptr<spdlog::logger>& l) { l->flush(); });
+  return 0;
+}
+
+void App::start_devices() {
+  if (config_.devices.empty()) log_->warn("no devices enabled in the configuration");
+  for (const drivers::DeviceConfig& d : config_.devices) {
+    auto session = std::make_unique<drivers::DeviceSession>(io_, d.name, d.describe_link(),
+                                                            d.transport_factory(), d.make_driver(),
+                                                            raw_sink_, bus_, d.reopen);
+    log_->info("device {}: driver {} on {}", d.name, d.driver, d.describe_link());
+    session->start();
+    sessions_.push_back(std::move(session));
+  }
+}
+
+void App::register_commands() {
+  api_->add_command("version", [](const nlohmann::json&, ApiClient& c) {
+    c.send({{"class", "VERSION"},
+            {"release", CAVEMAP_VERSION},
+            {"proto_major", protocol::api::kProtoMajor},
+            {"proto_minor", protocol::api::kProtoMinor}});
+  });
+  api_->add_command("status",
+                    [this](const nlohmann::json&, ApiClient& c) { c.send(status_json()); });
+  api_->add_command("devices",
+                    [this](const nlohmann::json&, ApiClient& c) { c.send(devices_json()); });
+}
+
+nlohmann::json App::devices_json() const {
+  nlohmann::json list = nlohmann::json::array();
+  for (const auto& s : sessions_) list.push_back(drivers::to_json(s->status()));
+  return {{"class", "DEVICES"}, {"devices", std::move(list)}};
+}
+
+nlohmann::json App::status_json() const {
+  const double uptime =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - started_).count();
+  nlohmann::json j = {{"class", "STATUS"},
+                      {"release", CAVEMAP_VERSION},
+                      {"uptime_s", uptime},
+                      {"state_dir", config_.state_dir.string()},
+                      {"devices", devices_json()["devices"]},
+                      {"api",
+                       {{"clients", api_ ? api_->client_count() : 0},
+                        {"dropped_clients", api_ ? api_->dropped_clients() : 0}}}};
+  return j;
+}
+
+std::string App::status_line() const {
+  std::string line;
+  for (const auto& s : sessions_) {
+    if (!line.empty()) line += ", ";
+    line += fmt::format("{} {}", s->name(), protocol::to_string(s->state()));
+  }
+  return line.empty() ? "no devices" : line;
+}
+
+void App::wait_for_signals() {
+  signals_.async_wait([this](boost::system::error_code ec, int signo) {
+    if (ec) return;
+    if (signo == SIGHUP) {
+      log_->info("SIGHUP: reopening log files");
+      // Log sinks that hold files subscribe here as they land (acquisition log rotation).
+      wait_for_signals();
+      return;
+    }
+    request_stop(signo == SIGTERM ? "SIGTERM" : "SIGINT");
+  });
+}
+
+void App::request_stop(std::string_view why) {
+  if (stopping_) return;
+  stopping_ = true;
+  log_->info("{}: stopping", why);
+  notifier_.stopping();
+  watchdog_timer_.cancel();
+  status_timer_.cancel();
+  boost::system::error_code ignored;
+  signals_.cancel(ignored);
+  if (api_) api_->stop();
+  for (auto& s : sessions_) s->stop();
+  // Everything above is synchronous; what is still queued on the loop is cancellations only.
+  io_.stop();
+}
+
+void App::arm_watchdog() {
+  const auto interval = notifier_.watchdog_interval();
+  if (!interval) return;
+  // Ping from the loop itself at half the interval: if the loop sticks, the pings stop and
+  // systemd restarts the daemon.
+  notifier_.watchdog();
+  watchdog_timer_.expires_after(*interval / 2);
+  watchdog_timer_.async_wait([this](boost::system::error_code ec) {
+    if (!ec) arm_watchdog();
+  });
+}
+
+void App::arm_status_timer() {
+  status_timer_.expires_after(config_.status_interval);
+  status_timer_.async_wait([this](boost::system::error_code ec) {
+    if (ec) return;
+    notifier_.status(status_line());
+    arm_status_timer();
+  });
+}
+
+}  // namespace cavemap::daemon

@@ -1,0 +1,118 @@
+#include "cavemap/daemon/config.hpp"
+
+#include <array>
+#include <cerrno>
+#include <cstring>
+#include <fstream>
+#include <sstream>
+
+#include <fmt/format.h>
+#include <boost/asio/ip/address.hpp>
+
+#include "cavemap/protocol/common/log.hpp"
+
+namespace cavemap::daemon {
+namespace {
+
+using protocol::ConfigError;
+using protocol::ConfigNode;
+
+constexpr std::array kRoles = {
+    DeviceRole{"sonar", "raw"},
+    DeviceRole{"rov", "raw"},
+    DeviceRole{"tether", "raw"},
+    DeviceRole{"gps", "raw"},
+};
+
+ApiConfig parse_api(ConfigNode& node) {
+  ApiConfig a;
+  a.bind = node.get_string("bind", a.bind);
+  boost::system::error_code ec;
+  const auto address = boost::asio::ip::make_address(a.bind, ec);
+  if (ec) node.fail("bind", fmt::format("\"{}\" is not an IP address", a.bind));
+  a.port = static_cast<unsigned>(node.get_int("port", a.port, 0, 65535));
+  a.token = node.get_string("token", "");
+  if (!address.is_loopback() && a.token.empty()) {
+    node.fail("token",
+              fmt::format("required when api.bind ({}) is not a loopback address", a.bind));
+  }
+  a.max_clients = static_cast<std::size_t>(node.get_int("max_clients", 16, 1, 1024));
+  a.max_line_bytes =
+      static_cast<std::size_t>(node.get_int("max_line_bytes", 64 * 1024, 256, 16 << 20));
+  a.max_queue_bytes =
+      static_cast<std::size_t>(node.get_int("max_queue_bytes", 8 << 20, 4096, 1 << 30));
+  a.idle_timeout = std::chrono::seconds(node.get_int("idle_timeout_s", 300, 1, 86400 * 7));
+  node.finish();
+  return a;
+}
+
+DaemonConfig parse_root(ConfigNode& root) {
+  DaemonConfig c;
+  const std::string level = root.get_string("log_level", "info");
+  if (!log::parse_level(level, c.log_level)) {
+    root.fail(
+        "log_level",
+        fmt::format("\"{}\" is not one of trace, debug, info, warn, error, critical, off", level));
+  }
+  c.state_dir = root.get_string("state_dir", c.state_dir.string());
+  if (c.state_dir.empty()) root.fail("state_dir", "must not be empty");
+  c.status_interval =
+      std::chrono::milliseconds(root.get_int("status_interval_ms", 5000, 100, 3'600'000));
+  {
+    ConfigNode api = root.child("api");
+    c.api = parse_api(api);
+  }
+  {
+    ConfigNode devices = root.child("devices");
+    for (const DeviceRole& role : kRoles) {
+      if (!devices.has(role.name)) continue;
+      ConfigNode node = devices.child(role.name);
+      drivers::DeviceConfig d =
+          drivers::parse_device_config(node, std::string(role.name), role.default_driver);
+      if (d.enabled) c.devices.push_back(std::move(d));
+    }
+    devices.finish();
+  }
+  root.finish();
+  return c;
+}
+
+}  // namespace
+
+std::span<const DeviceRole> device_roles() {
+  return kRoles;
+}
+
+tl::expected<DaemonConfig, std::string> parse_config(std::string_view text) {
+  nlohmann::json j;
+  try {
+    j = nlohmann::json::parse(text, nullptr, /*allow_exceptions=*/true, /*ignore_comments=*/true);
+  } catch (const nlohmann::json::exception& e) {
+    // parse_error names the line and column ("parse error at line 3, column 12: ..."); a
+    // number too large for a double is an out_of_range error ("number overflow parsing ...").
+    return tl::unexpected(fmt::format("not valid JSON: {}", e.what()));
+  }
+  try {
+    ConfigNode root(j, "");
+    DaemonConfig c = parse_root(root);
+    c.source = std::move(j);
+    return c;
+  } catch (const ConfigError& e) {
+    return tl::unexpected(std::string(e.what()));
+  }
+}
+
+tl::expected<DaemonConfig, std::string> load_config(const std::filesystem::path& file) {
+  std::ifstream in(file, std::ios::binary);
+  if (!in) {
+    return tl::unexpected(fmt::format("{}: cannot open: {}", file.string(), std::strerror(errno)));
+  }
+  std::ostringstream text;
+  text << in.rdbuf();
+  if (in.bad()) return tl::unexpected(fmt::format("{}: read error", file.string()));
+  auto c = parse_config(text.str());
+  if (!c) return tl::unexpected(fmt::format("{}: {}", file.string(), c.error()));
+  return c;
+}
+
+}  // namespace cavemap::daemon

@@ -1,0 +1,22 @@
+# cavemap::drivers — Asio lives here: transports, the device session, one folder per device family.
+add_library(cavemap_drivers
+  src/asio_impl.cpp
+  src/bus.cpp
+  src/device_config.cpp
+  src/device_session.cpp
+  src/driver_registry.cpp
+  src/raw_driver.cpp
+  src/serial_transport.cpp
+  src/tcp_transport.cpp
+  src/transport.cpp
+  _template/template_driver.cpp
+)
+add_library(cavemap::drivers ALIAS cavemap_drivers)
+target_include_directories(cavemap_drivers PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
+target_compile_definitions(cavemap_drivers PUBLIC
+  BOOST_ASIO_SEPARATE_COMPILATION BOOST_ASIO_NO_DEPRECATED)
+target_link_libraries(cavemap_drivers PUBLIC cavemap::protocol Boost::headers Threads::Threads)
+cavemap_target_defaults(cavemap_drivers)
+# Asio's own implementation is third-party code: compiled once, without our warning set.
+set_source_files_properties(src/asio_impl.cpp PROPERTIES COMPILE_OPTIONS "-w")

@@ -1,0 +1,40 @@
+#pragma once
+// The configuration of one device (config key devices.<name>): how to reach it and which
+// driver speaks to it. The driver's own keys sit in the same object and are read by the driver.
+
+#include <functional>
+#include <memory>
+#include <string>
+
+#include "cavemap/drivers/device_driver.hpp"
+#include "cavemap/drivers/device_session.hpp"
+#include "cavemap/drivers/serial_transport.hpp"
+#include "cavemap/drivers/tcp_transport.hpp"
+#include "cavemap/protocol/common/config_reader.hpp"
+
+namespace cavemap::drivers {
+
+using DriverFactory = std::function<std::unique_ptr<DeviceDriver>()>;
+
+struct DeviceConfig {
+  enum class Link { serial, tcp };
+
+  std::string name;  // "sonar", "rov", "tether", "gps"
+  bool enabled = true;
+  std::string driver;
+  Link link = Link::serial;
+  SerialSettings serial;
+  TcpSettings tcp;
+  ReopenBackoff reopen;
+  DriverFactory make_driver;  // options already parsed and validated
+
+  [[nodiscard]] std::string describe_link() const;
+  [[nodiscard]] TransportFactory transport_factory() const;
+};
+
+// Reads devices.<name>: the common keys, then the driver's own, then rejects unknown keys.
+// `default_driver` applies when the "driver" key is absent. Throws protocol::ConfigError.
+DeviceConfig parse_device_config(protocol::ConfigNode& node, const std::string& name,
+                                 std::string_view default_driver);
+
+}  // namespace cavemap::drivers

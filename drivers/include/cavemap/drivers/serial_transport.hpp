@@ -1,0 +1,69 @@
+#pragma once
+// boost::asio::serial_port over a real tty or a pseudo-terminal, in raw mode.
+
+#include <array>
+#include <cstddef>
+#include <deque>
+#include <memory>
+#include <string>
+
+#include <boost/asio/io_context.hpp>
+#include <boost/asio/serial_port.hpp>
+#include <tl/expected.hpp>
+
+#include "cavemap/drivers/transport.hpp"
+
+namespace cavemap::drivers {
+
+struct SerialSettings {
+  enum class Parity { none, odd, even };
+  enum class StopBits { one, two };
+  enum class FlowControl { none, software, hardware };
+
+  std::string path;
+  unsigned baud = 115200;
+  unsigned data_bits = 8;
+  Parity parity = Parity::none;
+  StopBits stop_bits = StopBits::one;
+  FlowControl flow_control = FlowControl::none;
+  std::size_t max_queued_bytes = 64 * 1024;  // outgoing bytes held while the device is slow
+
+  [[nodiscard]] std::string describe() const;  // "/dev/ttyUSB0@115200 8N1"
+};
+
+// termios rates Linux supports; anything else is a config error.
+[[nodiscard]] bool is_supported_baud(unsigned baud);
+
+class SerialTransport final : public Transport,
+                              public std::enable_shared_from_this<SerialTransport> {
+ public:
+  // Opens and configures the port now (O_NOCTTY, raw, the settings above, stale input flushed).
+  // A pty or tty that does not take a setting is an error; a non-tty (a FIFO) is accepted.
+  static tl::expected<std::shared_ptr<SerialTransport>, std::error_code> open(
+      boost::asio::io_context& io, const SerialSettings& settings);
+
+  void start(TransportCallbacks callbacks) override;
+  bool send(protocol::ByteVector bytes) override;
+  void close() override;
+  std::error_code set_baud(unsigned baud) override;
+  [[nodiscard]] std::string describe() const override;
+  [[nodiscard]] TransportStats stats() const override { return stats_; }
+
+  SerialTransport(boost::asio::io_context& io, const SerialSettings& settings, int fd);
+
+ private:
+  void read_more();
+  void write_next();
+  void fail(std::error_code ec, const std::string& what);
+
+  boost::asio::serial_port port_;
+  SerialSettings settings_;
+  TransportCallbacks callbacks_;
+  std::deque<protocol::ByteVector> queue_;
+  bool writing_ = false;
+  bool closed_ = false;
+  TransportStats stats_;
+  std::array<std::uint8_t, 4096> read_buffer_{};
+};
+
+}  // namespace cavemap::drivers

@@ -1,0 +1,89 @@
+#include "cavemap/drivers/device_config.hpp"
+
+#include <fmt/format.h>
+
+#include "cavemap/drivers/driver_registry.hpp"
+
+namespace cavemap::drivers {
+
+std::string DeviceConfig::describe_link() const {
+  return link == Link::serial ? "serial:" + serial.describe()
+                              : fmt::format("tcp:{}:{}", tcp.host, tcp.port);
+}
+
+TransportFactory DeviceConfig::transport_factory() const {
+  if (link == Link::tcp) {
+    return [settings = tcp](boost::asio::io_context& io)
+               -> tl::expected<std::shared_ptr<Transport>, std::error_code> {
+      return std::make_shared<TcpTransport>(io, settings);
+    };
+  }
+  return [settings = serial](boost::asio::io_context& io)
+             -> tl::expected<std::shared_ptr<Transport>, std::error_code> {
+    auto t = SerialTransport::open(io, settings);
+    if (!t) return tl::unexpected(t.error());
+    return std::shared_ptr<Transport>(std::move(*t));
+  };
+}
+
+DeviceConfig parse_device_config(protocol::ConfigNode& node, const std::string& name,
+                                 std::string_view default_driver) {
+  DeviceConfig c;
+  c.name = name;
+  c.enabled = node.get_bool("enabled", true);
+
+  std::string names;
+  for (const DriverEntry& e : driver_entries()) {
+    names += names.empty() ? "" : ", ";
+    names += e.name;
+  }
+  c.driver = node.get_string("driver", std::string(default_driver));
+  const DriverEntry* entry = find_driver(c.driver);
+  if (entry == nullptr) {
+    node.fail("driver", fmt::format("\"{}\" is not a known driver ({})", c.driver, names));
+  }
+
+  c.link = node.get_choice("link", "serial", {"serial", "tcp"}) == "tcp"
+               ? DeviceConfig::Link::tcp
+               : DeviceConfig::Link::serial;
+  if (c.link == DeviceConfig::Link::serial) {
+    SerialSettings& s = c.serial;
+    s.path = node.get_string("path", "/dev/cavemap/" + name);
+    if (s.path.empty()) node.fail("path", "must not be empty");
+    const auto baud = node.get_int("baud", entry->default_baud, 0, 100'000'000);
+    if (!is_supported_baud(static_cast<unsigned>(baud))) {
+      node.fail("baud", fmt::format("{} is not a supported baud rate", baud));
+    }
+    s.baud = static_cast<unsigned>(baud);
+    s.data_bits = static_cast<unsigned>(node.get_int("data_bits", 8, 5, 8));
+    const std::string parity = node.get_choice("parity", "none", {"none", "odd", "even"});
+    s.parity = parity == "odd"    ? SerialSettings::Parity::odd
+               : parity == "even" ? SerialSettings::Parity::even
+                                  : SerialSettings::Parity::none;
+    s.stop_bits = node.get_int("stop_bits", 1, 1, 2) == 2 ? SerialSettings::StopBits::two
+                                                          : SerialSettings::StopBits::one;
+    const std::string flow =
+        node.get_choice("flow_control", "none", {"none", "software", "hardware"});
+    s.flow_control = flow == "software"   ? SerialSettings::FlowControl::software
+                     : flow == "hardware" ? SerialSettings::FlowControl::hardware
+                                          : SerialSettings::FlowControl::none;
+    s.max_queued_bytes =
+        static_cast<std::size_t>(node.get_int("max_queued_bytes", 64 * 1024, 64, 16 << 20));
+  } else {
+    c.tcp.host = node.get_string("host", "127.0.0.1");
+    if (c.tcp.host.empty()) node.fail("host", "must not be empty");
+    c.tcp.port = static_cast<unsigned>(node.get_int("port", 0, 1, 65535));
+    if (!node.has("port")) node.fail("port", "required when link is \"tcp\"");
+    c.tcp.max_queued_bytes =
+        static_cast<std::size_t>(node.get_int("max_queued_bytes", 64 * 1024, 64, 16 << 20));
+  }
+  c.reopen.initial = std::chrono::milliseconds(node.get_int("reopen_initial_ms", 100, 10, 60'000));
+  c.reopen.max = std::chrono::milliseconds(
+      node.get_int("reopen_max_ms", 1000, c.reopen.initial.count(), 600'000));
+
+  c.make_driver = entry->configure(node);
+  node.finish();
+  return c;
+}
+
+}  // namespace cavemap::drivers

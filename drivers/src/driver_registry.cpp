@@ -1,0 +1,27 @@
+#include "cavemap/drivers/driver_registry.hpp"
+
+#include <array>
+
+#include "cavemap/drivers/raw_driver.hpp"
+
+namespace cavemap::drivers {
+namespace {
+
+const std::array kDrivers = {
+    DriverEntry{"raw", "record the bytes only, decode nothing", 115200, &configure_raw_driver},
+};
+
+}  // namespace
+
+std::span<const DriverEntry> driver_entries() {
+  return kDrivers;
+}
+
+const DriverEntry* find_driver(std::string_view name) {
+  for (const DriverEntry& e : kDrivers) {
+    if (e.name == name) return &e;
+  }
+  return nullptr;
+}
+
+}  // namespace cavemap::drivers

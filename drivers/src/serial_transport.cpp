@@ -1,0 +1,219 @@
+#include "cavemap/drivers/serial_transport.hpp"
+
+#include <fcntl.h>
+#include <termios.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <optional>
+
+#include <boost/asio/post.hpp>
+
+#include <fmt/format.h>
+#include <boost/asio/write.hpp>
+
+#include "cavemap/drivers/clock.hpp"
+
+namespace cavemap::drivers {
+namespace {
+
+struct BaudEntry {
+  unsigned rate;
+  speed_t code;
+};
+constexpr BaudEntry kBauds[] = {
+    {1200, B1200},       {2400, B2400},       {4800, B4800},       {9600, B9600},
+    {19200, B19200},     {38400, B38400},     {57600, B57600},     {115200, B115200},
+    {230400, B230400},   {460800, B460800},   {500000, B500000},   {576000, B576000},
+    {921600, B921600},   {1000000, B1000000}, {1152000, B1152000}, {1500000, B1500000},
+    {2000000, B2000000}, {3000000, B3000000}, {4000000, B4000000}};
+
+std::optional<speed_t> baud_code(unsigned baud) {
+  for (const auto& e : kBauds) {
+    if (e.rate == baud) return e.code;
+  }
+  return std::nullopt;
+}
+
+std::error_code errno_code() {
+  return {errno, std::generic_category()};
+}
+
+// Raw 8-bit mode with the configured framing.
+//
+// VMIN = 1, VTIME = 0: with VMIN = 0 Linux returns 0 from read() on an empty tty even with
+// O_NONBLOCK, which Asio (rightly) reports as end of file. With VMIN = 1 a non-blocking read of
+// an empty tty fails with EAGAIN, and Asio waits for readability instead.
+std::error_code configure_tty(int fd, const SerialSettings& s) {
+  termios tio{};
+  if (::tcgetattr(fd, &tio) != 0) return errno_code();
+  ::cfmakeraw(&tio);
+  const auto code = baud_code(s.baud);
+  if (!code) return std::make_error_code(std::errc::invalid_argument);
+  ::cfsetispeed(&tio, *code);
+  ::cfsetospeed(&tio, *code);
+  tio.c_cflag &= ~tcflag_t{CSIZE | PARENB | PARODD | CSTOPB | CRTSCTS};
+  switch (s.data_bits) {
+    case 5:
+      tio.c_cflag |= CS5;
+      break;
+    case 6:
+      tio.c_cflag |= CS6;
+      break;
+    case 7:
+      tio.c_cflag |= CS7;
+      break;
+    default:
+      tio.c_cflag |= CS8;
+      break;
+  }
+  if (s.parity != SerialSettings::Parity::none) tio.c_cflag |= PARENB;
+  if (s.parity == SerialSettings::Parity::odd) tio.c_cflag |= PARODD;
+  if (s.stop_bits == SerialSettings::StopBits::two) tio.c_cflag |= CSTOPB;
+  if (s.flow_control == SerialSettings::FlowControl::hardware) tio.c_cflag |= CRTSCTS;
+  tio.c_iflag &= ~tcflag_t{IXON | IXOFF | IXANY};
+  if (s.flow_control == SerialSettings::FlowControl::software) tio.c_iflag |= IXON | IXOFF;
+  tio.c_cflag |= CLOCAL | CREAD;
+  tio.c_cc[VMIN] = 1;
+  tio.c_cc[VTIME] = 0;
+  if (::tcsetattr(fd, TCSANOW, &tio) != 0) return errno_code();
+  // Bytes queued before we opened were never "received" by us; a fresh start is what every
+  // serial driver does (mavlink-router resets the UART on open).
+  ::tcflush(fd, TCIFLUSH);
+  return {};
+}
+
+}  // namespace
+
+bool is_supported_baud(unsigned baud) {
+  return baud_code(baud).has_value();
+}
+
+std::string SerialSettings::describe() const {
+  const char parity_letter = parity == Parity::none ? 'N' : parity == Parity::odd ? 'O' : 'E';
+  return fmt::format("{}@{} {}{}{}{}", path, baud, data_bits, parity_letter,
+                     stop_bits == StopBits::one ? 1 : 2,
+                     flow_control == FlowControl::hardware   ? " rtscts"
+                     : flow_control == FlowControl::software ? " xonxoff"
+                                                             : "");
+}
+
+tl::expected<std::shared_ptr<SerialTransport>, std::error_code> SerialTransport::open(
+    boost::asio::io_context& io, const SerialSettings& settings) {
+  const int fd = ::open(settings.path.c_str(), O_RDWR | O_NOCTTY | O_NONBLOCK | O_CLOEXEC);
+  if (fd < 0) return tl::unexpected(errno_code());
+  if (::isatty(fd) != 0) {
+    if (auto ec = configure_tty(fd, settings)) {
+      ::close(fd);
+      return tl::unexpected(ec);
+    }
+  }
+  // Not a tty (a FIFO, a plain file in a test): no line settings to make, bytes flow as they are.
+  return std::make_shared<SerialTransport>(io, settings, fd);
+}
+
+SerialTransport::SerialTransport(boost::asio::io_context& io, const SerialSettings& settings,
+                                 int fd)
+    : port_(io), settings_(settings) {
+  port_.assign(fd);
+}
+
+void SerialTransport::start(TransportCallbacks callbacks) {
+  callbacks_ = std::move(callbacks);
+  // on_open runs from the loop, never inside start(), so callers see one order for every link.
+  boost::asio::post(port_.get_executor(), [self = shared_from_this()] {
+    if (self->closed_) return;
+    if (self->callbacks_.on_open) self->callbacks_.on_open();
+    if (!self->closed_) self->read_more();
+  });
+}
+
+void SerialTransport::read_more() {
+  port_.async_read_some(boost::asio::buffer(read_buffer_),
+                        [self = shared_from_this()](boost::system::error_code ec, std::size_t n) {
+                          if (self->closed_) return;
+                          if (ec) {
+                            self->fail(to_std_error(ec), "read");
+                            return;
+                          }
+                          // Both clocks, read here: the nearest point to the bytes' arrival.
+                          const protocol::RxTime t = now();
+                          if (n == 0) {
+                            // A tty read of 0 bytes is end of file (hung up).
+                            self->fail(make_error_code(LinkErrc::end_of_file), "read");
+                            return;
+                          }
+                          self->callbacks_.on_bytes(protocol::Bytes(self->read_buffer_.data(), n),
+                                                    t);
+                          if (!self->closed_) self->read_more();
+                        });
+}
+
+bool SerialTransport::send(protocol::ByteVector bytes) {
+  if (closed_) return false;
+  if (stats_.queued_bytes + bytes.size() > settings_.max_queued_bytes) {
+    ++stats_.writes_dropped;
+    stats_.bytes_dropped += bytes.size();
+    return false;
+  }
+  stats_.queued_bytes += bytes.size();
+  queue_.push_back(std::move(bytes));
+  if (!writing_) write_next();
+  return true;
+}
+
+void SerialTransport::write_next() {
+  if (queue_.empty() || closed_) {
+    writing_ = false;
+    return;
+  }
+  writing_ = true;
+  boost::asio::async_write(
+      port_, boost::asio::buffer(queue_.front()),
+      [self = shared_from_this()](boost::system::error_code ec, std::size_t n) {
+        if (self->closed_) return;
+        if (ec) {
+          self->fail(to_std_error(ec), "write");
+          return;
+        }
+        self->stats_.bytes_out += n;
+        self->stats_.queued_bytes -= self->queue_.front().size();
+        self->queue_.pop_front();
+        self->write_next();
+      });
+}
+
+std::error_code SerialTransport::set_baud(unsigned baud) {
+  if (!is_supported_baud(baud)) return std::make_error_code(std::errc::invalid_argument);
+  SerialSettings s = settings_;
+  s.baud = baud;
+  const int fd = port_.native_handle();
+  if (::isatty(fd) != 0) {
+    if (auto ec = configure_tty(fd, s)) return ec;
+  }
+  settings_ = s;
+  return {};
+}
+
+void SerialTransport::fail(std::error_code ec, const std::string& what) {
+  auto on_error = std::move(callbacks_.on_error);
+  close();
+  if (on_error) on_error(ec, what);
+}
+
+void SerialTransport::close() {
+  if (closed_) return;
+  closed_ = true;
+  callbacks_ = {};
+  boost::system::error_code ignored;
+  port_.cancel(ignored);
+  port_.close(ignored);
+  queue_.clear();
+  stats_.queued_bytes = 0;
+}
+
+std::string SerialTransport::describe() const {
+  return "serial:" + settings_.describe();
+}
+
+}  // namespace cavemap::drivers

@@ -1,0 +1,115 @@
+#include "cavemap/drivers/tcp_transport.hpp"
+
+#include <fmt/format.h>
+#include <boost/asio/connect.hpp>
+#include <boost/asio/write.hpp>
+
+#include "cavemap/drivers/clock.hpp"
+
+namespace cavemap::drivers {
+
+TcpTransport::TcpTransport(boost::asio::io_context& io, TcpSettings settings)
+    : resolver_(io), socket_(io), settings_(std::move(settings)) {}
+
+void TcpTransport::start(TransportCallbacks callbacks) {
+  callbacks_ = std::move(callbacks);
+  resolver_.async_resolve(
+      settings_.host, std::to_string(settings_.port),
+      [self = shared_from_this()](boost::system::error_code ec,
+                                  const boost::asio::ip::tcp::resolver::results_type& results) {
+        if (self->closed_) return;
+        if (ec) {
+          self->fail(to_std_error(ec), "resolve");
+          return;
+        }
+        boost::asio::async_connect(
+            self->socket_, results,
+            [self](boost::system::error_code ec2, const boost::asio::ip::tcp::endpoint&) {
+              if (self->closed_) return;
+              if (ec2) {
+                self->fail(to_std_error(ec2), "connect");
+                return;
+              }
+              self->connected_ = true;
+              boost::system::error_code ignored;
+              self->socket_.set_option(boost::asio::ip::tcp::no_delay(true), ignored);
+              if (self->callbacks_.on_open) self->callbacks_.on_open();
+              if (self->closed_) return;
+              self->read_more();
+              self->write_next();
+            });
+      });
+}
+
+void TcpTransport::read_more() {
+  socket_.async_read_some(boost::asio::buffer(read_buffer_),
+                          [self = shared_from_this()](boost::system::error_code ec, std::size_t n) {
+                            if (self->closed_) return;
+                            if (ec) {
+                              self->fail(to_std_error(ec), "read");
+                              return;
+                            }
+                            const protocol::RxTime t = now();
+                            self->callbacks_.on_bytes(protocol::Bytes(self->read_buffer_.data(), n),
+                                                      t);
+                            if (!self->closed_) self->read_more();
+                          });
+}
+
+bool TcpTransport::send(protocol::ByteVector bytes) {
+  if (closed_) return false;
+  if (stats_.queued_bytes + bytes.size() > settings_.max_queued_bytes) {
+    ++stats_.writes_dropped;
+    stats_.bytes_dropped += bytes.size();
+    return false;
+  }
+  stats_.queued_bytes += bytes.size();
+  queue_.push_back(std::move(bytes));
+  if (connected_ && !writing_) write_next();
+  return true;
+}
+
+void TcpTransport::write_next() {
+  if (queue_.empty() || closed_) {
+    writing_ = false;
+    return;
+  }
+  writing_ = true;
+  boost::asio::async_write(
+      socket_, boost::asio::buffer(queue_.front()),
+      [self = shared_from_this()](boost::system::error_code ec, std::size_t n) {
+        if (self->closed_) return;
+        if (ec) {
+          self->fail(to_std_error(ec), "write");
+          return;
+        }
+        self->stats_.bytes_out += n;
+        self->stats_.queued_bytes -= self->queue_.front().size();
+        self->queue_.pop_front();
+        self->write_next();
+      });
+}
+
+void TcpTransport::fail(std::error_code ec, const std::string& what) {
+  auto on_error = std::move(callbacks_.on_error);
+  close();
+  if (on_error) on_error(ec, what);
+}
+
+void TcpTransport::close() {
+  if (closed_) return;
+  closed_ = true;
+  callbacks_ = {};
+  resolver_.cancel();
+  boost::system::error_code ignored;
+  socket_.shutdown(boost::asio::ip::tcp::socket::shutdown_both, ignored);
+  socket_.close(ignored);
+  queue_.clear();
+  stats_.queued_bytes = 0;
+}
+
+std::string TcpTransport::describe() const {
+  return fmt::format("tcp:{}:{}", settings_.host, settings_.port);
+}
+
+}  // namespace cavemap::drivers

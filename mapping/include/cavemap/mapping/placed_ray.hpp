@@ -1,0 +1,25 @@
+#pragma once
+// A sonar ray placed in the local frame: what the pose estimator hands the map worker.
+//
+// The pose estimator turns a SonarPing and the ROV state at the ping's time into this; the beam
+// model turns this into cell updates. Neither side needs to know about the other.
+
+#include <cstdint>
+#include <vector>
+
+#include "cavemap/mapping/vec3.hpp"
+
+namespace cavemap::mapping {
+
+struct PlacedRay {
+  std::int64_t time_ns = 0;  // UTC receive time of the ping
+  Vec3 origin;               // the transducer, local frame (m)
+  Vec3 direction;            // unit vector along the beam axis
+  Vec3 plane_normal;         // unit normal of the scan plane (the beam's in-plane width lies
+                             // across `direction` within the plane; out-of-plane along this)
+  double bin_length_m = 0.0;
+  std::vector<std::uint8_t> intensities;  // 0..255, bin i starts at i * bin_length_m
+  double sigma_m = 0.0;                   // position uncertainty of the origin (1 sigma)
+};
+
+}  // namespace cavemap::mapping

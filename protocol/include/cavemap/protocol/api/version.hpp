@@ -1,0 +1,12 @@
+#pragma once
+// The API's protocol version (newline-delimited JSON over TCP; see docs/api.md).
+//
+// Changelog (bump minor for additions a client may ignore, major for anything that breaks one):
+//   1.0  VERSION greeting; requests "version", "status", "devices"; ERROR objects.
+
+namespace cavemap::protocol::api {
+
+inline constexpr int kProtoMajor = 1;
+inline constexpr int kProtoMinor = 0;
+
+}  // namespace cavemap::protocol::api

@@ -1,0 +1,68 @@
+# Tests, in layers (labels): unit, golden, pty, e2e, fuzz (corpus replay, or libFuzzer runs in
+# the clang build), bench (a tiny run of each benchmark), tsan (run by ./setup.sh tsan).
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+add_library(cavemap_test_support STATIC
+  support/line_driver.cpp
+  support/test_support.cpp
+)
+target_include_directories(cavemap_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/support)
+target_link_libraries(cavemap_test_support PUBLIC cavemap::sim GTest::gtest)
+target_compile_definitions(cavemap_test_support PRIVATE
+  CAVEMAP_TEST_BIN_DIR="${CMAKE_RUNTIME_OUTPUT_DIRECTORY}"
+  CAVEMAP_TEST_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+cavemap_target_defaults(cavemap_test_support)
+
+# Test executables that carry the "tsan" label; `./setup.sh tsan` builds just these.
+add_custom_target(tsan-tests)
+
+# cavemap_add_gtest(<name> LABEL <label>[;tsan] SOURCES ... [LIBS ...] [TIMEOUT s])
+function(cavemap_add_gtest name)
+  cmake_parse_arguments(T "" "TIMEOUT" "LABEL;SOURCES;LIBS" ${ARGN})
+  if(NOT T_TIMEOUT)
+    set(T_TIMEOUT 60)
+  endif()
+  add_executable(${name} ${T_SOURCES})
+  if("tsan" IN_LIST T_LABEL)
+    add_dependencies(tsan-tests ${name})
+  endif()
+  target_link_libraries(${name} PRIVATE cavemap_test_support GTest::gtest_main ${T_LIBS})
+  cavemap_target_defaults(${name})
+  gtest_discover_tests(${name} DISCOVERY_MODE PRE_TEST
+    PROPERTIES LABELS "${T_LABEL}" TIMEOUT ${T_TIMEOUT})
+endfunction()
+
+# cavemap_add_fuzzer(<name> SOURCES ... LIBS ...): a libFuzzer target in the clang build (run
+# for CAVEMAP_FUZZ_SECONDS as a test), and everywhere a replay of its seed corpus
+# (tests/fuzz/corpus/<name>/), so every build proves the target still builds and runs.
+set(CAVEMAP_FUZZ_SECONDS 20 CACHE STRING "seconds per fuzz target in the fuzz test")
+function(cavemap_add_fuzzer name)
+  cmake_parse_arguments(F "" "" "SOURCES;LIBS" ${ARGN})
+  set(corpus ${PROJECT_SOURCE_DIR}/tests/fuzz/corpus/${name})
+  if(CAVEMAP_BUILD_FUZZERS)
+    add_executable(${name} ${F_SOURCES})
+    target_link_libraries(${name} PRIVATE ${F_LIBS})
+    cavemap_target_defaults(${name})
+    target_compile_options(${name} PRIVATE -fsanitize=fuzzer)
+    target_link_options(${name} PRIVATE -fsanitize=fuzzer)
+    add_test(NAME fuzz.${name}
+      COMMAND ${PROJECT_SOURCE_DIR}/tests/fuzz/run_fuzzer.sh $<TARGET_FILE:${name}> ${corpus}
+              ${CAVEMAP_FUZZ_SECONDS})
+    set_tests_properties(fuzz.${name} PROPERTIES LABELS fuzz
+      TIMEOUT 600 WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR})
+  else()
+    add_executable(${name} ${F_SOURCES} ${PROJECT_SOURCE_DIR}/tests/fuzz/replay_main.cpp)
+    target_link_libraries(${name} PRIVATE ${F_LIBS})
+    cavemap_target_defaults(${name})
+    add_test(NAME fuzz.${name}.corpus COMMAND ${name} ${corpus})
+    set_tests_properties(fuzz.${name}.corpus PROPERTIES LABELS fuzz TIMEOUT 120)
+  endif()
+endfunction()
+
+add_subdirectory(unit)
+add_subdirectory(pty)
+add_subdirectory(e2e)
+add_subdirectory(golden)
+add_subdirectory(fuzz)
+add_subdirectory(bench)

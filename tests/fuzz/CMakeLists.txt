@@ -1,0 +1,2 @@
+# One libFuzzer target per framer and decoder (cavemap_add_fuzzer, tests/CMakeLists.txt).
+cavemap_add_fuzzer(fuzz_daemon_config SOURCES fuzz_daemon_config.cpp LIBS cavemap::daemon)

@@ -1,0 +1,2 @@
+cavemap_add_gtest(test_serial_pty LABEL pty
+  SOURCES test_serial_transport.cpp test_device_session.cpp test_pty_endpoint.cpp)

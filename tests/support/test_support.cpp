@@ -1,0 +1,82 @@
+#include "test_support.hpp"
+
+#include <netinet/in.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
+#include <cstdlib>
+#include <fstream>
+#include <random>
+#include <sstream>
+
+#include <boost/asio/executor_work_guard.hpp>
+
+namespace cavemap::test {
+
+bool run_until(boost::asio::io_context& io, const std::function<bool()>& done,
+               std::chrono::milliseconds timeout) {
+  // The guard keeps run_for from returning at once when the loop has nothing queued, so this
+  // waits on the loop (timers, I/O), not in a spin.
+  auto guard = boost::asio::make_work_guard(io);
+  const auto deadline = std::chrono::steady_clock::now() + timeout;
+  while (!done()) {
+    const auto now = std::chrono::steady_clock::now();
+    if (now >= deadline) return false;
+    io.restart();
+    io.run_for(std::min<std::chrono::steady_clock::duration>(std::chrono::milliseconds(10),
+                                                             deadline - now));
+  }
+  return true;
+}
+
+void run_for(boost::asio::io_context& io, std::chrono::milliseconds duration) {
+  auto guard = boost::asio::make_work_guard(io);
+  io.restart();
+  io.run_for(duration);
+}
+
+TempDir::TempDir() {
+  const char* base = std::getenv("TMPDIR");
+  std::random_device rd;
+  for (;;) {
+    path_ = std::filesystem::path(base != nullptr ? base : "/tmp") /
+            ("cavemap-test-" + std::to_string(::getpid()) + "-" + std::to_string(rd()));
+    if (std::filesystem::create_directory(path_)) break;
+  }
+}
+
+TempDir::~TempDir() {
+  std::error_code ec;
+  std::filesystem::remove_all(path_, ec);
+}
+
+std::filesystem::path bin_dir() {
+  return CAVEMAP_TEST_BIN_DIR;
+}
+std::filesystem::path source_dir() {
+  return CAVEMAP_TEST_SOURCE_DIR;
+}
+
+unsigned free_tcp_port() {
+  const int s = ::socket(AF_INET, SOCK_STREAM, 0);
+  sockaddr_in a{};
+  a.sin_family = AF_INET;
+  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  socklen_t len = sizeof a;
+  unsigned port = 0;
+  if (::bind(s, reinterpret_cast<sockaddr*>(&a), sizeof a) == 0 &&
+      ::getsockname(s, reinterpret_cast<sockaddr*>(&a), &len) == 0) {
+    port = ntohs(a.sin_port);
+  }
+  ::close(s);
+  return port;
+}
+
+std::string read_file(const std::filesystem::path& p) {
+  std::ifstream in(p, std::ios::binary);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+}  // namespace cavemap::test

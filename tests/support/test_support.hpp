@@ -1,0 +1,48 @@
+#pragma once
+// Shared test helpers: event-loop waits with deadlines (never fixed sleeps), temporary
+// directories, paths of built binaries and of the source tree.
+
+#include <chrono>
+#include <filesystem>
+#include <functional>
+#include <string>
+
+#include <boost/asio/io_context.hpp>
+
+namespace cavemap::test {
+
+// Runs the loop until `done()` holds or `timeout` passes; returns whether it held.
+bool run_until(boost::asio::io_context& io, const std::function<bool()>& done,
+               std::chrono::milliseconds timeout);
+
+// Runs the loop for `duration` (for asserting that something does NOT happen).
+void run_for(boost::asio::io_context& io, std::chrono::milliseconds duration);
+
+// A fresh directory under $TMPDIR, removed with everything in it at scope exit.
+class TempDir {
+ public:
+  TempDir();
+  ~TempDir();
+  TempDir(const TempDir&) = delete;
+  TempDir& operator=(const TempDir&) = delete;
+  [[nodiscard]] const std::filesystem::path& path() const { return path_; }
+  [[nodiscard]] std::filesystem::path operator/(const std::string& name) const {
+    return path_ / name;
+  }
+
+ private:
+  std::filesystem::path path_;
+};
+
+// Directory of the built executables (cavemapd, cavemap), from CMake.
+[[nodiscard]] std::filesystem::path bin_dir();
+// The project's source tree, from CMake (for reference files and the sample config).
+[[nodiscard]] std::filesystem::path source_dir();
+
+// A TCP port that was free a moment ago on 127.0.0.1.
+[[nodiscard]] unsigned free_tcp_port();
+
+// Reads a whole file; empty if missing.
+[[nodiscard]] std::string read_file(const std::filesystem::path& p);
+
+}  // namespace cavemap::test

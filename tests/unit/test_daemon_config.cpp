@@ -1,0 +1,86 @@
+#include <gtest/gtest.h>
+
+#include "cavemap/daemon/config.hpp"
+#include "test_support.hpp"
+
+using namespace cavemap;
+
+namespace {
+std::string error_of(std::string_view text) {
+  auto c = daemon::parse_config(text);
+  return c ? "" : c.error();
+}
+}  // namespace
+
+TEST(DaemonConfig, SampleConfigParsesAsIs) {
+  auto c = daemon::load_config(test::source_dir() / "systemd/cavemapd.sample.json");
+  ASSERT_TRUE(c) << c.error();
+  EXPECT_EQ(c->api.port, 4730u);
+  EXPECT_EQ(c->api.bind, "127.0.0.1");
+  EXPECT_EQ(c->state_dir, "/var/lib/cavemap");
+  ASSERT_EQ(c->devices.size(), 4u);
+  EXPECT_EQ(c->devices[0].name, "sonar");
+  EXPECT_EQ(c->devices[3].name, "gps");
+  EXPECT_TRUE(c->source.is_object());
+}
+
+TEST(DaemonConfig, EmptyObjectGivesDefaults) {
+  auto c = daemon::parse_config("{}");
+  ASSERT_TRUE(c) << c.error();
+  EXPECT_TRUE(c->devices.empty());
+  EXPECT_EQ(c->log_level, spdlog::level::info);
+  EXPECT_EQ(c->api.idle_timeout, std::chrono::seconds(300));
+}
+
+TEST(DaemonConfig, CommentsAreAllowed) {
+  auto c = daemon::parse_config("// top\n{ /* inline */ \"log_level\": \"debug\" // end\n}");
+  ASSERT_TRUE(c) << c.error();
+  EXPECT_EQ(c->log_level, spdlog::level::debug);
+}
+
+TEST(DaemonConfig, DisabledDevicesAreLeftOut) {
+  auto c = daemon::parse_config(R"({"devices":{"sonar":{"enabled":false},"gps":{}}})");
+  ASSERT_TRUE(c) << c.error();
+  ASSERT_EQ(c->devices.size(), 1u);
+  EXPECT_EQ(c->devices[0].name, "gps");
+}
+
+TEST(DaemonConfig, ErrorsNameTheKeyPath) {
+  EXPECT_EQ(error_of(R"({"devices":{"sonar":{"baud":115201}}})"),
+            "devices.sonar.baud: 115201 is not a supported baud rate");
+  EXPECT_EQ(error_of(R"({"devices":{"echosounder":{}}})"), "devices.echosounder: unknown key");
+  EXPECT_EQ(error_of(R"({"log_level":"loud"})"),
+            "log_level: \"loud\" is not one of trace, debug, info, warn, error, critical, off");
+  EXPECT_EQ(error_of(R"({"api":{"port":70000}})"), "api.port: 70000 is out of range (0..65535)");
+  EXPECT_EQ(error_of(R"({"api":{"bind":"nowhere"}})"),
+            "api.bind: \"nowhere\" is not an IP address");
+  EXPECT_EQ(error_of(R"({"api":{"bind":"0.0.0.0"}})"),
+            "api.token: required when api.bind (0.0.0.0) is not a loopback address");
+  EXPECT_EQ(error_of(R"({"state_dir":""})"), "state_dir: must not be empty");
+  EXPECT_EQ(error_of(R"({"api":[]})"), "api: expected an object, got an array");
+  EXPECT_EQ(error_of(R"({"stat_dir":"/x"})"), "stat_dir: unknown key");
+  EXPECT_EQ(error_of("[1,2]"), "(top level): expected an object, got an array");
+}
+
+TEST(DaemonConfig, NonLoopbackWithTokenIsAccepted) {
+  auto c = daemon::parse_config(R"({"api":{"bind":"0.0.0.0","token":"s3cret"}})");
+  ASSERT_TRUE(c) << c.error();
+  EXPECT_EQ(c->api.token, "s3cret");
+}
+
+TEST(DaemonConfig, InvalidJsonSaysWhere) {
+  const std::string e = error_of("{\"log_level\": }");
+  EXPECT_NE(e.find("not valid JSON"), std::string::npos) << e;
+  EXPECT_NE(e.find("line 1"), std::string::npos) << e;
+}
+
+TEST(DaemonConfig, NumberOverflowIsAnErrorNotACrash) {
+  const std::string e = error_of(R"({"status_interval_ms": 1e400})");
+  EXPECT_NE(e.find("number overflow"), std::string::npos) << e;
+}
+
+TEST(DaemonConfig, MissingFileIsAnError) {
+  auto c = daemon::load_config("/nonexistent/cavemapd.json");
+  ASSERT_FALSE(c);
+  EXPECT_NE(c.error().find("/nonexistent/cavemapd.json: cannot open"), std::string::npos);
+}

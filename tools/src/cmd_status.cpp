@@ -1,0 +1,68 @@
+// cavemap status: live status of a running daemon, as a table or as JSON.
+
+#include <cstdio>
+#include <memory>
+
+#include <fmt/format.h>
+
+#include "api_client.hpp"
+#include "subcommands.hpp"
+
+namespace cavemap::tools {
+namespace {
+
+std::string age(const nlohmann::json& v) {
+  if (!v.is_number()) return "-";
+  return fmt::format("{:.1f} s", v.get<double>());
+}
+
+void print_table(const nlohmann::json& s) {
+  std::printf("cavemapd %s, up %.1f s, state directory %s\n", s.value("release", "?").c_str(),
+              s.value("uptime_s", 0.0), s.value("state_dir", "?").c_str());
+  std::printf("%-7s %-14s %-12s %10s %8s %7s %8s %10s  %s\n", "device", "driver", "state",
+              "bytes in", "frames", "errors", "reopens", "last frame", "message");
+  for (const auto& d : s.value("devices", nlohmann::json::array())) {
+    const auto errors = d.value("decode_errors", 0ULL) + d.value("bad_frames", 0ULL);
+    std::printf(
+        "%-7s %-14s %-12s %10llu %8llu %7llu %8llu %10s  %s\n", d.value("name", "?").c_str(),
+        d.value("driver", "?").c_str(), d.value("state", "?").c_str(),
+        static_cast<unsigned long long>(d.value("bytes_in", 0ULL)),
+        static_cast<unsigned long long>(d.value("frames", 0ULL)),
+        static_cast<unsigned long long>(errors),
+        static_cast<unsigned long long>(d.value("reconnects", 0ULL)),
+        age(d.value("last_frame_age_s", nlohmann::json())).c_str(), d.value("message", "").c_str());
+  }
+  for (const auto& [section, value] : s.items()) {
+    if (section == "class" || section == "release" || section == "uptime_s" ||
+        section == "state_dir" || section == "devices") {
+      continue;
+    }
+    std::printf("%s: %s\n", section.c_str(), value.dump().c_str());
+  }
+}
+
+}  // namespace
+
+void add_status(CLI::App& app, Action& action) {
+  auto* cmd = app.add_subcommand("status", "live status from a running cavemapd");
+  auto endpoint = std::make_shared<ApiEndpoint>();
+  auto json = std::make_shared<bool>(false);
+  cmd->add_option("--host", endpoint->host, "daemon address")->capture_default_str();
+  cmd->add_option("--port", endpoint->port, "API port")->capture_default_str();
+  cmd->add_option("--token", endpoint->token, "API token (when the daemon requires one)");
+  cmd->add_flag("--json", *json, "print the STATUS object as JSON");
+  cmd->callback([&action, endpoint, json] {
+    action = [endpoint, json] {
+      ApiClient client(*endpoint);
+      const nlohmann::json status = client.request({{"cmd", "status"}}, "STATUS");
+      if (*json) {
+        std::printf("%s\n", status.dump(2).c_str());
+      } else {
+        print_table(status);
+      }
+      return 0;
+    };
+  });
+}
+
+}  // namespace cavemap::tools
