@@ -4,6 +4,8 @@ find_package(GTest REQUIRED)
 include(GoogleTest)
 
 add_library(cavemap_test_support STATIC
+  support/api_test_client.cpp
+  support/daemon_process.cpp
   support/line_driver.cpp
   support/test_support.cpp
 )

@@ -37,14 +37,17 @@ int App::run() {
   }
 
   wait_for_signals();
-  start_devices();
-
   const nlohmann::json greeting = {{"class", "VERSION"},
                                    {"release", CAVEMAP_VERSION},
                                    {"proto_major", protocol::api::kProtoMajor},
                                    {"proto_minor", protocol::api::kProtoMinor}};
   api_ = std::make_unique<ApiServer>(io_, config_.api, greeting);
+  context_ = std::make_unique<AppContext>(AppContext{io_, config_, bus_, raw_sink_, *api_});
   register_commands();
+  // Components first (the log must be listening before the first byte arrives), then devices.
+  make_components();
+  for (auto& c : components_) c->start();
+  start_devices();
   api_->start();
 
   arm_watchdog();
@@ -56,6 +59,11 @@ int App::run() {
   log_->info("stopped");
   spdlog::apply_all([](const std::shared_ptr<spdlog::logger>& l) { l->flush(); });
   return 0;
+}
+
+void App::make_components() {
+  // One line per component kind, in start order, as they land:
+  //   components_.push_back(std::make_unique<AcquisitionLog>(*context_));
 }
 
 void App::start_devices() {
@@ -109,6 +117,10 @@ std::string App::status_line() const {
     if (!line.empty()) line += ", ";
     line += fmt::format("{} {}", s->name(), protocol::to_string(s->state()));
   }
+  for (const auto& c : components_) {
+    const std::string part = c->status_line();
+    if (!part.empty()) line += (line.empty() ? "" : "; ") + part;
+  }
   return line.empty() ? "no devices" : line;
 }
 
@@ -117,7 +129,7 @@ void App::wait_for_signals() {
     if (ec) return;
     if (signo == SIGHUP) {
       log_->info("SIGHUP: reopening log files");
-      // Log sinks that hold files subscribe here as they land (acquisition log rotation).
+      for (auto& c : components_) c->reopen_files();
       wait_for_signals();
       return;
     }
@@ -136,6 +148,8 @@ void App::request_stop(std::string_view why) {
   signals_.cancel(ignored);
   if (api_) api_->stop();
   for (auto& s : sessions_) s->stop();
+  // Reverse order: the log, started first, stops last and records the devices' last words.
+  for (auto it = components_.rbegin(); it != components_.rend(); ++it) (*it)->stop();
   // Everything above is synchronous; what is still queued on the loop is cancellations only.
   io_.stop();
 }

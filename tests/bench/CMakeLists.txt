@@ -1,2 +1,14 @@
-# Benchmarks: not tests. Each prints its figures and its ratio to a baseline measured in the same
-# run; CI only runs a tiny input of each (label "bench").
+# Benchmarks: not tests. cavemap-bench prints each benchmark's figures and its ratio to a
+# baseline measured in the same run; CI only runs it on a tiny input (label "bench").
+# Add a benchmark: a file with CAVEMAP_BENCH(name) { ... }, listed below.
+if(NOT CAVEMAP_BUILD_BENCHMARKS)
+  return()
+endif()
+add_executable(cavemap-bench
+  bench_main.cpp
+  bench_self.cpp
+)
+target_link_libraries(cavemap-bench PRIVATE cavemap_test_support CLI11::CLI11)
+cavemap_target_defaults(cavemap-bench)
+add_test(NAME bench.tiny COMMAND cavemap-bench --tiny --json)
+set_tests_properties(bench.tiny PROPERTIES LABELS bench TIMEOUT 300)

@@ -11,6 +11,7 @@
 #include "api_test_client.hpp"
 #include "cavemap/sim/child_process.hpp"
 #include "cavemap/sim/pty_endpoint.hpp"
+#include "daemon_process.hpp"
 #include "test_support.hpp"
 
 using namespace cavemap;
@@ -18,29 +19,10 @@ using namespace std::chrono_literals;
 
 namespace {
 
-struct Daemon {
-  test::TempDir dir;
-  unsigned port = test::free_tcp_port();
-  std::optional<sim::ChildProcess> child;
-
-  std::filesystem::path log() const { return dir / "cavemapd.log"; }
-
-  void start(const std::filesystem::path& config, std::vector<std::string> extra = {}) {
-    std::vector<std::string> argv = {(test::bin_dir() / "cavemapd").string(),
-                                     "--config",
-                                     config.string(),
-                                     "--state-dir",
-                                     (dir / "state").string(),
-                                     "--api-port",
-                                     std::to_string(port)};
-    argv.insert(argv.end(), extra.begin(), extra.end());
-    auto c = sim::ChildProcess::spawn(argv, {}, log());
-    ASSERT_TRUE(c) << c.error();
-    child.emplace(std::move(*c));
-  }
-
+struct Daemon : test::DaemonProcess {
+  void start(const std::filesystem::path& config) { ASSERT_TRUE(start_file(config)) << error(); }
   std::filesystem::path write_config(const std::string& text) {
-    const auto p = dir / "cavemapd.json";
+    const auto p = dir() / "cavemapd.json";
     std::ofstream(p) << text;
     return p;
   }
@@ -61,8 +43,8 @@ int run_cavemapd(const std::vector<std::string>& args, const std::filesystem::pa
 TEST(Daemon, StartsOnTheSampleConfigAndStopsWithinOneSecond) {
   Daemon d;
   d.start(test::source_dir() / "systemd/cavemapd.sample.json");
-  auto client = test::ApiTestClient::connect(d.port, 10s);
-  ASSERT_TRUE(client) << test::read_file(d.log());
+  auto client = test::ApiTestClient::connect(d.port(), 10s);
+  ASSERT_TRUE(client) << test::read_file(d.log_file());
   auto greeting = client->read_json();
   ASSERT_TRUE(greeting);
   EXPECT_EQ((*greeting)["class"], "VERSION");
@@ -74,13 +56,13 @@ TEST(Daemon, StartsOnTheSampleConfigAndStopsWithinOneSecond) {
     EXPECT_EQ(dev["state"], "absent") << dev.dump();  // no devices on this machine
   }
   const auto t0 = std::chrono::steady_clock::now();
-  ASSERT_TRUE(d.child->signal(SIGTERM));
-  const auto rc = d.child->wait_for(3s);
+  ASSERT_TRUE(d.process().signal(SIGTERM));
+  const auto rc = d.process().wait_for(3s);
   const auto took = std::chrono::steady_clock::now() - t0;
   ASSERT_TRUE(rc.has_value());
   EXPECT_EQ(*rc, 0);
   EXPECT_LT(took, 1s);
-  const std::string log = test::read_file(d.log());
+  const std::string log = test::read_file(d.log_file());
   EXPECT_NE(log.find("SIGTERM: stopping"), std::string::npos) << log;
   EXPECT_NE(log.find("[core] stopped"), std::string::npos) << log;
 }
@@ -88,26 +70,26 @@ TEST(Daemon, StartsOnTheSampleConfigAndStopsWithinOneSecond) {
 TEST(Daemon, SigintAlsoStopsCleanly) {
   Daemon d;
   d.start(test::source_dir() / "systemd/cavemapd.sample.json");
-  ASSERT_TRUE(test::ApiTestClient::connect(d.port, 10s));
-  ASSERT_TRUE(d.child->signal(SIGINT));
-  EXPECT_EQ(d.child->wait_for(3s), std::optional<int>(0));
+  ASSERT_TRUE(test::ApiTestClient::connect(d.port(), 10s));
+  ASSERT_TRUE(d.process().signal(SIGINT));
+  EXPECT_EQ(d.process().wait_for(3s), std::optional<int>(0));
 }
 
 TEST(Daemon, SighupDoesNotStopIt) {
   Daemon d;
   d.start(test::source_dir() / "systemd/cavemapd.sample.json");
-  auto client = test::ApiTestClient::connect(d.port, 10s);
+  auto client = test::ApiTestClient::connect(d.port(), 10s);
   ASSERT_TRUE(client);
-  ASSERT_TRUE(d.child->signal(SIGHUP));
+  ASSERT_TRUE(d.process().signal(SIGHUP));
   EXPECT_TRUE(client->request({{"cmd", "version"}}, "VERSION"));
-  EXPECT_TRUE(d.child->running());
+  EXPECT_TRUE(d.process().running());
 }
 
 TEST(Daemon, BrokenConfigExitsWithCodeTwoNamingTheKey) {
   Daemon d;
   const auto config = d.write_config(R"({"devices":{"sonar":{"baud":115201}}})");
-  EXPECT_EQ(run_cavemapd({"--config", config.string()}, d.log()), 2);
-  const std::string out = test::read_file(d.log());
+  EXPECT_EQ(run_cavemapd({"--config", config.string()}, d.log_file()), 2);
+  const std::string out = test::read_file(d.log_file());
   EXPECT_NE(out.find("devices.sonar.baud: 115201 is not a supported baud rate"), std::string::npos)
       << out;
 }
@@ -116,27 +98,27 @@ TEST(Daemon, CheckConfigValidatesWithoutStarting) {
   Daemon d;
   EXPECT_EQ(run_cavemapd(
                 {"--check-config", (test::source_dir() / "systemd/cavemapd.sample.json").string()},
-                d.log()),
+                d.log_file()),
             0);
-  EXPECT_NE(test::read_file(d.log()).find("configuration is valid (4 devices enabled)"),
+  EXPECT_NE(test::read_file(d.log_file()).find("configuration is valid (4 devices enabled)"),
             std::string::npos);
   const auto bad = d.write_config(R"({"api":{"bind":"0.0.0.0"}})");
-  EXPECT_EQ(run_cavemapd({"--check-config", bad.string()}, d.log()), 2);
-  EXPECT_NE(test::read_file(d.log()).find("api.token: required"), std::string::npos);
-  EXPECT_EQ(run_cavemapd({"--config", (d.dir / "missing.json").string()}, d.log()), 2);
-  EXPECT_EQ(run_cavemapd({"--no-such-flag"}, d.log()), 2);
+  EXPECT_EQ(run_cavemapd({"--check-config", bad.string()}, d.log_file()), 2);
+  EXPECT_NE(test::read_file(d.log_file()).find("api.token: required"), std::string::npos);
+  EXPECT_EQ(run_cavemapd({"--config", (d.dir() / "missing.json").string()}, d.log_file()), 2);
+  EXPECT_EQ(run_cavemapd({"--no-such-flag"}, d.log_file()), 2);
 }
 
 TEST(Daemon, RecordsADeviceOnAPty) {
   Daemon d;
   boost::asio::io_context io;
-  auto dev = sim::PtyEndpoint::create(io, {d.dir / "sonar", 0, 1 << 20});
+  auto dev = sim::PtyEndpoint::create(io, {d.dir() / "sonar", 0, 1 << 20});
   ASSERT_TRUE(dev);
   const auto config = d.write_config(R"({"devices":{"sonar":{"driver":"raw","path":")" +
-                                     (d.dir / "sonar").string() + R"("}}})");
+                                     (d.dir() / "sonar").string() + R"("}}})");
   d.start(config);
-  auto client = test::ApiTestClient::connect(d.port, 10s);
-  ASSERT_TRUE(client) << test::read_file(d.log());
+  auto client = test::ApiTestClient::connect(d.port(), 10s);
+  ASSERT_TRUE(client) << test::read_file(d.log_file());
   const protocol::ByteVector bytes(300, 0x42);
   // Repeat until the daemon has opened the port and counts what it reads.
   nlohmann::json sonar;
@@ -151,7 +133,7 @@ TEST(Daemon, RecordsADeviceOnAPty) {
         return sonar["state"] == "streaming" && sonar["bytes_in"].get<int>() >= 300;
       },
       10s);
-  ASSERT_TRUE(ok) << sonar.dump() << "\n" << test::read_file(d.log());
+  ASSERT_TRUE(ok) << sonar.dump() << "\n" << test::read_file(d.log_file());
   EXPECT_EQ(sonar["name"], "sonar");
   EXPECT_EQ(sonar["driver"], "raw");
   // Pull the cable: the daemon keeps running and reports the device absent.
@@ -164,14 +146,14 @@ TEST(Daemon, RecordsADeviceOnAPty) {
       },
       5s);
   EXPECT_TRUE(absent);
-  EXPECT_TRUE(d.child->running());
+  EXPECT_TRUE(d.process().running());
 }
 
 TEST(Daemon, BadRequestsGetErrorsAndTheConnectionStaysOpen) {
   Daemon d;
   const auto config = d.write_config(R"({"api":{"max_line_bytes":1024,"max_clients":3}})");
   d.start(config);
-  auto client = test::ApiTestClient::connect(d.port, 10s);
+  auto client = test::ApiTestClient::connect(d.port(), 10s);
   ASSERT_TRUE(client);
   ASSERT_TRUE(client->read_json());  // greeting
   for (const std::string& bad :
@@ -185,11 +167,11 @@ TEST(Daemon, BadRequestsGetErrorsAndTheConnectionStaysOpen) {
   }
   EXPECT_TRUE(client->request({{"cmd", "status"}}, "STATUS"));
   // The client limit: the 4th connection gets an ERROR and is closed.
-  auto c2 = test::ApiTestClient::connect(d.port, 2s);
-  auto c3 = test::ApiTestClient::connect(d.port, 2s);
+  auto c2 = test::ApiTestClient::connect(d.port(), 2s);
+  auto c3 = test::ApiTestClient::connect(d.port(), 2s);
   ASSERT_TRUE(c2 && c3);
   ASSERT_TRUE(c2->read_json() && c3->read_json());
-  auto c4 = test::ApiTestClient::connect(d.port, 2s);
+  auto c4 = test::ApiTestClient::connect(d.port(), 2s);
   ASSERT_TRUE(c4);
   auto refused = c4->read_json();
   ASSERT_TRUE(refused);
@@ -201,7 +183,7 @@ TEST(Daemon, TokenIsRequiredWhenConfigured) {
   Daemon d;
   const auto config = d.write_config(R"({"api":{"token":"sesame"}})");
   d.start(config);
-  auto client = test::ApiTestClient::connect(d.port, 10s);
+  auto client = test::ApiTestClient::connect(d.port(), 10s);
   ASSERT_TRUE(client);
   ASSERT_TRUE(client->read_json());
   auto denied = client->request({{"cmd", "status"}}, "ERROR");

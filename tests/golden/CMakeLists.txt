@@ -1,2 +1,16 @@
-# Golden tests: recorded input -> `cavemap decode` -> JSON lines compared with the expected
-# output (tests/golden/data/<family>/<case>.raw + <case>.expected.jsonl). See golden/README.md.
+# Golden tests: every data/<driver>/<case>.raw is decoded with `cavemap decode --driver <driver>`
+# and compared with <case>.expected.jsonl (see README.md). New cases need no CMake change.
+file(GLOB golden_drivers LIST_DIRECTORIES true CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/data/*)
+foreach(dir ${golden_drivers})
+  if(NOT IS_DIRECTORY ${dir})
+    continue()
+  endif()
+  get_filename_component(driver ${dir} NAME)
+  file(GLOB cases CONFIGURE_DEPENDS ${dir}/*.raw)
+  foreach(raw ${cases})
+    get_filename_component(case ${raw} NAME_WE)
+    add_test(NAME golden.${driver}.${case}
+      COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/run_golden.sh $<TARGET_FILE:cavemap> ${driver} ${raw})
+    set_tests_properties(golden.${driver}.${case} PROPERTIES LABELS golden TIMEOUT 120)
+  endforeach()
+endforeach()

@@ -19,6 +19,7 @@
 #include <nlohmann/json.hpp>
 
 #include "cavemap/daemon/api_server.hpp"
+#include "cavemap/daemon/component.hpp"
 #include "cavemap/daemon/config.hpp"
 #include "cavemap/daemon/notify.hpp"
 #include "cavemap/drivers/bus.hpp"
@@ -43,6 +44,8 @@ class App {
   [[nodiscard]] nlohmann::json devices_json() const;
 
  private:
+  // Creates the components the configuration asks for (one line per component kind).
+  void make_components();
   void start_devices();
   void register_commands();
   void arm_watchdog();
@@ -58,6 +61,8 @@ class App {
   drivers::FanoutRawSink raw_sink_;
   std::vector<std::unique_ptr<drivers::DeviceSession>> sessions_;
   std::unique_ptr<ApiServer> api_;
+  std::unique_ptr<AppContext> context_;
+  std::vector<std::unique_ptr<Component>> components_;
   boost::asio::signal_set signals_;
   boost::asio::steady_timer watchdog_timer_;
   boost::asio::steady_timer status_timer_;
