@@ -42,7 +42,13 @@ int App::run() {
                                    {"proto_major", protocol::api::kProtoMajor},
                                    {"proto_minor", protocol::api::kProtoMinor}};
   api_ = std::make_unique<ApiServer>(io_, config_.api, greeting);
-  context_ = std::make_unique<AppContext>(AppContext{io_, config_, bus_, raw_sink_, *api_});
+  context_ = std::make_unique<AppContext>(
+      AppContext{io_, config_, bus_, raw_sink_, *api_, [this](std::string_view device) {
+                   for (auto& s : sessions_) {
+                     if (s->name() == device) s->kick();
+                   }
+                 }});
+  keep_environment();
   register_commands();
   // Components first (the log must be listening before the first byte arrives), then devices.
   make_components();
@@ -64,6 +70,17 @@ int App::run() {
 void App::make_components() {
   // One line per component kind, in start order, as they land:
   //   components_.push_back(std::make_unique<AcquisitionLog>(*context_));
+}
+
+void App::keep_environment() {
+  bus_.subscribe([this](std::string_view device, const protocol::Record& record) {
+    // The boat GPS's magnetic variation, for the ROV compass (a tether's GGA is not asked).
+    if (device != "gps") return;
+    const auto* fix = std::get_if<protocol::GnssFix>(&record);
+    if (fix == nullptr || !fix->magvar_deg) return;
+    environment_.magnetic_variation_deg = fix->magvar_deg;
+    environment_.magnetic_variation_steady_ns = fix->time.steady_ns;
+  });
 }
 
 void App::start_devices() {

@@ -40,6 +40,11 @@ bool means_absent(std::error_code ec) {
 
 constexpr std::uint64_t kDecodeErrorsLoggedInFull = 10;
 
+const Environment& no_environment() {
+  static const Environment kEmpty;
+  return kEmpty;
+}
+
 }  // namespace
 
 nlohmann::json to_json(const DeviceStatus& s) {
@@ -69,7 +74,7 @@ nlohmann::json to_json(const DeviceStatus& s) {
 DeviceSession::DeviceSession(boost::asio::io_context& io, std::string name,
                              std::string transport_description, TransportFactory make_transport,
                              std::unique_ptr<DeviceDriver> driver, RawSink& raw_sink, Bus& bus,
-                             ReopenBackoff backoff)
+                             ReopenBackoff backoff, const Environment* environment)
     : io_(io),
       name_(std::move(name)),
       transport_description_(std::move(transport_description)),
@@ -78,6 +83,7 @@ DeviceSession::DeviceSession(boost::asio::io_context& io, std::string name,
       raw_sink_(raw_sink),
       bus_(bus),
       backoff_(backoff),
+      environment_(environment != nullptr ? environment : &no_environment()),
       log_(log::get(name_)),
       reopen_timer_(io),
       silence_timer_(io),

@@ -24,6 +24,7 @@
 #include "cavemap/daemon/notify.hpp"
 #include "cavemap/drivers/bus.hpp"
 #include "cavemap/drivers/device_session.hpp"
+#include "cavemap/drivers/environment.hpp"
 #include "cavemap/drivers/raw_sink.hpp"
 
 namespace cavemap::daemon {
@@ -47,6 +48,7 @@ class App {
   // Creates the components the configuration asks for (one line per component kind).
   void make_components();
   void start_devices();
+  void keep_environment();
   void register_commands();
   void arm_watchdog();
   void arm_status_timer();
@@ -59,6 +61,7 @@ class App {
   SystemdNotifier notifier_;
   drivers::Bus bus_;
   drivers::FanoutRawSink raw_sink_;
+  drivers::Environment environment_;  // kept current from the bus (keep_environment())
   std::vector<std::unique_ptr<drivers::DeviceSession>> sessions_;
   std::unique_ptr<ApiServer> api_;
   std::unique_ptr<AppContext> context_;

@@ -4,6 +4,7 @@
 // started in order after the device sessions exist, and stopped in reverse order. Everything
 // runs on the event-loop thread unless a component owns a thread of its own (the map worker).
 
+#include <functional>
 #include <optional>
 #include <string_view>
 
@@ -30,6 +31,8 @@ struct AppContext {
   drivers::Bus& bus;
   drivers::FanoutRawSink& raw_sink;  // add() a RawSink to see every byte, before framing
   ApiServer& api;                    // add_command() for requests
+  // Try to open a device now instead of after its backoff (USB hotplug: it just appeared).
+  std::function<void(std::string_view device)> kick_device;
 };
 
 class Component {

@@ -12,6 +12,7 @@
 
 #include <spdlog/logger.h>
 
+#include "cavemap/drivers/environment.hpp"
 #include "cavemap/protocol/common/decoder.hpp"
 #include "cavemap/protocol/common/framer.hpp"
 #include "cavemap/protocol/records.hpp"
@@ -36,6 +37,8 @@ class DriverContext {
   virtual void count(std::string_view counter, std::uint64_t n = 1) = 0;
   [[nodiscard]] virtual protocol::RxTime now() const = 0;
   [[nodiscard]] virtual spdlog::logger& log() = 0;
+  // Facts from other devices (e.g. the GPS's magnetic variation); may be empty.
+  [[nodiscard]] virtual const Environment& environment() const = 0;
 
  protected:
   ~DriverContext() = default;

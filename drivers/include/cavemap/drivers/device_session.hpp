@@ -66,7 +66,8 @@ class DeviceSession final : private protocol::StreamSink, private DriverContext 
  public:
   DeviceSession(boost::asio::io_context& io, std::string name, std::string transport_description,
                 TransportFactory make_transport, std::unique_ptr<DeviceDriver> driver,
-                RawSink& raw_sink, Bus& bus, ReopenBackoff backoff = {});
+                RawSink& raw_sink, Bus& bus, ReopenBackoff backoff = {},
+                const Environment* environment = nullptr);
   ~DeviceSession();
   DeviceSession(const DeviceSession&) = delete;
   DeviceSession& operator=(const DeviceSession&) = delete;
@@ -106,6 +107,7 @@ class DeviceSession final : private protocol::StreamSink, private DriverContext 
   void count(std::string_view counter, std::uint64_t n) override;
   [[nodiscard]] protocol::RxTime now() const override;
   [[nodiscard]] spdlog::logger& log() override { return *log_; }
+  [[nodiscard]] const Environment& environment() const override { return *environment_; }
 
   struct DriverTimer {
     std::unique_ptr<boost::asio::steady_timer> timer;
@@ -120,6 +122,7 @@ class DeviceSession final : private protocol::StreamSink, private DriverContext 
   RawSink& raw_sink_;
   Bus& bus_;
   ReopenBackoff backoff_;
+  const Environment* environment_;
   std::shared_ptr<spdlog::logger> log_;
   std::shared_ptr<bool> alive_ = std::make_shared<bool>(true);  // guards queued handlers
 
