@@ -34,6 +34,7 @@ find_package(PkgConfig REQUIRED)
 pkg_check_modules(SYSTEMD REQUIRED IMPORTED_TARGET libsystemd)
 pkg_check_modules(LIBUSB REQUIRED IMPORTED_TARGET libusb-1.0)
 pkg_check_modules(GEOGRAPHICLIB REQUIRED IMPORTED_TARGET geographiclib)
+include(cmake/CavemapInstallDirs.cmake)
 
 add_subdirectory(protocol)
 add_subdirectory(drivers)
@@ -41,6 +42,10 @@ add_subdirectory(mapping)
 add_subdirectory(daemon)
 add_subdirectory(tools)
 add_subdirectory(systemd)
+
+install(FILES README.md DESTINATION ${CMAKE_INSTALL_DOCDIR})
+install(DIRECTORY docs/ DESTINATION ${CMAKE_INSTALL_DOCDIR} FILES_MATCHING PATTERN "*.md")
+include(cmake/CavemapPackaging.cmake)
 
 if(CAVEMAP_BUILD_TESTS)
   enable_testing()

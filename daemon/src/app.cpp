@@ -56,10 +56,10 @@ int App::run() {
   start_devices();
   api_->start();
 
-  arm_watchdog();
-  arm_status_timer();
   notifier_.ready(status_line());
   log_->info("ready: {}", status_line());
+  arm_watchdog();
+  arm_status_timer();
 
   io_.run();
   log_->info("stopped");

@@ -1,2 +1,2 @@
-cavemap_add_gtest(test_daemon_e2e LABEL e2e SOURCES test_daemon.cpp)
+cavemap_add_gtest(test_daemon_e2e LABEL e2e SOURCES test_daemon.cpp test_systemd_notify.cpp)
 add_dependencies(test_daemon_e2e cavemapd cavemap)
