@@ -1,5 +1,6 @@
 # cavemap::protocol — wire and file formats: no I/O, no Asio, no clocks.
 add_library(cavemap_protocol
+  src/api_request.cpp
   src/bytes.cpp
   src/config_reader.cpp
   src/log.cpp

@@ -16,6 +16,7 @@ add_executable(cavemap
   src/cmd_decode.cpp
   src/cmd_demo.cpp
   src/cmd_status.cpp
+  src/cmd_watch.cpp
   src/main.cpp
 )
 target_link_libraries(cavemap PRIVATE cavemap::sim CLI11::CLI11)

@@ -5,23 +5,13 @@
 #include <fmt/format.h>
 #include <boost/asio/write.hpp>
 
+#include "cavemap/protocol/api/request.hpp"
 #include "cavemap/protocol/common/log.hpp"
 
 namespace cavemap::daemon {
 namespace {
 
 constexpr auto kListenRetry = std::chrono::seconds(3);
-
-// Compares without an early exit, so a token cannot be found one byte at a time by timing.
-bool constant_time_equal(std::string_view a, std::string_view b) {
-  if (a.size() != b.size()) return false;
-  unsigned char diff = 0;
-  for (std::size_t i = 0; i < a.size(); ++i) {
-    diff = static_cast<unsigned char>(
-        diff | (static_cast<unsigned char>(a[i]) ^ static_cast<unsigned char>(b[i])));
-  }
-  return diff == 0;
-}
 
 }  // namespace
 
@@ -90,6 +80,11 @@ void ApiClient::send(const nlohmann::json& message) {
   if (!open_) return;
   std::string line = message.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
   line.push_back('\n');
+  send_line(std::move(line));
+}
+
+void ApiClient::send_line(std::string line) {
+  if (!open_) return;
   if (queued_bytes_ + line.size() > server_.config_.max_queue_bytes) {
     server_.log_->warn("dropping client {} ({}): {} bytes queued, it is not reading", id_, peer_,
                        queued_bytes_);
@@ -236,29 +231,12 @@ void ApiServer::accept_next() {
 }
 
 void ApiServer::dispatch(ApiClient& client, std::string_view line) {
-  const nlohmann::json request = nlohmann::json::parse(line, nullptr, /*allow_exceptions=*/false);
-  if (request.is_discarded()) {
-    client.send(error("request is not valid JSON"));
+  auto request = protocol::api::parse_request(line, config_.token);
+  if (!request) {
+    client.send(error(request.error()));
     return;
   }
-  if (!request.is_object()) {
-    client.send(error("request must be a JSON object"));
-    return;
-  }
-  if (!config_.token.empty()) {
-    const auto t = request.find("token");
-    if (t == request.end() || !t->is_string() ||
-        !constant_time_equal(t->get_ref<const std::string&>(), config_.token)) {
-      client.send(error("a valid \"token\" is required"));
-      return;
-    }
-  }
-  const auto cmd = request.find("cmd");
-  if (cmd == request.end() || !cmd->is_string()) {
-    client.send(error("request has no \"cmd\" string"));
-    return;
-  }
-  const auto& name = cmd->get_ref<const std::string&>();
+  const std::string& name = request->cmd;
   const auto it = commands_.find(name);
   if (it == commands_.end()) {
     std::string known;
@@ -267,7 +245,7 @@ void ApiServer::dispatch(ApiClient& client, std::string_view line) {
     return;
   }
   try {
-    it->second(request, client);
+    it->second(request->body, client);
   } catch (const std::exception& e) {
     // A handler bug must cost one reply, never the daemon.
     log_->error("command \"{}\" failed: {}", name, e.what());

@@ -1,5 +1,6 @@
 #include "cavemap/daemon/app.hpp"
 
+#include <cctype>
 #include <csignal>
 #include <filesystem>
 #include <system_error>
@@ -9,6 +10,7 @@
 
 #include "cavemap/protocol/api/version.hpp"
 #include "cavemap/protocol/common/log.hpp"
+#include "cavemap/protocol/record_json.hpp"
 
 #ifndef CAVEMAP_VERSION
 #define CAVEMAP_VERSION "0.0.0"
@@ -42,13 +44,15 @@ int App::run() {
                                    {"proto_major", protocol::api::kProtoMajor},
                                    {"proto_minor", protocol::api::kProtoMinor}};
   api_ = std::make_unique<ApiServer>(io_, config_.api, greeting);
+  watch_ = std::make_unique<WatchHub>(*api_);
   context_ = std::make_unique<AppContext>(
-      AppContext{io_, config_, bus_, raw_sink_, *api_, [this](std::string_view device) {
+      AppContext{io_, config_, bus_, raw_sink_, *api_, *watch_, [this](std::string_view device) {
                    for (auto& s : sessions_) {
                      if (s->name() == device) s->kick();
                    }
                  }});
   keep_environment();
+  feed_watch_streams();
   register_commands();
   // Components first (the log must be listening before the first byte arrives), then devices.
   make_components();
@@ -80,6 +84,39 @@ void App::keep_environment() {
     if (fix == nullptr || !fix->magvar_deg) return;
     environment_.magnetic_variation_deg = fix->magvar_deg;
     environment_.magnetic_variation_steady_ns = fix->time.steady_ns;
+  });
+}
+
+void App::feed_watch_streams() {
+  watch_->add_stream("device", 0, 0, "device state changes (DEVICE), every one");
+  watch_->add_stream("ping", 20, 5, "sonar pings with their intensities (PING)");
+  watch_->add_stream("telemetry", 10, 2, "ROV depth and heading (TELEMETRY)");
+  watch_->add_stream("position", 10, 1, "GPS and tether fixes, headings, offsets (FIX, ...)");
+  bus_.subscribe([this](std::string_view device, const protocol::Record& record) {
+    const char* stream = std::visit(
+        [](const auto& r) -> const char* {
+          using T = std::decay_t<decltype(r)>;
+          if constexpr (std::is_same_v<T, protocol::DeviceEvent>) return "device";
+          if constexpr (std::is_same_v<T, protocol::SonarPing>) return "ping";
+          if constexpr (std::is_same_v<T, protocol::RovTelemetry>) return "telemetry";
+          if constexpr (std::is_same_v<T, protocol::GnssFix> ||
+                        std::is_same_v<T, protocol::GnssHeading> ||
+                        std::is_same_v<T, protocol::TetherOffset>) {
+            return "position";
+          }
+          return nullptr;
+        },
+        record);
+    if (stream == nullptr || !watch_->watched(stream)) return;
+    nlohmann::json event = protocol::to_json(record);
+    std::string cls = event["type"].get<std::string>();
+    for (char& c : cls) c = static_cast<char>(std::toupper(static_cast<unsigned char>(c)));
+    event.erase("type");
+    event["class"] = std::string(std::string_view(stream) == "device" ? "DEVICE" : cls);
+    event["device"] = device;
+    const protocol::RxTime t = protocol::record_time(record);
+    event["time"] = static_cast<double>(t.utc_ns) * 1e-9;
+    watch_->publish(stream, event, t.steady_ns);
   });
 }
 

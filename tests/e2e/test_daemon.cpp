@@ -191,3 +191,62 @@ TEST(Daemon, TokenIsRequiredWhenConfigured) {
   EXPECT_NE((*denied)["message"].get<std::string>().find("token"), std::string::npos);
   EXPECT_TRUE(client->request({{"cmd", "status"}, {"token", "sesame"}}, "STATUS"));
 }
+
+TEST(Daemon, WatchStreamsDeviceEvents) {
+  Daemon d;
+  const auto path = d.dir() / "gps";
+  const auto config =
+      d.write_config(R"({"devices":{"gps":{"driver":"raw","path":")" + path.string() + R"("}}})");
+  d.start(config);
+  auto client = d.connect();
+  ASSERT_TRUE(client) << d.output();
+  auto w = client->request({{"cmd", "watch"}, {"streams", {"device"}}}, "WATCH");
+  ASSERT_TRUE(w);
+  boost::asio::io_context io;
+  auto dev = sim::PtyEndpoint::create(io, {path, 0, 1 << 16});
+  ASSERT_TRUE(dev);
+  std::vector<std::string> states;
+  for (int i = 0; i < 50 && (states.empty() || states.back() != "streaming"); ++i) {
+    (*dev)->write(protocol::as_bytes("$GPxxx\r\n"));
+    test::run_for(io, 20ms);
+    if (auto e = client->read_json(200ms)) {
+      EXPECT_EQ((*e)["class"], "DEVICE");
+      EXPECT_EQ((*e)["device"], "gps");
+      EXPECT_TRUE((*e)["time"].is_number());
+      states.push_back((*e)["state"]);
+    }
+  }
+  ASSERT_FALSE(states.empty());
+  EXPECT_EQ(states.back(), "streaming");
+  EXPECT_NE(std::find(states.begin(), states.end(), "opening"), states.end());
+}
+
+TEST(Daemon, CliStatusAndWatchTalkToTheDaemon) {
+  Daemon d;
+  d.start(test::source_dir() / "systemd/cavemapd.sample.json");
+  ASSERT_TRUE(d.connect()) << d.output();
+  const auto out = d.dir() / "cli.txt";
+  const std::string port = std::to_string(d.port());
+  auto run = [&](std::vector<std::string> args) {
+    args.insert(args.begin(), (test::bin_dir() / "cavemap").string());
+    std::filesystem::remove(out);
+    auto c = sim::ChildProcess::spawn(args, {}, out);
+    EXPECT_TRUE(c);
+    return c->wait_for(10s).value_or(-1);
+  };
+  EXPECT_EQ(run({"status", "--port", port}), 0);
+  std::string text = test::read_file(out);
+  EXPECT_NE(text.find("sonar"), std::string::npos) << text;
+  EXPECT_NE(text.find("absent"), std::string::npos) << text;
+  EXPECT_EQ(run({"status", "--port", port, "--json"}), 0);
+  auto j = nlohmann::json::parse(test::read_file(out), nullptr, false);
+  ASSERT_FALSE(j.is_discarded());
+  EXPECT_EQ(j["class"], "STATUS");
+  // watch with nothing happening stops at --seconds.
+  EXPECT_EQ(run({"watch", "--port", port, "--streams", "device", "--seconds", "0.5"}), 0);
+  // Unknown streams and unreachable daemons are one-line errors.
+  EXPECT_EQ(run({"watch", "--port", port, "--streams", "sonarr", "--seconds", "1"}), 1);
+  EXPECT_NE(test::read_file(out).find("unknown stream \"sonarr\""), std::string::npos);
+  EXPECT_EQ(run({"status", "--port", "1"}), 1);
+  EXPECT_NE(test::read_file(out).find("cannot reach cavemapd"), std::string::npos);
+}

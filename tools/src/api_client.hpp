@@ -26,8 +26,9 @@ class ApiClient {
   // Sends one request (the token is added) and returns the first reply of class `expect`;
   // an ERROR reply throws CommandError with its message.
   nlohmann::json request(nlohmann::json request, std::string_view expect);
-  // The next line from the server.
+  // The next line from the server; CommandError if none arrives within the timeout.
   nlohmann::json read_line();
+  void set_timeout(std::chrono::milliseconds timeout) { timeout_ = timeout; }
 
  private:
   boost::asio::io_context io_;

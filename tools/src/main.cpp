@@ -20,6 +20,7 @@ int main(int argc, char** argv) {
   tools::add_decode(cli, action);
   tools::add_demo(cli, action);
   tools::add_status(cli, action);
+  tools::add_watch(cli, action);
   try {
     cli.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -20,5 +20,6 @@ class CommandError : public std::runtime_error {
 void add_decode(CLI::App& app, Action& action);
 void add_demo(CLI::App& app, Action& action);
 void add_status(CLI::App& app, Action& action);
+void add_watch(CLI::App& app, Action& action);
 
 }  // namespace cavemap::tools

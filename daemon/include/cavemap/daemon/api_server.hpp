@@ -32,6 +32,9 @@ class ApiClient : public std::enable_shared_from_this<ApiClient> {
 
   // Queues one reply line. A client whose queue would exceed the bound is dropped.
   void send(const nlohmann::json& message);
+  // The same, for a line already rendered (ending in '\n'): the watch hub renders an event
+  // once for all its clients.
+  void send_line(std::string line);
   void close(std::string_view why);
   // Closes once everything queued so far has been written (e.g. after a final ERROR).
   void close_when_flushed(std::string_view why);

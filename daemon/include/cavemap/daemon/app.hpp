@@ -22,6 +22,7 @@
 #include "cavemap/daemon/component.hpp"
 #include "cavemap/daemon/config.hpp"
 #include "cavemap/daemon/notify.hpp"
+#include "cavemap/daemon/watch_hub.hpp"
 #include "cavemap/drivers/bus.hpp"
 #include "cavemap/drivers/device_session.hpp"
 #include "cavemap/drivers/environment.hpp"
@@ -49,6 +50,8 @@ class App {
   void make_components();
   void start_devices();
   void keep_environment();
+  // Device events, pings and navigation records to the API's watch streams.
+  void feed_watch_streams();
   void register_commands();
   void arm_watchdog();
   void arm_status_timer();
@@ -64,6 +67,7 @@ class App {
   drivers::Environment environment_;  // kept current from the bus (keep_environment())
   std::vector<std::unique_ptr<drivers::DeviceSession>> sessions_;
   std::unique_ptr<ApiServer> api_;
+  std::unique_ptr<WatchHub> watch_;
   std::unique_ptr<AppContext> context_;
   std::vector<std::unique_ptr<Component>> components_;
   boost::asio::signal_set signals_;

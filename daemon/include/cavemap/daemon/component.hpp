@@ -22,6 +22,7 @@ class FanoutRawSink;
 namespace cavemap::daemon {
 
 class ApiServer;
+class WatchHub;
 struct DaemonConfig;
 
 // What a component may use. References stay valid for the App's lifetime.
@@ -31,6 +32,7 @@ struct AppContext {
   drivers::Bus& bus;
   drivers::FanoutRawSink& raw_sink;  // add() a RawSink to see every byte, before framing
   ApiServer& api;                    // add_command() for requests
+  WatchHub& watch;                   // add_stream() / publish() for live events
   // Try to open a device now instead of after its backoff (USB hotplug: it just appeared).
   std::function<void(std::string_view device)> kick_device;
 };

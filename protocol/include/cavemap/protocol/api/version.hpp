@@ -2,7 +2,8 @@
 // The API's protocol version (newline-delimited JSON over TCP; see docs/api.md).
 //
 // Changelog (bump minor for additions a client may ignore, major for anything that breaks one):
-//   1.0  VERSION greeting; requests "version", "status", "devices"; ERROR objects.
+//   1.0  VERSION greeting; requests "version", "status", "devices", "watch" (streams device,
+//        ping, telemetry, position); ERROR objects.
 
 namespace cavemap::protocol::api {
 
