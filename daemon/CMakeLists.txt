@@ -5,6 +5,7 @@ add_library(cavemap_daemon
   src/config.cpp
   src/watch_hub.cpp
   src/notify.cpp
+  src/usb_hotplug.cpp
 )
 add_library(cavemap::daemon ALIAS cavemap_daemon)
 target_include_directories(cavemap_daemon PUBLIC
