@@ -17,6 +17,7 @@ std::unique_ptr<protocol::FrameDecoder> NmeaGpsDriver::make_decoder() {
 
 void NmeaGpsDriver::on_open(DriverContext& ctx) {
   had_fix_ = false;
+  reported_ = false;
   hunter_.on_open(ctx);
   if (!hunter_.hunting()) ctx.set_state(protocol::DeviceState::handshaking, "waiting for a fix");
 }
@@ -25,17 +26,17 @@ void NmeaGpsDriver::on_record(protocol::Record& record, DriverContext& ctx) {
   const bool locked = hunter_.on_record(ctx);
   if (hunter_.hunting()) return;
   const auto* fix = std::get_if<protocol::GnssFix>(&record);
-  if (fix == nullptr) {
-    if (locked) ctx.set_state(protocol::DeviceState::streaming, "NMEA arriving, no fix yet");
-    return;
-  }
-  if (fix->valid != had_fix_ || locked) {
+  const bool fix_changed = fix != nullptr && fix->valid != had_fix_;
+  if (reported_ && !locked && !fix_changed) return;
+  reported_ = true;
+  if (fix_changed) {
     had_fix_ = fix->valid;
     if (!fix->valid) ctx.count("fix_lost");
-    ctx.set_state(protocol::DeviceState::streaming,
-                  fix->valid ? fmt::format("fix ({} {})", fix->sentence, fix->talker)
-                             : std::string("NMEA arriving, no fix"));
   }
+  ctx.set_state(protocol::DeviceState::streaming,
+                had_fix_ && fix != nullptr
+                    ? fmt::format("fix ({} {})", fix->sentence, fix->talker)
+                    : std::string(had_fix_ ? "NMEA arriving, fix" : "NMEA arriving, no fix"));
 }
 
 BaudHunter::Options read_hunt_options(protocol::ConfigNode& node, unsigned default_baud) {

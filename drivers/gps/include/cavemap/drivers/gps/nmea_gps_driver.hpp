@@ -38,6 +38,7 @@ class NmeaGpsDriver final : public DeviceDriver {
   NmeaGpsOptions options_;
   BaudHunter hunter_;
   bool had_fix_ = false;
+  bool reported_ = false;  // streaming claimed on this connection
 };
 
 // Keys: hunt_baud, hunt_window_ms, silence_ms (docs/config.md).
