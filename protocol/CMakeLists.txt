@@ -4,6 +4,15 @@ add_library(cavemap_protocol
   src/config_reader.cpp
   src/log.cpp
   src/record_json.cpp
+  src/seanet/commands.cpp
+  src/seanet/decoder.cpp
+  src/seanet/framer.cpp
+  src/seanet/head_params.cpp
+  src/seanet/options.cpp
+  src/seanet/packet.cpp
+  src/seanet/replies.cpp
+  src/seanet/v4log.cpp
+  src/seanet/wire_format.cpp
   src/stream_decoder.cpp
   src/wire_formats.cpp
 )

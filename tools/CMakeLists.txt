@@ -3,7 +3,10 @@
 # cavemap::sim — simulated devices on pseudo-terminals, and process helpers (tests use these too).
 add_library(cavemap_sim
   sim/src/child_process.cpp
+  sim/src/pool_scene.cpp
   sim/src/pty_endpoint.cpp
+  sim/src/seanet_head.cpp
+  sim/src/seanet_motor.cpp
 )
 add_library(cavemap::sim ALIAS cavemap_sim)
 target_include_directories(cavemap_sim PUBLIC

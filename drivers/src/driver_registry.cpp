@@ -3,12 +3,16 @@
 #include <array>
 
 #include "cavemap/drivers/raw_driver.hpp"
+#include "cavemap/drivers/sonar/seanet_driver.hpp"
 
 namespace cavemap::drivers {
 namespace {
 
 const std::array kDrivers = {
     DriverEntry{"raw", "record the bytes only, decode nothing", 115200, &configure_raw_driver},
+    // seanet.md §12: 115200 8N1 on nearly every head.
+    DriverEntry{"seanet", "Tritech SeaNet scanning sonar (Micron, Micron DST, SeaKing, MiniKing)",
+                115200, &sonar::configure_seanet_driver},
 };
 
 }  // namespace

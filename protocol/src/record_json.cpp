@@ -87,6 +87,8 @@ struct ToJson {
     json j = {{"type", "head_data"},
               {"bearing", r.bearing},
               {"bearing_deg", r.bearing * 360.0 / SonarPing::kBearingUnitsPerTurn},
+              {"bearing_rad", r.bearing_rad()},
+              {"head_angle_rad", r.head_angle_rad()},
               {"nbins", r.intensities.size()},
               {"bin_length_m", r.bin_length_m},
               {"range_m", r.range_m},

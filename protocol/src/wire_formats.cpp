@@ -2,11 +2,18 @@
 
 #include <array>
 
+#include "cavemap/protocol/seanet/wire_format.hpp"
+
 namespace cavemap::protocol {
 namespace {
 
 // One entry per wire format; each family's header provides its make function.
-constexpr std::array<WireFormat, 0> kFormats{};
+constexpr std::array kFormats{
+    WireFormat{"seanet", "Tritech SeaNet sonar head, raw serial bytes",
+               &seanet::make_stream_decoder},
+    WireFormat{"seanet-v4log", "Tritech SeaNet Pro .V4LOG recording",
+               &seanet::make_v4log_stream_decoder},
+};
 
 }  // namespace
 

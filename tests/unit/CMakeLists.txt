@@ -5,3 +5,6 @@ cavemap_add_gtest(test_drivers_unit LABEL unit
   SOURCES test_bus.cpp test_device_config.cpp)
 cavemap_add_gtest(test_daemon_config LABEL unit
   SOURCES test_daemon_config.cpp LIBS cavemap::daemon)
+cavemap_add_gtest(test_seanet LABEL unit
+  SOURCES test_seanet_framer.cpp test_seanet_commands.cpp test_seanet_decoder.cpp
+          test_seanet_head_params.cpp test_seanet_v4log.cpp test_seanet_driver.cpp)

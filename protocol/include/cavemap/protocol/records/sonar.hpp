@@ -1,7 +1,9 @@
 #pragma once
 // Decoded Tritech SeaNet messages (reference/seanet.md). Field names follow the reference.
 
+#include <cmath>
 #include <cstdint>
+#include <numbers>
 #include <vector>
 
 #include "cavemap/protocol/common/rx_time.hpp"
@@ -43,7 +45,7 @@ struct SonarBBUser {
   RxTime time;
   bool is_dst = false;       // byte 19 == 0x0F
   bool full_duplex = false;  // !byte 146 (ROCK); false when the packet is too short
-  std::vector<std::uint8_t> payload;
+  std::vector<std::uint8_t> payload;  // packet bytes 13 .. end-2 (packet byte n = payload[n-13])
 };
 
 // mtAuxData: bytes from a device on the DST aux port (e.g. an echosounder's ASCII).
@@ -61,6 +63,13 @@ struct SonarOther {
 
 // How the head sits on the ROV (config devices.sonar.mounting), stamped onto every ping so
 // that the pose estimator and the log agree on one source of truth.
+//
+// The ROV body frame is X forward, Y starboard, Z down (the offsets below). The head's forward
+// (bearing 3200) and the sense of increasing bearing map onto it as follows:
+//   horizontal             the X-Y plane: forward = +X, positive angles turn to +Y (starboard)
+//   vertical_athwartships  the Y-Z plane: forward = +Z (down), positive angles turn to +Y
+//   vertical_fore_aft      the X-Z plane: forward = +Z (down), positive angles turn to +X
+// `inverted` flips the sense; `bearing_offset_deg` is added last (SonarPing::mounted_angle_rad).
 enum class SonarOrientation : std::uint8_t {
   horizontal,             // scans the horizontal plane; bearing 3200 = ROV forward
   vertical_athwartships,  // scans the vertical plane across the ROV (cross-sections)
@@ -74,6 +83,8 @@ struct SonarMounting {
   double offset_starboard_m = 0.0;
   double offset_down_m = 0.0;
   double bearing_offset_deg = 0.0;  // added to every bearing (alignment calibration)
+
+  friend bool operator==(const SonarMounting&, const SonarMounting&) = default;
 };
 
 // mtHeadData, imaging layout (seanet.md §5), with intensities on one 0..255 scale.
@@ -102,8 +113,34 @@ struct SonarPing {
   SonarMounting mounting;
 
   static constexpr int kBearingUnitsPerTurn = 6400;
+  static constexpr int kBearingAhead = 3200;
   static constexpr std::uint8_t kStatusHdPwrLoss = 0x01;
   static constexpr std::uint8_t kStatusMotErr = 0x02;
+
+  // The raw bearing in radians, 0..2pi, on the same scale as `bearing` (0 = astern, §6).
+  [[nodiscard]] double bearing_rad() const {
+    return bearing * (2.0 * std::numbers::pi / kBearingUnitsPerTurn);
+  }
+  // The bearing as an angle in the head's own frame: radians from the head's forward (3200),
+  // positive to the head's right (starboard on an upright head), in [-pi, pi). seanet.md §6
+  // "degrees from ahead, clockwise" in radians.
+  [[nodiscard]] double head_angle_rad() const {
+    constexpr double kRadPerUnit = 2.0 * std::numbers::pi / kBearingUnitsPerTurn;
+    int rel = (static_cast<int>(bearing) - kBearingAhead) % kBearingUnitsPerTurn;
+    if (rel >= kBearingUnitsPerTurn / 2) rel -= kBearingUnitsPerTurn;
+    if (rel < -kBearingUnitsPerTurn / 2) rel += kBearingUnitsPerTurn;
+    return rel * kRadPerUnit;
+  }
+  // The angle in the scan plane of the ROV body frame, with the mounting applied (see
+  // SonarMounting), in [-pi, pi).
+  [[nodiscard]] double mounted_angle_rad() const {
+    double a = mounting.inverted ? -head_angle_rad() : head_angle_rad();
+    a += mounting.bearing_offset_deg * std::numbers::pi / 180.0;
+    a = std::remainder(a, 2.0 * std::numbers::pi);  // [-pi, pi]
+    return a >= std::numbers::pi ? a - 2.0 * std::numbers::pi : a;
+  }
+  // The head reported that its motor lost sync (§5): the bearing cannot be trusted.
+  [[nodiscard]] bool motor_error() const { return (head_status & kStatusMotErr) != 0; }
 };
 
 }  // namespace cavemap::protocol
