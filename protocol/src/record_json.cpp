@@ -105,7 +105,13 @@ struct ToJson {
               {"left_limit", r.left_limit},
               {"right_limit", r.right_limit},
               {"step", r.step},
-              {"mounting", orientation_name(r.mounting.orientation)},
+              {"mounting",
+               {{"orientation", orientation_name(r.mounting.orientation)},
+                {"inverted", r.mounting.inverted},
+                {"offset_forward_m", r.mounting.offset_forward_m},
+                {"offset_starboard_m", r.mounting.offset_starboard_m},
+                {"offset_down_m", r.mounting.offset_down_m},
+                {"bearing_offset_deg", r.mounting.bearing_offset_deg}}},
               {"intensities", r.intensities}};
     return j;
   }
