@@ -18,7 +18,7 @@ using protocol::ConfigError;
 using protocol::ConfigNode;
 
 constexpr std::array kRoles = {
-    DeviceRole{"sonar", "raw"},
+    DeviceRole{"sonar", "seanet"},
     DeviceRole{"rov", "raw"},
     DeviceRole{"tether", "raw"},
     DeviceRole{"gps", "raw"},

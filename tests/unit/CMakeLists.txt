@@ -8,4 +8,5 @@ cavemap_add_gtest(test_daemon_config LABEL unit
 cavemap_add_gtest(test_seanet LABEL unit
   SOURCES test_seanet_framer.cpp test_seanet_commands.cpp test_seanet_decoder.cpp
           test_seanet_head_params.cpp test_seanet_v4log.cpp test_seanet_driver.cpp
-          test_seanet_golden_data.cpp test_seanet_sim.cpp)
+          test_seanet_golden_data.cpp test_seanet_sim.cpp test_seanet_config.cpp
+  LIBS cavemap::daemon)
