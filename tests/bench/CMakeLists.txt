@@ -6,6 +6,7 @@ if(NOT CAVEMAP_BUILD_BENCHMARKS)
 endif()
 add_executable(cavemap-bench
   bench_main.cpp
+  bench_seanet.cpp
   bench_self.cpp
 )
 target_link_libraries(cavemap-bench PRIVATE cavemap_test_support CLI11::CLI11)

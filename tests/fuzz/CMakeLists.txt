@@ -1,2 +1,5 @@
 # One libFuzzer target per framer and decoder (cavemap_add_fuzzer, tests/CMakeLists.txt).
 cavemap_add_fuzzer(fuzz_daemon_config SOURCES fuzz_daemon_config.cpp LIBS cavemap::daemon)
+cavemap_add_fuzzer(fuzz_seanet_stream SOURCES fuzz_seanet_stream.cpp LIBS cavemap::protocol)
+cavemap_add_fuzzer(fuzz_seanet_v4log SOURCES fuzz_seanet_v4log.cpp LIBS cavemap::protocol)
+cavemap_add_fuzzer(fuzz_seanet_commands SOURCES fuzz_seanet_commands.cpp LIBS cavemap::protocol)
