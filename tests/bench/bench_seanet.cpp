@@ -122,7 +122,8 @@ CAVEMAP_BENCH(seanet_decode) {
     in_chunks(data, 64 * 1024, [&](protocol::Bytes c) {
       const std::uint8_t* p = c.data();
       const std::uint8_t* end = p + c.size();
-      while ((p = static_cast<const std::uint8_t*>(std::memchr(p, '@', static_cast<std::size_t>(end - p)))) != nullptr) {
+      while ((p = static_cast<const std::uint8_t*>(
+                  std::memchr(p, '@', static_cast<std::size_t>(end - p)))) != nullptr) {
         ++at;
         ++p;
       }

@@ -36,8 +36,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   if (size == 0) return 0;
   // First byte: options and the chunk size, so splits are fuzzed too.
   seanet::DecoderOptions o;
-  o.nibble_order = (data[0] & 1) != 0 ? seanet::NibbleOrder::low_first
-                                      : seanet::NibbleOrder::high_first;
+  o.nibble_order =
+      (data[0] & 1) != 0 ? seanet::NibbleOrder::low_first : seanet::NibbleOrder::high_first;
   const std::size_t chunk = 1 + (data[0] >> 1);
   const Bytes input(data + 1, size - 1);
   auto framer = std::make_unique<seanet::Framer>();

@@ -169,8 +169,8 @@ TEST_F(SonarPty, ReferenceTimingsAt115200BaudHandshakeAndPacedDataLoop) {
   o.decoder.mounting.orientation = protocol::SonarOrientation::vertical_athwartships;
   o.decoder.mounting.offset_forward_m = 0.3;
   make_session(o);
-  ASSERT_TRUE(wait_pings(25, 20s)) << "phase " << drivers::sonar::phase_name(driver->phase())
-                                   << ", pings " << pings.size();
+  ASSERT_TRUE(wait_pings(25, 20s))
+      << "phase " << drivers::sonar::phase_name(driver->phase()) << ", pings " << pings.size();
   EXPECT_EQ(session->state(), DeviceState::streaming);
   expect_handshake_order();
   EXPECT_EQ(head->stats().ignored_head_commands, 0u);  // strict head: the order was right

@@ -56,8 +56,8 @@ TEST(DeviceConfig, EveryErrorNamesTheKey) {
   EXPECT_EQ(error_of({{"baud", 115201}}),
             "devices.sonar.baud: 115201 is not a supported baud rate");
   // The list of known drivers grows with each family; it starts with "raw".
-  EXPECT_EQ(error_of({{"driver", "magic"}}).rfind(
-                "devices.sonar.driver: \"magic\" is not a known driver (raw, ", 0),
+  EXPECT_EQ(error_of({{"driver", "magic"}})
+                .rfind("devices.sonar.driver: \"magic\" is not a known driver (raw, ", 0),
             0u);
   EXPECT_EQ(error_of({{"parity", "mark"}}),
             "devices.sonar.parity: \"mark\" is not one of none, odd, even");

@@ -162,21 +162,25 @@ TEST(SeanetCommands, ParserNamesEveryRuleBroken) {
   // A head reply is not a host command.
   EXPECT_NE(error_of(v::bytes(v::kAlive)).find("not a host command"), std::string::npos);
   // Wrong length for the type: an mtReBoot with a payload byte.
-  EXPECT_NE(error_of(build_packet(host_fields(0x10), ByteVector{0})).find("mtReBoot must be 14 bytes"),
-            std::string::npos);
-  EXPECT_NE(error_of(build_packet(host_fields(0x19), ByteVector{0, 0})).find("mtSendData must be 18"),
-            std::string::npos);
+  EXPECT_NE(
+      error_of(build_packet(host_fields(0x10), ByteVector{0})).find("mtReBoot must be 14 bytes"),
+      std::string::npos);
+  EXPECT_NE(
+      error_of(build_packet(host_fields(0x19), ByteVector{0, 0})).find("mtSendData must be 18"),
+      std::string::npos);
   // Head-command forms: a V3B byte that fits no form, and forms of the wrong length.
   EXPECT_NE(error_of(build_packet(host_fields(0x13), ByteVector{0x07})).find("V3B byte 0x07"),
             std::string::npos);
   EXPECT_NE(error_of(build_packet(host_fields(0x13), ByteVector{0x01, 0, 0})).find("V3B 0x01"),
             std::string::npos);
-  EXPECT_NE(error_of(build_packet(host_fields(0x13), ByteVector{0x1D})).find("V3B 0x1D"), std::string::npos);
+  EXPECT_NE(error_of(build_packet(host_fields(0x13), ByteVector{0x1D})).find("V3B 0x1D"),
+            std::string::npos);
   EXPECT_NE(error_of(build_packet(host_fields(0x13), ByteVector{0x1E, 0})).find("V3B 0x1E"),
             std::string::npos);
   EXPECT_NE(error_of(build_packet(host_fields(0x13), ByteVector{0x0F, 0})).find("V3B 0x0F"),
             std::string::npos);
-  EXPECT_NE(error_of(build_packet(host_fields(0x13), ByteVector{})).find("no V3B byte"), std::string::npos);
+  EXPECT_NE(error_of(build_packet(host_fields(0x13), ByteVector{})).find("no V3B byte"),
+            std::string::npos);
 }
 
 TEST(SeanetCommands, ParserIsLenientWhereRealHostsAreSloppy) {

@@ -160,8 +160,9 @@ TEST(SeanetConfig, BadValuesNameTheirKey) {
             "devices.sonar.bins: give either bins or resolution_m, not both");
   EXPECT_EQ(error_of({{"bins", 2000}}), "devices.sonar.bins: 2000 is out of range (1..1500)");
   EXPECT_EQ(error_of({{"range_m", 0}}), "devices.sonar.range_m: 0 is out of range (0.1..1638)");
-  EXPECT_NE(error_of({{"step_deg", 1.0}}).find("devices.sonar.step_deg: 1 is not a multiple of "
-                                                "0.05625 degrees"),
+  EXPECT_NE(error_of({{"step_deg", 1.0}})
+                .find("devices.sonar.step_deg: 1 is not a multiple of "
+                      "0.05625 degrees"),
             std::string::npos);
   EXPECT_EQ(error_of({{"bin_bits", 6}}), "devices.sonar.bin_bits: must be 8 or 4");
   EXPECT_EQ(error_of({{"replies_per_request", 3}}),
@@ -182,8 +183,9 @@ TEST(SeanetConfig, BadValuesNameTheirKey) {
             "vertical_athwartships, vertical_fore_aft");
   EXPECT_EQ(error_of({{"mounting", {{"offset_up_m", 1}}}}),
             "devices.sonar.mounting.offset_up_m: unknown key");
-  EXPECT_EQ(error_of({{"mounting", 3}}), "devices.sonar.mounting: expected an object, got an "
-                                         "integer");
+  EXPECT_EQ(error_of({{"mounting", 3}}),
+            "devices.sonar.mounting: expected an object, got an "
+            "integer");
   EXPECT_EQ(error_of({{"gain", 2}}), "devices.sonar.gain: 2 is out of range (0..1)");
   EXPECT_EQ(error_of({{"rnage_m", 20}}), "devices.sonar.rnage_m: unknown key");
 }

@@ -247,11 +247,13 @@ TEST(SeanetDecoder, OtherTypesAndTheirErrors) {
   ByteVector bad_aux = aux;
   bad_aux[13] = 9;
   EXPECT_NE(decode_aux(bad_aux).error().message.find("size 9 does not fit"), std::string::npos);
-  EXPECT_NE(decode_aux(build_packet(host_fields(8), ByteVector{1})).error().message.find("no size field"),
-            std::string::npos);
+  EXPECT_NE(
+      decode_aux(build_packet(host_fields(8), ByteVector{1})).error().message.find("no size field"),
+      std::string::npos);
   // Alive and version lengths are strict.
-  EXPECT_NE(decode_alive(build_packet(head_fields(4), ByteVector(3, 0))).error().message.find(
-                "mtAlive must be 22 bytes, got 17"),
+  EXPECT_NE(decode_alive(build_packet(head_fields(4), ByteVector(3, 0)))
+                .error()
+                .message.find("mtAlive must be 22 bytes, got 17"),
             std::string::npos);
   EXPECT_NE(decode_version(v::bytes(v::kAlive)).error().message.find("must be 25 bytes"),
             std::string::npos);

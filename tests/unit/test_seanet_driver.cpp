@@ -6,8 +6,8 @@
 
 #include <map>
 
-#include <nlohmann/json.hpp>
 #include <spdlog/sinks/null_sink.h>
+#include <nlohmann/json.hpp>
 
 #include "cavemap/drivers/sonar/seanet_driver.hpp"
 #include "cavemap/protocol/seanet/commands.hpp"
@@ -100,10 +100,10 @@ struct Driver : testing::Test {
     ctx.timers.erase(id);
     driver->on_timer(id, ctx);
   }
-  static constexpr std::uint8_t kCentring = SonarAlive::kInCentre | SonarAlive::kMotoring |
-                                            SonarAlive::kMotorOn | SonarAlive::kNoParams;
-  static constexpr std::uint8_t kReady = SonarAlive::kCentred | SonarAlive::kMotorOn |
-                                         SonarAlive::kNoParams;
+  static constexpr std::uint8_t kCentring =
+      SonarAlive::kInCentre | SonarAlive::kMotoring | SonarAlive::kMotorOn | SonarAlive::kNoParams;
+  static constexpr std::uint8_t kReady =
+      SonarAlive::kCentred | SonarAlive::kMotorOn | SonarAlive::kNoParams;
   static constexpr std::uint8_t kSentCfg = kReady | SonarAlive::kSentCfg;
   static constexpr std::uint8_t kConfigured = SonarAlive::kMotorOn | SonarAlive::kSentCfg;
 
@@ -142,9 +142,9 @@ TEST_F(Driver, HandshakeFollowsTheReferenceOrderWithItsTimeouts) {
   alive(kReady);
   EXPECT_EQ(driver->phase(), SeanetPhase::rebooting);
   ctx.advance(1000ms);
-  alive(kCentring);  // still centring
+  alive(kCentring);                       // still centring
   alive(kReady | SonarAlive::kMotoring);  // centred but moving
-  alive(kSentCfg);  // SentCfg = 1: not a fresh boot
+  alive(kSentCfg);                        // SentCfg = 1: not a fresh boot
   EXPECT_EQ(driver->phase(), SeanetPhase::rebooting);
   alive(kReady);
   EXPECT_EQ(driver->phase(), SeanetPhase::version);
@@ -173,7 +173,7 @@ TEST_F(Driver, HandshakeFollowsTheReferenceOrderWithItsTimeouts) {
   EXPECT_EQ(ctx.sent.back(), seanet::encode_head_command(driver->plan()->command));
   EXPECT_EQ(ctx.sent.back().size(), 82u);
   EXPECT_EQ(ctx.timers[SeanetDriver::kPhaseTimer], 10000ms);  // ENSTA TIMEOUT_HEADCOMMAND
-  alive(kSentCfg | SonarAlive::kMotoring);  // NoParams still set: spinning up
+  alive(kSentCfg | SonarAlive::kMotoring);                    // NoParams still set: spinning up
   EXPECT_EQ(driver->phase(), SeanetPhase::configuring);
   alive(kConfigured);
   EXPECT_EQ(driver->phase(), SeanetPhase::scanning);

@@ -48,7 +48,8 @@ std::vector<ByteVector> all_vectors() {
 
 TEST(SeanetFramer, EveryReferencePacketFramesAlone) {
   for (const ByteVector& p : all_vectors()) {
-    ASSERT_TRUE(seanet::check_framing(p)) << hex_dump(p) << ": " << seanet::check_framing(p).error();
+    ASSERT_TRUE(seanet::check_framing(p))
+        << hex_dump(p) << ": " << seanet::check_framing(p).error();
     seanet::Framer f;
     Collect c;
     f.feed(p, RxTime{1, 2}, c);
@@ -62,8 +63,8 @@ TEST(SeanetFramer, EveryReferencePacketFramesAlone) {
 }
 
 TEST(SeanetFramer, SplitAtEveryByteBoundary) {
-  const ByteVector stream = concat({v::bytes(v::kAlive), v::head_data_dst_2017(),
-                                    v::bytes(v::kVersion), v::head_data_2005()});
+  const ByteVector stream = concat(
+      {v::bytes(v::kAlive), v::head_data_dst_2017(), v::bytes(v::kVersion), v::head_data_2005()});
   for (std::size_t cut = 0; cut <= stream.size(); ++cut) {
     seanet::Framer f;
     Collect c;
@@ -81,8 +82,8 @@ TEST(SeanetFramer, SplitAtEveryByteBoundary) {
 
 TEST(SeanetFramer, OneByteChunksAnd104ByteChunks) {
   // The 2017 stream came through a serial-to-UDP bridge in 104-byte chunks (§12).
-  const ByteVector stream = concat({v::head_data_dst_2017(), v::head_data_dst_2017(),
-                                    v::bytes(v::kAlive), v::head_data_2005()});
+  const ByteVector stream = concat(
+      {v::head_data_dst_2017(), v::head_data_dst_2017(), v::bytes(v::kAlive), v::head_data_2005()});
   for (std::size_t chunk : {std::size_t{1}, std::size_t{7}, std::size_t{104}}) {
     seanet::Framer f;
     Collect c;

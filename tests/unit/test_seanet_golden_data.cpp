@@ -66,9 +66,9 @@ ByteVector reference_vectors() {
   append(s, v::head_data_2005());
   append(s, head_data_test_program());
   // Host commands, as a tee of both directions would hold them.
-  for (auto hex : {v::kReboot, v::kSendVersion, v::kSendBBUser, v::kStopAlives, v::kSendDataZero,
-                   v::kHeadCommandMicronDriverRos, v::kHeadCommandSonia, v::kGainOnlySonia,
-                   v::kScanReverse}) {
+  for (auto hex :
+       {v::kReboot, v::kSendVersion, v::kSendBBUser, v::kStopAlives, v::kSendDataZero,
+        v::kHeadCommandMicronDriverRos, v::kHeadCommandSonia, v::kGainOnlySonia, v::kScanReverse}) {
     append(s, v::bytes(hex));
   }
   return s;
@@ -114,7 +114,8 @@ ByteVector four_bit(NibbleOrder order) {
   for (int line = 0; line < 3; ++line) {
     p.bearing = static_cast<std::uint16_t>(3200 + 16 * line);
     p.intensities.clear();
-    for (int i = 0; i < 24; ++i) p.intensities.push_back(static_cast<std::uint8_t>((i + line) % 16 * 17));
+    for (int i = 0; i < 24; ++i)
+      p.intensities.push_back(static_cast<std::uint8_t>((i + line) % 16 * 17));
     append(s, encode_head_data(p, order));
   }
   return s;
@@ -186,13 +187,14 @@ v4log::File v4log_2005_like() {
   v4log::File f;
   f.header.log_open = 38534.416666666664;  // 2005-07-01 10:00 UTC
   f.header.log_close = 38534.41672453704;  // 5 s later
-  f.settings = "REGEDIT4\r\n\r\n[HKEY_CURRENT_USER\\Software\\Tritech\\Seanet\\Sonar]\r\n"
-               "\"Range\"=\"10\"\r\n\"Gain\"=\"35\"\r\n";
+  f.settings =
+      "REGEDIT4\r\n\r\n[HKEY_CURRENT_USER\\Software\\Tritech\\Seanet\\Sonar]\r\n"
+      "\"Range\"=\"10\"\r\n\"Gain\"=\"35\"\r\n";
   // The 2005 head's right turn (§9): 3904, 3968, then 3968 again with the direction toggled
   // (HdCtrl 0x230D -> 0x2309), and 3904.
   int i = 0;
-  for (const auto& [bearing, hd_ctrl] :
-       {std::pair{3904, 0x0D}, std::pair{3968, 0x0D}, std::pair{3968, 0x09}, std::pair{3904, 0x09}}) {
+  for (const auto& [bearing, hd_ctrl] : {std::pair{3904, 0x0D}, std::pair{3968, 0x0D},
+                                         std::pair{3968, 0x09}, std::pair{3904, 0x09}}) {
     ByteVector p = v::head_data_2005();
     p[18] = static_cast<std::uint8_t>(hd_ctrl);
     p[40] = static_cast<std::uint8_t>(bearing & 0xFF);

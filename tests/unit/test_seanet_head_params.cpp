@@ -11,7 +11,7 @@ TEST(SeanetHeadParams, BinLengthFromAdInterval) {
   // §7's table: the two real heads at 1500 m/s.
   EXPECT_NEAR(bin_length_for(133, 1500.0), 0.06384, 1e-12);
   EXPECT_NEAR(bin_length_for(33, 1500.0), 0.01584, 1e-12);
-  EXPECT_NEAR(bin_length_for(141, 1500.0) * 90, 6.09, 0.01);  // micron_driver_ros template
+  EXPECT_NEAR(bin_length_for(141, 1500.0) * 90, 6.09, 0.01);   // micron_driver_ros template
   EXPECT_NEAR(bin_length_for(26, 1500.0) * 815, 10.17, 0.01);  // SONIA template
 }
 
@@ -21,7 +21,7 @@ TEST(SeanetHeadParams, RangeScaleBearingsAndPulseLength) {
   EXPECT_DOUBLE_EQ(range_m_of(500), 50.0);
   EXPECT_DOUBLE_EQ(range_m_of(0x4000 | 100), 10 * 0.3048);  // units 1: feet
   EXPECT_DOUBLE_EQ(range_m_of(0xC000 | 100), 10 * 0.9144);  // units 3: yards
-  EXPECT_EQ(bearing_from_degrees(-80.0), 1778);  // the 2017 DST's limits
+  EXPECT_EQ(bearing_from_degrees(-80.0), 1778);             // the 2017 DST's limits
   EXPECT_EQ(bearing_from_degrees(80.0), 4622);
   EXPECT_EQ(bearing_from_degrees(-45.0), 2400);  // the 2005 head's limits
   EXPECT_EQ(bearing_from_degrees(45.0), 4000);
@@ -31,7 +31,7 @@ TEST(SeanetHeadParams, RangeScaleBearingsAndPulseLength) {
   EXPECT_EQ(bearing_from_degrees(180.0), 0);  // astern
   EXPECT_EQ(bearing_from_degrees(-180.0), 0);
   EXPECT_EQ(pulse_length_for(50.0), 150);
-  EXPECT_EQ(pulse_length_for(1.0), 50);    // clamped up
+  EXPECT_EQ(pulse_length_for(1.0), 50);     // clamped up
   EXPECT_EQ(pulse_length_for(300.0), 350);  // clamped down
 }
 
@@ -78,8 +78,8 @@ TEST(SeanetHeadParams, DefaultsAreAContinuousEightBitScan) {
   EXPECT_EQ(c.hd_ctrl, hd_ctrl::kRaw | hd_ctrl::kHasMot | hd_ctrl::kReplyAsl | hd_ctrl::kAdc8On |
                            hd_ctrl::kCont | hd_ctrl::kScanRight | hd_ctrl::kChan2);
   EXPECT_EQ(c.hd_type, 0x02);
-  EXPECT_EQ(c.slope[0], 125);   // ENSTA's non-DST default
-  EXPECT_EQ(plan->nbins, 400);  // 20 m at 5 cm
+  EXPECT_EQ(c.slope[0], 125);     // ENSTA's non-DST default
+  EXPECT_EQ(plan->nbins, 400);    // 20 m at 5 cm
   EXPECT_EQ(c.ad_interval, 105);  // 104.17 rounded up
   EXPECT_EQ(c.ad_span, 77);       // 24 dB (§4 "typical")
   EXPECT_EQ(c.ad_low, 41);        // 13 dB

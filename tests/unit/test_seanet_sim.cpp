@@ -54,7 +54,7 @@ TEST(SeanetMotor, DstClampsReportsTheSweepCodeAndStepsBackAlongTheGrid) {
   EXPECT_EQ(l[2].bearing, 1806);
   EXPECT_EQ(l[3].bearing, 1778);  // a 28-unit partial step onto LeftLim
   EXPECT_EQ(l[3].sweep_code, seanet::sweep_code::kLeftLimit);
-  EXPECT_TRUE(l[3].scan_right);  // back to 0x238D
+  EXPECT_TRUE(l[3].scan_right);   // back to 0x238D
   EXPECT_EQ(l[4].bearing, 1806);  // then the previous grid again
   EXPECT_EQ(l[4].sweep_code, 0);
   EXPECT_EQ(l[5].bearing, 1838);

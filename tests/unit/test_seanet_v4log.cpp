@@ -36,8 +36,9 @@ ByteVector version_2005() {
   return p;
 }
 
-v4log::File small_file(int scanlines = 3, std::string settings = "REGEDIT4\r\n\r\n[HKEY_CURRENT_"
-                                                               "USER\\Software\\Tritech]\r\n") {
+v4log::File small_file(int scanlines = 3, std::string settings =
+                                              "REGEDIT4\r\n\r\n[HKEY_CURRENT_"
+                                              "USER\\Software\\Tritech]\r\n") {
   v4log::File f;
   f.header.log_open = kOpen2005;
   f.header.log_close = kOpen2005 + 0.01;
@@ -46,8 +47,8 @@ v4log::File small_file(int scanlines = 3, std::string settings = "REGEDIT4\r\n\r
     f.records.push_back({v4log::Region::scanlines, kOpen2005 + i * 1e-6,
                          head_data_at(static_cast<std::uint16_t>(3328 + 64 * i))});
   }
-  f.records.push_back({v4log::Region::config, kOpen2005,
-                       encode_bbuser(make_bbuser_payload(false, false, true))});
+  f.records.push_back(
+      {v4log::Region::config, kOpen2005, encode_bbuser(make_bbuser_payload(false, false, true))});
   f.records.push_back({v4log::Region::config, kOpen2005, version_2005()});
   return f;
 }
@@ -176,9 +177,9 @@ TEST(SeanetV4Log, FeedingSplitAtEveryByteGivesTheSameRecords) {
   for (std::uint8_t b : file) ASSERT_TRUE(p.feed(Bytes(&b, 1), c));
   ASSERT_TRUE(p.finish());
   EXPECT_EQ(c.packets, whole.packets);
-  EXPECT_EQ(c.regions, (std::vector<v4log::Region>{v4log::Region::scanlines,
-                                                   v4log::Region::scanlines,
-                                                   v4log::Region::config, v4log::Region::config}));
+  EXPECT_EQ(c.regions,
+            (std::vector<v4log::Region>{v4log::Region::scanlines, v4log::Region::scanlines,
+                                        v4log::Region::config, v4log::Region::config}));
   EXPECT_EQ(c.offsets[0], whole.header->data_offset);
 }
 
@@ -227,8 +228,7 @@ TEST(SeanetV4Log, BadHeadersAreNamed) {
             std::string::npos);
   ByteVector reg = file;
   put_u32(reg, 36, 10);
-  EXPECT_NE(error_of(reg).find("RegOffset 10 points inside the 80-byte header"),
-            std::string::npos);
+  EXPECT_NE(error_of(reg).find("RegOffset 10 points inside the 80-byte header"), std::string::npos);
   ByteVector order = file;
   put_u32(order, 48, 100);  // ConfigOffset before DataOffset
   EXPECT_NE(error_of(order).find("ConfigOffset 100 is before DataOffset"), std::string::npos);
@@ -276,8 +276,7 @@ TEST(SeanetV4Log, BadRecordsAreNamedWithTheirOffset) {
             std::string::npos);
   ByteVector rec = v4log::record_from_packet(v::bytes(v::kAlive), 0.0);
   rec[0] = 99;
-  EXPECT_NE(v4log::rebuild_packet(rec).error().find("length field 99 differs"),
-            std::string::npos);
+  EXPECT_NE(v4log::rebuild_packet(rec).error().find("length field 99 differs"), std::string::npos);
   EXPECT_NE(v4log::rebuild_packet(ByteVector(5000, 0)).error().find("exceeds 4097"),
             std::string::npos);
 }
@@ -320,7 +319,8 @@ TEST(SeanetV4Log, CountMismatchIsANoteAndErrorsStick) {
   auto parsed = v4log::parse(file);
   ASSERT_TRUE(parsed);
   bool said = false;
-  for (const auto& n : parsed->summary.notes) said |= n == "header says 7 scanlines, the file holds 3";
+  for (const auto& n : parsed->summary.notes)
+    said |= n == "header says 7 scanlines, the file holds 3";
   EXPECT_TRUE(said);
   // After an error every later call returns it.
   ByteVector bad = v4log::write(small_file());

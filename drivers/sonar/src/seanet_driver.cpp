@@ -106,8 +106,8 @@ void SeanetDriver::enter_listening(DriverContext& ctx, std::string_view why) {
   ctx.cancel_timer(kDataTimer);
   ctx.cancel_timer(kGapTimer);
   ctx.set_state(DeviceState::handshaking, fmt::format("{}: listening for the head", why));
-  ctx.start_timer(kPhaseTimer, options_.reboot_on_connect ? options_.timeouts.listen
-                                                          : options_.timeouts.reboot);
+  ctx.start_timer(kPhaseTimer,
+                  options_.reboot_on_connect ? options_.timeouts.listen : options_.timeouts.reboot);
 }
 
 void SeanetDriver::enter_rebooting(DriverContext& ctx, bool send_reboot) {
@@ -119,8 +119,9 @@ void SeanetDriver::enter_rebooting(DriverContext& ctx, bool send_reboot) {
     ctx.count("reboots");
     send(ctx, seanet::encode_reboot());
   }
-  ctx.set_state(DeviceState::handshaking, send_reboot ? "rebooting the head; waiting for it to centre"
-                                                      : "the head reset; waiting for it to centre");
+  ctx.set_state(DeviceState::handshaking, send_reboot
+                                              ? "rebooting the head; waiting for it to centre"
+                                              : "the head reset; waiting for it to centre");
   ctx.start_timer(kPhaseTimer, options_.timeouts.reboot);
 }
 
@@ -162,17 +163,16 @@ void SeanetDriver::enter_configuring(DriverContext& ctx, bool reconfigure) {
     plan_ = std::move(*plan);
     for (const std::string& note : plan_->notes) ctx.log().info("head parameters: {}", note);
     ctx.log().info("head parameters: {} bins of {:.4f} m (ADInterval {}), {:.2f} m covered",
-                   plan_->nbins, plan_->bin_length_m, plan_->ad_interval,
-                   plan_->covered_range_m);
+                   plan_->nbins, plan_->bin_length_m, plan_->ad_interval, plan_->covered_range_m);
   }
   send(ctx, seanet::encode_head_command(plan_->command));
   check_hd_ctrl_ = true;
   last_reconfigure_ns_ = ctx.now().steady_ns;
   ctx.set_state(DeviceState::handshaking,
-                reconfigure ? "sending the head parameters again"
-                            : fmt::format("configuring: {} bins of {:.1f} cm to {:.1f} m",
-                                          plan_->nbins, plan_->bin_length_m * 100.0,
-                                          plan_->covered_range_m));
+                reconfigure
+                    ? "sending the head parameters again"
+                    : fmt::format("configuring: {} bins of {:.1f} cm to {:.1f} m", plan_->nbins,
+                                  plan_->bin_length_m * 100.0, plan_->covered_range_m));
   ctx.start_timer(kPhaseTimer,
                   reconfigure ? options_.timeouts.reconfigure : options_.timeouts.head_command);
 }
@@ -184,10 +184,9 @@ void SeanetDriver::enter_scanning(DriverContext& ctx) {
   reconfiguring_ = false;
   consecutive_timeouts_ = 0;
   mot_err_pending_ = false;
-  ctx.set_state(DeviceState::streaming,
-                mode_ == 0 ? std::string("scanning")
-                           : fmt::format("scanning, {} repl{} per request", mode_,
-                                         mode_ == 1 ? "y" : "ies"));
+  ctx.set_state(DeviceState::streaming, mode_ == 0 ? std::string("scanning")
+                                                   : fmt::format("scanning, {} repl{} per request",
+                                                                 mode_, mode_ == 1 ? "y" : "ies"));
   send_request(ctx);
 }
 
@@ -350,13 +349,15 @@ void SeanetDriver::on_ping(protocol::SonarPing& ping, DriverContext& ctx) {
   }
   if (check_hd_ctrl_ && plan_) {
     check_hd_ctrl_ = false;
-    const auto want = static_cast<std::uint16_t>(plan_->command.hd_ctrl & seanet::hd_ctrl::kComparable);
+    const auto want =
+        static_cast<std::uint16_t>(plan_->command.hd_ctrl & seanet::hd_ctrl::kComparable);
     const auto got = static_cast<std::uint16_t>(ping.hd_ctrl & seanet::hd_ctrl::kComparable);
     if (want != got) {
       ctx.count("hd_ctrl_mismatch");
-      ctx.log().warn("the head reports HdCtrl 0x{:04X}, commanded 0x{:04X} (cont, adc8on, invert "
-                     "differ)",
-                     ping.hd_ctrl, plan_->command.hd_ctrl);
+      ctx.log().warn(
+          "the head reports HdCtrl 0x{:04X}, commanded 0x{:04X} (cont, adc8on, invert "
+          "differ)",
+          ping.hd_ctrl, plan_->command.hd_ctrl);
     }
   }
   if ((ping.head_status & seanet::head_status::kHdPwrLoss) != 0) {
@@ -405,8 +406,8 @@ void SeanetDriver::request_complete(DriverContext& ctx) {
   replies_ = 0;
   ctx.cancel_timer(kGapTimer);
   ctx.cancel_timer(kDataTimer);
-  if (mot_err_pending_ && ctx.now().steady_ns - last_reconfigure_ns_ >=
-                              ns_of(options_.timeouts.mot_err_interval)) {
+  if (mot_err_pending_ &&
+      ctx.now().steady_ns - last_reconfigure_ns_ >= ns_of(options_.timeouts.mot_err_interval)) {
     mot_err_pending_ = false;
     ctx.log().warn("head status MotErr: the motor lost sync; sending the parameters again");
     ctx.count("reconfigures");

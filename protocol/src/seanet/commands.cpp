@@ -22,8 +22,7 @@ ByteVector head_command_packet(const ByteVector& payload) {
   return build_packet(host_fields(static_cast<std::uint8_t>(MessageType::head_command)), payload);
 }
 
-tl::unexpected<std::string> wrong_length(std::string_view what, std::size_t got,
-                                         std::size_t want) {
+tl::unexpected<std::string> wrong_length(std::string_view what, std::size_t got, std::size_t want) {
   return tl::unexpected(fmt::format("{} must be {} bytes, got {}", what, want, got));
 }
 
@@ -91,8 +90,8 @@ ByteVector encode_head_command(const HeadCommand& c) {
   put_u16le(p, c.scan_z);
   if (block) {
     const auto& b = c.v3b_block;
-    p.insert(p.end(), {b.ad_span[0], b.ad_span[1], b.ad_low[0], b.ad_low[1], b.igain[0],
-                       b.igain[1], b.adc_set_point[0], b.adc_set_point[1]});
+    p.insert(p.end(), {b.ad_span[0], b.ad_span[1], b.ad_low[0], b.ad_low[1], b.igain[0], b.igain[1],
+                       b.adc_set_point[0], b.adc_set_point[1]});
     put_u16le(p, b.adv_slope[0]);
     put_u16le(p, b.adv_slope[1]);
     put_u16le(p, b.adv_slope_delay[0]);
@@ -218,9 +217,10 @@ tl::expected<HostCommand, std::string> parse_head_command(Bytes p) {
       }
       return ScanReverseCommand{};
     default:
-      return tl::unexpected(fmt::format("mtHeadCommand V3B byte 0x{:02X} is not 0x01, 0x1D, "
-                                        "0x1E or 0x0F",
-                                        p[13]));
+      return tl::unexpected(
+          fmt::format("mtHeadCommand V3B byte 0x{:02X} is not 0x01, 0x1D, "
+                      "0x1E or 0x0F",
+                      p[13]));
   }
 }
 

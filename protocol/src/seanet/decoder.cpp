@@ -43,8 +43,7 @@ tl::unexpected<DecodeError> error(std::string message) {
   return tl::unexpected(DecodeError{std::move(message)});
 }
 
-tl::unexpected<DecodeError> wrong_length(std::string_view name, std::size_t got,
-                                         std::size_t want) {
+tl::unexpected<DecodeError> wrong_length(std::string_view name, std::size_t got, std::size_t want) {
   return error(fmt::format("{} must be {} bytes, got {}", name, want, got));
 }
 
@@ -112,31 +111,33 @@ tl::expected<SonarAux, DecodeError> decode_aux(Bytes p) {
 
 tl::expected<SonarPing, DecodeError> decode_head_data(Bytes p, const DecoderOptions& o) {
   if (p.size() < kHdMinBytes) {
-    return error(fmt::format("mtHeadData of {} bytes is shorter than its {}-byte header",
-                             p.size(), kHdMinBytes));
+    return error(fmt::format("mtHeadData of {} bytes is shorter than its {}-byte header", p.size(),
+                             kHdMinBytes));
   }
   const std::size_t total = read_u16le(p, kHdTotal);
   if (total + kMinPacketBytes != p.size()) {
-    return error(fmt::format("mtHeadData total byte count {} does not fit a {}-byte packet "
-                             "(want {})",
-                             total, p.size(), p.size() - kMinPacketBytes));
+    return error(
+        fmt::format("mtHeadData total byte count {} does not fit a {}-byte packet "
+                    "(want {})",
+                    total, p.size(), p.size() - kMinPacketBytes));
   }
   SonarPing r;
   r.head_status = p[kHdStatus];
   const std::size_t dbytes = read_u16le(p, kHdDbytes);
   if (kHdMinBytes + dbytes > p.size()) {
-    return error(fmt::format("mtHeadData Dbytes {} does not fit a {}-byte packet", dbytes,
-                             p.size()));
+    return error(
+        fmt::format("mtHeadData Dbytes {} does not fit a {}-byte packet", dbytes, p.size()));
   }
   if (kHdMinBytes + dbytes < p.size() && (r.head_status & head_status::kAppended) == 0) {
-    return error(fmt::format("mtHeadData has {} bytes after its {} data bytes but no appended-"
-                             "message flag (head status 0x{:02X})",
-                             p.size() - kHdMinBytes - dbytes, dbytes, r.head_status));
+    return error(
+        fmt::format("mtHeadData has {} bytes after its {} data bytes but no appended-"
+                    "message flag (head status 0x{:02X})",
+                    p.size() - kHdMinBytes - dbytes, dbytes, r.head_status));
   }
   r.bearing = read_u16le(p, kHdBearing);
   if (r.bearing >= kBearingUnitsPerTurn) {
-    return error(fmt::format("mtHeadData bearing {} is outside 0..{}", r.bearing,
-                             kBearingUnitsPerTurn - 1));
+    return error(
+        fmt::format("mtHeadData bearing {} is outside 0..{}", r.bearing, kBearingUnitsPerTurn - 1));
   }
   r.head_type = p[kHdHeadType];
   r.sweep_code = p[kHdSweep];

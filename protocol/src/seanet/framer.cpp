@@ -16,9 +16,9 @@ bool is_hex_digit(std::uint8_t c) {
 std::size_t find_start(Bytes data, std::size_t from) {
   if (from >= data.size()) return data.size();
   const void* at = std::memchr(data.data() + from, kStartByte, data.size() - from);
-  return at == nullptr ? data.size()
-                       : static_cast<std::size_t>(static_cast<const std::uint8_t*>(at) -
-                                                  data.data());
+  return at == nullptr
+             ? data.size()
+             : static_cast<std::size_t>(static_cast<const std::uint8_t*>(at) - data.data());
 }
 
 constexpr std::size_t kLengthPrefix = kOffBinLength + 2;  // '@', 4 hex digits, u16

@@ -16,8 +16,8 @@ constexpr std::uint16_t kMinorAxisSingle = 1600;  // single-axis heads
 constexpr std::uint8_t kMajorAxisSonar = 1;
 constexpr std::uint16_t kSlopeDst = 100;
 constexpr std::uint16_t kSlopeOther = 125;
-constexpr double kMaxIGain = 210.0;  // IGain 0..210 = 0..+80 dB
-constexpr double kDbFullScale = 80.0;  // ADSpan/ADLow: 255 * dB / 80
+constexpr double kMaxIGain = 210.0;          // IGain 0..210 = 0..+80 dB
+constexpr double kDbFullScale = 80.0;        // ADSpan/ADLow: 255 * dB / 80
 constexpr double kMaxRangeScaleDm = 0x3FFF;  // 14 bits of decimetres
 // A value within this of an integer counts as that integer (floating noise in range/resolution).
 constexpr double kIntegerSlack = 1e-9;
@@ -54,15 +54,15 @@ std::uint16_t bearing_from_degrees(double degrees_from_ahead) {
 }
 
 std::uint16_t pulse_length_for(double range_m) {
-  return static_cast<std::uint16_t>(std::clamp(std::lround((range_m + 10.0) * 25.0 / 10.0), 50L,
-                                               350L));
+  return static_cast<std::uint16_t>(
+      std::clamp(std::lround((range_m + 10.0) * 25.0 / 10.0), 50L, 350L));
 }
 
 tl::expected<HeadPlan, std::string> plan_head_command(const HeadSettings& s, bool dst) {
   using tl::unexpected;
   if (!(s.range_m > 0.0) || s.range_m * 10.0 > kMaxRangeScaleDm) {
-    return unexpected(fmt::format("range {} m is outside 0..{} m", s.range_m,
-                                  kMaxRangeScaleDm / 10.0));
+    return unexpected(
+        fmt::format("range {} m is outside 0..{} m", s.range_m, kMaxRangeScaleDm / 10.0));
   }
   if (!(s.speed_of_sound_mps >= 1300.0 && s.speed_of_sound_mps <= 1700.0)) {
     return unexpected(
@@ -101,9 +101,10 @@ tl::expected<HeadPlan, std::string> plan_head_command(const HeadSettings& s, boo
   if (ad < kMinAdInterval) {
     ad = kMinAdInterval;
     const int fewer = std::max(ceil_slack(s.range_m / bin_length_for(kMinAdInterval, c)), 1);
-    plan.notes.push_back(fmt::format("{} bins over {} m would need ADInterval below {}; using {} "
-                                     "bins",
-                                     nbins, s.range_m, kMinAdInterval, fewer));
+    plan.notes.push_back(
+        fmt::format("{} bins over {} m would need ADInterval below {}; using {} "
+                    "bins",
+                    nbins, s.range_m, kMinAdInterval, fewer));
     nbins = fewer;
   }
   if (ad > 0xFFFF) return unexpected(fmt::format("ADInterval {} does not fit 16 bits", ad));

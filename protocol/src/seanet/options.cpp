@@ -20,9 +20,8 @@ const char* nibble_order_name(NibbleOrder order) {
 
 SonarMounting read_mounting(ConfigNode& node) {
   SonarMounting m;
-  const std::string o = node.get_choice("orientation", "horizontal",
-                                        {"horizontal", "vertical_athwartships",
-                                         "vertical_fore_aft"});
+  const std::string o = node.get_choice(
+      "orientation", "horizontal", {"horizontal", "vertical_athwartships", "vertical_fore_aft"});
   m.orientation = o == "vertical_athwartships" ? SonarOrientation::vertical_athwartships
                   : o == "vertical_fore_aft"   ? SonarOrientation::vertical_fore_aft
                                                : SonarOrientation::horizontal;
@@ -38,10 +37,10 @@ SonarMounting read_mounting(ConfigNode& node) {
 
 DecoderOptions read_decoder_options(ConfigNode& node) {
   DecoderOptions o;
-  o.nibble_order = node.get_choice("nibble_order", "high_first", {"high_first", "low_first"}) ==
-                           "low_first"
-                       ? NibbleOrder::low_first
-                       : NibbleOrder::high_first;
+  o.nibble_order =
+      node.get_choice("nibble_order", "high_first", {"high_first", "low_first"}) == "low_first"
+          ? NibbleOrder::low_first
+          : NibbleOrder::high_first;
   o.speed_of_sound_mps =
       node.get_double("speed_of_sound_mps", kDefaultSpeedOfSound, 1300.0, 1700.0);
   ConfigNode mounting = node.child("mounting");

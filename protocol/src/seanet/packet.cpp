@@ -96,9 +96,8 @@ PacketHeader read_header(Bytes p) {
 
 tl::expected<PacketHeader, std::string> check_framing(Bytes p) {
   if (p.size() < kMinPacketBytes) {
-    return tl::unexpected(
-        fmt::format("{} bytes is shorter than the smallest packet ({})", p.size(),
-                    kMinPacketBytes));
+    return tl::unexpected(fmt::format("{} bytes is shorter than the smallest packet ({})", p.size(),
+                                      kMinPacketBytes));
   }
   if (p[0] != kStartByte) {
     return tl::unexpected(fmt::format("starts with 0x{:02X}, not '@'", p[0]));

@@ -63,8 +63,7 @@ ByteVector encode_other(std::uint8_t type, Bytes payload, ReplyNodes n) {
   return build_packet(f, payload);
 }
 
-ByteVector encode_head_data(const SonarPing& r, NibbleOrder order, Bytes appended,
-                            ReplyNodes n) {
+ByteVector encode_head_data(const SonarPing& r, NibbleOrder order, Bytes appended, ReplyNodes n) {
   ByteVector bins;
   if (r.adc8) {
     bins.assign(r.intensities.begin(), r.intensities.end());
@@ -74,9 +73,8 @@ ByteVector encode_head_data(const SonarPing& r, NibbleOrder order, Bytes appende
       const std::uint8_t first = to_nibble(r.intensities[2 * i]);
       const std::uint8_t second =
           2 * i + 1 < r.intensities.size() ? to_nibble(r.intensities[2 * i + 1]) : 0;
-      bins[i] = order == NibbleOrder::high_first
-                    ? static_cast<std::uint8_t>((first << 4) | second)
-                    : static_cast<std::uint8_t>((second << 4) | first);
+      bins[i] = order == NibbleOrder::high_first ? static_cast<std::uint8_t>((first << 4) | second)
+                                                 : static_cast<std::uint8_t>((second << 4) | first);
     }
   }
   // Keep the packet within the framer's bound whatever the caller asks for.

@@ -105,17 +105,16 @@ tl::expected<Header, Error> parse_header(Bytes b) {
                          {"ConfigOffset", h.config_offset}, {"ExtraOffset", h.extra_offset},
                          {"IndexOffset", h.index_offset},   {"CheckOffset", h.check_offset}};
   if (h.reg_offset < kHeaderBytes) {
-    return tl::unexpected(Error{
-        fmt::format("V4LOG: RegOffset {} points inside the {}-byte header", h.reg_offset,
-                    kHeaderBytes),
-        kOffRegOffset});
+    return tl::unexpected(Error{fmt::format("V4LOG: RegOffset {} points inside the {}-byte header",
+                                            h.reg_offset, kHeaderBytes),
+                                kOffRegOffset});
   }
   for (std::size_t i = 1; i < std::size(order); ++i) {
     if (order[i].value < order[i - 1].value) {
-      return tl::unexpected(Error{fmt::format("V4LOG: {} {} is before {} {}", order[i].name,
-                                              order[i].value, order[i - 1].name,
-                                              order[i - 1].value),
-                                  kOffRegOffset + 4 * i});
+      return tl::unexpected(
+          Error{fmt::format("V4LOG: {} {} is before {} {}", order[i].name, order[i].value,
+                            order[i - 1].name, order[i - 1].value),
+                kOffRegOffset + 4 * i});
     }
   }
   if (h.data_offset - h.reg_offset > kMaxSettingsBytes) {
@@ -273,9 +272,8 @@ tl::expected<void, Error> Parser::feed(Bytes chunk, Sink& sink) {
         break;
       }
       case Stage::gap_to_settings: {
-        const std::size_t n =
-            static_cast<std::size_t>(std::min<std::uint64_t>(header_->reg_offset - pos_,
-                                                             chunk.size()));
+        const std::size_t n = static_cast<std::size_t>(
+            std::min<std::uint64_t>(header_->reg_offset - pos_, chunk.size()));
         chunk = chunk.subspan(n);
         pos_ += n;
         summary_.skipped_bytes += n;
@@ -312,11 +310,11 @@ tl::expected<void, Error> Parser::feed(Bytes chunk, Sink& sink) {
                         record_offset_);
           }
           if (record_offset_ + record_length_ > region_end()) {
-            return fail(fmt::format("V4LOG: record at byte {} (length {}) runs past the end of "
-                                    "the {} region at byte {}",
-                                    record_offset_, record_length_, region_name(region_),
-                                    region_end()),
-                        record_offset_);
+            return fail(
+                fmt::format("V4LOG: record at byte {} (length {}) runs past the end of "
+                            "the {} region at byte {}",
+                            record_offset_, record_length_, region_name(region_), region_end()),
+                record_offset_);
           }
           if (record_length_ > kMaxRecordBytes) {
             return fail(fmt::format("V4LOG: record at byte {} has length {}, over the {}-byte "
@@ -352,15 +350,15 @@ tl::expected<Summary, Error> Parser::finish() {
   if (stage_ != Stage::skip_to_end) {
     // The offset is where the unfinished part starts: a record's first byte, or the end.
     const std::uint64_t from = stage_ == Stage::records && !buffer_.empty() ? record_offset_
-                               : stage_ == Stage::settings             ? header_->reg_offset
-                                                                       : pos_;
+                               : stage_ == Stage::settings                  ? header_->reg_offset
+                                                                            : pos_;
     error_ = Error{fmt::format("V4LOG: file ends at byte {}, {}", pos_, where(pos_)), from};
     return tl::unexpected(*error_);
   }
   const Header& h = *header_;
   if (pos_ < h.check_offset) {
-    summary_.notes.push_back(fmt::format(
-        "file ends at byte {} {}; every record was read", pos_, where(pos_)));
+    summary_.notes.push_back(
+        fmt::format("file ends at byte {} {}; every record was read", pos_, where(pos_)));
   }
   if (summary_.scanline_records != h.scan_lines) {
     summary_.notes.push_back(fmt::format("header says {} scanlines, the file holds {}",

@@ -89,8 +89,7 @@ class V4LogDecoder final : public FrameDecoder {
 
 V4LogPair make_v4log_pair(DecoderOptions options) {
   auto channel = std::make_shared<V4LogChannel>();
-  return {std::make_unique<V4LogFramer>(channel),
-          std::make_unique<V4LogDecoder>(channel, options)};
+  return {std::make_unique<V4LogFramer>(channel), std::make_unique<V4LogDecoder>(channel, options)};
 }
 
 std::unique_ptr<StreamDecoder> make_stream_decoder(ConfigNode& options) {

@@ -36,7 +36,8 @@ double PoolScene::wall_distance(double angle_rad) const {
 
 void PoolScene::render(const SceneRequest& r, std::span<std::uint8_t> out) {
   const double wall = wall_distance(r.angle_rad);
-  const std::uint64_t ping_key = mix(options_.seed ^ mix(r.ping_index) ^ (std::uint64_t{r.bearing} << 48));
+  const std::uint64_t ping_key =
+      mix(options_.seed ^ mix(r.ping_index) ^ (std::uint64_t{r.bearing} << 48));
   for (std::size_t i = 0; i < out.size(); ++i) {
     const double range = (static_cast<double>(i) + 0.5) * r.bin_length_m;
     const double noise = unit(mix(ping_key + i));

@@ -72,9 +72,8 @@ SeanetHead::SeanetHead(boost::asio::io_context& io, SeanetHeadOptions options,
       power_timer_(io),
       config_timer_(io),
       ping_timer_(io),
-      motor_(options_.sector_turn.value_or(options_.model == SeanetModel::micron_dst
-                                               ? SectorTurn::dst
-                                               : SectorTurn::repeat_2005)),
+      motor_(options_.sector_turn.value_or(
+          options_.model == SeanetModel::micron_dst ? SectorTurn::dst : SectorTurn::repeat_2005)),
       rng_(options_.seed * 0x9E3779B97F4A7C15ULL + 1) {
   if (!options_.scene) {
     PoolScene::Options pool;
@@ -141,16 +140,16 @@ void SeanetHead::reboot_now() {
 }
 
 std::uint32_t SeanetHead::head_time_ms() const {
-  return static_cast<std::uint32_t>(std::chrono::duration_cast<milliseconds>(
-                                        std::chrono::steady_clock::now() - powered_at_)
-                                        .count());
+  return static_cast<std::uint32_t>(
+      std::chrono::duration_cast<milliseconds>(std::chrono::steady_clock::now() - powered_at_)
+          .count());
 }
 
 std::uint8_t SeanetHead::head_inf() const {
   if (power_ == Power::booting) return 0;
   if (power_ == Power::centring) {
-    return SonarAlive::kInCentre | SonarAlive::kMotoring | SonarAlive::kMotorOn |
-           SonarAlive::kDir | SonarAlive::kNoParams;
+    return SonarAlive::kInCentre | SonarAlive::kMotoring | SonarAlive::kMotorOn | SonarAlive::kDir |
+           SonarAlive::kNoParams;
   }
   std::uint8_t bits = SonarAlive::kMotorOn;
   if (!params_) bits |= SonarAlive::kCentred;
@@ -169,8 +168,8 @@ void SeanetHead::arm_alive_timer() {
   alive_timer_.expires_after(options_.alive_period);
   alive_timer_.async_wait([this, alive](boost::system::error_code ec) {
     if (ec || alive.expired()) return;
-    const bool scanning = pinging_ && std::chrono::steady_clock::now() - last_request_ <
-                                          kScanningQuiet;
+    const bool scanning =
+        pinging_ && std::chrono::steady_clock::now() - last_request_ < kScanningQuiet;
     if (!scanning) pinging_ = false;
     if (power_ != Power::booting && (options_.alives_while_scanning || !scanning)) send_alive();
     arm_alive_timer();
@@ -225,8 +224,8 @@ void SeanetHead::on_command(protocol::Bytes packet) {
         if (is_dst()) {
           // §2: a DST follows BBUser with its FPGA calibration and version data.
           const protocol::ByteVector opaque(kFpgaPayloadBytes, 0);
-          emit(seanet::encode_other(
-              static_cast<std::uint8_t>(seanet::MessageType::fpga_cal_data), opaque));
+          emit(seanet::encode_other(static_cast<std::uint8_t>(seanet::MessageType::fpga_cal_data),
+                                    opaque));
           emit(seanet::encode_other(
               static_cast<std::uint8_t>(seanet::MessageType::fpga_version_data), opaque));
         }
@@ -352,16 +351,16 @@ void SeanetHead::ping() {
   p.right_limit = c.right_limit;
   p.step = c.step;
   // A motor that lost sync reports a bearing off from where the transducer really points.
-  p.bearing = static_cast<std::uint16_t>(
-      (step.bearing + bearing_error_ % seanet::kBearingUnitsPerTurn +
-       seanet::kBearingUnitsPerTurn) %
-      seanet::kBearingUnitsPerTurn);
+  p.bearing =
+      static_cast<std::uint16_t>((step.bearing + bearing_error_ % seanet::kBearingUnitsPerTurn +
+                                  seanet::kBearingUnitsPerTurn) %
+                                 seanet::kBearingUnitsPerTurn);
   p.adc8 = adc8;
 
   SceneRequest request;
   request.bearing = step.bearing;
-  request.angle_rad = (step.bearing - seanet::kBearingAhead) * (2.0 * std::numbers::pi /
-                                                               seanet::kBearingUnitsPerTurn);
+  request.angle_rad = (step.bearing - seanet::kBearingAhead) *
+                      (2.0 * std::numbers::pi / seanet::kBearingUnitsPerTurn);
   request.bins = c.nbins;
   request.bin_length_m = seanet::bin_length_for(c.ad_interval, options_.speed_of_sound_mps);
   request.time_ns = std::chrono::duration_cast<std::chrono::nanoseconds>(

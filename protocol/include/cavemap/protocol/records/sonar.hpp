@@ -43,8 +43,8 @@ struct SonarVersion {
 // mtBBUserData: mostly undocumented; kept whole, with the two facts that are known.
 struct SonarBBUser {
   RxTime time;
-  bool is_dst = false;       // byte 19 == 0x0F
-  bool full_duplex = false;  // !byte 146 (ROCK); false when the packet is too short
+  bool is_dst = false;                // byte 19 == 0x0F
+  bool full_duplex = false;           // !byte 146 (ROCK); false when the packet is too short
   std::vector<std::uint8_t> payload;  // packet bytes 13 .. end-2 (packet byte n = payload[n-13])
 };
 

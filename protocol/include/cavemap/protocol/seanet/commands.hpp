@@ -34,8 +34,8 @@ struct HeadCommand {
   std::uint8_t ad_low = 0;
   std::uint8_t igain[2] = {0, 0};  // 0..210
   std::uint16_t slope[2] = {0, 0};
-  std::uint8_t mo_time = 0;  // 10 us units
-  std::uint8_t step = 0;     // 1/16 gradian per ping
+  std::uint8_t mo_time = 0;       // 10 us units
+  std::uint8_t step = 0;          // 1/16 gradian per ping
   std::uint16_t ad_interval = 0;  // 640 ns units
   std::uint16_t nbins = 0;
   std::uint16_t max_ad_buf = 0;

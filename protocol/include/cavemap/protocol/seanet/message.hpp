@@ -34,11 +34,11 @@ inline constexpr std::uint8_t kSonarNode = 0x02;
 
 // §1 framing geometry.
 inline constexpr std::uint8_t kStartByte = '@';
-inline constexpr std::uint8_t kEndByte = 0x0A;       // LF
-inline constexpr std::size_t kHeaderBytes = 13;      // '@' .. node byte; the payload starts here
-inline constexpr std::size_t kMinPacketBytes = 14;   // header + LF, no payload
-inline constexpr std::size_t kLengthOverhead = 6;    // packet length = binary length + 6
-inline constexpr std::size_t kMinBinaryLength = 8;   // 14-byte packet
+inline constexpr std::uint8_t kEndByte = 0x0A;        // LF
+inline constexpr std::size_t kHeaderBytes = 13;       // '@' .. node byte; the payload starts here
+inline constexpr std::size_t kMinPacketBytes = 14;    // header + LF, no payload
+inline constexpr std::size_t kLengthOverhead = 6;     // packet length = binary length + 6
+inline constexpr std::size_t kMinBinaryLength = 8;    // 14-byte packet
 inline constexpr std::size_t kMaxPacketBytes = 4096;  // §1 "Bound the buffer": 4 KiB (ROCK)
 inline constexpr std::uint8_t kSequenceLast = 0x80;   // §1: hosts and every real reply send 0x80
 
@@ -55,9 +55,9 @@ inline constexpr std::size_t kOffNode = 12;
 // Fixed packet lengths of the host commands and the fixed-size replies (§2).
 inline constexpr std::size_t kNoPayloadCommandBytes = 14;  // reboot, send version/BBUser, stop
 inline constexpr std::size_t kSendDataBytes = 18;
-inline constexpr std::size_t kHeadCommandBytes = 66;        // V3B 0x01
-inline constexpr std::size_t kHeadCommandV3BBytes = 82;     // V3B 0x1D
-inline constexpr std::size_t kGainCommandBytes = 31;        // V3B 0x1E
+inline constexpr std::size_t kHeadCommandBytes = 66;         // V3B 0x01
+inline constexpr std::size_t kHeadCommandV3BBytes = 82;      // V3B 0x1D
+inline constexpr std::size_t kGainCommandBytes = 31;         // V3B 0x1E
 inline constexpr std::size_t kScanReverseCommandBytes = 15;  // V3B 0x0F
 inline constexpr std::size_t kAliveBytes = 22;
 inline constexpr std::size_t kVersionBytes = 25;
@@ -66,10 +66,10 @@ inline constexpr std::size_t kBBUserLongBytes = 264;
 
 // §4 the "V3B params" byte that selects the mtHeadCommand form.
 namespace v3b {
-inline constexpr std::uint8_t kNormal = 0x01;       // 66 bytes, single channel
+inline constexpr std::uint8_t kNormal = 0x01;         // 66 bytes, single channel
 inline constexpr std::uint8_t kWithGainBlock = 0x1D;  // 82 bytes, adds the 16-byte V3B block
-inline constexpr std::uint8_t kGainOnly = 0x1E;     // 31 bytes
-inline constexpr std::uint8_t kScanReverse = 0x0F;  // 15 bytes
+inline constexpr std::uint8_t kGainOnly = 0x1E;       // 31 bytes
+inline constexpr std::uint8_t kScanReverse = 0x0F;    // 15 bytes
 }  // namespace v3b
 
 // §4 HdCtrl bits.
@@ -82,12 +82,12 @@ inline constexpr std::uint16_t kMotOff = 0x0010;
 inline constexpr std::uint16_t kTxOff = 0x0020;
 inline constexpr std::uint16_t kSpare = 0x0040;
 inline constexpr std::uint16_t kChan2 = 0x0080;
-inline constexpr std::uint16_t kRaw = 0x0100;       // always 1
-inline constexpr std::uint16_t kHasMot = 0x0200;    // 1 for a sonar
+inline constexpr std::uint16_t kRaw = 0x0100;     // always 1
+inline constexpr std::uint16_t kHasMot = 0x0200;  // 1 for a sonar
 inline constexpr std::uint16_t kApplyOffset = 0x0400;
-inline constexpr std::uint16_t kPingPong = 0x0800;  // 0 for a scanning sonar
+inline constexpr std::uint16_t kPingPong = 0x0800;   // 0 for a scanning sonar
 inline constexpr std::uint16_t kStareLLim = 0x1000;  // don't scan; point at LeftLim
-inline constexpr std::uint16_t kReplyAsl = 0x2000;  // always 1 for a sonar
+inline constexpr std::uint16_t kReplyAsl = 0x2000;   // always 1 for a sonar
 inline constexpr std::uint16_t kReplyThr = 0x4000;
 inline constexpr std::uint16_t kIgnoreSensor = 0x8000;
 // §15.4 / §9: the only bits worth comparing between the commanded and the reported HdCtrl.

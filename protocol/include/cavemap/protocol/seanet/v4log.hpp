@@ -43,7 +43,7 @@ namespace cavemap::protocol::seanet::v4log {
 
 inline constexpr std::size_t kHeaderBytes = 80;
 inline constexpr std::string_view kMagicPrefix = "SeaNetV4 Log File V1";
-inline constexpr std::size_t kRecordHeaderBytes = 15;  // recLen, TDateTime, 5 packet bytes
+inline constexpr std::size_t kRecordHeaderBytes = 15;      // recLen, TDateTime, 5 packet bytes
 inline constexpr std::size_t kMaxSettingsBytes = 1 << 20;  // the known file: 61,355 bytes
 // A record is a packet + 1 (§13), and packets are bounded (§1).
 inline constexpr std::size_t kMaxRecordBytes = 4096 + 1;

@@ -13,14 +13,14 @@ class PoolScene final : public SonarScene {
  public:
   struct Options {
     double radius_m = 5.0;
-    double head_x_m = 1.0;  // the head relative to the pool's centre (x = the head's forward
-    double head_y_m = -0.5;  // direction, y = its right), metres
-    double wall_peak = 200.0;      // intensity of the wall echo's peak
-    double wall_sigma_m = 0.08;    // echo spread across range
-    double near_field_peak = 160.0;  // noise right at the transducer ...
+    double head_x_m = 1.0;       // the head relative to the pool's centre (x = the head's forward
+    double head_y_m = -0.5;      // direction, y = its right), metres
+    double wall_peak = 200.0;    // intensity of the wall echo's peak
+    double wall_sigma_m = 0.08;  // echo spread across range
+    double near_field_peak = 160.0;    // noise right at the transducer ...
     double near_field_decay_m = 0.35;  // ... falling off with this e-folding distance
-    double speckle = 14.0;   // background noise amplitude
-    double shadow = 0.3;     // what is left of the background behind the wall
+    double speckle = 14.0;             // background noise amplitude
+    double shadow = 0.3;               // what is left of the background behind the wall
     std::uint64_t seed = 1;
   };
 

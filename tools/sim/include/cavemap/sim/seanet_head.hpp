@@ -48,8 +48,8 @@ struct SeanetHeadOptions {
   std::filesystem::path link;  // symlink the host opens (empty: use path())
   unsigned baud = 115200;      // output pacing; 0 = as fast as the pty takes it
   SeanetModel model = SeanetModel::micron_dst;
-  bool strict = true;  // head commands only after mtSendVersion and mtSendBBUser (ENSTA)
-  int replies_per_request = 1;            // 1 or 2 pings per mtSendData (§10)
+  bool strict = true;           // head commands only after mtSendVersion and mtSendBBUser (ENSTA)
+  int replies_per_request = 1;  // 1 or 2 pings per mtSendData (§10)
   std::optional<SectorTurn> sector_turn;  // default: the model's
   protocol::seanet::NibbleOrder nibble_order = protocol::seanet::NibbleOrder::high_first;
   bool full_duplex = false;            // reported in BBUser
@@ -66,10 +66,10 @@ struct SeanetHeadOptions {
 struct SeanetHeadStats {
   std::map<std::uint8_t, std::uint64_t> commands;  // host commands received, by type
   std::vector<std::uint8_t> command_log;           // their types, in order (first 1000)
-  std::uint64_t bad_input = 0;             // frames that are not well-formed host commands
-  std::uint64_t ignored_head_commands = 0;  // strict mode before version/BBUser, or booting
-  std::uint64_t ignored_requests = 0;       // mtSendData with no parameters, or while booting
-  std::uint64_t overlapping_requests = 0;   // mtSendData while the last was still being served
+  std::uint64_t bad_input = 0;                     // frames that are not well-formed host commands
+  std::uint64_t ignored_head_commands = 0;         // strict mode before version/BBUser, or booting
+  std::uint64_t ignored_requests = 0;      // mtSendData with no parameters, or while booting
+  std::uint64_t overlapping_requests = 0;  // mtSendData while the last was still being served
   std::uint64_t pings = 0;
   std::uint64_t alives = 0;
   std::uint64_t reboots = 0;
@@ -88,12 +88,12 @@ class SeanetHead {
   [[nodiscard]] PtyEndpoint& endpoint() { return *endpoint_; }
 
   // Faults.
-  void inject_garbage(std::size_t bytes);     // random bytes now, between packets
-  void drop_bytes_next(std::size_t bytes);    // the next packet loses bytes from its middle
-  void corrupt_length_next();                 // the next packet's hex length disagrees
-  void set_silent(bool silent);               // no output, input ignored
+  void inject_garbage(std::size_t bytes);      // random bytes now, between packets
+  void drop_bytes_next(std::size_t bytes);     // the next packet loses bytes from its middle
+  void corrupt_length_next();                  // the next packet's hex length disagrees
+  void set_silent(bool silent);                // no output, input ignored
   void inject_motor_error(int bearing_error);  // MotErr until a head command; image rotated
-  void reboot_now();                          // power glitch: as an mtReBoot, mid-whatever
+  void reboot_now();                           // power glitch: as an mtReBoot, mid-whatever
   void hangup() { endpoint_->hangup(); }
   std::error_code reappear() { return endpoint_->reappear(); }
 
@@ -146,7 +146,7 @@ class SeanetHead {
   std::optional<protocol::seanet::HeadCommand> params_;
   bool spinning_up_ = false;
   SeanetMotor motor_;
-  bool busy_ = false;           // serving a request
+  bool busy_ = false;             // serving a request
   bool request_pending_ = false;  // one more request arrived while busy
   int replies_left_ = 0;
   std::uint64_t ping_index_ = 0;

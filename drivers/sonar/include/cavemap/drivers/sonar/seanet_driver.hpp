@@ -28,19 +28,19 @@ using std::chrono::milliseconds;
 
 // Every wait of the handshake and the data loop, with the reference's values (seanet.md §3).
 struct SeanetTimeouts {
-  milliseconds listen{3000};        // OPEN: "a few alive periods" (alive about once a second)
-  milliseconds reboot_settle{1000};  // after mtReBoot: "then wait 1 s" before trusting alives
-  milliseconds reboot{30000};        // ENSTA TIMEOUT_REBOOT
-  milliseconds version_resend{1000};  // micron_driver_ros and SONIA resend once a second
-  milliseconds version{4000};         // ENSTA TIMEOUT_MESSAGE_SEANET
-  milliseconds bbuser_resend{4000};   // the per-message timeout again
-  milliseconds bbuser{10000};         // ENSTA TIMEOUT_BBUSER
-  milliseconds head_command{10000};   // ENSTA TIMEOUT_HEADCOMMAND, ROCK-orogen configure_timeout
-  milliseconds reconfigure{1500};     // after a MotErr re-send: resume even if no alive confirms
-  milliseconds data{1000};            // ROCK-orogen acquisition_timeout
-  milliseconds stare_data{10000};     // LABUST ROS 2 driver, stare mode
-  milliseconds second_reply_gap{0};   // 2-reply heads; 0 = from the head parameters and baud
-  milliseconds silence{3000};         // no valid frame: the session shows "silent"
+  milliseconds listen{3000};            // OPEN: "a few alive periods" (alive about once a second)
+  milliseconds reboot_settle{1000};     // after mtReBoot: "then wait 1 s" before trusting alives
+  milliseconds reboot{30000};           // ENSTA TIMEOUT_REBOOT
+  milliseconds version_resend{1000};    // micron_driver_ros and SONIA resend once a second
+  milliseconds version{4000};           // ENSTA TIMEOUT_MESSAGE_SEANET
+  milliseconds bbuser_resend{4000};     // the per-message timeout again
+  milliseconds bbuser{10000};           // ENSTA TIMEOUT_BBUSER
+  milliseconds head_command{10000};     // ENSTA TIMEOUT_HEADCOMMAND, ROCK-orogen configure_timeout
+  milliseconds reconfigure{1500};       // after a MotErr re-send: resume even if no alive confirms
+  milliseconds data{1000};              // ROCK-orogen acquisition_timeout
+  milliseconds stare_data{10000};       // LABUST ROS 2 driver, stare mode
+  milliseconds second_reply_gap{0};     // 2-reply heads; 0 = from the head parameters and baud
+  milliseconds silence{3000};           // no valid frame: the session shows "silent"
   milliseconds mot_err_interval{2000};  // at most one MotErr re-send per interval
 };
 
@@ -72,9 +72,7 @@ class SeanetDriver final : public DeviceDriver {
   void on_close() override;
   // Only well-formed SeaNet host commands (seanet.md §2 host -> head), one packet per send.
   [[nodiscard]] bool may_send(protocol::Bytes bytes) const override;
-  [[nodiscard]] milliseconds silence_timeout() const override {
-    return options_.timeouts.silence;
-  }
+  [[nodiscard]] milliseconds silence_timeout() const override { return options_.timeouts.silence; }
 
   // For status and tests.
   [[nodiscard]] SeanetPhase phase() const { return phase_; }
