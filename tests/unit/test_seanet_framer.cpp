@@ -190,6 +190,30 @@ TEST(SeanetFramer, FalseStartInsideHeadDataDoesNotHideTheNextPacket) {
   }
 }
 
+TEST(SeanetFramer, PacketsInsideAFalseStartThatStraddlesChunksAreAllRecovered) {
+  // A false start with consistent lengths (0x0200: a 518-byte "packet") whose LF check fails,
+  // holding three real packets inside its span, fed so that it straddles chunks.
+  ByteVector stream = v::bytes("40 30 32 30 30 00 02");
+  const ByteVector inner =
+      concat({v::bytes(v::kAlive), v::bytes(v::kVersion), v::bytes(v::kAlive)});
+  stream.insert(stream.end(), inner.begin(), inner.end());
+  stream.resize(600, 0x11);  // no LF at byte 517
+  stream.insert(stream.end(), inner.begin(), inner.end());
+  for (std::size_t chunk : {std::size_t{1}, std::size_t{5}, std::size_t{64}, stream.size()}) {
+    seanet::Framer f;
+    Collect c;
+    for (std::size_t i = 0; i < stream.size(); i += chunk) {
+      f.feed(Bytes(stream).subspan(i, std::min(chunk, stream.size() - i)), {}, c);
+    }
+    f.finish();
+    EXPECT_EQ(c.frames.size(), 6u) << chunk;
+    EXPECT_EQ(f.stats().bad_frames, 1u) << chunk;
+    std::uint64_t frame_bytes = 0;
+    for (const auto& fr : c.frames) frame_bytes += fr.size();
+    EXPECT_EQ(frame_bytes + f.stats().skipped_bytes, stream.size()) << chunk;
+  }
+}
+
 TEST(SeanetFramer, TruncatedTailCountsAsSkippedAtFinishAndResetForgets) {
   const ByteVector p = v::head_data_dst_2017();
   seanet::Framer f;
@@ -258,13 +282,26 @@ TEST(SeanetFramer, PropertyGarbageWithFalseStartsLosesNoPacket) {
       stream.insert(stream.end(), p.begin(), p.end());
       sent.push_back(p);
     }
-    seanet::Framer f;
-    Collect c;
-    f.feed(stream, {}, c);
-    f.finish();
-    total += sent.size();
-    recovered += c.frames.size();
-    EXPECT_EQ(c.frames, sent) << "round " << round;
+    // Whole, and in random chunks: a false start that straddles chunks is rescanned from the
+    // buffer, and the packets it had swallowed must all come out of it.
+    for (const bool chunked : {false, true}) {
+      seanet::Framer f;
+      Collect c;
+      std::uint64_t frame_bytes = 0;
+      std::size_t i = 0;
+      while (i < stream.size()) {
+        const std::size_t n = chunked ? 1 + rng() % 200 : stream.size();
+        f.feed(Bytes(stream).subspan(i, std::min(n, stream.size() - i)), {}, c);
+        i += n;
+      }
+      f.finish();
+      for (const auto& fr : c.frames) frame_bytes += fr.size();
+      total += sent.size();
+      recovered += c.frames.size();
+      EXPECT_EQ(c.frames, sent) << "round " << round << (chunked ? " chunked" : "");
+      // Every byte is accounted for: in a frame, or skipped.
+      EXPECT_EQ(frame_bytes + f.stats().skipped_bytes, stream.size());
+    }
   }
   EXPECT_EQ(recovered, total);
 }

@@ -10,6 +10,7 @@
 #include "cavemap/protocol/seanet/packet.hpp"
 #include "cavemap/protocol/seanet/replies.hpp"
 #include "cavemap/protocol/seanet/v4log.hpp"
+#include "cavemap/protocol/seanet/wire_format.hpp"
 #include "seanet_vectors.hpp"
 
 using namespace cavemap::protocol;
@@ -334,4 +335,62 @@ TEST(SeanetV4Log, CountMismatchIsANoteAndErrorsStick) {
   ASSERT_FALSE(again);
   EXPECT_EQ(again.error().message, first.error().message);
   EXPECT_FALSE(p.finish());
+}
+
+TEST(SeanetV4Log, WireFormatYieldsRecordsWithTheirTimesAndReportsErrorsInTheStream) {
+  struct Sink final : StreamSink {
+    std::vector<Record> records;
+    std::vector<std::string> errors;
+    void on_record(Record&& r) override { records.push_back(std::move(r)); }
+    void on_decode_error(const Frame&, const DecodeError& e) override {
+      errors.push_back(e.message);
+    }
+  };
+  auto run = [](const ByteVector& file, std::size_t chunk, Sink& sink) {
+    auto pair = make_v4log_pair({});
+    StreamDecoder stream(std::move(pair.framer), std::move(pair.decoder));
+    for (std::size_t i = 0; i < file.size(); i += chunk) {
+      stream.feed(Bytes(file).subspan(i, std::min(chunk, file.size() - i)), {}, sink);
+    }
+    stream.finish();
+    return stream.stats();
+  };
+  const ByteVector file = v4log::write(small_file());
+  for (std::size_t chunk : {std::size_t{1}, std::size_t{100}, file.size()}) {
+    Sink good;
+    const StreamStats s = run(file, chunk, good);
+    ASSERT_EQ(good.records.size(), 5u) << chunk;
+    EXPECT_TRUE(good.errors.empty());
+    EXPECT_EQ(s.framer.frames, 5u);
+    EXPECT_EQ(s.framer.skipped_bytes, 0u);
+    const auto& ping = std::get<SonarPing>(good.records[1]);
+    EXPECT_EQ(ping.time.utc_ns, v4log::tdatetime_to_unix_ns(kOpen2005 + 1e-6));
+    EXPECT_EQ(ping.bearing, 3328 + 64);
+    EXPECT_TRUE(std::holds_alternative<SonarBBUser>(good.records[3]));
+    EXPECT_TRUE(std::holds_alternative<SonarVersion>(good.records[4]));
+  }
+  ByteVector bad = file;
+  bad[0] = 'X';
+  Sink b;
+  const StreamStats bs = run(bad, 64, b);
+  ASSERT_EQ(b.errors.size(), 1u);
+  EXPECT_NE(b.errors[0].find("does not start with"), std::string::npos);
+  EXPECT_EQ(bs.framer.skipped_bytes, bad.size());  // nothing of a bad file is used
+  EXPECT_EQ(bs.decode_errors, 1u);
+  const std::size_t data = read_u32le(file, 40);
+  ByteVector bad_record = file;
+  bad_record[data + 688] = 3;  // the second record's length
+  bad_record[data + 689] = 0;
+  Sink r;
+  const StreamStats rs = run(bad_record, 4096, r);
+  EXPECT_EQ(r.records.size(), 1u);
+  ASSERT_EQ(r.errors.size(), 1u);
+  EXPECT_NE(r.errors[0].find("has length 3"), std::string::npos);
+  EXPECT_EQ(rs.framer.skipped_bytes, bad_record.size() - data - 688);
+  Sink t;
+  const StreamStats ts =
+      run(ByteVector(file.begin(), file.begin() + static_cast<long>(data + 900)), 4096, t);
+  EXPECT_EQ(t.records.size(), 1u);
+  EXPECT_EQ(ts.framer.bad_frames, 1u);  // cut short: found only at the end, counted
+  EXPECT_EQ(ts.framer.skipped_bytes, 900u - 688u);
 }

@@ -25,9 +25,7 @@ constexpr std::size_t kLengthPrefix = kOffBinLength + 2;  // '@', 4 hex digits, 
 
 }  // namespace
 
-Framer::Framer() {
-  buffer_.reserve(kMaxPacketBytes);
-}
+Framer::Framer() = default;
 
 Framer::Candidate Framer::examine(Bytes d) {
   // Reject as early as the bytes allow, so garbage never holds the buffer.
@@ -57,7 +55,7 @@ Framer::Candidate Framer::examine(Bytes d) {
 
 void Framer::feed(Bytes chunk, RxTime time, FrameSink& sink) {
   while (!chunk.empty()) {
-    if (buffer_.empty()) {
+    if (pending_.empty()) {
       scan_direct(chunk, time, sink);
       return;
     }
@@ -84,9 +82,7 @@ void Framer::scan_direct(Bytes chunk, RxTime time, FrameSink& sink) {
         pos = at + 1;
         break;
       case Verdict::need_more:
-        buffer_.assign(rest.begin(), rest.end());
-        buffer_time_ = time;
-        marks_.clear();
+        pending_.append(rest, time);
         return;
     }
   }
@@ -95,57 +91,84 @@ void Framer::scan_direct(Bytes chunk, RxTime time, FrameSink& sink) {
 std::size_t Framer::continue_buffered(Bytes chunk, RxTime time, FrameSink& sink) {
   std::size_t used = 0;
   for (;;) {
-    const Candidate c = examine(buffer_);
-    if (c.verdict == Verdict::need_more) {
-      if (used == chunk.size()) return used;
-      // Take only what this candidate still needs: the buffer stays within one packet.
-      const std::size_t take = std::min(c.length - buffer_.size(), chunk.size() - used);
-      marks_.push_back({buffer_.size(), time});
-      buffer_.insert(buffer_.end(), chunk.begin() + static_cast<std::ptrdiff_t>(used),
-                     chunk.begin() + static_cast<std::ptrdiff_t>(used + take));
-      used += take;
+    if (pending_.empty()) return used;
+    // The buffer holds a candidate, or what is left of one: bytes that must be scanned again.
+    if (pending_.live()[0] != kStartByte) {
+      const std::size_t next = find_start(pending_.live(), 0);
+      stats_.skipped_bytes += next;
+      pending_.drop_front(next);
       continue;
     }
-    if (c.verdict == Verdict::complete) {
-      ++stats_.frames;
-      sink.on_frame(Frame{Bytes(buffer_.data(), c.length), buffer_time_});
-      buffer_.clear();
-      marks_.clear();
-      return used;
+    const Candidate c = examine(pending_.live());
+    switch (c.verdict) {
+      case Verdict::need_more: {
+        if (used == chunk.size()) return used;
+        // Take only what this candidate still needs: the buffer stays within one packet.
+        const std::size_t take = std::min(c.length - pending_.size(), chunk.size() - used);
+        pending_.append(chunk.subspan(used, take), time);
+        used += take;
+        break;
+      }
+      case Verdict::complete:
+        ++stats_.frames;
+        sink.on_frame(Frame{pending_.live().first(c.length), pending_.first_time()});
+        // Bytes after it were taken for a longer candidate that failed: scan them too.
+        pending_.drop_front(c.length);
+        break;
+      case Verdict::reject:
+        ++stats_.skipped_bytes;  // the '@'; the rest is scanned again
+        pending_.drop_front(1);
+        break;
     }
-    // Rejected: drop the '@' and look for the next candidate among the buffered bytes.
-    ++stats_.skipped_bytes;
-    const std::size_t next = find_start(buffer_, 1);
-    stats_.skipped_bytes += next - 1;
-    if (next == buffer_.size()) {
-      buffer_.clear();
-      marks_.clear();
-      return used;
-    }
-    drop_buffer_front(next);
   }
-}
-
-void Framer::drop_buffer_front(std::size_t n) {
-  buffer_.erase(buffer_.begin(), buffer_.begin() + static_cast<std::ptrdiff_t>(n));
-  std::size_t keep = 0;
-  for (const Mark& m : marks_) {
-    if (m.offset <= n) buffer_time_ = m.time;  // the new first byte came with this chunk
-  }
-  for (Mark& m : marks_) {
-    if (m.offset > n) marks_[keep++] = Mark{m.offset - n, m.time};
-  }
-  marks_.resize(keep);
 }
 
 void Framer::finish() {
-  stats_.skipped_bytes += buffer_.size();
-  buffer_.clear();
-  marks_.clear();
+  stats_.skipped_bytes += pending_.size();
+  pending_.clear();
 }
 
 void Framer::reset() {
   finish();
+}
+
+// Pending -------------------------------------------------------------------------------------
+
+void Framer::Pending::append(Bytes b, RxTime time) {
+  if (b.empty()) return;
+  if (empty()) {
+    clear();
+    first_time_ = time;
+  } else {
+    if (head_ > 0 && head_ >= size()) {  // compact: amortised O(1) per byte
+      bytes_.erase(bytes_.begin(), bytes_.begin() + static_cast<std::ptrdiff_t>(head_));
+      marks_.erase(marks_.begin(), marks_.begin() + static_cast<std::ptrdiff_t>(mark_head_));
+      for (Mark& m : marks_) m.offset -= head_;
+      head_ = 0;
+      mark_head_ = 0;
+    }
+    marks_.push_back({bytes_.size(), time});
+  }
+  bytes_.insert(bytes_.end(), b.begin(), b.end());
+}
+
+void Framer::Pending::drop_front(std::size_t n) {
+  head_ += n;
+  if (head_ >= bytes_.size()) {
+    clear();
+    return;
+  }
+  while (mark_head_ < marks_.size() && marks_[mark_head_].offset <= head_) {
+    first_time_ = marks_[mark_head_].time;  // the new first byte came with this chunk
+    ++mark_head_;
+  }
+}
+
+void Framer::Pending::clear() {
+  bytes_.clear();
+  marks_.clear();
+  head_ = 0;
+  mark_head_ = 0;
 }
 
 std::unique_ptr<protocol::Framer> make_framer() {

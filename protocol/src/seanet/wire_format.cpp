@@ -30,8 +30,10 @@ class V4LogFramer final : public protocol::Framer, private v4log::Sink {
     auto ok = parser_.feed(chunk, *this);
     sink_ = nullptr;
     if (!ok) {
-      // Everything from the bad element on is skipped; the message goes out as a decode error.
-      stats_.skipped_bytes += parser_.summary().bytes - ok.error().offset;
+      // Everything from the bad element on is skipped (all of it when the header is bad); the
+      // message goes out as a decode error.
+      const std::uint64_t from = parser_.header() ? ok.error().offset : 0;
+      stats_.skipped_bytes += parser_.summary().bytes - from;
       channel_->errors.push_back(ok.error().message);
       sink.on_frame(Frame{Bytes{}, RxTime{}});
     }

@@ -33,7 +33,7 @@ class Framer final : public protocol::Framer {
   [[nodiscard]] const FramerStats& stats() const override { return stats_; }
 
   // Bytes held for a packet that straddles chunks (at most kMaxPacketBytes).
-  [[nodiscard]] std::size_t buffered() const { return buffer_.size(); }
+  [[nodiscard]] std::size_t buffered() const { return pending_.size(); }
 
  private:
   enum class Verdict { complete, reject, need_more };
@@ -47,15 +47,32 @@ class Framer final : public protocol::Framer {
   void scan_direct(Bytes chunk, RxTime time, FrameSink& sink);
   // Completes or rejects the buffered candidate with bytes from `chunk`; returns what was used.
   std::size_t continue_buffered(Bytes chunk, RxTime time, FrameSink& sink);
-  void drop_buffer_front(std::size_t n);
 
-  struct Mark {
-    std::size_t offset;  // where this chunk's bytes start in buffer_
-    RxTime time;
+  // The bytes of a straddling candidate and of what follows it, with the receive time of each
+  // chunk they came in. Dropping from the front moves an index (so rescanning after a false
+  // start is linear); the dead prefix is compacted away once it outgrows the live bytes.
+  class Pending {
+   public:
+    [[nodiscard]] Bytes live() const { return Bytes(bytes_).subspan(head_); }
+    [[nodiscard]] std::size_t size() const { return bytes_.size() - head_; }
+    [[nodiscard]] bool empty() const { return size() == 0; }
+    [[nodiscard]] RxTime first_time() const { return first_time_; }
+    void append(Bytes b, RxTime time);
+    void drop_front(std::size_t n);
+    void clear();
+
+   private:
+    struct Mark {
+      std::size_t offset;  // index in bytes_ where this chunk's bytes start
+      RxTime time;
+    };
+    std::vector<std::uint8_t> bytes_;
+    std::size_t head_ = 0;
+    RxTime first_time_{};      // receive time of live()[0]
+    std::vector<Mark> marks_;  // later chunks, in order, from mark_head_
+    std::size_t mark_head_ = 0;
   };
-  std::vector<std::uint8_t> buffer_;
-  RxTime buffer_time_{};     // receive time of buffer_[0]
-  std::vector<Mark> marks_;  // later chunks in the buffer, in order
+  Pending pending_;
   FramerStats stats_;
 };
 
