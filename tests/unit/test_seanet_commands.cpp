@@ -220,6 +220,10 @@ TEST(SeanetCommands, SafetyRuleAdmitsOnlyWellFormedHostCommands) {
   ByteVector other_node = encode_reboot();
   other_node[kOffRxNode] = 85;  // a modem (§1): cavemap only ever talks to the sonar
   EXPECT_FALSE(is_host_command(other_node));
+  ByteVector lower = encode_head_command({});  // "004C" -> "004c": valid, but not ours
+  lower[4] = 'c';
+  EXPECT_TRUE(parse_host_command(lower));
+  EXPECT_FALSE(is_host_command(lower));
   // An otherwise valid packet of a type that is not a host command (mtFpgaErase, 41).
   EXPECT_FALSE(is_host_command(build_packet(host_fields(41), {})));
 }

@@ -1,5 +1,6 @@
 #include "cavemap/protocol/seanet/commands.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 #include <fmt/format.h>
@@ -253,10 +254,12 @@ tl::expected<HostCommand, std::string> parse_host_command(Bytes packet) {
 }
 
 bool is_host_command(Bytes packet) {
-  if (!parse_host_command(packet)) return false;
-  const PacketHeader h = read_header(packet);
-  return h.tx_node == kHostNode && h.rx_node == kSonarNode && h.node == kSonarNode &&
-         h.sequence == kSequenceLast && h.count == expected_count(h.binary_length);
+  // Exactly the bytes cavemap's encoder makes for the command it carries: uppercase hex, the
+  // host's nodes, the right count and sequence, one packet.
+  auto parsed = parse_host_command(packet);
+  if (!parsed) return false;
+  const ByteVector canonical = encode(*parsed);
+  return std::equal(canonical.begin(), canonical.end(), packet.begin(), packet.end());
 }
 
 }  // namespace cavemap::protocol::seanet

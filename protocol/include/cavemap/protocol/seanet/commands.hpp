@@ -102,8 +102,9 @@ using HostCommand =
 // that is not a host command, a length that does not fit the type or V3B form.
 [[nodiscard]] tl::expected<HostCommand, std::string> parse_host_command(Bytes packet);
 
-// The safety rule (DeviceDriver::may_send): exactly one well-formed host command of a type in
-// §2's host -> head table, sent from the host node, with the count byte a host sends.
+// The safety rule (DeviceDriver::may_send): exactly one host command of a type in §2's
+// host -> head table, byte for byte as cavemap's encoder writes it (uppercase hex, Tx 0xFF,
+// Rx 0x02, count = binary length - 5, sequence 0x80, node 0x02).
 [[nodiscard]] bool is_host_command(Bytes packet);
 
 // §4 frequency words.
