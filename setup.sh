@@ -86,14 +86,14 @@ case "$job" in
     install_missing "${build_pkgs[@]}" "${test_pkgs[@]}"
     npm_deps
     configure_build build -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCAVEMAP_BUILD_TESTS=ON
-    cd build && exec ctest --output-on-failure -j "$jobs" "$@"
+    cd build && exec ctest --output-on-failure --no-tests=error -j "$jobs" "$@"
     ;;
   sanitize)
     install_missing "${build_pkgs[@]}" "${test_pkgs[@]}" "${sanitize_pkgs[@]}"
     npm_deps
     CC=clang CXX=clang++ configure_build build-asan -DCMAKE_BUILD_TYPE=Debug \
       -DCAVEMAP_SANITIZE=address,undefined -DCAVEMAP_BUILD_FUZZERS=ON -DCAVEMAP_BUILD_TESTS=ON
-    cd build-asan && exec ctest --output-on-failure -j "$jobs" "$@"
+    cd build-asan && exec ctest --output-on-failure --no-tests=error -j "$jobs" "$@"
     ;;
   tsan)
     install_missing "${build_pkgs[@]}" "${test_pkgs[@]}"
@@ -104,7 +104,7 @@ case "$job" in
         -DCAVEMAP_SANITIZE=thread -DCAVEMAP_BUILD_TESTS=ON -DCAVEMAP_BUILD_BENCHMARKS=OFF
     fi
     cmake --build build-tsan -j "$jobs" --target tsan-tests
-    cd build-tsan && exec ctest --output-on-failure -L tsan "$@"
+    cd build-tsan && exec ctest --output-on-failure --no-tests=error -L tsan "$@"
     ;;
   format | format-check)
     install_missing clang-format

@@ -7,7 +7,10 @@ add_library(cavemap_sim
   sim/src/smart_tether.cpp
   sim/src/trajectory.cpp
   sim/src/uart_line.cpp
+  sim/src/pool_scene.cpp
   sim/src/pty_endpoint.cpp
+  sim/src/seanet_head.cpp
+  sim/src/seanet_motor.cpp
 )
 add_library(cavemap::sim ALIAS cavemap_sim)
 target_include_directories(cavemap_sim PUBLIC

@@ -6,6 +6,7 @@
 #include "cavemap/drivers/gps/nmea_gps_driver.hpp"
 #include "cavemap/drivers/raw_driver.hpp"
 #include "cavemap/drivers/tether/kcf_tether_driver.hpp"
+#include "cavemap/drivers/sonar/seanet_driver.hpp"
 
 namespace cavemap::drivers {
 namespace {
@@ -18,6 +19,9 @@ const std::array kDrivers = {
                 &gps::configure_gpsd},
     DriverEntry{"kcf-tether", "KCF Smart Tether: KCF's GGA (absolute) or $PKCFR (relative)", 4800,
                 &tether::configure_kcf_tether},
+    // seanet.md §12: 115200 8N1 on nearly every head.
+    DriverEntry{"seanet", "Tritech SeaNet scanning sonar (Micron, Micron DST, SeaKing, MiniKing)",
+                115200, &sonar::configure_seanet_driver},
 };
 
 }  // namespace

@@ -87,6 +87,8 @@ struct ToJson {
     json j = {{"type", "head_data"},
               {"bearing", r.bearing},
               {"bearing_deg", r.bearing * 360.0 / SonarPing::kBearingUnitsPerTurn},
+              {"bearing_rad", r.bearing_rad()},
+              {"head_angle_rad", r.head_angle_rad()},
               {"nbins", r.intensities.size()},
               {"bin_length_m", r.bin_length_m},
               {"range_m", r.range_m},
@@ -103,7 +105,13 @@ struct ToJson {
               {"left_limit", r.left_limit},
               {"right_limit", r.right_limit},
               {"step", r.step},
-              {"mounting", orientation_name(r.mounting.orientation)},
+              {"mounting",
+               {{"orientation", orientation_name(r.mounting.orientation)},
+                {"inverted", r.mounting.inverted},
+                {"offset_forward_m", r.mounting.offset_forward_m},
+                {"offset_starboard_m", r.mounting.offset_starboard_m},
+                {"offset_down_m", r.mounting.offset_down_m},
+                {"bearing_offset_deg", r.mounting.bearing_offset_deg}}},
               {"intensities", r.intensities}};
     return j;
   }

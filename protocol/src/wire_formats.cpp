@@ -3,6 +3,7 @@
 #include <array>
 
 #include "cavemap/protocol/nmea/stream.hpp"
+#include "cavemap/protocol/seanet/wire_format.hpp"
 
 namespace cavemap::protocol {
 namespace {
@@ -13,6 +14,10 @@ constexpr std::array kFormats{
                &nmea::make_stream},
     WireFormat{"gpsd-json", "gpsd's JSON protocol (TPV, ATT), as read from its socket",
                &gpsd::make_stream},
+    WireFormat{"seanet", "Tritech SeaNet sonar head, raw serial bytes",
+               &seanet::make_stream_decoder},
+    WireFormat{"seanet-v4log", "Tritech SeaNet Pro .V4LOG recording",
+               &seanet::make_v4log_stream_decoder},
 };
 
 }  // namespace

@@ -3,3 +3,6 @@ cavemap_add_fuzzer(fuzz_daemon_config SOURCES fuzz_daemon_config.cpp LIBS cavema
 cavemap_add_fuzzer(fuzz_api_request SOURCES fuzz_api_request.cpp LIBS cavemap::protocol)
 cavemap_add_fuzzer(fuzz_nmea SOURCES fuzz_nmea.cpp LIBS cavemap::protocol)
 cavemap_add_fuzzer(fuzz_gpsd_json SOURCES fuzz_gpsd_json.cpp LIBS cavemap::protocol)
+cavemap_add_fuzzer(fuzz_seanet_stream SOURCES fuzz_seanet_stream.cpp LIBS cavemap::protocol)
+cavemap_add_fuzzer(fuzz_seanet_v4log SOURCES fuzz_seanet_v4log.cpp LIBS cavemap::protocol)
+cavemap_add_fuzzer(fuzz_seanet_commands SOURCES fuzz_seanet_commands.cpp LIBS cavemap::protocol)

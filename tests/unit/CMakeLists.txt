@@ -8,3 +8,8 @@ cavemap_add_gtest(test_daemon_config LABEL unit
 cavemap_add_gtest(test_nmea LABEL unit
   SOURCES test_nmea_framer.cpp test_nmea_decoder.cpp test_gpsd_json.cpp)
 cavemap_add_gtest(test_usb_discovery LABEL unit SOURCES test_usb_discovery.cpp LIBS cavemap::daemon)
+cavemap_add_gtest(test_seanet LABEL unit
+  SOURCES test_seanet_framer.cpp test_seanet_commands.cpp test_seanet_decoder.cpp
+          test_seanet_head_params.cpp test_seanet_v4log.cpp test_seanet_driver.cpp
+          test_seanet_golden_data.cpp test_seanet_sim.cpp test_seanet_config.cpp
+  LIBS cavemap::daemon)
