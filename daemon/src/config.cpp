@@ -73,6 +73,10 @@ DaemonConfig parse_root(ConfigNode& root) {
     }
     devices.finish();
   }
+  {
+    ConfigNode pose = root.child("pose");
+    c.pose = mapping::pose::parse_pose_config(pose);
+  }
   root.finish();
   return c;
 }

@@ -18,6 +18,7 @@
 #include <tl/expected.hpp>
 
 #include "cavemap/drivers/device_config.hpp"
+#include "cavemap/mapping/pose/pose_config.hpp"
 
 namespace cavemap::daemon {
 
@@ -37,6 +38,7 @@ struct DaemonConfig {
   ApiConfig api;
   std::vector<drivers::DeviceConfig> devices;       // in the order sonar, rov, tether, gps
   std::chrono::milliseconds status_interval{5000};  // STATUS= to systemd, status log line
+  mapping::pose::PoseConfig pose;                   // the pose estimator (docs/pose.md)
   nlohmann::json source;  // the file as parsed, for the acquisition log's "config at start"
 };
 

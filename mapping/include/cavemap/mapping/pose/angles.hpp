@@ -1,0 +1,50 @@
+#pragma once
+// Angles for the pose estimator: compass headings (degrees, 0 = north, clockwise) on the circle,
+// and SeaNet bearings (reference/seanet.md §6).
+
+#include <cmath>
+#include <cstdint>
+#include <numbers>
+
+namespace cavemap::mapping::pose {
+
+[[nodiscard]] constexpr double deg_to_rad(double deg) {
+  return deg * (std::numbers::pi / 180.0);
+}
+[[nodiscard]] constexpr double rad_to_deg(double rad) {
+  return rad * (180.0 / std::numbers::pi);
+}
+
+// The same direction in [0, 360).
+[[nodiscard]] inline double wrap_360(double deg) {
+  double w = std::fmod(deg, 360.0);
+  if (w < 0.0) w += 360.0;
+  // -1e-17 + 360 rounds to 360.0 exactly: that is north, 0.
+  if (w >= 360.0) w -= 360.0;
+  return w;
+}
+
+// The turn from heading `from` to heading `to` along the shorter arc, in [-180, 180):
+// positive clockwise. Exactly opposite headings give -180 (either way is as short).
+[[nodiscard]] inline double heading_delta_deg(double from, double to) {
+  const double d = wrap_360(to - from);
+  return d >= 180.0 ? d - 360.0 : d;
+}
+
+// A fraction f of the way from heading a to heading b, never the long way round.
+[[nodiscard]] inline double lerp_heading_deg(double a, double b, double f) {
+  return wrap_360(a + f * heading_delta_deg(a, b));
+}
+
+// SeaNet bearing units: 1/16 gradian, 6400 per revolution (seanet.md §6; 6400, not ROCK's 6399).
+inline constexpr int kBearingUnitsPerTurn = 6400;
+inline constexpr int kBearingAhead = 3200;  // "ahead" on an upright head
+inline constexpr double kDegPerBearingUnit = 360.0 / kBearingUnitsPerTurn;  // 0.05625
+
+// Degrees from the head's "ahead" mark, clockwise on an upright head (starboard positive):
+// 4622 -> +80.0, 1600 -> -90, 0 -> -180 (astern).
+[[nodiscard]] constexpr double bearing_from_ahead_deg(std::uint16_t bearing) {
+  return (static_cast<int>(bearing) - kBearingAhead) * kDegPerBearingUnit;
+}
+
+}  // namespace cavemap::mapping::pose
