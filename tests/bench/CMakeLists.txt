@@ -7,8 +7,10 @@ endif()
 add_executable(cavemap-bench
   bench_main.cpp
   bench_self.cpp
+  bench_pose.cpp
 )
-target_link_libraries(cavemap-bench PRIVATE cavemap_test_support CLI11::CLI11)
+target_link_libraries(cavemap-bench PRIVATE cavemap_test_support CLI11::CLI11
+  cavemap::mapping PkgConfig::GEOGRAPHICLIB)
 cavemap_target_defaults(cavemap-bench)
 add_test(NAME bench.tiny COMMAND cavemap-bench --tiny --json)
 set_tests_properties(bench.tiny PROPERTIES LABELS bench TIMEOUT 300)

@@ -1,2 +1,4 @@
 cavemap_add_gtest(test_daemon_e2e LABEL e2e SOURCES test_daemon.cpp)
 add_dependencies(test_daemon_e2e cavemapd cavemap)
+cavemap_add_gtest(test_pose_e2e LABEL e2e SOURCES test_pose_e2e.cpp)
+add_dependencies(test_pose_e2e cavemapd)
