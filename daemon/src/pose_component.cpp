@@ -68,7 +68,8 @@ nlohmann::json state_json(const tl::expected<pose::RovState, pose::UnknownReason
 nlohmann::json counters_json(const pose::SourceCounters& c) {
   nlohmann::json rejected = nlohmann::json::object();
   for (std::size_t i = 0; i < pose::kRejectionCount; ++i) {
-    if (c.rejected[i] != 0) rejected[pose::to_string(static_cast<pose::Rejection>(i))] = c.rejected[i];
+    if (c.rejected[i] != 0)
+      rejected[pose::to_string(static_cast<pose::Rejection>(i))] = c.rejected[i];
   }
   return {{"accepted", c.accepted},
           {"no_fix", c.no_fix},
@@ -92,7 +93,7 @@ std::string_view mode_name(pose::TetherMode m) {
 }  // namespace
 
 nlohmann::json to_json(const pose::GeoAnchor& a) {
-  return {{"lat_deg", a.lat_deg},   {"lon_deg", a.lon_deg}, {"height_m", a.height_m},
+  return {{"lat_deg", a.lat_deg},         {"lon_deg", a.lon_deg}, {"height_m", a.height_m},
           {"geoid_known", a.geoid_known}, {"source", a.source},   {"utc_ns", a.utc_ns}};
 }
 
@@ -101,7 +102,8 @@ nlohmann::json pose_status_json(const pose::PosePipeline& pipeline) {
   const pose::RayCounters& rays = pipeline.rays();
   nlohmann::json unknown = nlohmann::json::object();
   for (std::size_t i = 0; i < pose::kUnknownReasonCount; ++i) {
-    if (rays.unknown[i] != 0) unknown[pose::to_string(static_cast<pose::UnknownReason>(i))] = rays.unknown[i];
+    if (rays.unknown[i] != 0)
+      unknown[pose::to_string(static_cast<pose::UnknownReason>(i))] = rays.unknown[i];
   }
   nlohmann::json inputs = nlohmann::json::object();
   for (pose::Source s : {pose::Source::gps, pose::Source::tether, pose::Source::rov}) {
@@ -112,8 +114,9 @@ nlohmann::json pose_status_json(const pose::PosePipeline& pipeline) {
   for (const pose::ChannelStatus& c : est.channels()) {
     channels[c.name] = {
         {"samples", c.samples},
-        {"age_s", c.last_ns ? nlohmann::json(static_cast<double>(pipeline.now() - *c.last_ns) * 1e-9)
-                            : nlohmann::json(nullptr)}};
+        {"age_s", c.last_ns
+                      ? nlohmann::json(static_cast<double>(pipeline.now() - *c.last_ns) * 1e-9)
+                      : nlohmann::json(nullptr)}};
   }
   return {{"state", state_json(pipeline.state_now(), est)},
           {"anchor", est.frame() ? to_json(est.frame()->anchor()) : nlohmann::json(nullptr)},
@@ -138,9 +141,8 @@ PoseComponent::PoseComponent(AppContext& context)
   pipeline_.estimator().on_anchor([this](const pose::GeoAnchor& a) {
     for (const AnchorListener& l : anchor_listeners_) l(a);
   });
-  context_.api.add_command("pose", [this](const nlohmann::json&, ApiClient& client) {
-    client.send(pose_json());
-  });
+  context_.api.add_command(
+      "pose", [this](const nlohmann::json&, ApiClient& client) { client.send(pose_json()); });
 }
 
 PoseComponent::~PoseComponent() = default;
@@ -156,8 +158,8 @@ void PoseComponent::add_anchor_listener(AnchorListener listener) {
 
 void PoseComponent::start() {
   running_ = true;
-  subscription_ = context_.bus.subscribe(
-      [this](std::string_view device, const protocol::Record& record) {
+  subscription_ =
+      context_.bus.subscribe([this](std::string_view device, const protocol::Record& record) {
         pipeline_.ingest(device, record);
       });
   arm_timer();
@@ -202,7 +204,8 @@ nlohmann::json PoseComponent::pose_json() const {
 std::string PoseComponent::status_line() const {
   const auto state = pipeline_.state_now();
   const std::uint64_t placed = pipeline_.rays().placed;
-  if (!state) return fmt::format("pose unknown ({}), {} rays", pose::to_string(state.error()), placed);
+  if (!state)
+    return fmt::format("pose unknown ({}), {} rays", pose::to_string(state.error()), placed);
   return fmt::format("pose sigma {:.1f} m, {} rays", state->sigma_m(), placed);
 }
 

@@ -8,9 +8,9 @@ using namespace std::chrono_literals;
 
 TEST(PoseDaemon, StatusAndPoseShowTheStateTheAnchorAndTheCounts) {
   test::DaemonProcess d;
-  ASSERT_TRUE(d.start({{"log_level", "debug"},
-                       {"pose", {{"anchor", {{"lat_deg", 36.0455}, {"lon_deg", 14.1945},
-                                             {"height_m", 38.4}}}}}}))
+  ASSERT_TRUE(d.start(
+      {{"log_level", "debug"},
+       {"pose", {{"anchor", {{"lat_deg", 36.0455}, {"lon_deg", 14.1945}, {"height_m", 38.4}}}}}}))
       << d.error();
   auto client = d.connect();
   ASSERT_TRUE(client) << d.output();

@@ -78,7 +78,8 @@ TEST(PoseComponent, PlacesRaysFromTheBusAndReportsStateAndSigma) {
   h.bus.publish("sonar", tp::ping(t0 + 10 * tp::kMs, 4800));
   // A ray whose later measurements never come is placed by the timer once the wait is over.
   EXPECT_TRUE(rays.empty());
-  ASSERT_TRUE(test::run_until(h.io, [&] { return !rays.empty(); }, 5s));
+  ASSERT_TRUE(test::run_until(
+      h.io, [&] { return !rays.empty(); }, 5s));
   ASSERT_EQ(rays.size(), 1u);
   EXPECT_NEAR(rays[0].origin.x, 40.0, 1e-6);
   EXPECT_NEAR(rays[0].origin.y, 30.0, 1e-6);
@@ -135,5 +136,5 @@ TEST(PoseComponent, StopPlacesWhatIsWaitingAndStopsListening) {
   EXPECT_EQ(h.pose.pipeline().rays().forced, 2u);
   h.bus.publish("sonar", tp::ping(t0 + 3 * tp::kMs, 3264));
   EXPECT_EQ(h.pose.pipeline().rays().pings, 2u);  // no longer subscribed
-  h.pose.stop();  // idempotent
+  h.pose.stop();                                  // idempotent
 }

@@ -140,7 +140,8 @@ TEST(PoseConfig, NullMeansNone) {
 
 TEST(PoseConfig, ErrorsNameTheKeyPath) {
   EXPECT_EQ(error_of(R"({"pose": {"colour": 1}})"), "pose.colour: unknown key");
-  EXPECT_EQ(error_of(R"({"pose": {"boat": {"lever_arm": 1}}})"), "pose.boat.lever_arm: unknown key");
+  EXPECT_EQ(error_of(R"({"pose": {"boat": {"lever_arm": 1}}})"),
+            "pose.boat.lever_arm: unknown key");
   EXPECT_EQ(error_of(R"({"pose": {"tether": {"mode": "sideways"}}})"),
             "pose.tether.mode: \"sideways\" is not one of detect, absolute, relative");
   EXPECT_EQ(error_of(R"({"pose": {"boat": {"position": "moon"}}})"),
@@ -151,7 +152,8 @@ TEST(PoseConfig, ErrorsNameTheKeyPath) {
             "pose.anchor.lat_deg: required (the site origin's WGS84 position)");
   EXPECT_EQ(error_of(R"({"pose": {"anchor": {"lat_deg": 0, "lon_deg": 0, "h": 3}}})"),
             "pose.anchor.h: unknown key");
-  EXPECT_EQ(error_of(R"({"pose": {"anchor": 5}})"), "pose.anchor: expected an object, got an integer");
+  EXPECT_EQ(error_of(R"({"pose": {"anchor": 5}})"),
+            "pose.anchor: expected an object, got an integer");
   EXPECT_EQ(error_of(R"({"pose": {"max_wait_ms": -1}})"),
             "pose.max_wait_ms: -1 is out of range (0..60000)");
   EXPECT_EQ(error_of(R"({"pose": {"declination_deg": "east"}})"),

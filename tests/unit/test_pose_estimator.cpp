@@ -42,7 +42,7 @@ void steady_rov(PoseEstimator& est, std::int64_t from, std::int64_t to, std::int
 // lever arm; the tether offset growing linearly (5 Hz); the ROV diving and turning through
 // north (8 Hz). At any time in between, the state is the trajectory itself.
 TEST(PoseEstimator, InterpolationIsExactOnASyntheticTrajectory) {
- PoseConfig config;
+  PoseConfig config;
   config.anchor = GeoAnchor{kLat0, kLon0, kGeoid, true, "config", 0};
   config.boat.lever_arm_forward_m = 1.5;
   config.boat.lever_arm_starboard_m = -0.5;
@@ -121,7 +121,8 @@ TEST(PoseEstimator, RovHeadingWrapsThroughNorthTheShortWay) {
 TEST(PoseEstimator, GpsLossHoldsTheBoatAndGrowsSigmaUntilTheLimitThenReturns) {
   PoseConfig config;  // gps_sigma 2.5 m, drift 0.2 m/s, hold 120 s; tether sigma 1.5 m
   PoseEstimator est(config);
-  for (std::int64_t s = 0; s <= 10; ++s) ASSERT_EQ(est.ingest("gps", boat_at(s * kSecond, 0, 0)).kind, Kind::accepted);
+  for (std::int64_t s = 0; s <= 10; ++s)
+    ASSERT_EQ(est.ingest("gps", boat_at(s * kSecond, 0, 0)).kind, Kind::accepted);
   for (std::int64_t t = 0; t <= 200 * kSecond; t += 200 * kMs) {
     ASSERT_EQ(est.ingest("tether", offset(t, 0.0, 0.0, 5.0)).kind, Kind::accepted);
   }
@@ -475,7 +476,10 @@ TEST_F(PoseRejections, BoatFixNonsense) {
   expect_rejected("gps", with([&](auto& g) { g.lon_deg = INFINITY; }), Rejection::not_finite);
   expect_rejected("gps", with([&](auto& g) { g.lat_deg = 91.0; }), Rejection::out_of_range);
   expect_rejected("gps", with([&](auto& g) { g.lon_deg = -180.5; }), Rejection::out_of_range);
-  expect_rejected("gps", with([&](auto& g) { g.lat_deg = 0.0; g.lon_deg = 0.0; }),
+  expect_rejected("gps", with([&](auto& g) {
+                    g.lat_deg = 0.0;
+                    g.lon_deg = 0.0;
+                  }),
                   Rejection::out_of_range);
   expect_rejected("gps", with([&](auto& g) { g.hdop = 0.0; }), Rejection::out_of_range);
   expect_rejected("gps", with([&](auto& g) { g.hdop = 25.0; }), Rejection::poor_fix);
@@ -486,7 +490,10 @@ TEST_F(PoseRejections, BoatFixNonsense) {
   expect_rejected("gps", with([&](auto& g) { g.magvar_deg = 200.0; }), Rejection::out_of_range);
   // 1 km in half a second.
   const Geo far = offset_geo(kLat0, kLon0, kGeoid, 1000.0, 0.0);
-  expect_rejected("gps", with([&](auto& g) { g.lat_deg = far.lat; g.lon_deg = far.lon; }),
+  expect_rejected("gps", with([&](auto& g) {
+                    g.lat_deg = far.lat;
+                    g.lon_deg = far.lon;
+                  }),
                   Rejection::jump);
   expect_rejected("gps", hdt(11 * kSecond, nan), Rejection::not_finite);
   expect_rejected("gps", hdt(11 * kSecond, 400.0), Rejection::out_of_range);

@@ -20,9 +20,9 @@ TEST(PoseFrame, MatchesGeographicLibBothWays) {
   const GeoAnchor anchor{36.0455, 14.1945, 38.4, true, "config", 0};
   const LocalFrame frame(anchor);
   GeographicLib::LocalCartesian reference(anchor.lat_deg, anchor.lon_deg, anchor.height_m);
-  for (const auto& [lat, lon, h] : {std::tuple{36.0461, 14.1931, 38.4},
-                                    std::tuple{36.0402, 14.2010, 10.0},
-                                    std::tuple{36.0455, 14.1945, 38.4}}) {
+  for (const auto& [lat, lon, h] :
+       {std::tuple{36.0461, 14.1931, 38.4}, std::tuple{36.0402, 14.2010, 10.0},
+        std::tuple{36.0455, 14.1945, 38.4}}) {
     double x = 0, y = 0, z = 0;
     reference.Forward(lat, lon, h, x, y, z);
     const mapping::Vec3 v = frame.to_local({lat, lon, h});
@@ -90,7 +90,8 @@ TEST(PoseFrame, ReferenceTestVectorThroughTheEstimator) {
 
   // "Geodesic::WGS84().Direct gives the same latitude and longitude to 1e-8°."
   double lat2 = 0, lon2 = 0;
-  GeographicLib::Geodesic::WGS84().Direct(20.5, -87.2, rad_to_deg(std::atan2(s->position.x, s->position.y)),
+  GeographicLib::Geodesic::WGS84().Direct(20.5, -87.2,
+                                          rad_to_deg(std::atan2(s->position.x, s->position.y)),
                                           std::hypot(s->position.x, s->position.y), lat2, lon2);
   EXPECT_NEAR(g.lat_deg, lat2, 1e-8);
   EXPECT_NEAR(g.lon_deg, lon2, 1e-8);

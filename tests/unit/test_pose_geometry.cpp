@@ -62,8 +62,8 @@ TEST(PoseGeometry, HorizontalUprightFacingEast) {
   expect_beam(s, m, 1600, kNorth, kDown, "1600 left");
   expect_beam(s, m, 0, kWest, kDown, "0 astern");
   // seanet.md's example, 4622 = +79.9875°: cos along the bow, sin to starboard.
-  expect_beam(s, m, 4622, {std::cos(deg_to_rad(79.9875)), -std::sin(deg_to_rad(79.9875)), 0},
-              kDown, "4622");
+  expect_beam(s, m, 4622, {std::cos(deg_to_rad(79.9875)), -std::sin(deg_to_rad(79.9875)), 0}, kDown,
+              "4622");
   EXPECT_EQ(beam_geometry(s, m, 3200).origin, s.position);
 }
 
@@ -115,11 +115,11 @@ TEST(PoseGeometry, OffsetsTurnWithTheRovAndBearingOffsetAddsClockwise) {
   EXPECT_NEAR(north.origin.y, 20.5, kTol);
 
   m.bearing_offset_deg = 10.0;
-  expect_beam(facing(0.0), m, 3200, {std::sin(deg_to_rad(10)), std::cos(deg_to_rad(10)), 0},
-              kDown, "ahead plus 10° clockwise");
+  expect_beam(facing(0.0), m, 3200, {std::sin(deg_to_rad(10)), std::cos(deg_to_rad(10)), 0}, kDown,
+              "ahead plus 10° clockwise");
   m.inverted = true;  // the offset is in the ROV's sense, after the inversion
-  expect_beam(facing(0.0), m, 3200, {std::sin(deg_to_rad(10)), std::cos(deg_to_rad(10)), 0},
-              kUp, "inverted ahead plus 10°");
+  expect_beam(facing(0.0), m, 3200, {std::sin(deg_to_rad(10)), std::cos(deg_to_rad(10)), 0}, kUp,
+              "inverted ahead plus 10°");
 }
 
 TEST(PoseGeometry, PitchAndRollTiltTheScanPlane) {

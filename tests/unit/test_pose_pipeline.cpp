@@ -269,8 +269,9 @@ TEST_F(PingRejections, EachIsCountedAndNoneIsPlaced) {
                   Rejection::out_of_range);
   expect_rejected(with([](auto& g) { g.mounting.bearing_offset_deg = 400.0; }),
                   Rejection::out_of_range);
-  expect_rejected(with([](auto& g) { g.mounting.orientation = static_cast<protocol::SonarOrientation>(7); }),
-                  Rejection::out_of_range);
+  expect_rejected(
+      with([](auto& g) { g.mounting.orientation = static_cast<protocol::SonarOrientation>(7); }),
+      Rejection::out_of_range);
   p.flush();
   EXPECT_EQ(c.rays.size(), 1u);  // only the good one
   EXPECT_EQ(p.sonar_counters().accepted, 1u);

@@ -49,7 +49,8 @@ BoatConfig parse_boat(ConfigNode& node) {
   b.fixed_heading_sigma_deg =
       node.get_double("fixed_heading_sigma_deg", b.fixed_heading_sigma_deg, 0.0, 180.0);
   b.turn_rate_dps = node.get_double("turn_rate_dps", b.turn_rate_dps, 0.0, 360.0);
-  b.heading_hold_max_s = node.get_double("heading_hold_max_s", b.heading_hold_max_s, 0.0, kMaxHoldS);
+  b.heading_hold_max_s =
+      node.get_double("heading_hold_max_s", b.heading_hold_max_s, 0.0, kMaxHoldS);
   b.lever_arm_forward_m = node.get_double("lever_arm_forward_m", 0.0, -100.0, 100.0);
   b.lever_arm_starboard_m = node.get_double("lever_arm_starboard_m", 0.0, -100.0, 100.0);
   node.finish();
@@ -111,8 +112,8 @@ PoseConfig parse_pose_config(ConfigNode& node) {
   c.declination_deg = node.get_optional_double("declination_deg", -180.0, 180.0);
   c.declination_sigma_deg =
       node.get_double("declination_sigma_deg", c.declination_sigma_deg, 0.0, 180.0);
-  c.declination_unknown_sigma_deg = node.get_double(
-      "declination_unknown_sigma_deg", c.declination_unknown_sigma_deg, 0.0, 180.0);
+  c.declination_unknown_sigma_deg =
+      node.get_double("declination_unknown_sigma_deg", c.declination_unknown_sigma_deg, 0.0, 180.0);
   {
     ConfigNode latency = node.child("latency");
     c.latency = parse_latency(latency);

@@ -46,7 +46,7 @@ double lerp(double a, double b, double f) {
 // (forward, starboard) in boat axes -> (east, north), for a true heading (gps-tether.md §8:
 // dN = x cos ψ - y sin ψ, dE = x sin ψ + y cos ψ).
 std::pair<double, double> boat_axes_to_east_north(double forward, double starboard,
-                                                 double heading_deg) {
+                                                  double heading_deg) {
   const double c = std::cos(deg_to_rad(heading_deg));
   const double s = std::sin(deg_to_rad(heading_deg));
   return {forward * s + starboard * c, forward * c - starboard * s};
@@ -73,22 +73,21 @@ std::optional<Problem> check_fix(const protocol::GnssFix& fix) {
         std::pair{"geoid separation", fix.geoid_sep_m}, std::pair{"HDOP", fix.hdop},
         std::pair{"speed", fix.speed_mps}, std::pair{"course", fix.course_deg},
         std::pair{"magnetic variation", fix.magvar_deg}}) {
-    if (!finite(value)) return Problem{Rejection::not_finite, fmt::format("{} is {}", name, *value)};
+    if (!finite(value))
+      return Problem{Rejection::not_finite, fmt::format("{} is {}", name, *value)};
   }
   if (fix.lat_deg && std::abs(*fix.lat_deg) > 90.0) {
     return Problem{Rejection::out_of_range, fmt::format("latitude {} beyond ±90°", *fix.lat_deg)};
   }
   if (fix.lon_deg && std::abs(*fix.lon_deg) > 180.0) {
-    return Problem{Rejection::out_of_range,
-                   fmt::format("longitude {} beyond ±180°", *fix.lon_deg)};
+    return Problem{Rejection::out_of_range, fmt::format("longitude {} beyond ±180°", *fix.lon_deg)};
   }
   if (fix.valid && fix.lat_deg && fix.lon_deg && *fix.lat_deg == 0.0 && *fix.lon_deg == 0.0) {
     return Problem{Rejection::out_of_range, "0°, 0°: a receiver's placeholder, not a position"};
   }
   if (fix.geoid_sep_m && std::abs(*fix.geoid_sep_m) > kMaxGeoidSepM) {
-    return Problem{Rejection::out_of_range,
-                   fmt::format("geoid separation {} m beyond ±{} m", *fix.geoid_sep_m,
-                               kMaxGeoidSepM)};
+    return Problem{Rejection::out_of_range, fmt::format("geoid separation {} m beyond ±{} m",
+                                                        *fix.geoid_sep_m, kMaxGeoidSepM)};
   }
   if (fix.hdop && *fix.hdop <= 0.0) {
     return Problem{Rejection::out_of_range, fmt::format("HDOP {} is not positive", *fix.hdop)};
@@ -109,7 +108,8 @@ std::optional<Problem> check_fix(const protocol::GnssFix& fix) {
 }
 
 std::optional<Problem> check_heading(std::string_view name, double deg) {
-  if (!std::isfinite(deg)) return Problem{Rejection::not_finite, fmt::format("{} is {}", name, deg)};
+  if (!std::isfinite(deg))
+    return Problem{Rejection::not_finite, fmt::format("{} is {}", name, deg)};
   if (deg < 0.0 || deg > 360.0) {
     return Problem{Rejection::out_of_range, fmt::format("{} {}° outside 0..360", name, deg)};
   }
@@ -370,9 +370,9 @@ IngestOutcome PoseEstimator::on_boat_fix(const protocol::GnssFix& fix, std::int6
   if (auto p = check_fix(fix)) return reject(kS, p->first, "boat fix: " + p->second);
   if (!fix.valid || !fix.lat_deg || !fix.lon_deg) return no_fix(kS, "boat GPS");
   if (fix.hdop && *fix.hdop > config_.boat.max_hdop) {
-    return reject(kS, Rejection::poor_fix,
-                  fmt::format("boat fix HDOP {} above boat.max_hdop {}", *fix.hdop,
-                              config_.boat.max_hdop));
+    return reject(
+        kS, Rejection::poor_fix,
+        fmt::format("boat fix HDOP {} above boat.max_hdop {}", *fix.hdop, config_.boat.max_hdop));
   }
   if (fix.magvar_deg) gps_magvar_deg_ = *fix.magvar_deg;
   if (!frame_) anchor_at(fix, kS);
@@ -403,7 +403,8 @@ IngestOutcome PoseEstimator::on_boat_fix(const protocol::GnssFix& fix, std::int6
 
 IngestOutcome PoseEstimator::on_boat_heading(const protocol::GnssHeading& h, std::int64_t t) {
   constexpr Source kS = Source::gps;
-  if (auto p = check_heading("boat true heading", h.true_deg)) return reject(kS, p->first, p->second);
+  if (auto p = check_heading("boat true heading", h.true_deg))
+    return reject(kS, p->first, p->second);
   if (auto o = order_check(kS, boat_true_heading_, t, "boat true heading")) return *o;
   boat_true_heading_.push({t, wrap_360(h.true_deg), config_.boat.true_heading_sigma_deg});
   return accept(kS);
@@ -475,14 +476,14 @@ IngestOutcome PoseEstimator::on_tether_offset(const protocol::TetherOffset& o, s
   constexpr Source kS = Source::tether;
   if (o.valid) {
     if (!std::isfinite(o.dn_m) || !std::isfinite(o.de_m) || !std::isfinite(o.dd_m)) {
-      return reject(kS, Rejection::not_finite,
-                    fmt::format("tether offset ({}, {}, {}) is not finite", o.dn_m, o.de_m,
-                                o.dd_m));
+      return reject(
+          kS, Rejection::not_finite,
+          fmt::format("tether offset ({}, {}, {}) is not finite", o.dn_m, o.de_m, o.dd_m));
     }
     if (o.frame != 'T' && o.frame != 'M' && o.frame != 'B') {
-      return reject(kS, Rejection::out_of_range,
-                    fmt::format("tether offset frame '{}' is not T, M or B",
-                                static_cast<int>(o.frame)));
+      return reject(
+          kS, Rejection::out_of_range,
+          fmt::format("tether offset frame '{}' is not T, M or B", static_cast<int>(o.frame)));
     }
   }
   if (!choose_tether_mode(TetherMode::relative)) {
@@ -505,8 +506,8 @@ IngestOutcome PoseEstimator::on_tether_offset(const protocol::TetherOffset& o, s
         !tether_gate_.passes(distance, dt, config_.tether.rov_speed_mps,
                              kJumpSigmas * (sigma + last->sigma))) {
       return reject(kS, Rejection::jump,
-                    fmt::format("tether offset moved {:.1f} m in {:.2f} s (limit {} m/s)",
-                                distance, dt, config_.tether.rov_speed_mps));
+                    fmt::format("tether offset moved {:.1f} m in {:.2f} s (limit {} m/s)", distance,
+                                dt, config_.tether.rov_speed_mps));
     }
   }
   fix_back(kS, t, "tether");
@@ -545,8 +546,7 @@ IngestOutcome PoseEstimator::on_rov(const protocol::RovTelemetry& r, std::int64_
     if (auto p = check_heading("ROV magnetic heading", *r.heading_mag_deg)) {
       bad(*p);
     } else {
-      rov_heading_magnetic_.push(
-          {t, wrap_360(*r.heading_mag_deg), config_.rov.compass_sigma_deg});
+      rov_heading_magnetic_.push({t, wrap_360(*r.heading_mag_deg), config_.rov.compass_sigma_deg});
       used = true;
     }
   }
@@ -556,18 +556,18 @@ IngestOutcome PoseEstimator::on_rov(const protocol::RovTelemetry& r, std::int64_
     if (!std::isfinite(d)) {
       bad({Rejection::not_finite, fmt::format("depth is {}", d)});
     } else if (d < config_.rov.min_depth_m || d > config_.rov.max_depth_m) {
-      bad({Rejection::out_of_range, fmt::format("depth {} m outside rov.min_depth_m {} .. "
-                                                "rov.max_depth_m {}",
-                                                d, config_.rov.min_depth_m,
-                                                config_.rov.max_depth_m)});
+      bad({Rejection::out_of_range,
+           fmt::format("depth {} m outside rov.min_depth_m {} .. "
+                       "rov.max_depth_m {}",
+                       d, config_.rov.min_depth_m, config_.rov.max_depth_m)});
     } else if (last != nullptr && to_s(t - last->t_ns) <= config_.rov.depth_hold_max_s &&
                !depth_gate_.passes(std::abs(d - last->value), to_s(t - last->t_ns),
                                    config_.rov.vertical_speed_mps,
                                    kJumpSigmas * 2.0 * config_.rov.depth_sigma_m)) {
-      bad({Rejection::jump, fmt::format("depth {:.2f} m after {:.2f} m {:.2f} s before (limit {} "
-                                        "m/s)",
-                                        d, last->value, to_s(t - last->t_ns),
-                                        config_.rov.vertical_speed_mps)});
+      bad({Rejection::jump,
+           fmt::format("depth {:.2f} m after {:.2f} m {:.2f} s before (limit {} "
+                       "m/s)",
+                       d, last->value, to_s(t - last->t_ns), config_.rov.vertical_speed_mps)});
     } else {
       depth_.push({t, d, config_.rov.depth_sigma_m});
       used = true;
@@ -642,8 +642,7 @@ std::optional<PoseEstimator::Heading> PoseEstimator::rov_heading_at(std::int64_t
   if (auto h = rov_heading_magnetic_.at(t, lim, lerp_heading_deg)) {
     const Declination d = declination();
     return Heading{wrap_360(h->value + d.deg), std::hypot(h->sigma, d.sigma_deg),
-                   d.known ? HeadingSource::magnetic
-                           : HeadingSource::magnetic_unknown_declination};
+                   d.known ? HeadingSource::magnetic : HeadingSource::magnetic_unknown_declination};
   }
   if (!prefer_true) {
     if (auto h = rov_heading_true_.at(t, lim, lerp_heading_deg)) {
@@ -711,12 +710,12 @@ tl::expected<RovState, UnknownReason> PoseEstimator::state_at(std::int64_t t) co
     }
     case TetherMode::relative: {
       if (!boat) return tl::unexpected(UnknownReason::no_boat_position);
-      const auto r = tether_offset_.at(
-          t, limits(config_.tether.hold_max_s, config_.tether.rov_speed_mps),
-          [](const Offset& a, const Offset& b, double f) {
-            if (a.frame != b.frame) return f < 0.5 ? a : b;
-            return Offset{lerp(a.n, b.n, f), lerp(a.e, b.e, f), a.frame};
-          });
+      const auto r =
+          tether_offset_.at(t, limits(config_.tether.hold_max_s, config_.tether.rov_speed_mps),
+                            [](const Offset& a, const Offset& b, double f) {
+                              if (a.frame != b.frame) return f < 0.5 ? a : b;
+                              return Offset{lerp(a.n, b.n, f), lerp(a.e, b.e, f), a.frame};
+                            });
       if (!r) return tl::unexpected(UnknownReason::no_tether);
       const double length = std::hypot(r->value.n, r->value.e);
       double de = r->value.e;
@@ -742,8 +741,8 @@ tl::expected<RovState, UnknownReason> PoseEstimator::state_at(std::int64_t t) co
     }
   }
 
-  const auto depth = depth_.at(t, limits(config_.rov.depth_hold_max_s, config_.rov.vertical_speed_mps),
-                               lerp);
+  const auto depth =
+      depth_.at(t, limits(config_.rov.depth_hold_max_s, config_.rov.vertical_speed_mps), lerp);
   if (!depth) return tl::unexpected(UnknownReason::no_depth);
   s.position.z = -depth->value;  // z = 0 is mean sea level at the anchor (local_frame.hpp)
   s.sigma_vertical_m = depth->sigma;

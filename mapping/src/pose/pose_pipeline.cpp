@@ -86,9 +86,9 @@ IngestOutcome PosePipeline::reject_ping(Rejection why, std::string detail) {
 IngestOutcome PosePipeline::on_ping(const protocol::SonarPing& ping) {
   const auto t = estimator_.corrected_time(Source::sonar, ping.time);
   if (!t) {
-    return reject_ping(Rejection::bad_time,
-                       fmt::format("receive time {} ns is not a monotonic clock's",
-                                   ping.time.steady_ns));
+    return reject_ping(
+        Rejection::bad_time,
+        fmt::format("receive time {} ns is not a monotonic clock's", ping.time.steady_ns));
   }
   if (*t < last_ping_t_) {
     return reject_ping(Rejection::out_of_order,
@@ -103,9 +103,8 @@ IngestOutcome PosePipeline::on_ping(const protocol::SonarPing& ping) {
                        "the head reports a motor error (MotErr): the bearing is not to be trusted");
   }
   if (ping.bearing >= kBearingUnitsPerTurn) {
-    return reject_ping(Rejection::out_of_range,
-                       fmt::format("bearing {} beyond 0..{}", ping.bearing,
-                                   kBearingUnitsPerTurn - 1));
+    return reject_ping(Rejection::out_of_range, fmt::format("bearing {} beyond 0..{}", ping.bearing,
+                                                            kBearingUnitsPerTurn - 1));
   }
   if (!std::isfinite(ping.bin_length_m)) {
     return reject_ping(Rejection::not_finite, fmt::format("bin length {}", ping.bin_length_m));
@@ -116,7 +115,8 @@ IngestOutcome PosePipeline::on_ping(const protocol::SonarPing& ping) {
   }
   if (ping.intensities.empty()) return reject_ping(Rejection::out_of_range, "a ping with no bins");
   const protocol::SonarMounting& m = ping.mounting;
-  for (double v : {m.offset_forward_m, m.offset_starboard_m, m.offset_down_m, m.bearing_offset_deg}) {
+  for (double v :
+       {m.offset_forward_m, m.offset_starboard_m, m.offset_down_m, m.bearing_offset_deg}) {
     if (!std::isfinite(v)) {
       return reject_ping(Rejection::not_finite, fmt::format("mounting value {}", v));
     }
@@ -125,12 +125,12 @@ IngestOutcome PosePipeline::on_ping(const protocol::SonarPing& ping) {
                 std::abs(m.offset_down_m)}) > kMaxMountingOffsetM ||
       std::abs(m.bearing_offset_deg) > 360.0 ||
       m.orientation > protocol::SonarOrientation::vertical_fore_aft) {
-    return reject_ping(Rejection::out_of_range,
-                       fmt::format("mounting offsets ({}, {}, {}) m beyond {} m, bearing offset "
-                                   "{}° beyond ±360 or orientation {} unknown",
-                                   m.offset_forward_m, m.offset_starboard_m, m.offset_down_m,
-                                   kMaxMountingOffsetM, m.bearing_offset_deg,
-                                   static_cast<int>(m.orientation)));
+    return reject_ping(
+        Rejection::out_of_range,
+        fmt::format("mounting offsets ({}, {}, {}) m beyond {} m, bearing offset "
+                    "{}° beyond ±360 or orientation {} unknown",
+                    m.offset_forward_m, m.offset_starboard_m, m.offset_down_m, kMaxMountingOffsetM,
+                    m.bearing_offset_deg, static_cast<int>(m.orientation)));
   }
   last_ping_t_ = *t;
   ++sonar_.accepted;
@@ -177,8 +177,7 @@ void PosePipeline::place(Pending& p) {
     const auto reason = static_cast<std::size_t>(state.error());
     ++rays_.unknown[reason];
     if (last_outcome_ != static_cast<int>(reason)) {
-      log_->warn("rays not placed: {} (pose unknown at the ping's time)",
-                 to_string(state.error()));
+      log_->warn("rays not placed: {} (pose unknown at the ping's time)", to_string(state.error()));
     }
     last_outcome_ = static_cast<int>(reason);
     return;

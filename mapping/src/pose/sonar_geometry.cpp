@@ -38,8 +38,10 @@ Vec3 body_to_local(Vec3 v, double heading_deg, double pitch_deg, double roll_deg
   const double cr = std::cos(deg_to_rad(roll_deg));
   const double sr = std::sin(deg_to_rad(roll_deg));
   // R = Rz(heading) · Ry(pitch) · Rx(roll): body (forward, starboard, down) to north-east-down.
-  const double north = cy * cp * v.x + (cy * sp * sr - sy * cr) * v.y + (cy * sp * cr + sy * sr) * v.z;
-  const double east = sy * cp * v.x + (sy * sp * sr + cy * cr) * v.y + (sy * sp * cr - cy * sr) * v.z;
+  const double north =
+      cy * cp * v.x + (cy * sp * sr - sy * cr) * v.y + (cy * sp * cr + sy * sr) * v.z;
+  const double east =
+      sy * cp * v.x + (sy * sp * sr + cy * cr) * v.y + (sy * sp * cr - cy * sr) * v.z;
   const double down = -sp * v.x + cp * sr * v.y + cp * cr * v.z;
   return {east, north, -down};
 }
@@ -47,7 +49,8 @@ Vec3 body_to_local(Vec3 v, double heading_deg, double pitch_deg, double roll_deg
 BeamGeometry beam_geometry(const RovState& state, const protocol::SonarMounting& mounting,
                            std::uint16_t bearing) {
   const double sign = mounting.inverted ? -1.0 : 1.0;
-  const double phi = deg_to_rad(sign * bearing_from_ahead_deg(bearing) + mounting.bearing_offset_deg);
+  const double phi =
+      deg_to_rad(sign * bearing_from_ahead_deg(bearing) + mounting.bearing_offset_deg);
   const Axes axes = axes_of(mounting.orientation);
   const Vec3 direction_body = std::cos(phi) * axes.ahead + std::sin(phi) * axes.right;
   const Vec3 normal_body = sign * cross(axes.ahead, axes.right);

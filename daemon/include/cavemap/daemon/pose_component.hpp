@@ -7,8 +7,8 @@
 // Connecting the map worker (in App::make_components, once both exist):
 //
 //   auto pose = std::make_unique<PoseComponent>(*context_);
-//   pose->add_ray_sink([worker = map.get()](const mapping::PlacedRay& ray) { worker->submit(ray); });
-//   pose->add_anchor_listener([worker = map.get()](const mapping::pose::GeoAnchor& a) { ... });
+//   pose->add_ray_sink([worker = map.get()](const mapping::PlacedRay& ray) { worker->submit(ray);
+//   }); pose->add_anchor_listener([worker = map.get()](const mapping::pose::GeoAnchor& a) { ... });
 //
 // Sinks and listeners run on the event-loop thread and must not block.
 

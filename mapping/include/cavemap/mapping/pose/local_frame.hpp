@@ -17,7 +17,7 @@
 namespace cavemap::mapping::pose {
 
 struct GeoAnchor {
-  double lat_deg = 0.0;   // WGS84
+  double lat_deg = 0.0;  // WGS84
   double lon_deg = 0.0;
   double height_m = 0.0;  // ellipsoidal height of the local frame's origin
   // False when the fix carried no geoid separation: height_m then assumes the geoid on the

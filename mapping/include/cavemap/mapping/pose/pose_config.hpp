@@ -30,10 +30,10 @@ enum class TetherMode : std::uint8_t {
 
 struct BoatConfig {
   BoatPositionSource position = BoatPositionSource::gps;
-  double gps_sigma_m = 2.5;    // 1 sigma of a fix at HDOP 1 (scaled by the fix's HDOP)
-  double max_hdop = 10.0;      // fixes with a worse HDOP are rejected as poor
-  double drift_mps = 0.2;      // sigma growth away from a fix (a drifting boat)
-  double hold_max_s = 120.0;   // GPS lost: hold the last position this long, then unknown
+  double gps_sigma_m = 2.5;     // 1 sigma of a fix at HDOP 1 (scaled by the fix's HDOP)
+  double max_hdop = 10.0;       // fixes with a worse HDOP are rejected as poor
+  double drift_mps = 0.2;       // sigma growth away from a fix (a drifting boat)
+  double hold_max_s = 120.0;    // GPS lost: hold the last position this long, then unknown
   double max_speed_mps = 10.0;  // a fix implying more is a jump (rejected)
   // Heading, in order of preference: true heading (HDT/ATT), course over ground while moving,
   // a configured value.
@@ -51,17 +51,17 @@ struct BoatConfig {
 
 struct TetherConfig {
   TetherMode mode = TetherMode::detect;
-  double sigma_m = 1.5;         // KCF: "better than 5-foot" (gps-tether.md §6)
-  double sigma_per_m = 0.05;    // added per metre from the base (the thesis's long excursions)
-  double max_range_m = 200.0;   // an offset or fix farther from the base is rejected
-  double rov_speed_mps = 1.5;   // sigma growth away from a sample; jumps beyond are rejected
+  double sigma_m = 1.5;        // KCF: "better than 5-foot" (gps-tether.md §6)
+  double sigma_per_m = 0.05;   // added per metre from the base (the thesis's long excursions)
+  double max_range_m = 200.0;  // an offset or fix farther from the base is rejected
+  double rov_speed_mps = 1.5;  // sigma growth away from a sample; jumps beyond are rejected
   double hold_max_s = 2.0;
 };
 
 struct RovConfig {
-  double depth_sigma_m = 0.1;      // the Pro III reports 0.1 m steps (videoray.md)
-  double min_depth_m = -2.0;       // shallower is impossible (a sensor zeroed in air reads ~0)
-  double max_depth_m = 400.0;      // deeper is impossible (the Pro 4 is rated to 305 m)
+  double depth_sigma_m = 0.1;       // the Pro III reports 0.1 m steps (videoray.md)
+  double min_depth_m = -2.0;        // shallower is impossible (a sensor zeroed in air reads ~0)
+  double max_depth_m = 400.0;       // deeper is impossible (the Pro 4 is rated to 305 m)
   double vertical_speed_mps = 1.0;  // depth sigma growth; faster depth changes are jumps
   double depth_hold_max_s = 2.0;
   double compass_sigma_deg = 3.0;
@@ -80,15 +80,16 @@ struct LatencyConfig {  // subtracted from each source's receive time (docs/pose
 
 struct PoseConfig {
   bool enabled = true;
-  std::optional<GeoAnchor> anchor;  // a fixed site origin; none = the first good fix
-  double max_wait_ms = 1500.0;      // a ray waits at most this for the measurements after it
+  std::optional<GeoAnchor> anchor;         // a fixed site origin; none = the first good fix
+  double max_wait_ms = 1500.0;             // a ray waits at most this for the measurements after it
   std::uint32_t max_pending_pings = 4096;  // beyond: the oldest is placed at once
   LatencyConfig latency;
   // Magnetic declination, east positive: for the ROV compass (when its driver did not give a
   // true heading) and tether offsets in frame M. None: the GPS's magnetic variation (RMC).
   std::optional<double> declination_deg;
   double declination_sigma_deg = 1.0;
-  double declination_unknown_sigma_deg = 15.0;  // neither configured nor from the GPS: 0, this unsure
+  double declination_unknown_sigma_deg =
+      15.0;  // neither configured nor from the GPS: 0, this unsure
   BoatConfig boat;
   TetherConfig tether;
   RovConfig rov;

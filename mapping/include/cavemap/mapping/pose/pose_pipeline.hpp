@@ -35,8 +35,8 @@ using RaySink = std::function<void(const PlacedRay&)>;
 inline constexpr std::size_t kUnknownReasonCount = static_cast<std::size_t>(UnknownReason::count_);
 
 struct RayCounters {
-  std::uint64_t pings = 0;   // accepted, now waiting or done
-  std::uint64_t placed = 0;  // handed to the sinks
+  std::uint64_t pings = 0;                                   // accepted, now waiting or done
+  std::uint64_t placed = 0;                                  // handed to the sinks
   std::array<std::uint64_t, kUnknownReasonCount> unknown{};  // by reason
   std::uint64_t waited_out = 0;  // placed when max_wait ran out, a source not caught up
   std::uint64_t forced = 0;      // placed early: the queue was full, or flush()
@@ -71,7 +71,7 @@ class PosePipeline {
   // The state the last placed ray used.
   [[nodiscard]] const std::optional<RovState>& last_placed_state() const { return last_placed_; }
 
-  static constexpr double kMaxBinLengthM = 10.0;  // a 300 m range in 30 bins; more is nonsense
+  static constexpr double kMaxBinLengthM = 10.0;       // a 300 m range in 30 bins; more is nonsense
   static constexpr double kMaxMountingOffsetM = 10.0;  // a head farther off the ROV is a typo
 
  private:

@@ -11,8 +11,8 @@ namespace cavemap::mapping::pose {
 
 enum class HeadingSource : std::uint8_t {
   none,
-  true_heading,  // boat: HDT/ATT; ROV: the driver's true heading
-  magnetic,      // a compass with declination applied (configured or from the GPS)
+  true_heading,                  // boat: HDT/ATT; ROV: the driver's true heading
+  magnetic,                      // a compass with declination applied (configured or from the GPS)
   magnetic_unknown_declination,  // a compass, declination taken as 0 (and sigma widened)
   course_over_ground,
   configured,
@@ -20,11 +20,11 @@ enum class HeadingSource : std::uint8_t {
 [[nodiscard]] std::string_view to_string(HeadingSource s);
 
 struct RovState {
-  std::int64_t t_ns = 0;  // steady clock (docs/pose.md)
-  Vec3 position;          // the ROV's reference point, local frame (x east, y north, z up)
-  double heading_deg = 0.0;  // true, 0 = north, clockwise
-  double pitch_deg = 0.0;    // nose up positive
-  double roll_deg = 0.0;     // starboard down positive
+  std::int64_t t_ns = 0;           // steady clock (docs/pose.md)
+  Vec3 position;                   // the ROV's reference point, local frame (x east, y north, z up)
+  double heading_deg = 0.0;        // true, 0 = north, clockwise
+  double pitch_deg = 0.0;          // nose up positive
+  double roll_deg = 0.0;           // starboard down positive
   bool attitude_measured = false;  // false: level assumed (no pitch/roll telemetry)
   double sigma_horizontal_m = 0.0;
   double sigma_vertical_m = 0.0;
@@ -43,10 +43,10 @@ struct RovState {
 };
 
 enum class UnknownReason : std::uint8_t {
-  no_anchor,          // no good position fix yet (and no configured anchor)
-  no_boat_position,   // relative tether mode and no boat fix near this time
-  no_boat_heading,    // tether offsets in boat axes and no boat heading near this time
-  no_tether,          // no tether solution near this time
+  no_anchor,         // no good position fix yet (and no configured anchor)
+  no_boat_position,  // relative tether mode and no boat fix near this time
+  no_boat_heading,   // tether offsets in boat axes and no boat heading near this time
+  no_tether,         // no tether solution near this time
   no_depth,
   no_heading,
   count_,

@@ -79,9 +79,9 @@ class SampleSeries {
   [[nodiscard]] std::optional<Reading<T>> at(std::int64_t t_ns, ReadLimits limits,
                                              Lerp&& lerp) const {
     if (samples_.empty()) return std::nullopt;
-    const auto after = std::upper_bound(
-        samples_.begin(), samples_.end(), t_ns,
-        [](std::int64_t t, const Sample<T>& s) { return t < s.t_ns; });
+    const auto after =
+        std::upper_bound(samples_.begin(), samples_.end(), t_ns,
+                         [](std::int64_t t, const Sample<T>& s) { return t < s.t_ns; });
     const Sample<T>* before = after == samples_.begin() ? nullptr : &*std::prev(after);
     const Sample<T>* next = after == samples_.end() ? nullptr : &*after;
     if (before != nullptr && before->t_ns == t_ns) {
@@ -95,10 +95,10 @@ class SampleSeries {
       const double f =
           static_cast<double>(to_before) / static_cast<double>(next->t_ns - before->t_ns);
       const double age_s = static_cast<double>(std::min(to_before, to_next)) * 1e-9;
-      return Reading<T>{lerp(before->value, next->value, f),
-                        before->sigma + f * (next->sigma - before->sigma) +
-                            limits.sigma_rate * age_s,
-                        age_s, true};
+      return Reading<T>{
+          lerp(before->value, next->value, f),
+          before->sigma + f * (next->sigma - before->sigma) + limits.sigma_rate * age_s, age_s,
+          true};
     }
     // At most one neighbour is near enough: hold it.
     if (!before_ok && !next_ok) return std::nullopt;

@@ -32,8 +32,8 @@ struct BeamGeometry {
 };
 
 // A vector in ROV body axes (forward, starboard, down) to the local frame (east, north, up).
-[[nodiscard]] Vec3 body_to_local(Vec3 forward_starboard_down, double heading_deg,
-                                 double pitch_deg, double roll_deg);
+[[nodiscard]] Vec3 body_to_local(Vec3 forward_starboard_down, double heading_deg, double pitch_deg,
+                                 double roll_deg);
 
 [[nodiscard]] BeamGeometry beam_geometry(const RovState& state,
                                          const protocol::SonarMounting& mounting,
