@@ -186,8 +186,11 @@ TEST(PosePipeline, RelativeModeWaitsForTheBoatGps) {
   p.ingest("tether", offset(kSecond, 5, 0, 5));
   p.ingest("rov", rov(kSecond, 5.0, 0.0));
   EXPECT_EQ(p.pending(), 1u);  // the next boat fix is what it waits for
+  p.ingest("gps", hdt(kSecond, 10.0));
+  EXPECT_EQ(p.pending(), 1u);  // a heading is not a position
   p.ingest("gps", fix(kSecond, kLat0, kLon0, kGeoid));
   EXPECT_EQ(c.rays.size(), 1u);
+  EXPECT_EQ(p.rays().waited_out, 0u);
 }
 
 TEST(PosePipeline, SonarLatencyMovesThePingBack) {

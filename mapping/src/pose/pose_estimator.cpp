@@ -275,7 +275,11 @@ IngestOutcome PoseEstimator::ingest(std::string_view device, const protocol::Rec
     return reject(*source, Rejection::bad_time,
                   fmt::format("receive time {} ns is not a monotonic clock's", rx.steady_ns));
   }
-  if (*t > seen_until_[index(*source)]) seen_until_[index(*source)] = *t;
+  // What a waiting ray needs from the GPS is the boat's position after it: a fix (valid or
+  // not) says whether there is one; a heading or a VTG does not.
+  const bool position_news =
+      *source != Source::gps || std::holds_alternative<protocol::GnssFix>(record);
+  if (position_news && *t > seen_until_[index(*source)]) seen_until_[index(*source)] = *t;
 
   if (*source == Source::gps) {
     if (const auto* fix = std::get_if<protocol::GnssFix>(&record)) return on_boat_fix(*fix, *t);

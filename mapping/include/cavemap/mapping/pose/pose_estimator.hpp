@@ -103,7 +103,8 @@ class PoseEstimator {
   // nullopt for a time no clock gives.
   [[nodiscard]] std::optional<std::int64_t> corrected_time(Source s,
                                                            const protocol::RxTime& t) const;
-  // The latest corrected time of any record seen from the source (0 before the first).
+  // The latest corrected time of a record from the source that tells a waiting ray what it
+  // needs: any tether or ROV record, a GPS fix (valid or not). 0 before the first.
   [[nodiscard]] std::int64_t seen_until(Source s) const { return seen_until_[index(s)]; }
   // Whether a ray must wait for this source before it can be placed (depends on the modes).
   [[nodiscard]] bool ray_needs(Source s) const;
