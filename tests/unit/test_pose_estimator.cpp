@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <limits>
 
 #include "cavemap/mapping/pose/angles.hpp"
 #include "cavemap/mapping/pose/pose_estimator.hpp"
@@ -14,6 +15,8 @@ using namespace cavemap::test::pose;
 using Kind = IngestOutcome::Kind;
 
 namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
 
 constexpr double kLat0 = 36.0455;  // Gozo, where the thesis's sea cave is
 constexpr double kLon0 = 14.1945;
@@ -473,7 +476,7 @@ TEST_F(PoseRejections, BoatFixNonsense) {
     return g;
   };
   expect_rejected("gps", with([&](auto& g) { g.lat_deg = nan; }), Rejection::not_finite);
-  expect_rejected("gps", with([&](auto& g) { g.lon_deg = INFINITY; }), Rejection::not_finite);
+  expect_rejected("gps", with([&](auto& g) { g.lon_deg = kInf; }), Rejection::not_finite);
   expect_rejected("gps", with([&](auto& g) { g.lat_deg = 91.0; }), Rejection::out_of_range);
   expect_rejected("gps", with([&](auto& g) { g.lon_deg = -180.5; }), Rejection::out_of_range);
   expect_rejected("gps", with([&](auto& g) {
@@ -511,7 +514,7 @@ TEST_F(PoseRejections, BoatFixNonsense) {
 TEST_F(PoseRejections, TetherNonsense) {
   const std::int64_t t = 10 * kSecond + 200 * kMs;
   expect_rejected("tether", offset(t, std::nan(""), 0, 0), Rejection::not_finite);
-  expect_rejected("tether", offset(t, 0, 0, INFINITY), Rejection::not_finite);
+  expect_rejected("tether", offset(t, 0, 0, kInf), Rejection::not_finite);
   expect_rejected("tether", offset(t, 1, 1, 1, 'X'), Rejection::out_of_range);
   expect_rejected("tether", offset(t, 250, 0, 0), Rejection::too_far);
   expect_rejected("tether", offset(t, 0, 0, 300), Rejection::too_far);
@@ -535,7 +538,7 @@ TEST_F(PoseRejections, RovNonsense) {
   expect_rejected("rov", rov(t + 2, 9000.0, std::nullopt), Rejection::out_of_range);
   expect_rejected("rov", rov(t + 3, 50.0, std::nullopt), Rejection::jump);  // 45 m in 0.1 s
   expect_rejected("rov", rov(t + 4, std::nullopt, 361.0), Rejection::out_of_range);
-  expect_rejected("rov", rov(t + 5, std::nullopt, -INFINITY), Rejection::not_finite);
+  expect_rejected("rov", rov(t + 5, std::nullopt, -kInf), Rejection::not_finite);
   expect_rejected("rov", rov(t + 6, std::nullopt, std::nullopt, std::nan("")),
                   Rejection::not_finite);
   protocol::RovTelemetry tilted = rov(t + 7, std::nullopt, std::nullopt);

@@ -2,6 +2,8 @@
 // the ping rejection paths.
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <limits>
 #include <vector>
 
 #include "cavemap/mapping/pose/angles.hpp"
@@ -14,6 +16,8 @@ using namespace cavemap::test::pose;
 using Kind = IngestOutcome::Kind;
 
 namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
 
 constexpr double kLat0 = 36.0455;
 constexpr double kLon0 = 14.1945;
@@ -264,8 +268,7 @@ TEST_F(PingRejections, EachIsCountedAndNoneIsPlaced) {
   expect_rejected(with([](auto& g) { g.bin_length_m = 0.0; }), Rejection::out_of_range);
   expect_rejected(with([](auto& g) { g.bin_length_m = 20.0; }), Rejection::out_of_range);
   expect_rejected(with([](auto& g) { g.intensities.clear(); }), Rejection::out_of_range);
-  expect_rejected(with([](auto& g) { g.mounting.offset_down_m = INFINITY; }),
-                  Rejection::not_finite);
+  expect_rejected(with([](auto& g) { g.mounting.offset_down_m = kInf; }), Rejection::not_finite);
   expect_rejected(with([](auto& g) { g.mounting.bearing_offset_deg = std::nan(""); }),
                   Rejection::not_finite);
   expect_rejected(with([](auto& g) { g.mounting.offset_forward_m = 50.0; }),
