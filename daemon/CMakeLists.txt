@@ -3,6 +3,7 @@ add_library(cavemap_daemon
   src/api_server.cpp
   src/app.cpp
   src/config.cpp
+  src/watch_hub.cpp
   src/notify.cpp
   src/pose_component.cpp
 )

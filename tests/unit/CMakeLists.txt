@@ -4,7 +4,7 @@ cavemap_add_gtest(test_protocol_common LABEL unit
 cavemap_add_gtest(test_drivers_unit LABEL unit
   SOURCES test_bus.cpp test_device_config.cpp)
 cavemap_add_gtest(test_daemon_config LABEL unit
-  SOURCES test_daemon_config.cpp LIBS cavemap::daemon)
+  SOURCES test_daemon_config.cpp test_watch_hub.cpp test_api_request.cpp LIBS cavemap::daemon)
 # Pose estimation (docs/pose.md): mapping-level tests, and the component with cavemapd's config.
 cavemap_add_gtest(test_pose LABEL unit
   SOURCES test_pose_series.cpp test_pose_frame.cpp test_pose_estimator.cpp
