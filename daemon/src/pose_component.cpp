@@ -7,6 +7,7 @@
 
 #include "cavemap/daemon/api_server.hpp"
 #include "cavemap/daemon/config.hpp"
+#include "cavemap/daemon/watch_hub.hpp"
 #include "cavemap/protocol/common/log.hpp"
 
 namespace cavemap::daemon {
@@ -143,6 +144,21 @@ PoseComponent::PoseComponent(AppContext& context)
   });
   context_.api.add_command(
       "pose", [this](const nlohmann::json&, ApiClient& client) { client.send(pose_json()); });
+  // Live: the state each placed ray used (`cavemap watch`); the hub limits the rate per client.
+  context_.watch.add_stream("pose", 10, 1, "the ROV's state and sigma at each placed ray (POSE)");
+  pipeline_.add_ray_sink([this](const mapping::PlacedRay& ray) {
+    const auto& state = pipeline_.last_placed_state();
+    if (!state || !context_.watch.watched("pose")) return;
+    const nlohmann::json event = {
+        {"class", "POSE"},
+        {"time", static_cast<double>(ray.time_ns) * 1e-9},
+        {"state", state_json(*state, pipeline_.estimator())},
+        {"ray",
+         {{"origin", {ray.origin.x, ray.origin.y, ray.origin.z}},
+          {"direction", {ray.direction.x, ray.direction.y, ray.direction.z}},
+          {"sigma_m", ray.sigma_m}}}};
+    context_.watch.publish("pose", event, state->t_ns);
+  });
 }
 
 PoseComponent::~PoseComponent() = default;

@@ -2,12 +2,16 @@
 // run with deadlines, rays out through a sink, state and sigma in status().
 #include <gtest/gtest.h>
 
+#include <atomic>
 #include <chrono>
+#include <thread>
 #include <vector>
 
+#include "api_test_client.hpp"
 #include "cavemap/daemon/api_server.hpp"
 #include "cavemap/daemon/config.hpp"
 #include "cavemap/daemon/pose_component.hpp"
+#include "cavemap/daemon/watch_hub.hpp"
 #include "cavemap/drivers/bus.hpp"
 #include "cavemap/drivers/raw_sink.hpp"
 #include "pose_test_records.hpp"
@@ -31,14 +35,16 @@ std::int64_t steady_now() {
 struct Harness {
   explicit Harness(daemon::DaemonConfig c)
       : config(std::move(c)),
-        api(io, config.api, nlohmann::json::object()),
-        context{io, config, bus, raw_sink, api, [](std::string_view) {}},
+        api(io, config.api, {{"class", "VERSION"}}),
+        watch(api),
+        context{io, config, bus, raw_sink, api, watch, [](std::string_view) {}},
         pose(context) {}
   boost::asio::io_context io;
   daemon::DaemonConfig config;
   drivers::Bus bus;
   drivers::FanoutRawSink raw_sink;
   daemon::ApiServer api;
+  daemon::WatchHub watch;
   daemon::AppContext context;
   daemon::PoseComponent pose;
 };
@@ -46,6 +52,7 @@ struct Harness {
 daemon::DaemonConfig relative_config() {
   daemon::DaemonConfig c;
   c.pose.max_wait_ms = 200.0;
+  c.api.port = 0;  // any free port, for the tests that connect
   return c;
 }
 
@@ -137,4 +144,57 @@ TEST(PoseComponent, StopPlacesWhatIsWaitingAndStopsListening) {
   h.bus.publish("sonar", tp::ping(t0 + 3 * tp::kMs, 3264));
   EXPECT_EQ(h.pose.pipeline().rays().pings, 2u);  // no longer subscribed
   h.pose.stop();                                  // idempotent
+}
+
+TEST(PoseComponent, StreamsTheStateOfEachPlacedRayToWatchers) {
+  Harness h(relative_config());
+  h.api.start();
+  h.pose.start();
+  ASSERT_TRUE(test::run_until(
+      h.io, [&] { return h.api.bound_port() != 0; }, 5s));
+  const unsigned port = h.api.bound_port();
+
+  // The client blocks, so it lives on its own thread; the loop runs here.
+  std::atomic<bool> subscribed{false}, done{false};
+  nlohmann::json event;
+  std::thread client_thread([&] {
+    auto client = test::ApiTestClient::connect(port, 5s);
+    if (client && client->read_json() &&  // the greeting
+        client->request({{"cmd", "watch"}, {"streams", {"pose"}}}, "WATCH")) {
+      subscribed = true;
+      while (auto e = client->read_json(5s)) {
+        if ((*e)["class"] == "POSE") {
+          event = *e;
+          break;
+        }
+      }
+    }
+    done = true;
+  });
+  test::run_until(
+      h.io, [&] { return subscribed || done; }, 10s);
+  if (!subscribed) {
+    test::run_until(
+        h.io, [&] { return done.load(); }, 10s);
+    h.api.stop();
+    client_thread.join();
+    FAIL() << "the client could not subscribe to the pose stream";
+  }
+  const std::int64_t t0 = steady_now();
+  h.bus.publish("gps", tp::fix(t0, kLat0, kLon0));
+  h.bus.publish("tether", tp::offset(t0, 3.0, 4.0, 6.0));
+  h.bus.publish("rov", tp::rov(t0, 6.0, 180.0));
+  h.bus.publish("sonar", tp::ping(t0, 3200));  // everything it needs is in: placed at once
+  EXPECT_EQ(h.pose.pipeline().rays().placed, 1u);
+  const bool got = test::run_until(
+      h.io, [&] { return done.load(); }, 10s);
+  h.api.stop();
+  client_thread.join();
+  ASSERT_TRUE(got);
+  ASSERT_EQ(event.value("class", ""), "POSE") << event.dump();
+  EXPECT_NEAR(event["state"]["x"].get<double>(), 4.0, 1e-6);
+  EXPECT_NEAR(event["state"]["heading_deg"].get<double>(), 180.0, 1e-9);
+  EXPECT_NEAR(event["ray"]["direction"][1].get<double>(), -1.0, 1e-9);  // ahead is south
+  EXPECT_NEAR(event["time"].get<double>(), static_cast<double>(tp::kUtcEpochNs + t0) * 1e-9, 1e-3);
+  EXPECT_EQ(h.watch.events_published(), 1u);
 }
