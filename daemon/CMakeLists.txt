@@ -6,6 +6,7 @@ add_library(cavemap_daemon
   src/watch_hub.cpp
   src/notify.cpp
   src/usb_hotplug.cpp
+  src/pose_component.cpp
 )
 add_library(cavemap::daemon ALIAS cavemap_daemon)
 target_include_directories(cavemap_daemon PUBLIC

@@ -6,3 +6,4 @@ cavemap_add_fuzzer(fuzz_gpsd_json SOURCES fuzz_gpsd_json.cpp LIBS cavemap::proto
 cavemap_add_fuzzer(fuzz_seanet_stream SOURCES fuzz_seanet_stream.cpp LIBS cavemap::protocol)
 cavemap_add_fuzzer(fuzz_seanet_v4log SOURCES fuzz_seanet_v4log.cpp LIBS cavemap::protocol)
 cavemap_add_fuzzer(fuzz_seanet_commands SOURCES fuzz_seanet_commands.cpp LIBS cavemap::protocol)
+cavemap_add_fuzzer(fuzz_pose_pipeline SOURCES fuzz_pose_pipeline.cpp LIBS cavemap::mapping)

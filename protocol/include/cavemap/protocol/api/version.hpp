@@ -3,7 +3,7 @@
 //
 // Changelog (bump minor for additions a client may ignore, major for anything that breaks one):
 //   1.0  VERSION greeting; requests "version", "status", "devices", "watch" (streams device,
-//        ping, telemetry, position); ERROR objects.
+//        ping, telemetry, position), "pose"; STATUS component sections ("pose"); ERROR objects.
 
 namespace cavemap::protocol::api {
 

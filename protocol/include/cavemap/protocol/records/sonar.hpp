@@ -67,8 +67,9 @@ struct SonarOther {
 // The ROV body frame is X forward, Y starboard, Z down (the offsets below). The head's forward
 // (bearing 3200) and the sense of increasing bearing map onto it as follows:
 //   horizontal             the X-Y plane: forward = +X, positive angles turn to +Y (starboard)
-//   vertical_athwartships  the Y-Z plane: forward = +Z (down), positive angles turn to +Y
-//   vertical_fore_aft      the X-Z plane: forward = +Z (down), positive angles turn to +X
+//   vertical_athwartships  the Y-Z plane: forward = -Z (up), positive angles turn to +Y
+//   vertical_fore_aft      the X-Z plane: forward = -Z (up), positive angles turn to +X
+// (the pose estimator, the map's fixed-pose placement and the simulated worlds all use this).
 // `inverted` flips the sense; `bearing_offset_deg` is added last (SonarPing::mounted_angle_rad).
 enum class SonarOrientation : std::uint8_t {
   horizontal,             // scans the horizontal plane; bearing 3200 = ROV forward
