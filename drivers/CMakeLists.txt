@@ -10,10 +10,13 @@ add_library(cavemap_drivers
   src/tcp_transport.cpp
   src/transport.cpp
   _template/template_driver.cpp
+  rov/src/videoray_pro3_driver.cpp
+  rov/src/videoray_pro4_driver.cpp
 )
 add_library(cavemap::drivers ALIAS cavemap_drivers)
 target_include_directories(cavemap_drivers PUBLIC
-  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/rov/include>)
 target_compile_definitions(cavemap_drivers PUBLIC
   BOOST_ASIO_SEPARATE_COMPILATION BOOST_ASIO_NO_DEPRECATED)
 target_link_libraries(cavemap_drivers PUBLIC cavemap::protocol Boost::headers Threads::Threads)

@@ -7,6 +7,15 @@ add_library(cavemap_protocol
   src/record_json.cpp
   src/stream_decoder.cpp
   src/wire_formats.cpp
+  src/videoray/options.cpp
+  src/videoray/pro3_codec.cpp
+  src/videoray/pro3_decoder.cpp
+  src/videoray/pro3_framer.cpp
+  src/videoray/pro4_codec.cpp
+  src/videoray/pro4_decoder.cpp
+  src/videoray/pro4_framer.cpp
+  src/videoray/scanning_framer.cpp
+  src/videoray/wire_formats.cpp
 )
 add_library(cavemap::protocol ALIAS cavemap_protocol)
 target_include_directories(cavemap_protocol PUBLIC

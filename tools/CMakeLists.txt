@@ -4,6 +4,10 @@
 add_library(cavemap_sim
   sim/src/child_process.cpp
   sim/src/pty_endpoint.cpp
+  sim/src/rov/faults.cpp
+  sim/src/rov/trajectory.cpp
+  sim/src/rov/videoray_pro3_sim.cpp
+  sim/src/rov/videoray_pro4_sim.cpp
 )
 add_library(cavemap::sim ALIAS cavemap_sim)
 target_include_directories(cavemap_sim PUBLIC

@@ -125,7 +125,8 @@ void App::start_devices() {
   for (const drivers::DeviceConfig& d : config_.devices) {
     auto session = std::make_unique<drivers::DeviceSession>(io_, d.name, d.describe_link(),
                                                             d.transport_factory(), d.make_driver(),
-                                                            raw_sink_, bus_, d.reopen);
+                                                            raw_sink_, bus_, d.reopen,
+                                                            &environment_);
     log_->info("device {}: driver {} on {}", d.name, d.driver, d.describe_link());
     session->start();
     sessions_.push_back(std::move(session));

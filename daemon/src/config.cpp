@@ -19,7 +19,7 @@ using protocol::ConfigNode;
 
 constexpr std::array kRoles = {
     DeviceRole{"sonar", "raw"},
-    DeviceRole{"rov", "raw"},
+    DeviceRole{"rov", "videoray-pro3"},  // the thesis's ROV is a Pro III (docs/rov.md)
     DeviceRole{"tether", "raw"},
     DeviceRole{"gps", "raw"},
 };

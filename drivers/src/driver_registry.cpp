@@ -3,12 +3,18 @@
 #include <array>
 
 #include "cavemap/drivers/raw_driver.hpp"
+#include "cavemap/drivers/rov/videoray.hpp"
 
 namespace cavemap::drivers {
 namespace {
 
 const std::array kDrivers = {
     DriverEntry{"raw", "record the bytes only, decode nothing", 115200, &configure_raw_driver},
+    // VideoRay ROVs (docs/rov.md): 9600 baud RS-232 tap; 115200 baud RS-485.
+    DriverEntry{"videoray-pro3", "VideoRay Pro III telemetry, passive (never transmits)", 9600,
+                &rov::configure_videoray_pro3},
+    DriverEntry{"videoray-pro4", "VideoRay Pro 4, read-only CSR polling or passive listening",
+                115200, &rov::configure_videoray_pro4},
 };
 
 }  // namespace

@@ -111,6 +111,7 @@ struct ToJson {
     json j = {{"type", "telemetry"}, {"source", r.source}};
     put(j, "heading_deg", r.heading_mag_deg);
     put(j, "true_heading_deg", r.heading_true_deg);
+    put(j, "declination_deg", r.declination_deg);
     put(j, "depth_m", r.depth_m);
     put(j, "pitch_deg", r.pitch_deg);
     put(j, "roll_deg", r.roll_deg);

@@ -2,11 +2,18 @@
 
 #include <array>
 
+#include "cavemap/protocol/videoray/wire_formats.hpp"
+
 namespace cavemap::protocol {
 namespace {
 
 // One entry per wire format; each family's header provides its make function.
-constexpr std::array<WireFormat, 0> kFormats{};
+constexpr std::array kFormats{
+    WireFormat{"videoray-pro3", "VideoRay Pro III telemetry replies (and control packets on a merged tap)",
+               &videoray::make_pro3_stream},
+    WireFormat{"videoray-pro4", "VideoRay Pro 4 PRO4 protocol (CSR reads and device-specific replies)",
+               &videoray::make_pro4_stream},
+};
 
 }  // namespace
 

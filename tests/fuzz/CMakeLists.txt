@@ -1,3 +1,5 @@
 # One libFuzzer target per framer and decoder (cavemap_add_fuzzer, tests/CMakeLists.txt).
 cavemap_add_fuzzer(fuzz_daemon_config SOURCES fuzz_daemon_config.cpp LIBS cavemap::daemon)
 cavemap_add_fuzzer(fuzz_api_request SOURCES fuzz_api_request.cpp LIBS cavemap::protocol)
+cavemap_add_fuzzer(fuzz_videoray_pro3 SOURCES fuzz_videoray_pro3.cpp LIBS cavemap::protocol)
+cavemap_add_fuzzer(fuzz_videoray_pro4 SOURCES fuzz_videoray_pro4.cpp LIBS cavemap::protocol)

@@ -5,3 +5,6 @@ cavemap_add_gtest(test_drivers_unit LABEL unit
   SOURCES test_bus.cpp test_device_config.cpp)
 cavemap_add_gtest(test_daemon_config LABEL unit
   SOURCES test_daemon_config.cpp test_watch_hub.cpp test_api_request.cpp LIBS cavemap::daemon)
+cavemap_add_gtest(test_videoray_unit LABEL unit
+  SOURCES test_videoray_pro3.cpp test_videoray_pro4.cpp test_videoray_driver_config.cpp
+  LIBS cavemap::daemon)

@@ -1,0 +1,18 @@
+#pragma once
+// The compass heading is magnetic (videoray.md §5). A configured declination is applied by the
+// decoder; without one, the boat GPS's magnetic variation (RMC, via the Environment) is.
+
+#include "cavemap/drivers/environment.hpp"
+#include "cavemap/protocol/records/rov.hpp"
+#include "cavemap/protocol/videoray/units.hpp"
+
+namespace cavemap::drivers::rov {
+
+inline void complete_true_heading(protocol::RovTelemetry& t, const Environment& environment) {
+  if (!t.heading_mag_deg || t.declination_deg || !environment.magnetic_variation_deg) return;
+  t.declination_deg = environment.magnetic_variation_deg;
+  t.heading_true_deg =
+      protocol::videoray::true_from_magnetic(*t.heading_mag_deg, *t.declination_deg);
+}
+
+}  // namespace cavemap::drivers::rov

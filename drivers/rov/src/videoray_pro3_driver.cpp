@@ -1,0 +1,70 @@
+// videoray-pro3: a passive listener on the Pro III's control-box link (videoray.md §1, Safety).
+// Every PC -> ROV packet of this protocol is a complete command (thrusters, lights,
+// manipulator, camera), so this driver never transmits: may_send() refuses everything.
+
+#include <fmt/format.h>
+
+#include "cavemap/drivers/rov/videoray.hpp"
+#include "cavemap/protocol/videoray/pro3.hpp"
+#include "true_heading.hpp"
+
+namespace cavemap::drivers::rov {
+namespace {
+
+namespace pro3 = protocol::videoray::pro3;
+
+struct Pro3DriverOptions {
+  protocol::videoray::Pro3Options decoder;
+  std::chrono::milliseconds silence{2000};  // the reply timeout: the pilot's box polls steadily
+};
+
+class VideoRayPro3Driver final : public DeviceDriver {
+ public:
+  explicit VideoRayPro3Driver(Pro3DriverOptions options) : options_(options) {}
+
+  [[nodiscard]] std::string_view name() const override { return "videoray-pro3"; }
+  [[nodiscard]] std::unique_ptr<protocol::Framer> make_framer() override {
+    return pro3::make_framer();
+  }
+  [[nodiscard]] std::unique_ptr<protocol::FrameDecoder> make_decoder() override {
+    return std::make_unique<pro3::Decoder>(options_.decoder, [this](std::string_view counter) {
+      if (ctx_ != nullptr) ctx_->count(counter);
+    });
+  }
+  void on_open(DriverContext& ctx) override {
+    ctx_ = &ctx;
+    announced_ = false;
+  }
+  void on_record(protocol::Record& record, DriverContext& ctx) override {
+    auto* t = std::get_if<protocol::RovTelemetry>(&record);
+    if (t == nullptr) return;
+    complete_true_heading(*t, ctx.environment());
+    if (!announced_) {
+      ctx.set_state(protocol::DeviceState::streaming, "telemetry arriving (passive, never sends)");
+      announced_ = true;
+    }
+  }
+  void on_close() override { ctx_ = nullptr; }
+  // Safety: nothing, ever. (The default says so too; this says it where it is read.)
+  [[nodiscard]] bool may_send(protocol::Bytes) const override { return false; }
+  [[nodiscard]] std::chrono::milliseconds silence_timeout() const override {
+    return options_.silence;
+  }
+
+ private:
+  Pro3DriverOptions options_;
+  DriverContext* ctx_ = nullptr;  // the session; set while connected
+  bool announced_ = false;
+};
+
+}  // namespace
+
+DriverFactory configure_videoray_pro3(protocol::ConfigNode& node) {
+  Pro3DriverOptions o;
+  o.decoder = protocol::videoray::read_pro3_options(node);
+  o.silence = std::chrono::milliseconds(node.get_int("silence_ms", o.silence.count(), 100,
+                                                     3'600'000));
+  return [o] { return std::make_unique<VideoRayPro3Driver>(o); };
+}
+
+}  // namespace cavemap::drivers::rov
