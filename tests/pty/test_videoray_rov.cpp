@@ -78,8 +78,12 @@ struct RovPty : testing::Test {
       EXPECT_TRUE(pro3->violations().empty()) << pro3->violations().front();
       EXPECT_TRUE(raw.tx.empty()) << "a Pro III driver sent " << protocol::hex_dump(raw.tx);
     }
-    if (pro4) EXPECT_TRUE(pro4->violations().empty()) << pro4->violations().front();
-    if (session) EXPECT_EQ(session->status().writes_refused, 0u);
+    if (pro4) {
+      EXPECT_TRUE(pro4->violations().empty()) << pro4->violations().front();
+    }
+    if (session) {
+      EXPECT_EQ(session->status().writes_refused, 0u);
+    }
     session.reset();
   }
 

@@ -469,6 +469,10 @@ TEST(Pro4Decoder, ReplyFlagsThatDoNotSayTheTypeFallBackToTheLastRequest) {
       d.decode(Frame{p4::encode_response(1, 0x00, 0x00, 1, le16s({450, 0, 0, 1013})), {}}, out));
   ASSERT_EQ(out.telemetry.size(), 1u);
   EXPECT_DOUBLE_EQ(*out.telemetry[0].heading_mag_deg, 45.0);
+  // An ACK names its own type: no fallback, no telemetry, no error.
+  ASSERT_TRUE(d.decode(Frame{p4::encode_response(1, 0x01, 0x00, 1, {}), {}}, out));
+  EXPECT_EQ(out.telemetry.size(), 1u);
+  EXPECT_EQ(d.counters().without_telemetry, 1u);
 }
 
 TEST(Pro4Options, ReadsEveryKey) {

@@ -164,11 +164,16 @@ DecodeResult Decoder::decode(const Frame& frame, RecordSink& out) {
     values = from_csr_read(h.address, data);
   } else {
     auto type = static_cast<std::uint8_t>(h.flags & kDeviceSpecificTypeMask);
+    const auto known = [](std::uint8_t t) {
+      return t >= static_cast<std::uint8_t>(DeviceSpecific::ack) &&
+             t <= static_cast<std::uint8_t>(DeviceSpecific::full_csr);
+    };
     const auto decodable = [](std::uint8_t t) {
       return t >= static_cast<std::uint8_t>(DeviceSpecific::attitude_depth) &&
              t <= static_cast<std::uint8_t>(DeviceSpecific::attitude_depth_health);
     };
-    if (!decodable(type) && last_device_specific_request_) type = *last_device_specific_request_;
+    // FLAGS that name no known reply type (0, or beyond 5): the type asked for last.
+    if (!known(type) && last_device_specific_request_) type = *last_device_specific_request_;
     if (decodable(type)) {
       auto v = from_device_specific(static_cast<DeviceSpecific>(type), data);
       if (!v) return tl::unexpected(v.error());

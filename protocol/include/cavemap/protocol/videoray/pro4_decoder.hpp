@@ -8,7 +8,8 @@
 //   0x7A (°C × 100). A reply with none of them yields no record.
 // - A device-specific reply (pro4_specific_response.h): attitude + depth (type 2), + water
 //   temperature in m°C (type 3), + health (type 4). The reply's FLAGS are taken as its type;
-//   when they are not 2-4, the type of the last device-specific request seen on the stream is.
+//   when they name no known type (0, or beyond 5), the type of the last device-specific request
+//   seen on the stream is. An ACK (type 1) and the undocumented full-CSR type 5 carry nothing.
 // - Requests (our own echo on RS-485, or Cockpit's) yield nothing; they are counted, and so
 //   are writes, replies from other nodes and other device types.
 //
