@@ -123,10 +123,9 @@ void App::feed_watch_streams() {
 void App::start_devices() {
   if (config_.devices.empty()) log_->warn("no devices enabled in the configuration");
   for (const drivers::DeviceConfig& d : config_.devices) {
-    auto session = std::make_unique<drivers::DeviceSession>(io_, d.name, d.describe_link(),
-                                                            d.transport_factory(), d.make_driver(),
-                                                            raw_sink_, bus_, d.reopen,
-                                                            &environment_);
+    auto session = std::make_unique<drivers::DeviceSession>(
+        io_, d.name, d.describe_link(), d.transport_factory(), d.make_driver(), raw_sink_, bus_,
+        d.reopen, &environment_);
     log_->info("device {}: driver {} on {}", d.name, d.driver, d.describe_link());
     session->start();
     sessions_.push_back(std::move(session));

@@ -9,9 +9,11 @@ namespace {
 
 // One entry per wire format; each family's header provides its make function.
 constexpr std::array kFormats{
-    WireFormat{"videoray-pro3", "VideoRay Pro III telemetry replies (and control packets on a merged tap)",
+    WireFormat{"videoray-pro3",
+               "VideoRay Pro III telemetry replies (and control packets on a merged tap)",
                &videoray::make_pro3_stream},
-    WireFormat{"videoray-pro4", "VideoRay Pro 4 PRO4 protocol (CSR reads and device-specific replies)",
+    WireFormat{"videoray-pro4",
+               "VideoRay Pro 4 PRO4 protocol (CSR reads and device-specific replies)",
                &videoray::make_pro4_stream},
 };
 

@@ -36,7 +36,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   if (size == 0) return 0;
   const std::size_t piece = 1 + data[0] % 16;  // the first byte chooses the chunking
   const Bytes input(data + 1, size - 1);
-  StreamDecoder s(p3::make_framer(), std::make_unique<p3::Decoder>(cavemap::protocol::videoray::Pro3Options{}));
+  StreamDecoder s(p3::make_framer(),
+                  std::make_unique<p3::Decoder>(cavemap::protocol::videoray::Pro3Options{}));
   Sink sink;
   std::int64_t t = 0;
   for (std::size_t i = 0; i < input.size(); i += piece) {

@@ -311,7 +311,8 @@ TEST_F(RovPty, Pro4PollingMatchesTheTruthWithinItsQuantisation) {
                telemetry.size() >= 30;
       },
       15s));
-  const double elapsed = std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+  const double elapsed =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
   EXPECT_EQ(session->state(), DeviceState::streaming);
   const auto& emitted = pro4->emitted();
   ASSERT_LE(telemetry.size(), emitted.size());
@@ -331,10 +332,9 @@ TEST_F(RovPty, Pro4RetriesTimeoutsAndSilence) {
   sim::rov::VideoRayPro4Sim::Options o;
   o.faults = {0.3, 0.0, 0.0, 7};  // 30 % of requests go unanswered
   make_pro4(o);
-  start_session("videoray-pro4", {{"poll_interval_ms", 40},
-                                  {"reply_timeout_ms", 40},
-                                  {"retries", 2},
-                                  {"silence_ms", 400}});
+  start_session(
+      "videoray-pro4",
+      {{"poll_interval_ms", 40}, {"reply_timeout_ms", 40}, {"retries", 2}, {"silence_ms", 400}});
   pro4->start();
   ASSERT_TRUE(wait_records(30, 20s));
   EXPECT_GT(counter("retries"), 0u);
@@ -355,7 +355,7 @@ TEST_F(RovPty, Pro4RetriesTimeoutsAndSilence) {
 
 TEST_F(RovPty, Pro4EchoGarbageAndCorruptionNeverReachTheTelemetry) {
   sim::rov::VideoRayPro4Sim::Options o;
-  o.echo_requests = true;             // the RS-485 adapter hands the host its own requests
+  o.echo_requests = true;            // the RS-485 adapter hands the host its own requests
   o.faults = {0.0, 0.2, 0.2, 1234};  // corrupted bytes, garbage before replies
   make_pro4(o);
   start_session("videoray-pro4", {{"poll_interval_ms", 20}, {"reply_timeout_ms", 50}});
@@ -456,9 +456,9 @@ TEST_F(RovPty, SimulatorsRecordEveryWrite) {
       b.push_back(0x00);
       return b;
     };
-    write_all(request(0x01, 0x82, 0xFE));  // a "read" of the reboot register
-    write_all(request(0xFF, 0x88, 0x66));  // a broadcast read
-    write_all(p4::csr_read(1, 0x66, 8)->bytes());              // fine
+    write_all(request(0x01, 0x82, 0xFE));          // a "read" of the reboot register
+    write_all(request(0xFF, 0x88, 0x66));          // a broadcast read
+    write_all(p4::csr_read(1, 0x66, 8)->bytes());  // fine
     ASSERT_TRUE(test::run_until(
         io, [&] { return pro4->violations().size() >= 3 && pro4->reads() == 1; }, 3s))
         << pro4->violations().size();

@@ -55,8 +55,11 @@ TEST(DeviceConfig, TcpLink) {
 TEST(DeviceConfig, EveryErrorNamesTheKey) {
   EXPECT_EQ(error_of({{"baud", 115201}}),
             "devices.sonar.baud: 115201 is not a supported baud rate");
-  EXPECT_EQ(error_of({{"driver", "magic"}}),
-            "devices.sonar.driver: \"magic\" is not a known driver (raw)");
+  // The list of known drivers grows with every device family: check how it starts.
+  const std::string unknown_driver = error_of({{"driver", "magic"}});
+  EXPECT_EQ(unknown_driver.rfind("devices.sonar.driver: \"magic\" is not a known driver (raw", 0),
+            0u)
+      << unknown_driver;
   EXPECT_EQ(error_of({{"parity", "mark"}}),
             "devices.sonar.parity: \"mark\" is not one of none, odd, even");
   EXPECT_EQ(error_of({{"data_bits", 9}}), "devices.sonar.data_bits: 9 is out of range (5..8)");

@@ -44,8 +44,11 @@ std::vector<protocol::ByteVector> candidate_frames() {
     for (unsigned flags = 0; flags <= 0xFF; flags += 3) {
       for (unsigned addr = 0; addr <= 0xFF; addr += 5) {
         for (std::size_t len : {0u, 1u, 7u}) {
-          protocol::ByteVector b{0xFA, 0xAF, static_cast<std::uint8_t>(node),
-                                 static_cast<std::uint8_t>(flags), static_cast<std::uint8_t>(addr),
+          protocol::ByteVector b{0xFA,
+                                 0xAF,
+                                 static_cast<std::uint8_t>(node),
+                                 static_cast<std::uint8_t>(flags),
+                                 static_cast<std::uint8_t>(addr),
                                  static_cast<std::uint8_t>(len)};
           b.push_back(p4::xor_of(b));
           b.insert(b.end(), len, 0x00);

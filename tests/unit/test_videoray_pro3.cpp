@@ -235,9 +235,9 @@ TEST(Pro3Decoder, WithoutDeclinationTheTrueHeadingStaysEmpty) {
 TEST(Pro3Decoder, ErrorPathsEmitNothing) {
   p3::Decoder d(Pro3Options{});
   Records out;
-  for (const char* hex : {"28 31 02 96 00 00", "28 31 03 96 00 00 02", "28 31 02 68 01 00 02",
-                          "28 31 02 00 00 00 04", "23 31 00 00 00 00 00", "23 31 FF 00 00 00 00 00",
-                          "23 31 00 00 00 C9 00 00", ""}) {
+  for (const char* hex :
+       {"28 31 02 96 00 00", "28 31 03 96 00 00 02", "28 31 02 68 01 00 02", "28 31 02 00 00 00 04",
+        "23 31 00 00 00 00 00", "23 31 FF 00 00 00 00 00", "23 31 00 00 00 C9 00 00", ""}) {
     auto r = d.decode(frame_at(parse_hex(hex), 0), out);
     EXPECT_FALSE(r) << hex;
     if (!r) {

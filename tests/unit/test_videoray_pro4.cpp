@@ -33,7 +33,11 @@ ByteVector concat(std::initializer_list<ByteVector> parts) {
 // A request with any header fields, both checksums right (what a buggy encoder could emit).
 ByteVector raw_request(std::uint8_t node, std::uint8_t flags, std::uint8_t addr,
                        const ByteVector& payload) {
-  ByteVector b{p4::kRequestSync1, p4::kRequestSync2, node, flags, addr,
+  ByteVector b{p4::kRequestSync1,
+               p4::kRequestSync2,
+               node,
+               flags,
+               addr,
                static_cast<std::uint8_t>(payload.size())};
   b.push_back(p4::xor_of(b));
   b.insert(b.end(), payload.begin(), payload.end());
@@ -406,9 +410,8 @@ TEST(Pro4Decoder, RegistersOnlyPartlyInsideTheReplyAreLeftOut) {
   p4::Decoder d(Pro4Options{});
   Records out;
   // 0x67..0x69: the high byte of pressure and the low byte of heading only, then pitch whole.
-  ASSERT_TRUE(
-      d.decode(Frame{p4::encode_response(1, 0x80, 0x69, 1, ByteVector{0x04, 0x10, 0x00}), {}},
-               out));
+  ASSERT_TRUE(d.decode(
+      Frame{p4::encode_response(1, 0x80, 0x69, 1, ByteVector{0x04, 0x10, 0x00}), {}}, out));
   ASSERT_EQ(out.telemetry.size(), 1u);
   EXPECT_FALSE(out.telemetry[0].depth_m);
   EXPECT_FALSE(out.telemetry[0].heading_mag_deg);
@@ -444,9 +447,8 @@ TEST(Pro4Decoder, CockpitsDeviceSpecificRepliesDecodePassively) {
   p4::Decoder d(Pro4Options{});
   Records out;
   // Type 2, FLAGS echoing the request: heading, pitch, roll, depth (mbar).
-  ASSERT_TRUE(d.decode(Frame{p4::encode_response(1, 0x02, 0x00, 1, le16s({900, 10, -20, 1213})),
-                             {}},
-                       out));
+  ASSERT_TRUE(
+      d.decode(Frame{p4::encode_response(1, 0x02, 0x00, 1, le16s({900, 10, -20, 1213})), {}}, out));
   // Type 3 + water temperature in m°C.
   ASSERT_TRUE(d.decode(
       Frame{p4::encode_response(1, 0x03, 0x00, 1, le16s({1800, 0, 0, 1013, 12500})), {}}, out));

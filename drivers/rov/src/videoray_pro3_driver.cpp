@@ -62,8 +62,8 @@ class VideoRayPro3Driver final : public DeviceDriver {
 DriverFactory configure_videoray_pro3(protocol::ConfigNode& node) {
   Pro3DriverOptions o;
   o.decoder = protocol::videoray::read_pro3_options(node);
-  o.silence = std::chrono::milliseconds(node.get_int("silence_ms", o.silence.count(), 100,
-                                                     3'600'000));
+  o.silence =
+      std::chrono::milliseconds(node.get_int("silence_ms", o.silence.count(), 100, 3'600'000));
   return [o] { return std::make_unique<VideoRayPro3Driver>(o); };
 }
 

@@ -72,7 +72,8 @@ class VideoRayPro4Driver final : public DeviceDriver {
       announced_ = true;
     }
     if (!options_.poll) return;
-    const bool answers_attitude = pending_ == Pending::attitude && (t->depth_m || t->heading_mag_deg);
+    const bool answers_attitude =
+        pending_ == Pending::attitude && (t->depth_m || t->heading_mag_deg);
     const bool answers_temperature = pending_ == Pending::temperature && t->water_temp_c;
     if (answers_attitude || answers_temperature) {
       ctx.cancel_timer(kReplyTimer);
@@ -146,8 +147,8 @@ class VideoRayPro4Driver final : public DeviceDriver {
     const std::int64_t interval_ns =
         std::chrono::duration_cast<std::chrono::nanoseconds>(options_.poll_interval).count();
     const std::int64_t wait_ns = std::max<std::int64_t>(0, attitude_sent_ns_ + interval_ns - now);
-    ctx.start_timer(kPollTimer, std::chrono::duration_cast<milliseconds>(
-                                    std::chrono::nanoseconds(wait_ns)));
+    ctx.start_timer(kPollTimer,
+                    std::chrono::duration_cast<milliseconds>(std::chrono::nanoseconds(wait_ns)));
   }
 
   Pro4DriverOptions options_;
@@ -174,8 +175,8 @@ DriverFactory configure_videoray_pro4(protocol::ConfigNode& node) {
   Pro4DriverOptions o;
   o.decoder = protocol::videoray::read_pro4_options(node);
   o.poll = node.get_choice("mode", "poll", {"poll", "listen"}) == "poll";
-  o.poll_interval = milliseconds(node.get_int("poll_interval_ms", o.poll_interval.count(), 10,
-                                              60'000));
+  o.poll_interval =
+      milliseconds(node.get_int("poll_interval_ms", o.poll_interval.count(), 10, 60'000));
   o.temperature_interval = milliseconds(
       node.get_int("temperature_interval_ms", o.temperature_interval.count(), 0, 3'600'000));
   if (o.temperature_interval.count() != 0 && o.temperature_interval < o.poll_interval) {

@@ -36,8 +36,8 @@ Pro3Options read_pro3_options(ConfigNode& node) {
   o.water_density = read_water_density(node, o.water_density);
   o.heading_mirror = node.get_bool("heading_mirror", o.heading_mirror);
   o.heading_offset_deg = node.get_double("heading_offset_deg", o.heading_offset_deg, 0.0, 360.0);
-  o.declination_deg = node.get_optional_double("declination_deg", -kMaxDeclination,
-                                               kMaxDeclination);
+  o.declination_deg =
+      node.get_optional_double("declination_deg", -kMaxDeclination, kMaxDeclination);
   o.max_depth_step_m = node.get_double("max_depth_step_m", o.max_depth_step_m, 0.0, 1000.0);
   o.max_depth_rate_mps = node.get_double("max_depth_rate_mps", o.max_depth_rate_mps, 0.0, 100.0);
   o.max_heading_step_deg =
@@ -55,8 +55,8 @@ Pro4Options read_pro4_options(ConfigNode& node) {
   o.surface_pressure_mbar =
       node.get_double("surface_pressure_mbar", o.surface_pressure_mbar, 500.0, 1100.0);
   o.water_density = read_water_density(node, o.water_density);
-  o.declination_deg = node.get_optional_double("declination_deg", -kMaxDeclination,
-                                               kMaxDeclination);
+  o.declination_deg =
+      node.get_optional_double("declination_deg", -kMaxDeclination, kMaxDeclination);
   return o;
 }
 

@@ -35,8 +35,8 @@ tl::expected<Reply, DecodeError> parse_reply(Bytes f) {
         DecodeError{fmt::format("Pro III reply: {} bytes, expected {}", f.size(), kReplySize)});
   }
   if (f[0] != kReplyLeader || f[1] != kModelPro3 || f[2] != kReplyDataType) {
-    return tl::unexpected(DecodeError{fmt::format(
-        "Pro III reply: leader {} is not 28 31 02", hex_dump(f.first(3)))});
+    return tl::unexpected(
+        DecodeError{fmt::format("Pro III reply: leader {} is not 28 31 02", hex_dump(f.first(3)))});
   }
   Reply r{read_u16le(f, 3), read_u16le(f, 5)};
   if (r.raw_heading > kMaxRawHeading) {
@@ -62,9 +62,9 @@ tl::expected<ControlPacket, DecodeError> parse_control(Bytes f) {
   ControlPacket c{f[2], f[3], f[4], f[5], read_u16le(f, 6)};
   for (const std::uint8_t current : {c.port, c.starboard, c.vertical}) {
     if (current > kMaxThrusterCurrent) {
-      return tl::unexpected(DecodeError{fmt::format(
-          "Pro III control packet: thruster current {} is beyond {}", current,
-          kMaxThrusterCurrent)});
+      return tl::unexpected(
+          DecodeError{fmt::format("Pro III control packet: thruster current {} is beyond {}",
+                                  current, kMaxThrusterCurrent)});
     }
   }
   if (c.lights > kMaxLights) {
@@ -100,8 +100,7 @@ double depth_m_from_raw(int raw, const Pro3Options& o) {
 
 int raw_depth_for(double depth_m, const Pro3Options& o) {
   const double count =
-      gauge_mbar_from_depth(depth_m, o.water_density) / o.depth_mbar_per_count +
-      o.depth_zero_count;
+      gauge_mbar_from_depth(depth_m, o.water_density) / o.depth_mbar_per_count + o.depth_zero_count;
   const auto r = static_cast<long>(std::lround(count));
   return static_cast<int>(r < 0 ? 0 : r > kMaxRawDepth ? kMaxRawDepth : r);
 }

@@ -9,8 +9,7 @@
 
 namespace cavemap::protocol::videoray::pro3 {
 
-Decoder::Decoder(Pro3Options options, CountHook hook)
-    : options_(options), hook_(std::move(hook)) {}
+Decoder::Decoder(Pro3Options options, CountHook hook) : options_(options), hook_(std::move(hook)) {}
 
 void Decoder::count(std::uint64_t& counter, std::string_view name) {
   ++counter;
@@ -20,17 +19,17 @@ void Decoder::count(std::uint64_t& counter, std::string_view name) {
 bool Decoder::plausible(const Sample& from, const Sample& to, std::string* why) const {
   // Receive times may be absent (a capture decoded from a file): then only the step limits
   // apply. A reply older than the reference (clock oddities) gets no rate allowance either.
-  const double dt =
-      to.steady_ns > from.steady_ns ? static_cast<double>(to.steady_ns - from.steady_ns) * 1e-9
-                                    : 0.0;
+  const double dt = to.steady_ns > from.steady_ns
+                        ? static_cast<double>(to.steady_ns - from.steady_ns) * 1e-9
+                        : 0.0;
   const double depth_limit = options_.max_depth_step_m + options_.max_depth_rate_mps * dt;
   const double heading_limit = options_.max_heading_step_deg + options_.max_turn_rate_dps * dt;
   const double depth_step = std::fabs(to.depth_m - from.depth_m);
   const double heading_step = std::fabs(angle_difference(from.heading_deg, to.heading_deg));
   if (depth_step > depth_limit) {
     if (why != nullptr) {
-      *why = fmt::format("depth {:.2f} m -> {:.2f} m after {:.3f} s (limit {:.2f} m)",
-                         from.depth_m, to.depth_m, dt, depth_limit);
+      *why = fmt::format("depth {:.2f} m -> {:.2f} m after {:.3f} s (limit {:.2f} m)", from.depth_m,
+                         to.depth_m, dt, depth_limit);
     }
     return false;
   }

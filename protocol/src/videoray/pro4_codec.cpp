@@ -50,14 +50,14 @@ tl::expected<Packet, DecodeError> parse_packet(Bytes f) {
       return error("extended length announced, but the packet ends in its length field");
     }
     if ((f[7] ^ f[8]) != f[9]) {
-      return error(fmt::format("extended length checksum {:02X}, expected {:02X}", f[9],
-                               f[7] ^ f[8]));
+      return error(
+          fmt::format("extended length checksum {:02X}, expected {:02X}", f[9], f[7] ^ f[8]));
     }
     p.header.length = read_u16le(f, 7);
   }
   if (p.header.length > kMaxPayload) {
-    return error(fmt::format("payload length {} is beyond the bound of {}", p.header.length,
-                             kMaxPayload));
+    return error(
+        fmt::format("payload length {} is beyond the bound of {}", p.header.length, kMaxPayload));
   }
   if (f.size() != payload_start + p.header.length + 1) {
     return error(fmt::format("{} bytes, but the header announces {}", f.size(),
@@ -89,7 +89,7 @@ tl::expected<ReadRequest, std::string> csr_read(std::uint8_t node, std::uint8_t 
         end - 1));
   }
   ByteVector b{kRequestSync1, kRequestSync2, node, static_cast<std::uint8_t>(kFlagCsrRead | n),
-               addr, 0x00};
+               addr,          0x00};
   b.push_back(xor_of(b));
   b.push_back(0x00);  // the XOR of an empty payload (the header XORs to zero with its checksum)
   return ReadRequest(std::move(b));
@@ -118,15 +118,18 @@ std::string why_not_csr_read(Bytes b, std::uint8_t node) {
 bool is_csr_read(Bytes b, std::uint8_t node) {
   if (b.size() != kHeaderSize + 1) return false;
   if ((b[3] & kFlagCsrRead) == 0 || b[2] != node) return false;
-  const auto expected =
-      csr_read(b[2], b[4], static_cast<std::uint8_t>(b[3] & kMaxReadLength));
+  const auto expected = csr_read(b[2], b[4], static_cast<std::uint8_t>(b[3] & kMaxReadLength));
   return expected && std::equal(b.begin(), b.end(), expected->bytes().begin());
 }
 
 ByteVector encode_response(std::uint8_t node, std::uint8_t flags, std::uint8_t addr,
                            std::uint8_t device_type, Bytes data) {
   const std::size_t length = data.size() + 1;  // LENGTH counts the device type byte
-  ByteVector b{kResponseSync1, kResponseSync2, node, flags, addr,
+  ByteVector b{kResponseSync1,
+               kResponseSync2,
+               node,
+               flags,
+               addr,
                length < kLengthExtended ? static_cast<std::uint8_t>(length) : kLengthExtended};
   b.push_back(xor_of(b));
   if (length >= kLengthExtended) {

@@ -45,9 +45,10 @@ tl::expected<RovTelemetry, DecodeError> to_telemetry(const RawValues& v, const P
   if (v.heading) {
     const double h = *v.heading * scale;
     if (std::fabs(h) > kMaxAbsHeading) {
-      return error(fmt::format("heading register {} is {:.1f}° with heading_scale \"{}\": "
-                               "beyond a full turn (check heading_scale)",
-                               *v.heading, h, scale_name));
+      return error(
+          fmt::format("heading register {} is {:.1f}° with heading_scale \"{}\": "
+                      "beyond a full turn (check heading_scale)",
+                      *v.heading, h, scale_name));
     }
     t.heading_mag_deg = wrap_360(h);
     t.raw_heading = *v.heading;
@@ -55,16 +56,16 @@ tl::expected<RovTelemetry, DecodeError> to_telemetry(const RawValues& v, const P
   if (v.pitch) {
     const double p = *v.pitch * scale;
     if (std::fabs(p) > kMaxAbsPitch) {
-      return error(fmt::format("pitch register {} is {:.1f}°, beyond ±{:.0f}°", *v.pitch, p,
-                               kMaxAbsPitch));
+      return error(
+          fmt::format("pitch register {} is {:.1f}°, beyond ±{:.0f}°", *v.pitch, p, kMaxAbsPitch));
     }
     t.pitch_deg = p;
   }
   if (v.roll) {
     const double r = *v.roll * scale;
     if (std::fabs(r) > kMaxAbsRoll) {
-      return error(fmt::format("roll register {} is {:.1f}°, beyond ±{:.0f}°", *v.roll, r,
-                               kMaxAbsRoll));
+      return error(
+          fmt::format("roll register {} is {:.1f}°, beyond ±{:.0f}°", *v.roll, r, kMaxAbsRoll));
     }
     t.roll_deg = r;
   }
@@ -126,8 +127,7 @@ bool has_any(const RawValues& v) {
 
 }  // namespace
 
-Decoder::Decoder(Pro4Options options, CountHook hook)
-    : options_(options), hook_(std::move(hook)) {}
+Decoder::Decoder(Pro4Options options, CountHook hook) : options_(options), hook_(std::move(hook)) {}
 
 void Decoder::count(std::uint64_t& counter, std::string_view name) {
   ++counter;

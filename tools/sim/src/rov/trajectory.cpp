@@ -8,7 +8,7 @@ namespace cavemap::sim::rov {
 
 Trajectory default_dive() {
   return [](double t_s) {
-    const double t = std::max(0.0, t_s);  // before the start: at the surface, facing north
+    const double t = std::max(0.0, t_s);   // before the start: at the surface, facing north
     constexpr double kDescentRate = 0.25;  // m/s
     constexpr double kHoldDepth = 12.0;
     constexpr double kTurnRate = 6.0;  // °/s

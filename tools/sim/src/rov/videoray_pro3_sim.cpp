@@ -66,9 +66,9 @@ void VideoRayPro3Sim::schedule() {
   // Ticks on a fixed grid from start, so the rate does not drift with handler latency.
   ++ticks_;
   const auto period = std::chrono::duration<double>(1.0 / options_.reply_hz);
-  const auto due = std::chrono::steady_clock::time_point(std::chrono::nanoseconds(start_ns_)) +
-                   std::chrono::duration_cast<std::chrono::nanoseconds>(
-                       period * static_cast<double>(ticks_));
+  const auto due =
+      std::chrono::steady_clock::time_point(std::chrono::nanoseconds(start_ns_)) +
+      std::chrono::duration_cast<std::chrono::nanoseconds>(period * static_cast<double>(ticks_));
   timer_.expires_at(due);
   std::weak_ptr<bool> alive = alive_;
   timer_.async_wait([this, alive](boost::system::error_code ec) {
@@ -118,11 +118,10 @@ protocol::ByteVector VideoRayPro3Sim::pilot_control_packet() {
 
 void VideoRayPro3Sim::on_host_bytes(protocol::Bytes bytes) {
   // A Pro III has no read-only request: whatever the host sends is a command to the vehicle.
-  const bool control = bytes.size() >= 2 && bytes[0] == pro3::kControlLeader &&
-                       bytes[1] == pro3::kModelPro3;
+  const bool control =
+      bytes.size() >= 2 && bytes[0] == pro3::kControlLeader && bytes[1] == pro3::kModelPro3;
   violations_.push_back(fmt::format("host wrote {} bytes to a Pro III{}: {}", bytes.size(),
-                                    control ? " (a control packet: thrusters, lights, camera)"
-                                            : "",
+                                    control ? " (a control packet: thrusters, lights, camera)" : "",
                                     protocol::hex_dump(bytes)));
 }
 

@@ -84,8 +84,8 @@ void VideoRayPro4Sim::cockpit_cycle() {
   const RovState truth = update_registers();
   // Device-specific reply type 2 (pro4_specific_response.h): heading, pitch, roll, depth.
   protocol::ByteVector data;
-  for (std::uint8_t r : {pro4::reg::kHeading, pro4::reg::kPitch, pro4::reg::kRoll,
-                         pro4::reg::kPressure}) {
+  for (std::uint8_t r :
+       {pro4::reg::kHeading, pro4::reg::kPitch, pro4::reg::kRoll, pro4::reg::kPressure}) {
     data.push_back(csr_[r]);
     data.push_back(csr_[r + 1u]);
   }

@@ -39,7 +39,7 @@ enum class AngleScale : std::uint8_t {
 
 // Pro 4 (videoray.md §2): CSR registers over the PRO4 protocol.
 struct Pro4Options {
-  std::uint8_t node = 1;  // the ROV's network ID
+  std::uint8_t node = 1;                           // the ROV's network ID
   AngleScale attitude_scale = AngleScale::tenths;  // key "heading_scale"; heading, pitch, roll
   double surface_pressure_mbar = kStandardAtmosphereMbar;  // CSR 0x66 is absolute pressure
   double water_density = kSeaWaterDensity;

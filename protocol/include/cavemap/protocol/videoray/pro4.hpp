@@ -48,15 +48,15 @@ inline constexpr std::uint8_t kDeviceTypeRov = 0x01;  // first payload byte of e
 
 // CSR registers (PRO4_CSR_memory_map.xls), little-endian int16.
 namespace reg {
-inline constexpr std::uint8_t kLastControl = 0x0D;  // 0x00-0x0D thrusters ... auto-heading
+inline constexpr std::uint8_t kLastControl = 0x0D;         // 0x00-0x0D thrusters ... auto-heading
 inline constexpr std::uint8_t kAttitudeSensorType = 0x64;  // 0 KCF node, 1 VN100
 inline constexpr std::uint8_t kPressure = 0x66;            // mbar (absolute)
 inline constexpr std::uint8_t kHeading = 0x68;             // degrees × 10 (firmware differs)
 inline constexpr std::uint8_t kPitch = 0x6A;
 inline constexpr std::uint8_t kRoll = 0x6C;
-inline constexpr std::uint8_t kWaterTemp = 0x7A;       // °C × 100
-inline constexpr std::uint8_t kTopOfCsr = 0xF0;        // a "dump" (FLAGS 0x80) stops below it
-inline constexpr std::uint8_t kCustomCommand = 0xF0;   // any request here is a command
+inline constexpr std::uint8_t kWaterTemp = 0x7A;      // °C × 100
+inline constexpr std::uint8_t kTopOfCsr = 0xF0;       // a "dump" (FLAGS 0x80) stops below it
+inline constexpr std::uint8_t kCustomCommand = 0xF0;  // any request here is a command
 inline constexpr std::uint8_t kNodeId = 0xFB;
 inline constexpr std::uint8_t kGroupId = 0xFC;
 inline constexpr std::uint8_t kUtility = 0xFE;  // 0xFE-0xFF; 0xDEAD reboots
@@ -111,8 +111,7 @@ class ReadRequest {
   }
 
  private:
-  friend tl::expected<ReadRequest, std::string> csr_read(std::uint8_t, std::uint8_t,
-                                                         std::uint8_t);
+  friend tl::expected<ReadRequest, std::string> csr_read(std::uint8_t, std::uint8_t, std::uint8_t);
   explicit ReadRequest(ByteVector bytes) : bytes_(std::move(bytes)) {}
   ByteVector bytes_;
 };

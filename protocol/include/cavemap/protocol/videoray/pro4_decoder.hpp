@@ -26,11 +26,11 @@
 namespace cavemap::protocol::videoray::pro4 {
 
 struct DecoderCounters {
-  std::uint64_t replies = 0;          // decoded into telemetry
-  std::uint64_t requests = 0;         // requests seen (echo, or another master)
-  std::uint64_t writes_seen = 0;      // requests with a payload (another master's commands)
-  std::uint64_t other_nodes = 0;      // replies from a node other than the configured one
-  std::uint64_t other_devices = 0;    // replies whose device type is not a Pro 4 ROV
+  std::uint64_t replies = 0;            // decoded into telemetry
+  std::uint64_t requests = 0;           // requests seen (echo, or another master)
+  std::uint64_t writes_seen = 0;        // requests with a payload (another master's commands)
+  std::uint64_t other_nodes = 0;        // replies from a node other than the configured one
+  std::uint64_t other_devices = 0;      // replies whose device type is not a Pro 4 ROV
   std::uint64_t without_telemetry = 0;  // ACKs, reads of other registers
 };
 

@@ -25,8 +25,8 @@ struct LinkFaults {
 
 class FaultInjector {
  public:
-  FaultInjector(SensorNoise noise, LinkFaults faults) : noise_(noise), faults_(faults),
-                                                        rng_(faults.seed) {}
+  FaultInjector(SensorNoise noise, LinkFaults faults)
+      : noise_(noise), faults_(faults), rng_(faults.seed) {}
 
   [[nodiscard]] const SensorNoise& noise() const { return noise_; }
   [[nodiscard]] double gaussian(double sd);
