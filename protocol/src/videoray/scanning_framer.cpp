@@ -6,13 +6,15 @@ void ScanningFramer::feed(Bytes chunk, RxTime time, FrameSink& sink) {
   if (chunk.empty()) return;
   chunk_times_.emplace_back(buffer_offset_ + buffer_.size(), time);
   buffer_.insert(buffer_.end(), chunk.begin(), chunk.end());
-  scan(&sink, false);
+  scan(sink);
 }
 
 void ScanningFramer::finish() {
-  // No more bytes will come: a candidate that still waits can never complete, but frames may
-  // hide behind its first byte, so rescan with "need more" treated as a rejection.
-  scan(nullptr, true);
+  // No more bytes will come: whatever still waits can never complete. (A frame hidden behind
+  // the first byte of an incomplete candidate could only be found by a rescan, and finish()
+  // has no sink to deliver it to: the bytes count as skipped, as the interface says.)
+  stats_.skipped_bytes += buffer_.size() - start_;
+  reset();
 }
 
 void ScanningFramer::reset() {
@@ -32,14 +34,14 @@ RxTime ScanningFramer::time_of(std::size_t index) const {
   return t;
 }
 
-void ScanningFramer::scan(FrameSink* sink, bool at_end) {
+void ScanningFramer::scan(FrameSink& sink) {
   while (start_ < buffer_.size()) {
     const Bytes candidate(buffer_.data() + start_, buffer_.size() - start_);
     const Verdict v = classify(candidate);
-    if (v.kind == Verdict::Kind::need_more && !at_end) break;
+    if (v.kind == Verdict::Kind::need_more) break;
     if (v.kind == Verdict::Kind::frame) {
       ++stats_.frames;
-      if (sink != nullptr) sink->on_frame(Frame{candidate.first(v.size), time_of(start_)});
+      sink.on_frame(Frame{candidate.first(v.size), time_of(start_)});
       start_ += v.size;
       continue;
     }

@@ -5,7 +5,8 @@
 // Dropping exactly one byte after any rejection is what makes resynchronisation robust: the
 // byte after a false sync start, a failed checksum or a length beyond the bound is examined
 // again as a possible frame start (gpsd's character_pushback), so `FA FA AF ...` loses nothing
-// and a good frame hidden behind a truncated one is still found.
+// and a good frame hidden behind a truncated one is still found once the bytes the truncated
+// one claims have arrived and failed its checks.
 
 #include <cstddef>
 #include <deque>
@@ -47,7 +48,7 @@ class ScanningFramer : public Framer {
   ~ScanningFramer() = default;
 
  private:
-  void scan(FrameSink* sink, bool at_end);
+  void scan(FrameSink& sink);
   [[nodiscard]] RxTime time_of(std::size_t index) const;
 
   ByteVector buffer_;
