@@ -375,6 +375,32 @@ TEST_F(RovPty, Pro4EchoGarbageAndCorruptionNeverReachTheTelemetry) {
   expect_only_reads(raw.tx);
 }
 
+TEST_F(RovPty, Pro4SensorNoiseIsWhatTheSimulatorWasAskedFor) {
+  sim::rov::VideoRayPro4Sim::Options o;
+  o.noise = {0.02, 0.3, 0.2, 0.01};  // depth m, heading °, pitch/roll °, water °C (1 sigma)
+  o.faults.seed = 5;
+  make_pro4(o);
+  start_session("videoray-pro4", {{"poll_interval_ms", 20}, {"temperature_interval_ms", 0}});
+  pro4->start();
+  ASSERT_TRUE(wait_records(200, 20s));
+  const Tolerance quantisation;
+  double heading_sq = 0.0, depth_sq = 0.0;
+  for (std::size_t i = 0; i < telemetry.size(); ++i) {
+    const sim::rov::RovState& truth = pro4->emitted()[i].truth;
+    const double dh = vr::angle_difference(truth.heading_deg, *telemetry[i].heading_mag_deg);
+    const double dd = *telemetry[i].depth_m - truth.depth_m;
+    // Five sigma plus the quantisation: never off by more.
+    EXPECT_LE(std::fabs(dh), 5 * 0.3 + quantisation.heading_deg) << i;
+    EXPECT_LE(std::fabs(dd), 5 * 0.02 + quantisation.depth_m) << i;
+    heading_sq += dh * dh;
+    depth_sq += dd * dd;
+  }
+  // And the spread is the one asked for (200 samples: within about ±25 % of sigma).
+  const double n = static_cast<double>(telemetry.size());
+  EXPECT_NEAR(std::sqrt(heading_sq / n), 0.3, 0.08);
+  EXPECT_NEAR(std::sqrt(depth_sq / n), 0.02, 0.006);
+}
+
 TEST_F(RovPty, Pro4FirmwareInWholeDegrees) {
   sim::rov::VideoRayPro4Sim::Options o;
   o.attitude_scale = vr::AngleScale::degrees;
