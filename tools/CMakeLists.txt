@@ -11,6 +11,10 @@ add_library(cavemap_sim
   sim/src/pty_endpoint.cpp
   sim/src/seanet_head.cpp
   sim/src/seanet_motor.cpp
+  sim/src/rov/faults.cpp
+  sim/src/rov/trajectory.cpp
+  sim/src/rov/videoray_pro3_sim.cpp
+  sim/src/rov/videoray_pro4_sim.cpp
 )
 add_library(cavemap::sim ALIAS cavemap_sim)
 target_include_directories(cavemap_sim PUBLIC

@@ -7,6 +7,7 @@
 #include "cavemap/drivers/raw_driver.hpp"
 #include "cavemap/drivers/tether/kcf_tether_driver.hpp"
 #include "cavemap/drivers/sonar/seanet_driver.hpp"
+#include "cavemap/drivers/rov/videoray.hpp"
 
 namespace cavemap::drivers {
 namespace {
@@ -22,6 +23,11 @@ const std::array kDrivers = {
     // seanet.md §12: 115200 8N1 on nearly every head.
     DriverEntry{"seanet", "Tritech SeaNet scanning sonar (Micron, Micron DST, SeaKing, MiniKing)",
                 115200, &sonar::configure_seanet_driver},
+    // VideoRay ROVs (docs/rov.md): 9600 baud RS-232 tap; 115200 baud RS-485.
+    DriverEntry{"videoray-pro3", "VideoRay Pro III telemetry, passive (never transmits)", 9600,
+                &rov::configure_videoray_pro3},
+    DriverEntry{"videoray-pro4", "VideoRay Pro 4, read-only CSR polling or passive listening",
+                115200, &rov::configure_videoray_pro4},
 };
 
 }  // namespace

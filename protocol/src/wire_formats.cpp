@@ -4,6 +4,7 @@
 
 #include "cavemap/protocol/nmea/stream.hpp"
 #include "cavemap/protocol/seanet/wire_format.hpp"
+#include "cavemap/protocol/videoray/wire_formats.hpp"
 
 namespace cavemap::protocol {
 namespace {
@@ -18,6 +19,12 @@ constexpr std::array kFormats{
                &seanet::make_stream_decoder},
     WireFormat{"seanet-v4log", "Tritech SeaNet Pro .V4LOG recording",
                &seanet::make_v4log_stream_decoder},
+    WireFormat{"videoray-pro3",
+               "VideoRay Pro III telemetry replies (and control packets on a merged tap)",
+               &videoray::make_pro3_stream},
+    WireFormat{"videoray-pro4",
+               "VideoRay Pro 4 PRO4 protocol (CSR reads and device-specific replies)",
+               &videoray::make_pro4_stream},
 };
 
 }  // namespace

@@ -10,6 +10,7 @@ add_executable(cavemap-bench
   bench_seanet.cpp
   bench_self.cpp
   bench_pose.cpp
+  bench_videoray.cpp
 )
 target_link_libraries(cavemap-bench PRIVATE cavemap_test_support CLI11::CLI11
   cavemap::mapping PkgConfig::GEOGRAPHICLIB)

@@ -7,3 +7,5 @@ cavemap_add_fuzzer(fuzz_seanet_stream SOURCES fuzz_seanet_stream.cpp LIBS cavema
 cavemap_add_fuzzer(fuzz_seanet_v4log SOURCES fuzz_seanet_v4log.cpp LIBS cavemap::protocol)
 cavemap_add_fuzzer(fuzz_seanet_commands SOURCES fuzz_seanet_commands.cpp LIBS cavemap::protocol)
 cavemap_add_fuzzer(fuzz_pose_pipeline SOURCES fuzz_pose_pipeline.cpp LIBS cavemap::mapping)
+cavemap_add_fuzzer(fuzz_videoray_pro3 SOURCES fuzz_videoray_pro3.cpp LIBS cavemap::protocol)
+cavemap_add_fuzzer(fuzz_videoray_pro4 SOURCES fuzz_videoray_pro4.cpp LIBS cavemap::protocol)

@@ -21,3 +21,6 @@ cavemap_add_gtest(test_pose LABEL unit
 cavemap_add_gtest(test_pose_daemon LABEL unit
   SOURCES test_pose_config.cpp test_pose_component.cpp
   LIBS cavemap::daemon PkgConfig::GEOGRAPHICLIB)
+cavemap_add_gtest(test_videoray_unit LABEL unit
+  SOURCES test_videoray_pro3.cpp test_videoray_pro4.cpp test_videoray_driver_config.cpp
+  LIBS cavemap::daemon)
