@@ -3,6 +3,14 @@ add_library(cavemap_protocol
   src/bytes.cpp
   src/config_reader.cpp
   src/log.cpp
+  src/nmea/decode_cockpit.cpp
+  src/nmea/decode_gnss.cpp
+  src/nmea/decoder.cpp
+  src/nmea/encoder.cpp
+  src/nmea/framer.cpp
+  src/nmea/gpsd_json.cpp
+  src/nmea/sentence.cpp
+  src/nmea/stream.cpp
   src/record_json.cpp
   src/stream_decoder.cpp
   src/wire_formats.cpp

@@ -2,11 +2,18 @@
 
 #include <array>
 
+#include "cavemap/protocol/nmea/stream.hpp"
+
 namespace cavemap::protocol {
 namespace {
 
 // One entry per wire format; each family's header provides its make function.
-constexpr std::array<WireFormat, 0> kFormats{};
+constexpr std::array kFormats{
+    WireFormat{"nmea", "NMEA 0183: GPS, KCF Smart Tether ($PKCFR) and VideoRay Cockpit sentences",
+               &nmea::make_stream},
+    WireFormat{"gpsd-json", "gpsd's JSON protocol (TPV, ATT), as read from its socket",
+               &gpsd::make_stream},
+};
 
 }  // namespace
 
