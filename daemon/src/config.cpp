@@ -20,8 +20,8 @@ using protocol::ConfigNode;
 constexpr std::array kRoles = {
     DeviceRole{"sonar", "raw"},
     DeviceRole{"rov", "raw"},
-    DeviceRole{"tether", "raw"},
-    DeviceRole{"gps", "raw"},
+    DeviceRole{"tether", "kcf-tether"},
+    DeviceRole{"gps", "nmea-gps"},
 };
 
 ApiConfig parse_api(ConfigNode& node) {

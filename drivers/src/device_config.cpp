@@ -1,12 +1,14 @@
 #include "cavemap/drivers/device_config.hpp"
 
 #include <fmt/format.h>
+#include <nlohmann/json.hpp>
 
 #include "cavemap/drivers/driver_registry.hpp"
 
 namespace cavemap::drivers {
 
 std::string DeviceConfig::describe_link() const {
+  if (link == Link::usb) return fmt::format("{}@{}", usb.describe(), serial.baud);
   return link == Link::serial ? "serial:" + serial.describe()
                               : fmt::format("tcp:{}:{}", tcp.host, tcp.port);
 }
@@ -18,6 +20,20 @@ TransportFactory DeviceConfig::transport_factory() const {
       return std::make_shared<TcpTransport>(io, settings);
     };
   }
+  if (link == Link::usb) {
+    // Looked up on every attempt: the tty number changes with plug order.
+    return [settings = serial, match = usb](boost::asio::io_context& io)
+               -> tl::expected<std::shared_ptr<Transport>, std::error_code> {
+      std::error_code ec;
+      const auto found = usb::find(match, ec);
+      if (!found) return tl::unexpected(ec ? ec : std::make_error_code(std::errc::no_such_device));
+      SerialSettings s = settings;
+      s.path = (match.dev_root / found->tty).string();
+      auto t = SerialTransport::open(io, s);
+      if (!t) return tl::unexpected(t.error());
+      return std::shared_ptr<Transport>(std::move(*t));
+    };
+  }
   return [settings = serial](boost::asio::io_context& io)
              -> tl::expected<std::shared_ptr<Transport>, std::error_code> {
     auto t = SerialTransport::open(io, settings);
@@ -25,6 +41,36 @@ TransportFactory DeviceConfig::transport_factory() const {
     return std::shared_ptr<Transport>(std::move(*t));
   };
 }
+
+namespace {
+
+// link "usb": usb_ids, usb_bridge_ids, usb_serial (docs/config.md).
+std::vector<usb::UsbId> read_usb_ids(protocol::ConfigNode& node, std::string_view key,
+                                     std::span<const usb::UsbId> fallback) {
+  const nlohmann::json* v = node.raw(key);
+  if (v == nullptr) return {fallback.begin(), fallback.end()};
+  if (!v->is_array()) node.fail(key, "expected an array of \"vvvv:pppp\" strings");
+  std::vector<usb::UsbId> ids;
+  for (const nlohmann::json& e : *v) {
+    const auto id = e.is_string() ? usb::parse_usb_id(e.get<std::string>()) : std::nullopt;
+    if (!id) node.fail(key, fmt::format("{} is not a \"vvvv:pppp\" USB ID", e.dump()));
+    ids.push_back(*id);
+  }
+  return ids;
+}
+
+void parse_usb_match(protocol::ConfigNode& node, const std::string& name, usb::UsbMatch& m) {
+  // Only the GPS role looks for GPS receivers by default; any other role names its adapter.
+  const std::span<const usb::UsbId> none;
+  m.ids = read_usb_ids(node, "usb_ids", name == "gps" ? usb::default_gps_ids() : none);
+  m.bridge_ids = read_usb_ids(node, "usb_bridge_ids", usb::default_bridge_ids());
+  m.serial = node.get_string("usb_serial", "");
+  if (m.ids.empty() && m.serial.empty()) {
+    node.fail("usb_serial", "required: with no usb_ids, only a serial number can pick the device");
+  }
+}
+
+}  // namespace
 
 DeviceConfig parse_device_config(protocol::ConfigNode& node, const std::string& name,
                                  std::string_view default_driver) {
@@ -43,13 +89,19 @@ DeviceConfig parse_device_config(protocol::ConfigNode& node, const std::string& 
     node.fail("driver", fmt::format("\"{}\" is not a known driver ({})", c.driver, names));
   }
 
-  c.link = node.get_choice("link", "serial", {"serial", "tcp"}) == "tcp"
-               ? DeviceConfig::Link::tcp
-               : DeviceConfig::Link::serial;
-  if (c.link == DeviceConfig::Link::serial) {
+  const std::string link = node.get_choice("link", "serial", {"serial", "tcp", "usb"});
+  c.link = link == "tcp"   ? DeviceConfig::Link::tcp
+           : link == "usb" ? DeviceConfig::Link::usb
+                           : DeviceConfig::Link::serial;
+  if (c.link == DeviceConfig::Link::usb) parse_usb_match(node, name, c.usb);
+  if (c.link != DeviceConfig::Link::tcp) {
     SerialSettings& s = c.serial;
-    s.path = node.get_string("path", "/dev/cavemap/" + name);
-    if (s.path.empty()) node.fail("path", "must not be empty");
+    if (c.link == DeviceConfig::Link::serial) {
+      s.path = node.get_string("path", "/dev/cavemap/" + name);
+      if (s.path.empty()) node.fail("path", "must not be empty");
+    } else if (node.has("path")) {
+      node.fail("path", "not used with \"link\": \"usb\" (the tty is found by USB ID)");
+    }
     const auto baud = node.get_int("baud", entry->default_baud, 0, 100'000'000);
     if (!is_supported_baud(static_cast<unsigned>(baud))) {
       node.fail("baud", fmt::format("{} is not a supported baud rate", baud));

@@ -2,13 +2,22 @@
 
 #include <array>
 
+#include "cavemap/drivers/gps/gpsd_driver.hpp"
+#include "cavemap/drivers/gps/nmea_gps_driver.hpp"
 #include "cavemap/drivers/raw_driver.hpp"
+#include "cavemap/drivers/tether/kcf_tether_driver.hpp"
 
 namespace cavemap::drivers {
 namespace {
 
 const std::array kDrivers = {
     DriverEntry{"raw", "record the bytes only, decode nothing", 115200, &configure_raw_driver},
+    DriverEntry{"nmea-gps", "NMEA 0183 GPS receiver (baud rate hunted)", 4800,
+                &gps::configure_nmea_gps},
+    DriverEntry{"gpsd", "gpsd's JSON socket as the GPS source (link tcp)", 4800,
+                &gps::configure_gpsd},
+    DriverEntry{"kcf-tether", "KCF Smart Tether: KCF's GGA (absolute) or $PKCFR (relative)", 4800,
+                &tether::configure_kcf_tether},
 };
 
 }  // namespace

@@ -10,6 +10,7 @@
 #include "cavemap/drivers/device_session.hpp"
 #include "cavemap/drivers/serial_transport.hpp"
 #include "cavemap/drivers/tcp_transport.hpp"
+#include "cavemap/drivers/usb/usb_discovery.hpp"
 #include "cavemap/protocol/common/config_reader.hpp"
 
 namespace cavemap::drivers {
@@ -17,7 +18,9 @@ namespace cavemap::drivers {
 using DriverFactory = std::function<std::unique_ptr<DeviceDriver>()>;
 
 struct DeviceConfig {
-  enum class Link { serial, tcp };
+  // usb: a serial device found by USB ID (and serial number) on every open attempt, instead
+  // of a fixed path (drivers/usb, docs/gps-tether.md "Discovery").
+  enum class Link { serial, tcp, usb };
 
   std::string name;  // "sonar", "rov", "tether", "gps"
   bool enabled = true;
@@ -25,6 +28,7 @@ struct DeviceConfig {
   Link link = Link::serial;
   SerialSettings serial;
   TcpSettings tcp;
+  usb::UsbMatch usb;  // link usb; `serial` holds the line settings (its path is unused)
   ReopenBackoff reopen;
   DriverFactory make_driver;  // options already parsed and validated
 

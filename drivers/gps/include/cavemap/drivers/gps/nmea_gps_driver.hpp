@@ -1,0 +1,49 @@
+#pragma once
+// The boat's GPS receiver over serial (USB or RS-232), NMEA 0183 (gps-tether.md §1-4).
+//
+// A listener: it never writes (and so never switches a receiver's protocol, which freezes some,
+// gpscap.ini on the BU-353-S4). The baud rate is hunted unless told not to. Every decoded
+// sentence is published; RMC's magnetic variation (east positive) rides on its GnssFix, which
+// the daemon hands to the ROV compass (drivers::Environment).
+
+#include <chrono>
+
+#include "cavemap/drivers/gps/baud_hunter.hpp"
+#include "cavemap/drivers/device_config.hpp"
+
+namespace cavemap::drivers::gps {
+
+struct NmeaGpsOptions {
+  BaudHunter::Options hunt;
+  std::chrono::milliseconds silence{3000};  // three missed 1 Hz cycles
+};
+
+class NmeaGpsDriver final : public DeviceDriver {
+ public:
+  explicit NmeaGpsDriver(NmeaGpsOptions options) : options_(options), hunter_(options.hunt) {}
+
+  [[nodiscard]] std::string_view name() const override { return "nmea-gps"; }
+  [[nodiscard]] std::unique_ptr<protocol::Framer> make_framer() override;
+  [[nodiscard]] std::unique_ptr<protocol::FrameDecoder> make_decoder() override;
+  void on_open(DriverContext& ctx) override;
+  void on_record(protocol::Record& record, DriverContext& ctx) override;
+  void on_timer(int id, DriverContext& ctx) override { hunter_.on_timer(id, ctx); }
+  void on_silent(DriverContext& ctx) override { hunter_.on_silent(ctx); }
+  [[nodiscard]] std::chrono::milliseconds silence_timeout() const override {
+    return options_.silence;
+  }
+  // may_send: the default, nothing.
+
+ private:
+  NmeaGpsOptions options_;
+  BaudHunter hunter_;
+  bool had_fix_ = false;
+};
+
+// Keys: hunt_baud, hunt_window_ms, silence_ms (docs/config.md).
+DriverFactory configure_nmea_gps(protocol::ConfigNode& node);
+
+// The keys the NMEA listeners share (also read by the Smart Tether driver).
+BaudHunter::Options read_hunt_options(protocol::ConfigNode& node, unsigned default_baud);
+
+}  // namespace cavemap::drivers::gps

@@ -1,0 +1,56 @@
+#pragma once
+// The KCF Smart Tether over serial (gps-tether.md §6, §7), in one of two modes:
+//
+//   absolute: KCF's software outputs the ROV's own position as NMEA GGA (quality 1 or 6,
+//             recorded as sent); the offset is already resolved, no boat heading needed.
+//   relative: $PKCFR offsets of the ROV from the tether's topside reference point, each with
+//             its frame (T true north, M magnetic north, B boat body).
+//
+// The source is keyed by its port (the device "tether"), never by talker: KCF's GGA says "GP"
+// like the boat GPS. Records of the other mode are still published (nothing is hidden from the
+// log or the pose estimator) but counted as "other_mode_records" and reported once, since they
+// usually mean the mode is set wrong. A listener: may_send is the default, nothing.
+
+#include <chrono>
+
+#include "cavemap/drivers/device_config.hpp"
+#include "cavemap/drivers/gps/baud_hunter.hpp"
+
+namespace cavemap::drivers::tether {
+
+enum class TetherMode { absolute, relative };
+
+struct KcfTetherOptions {
+  TetherMode mode = TetherMode::absolute;
+  gps::BaudHunter::Options hunt;
+  std::chrono::milliseconds silence{2000};  // ten missed fixes at 5 Hz
+};
+
+class KcfTetherDriver final : public DeviceDriver {
+ public:
+  explicit KcfTetherDriver(KcfTetherOptions options) : options_(options), hunter_(options.hunt) {}
+
+  [[nodiscard]] std::string_view name() const override { return "kcf-tether"; }
+  [[nodiscard]] std::unique_ptr<protocol::Framer> make_framer() override;
+  [[nodiscard]] std::unique_ptr<protocol::FrameDecoder> make_decoder() override;
+  void on_open(DriverContext& ctx) override;
+  void on_record(protocol::Record& record, DriverContext& ctx) override;
+  void on_timer(int id, DriverContext& ctx) override { hunter_.on_timer(id, ctx); }
+  void on_silent(DriverContext& ctx) override { hunter_.on_silent(ctx); }
+  [[nodiscard]] std::chrono::milliseconds silence_timeout() const override {
+    return options_.silence;
+  }
+
+ private:
+  [[nodiscard]] bool expected(const protocol::Record& record) const;
+
+  KcfTetherOptions options_;
+  gps::BaudHunter hunter_;
+  bool streaming_ = false;
+  bool warned_other_mode_ = false;
+};
+
+// Keys: mode ("absolute" | "relative"), hunt_baud, hunt_window_ms, silence_ms.
+DriverFactory configure_kcf_tether(protocol::ConfigNode& node);
+
+}  // namespace cavemap::drivers::tether

@@ -1,0 +1,65 @@
+#include "cavemap/drivers/tether/kcf_tether_driver.hpp"
+
+#include "cavemap/protocol/nmea/decoder.hpp"
+#include "cavemap/protocol/nmea/framer.hpp"
+#include "cavemap/drivers/gps/nmea_gps_driver.hpp"
+
+namespace cavemap::drivers::tether {
+
+std::unique_ptr<protocol::Framer> KcfTetherDriver::make_framer() {
+  return hunter_.watch(protocol::nmea::make_framer());
+}
+
+std::unique_ptr<protocol::FrameDecoder> KcfTetherDriver::make_decoder() {
+  return protocol::nmea::make_decoder();
+}
+
+void KcfTetherDriver::on_open(DriverContext& ctx) {
+  streaming_ = false;
+  hunter_.on_open(ctx);
+  if (!hunter_.hunting()) {
+    ctx.set_state(protocol::DeviceState::handshaking,
+                  options_.mode == TetherMode::absolute ? "waiting for KCF's GGA"
+                                                        : "waiting for $PKCFR");
+  }
+}
+
+bool KcfTetherDriver::expected(const protocol::Record& record) const {
+  return options_.mode == TetherMode::absolute
+             ? std::holds_alternative<protocol::GnssFix>(record)
+             : std::holds_alternative<protocol::TetherOffset>(record);
+}
+
+void KcfTetherDriver::on_record(protocol::Record& record, DriverContext& ctx) {
+  const bool locked = hunter_.on_record(ctx);
+  const bool is_position = std::holds_alternative<protocol::GnssFix>(record) ||
+                           std::holds_alternative<protocol::TetherOffset>(record);
+  if (is_position && !expected(record)) {
+    ctx.count("other_mode_records");
+    if (!warned_other_mode_) {
+      warned_other_mode_ = true;
+      ctx.log().warn("tether mode is {} but {} arrives: check devices.tether.mode",
+                     options_.mode == TetherMode::absolute ? "absolute" : "relative",
+                     options_.mode == TetherMode::absolute ? "$PKCFR" : "a GGA fix");
+    }
+  }
+  if (hunter_.hunting() || !expected(record)) return;
+  if (!streaming_ || locked) {
+    streaming_ = true;
+    ctx.set_state(protocol::DeviceState::streaming, options_.mode == TetherMode::absolute
+                                                        ? "ROV position (KCF GGA) arriving"
+                                                        : "tether offsets ($PKCFR) arriving");
+  }
+}
+
+DriverFactory configure_kcf_tether(protocol::ConfigNode& node) {
+  KcfTetherOptions o;
+  o.mode = node.get_choice("mode", "absolute", {"absolute", "relative"}) == "relative"
+               ? TetherMode::relative
+               : TetherMode::absolute;
+  o.hunt = gps::read_hunt_options(node, 4800);
+  o.silence = std::chrono::milliseconds(node.get_int("silence_ms", 2000, 100, 600'000));
+  return [o] { return std::make_unique<KcfTetherDriver>(o); };
+}
+
+}  // namespace cavemap::drivers::tether
