@@ -3,12 +3,17 @@
 # cavemap::sim — simulated devices on pseudo-terminals, and process helpers (tests use these too).
 add_library(cavemap_sim
   sim/src/child_process.cpp
+  sim/src/gps_receiver.cpp
+  sim/src/smart_tether.cpp
+  sim/src/trajectory.cpp
+  sim/src/uart_line.cpp
   sim/src/pty_endpoint.cpp
 )
 add_library(cavemap::sim ALIAS cavemap_sim)
 target_include_directories(cavemap_sim PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/sim/include>)
-target_link_libraries(cavemap_sim PUBLIC cavemap::drivers cavemap::mapping util)
+target_link_libraries(cavemap_sim PUBLIC cavemap::drivers cavemap::mapping util
+  PRIVATE PkgConfig::GEOGRAPHICLIB)
 cavemap_target_defaults(cavemap_sim)
 
 add_executable(cavemap

@@ -1,2 +1,3 @@
 cavemap_add_gtest(test_serial_pty LABEL pty
   SOURCES test_serial_transport.cpp test_device_session.cpp test_pty_endpoint.cpp)
+cavemap_add_gtest(test_gps_tether_pty LABEL pty SOURCES test_gps_tether.cpp TIMEOUT 120)

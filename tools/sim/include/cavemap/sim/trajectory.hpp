@@ -1,0 +1,41 @@
+#pragma once
+// Where the simulated boat and ROV are, as functions of time (seconds since the simulation
+// started). Simulated worlds come later; a function of time is enough for the GPS and tether.
+
+#include <functional>
+
+namespace cavemap::sim {
+
+// The boat: its GPS antenna (which the simulators also take as the tether's topside reference
+// point; the lever arm between the two is configuration, never on the wire).
+struct BoatState {
+  double lat_deg = 0.0;
+  double lon_deg = 0.0;
+  double alt_msl_m = 0.0;
+  double geoid_sep_m = 0.0;
+  double heading_deg = 0.0;  // true
+  double course_deg = 0.0;   // over ground, true
+  double speed_mps = 0.0;
+};
+using BoatTrajectory = std::function<BoatState(double t_s)>;
+
+// The ROV relative to the tether's topside reference point, true north-east-down, metres.
+struct RovOffset {
+  double north_m = 0.0;
+  double east_m = 0.0;
+  double down_m = 0.0;
+};
+using RovTrajectory = std::function<RovOffset(double t_s)>;
+
+// A boat at anchor: it swings slowly about its anchor (heading oscillates), barely moving.
+[[nodiscard]] BoatTrajectory anchored_boat(double lat_deg, double lon_deg, double heading_deg);
+// A boat steaming on a constant course and speed from a start point (flat-earth, fine for the
+// few hundred metres a survey covers).
+[[nodiscard]] BoatTrajectory steaming_boat(double lat_deg, double lon_deg, double course_deg,
+                                           double speed_mps);
+// An ROV that dives to `depth_m` and circles `radius_m` around a point `distance_m` north of
+// the boat, one lap per `period_s`.
+[[nodiscard]] RovTrajectory circling_rov(double distance_m, double radius_m, double depth_m,
+                                         double period_s);
+
+}  // namespace cavemap::sim
