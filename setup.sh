@@ -25,7 +25,7 @@ cd "$here"
 build_pkgs=(build-essential cmake ninja-build pkg-config
   libboost-dev libusb-1.0-0-dev libgeographiclib-dev libspdlog-dev libfmt-dev nlohmann-json3-dev
   libexpected-dev libcli11-dev libpng-dev zlib1g-dev liboctomap-dev libsystemd-dev)
-test_pkgs=(libgtest-dev libgmock-dev gpsd python3-gps systemd dpkg-dev file clang-format)
+test_pkgs=(libgtest-dev libgmock-dev gpsd gpsd-clients python3-gps systemd dpkg-dev file clang-format)
 sanitize_pkgs=(clang libclang-rt-14-dev)
 
 as_root() {

@@ -36,7 +36,8 @@ void TcpTransport::start(TransportCallbacks callbacks) {
               if (self->callbacks_.on_open) self->callbacks_.on_open();
               if (self->closed_) return;
               self->read_more();
-              self->write_next();
+              // on_open may have sent already (gpsd's ?WATCH): one write in flight, never two.
+              if (!self->writing_) self->write_next();
             });
       });
 }
