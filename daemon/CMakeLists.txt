@@ -4,6 +4,7 @@ add_library(cavemap_daemon
   src/app.cpp
   src/config.cpp
   src/notify.cpp
+  src/usb_hotplug.cpp
 )
 add_library(cavemap::daemon ALIAS cavemap_daemon)
 target_include_directories(cavemap_daemon PUBLIC

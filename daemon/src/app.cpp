@@ -1,4 +1,5 @@
 #include "cavemap/daemon/app.hpp"
+#include "cavemap/daemon/usb_hotplug.hpp"
 
 #include <csignal>
 #include <filesystem>
@@ -70,6 +71,7 @@ int App::run() {
 void App::make_components() {
   // One line per component kind, in start order, as they land:
   //   components_.push_back(std::make_unique<AcquisitionLog>(*context_));
+  components_.push_back(std::make_unique<UsbHotplug>(*context_));
 }
 
 void App::keep_environment() {

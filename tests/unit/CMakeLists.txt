@@ -7,3 +7,4 @@ cavemap_add_gtest(test_daemon_config LABEL unit
   SOURCES test_daemon_config.cpp LIBS cavemap::daemon)
 cavemap_add_gtest(test_nmea LABEL unit
   SOURCES test_nmea_framer.cpp test_nmea_decoder.cpp test_gpsd_json.cpp)
+cavemap_add_gtest(test_usb_discovery LABEL unit SOURCES test_usb_discovery.cpp LIBS cavemap::daemon)
