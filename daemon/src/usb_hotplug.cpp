@@ -3,8 +3,8 @@
 #include <boost/asio/io_context.hpp>
 #include <boost/asio/post.hpp>
 
-#include "cavemap/daemon/config.hpp"
 #include <fmt/ranges.h>
+#include "cavemap/daemon/config.hpp"
 
 #include "cavemap/protocol/common/log.hpp"
 
@@ -42,14 +42,15 @@ void UsbHotplug::start() {
   }
   if (no_usb) {
     // Said once: a machine without USB (a container, CI) is normal, not an error.
-    log->warn("no USB on this machine (no {}/bus/usb): {} stay absent; devices on fixed paths "
-              "carry on",
-              sysfs_root.string(), fmt::join(watched_, ", "));
+    log->warn(
+        "no USB on this machine (no {}/bus/usb): {} stay absent; devices on fixed paths "
+        "carry on",
+        sysfs_root.string(), fmt::join(watched_, ", "));
   }
   std::weak_ptr<std::atomic<bool>> alive = alive_;
   boost::asio::io_context& io = ctx_.io;
-  auto m = drivers::usb::HotplugMonitor::start(
-      [this, alive, &io](const drivers::usb::HotplugEvent& e) {
+  auto m =
+      drivers::usb::HotplugMonitor::start([this, alive, &io](const drivers::usb::HotplugEvent& e) {
         // On libusb's thread: hand the event to the loop, which owns the sessions.
         boost::asio::post(io, [this, alive, e] {
           const auto a = alive.lock();
@@ -59,9 +60,10 @@ void UsbHotplug::start() {
   if (!m) {
     unavailable_ = m.error();
     // Said once: a machine without USB (a container, CI) is normal, not an error.
-    log->warn("USB hotplug unavailable ({}); devices on link \"usb\" are looked up on every "
-              "reopen, devices on fixed paths are unaffected",
-              unavailable_);
+    log->warn(
+        "USB hotplug unavailable ({}); devices on link \"usb\" are looked up on every "
+        "reopen, devices on fixed paths are unaffected",
+        unavailable_);
     return;
   }
   monitor_ = std::move(*m);

@@ -40,9 +40,9 @@ struct DeviceHarness {
     start_config();
   }
   void start_config() {
-    session = std::make_unique<drivers::DeviceSession>(io, config.name, config.describe_link(),
-                                                       config.transport_factory(),
-                                                       config.make_driver(), raw, bus, config.reopen);
+    session = std::make_unique<drivers::DeviceSession>(
+        io, config.name, config.describe_link(), config.transport_factory(), config.make_driver(),
+        raw, bus, config.reopen);
     session->start();
   }
 

@@ -6,15 +6,15 @@
 
 #include <cmath>
 
-#include "cavemap/sim/gps_receiver.hpp"
 #include "cavemap/protocol/nmea/decoder.hpp"
+#include "cavemap/sim/gps_receiver.hpp"
 #include "cavemap/sim/smart_tether.hpp"
 #include "device_harness.hpp"
 
 using namespace cavemap;
 using namespace std::chrono_literals;
-using protocol::DeviceState;
 using nlohmann::json;
+using protocol::DeviceState;
 
 namespace {
 
@@ -58,8 +58,7 @@ TEST_F(GpsPty, UbloxAt9600IsFoundByHuntingFrom4800) {
   make_gps(o);
   h.start("gps", section({{"baud", 4800}}), "nmea-gps");
   ASSERT_TRUE(h.wait([&] { return valid_fixes().size() >= 9; }, 20s))
-      << "state " << protocol::to_string(h.session->state()) << ": "
-      << h.session->status().message;
+      << "state " << protocol::to_string(h.session->state()) << ": " << h.session->status().message;
   EXPECT_EQ(h.session->state(), DeviceState::streaming);
   EXPECT_GE(h.counter("baud_changes"), 1u);
   EXPECT_GT(gps->line().garbled_bytes(), 0u);  // what it heard at 4800 was noise
@@ -113,9 +112,12 @@ TEST_F(GpsPty, SirfWithChecksumErrorsAndLossOfFix) {
   }
   EXPECT_EQ(h.session->state(), DeviceState::streaming);  // sentences still arrive
   gps->set_fix(true);
-  ASSERT_TRUE(h.wait([&] { return std::get_if<protocol::GnssFix>(&h.records.back()) != nullptr &&
-                                  std::get<protocol::GnssFix>(h.records.back()).valid; },
-                     5s));
+  ASSERT_TRUE(h.wait(
+      [&] {
+        return std::get_if<protocol::GnssFix>(&h.records.back()) != nullptr &&
+               std::get<protocol::GnssFix>(h.records.back()).valid;
+      },
+      5s));
   const auto status = h.session->status();
   EXPECT_GT(status.bad_frames, 0u);  // the corrupted sentences
   EXPECT_GT(gps->generator().corrupted(), 0u);
@@ -204,8 +206,9 @@ TEST_F(TetherPty, MagneticFrameRotatesByTheDeclination) {
   o.declination_deg = 10.0;
   o.base_error_m = 0.0;
   o.error_per_metre = 0.0;
-  sim::TetherSentenceGenerator g(o, sim::anchored_boat(kLat, kLon, 0.0),
-                                 [](double) { return sim::RovOffset{30.0, 0.0, 5.0}; });
+  sim::TetherSentenceGenerator g(o, sim::anchored_boat(kLat, kLon, 0.0), [](double) {
+    return sim::RovOffset{30.0, 0.0, 5.0};
+  });
   const std::string s = g.sentence(0.0);
   protocol::nmea::NmeaDecoder d;
   struct Out final : protocol::RecordSink {
@@ -244,5 +247,5 @@ TEST_F(TetherPty, SentencesOfTheOtherModeAreCounted) {
   h.start("tether", section("relative"), "kcf-tether");
   ASSERT_TRUE(h.wait([&] { return h.counter("other_mode_records") >= 5; }, 10s));
   EXPECT_NE(h.session->state(), DeviceState::streaming);  // still waiting for $PKCFR
-  EXPECT_GE(h.count<protocol::GnssFix>(), 5u);           // published all the same
+  EXPECT_GE(h.count<protocol::GnssFix>(), 5u);            // published all the same
 }

@@ -70,7 +70,8 @@ struct GpsdSource : testing::Test {
     // -n: gpsd reads the pty at once; -c: a sentence every 50 ms; the log loops.
     const char* path = std::getenv("PATH");
     auto c = sim::ChildProcess::spawn(
-        {kGpsfake, "-q", "-n", "-c", "0.05", "-P", std::to_string(port), (dir / "sim.log").string()},
+        {kGpsfake, "-q", "-n", "-c", "0.05", "-P", std::to_string(port),
+         (dir / "sim.log").string()},
         {std::string("PATH=") + (path ? path : "/usr/bin:/bin") + ":/usr/sbin:/sbin"},
         dir / "gpsfake.out");
     ASSERT_TRUE(c) << c.error();
@@ -92,7 +93,8 @@ struct GpsdSource : testing::Test {
   }
   std::string diagnostics() const {
     return "state " + std::string(protocol::to_string(h.session->state())) + ": " +
-           h.session->status().message + "\ngpsfake output:\n" + test::read_file(dir / "gpsfake.out");
+           h.session->status().message + "\ngpsfake output:\n" +
+           test::read_file(dir / "gpsfake.out");
   }
 };
 
@@ -101,7 +103,10 @@ struct GpsdSource : testing::Test {
 TEST_F(GpsdSource, TpvAndAttFromARealGpsdAndARestart) {
   start_gpsfake();
   h.start("gps",
-          {{"driver", "gpsd"}, {"link", "tcp"}, {"host", "127.0.0.1"}, {"port", port},
+          {{"driver", "gpsd"},
+           {"link", "tcp"},
+           {"host", "127.0.0.1"},
+           {"port", port},
            {"reopen_max_ms", 500}},
           "nmea-gps");
   ASSERT_TRUE(h.wait([&] { return valid_fixes().size() >= 5; }, 30s)) << diagnostics();

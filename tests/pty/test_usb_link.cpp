@@ -29,10 +29,8 @@ TEST(UsbLink, DiscoversTheReceiverAndFollowsItAcrossReplugs) {
   ASSERT_TRUE(sonar_port);
   (*sonar_port)->start();
 
-  const nlohmann::json section = {{"link", "usb"},
-                                  {"hunt_window_ms", 700},
-                                  {"reopen_initial_ms", 100},
-                                  {"reopen_max_ms", 400}};
+  const nlohmann::json section = {
+      {"link", "usb"}, {"hunt_window_ms", 700}, {"reopen_initial_ms", 100}, {"reopen_max_ms", 400}};
   protocol::ConfigNode node(section, "devices.gps");
   h.config = drivers::parse_device_config(node, "gps", "nmea-gps");
   h.config.usb.sysfs_root = sys.root();

@@ -42,7 +42,8 @@ TEST(GpsdJson, TpvBecomesAFix) {
       R"({"class":"TPV","device":"/dev/pts/1","mode":3,"time":"2014-12-31T03:07:19.000Z",)"
       R"("ept":0.005,"lat":-37.784788333,"lon":175.314896667,"altHAE":83.600,"altMSL":59.900,)"
       R"("alt":59.900,"track":181.3900,"magtrack":160.8900,"magvar":20.5,"speed":0.355,)"
-      R"("climb":0.000,"eps":17.68,"geoidSep":23.700})" "\r\n");
+      R"("climb":0.000,"eps":17.68,"geoidSep":23.700})"
+      "\r\n");
   ASSERT_EQ(d.error, "");
   ASSERT_EQ(d.records.size(), 1u);
   const auto& f = std::get<GnssFix>(d.records[0]);
@@ -92,7 +93,8 @@ TEST(GpsdJson, AttHeadingAndIgnoredClasses) {
 
 TEST(GpsdJson, DeviceFilter) {
   const gpsd::DecoderOptions only_acm{"/dev/ttyACM0"};
-  EXPECT_TRUE(decode(R"({"class":"TPV","device":"/dev/pts/1","mode":3})", only_acm).records.empty());
+  EXPECT_TRUE(
+      decode(R"({"class":"TPV","device":"/dev/pts/1","mode":3})", only_acm).records.empty());
   EXPECT_TRUE(decode(R"({"class":"TPV","mode":3})", only_acm).records.empty());
   EXPECT_EQ(decode(R"({"class":"TPV","device":"/dev/ttyACM0","mode":3})", only_acm).records.size(),
             1u);
@@ -131,7 +133,8 @@ TEST(GpsdJson, EveryErrorIsNamed) {
 TEST(GpsdJson, LineFramerSplitsBoundsAndRejects) {
   const std::string a = "{\"class\":\"VERSION\"}\r\n";
   const std::string b = "{\"class\":\"TPV\",\"mode\":1}\n";
-  const std::string input = a + "\n" + "garbage\n" + b + std::string(gpsd::kMaxLine + 5, '{') + "\n" + a;
+  const std::string input =
+      a + "\n" + "garbage\n" + b + std::string(gpsd::kMaxLine + 5, '{') + "\n" + a;
   for (std::size_t cut = 0; cut <= input.size(); cut += 97) {
     gpsd::LineFramer f;
     Frames out;

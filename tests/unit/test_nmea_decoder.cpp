@@ -58,8 +58,8 @@ std::string error_of(std::string_view body) {
 }  // namespace
 
 TEST(NmeaDecoder, GgaOfTheBu353S4Log) {
-  const auto f =
-      only<GnssFix>("$GPGGA,030719.000,3747.0873,S,17518.8938,E,1,08,1.1,59.9,M,23.7,M,,0000*7D\r\n");
+  const auto f = only<GnssFix>(
+      "$GPGGA,030719.000,3747.0873,S,17518.8938,E,1,08,1.1,59.9,M,23.7,M,,0000*7D\r\n");
   EXPECT_EQ(f.sentence, "GGA");
   EXPECT_EQ(f.talker, "GP");
   EXPECT_EQ(f.time, (RxTime{7, 8}));
@@ -74,7 +74,7 @@ TEST(NmeaDecoder, GgaOfTheBu353S4Log) {
   EXPECT_DOUBLE_EQ(*f.hdop, 1.1);
   EXPECT_DOUBLE_EQ(*f.alt_msl_m, 59.9);
   EXPECT_NEAR(*f.alt_msl_m + *f.geoid_sep_m, 83.6, 1e-9);  // gpsd's altHAE
-  EXPECT_FALSE(f.date);  // no RMC yet
+  EXPECT_FALSE(f.date);                                    // no RMC yet
   const auto j = to_json(f);
   EXPECT_EQ(j["type"], "fix");
   EXPECT_EQ(j["time"], "03:07:19.000");
@@ -105,8 +105,8 @@ TEST(NmeaDecoder, RmcMagneticVariationIsEastPositive) {
   EXPECT_DOUBLE_EQ(*west.magvar_deg, -3.1);
   EXPECT_EQ(west.date, (UtcDate{1994, 3, 23}));
   EXPECT_FALSE(west.mode);  // NMEA 2.1: no mode field
-  const auto east = only<GnssFix>(
-      nmea::finish("GNRMC,123519.00,A,4807.038,N,01131.000,E,,,230324,20.5,E,D,V"));
+  const auto east =
+      only<GnssFix>(nmea::finish("GNRMC,123519.00,A,4807.038,N,01131.000,E,,,230324,20.5,E,D,V"));
   EXPECT_DOUBLE_EQ(*east.magvar_deg, 20.5);
   EXPECT_EQ(east.talker, "GN");
   // A value without its E/W letter has no sign: dropped, not guessed.
@@ -142,7 +142,8 @@ TEST(NmeaDecoder, MissingTrailingFieldsAreTolerated) {
 
 TEST(NmeaDecoder, EveryTalkerIsAccepted) {
   for (std::string talker : {"GP", "GN", "GL", "GA", "GB", "BD", "GQ", "II", "IN"}) {
-    const auto f = only<GnssFix>(nmea::finish(talker + "GLL,3747.0873,S,17518.8938,E,030719.00,A,A"));
+    const auto f =
+        only<GnssFix>(nmea::finish(talker + "GLL,3747.0873,S,17518.8938,E,030719.00,A,A"));
     EXPECT_EQ(f.talker, talker);
     EXPECT_EQ(f.sentence, "GLL");
     EXPECT_TRUE(f.valid);
@@ -160,10 +161,12 @@ TEST(NmeaDecoder, GllOfNmea15HasNoTimeOrStatus) {
 TEST(NmeaDecoder, GgaGetsTheDateOfTheLastRmcOfTheSameDay) {
   nmea::NmeaDecoder d;
   decode(nmea::finish("GPRMC,235959.00,A,4807.038,N,01131.000,E,,,311214,,"), d);
-  const auto same = decode(nmea::finish("GPGGA,235959.00,4807.038,N,01131.000,E,1,08,1.0,1,M,1,M,,"), d);
+  const auto same =
+      decode(nmea::finish("GPGGA,235959.00,4807.038,N,01131.000,E,1,08,1.0,1,M,1,M,,"), d);
   EXPECT_EQ(std::get<GnssFix>(same.records.at(0)).date, (UtcDate{2014, 12, 31}));
   // After midnight, before the next RMC: the date is unknown, not yesterday's.
-  const auto next = decode(nmea::finish("GPGGA,000000.00,4807.038,N,01131.000,E,1,08,1.0,1,M,1,M,,"), d);
+  const auto next =
+      decode(nmea::finish("GPGGA,000000.00,4807.038,N,01131.000,E,1,08,1.0,1,M,1,M,,"), d);
   EXPECT_FALSE(std::get<GnssFix>(next.records.at(0)).date);
   // ZDA gives a date too.
   decode("$GPZDA,160012.71,11,03,2004,-1,00*7D\r\n", d);
@@ -180,7 +183,9 @@ TEST(NmeaDecoder, GsaOfTheBu353S4Log) {
   EXPECT_DOUBLE_EQ(*d.hdop, 1.1);
   EXPECT_DOUBLE_EQ(*d.vdop, 1.5);
   // NMEA 4.11 adds a system ID; it is accepted.
-  EXPECT_EQ(only<GnssDop>(nmea::finish("GNGSA,A,3,80,71,73,79,69,,,,,,,,1.83,1.09,1.47,2")).prns.size(), 5u);
+  EXPECT_EQ(
+      only<GnssDop>(nmea::finish("GNGSA,A,3,80,71,73,79,69,,,,,,,,1.83,1.09,1.47,2")).prns.size(),
+      5u);
 }
 
 TEST(NmeaDecoder, GsvWithEmptySnrAndSignalId) {
@@ -270,13 +275,15 @@ TEST(NmeaDecoder, CockpitSentences) {
   EXPECT_FALSE(bare.heading_true_deg);
   EXPECT_DOUBLE_EQ(*only<RovTelemetry>(nmea::finish("VRMTW,14.2,C")).water_temp_c, 14.2);
   EXPECT_NEAR(*only<RovTelemetry>(nmea::finish("VRMTW,50.0,F")).water_temp_c, 10.0, 1e-12);
-  const auto nd = only<RovTelemetry>(nmea::finish("PVRND,03/11/2024,14:23:05.4,12.3,181.5,-2.5,1.0"));
+  const auto nd =
+      only<RovTelemetry>(nmea::finish("PVRND,03/11/2024,14:23:05.4,12.3,181.5,-2.5,1.0"));
   EXPECT_DOUBLE_EQ(*nd.depth_m, 12.3);
   EXPECT_DOUBLE_EQ(*nd.heading_mag_deg, 181.5);
   EXPECT_DOUBLE_EQ(*nd.pitch_deg, -2.5);
   EXPECT_DOUBLE_EQ(*nd.roll_deg, 1.0);
   // The documented "p.p.r.r" form.
-  const auto joined = only<RovTelemetry>(nmea::finish("PVRND,03/11/2024,14:23:05.4,12.3,181.5,-2.5.1.0"));
+  const auto joined =
+      only<RovTelemetry>(nmea::finish("PVRND,03/11/2024,14:23:05.4,12.3,181.5,-2.5.1.0"));
   EXPECT_DOUBLE_EQ(*joined.pitch_deg, -2.5);
   EXPECT_DOUBLE_EQ(*joined.roll_deg, 1.0);
   // DPT from an echosounder (talker SD) is not the ROV's depth.
@@ -297,29 +304,48 @@ TEST(NmeaDecoder, UnsupportedSentencesDecodeToNothing) {
 TEST(NmeaDecoder, EveryErrorNamesTheFieldAndTheProblem) {
   const std::vector<std::pair<std::string, std::string>> cases = {
       {"GPGGA,030719,3747.0873,S,17518.8938", "GGA: 4 fields, at least 6 expected"},
-      {"GPGGA,0307x9,3747.0873,S,17518.8938,E,1", "GGA field 1 (UTC time): \"0307x9\" is not hhmmss.ss"},
-      {"GPGGA,250719,3747.0873,S,17518.8938,E,1", "GGA field 1 (UTC time): \"250719\" is not a time of day"},
-      {"GPGGA,0307,3747.0873,S,17518.8938,E,1", "GGA field 1 (UTC time): \"0307\" is not hhmmss.ss"},
-      {"GPGGA,030719,37x7.0873,S,17518.8938,E,1", "GGA field 2 (latitude): \"37x7.0873\" is not ddmm.mmmm"},
-      {"GPGGA,030719,3760.0000,S,17518.8938,E,1", "GGA field 2 (latitude): \"3760.0000\" has 60 or more minutes"},
-      {"GPGGA,030719,9100.0000,S,17518.8938,E,1", "GGA field 2 (latitude): \"9100.0000\" is more than 90 degrees"},
+      {"GPGGA,0307x9,3747.0873,S,17518.8938,E,1",
+       "GGA field 1 (UTC time): \"0307x9\" is not hhmmss.ss"},
+      {"GPGGA,250719,3747.0873,S,17518.8938,E,1",
+       "GGA field 1 (UTC time): \"250719\" is not a time of day"},
+      {"GPGGA,0307,3747.0873,S,17518.8938,E,1",
+       "GGA field 1 (UTC time): \"0307\" is not hhmmss.ss"},
+      {"GPGGA,030719,37x7.0873,S,17518.8938,E,1",
+       "GGA field 2 (latitude): \"37x7.0873\" is not ddmm.mmmm"},
+      {"GPGGA,030719,3760.0000,S,17518.8938,E,1",
+       "GGA field 2 (latitude): \"3760.0000\" has 60 or more minutes"},
+      {"GPGGA,030719,9100.0000,S,17518.8938,E,1",
+       "GGA field 2 (latitude): \"9100.0000\" is more than 90 degrees"},
       {"GPGGA,030719,3747.0873,,17518.8938,E,1", "GGA field 3 (hemisphere): \"\" is not N or S"},
       {"GPGGA,030719,3747.0873,X,17518.8938,E,1", "GGA field 3 (hemisphere): \"X\" is not N or S"},
-      {"GPGGA,030719,3747.0873,S,18118.8938,E,1", "GGA field 4 (longitude): \"18118.8938\" is more than 180 degrees"},
-      {"GPGGA,030719,3747.0873,S,-7518.8938,E,1", "GGA field 4 (longitude): \"-7518.8938\" is not ddmm.mmmm"},
+      {"GPGGA,030719,3747.0873,S,18118.8938,E,1",
+       "GGA field 4 (longitude): \"18118.8938\" is more than 180 degrees"},
+      {"GPGGA,030719,3747.0873,S,-7518.8938,E,1",
+       "GGA field 4 (longitude): \"-7518.8938\" is not ddmm.mmmm"},
       {"GPGGA,030719,3747.0873,S,17518.8938,N,1", "GGA field 5 (hemisphere): \"N\" is not E or W"},
       {"GPGGA,030719,3747.0873,S,17518.8938,E,x", "GGA field 6 (quality): \"x\" is not an integer"},
-      {"GPGGA,030719,3747.0873,S,17518.8938,E,10", "GGA field 6 (quality): 10 is out of range (0..9)"},
-      {"GPGGA,030719,3747.0873,S,17518.8938,E,1,08,inf", "GGA field 8 (HDOP): \"inf\" is not a number"},
-      {"GPGGA,030719,3747.0873,S,17518.8938,E,1,08,1e3", "GGA field 8 (HDOP): \"1e3\" is not a number"},
-      {"GPGGA,030719,3747.0873,S,17518.8938,E,1,08,1.1,59.9,F", "GGA field 10 (altitude unit): \"F\" is not one of M"},
-      {"GPRMC,030719,X,3747.0873,S,17518.8938,E,0,0,311214", "RMC field 2 (status): \"X\" is not one of AV"},
-      {"GPRMC,030719,A,3747.0873,S,17518.8938,E,-1,0,311214", "RMC field 7 (speed over ground, knots): -1 is out of range (0..100000)"},
-      {"GPRMC,030719,A,3747.0873,S,17518.8938,E,0,361,311214", "RMC field 8 (course over ground): 361 is out of range (0..360)"},
-      {"GPRMC,030719,A,3747.0873,S,17518.8938,E,0,0,321214", "RMC field 9 (date): \"321214\" is not a date"},
-      {"GPRMC,030719,A,3747.0873,S,17518.8938,E,0,0,3112", "RMC field 9 (date): \"3112\" is not ddmmyy"},
-      {"GPRMC,030719,A,3747.0873,S,17518.8938,E,0,0,311214,1.0,Q", "RMC field 11 (magnetic variation direction): \"Q\" is not one of EW"},
-      {"GPRMC,030719,A,3747.0873,S,17518.8938,E,0,0,311214,,,Z", "RMC field 12 (FAA mode): \"Z\" is not one of ADEFMNPRS"},
+      {"GPGGA,030719,3747.0873,S,17518.8938,E,10",
+       "GGA field 6 (quality): 10 is out of range (0..9)"},
+      {"GPGGA,030719,3747.0873,S,17518.8938,E,1,08,inf",
+       "GGA field 8 (HDOP): \"inf\" is not a number"},
+      {"GPGGA,030719,3747.0873,S,17518.8938,E,1,08,1e3",
+       "GGA field 8 (HDOP): \"1e3\" is not a number"},
+      {"GPGGA,030719,3747.0873,S,17518.8938,E,1,08,1.1,59.9,F",
+       "GGA field 10 (altitude unit): \"F\" is not one of M"},
+      {"GPRMC,030719,X,3747.0873,S,17518.8938,E,0,0,311214",
+       "RMC field 2 (status): \"X\" is not one of AV"},
+      {"GPRMC,030719,A,3747.0873,S,17518.8938,E,-1,0,311214",
+       "RMC field 7 (speed over ground, knots): -1 is out of range (0..100000)"},
+      {"GPRMC,030719,A,3747.0873,S,17518.8938,E,0,361,311214",
+       "RMC field 8 (course over ground): 361 is out of range (0..360)"},
+      {"GPRMC,030719,A,3747.0873,S,17518.8938,E,0,0,321214",
+       "RMC field 9 (date): \"321214\" is not a date"},
+      {"GPRMC,030719,A,3747.0873,S,17518.8938,E,0,0,3112",
+       "RMC field 9 (date): \"3112\" is not ddmmyy"},
+      {"GPRMC,030719,A,3747.0873,S,17518.8938,E,0,0,311214,1.0,Q",
+       "RMC field 11 (magnetic variation direction): \"Q\" is not one of EW"},
+      {"GPRMC,030719,A,3747.0873,S,17518.8938,E,0,0,311214,,,Z",
+       "RMC field 12 (FAA mode): \"Z\" is not one of ADEFMNPRS"},
       {"GPGLL,4916.45,N,12311.12", "GLL: 3 fields, at least 4 expected"},
       {"GPGSA,A", "GSA: 1 fields, at least 2 expected"},
       {"GPGSA,A,4", "GSA field 2 (fix type): 4 is out of range (1..3)"},
@@ -340,7 +366,8 @@ TEST(NmeaDecoder, EveryErrorNamesTheFieldAndTheProblem) {
       {"VRHDG,350.0,2.0,,15.0,E", "HDG field 3 (direction): empty; E or W expected after a value"},
       {"VRMTW,14.2,K", "MTW field 2 (unit): \"K\" is not one of CF"},
       {"PVRND,03/11/2024,14:23:05.4,12.3", "PVRND: 3 fields, 5 or 6 expected"},
-      {"PVRND,03/11/2024,14:23:05.4,12.3,181.5,-2.5", "PVRND field 5 (pitch.roll): \"-2.5\" is not p.p.r.r"},
+      {"PVRND,03/11/2024,14:23:05.4,12.3,181.5,-2.5",
+       "PVRND field 5 (pitch.roll): \"-2.5\" is not p.p.r.r"},
       {"gpGGA,1", "address field \"gpGGA\" is not upper-case letters and digits"},
       {"G,1", "address field \"G\" is not 2..10 characters"},
       {"", "address field \"\" is not 2..10 characters"},
@@ -401,7 +428,8 @@ TEST(NmeaDecoder, EncodersRoundTrip) {
   EXPECT_EQ(nmea::encode_hdt(GnssHeading{{}, "GP", 274.07}), "$GPHDT,274.07,T*03\r\n");
 
   std::vector<GnssSatellite> sats;
-  for (int i = 1; i <= 9; ++i) sats.push_back({i, i * 5, i * 30, i == 9 ? std::optional<int>() : 40});
+  for (int i = 1; i <= 9; ++i)
+    sats.push_back({i, i * 5, i * 30, i == 9 ? std::optional<int>() : 40});
   const auto set = nmea::gsv_set("GP", sats);
   ASSERT_EQ(set.size(), 3u);
   const auto third = only<GnssSatellites>(set[2]);

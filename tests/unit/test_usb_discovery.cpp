@@ -51,7 +51,7 @@ TEST(UsbIds, DefaultTablesSeparateReceiversFromBridges) {
   EXPECT_NE(std::find(gps.begin(), gps.end(), kUblox8), gps.end());
   EXPECT_EQ(std::find(gps.begin(), gps.end(), kFtdi), gps.end());
   EXPECT_EQ(std::find(gps.begin(), gps.end(), kPl2303), gps.end());
-  EXPECT_NE(std::find(bridges.begin(), bridges.end(), kPl2303), bridges.end());  // the BU-353
+  EXPECT_NE(std::find(bridges.begin(), bridges.end(), kPl2303), bridges.end());    // the BU-353
   EXPECT_EQ(std::find(gps.begin(), gps.end(), UsbId{0x091e, 0x0003}), gps.end());  // Garmin binary
 }
 

@@ -37,7 +37,8 @@ bool GpsdDriver::may_send(protocol::Bytes bytes) const {
 
 DriverFactory configure_gpsd(protocol::ConfigNode& node) {
   if (node.get_choice("link", "serial", {"serial", "tcp", "usb"}) != "tcp") {
-    node.fail("link", "the gpsd driver reads gpsd's socket: set \"link\": \"tcp\" and \"port\": 2947");
+    node.fail("link",
+              "the gpsd driver reads gpsd's socket: set \"link\": \"tcp\" and \"port\": 2947");
   }
   GpsdOptions o;
   o.device = node.get_string("gpsd_device", "");

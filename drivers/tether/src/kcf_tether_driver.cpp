@@ -1,8 +1,8 @@
 #include "cavemap/drivers/tether/kcf_tether_driver.hpp"
 
+#include "cavemap/drivers/gps/nmea_gps_driver.hpp"
 #include "cavemap/protocol/nmea/decoder.hpp"
 #include "cavemap/protocol/nmea/framer.hpp"
-#include "cavemap/drivers/gps/nmea_gps_driver.hpp"
 
 namespace cavemap::drivers::tether {
 
@@ -18,9 +18,9 @@ void KcfTetherDriver::on_open(DriverContext& ctx) {
   streaming_ = false;
   hunter_.on_open(ctx);
   if (!hunter_.hunting()) {
-    ctx.set_state(protocol::DeviceState::handshaking,
-                  options_.mode == TetherMode::absolute ? "waiting for KCF's GGA"
-                                                        : "waiting for $PKCFR");
+    ctx.set_state(protocol::DeviceState::handshaking, options_.mode == TetherMode::absolute
+                                                          ? "waiting for KCF's GGA"
+                                                          : "waiting for $PKCFR");
   }
 }
 

@@ -18,8 +18,9 @@ int LIBUSB_CALL on_hotplug(libusb_context*, libusb_device* device, libusb_hotplu
   HotplugEvent e;
   e.arrived = event == LIBUSB_HOTPLUG_EVENT_DEVICE_ARRIVED;
   e.id = UsbId{d.idVendor, d.idProduct};
-  e.sysname = sysfs_name(libusb_get_bus_number(device),
-                         std::span<const std::uint8_t>(ports.data(), n > 0 ? static_cast<std::size_t>(n) : 0));
+  e.sysname = sysfs_name(
+      libusb_get_bus_number(device),
+      std::span<const std::uint8_t>(ports.data(), n > 0 ? static_cast<std::size_t>(n) : 0));
   static_cast<HotplugMonitor*>(user)->deliver(e);
   return 0;  // 1 would deregister the callback
 }
@@ -29,8 +30,7 @@ int LIBUSB_CALL on_hotplug(libusb_context*, libusb_device* device, libusb_hotplu
 HotplugMonitor::HotplugMonitor(libusb_context* ctx, OnEvent on_event)
     : ctx_(ctx), on_event_(std::move(on_event)) {}
 
-tl::expected<std::unique_ptr<HotplugMonitor>, std::string> HotplugMonitor::start(
-    OnEvent on_event) {
+tl::expected<std::unique_ptr<HotplugMonitor>, std::string> HotplugMonitor::start(OnEvent on_event) {
   libusb_context* ctx = nullptr;
   if (const int rc = libusb_init(&ctx); rc != 0) {
     return tl::unexpected(fmt::format("libusb cannot start: {}", libusb_strerror(rc)));
@@ -49,7 +49,8 @@ tl::expected<std::unique_ptr<HotplugMonitor>, std::string> HotplugMonitor::start
       LIBUSB_HOTPLUG_MATCH_ANY, &on_hotplug, m.get(), &m->handle_);
   if (rc != LIBUSB_SUCCESS) {
     m.reset();  // the destructor calls libusb_exit
-    return tl::unexpected(fmt::format("libusb hotplug registration failed: {}", libusb_strerror(rc)));
+    return tl::unexpected(
+        fmt::format("libusb hotplug registration failed: {}", libusb_strerror(rc)));
   }
   m->thread_ = std::thread([p = m.get()] { p->run(); });
   return m;

@@ -144,8 +144,8 @@ std::vector<UsbTty> list_usb_ttys(const fs::path& sysfs_root, std::error_code& e
       if (other.rfind(name + ":", 0) != 0) continue;
       const std::string tty = tty_of_interface(devices / other);
       if (tty.empty()) continue;
-      out.push_back(UsbTty{name, UsbId{*vendor, *product},
-                           read_attribute(devices / name / "serial"), tty});
+      out.push_back(
+          UsbTty{name, UsbId{*vendor, *product}, read_attribute(devices / name / "serial"), tty});
       break;
     }
   }

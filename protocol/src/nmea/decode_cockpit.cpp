@@ -88,11 +88,10 @@ RovTelemetry decode_pvrnd(const Sentence& s, RxTime t) {
   // "p.p.r.r": split after the second dot-separated part.
   const std::size_t first = joined.find('.');
   const std::size_t second = first == std::string_view::npos ? first : joined.find('.', first + 1);
-  const auto pitch = second == std::string_view::npos
-                         ? std::nullopt
-                         : parse_decimal(joined.substr(0, second));
-  const auto roll = second == std::string_view::npos ? std::nullopt
-                                                     : parse_decimal(joined.substr(second + 1));
+  const auto pitch =
+      second == std::string_view::npos ? std::nullopt : parse_decimal(joined.substr(0, second));
+  const auto roll =
+      second == std::string_view::npos ? std::nullopt : parse_decimal(joined.substr(second + 1));
   if (!pitch || !roll || std::abs(*pitch) > 180.0 || std::abs(*roll) > 180.0) {
     f.fail(4, "pitch.roll", fmt::format("\"{}\" is not p.p.r.r", joined));
   }

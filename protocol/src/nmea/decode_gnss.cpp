@@ -29,7 +29,8 @@ GnssFix make_fix(const Sentence& s, RxTime t) {
 
 void require_fields(const Sentence& s, std::size_t n) {
   if (s.fields.size() < n) {
-    throw FieldError(fmt::format("{}: {} fields, at least {} expected", s.type, s.fields.size(), n));
+    throw FieldError(
+        fmt::format("{}: {} fields, at least {} expected", s.type, s.fields.size(), n));
   }
 }
 
@@ -145,7 +146,8 @@ GnssVelocity decode_vtg(const Sentence& s, RxTime t) {
     v.course_mag_deg = f.number(1, "course, magnetic", 0.0, 360.0);
     v.speed_mps = speed_from_knots(f, 2);
     if (!v.speed_mps) {
-      if (auto kmh = f.number(3, "speed, km/h", 0.0, 2e5)) v.speed_mps = *kmh * kMetresPerSecondPerKmh;
+      if (auto kmh = f.number(3, "speed, km/h", 0.0, 2e5))
+        v.speed_mps = *kmh * kMetresPerSecondPerKmh;
     }
     return v;
   }

@@ -13,8 +13,8 @@ namespace {
 std::string time_field(const std::optional<UtcTimeOfDay>& t, int decimals) {
   if (!t) return {};
   const std::int64_t ms = t->ms;
-  std::string s = fmt::format("{:02}{:02}{:02}", ms / 3'600'000, (ms / 60'000) % 60,
-                              (ms / 1000) % 60);
+  std::string s =
+      fmt::format("{:02}{:02}{:02}", ms / 3'600'000, (ms / 60'000) % 60, (ms / 1000) % 60);
   if (decimals > 0) {
     const std::string frac = fmt::format("{:03}", ms % 1000);
     s += '.';
@@ -68,14 +68,14 @@ std::string encode_gga(const GnssFix& f, const Style& st) {
   return finish(fmt::format(
       "{}GGA,{},{},{},{},{},{},{},M,{},M,,", f.talker, time_field(f.utc, st.time_decimals),
       coordinate(f.lat_deg, 2, st.minute_decimals, 'N', 'S'),
-      coordinate(f.lon_deg, 3, st.minute_decimals, 'E', 'W'), num(f.quality),
-      num(f.satellites, 2), num(f.hdop, st.dop_decimals), num(f.alt_msl_m, 1),
-      num(f.geoid_sep_m, 1)));
+      coordinate(f.lon_deg, 3, st.minute_decimals, 'E', 'W'), num(f.quality), num(f.satellites, 2),
+      num(f.hdop, st.dop_decimals), num(f.alt_msl_m, 1), num(f.geoid_sep_m, 1)));
 }
 
 std::string encode_rmc(const GnssFix& f, const Style& st) {
   std::string var = ",";
-  if (f.magvar_deg) var = fmt::format("{:.1f},{}", std::abs(*f.magvar_deg), *f.magvar_deg < 0 ? 'W' : 'E');
+  if (f.magvar_deg)
+    var = fmt::format("{:.1f},{}", std::abs(*f.magvar_deg), *f.magvar_deg < 0 ? 'W' : 'E');
   std::string body = fmt::format(
       "{}RMC,{},{},{},{},{},{},{},{}", f.talker, time_field(f.utc, st.time_decimals),
       f.valid ? 'A' : 'V', coordinate(f.lat_deg, 2, st.minute_decimals, 'N', 'S'),
@@ -106,8 +106,8 @@ std::string encode_gsa(const GnssDop& d, const Style& st) {
 }
 
 std::string encode_gsv(const GnssSatellites& g) {
-  std::string body = fmt::format("{}GSV,{},{},{:02}", g.talker, g.total_sentences,
-                                 g.sentence_number, g.in_view);
+  std::string body =
+      fmt::format("{}GSV,{},{},{:02}", g.talker, g.total_sentences, g.sentence_number, g.in_view);
   for (const GnssSatellite& s : g.satellites) {
     body += fmt::format(",{:02},{},{},{}", s.prn, num(s.elevation_deg, 2), num(s.azimuth_deg, 3),
                         num(s.snr_db, 2));
@@ -118,7 +118,8 @@ std::string encode_gsv(const GnssSatellites& g) {
 std::vector<std::string> gsv_set(std::string_view talker,
                                  const std::vector<GnssSatellite>& in_view) {
   constexpr std::size_t kPerSentence = 4;  // gps-tether.md §2: 1..4 satellites per GSV
-  const std::size_t n = std::max<std::size_t>(1, (in_view.size() + kPerSentence - 1) / kPerSentence);
+  const std::size_t n =
+      std::max<std::size_t>(1, (in_view.size() + kPerSentence - 1) / kPerSentence);
   std::vector<std::string> out;
   for (std::size_t i = 0; i < n; ++i) {
     GnssSatellites g;
@@ -126,7 +127,8 @@ std::vector<std::string> gsv_set(std::string_view talker,
     g.total_sentences = static_cast<int>(n);
     g.sentence_number = static_cast<int>(i + 1);
     g.in_view = static_cast<int>(in_view.size());
-    for (std::size_t k = i * kPerSentence; k < std::min(in_view.size(), (i + 1) * kPerSentence); ++k) {
+    for (std::size_t k = i * kPerSentence; k < std::min(in_view.size(), (i + 1) * kPerSentence);
+         ++k) {
       g.satellites.push_back(in_view[k]);
     }
     out.push_back(encode_gsv(g));
@@ -156,11 +158,10 @@ std::string encode_zda(const GnssDateTime& z, const Style& st) {
 }
 
 std::string encode_gst(const GnssErrorStats& e, const Style& st) {
-  return finish(fmt::format("{}GST,{},{},{},{},{},{},{},{}", e.talker,
-                            time_field(e.utc, st.time_decimals), num(e.rms, 1),
-                            num(e.semi_major_m, 1), num(e.semi_minor_m, 1),
-                            num(e.orientation_deg, 1), num(e.sd_lat_m, 1), num(e.sd_lon_m, 1),
-                            num(e.sd_alt_m, 1)));
+  return finish(fmt::format(
+      "{}GST,{},{},{},{},{},{},{},{}", e.talker, time_field(e.utc, st.time_decimals), num(e.rms, 1),
+      num(e.semi_major_m, 1), num(e.semi_minor_m, 1), num(e.orientation_deg, 1), num(e.sd_lat_m, 1),
+      num(e.sd_lon_m, 1), num(e.sd_alt_m, 1)));
 }
 
 std::string encode_pkcfr(const TetherOffset& o) {

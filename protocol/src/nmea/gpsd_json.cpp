@@ -21,7 +21,8 @@ std::optional<double> number(const json& o, const char* cls, const char* key, do
                              double max) {
   const auto it = o.find(key);
   if (it == o.end()) return std::nullopt;
-  if (!it->is_number()) throw JsonError(fmt::format("{}.{}: {} is not a number", cls, key, it->dump()));
+  if (!it->is_number())
+    throw JsonError(fmt::format("{}.{}: {} is not a number", cls, key, it->dump()));
   const double v = it->get<double>();
   if (!std::isfinite(v) || v < min || v > max) {
     throw JsonError(fmt::format("{}.{}: {} is out of range ({}..{})", cls, key, v, min, max));

@@ -55,8 +55,8 @@ tl::expected<Sentence, DecodeError> split(Bytes frame) {
   const std::size_t comma = rest.find(',');
   s.address = rest.substr(0, comma);
   if (s.address.size() < 2 || s.address.size() > 10) {
-    return tl::unexpected(DecodeError{fmt::format("address field \"{}\" is not 2..10 characters",
-                                                  s.address.substr(0, 16))});
+    return tl::unexpected(DecodeError{
+        fmt::format("address field \"{}\" is not 2..10 characters", s.address.substr(0, 16))});
   }
   for (char c : s.address) {
     if (!is_upper_alnum(c)) {
@@ -134,9 +134,8 @@ std::optional<char> FieldReader::letter(std::size_t i, std::string_view what,
   return f[0];
 }
 
-std::optional<double> FieldReader::coordinate(std::size_t i, std::string_view what,
-                                              int max_degrees, char positive,
-                                              char negative) const {
+std::optional<double> FieldReader::coordinate(std::size_t i, std::string_view what, int max_degrees,
+                                              char positive, char negative) const {
   const std::string_view value = raw(i);
   const std::string_view hemisphere = raw(i + 1);
   if (value.empty()) return std::nullopt;  // a hemisphere letter alone still means "no data"

@@ -25,7 +25,8 @@ protocol::UtcDate add_days(protocol::UtcDate d, std::int64_t days) {
   static constexpr std::array<int, 12> kDays = {31, 28, 31, 30, 31, 30, 31, 31, 30, 31, 30, 31};
   for (std::int64_t i = 0; i < days; ++i) {
     const bool leap = (d.year % 4 == 0 && d.year % 100 != 0) || d.year % 400 == 0;
-    const int in_month = kDays[static_cast<std::size_t>(d.month - 1)] + (d.month == 2 && leap ? 1 : 0);
+    const int in_month =
+        kDays[static_cast<std::size_t>(d.month - 1)] + (d.month == 2 && leap ? 1 : 0);
     if (++d.day > in_month) {
       d.day = 1;
       if (++d.month > 12) {
@@ -194,8 +195,8 @@ void SimGpsReceiver::stop() {
 
 void SimGpsReceiver::tick() {
   if (!running_) return;
-  const double t = static_cast<double>(epochs_) *
-                   std::chrono::duration<double>(options_.period).count();
+  const double t =
+      static_cast<double>(epochs_) * std::chrono::duration<double>(options_.period).count();
   std::string burst;
   for (const auto& s : generator_.epoch(t)) burst += s;
   // A receiver with its cable pulled still computes; nobody hears it.

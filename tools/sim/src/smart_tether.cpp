@@ -115,8 +115,8 @@ void SimSmartTether::stop() {
 
 void SimSmartTether::tick() {
   if (!running_) return;
-  const double t = static_cast<double>(sentences_) *
-                   std::chrono::duration<double>(options_.period).count();
+  const double t =
+      static_cast<double>(sentences_) * std::chrono::duration<double>(options_.period).count();
   const std::string s = generator_.sentence(t);
   if (endpoint_->connected()) line_.write(s);
   ++sentences_;

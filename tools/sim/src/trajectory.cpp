@@ -32,8 +32,7 @@ BoatTrajectory anchored_boat(double lat_deg, double lon_deg, double heading_deg)
   };
 }
 
-BoatTrajectory steaming_boat(double lat_deg, double lon_deg, double course_deg,
-                             double speed_mps) {
+BoatTrajectory steaming_boat(double lat_deg, double lon_deg, double course_deg, double speed_mps) {
   return [=](double t) {
     BoatState b;
     const double c = course_deg * kPi / 180.0;

@@ -45,8 +45,7 @@ UartLine::~UartLine() {
 
 std::optional<unsigned> UartLine::host_baud() const {
   if (!endpoint_.connected()) return std::nullopt;
-  const int fd =
-      ::open(endpoint_.slave_name().c_str(), O_RDWR | O_NOCTTY | O_NONBLOCK | O_CLOEXEC);
+  const int fd = ::open(endpoint_.slave_name().c_str(), O_RDWR | O_NOCTTY | O_NONBLOCK | O_CLOEXEC);
   if (fd < 0) return std::nullopt;
   termios tio{};
   const bool ok = ::tcgetattr(fd, &tio) == 0;
@@ -81,7 +80,8 @@ void UartLine::tick() {
   std::size_t n = budget > sent_since_origin_ ? budget - sent_since_origin_ : 0;
   n = std::min(n, queue_.size());
   if (n > 0) {
-    std::vector<std::uint8_t> slice(queue_.begin(), queue_.begin() + static_cast<std::ptrdiff_t>(n));
+    std::vector<std::uint8_t> slice(queue_.begin(),
+                                    queue_.begin() + static_cast<std::ptrdiff_t>(n));
     queue_.erase(queue_.begin(), queue_.begin() + static_cast<std::ptrdiff_t>(n));
     sent_since_origin_ += n;
     const auto host = host_baud();

@@ -34,8 +34,7 @@ class NmeaDecoder final : public FrameDecoder {
 
  private:
   void carry_date(GnssFix& fix);
-  void remember_date(const std::optional<UtcDate>& date,
-                     const std::optional<UtcTimeOfDay>& utc);
+  void remember_date(const std::optional<UtcDate>& date, const std::optional<UtcTimeOfDay>& utc);
 
   std::optional<UtcDate> date_;
   std::int64_t date_tod_ms_ = 0;

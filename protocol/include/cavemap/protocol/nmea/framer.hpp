@@ -48,7 +48,7 @@ class NmeaFramer final : public Framer {
 
   State state_ = State::ground;
   std::array<std::uint8_t, kMaxSentence + kMaxTerminator> buffer_{};
-  std::size_t length_ = 0;   // bytes in buffer_, terminator included
+  std::size_t length_ = 0;    // bytes in buffer_, terminator included
   std::size_t body_end_ = 0;  // end of `$...*hh` within buffer_
   RxTime start_time_;
   FramerStats stats_;

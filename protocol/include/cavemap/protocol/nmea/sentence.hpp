@@ -23,11 +23,11 @@
 namespace cavemap::protocol::nmea {
 
 struct Sentence {
-  std::string_view text;     // "$GPGGA,...*7D", without the line ending
-  std::string_view address;  // "GPGGA", "PKCFR"
-  std::string_view talker;   // "GP"; empty for proprietary sentences
-  std::string_view type;     // "GGA"; for proprietary sentences the whole address ("PKCFR")
-  bool proprietary = false;  // `$P` + manufacturer
+  std::string_view text;      // "$GPGGA,...*7D", without the line ending
+  std::string_view address;   // "GPGGA", "PKCFR"
+  std::string_view talker;    // "GP"; empty for proprietary sentences
+  std::string_view type;      // "GGA"; for proprietary sentences the whole address ("PKCFR")
+  bool proprietary = false;   // `$P` + manufacturer
   bool encapsulated = false;  // starts with `!` (AIS and other encapsulation sentences)
   std::vector<std::string_view> fields;  // after the address; fields[0] is NMEA field 1
 
@@ -61,8 +61,7 @@ class FieldReader {
   [[nodiscard]] std::optional<int> integer(std::size_t i, std::string_view what, int min,
                                            int max) const;
   // One character out of `allowed`.
-  std::optional<char> letter(std::size_t i, std::string_view what,
-                                           std::string_view allowed) const;
+  std::optional<char> letter(std::size_t i, std::string_view what, std::string_view allowed) const;
   // ddmm.mmmm at i with N/S at i + 1 (dddmm.mmmm with E/W for longitude); degrees, S/W < 0.
   [[nodiscard]] std::optional<double> latitude(std::size_t i) const;
   [[nodiscard]] std::optional<double> longitude(std::size_t i) const;

@@ -36,8 +36,8 @@ struct GpsReceiverOptions {
   std::filesystem::path link;  // where the pty appears (the host opens this)
   unsigned baud = 9600;        // the receiver's own rate (u-blox default 9600, SiRF 4800)
   std::chrono::milliseconds period{1000};
-  double drift_sigma_m = 1.5;   // 1-sigma horizontal error, a consumer receiver's
-  double drift_tau_s = 60.0;    // correlation time of that error (a slow wander, not jitter)
+  double drift_sigma_m = 1.5;        // 1-sigma horizontal error, a consumer receiver's
+  double drift_tau_s = 60.0;         // correlation time of that error (a slow wander, not jitter)
   double checksum_error_rate = 0.0;  // fraction of sentences with one corrupted character
   std::optional<double> magvar_deg;  // RMC's variation field (east positive); empty if unset
   std::uint64_t seed = 1;
@@ -87,8 +87,8 @@ class SimGpsReceiver {
   [[nodiscard]] GpsSentenceGenerator& generator() { return generator_; }
   [[nodiscard]] std::uint64_t epochs() const { return epochs_; }
 
-  SimGpsReceiver(boost::asio::io_context& io, GpsReceiverOptions options,
-                 BoatTrajectory trajectory, std::unique_ptr<PtyEndpoint> endpoint);
+  SimGpsReceiver(boost::asio::io_context& io, GpsReceiverOptions options, BoatTrajectory trajectory,
+                 std::unique_ptr<PtyEndpoint> endpoint);
 
  private:
   void tick();

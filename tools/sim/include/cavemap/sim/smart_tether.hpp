@@ -37,9 +37,9 @@ struct SmartTetherOptions {
   // FAQ's "better than 5-foot" (1.5 m) at 60 m of tether.
   double base_error_m = 0.3;
   double error_per_metre = 0.02;
-  double error_tau_s = 5.0;  // correlation time: node errors change slowly
+  double error_tau_s = 5.0;      // correlation time: node errors change slowly
   double declination_deg = 0.0;  // frame M: magnetic north = true north - declination (E +)
-  int gga_quality = 6;  // absolute mode: 6, estimated; KCF may send 1 (gps-tether.md §6)
+  int gga_quality = 6;           // absolute mode: 6, estimated; KCF may send 1 (gps-tether.md §6)
   std::uint64_t seed = 2;
   protocol::UtcDate start_date{2024, 3, 11};
   std::int64_t start_tod_ms = 14 * 3600 * 1000;

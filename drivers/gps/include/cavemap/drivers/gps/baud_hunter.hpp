@@ -26,7 +26,7 @@ class BaudHunter {
 
   struct Options {
     bool enabled = true;
-    unsigned initial = 4800;  // the configured baud: tried first
+    unsigned initial = 4800;                 // the configured baud: tried first
     std::chrono::milliseconds window{2500};  // a 1 Hz receiver sends a burst at least once
   };
 

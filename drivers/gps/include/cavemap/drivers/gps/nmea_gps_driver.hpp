@@ -8,8 +8,8 @@
 
 #include <chrono>
 
-#include "cavemap/drivers/gps/baud_hunter.hpp"
 #include "cavemap/drivers/device_config.hpp"
+#include "cavemap/drivers/gps/baud_hunter.hpp"
 
 namespace cavemap::drivers::gps {
 
