@@ -3,6 +3,7 @@
 #include <array>
 
 #include "cavemap/protocol/videoray/wire_formats.hpp"
+#include "cavemap/protocol/nmea/stream.hpp"
 
 namespace cavemap::protocol {
 namespace {
@@ -15,6 +16,10 @@ constexpr std::array kFormats{
     WireFormat{"videoray-pro4",
                "VideoRay Pro 4 PRO4 protocol (CSR reads and device-specific replies)",
                &videoray::make_pro4_stream},
+    WireFormat{"nmea", "NMEA 0183: GPS, KCF Smart Tether ($PKCFR) and VideoRay Cockpit sentences",
+               &nmea::make_stream},
+    WireFormat{"gpsd-json", "gpsd's JSON protocol (TPV, ATT), as read from its socket",
+               &gpsd::make_stream},
 };
 
 }  // namespace

@@ -2,3 +2,5 @@ cavemap_add_gtest(test_daemon_e2e LABEL e2e SOURCES test_daemon.cpp test_systemd
 add_dependencies(test_daemon_e2e cavemapd cavemap)
 cavemap_add_gtest(test_videoray_e2e LABEL e2e SOURCES test_videoray_daemon.cpp TIMEOUT 120)
 add_dependencies(test_videoray_e2e cavemapd)
+cavemap_add_gtest(test_gps_e2e LABEL e2e SOURCES test_gps_e2e.cpp TIMEOUT 60)
+add_dependencies(test_gps_e2e cavemapd)

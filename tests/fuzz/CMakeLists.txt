@@ -3,3 +3,5 @@ cavemap_add_fuzzer(fuzz_daemon_config SOURCES fuzz_daemon_config.cpp LIBS cavema
 cavemap_add_fuzzer(fuzz_api_request SOURCES fuzz_api_request.cpp LIBS cavemap::protocol)
 cavemap_add_fuzzer(fuzz_videoray_pro3 SOURCES fuzz_videoray_pro3.cpp LIBS cavemap::protocol)
 cavemap_add_fuzzer(fuzz_videoray_pro4 SOURCES fuzz_videoray_pro4.cpp LIBS cavemap::protocol)
+cavemap_add_fuzzer(fuzz_nmea SOURCES fuzz_nmea.cpp LIBS cavemap::protocol)
+cavemap_add_fuzzer(fuzz_gpsd_json SOURCES fuzz_gpsd_json.cpp LIBS cavemap::protocol)

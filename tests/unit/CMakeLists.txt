@@ -8,3 +8,6 @@ cavemap_add_gtest(test_daemon_config LABEL unit
 cavemap_add_gtest(test_videoray_unit LABEL unit
   SOURCES test_videoray_pro3.cpp test_videoray_pro4.cpp test_videoray_driver_config.cpp
   LIBS cavemap::daemon)
+cavemap_add_gtest(test_nmea LABEL unit
+  SOURCES test_nmea_framer.cpp test_nmea_decoder.cpp test_gpsd_json.cpp)
+cavemap_add_gtest(test_usb_discovery LABEL unit SOURCES test_usb_discovery.cpp LIBS cavemap::daemon)
