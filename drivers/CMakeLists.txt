@@ -12,6 +12,7 @@ add_library(cavemap_drivers
   _template/template_driver.cpp
   rov/src/videoray_pro3_driver.cpp
   rov/src/videoray_pro4_driver.cpp
+  rov/src/videoray_cockpit_driver.cpp
   gps/src/baud_hunter.cpp
   gps/src/gpsd_driver.cpp
   gps/src/nmea_gps_driver.cpp

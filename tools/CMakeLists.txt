@@ -10,6 +10,7 @@ add_library(cavemap_sim
   sim/src/pty_endpoint.cpp
   sim/src/rov/faults.cpp
   sim/src/rov/trajectory.cpp
+  sim/src/rov/videoray_cockpit_sim.cpp
   sim/src/rov/videoray_pro3_sim.cpp
   sim/src/rov/videoray_pro4_sim.cpp
 )

@@ -18,6 +18,8 @@ const std::array kDrivers = {
                 &rov::configure_videoray_pro3},
     DriverEntry{"videoray-pro4", "VideoRay Pro 4, read-only CSR polling or passive listening",
                 115200, &rov::configure_videoray_pro4},
+    DriverEntry{"videoray-cockpit", "VideoRay Cockpit's NMEA data export (never transmits)", 4800,
+                &rov::configure_videoray_cockpit},
     DriverEntry{"nmea-gps", "NMEA 0183 GPS receiver (baud rate hunted)", 4800,
                 &gps::configure_nmea_gps},
     DriverEntry{"gpsd", "gpsd's JSON socket as the GPS source (link tcp)", 4800,

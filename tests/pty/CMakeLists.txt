@@ -4,3 +4,4 @@ cavemap_add_gtest(test_videoray_pty LABEL pty SOURCES test_videoray_rov.cpp TIME
 cavemap_add_gtest(test_gps_tether_pty LABEL pty SOURCES test_gps_tether.cpp TIMEOUT 120)
 cavemap_add_gtest(test_gpsd_source LABEL pty SOURCES test_gpsd_source.cpp TIMEOUT 120)
 cavemap_add_gtest(test_usb_link LABEL pty SOURCES test_usb_link.cpp TIMEOUT 60)
+cavemap_add_gtest(test_videoray_cockpit_pty LABEL pty SOURCES test_videoray_cockpit.cpp TIMEOUT 120)

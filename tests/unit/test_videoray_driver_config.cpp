@@ -118,6 +118,18 @@ TEST(VideoRayDrivers, Pro4SendsExactlyTheReadsOfItsNode) {
   EXPECT_FALSE(other->may_send(p4::csr_read(1, 0x66, 8)->bytes()));
 }
 
+TEST(VideoRayDrivers, CockpitSendsNothingEver) {
+  const auto* cockpit = drivers::find_driver("videoray-cockpit");
+  ASSERT_NE(cockpit, nullptr);
+  EXPECT_EQ(cockpit->default_baud, 4800u);
+  auto d = make("videoray-cockpit", R"({"declination_deg": -2, "silence_ms": 1000})");
+  EXPECT_EQ(d->name(), "videoray-cockpit");
+  for (const auto& f : candidate_frames()) ASSERT_FALSE(d->may_send(f)) << protocol::hex_dump(f);
+  EXPECT_FALSE(d->may_send(protocol::as_bytes("$VRDPT,1.0,0.0*00\r\n")));
+  EXPECT_NE(config_error("videoray-cockpit", R"({"water": "salt"})").find("devices.rov.water"),
+            std::string::npos);  // Cockpit already converted depth: no density key
+}
+
 TEST(VideoRayDrivers, Pro4ListenModeSendsNothing) {
   auto d = make("videoray-pro4", R"({"mode": "listen"})");
   for (const auto& f : candidate_frames()) ASSERT_FALSE(d->may_send(f)) << protocol::hex_dump(f);

@@ -7,6 +7,8 @@
 // - videoray-pro4: polls depth, heading, pitch and roll (and, less often, water temperature)
 //   with read-only CSR reads, or, in "listen" mode, only listens to another master's traffic.
 //   Its may_send() admits exactly pro4::is_csr_read() frames for its node.
+// - videoray-cockpit: listens to Cockpit's NMEA-style Data Export ($VRDPT, $VRHDG, $VRMTW,
+//   $PVRND) through the NMEA framer and decoder; never transmits.
 //
 // Both publish RovTelemetry with the magnetic compass heading and, when a declination is known
 // (configured, or the boat GPS's magnetic variation), the true heading.
@@ -17,5 +19,6 @@ namespace cavemap::drivers::rov {
 
 DriverFactory configure_videoray_pro3(protocol::ConfigNode& node);
 DriverFactory configure_videoray_pro4(protocol::ConfigNode& node);
+DriverFactory configure_videoray_cockpit(protocol::ConfigNode& node);
 
 }  // namespace cavemap::drivers::rov

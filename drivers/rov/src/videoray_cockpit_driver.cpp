@@ -1,0 +1,118 @@
+// videoray-cockpit: VideoRay Cockpit's "Data Export" (videoray.md §4), the Pro 4's depth,
+// heading, attitude and water temperature as NMEA-style sentences on a (virtual) COM port:
+// $VRDPT, $VRHDG, $VRMTW and $PVRND. Read-only by construction: the driver never transmits.
+//
+// The NMEA framer and decoder are the GPS work's (protocol/nmea); this driver keeps only what
+// Cockpit says about the ROV (RovTelemetry, source "cockpit") and completes the heading: a
+// $VRHDG with its variation already gives the true heading, and the declination applied is
+// recorded; otherwise the configured declination, else the boat GPS's magnetic variation.
+
+#include <optional>
+
+#include <fmt/format.h>
+
+#include "cavemap/drivers/rov/videoray.hpp"
+#include "cavemap/protocol/nmea/decoder.hpp"
+#include "cavemap/protocol/nmea/framer.hpp"
+#include "cavemap/protocol/videoray/count_hook.hpp"
+#include "cavemap/protocol/videoray/units.hpp"
+#include "true_heading.hpp"
+
+namespace cavemap::drivers::rov {
+namespace {
+
+namespace vr = protocol::videoray;
+
+struct CockpitOptions {
+  std::optional<double> declination_deg;
+  std::chrono::milliseconds silence{3000};
+};
+
+// The NMEA decoder, narrowed to Cockpit's telemetry.
+class CockpitDecoder final : public protocol::FrameDecoder, private protocol::RecordSink {
+ public:
+  CockpitDecoder(std::optional<double> declination, vr::CountHook hook)
+      : nmea_(protocol::nmea::make_decoder()), declination_(declination), hook_(std::move(hook)) {}
+
+  protocol::DecodeResult decode(const protocol::Frame& frame, protocol::RecordSink& out) override {
+    out_ = &out;
+    auto r = nmea_->decode(frame, *this);
+    out_ = nullptr;
+    return r;
+  }
+
+ private:
+  void on_record(protocol::Record&& record) override {
+    auto* t = std::get_if<protocol::RovTelemetry>(&record);
+    if (t == nullptr || t->source != "cockpit") {
+      // Another talker's sentence on Cockpit's export port: not the ROV's.
+      if (hook_) hook_("other_sentences");
+      return;
+    }
+    if (t->heading_mag_deg && t->heading_true_deg && !t->declination_deg) {
+      t->declination_deg = vr::angle_difference(*t->heading_mag_deg, *t->heading_true_deg);
+    } else if (t->heading_mag_deg && !t->heading_true_deg && declination_) {
+      t->declination_deg = declination_;
+      t->heading_true_deg = vr::true_from_magnetic(*t->heading_mag_deg, *declination_);
+    }
+    out_->on_record(std::move(record));
+  }
+
+  std::unique_ptr<protocol::FrameDecoder> nmea_;
+  std::optional<double> declination_;
+  vr::CountHook hook_;
+  protocol::RecordSink* out_ = nullptr;
+};
+
+class VideoRayCockpitDriver final : public DeviceDriver {
+ public:
+  explicit VideoRayCockpitDriver(CockpitOptions options) : options_(options) {}
+
+  [[nodiscard]] std::string_view name() const override { return "videoray-cockpit"; }
+  [[nodiscard]] std::unique_ptr<protocol::Framer> make_framer() override {
+    return protocol::nmea::make_framer();
+  }
+  [[nodiscard]] std::unique_ptr<protocol::FrameDecoder> make_decoder() override {
+    return std::make_unique<CockpitDecoder>(options_.declination_deg,
+                                            [this](std::string_view counter) {
+                                              if (ctx_ != nullptr) ctx_->count(counter);
+                                            });
+  }
+  void on_open(DriverContext& ctx) override {
+    ctx_ = &ctx;
+    announced_ = false;
+  }
+  void on_record(protocol::Record& record, DriverContext& ctx) override {
+    auto* t = std::get_if<protocol::RovTelemetry>(&record);
+    if (t == nullptr) return;
+    complete_true_heading(*t, ctx.environment());
+    if (!announced_) {
+      ctx.set_state(protocol::DeviceState::streaming,
+                    "Cockpit data export arriving (passive, never sends)");
+      announced_ = true;
+    }
+  }
+  void on_close() override { ctx_ = nullptr; }
+  // Safety: nothing, ever.
+  [[nodiscard]] bool may_send(protocol::Bytes) const override { return false; }
+  [[nodiscard]] std::chrono::milliseconds silence_timeout() const override {
+    return options_.silence;
+  }
+
+ private:
+  CockpitOptions options_;
+  DriverContext* ctx_ = nullptr;
+  bool announced_ = false;
+};
+
+}  // namespace
+
+DriverFactory configure_videoray_cockpit(protocol::ConfigNode& node) {
+  CockpitOptions o;
+  o.declination_deg = node.get_optional_double("declination_deg", -180.0, 180.0);
+  o.silence = std::chrono::milliseconds(node.get_int("silence_ms", o.silence.count(), 100,
+                                                     3'600'000));
+  return [o] { return std::make_unique<VideoRayCockpitDriver>(o); };
+}
+
+}  // namespace cavemap::drivers::rov
