@@ -2,8 +2,8 @@
 
 #include <array>
 
-#include "cavemap/protocol/videoray/wire_formats.hpp"
 #include "cavemap/protocol/nmea/stream.hpp"
+#include "cavemap/protocol/videoray/wire_formats.hpp"
 
 namespace cavemap::protocol {
 namespace {

@@ -51,8 +51,12 @@ struct CockpitPty : testing::Test {
     session.reset();
   }
 
+  // 38400 baud: four sentences (about 130 bytes) a cycle at up to 20 Hz fit the line. (At
+  // 4800 they would not: Cockpit's "Maximum Rate" has to suit its baud rate.)
+  static constexpr unsigned kBaud = 38400;
+
   void make_cockpit(sim::rov::VideoRayCockpitSim::Options o) {
-    o.pty = {dir / "rov", 4800, 1 << 16};
+    o.pty = {dir / "rov", kBaud, 1 << 16};
     auto s = sim::rov::VideoRayCockpitSim::create(io, std::move(o), sim::rov::default_dive());
     ASSERT_TRUE(s) << s.error().message();
     cockpit = std::move(*s);
@@ -60,6 +64,7 @@ struct CockpitPty : testing::Test {
   void start_session(nlohmann::json keys = nlohmann::json::object()) {
     keys["driver"] = "videoray-cockpit";
     keys["path"] = (dir / "rov").string();
+    keys["baud"] = kBaud;
     protocol::ConfigNode node(keys, "devices.rov");
     drivers::DeviceConfig c = drivers::parse_device_config(node, "rov", "raw");
     session = std::make_unique<drivers::DeviceSession>(
@@ -88,14 +93,22 @@ struct CockpitPty : testing::Test {
   void expect_matches(const RovTelemetry& t) {
     const sim::rov::RovState& truth = truth_for(t).truth;
     EXPECT_EQ(t.source, "cockpit");
-    if (t.depth_m) EXPECT_LE(std::fabs(*t.depth_m - truth.depth_m), kOneDecimal);
+    if (t.depth_m) {
+      EXPECT_LE(std::fabs(*t.depth_m - truth.depth_m), kOneDecimal);
+    }
     if (t.heading_mag_deg) {
       EXPECT_LE(std::fabs(vr::angle_difference(*t.heading_mag_deg, truth.heading_deg)),
                 kOneDecimal);
     }
-    if (t.pitch_deg) EXPECT_LE(std::fabs(*t.pitch_deg - truth.pitch_deg), kOneDecimal);
-    if (t.roll_deg) EXPECT_LE(std::fabs(*t.roll_deg - truth.roll_deg), kOneDecimal);
-    if (t.water_temp_c) EXPECT_LE(std::fabs(*t.water_temp_c - truth.water_temp_c), kOneDecimal);
+    if (t.pitch_deg) {
+      EXPECT_LE(std::fabs(*t.pitch_deg - truth.pitch_deg), kOneDecimal);
+    }
+    if (t.roll_deg) {
+      EXPECT_LE(std::fabs(*t.roll_deg - truth.roll_deg), kOneDecimal);
+    }
+    if (t.water_temp_c) {
+      EXPECT_LE(std::fabs(*t.water_temp_c - truth.water_temp_c), kOneDecimal);
+    }
   }
 };
 

@@ -110,8 +110,8 @@ class VideoRayCockpitDriver final : public DeviceDriver {
 DriverFactory configure_videoray_cockpit(protocol::ConfigNode& node) {
   CockpitOptions o;
   o.declination_deg = node.get_optional_double("declination_deg", -180.0, 180.0);
-  o.silence = std::chrono::milliseconds(node.get_int("silence_ms", o.silence.count(), 100,
-                                                     3'600'000));
+  o.silence =
+      std::chrono::milliseconds(node.get_int("silence_ms", o.silence.count(), 100, 3'600'000));
   return [o] { return std::make_unique<VideoRayCockpitDriver>(o); };
 }
 

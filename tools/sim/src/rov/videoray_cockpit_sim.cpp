@@ -35,8 +35,8 @@ VideoRayCockpitSim::VideoRayCockpitSim(boost::asio::io_context& io, Options opti
       timer_(io),
       faults_(options_.noise, options_.faults) {
   endpoint_->on_receive([this](protocol::Bytes b, protocol::RxTime) {
-    violations_.push_back(fmt::format("host wrote {} bytes to Cockpit's export port: {}",
-                                      b.size(), protocol::hex_dump(b)));
+    violations_.push_back(fmt::format("host wrote {} bytes to Cockpit's export port: {}", b.size(),
+                                      protocol::hex_dump(b)));
   });
 }
 
@@ -62,9 +62,9 @@ void VideoRayCockpitSim::stop() {
 void VideoRayCockpitSim::schedule() {
   ++cycles_;
   const auto period = std::chrono::duration<double>(1.0 / options_.rate_hz);
-  timer_.expires_at(std::chrono::steady_clock::time_point(std::chrono::nanoseconds(start_ns_)) +
-                    std::chrono::duration_cast<std::chrono::nanoseconds>(
-                        period * static_cast<double>(cycles_)));
+  timer_.expires_at(
+      std::chrono::steady_clock::time_point(std::chrono::nanoseconds(start_ns_)) +
+      std::chrono::duration_cast<std::chrono::nanoseconds>(period * static_cast<double>(cycles_)));
   std::weak_ptr<bool> alive = alive_;
   timer_.async_wait([this, alive](boost::system::error_code ec) {
     if (ec || alive.expired() || !running_) return;
@@ -87,28 +87,28 @@ void VideoRayCockpitSim::cycle() {
   const double heading_1 = std::round(heading * 10.0) / 10.0 >= 360.0 ? 0.0 : heading;
 
   std::vector<std::string> sentences;
-  if (options_.depth) sentences.push_back(protocol::nmea::finish(fmt::format("VRDPT,{:.1f},0.0", depth)));
+  if (options_.depth)
+    sentences.push_back(protocol::nmea::finish(fmt::format("VRDPT,{:.1f},0.0", depth)));
   if (options_.heading) {
     sentences.push_back(protocol::nmea::finish(
         fmt::format("VRHDG,{:.1f},,,{}", heading_1,
                     options_.variation_deg ? signed_field(*options_.variation_deg) : ",")));
   }
   if (options_.water_temp) {
-    sentences.push_back(protocol::nmea::finish(fmt::format(
-        "VRMTW,{:.1f},C", s.water_temp_c + faults_.gaussian(n.water_temp_sd_c))));
+    sentences.push_back(protocol::nmea::finish(
+        fmt::format("VRMTW,{:.1f},C", s.water_temp_c + faults_.gaussian(n.water_temp_sd_c))));
   }
   if (options_.attitude) {
     const std::time_t utc = static_cast<std::time_t>(now.utc_ns / 1'000'000'000);
     std::tm tm{};
     ::gmtime_r(&utc, &tm);
     const double seconds = tm.tm_sec + static_cast<double>(now.utc_ns % 1'000'000'000) * 1e-9;
-    const std::string pr = options_.joined_pitch_roll
-                               ? fmt::format("{:.1f}.{:.1f}", pitch, roll)
-                               : fmt::format("{:.1f},{:.1f}", pitch, roll);
-    sentences.push_back(protocol::nmea::finish(fmt::format(
-        "PVRND,{:02}/{:02}/{:04},{:02}:{:02}:{:04.1f},{:.1f},{:.1f},{}", tm.tm_mon + 1,
-        tm.tm_mday, tm.tm_year + 1900, tm.tm_hour, tm.tm_min, std::floor(seconds * 10) / 10,
-        depth, heading_1, pr)));
+    const std::string pr = options_.joined_pitch_roll ? fmt::format("{:.1f}.{:.1f}", pitch, roll)
+                                                      : fmt::format("{:.1f},{:.1f}", pitch, roll);
+    sentences.push_back(protocol::nmea::finish(
+        fmt::format("PVRND,{:02}/{:02}/{:04},{:02}:{:02}:{:04.1f},{:.1f},{:.1f},{}", tm.tm_mon + 1,
+                    tm.tm_mday, tm.tm_year + 1900, tm.tm_hour, tm.tm_min,
+                    std::floor(seconds * 10) / 10, depth, heading_1, pr)));
   }
   for (const std::string& sentence : sentences) {
     endpoint_->write(faults_.damage(protocol::ByteVector(sentence.begin(), sentence.end())));
