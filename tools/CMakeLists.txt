@@ -13,6 +13,7 @@ add_library(cavemap_sim
   sim/src/seanet_motor.cpp
   sim/src/rov/faults.cpp
   sim/src/rov/trajectory.cpp
+  sim/src/rov/videoray_cockpit_sim.cpp
   sim/src/rov/videoray_pro3_sim.cpp
   sim/src/rov/videoray_pro4_sim.cpp
 )

@@ -1,4 +1,5 @@
 #include "cavemap/daemon/app.hpp"
+#include "cavemap/daemon/usb_hotplug.hpp"
 
 #include <cctype>
 #include <csignal>

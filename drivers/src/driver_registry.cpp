@@ -8,6 +8,7 @@
 #include "cavemap/drivers/tether/kcf_tether_driver.hpp"
 #include "cavemap/drivers/sonar/seanet_driver.hpp"
 #include "cavemap/drivers/rov/videoray.hpp"
+#include "cavemap/drivers/tether/kcf_tether_driver.hpp"
 
 namespace cavemap::drivers {
 namespace {
@@ -28,6 +29,14 @@ const std::array kDrivers = {
                 &rov::configure_videoray_pro3},
     DriverEntry{"videoray-pro4", "VideoRay Pro 4, read-only CSR polling or passive listening",
                 115200, &rov::configure_videoray_pro4},
+    DriverEntry{"videoray-cockpit", "VideoRay Cockpit's NMEA data export (never transmits)", 4800,
+                &rov::configure_videoray_cockpit},
+    DriverEntry{"nmea-gps", "NMEA 0183 GPS receiver (baud rate hunted)", 4800,
+                &gps::configure_nmea_gps},
+    DriverEntry{"gpsd", "gpsd's JSON socket as the GPS source (link tcp)", 4800,
+                &gps::configure_gpsd},
+    DriverEntry{"kcf-tether", "KCF Smart Tether: KCF's GGA (absolute) or $PKCFR (relative)", 4800,
+                &tether::configure_kcf_tether},
 };
 
 }  // namespace
