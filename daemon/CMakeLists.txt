@@ -1,5 +1,7 @@
 # cavemap::daemon — cavemapd: config, event loop, wiring, API server, systemd notify.
 add_library(cavemap_daemon
+  src/acquisition_log.cpp
+  src/acquisition_log_file.cpp
   src/api_server.cpp
   src/app.cpp
   src/config.cpp

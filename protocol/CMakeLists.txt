@@ -1,5 +1,11 @@
 # cavemap::protocol — wire and file formats: no I/O, no Asio, no clocks.
 add_library(cavemap_protocol
+  src/acqlog/channel_layout.cpp
+  src/acqlog/mcap_format.cpp
+  src/acqlog/mcap_reader.cpp
+  src/acqlog/mcap_recover.cpp
+  src/acqlog/mcap_writer.cpp
+  src/acqlog/record_schemas.cpp
   src/bytes.cpp
   src/config_reader.cpp
   src/log.cpp

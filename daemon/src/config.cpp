@@ -46,6 +46,34 @@ ApiConfig parse_api(ConfigNode& node) {
   return a;
 }
 
+AcquisitionLogConfig parse_acquisition_log(ConfigNode& node) {
+  AcquisitionLogConfig a;
+  constexpr std::int64_t kMiB = 1 << 20;
+  a.enabled = node.get_bool("enabled", a.enabled);
+  a.directory = node.get_string("directory", a.directory.string());
+  if (a.directory.empty()) node.fail("directory", "must not be empty");
+  a.flush_interval = std::chrono::milliseconds(node.get_int("flush_interval_ms", 200, 10, 10'000));
+  a.fsync_interval =
+      std::chrono::milliseconds(node.get_int("fsync_interval_ms", 1000, 10, 600'000));
+  if (a.fsync_interval < a.flush_interval) {
+    node.fail("fsync_interval_ms", "must not be shorter than flush_interval_ms");
+  }
+  a.rotate_bytes = static_cast<std::uint64_t>(node.get_int("rotate_mb", 1024, 1, 1 << 20)) *
+                   static_cast<std::uint64_t>(kMiB);
+  a.rotate_interval = std::chrono::seconds(node.get_int("rotate_interval_s", 3600, 1, 86400 * 7));
+  a.queue_bytes = static_cast<std::size_t>(node.get_int("queue_mb", 16, 1, 4096) * kMiB);
+  a.low_space_warn_bytes = static_cast<std::uint64_t>(
+      node.get_int("low_space_warn_mb", 1024, 0, std::int64_t{1} << 30) * kMiB);
+  a.min_free_bytes =
+      static_cast<std::uint64_t>(node.get_int("min_free_mb", 64, 0, std::int64_t{1} << 30) * kMiB);
+  if (a.low_space_warn_bytes < a.min_free_bytes) {
+    node.fail("low_space_warn_mb", "must not be below min_free_mb (the warning comes first)");
+  }
+  a.decoded = node.get_bool("decoded", a.decoded);
+  node.finish();
+  return a;
+}
+
 DaemonConfig parse_root(ConfigNode& root) {
   DaemonConfig c;
   const std::string level = root.get_string("log_level", "info");
@@ -61,6 +89,10 @@ DaemonConfig parse_root(ConfigNode& root) {
   {
     ConfigNode api = root.child("api");
     c.api = parse_api(api);
+  }
+  {
+    ConfigNode log = root.child("acquisition_log");
+    c.acquisition_log = parse_acquisition_log(log);
   }
   {
     ConfigNode devices = root.child("devices");

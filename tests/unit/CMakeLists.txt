@@ -5,3 +5,5 @@ cavemap_add_gtest(test_drivers_unit LABEL unit
   SOURCES test_bus.cpp test_device_config.cpp)
 cavemap_add_gtest(test_daemon_config LABEL unit
   SOURCES test_daemon_config.cpp LIBS cavemap::daemon)
+cavemap_add_gtest(test_acqlog_unit LABEL unit
+  SOURCES test_mcap.cpp test_record_schemas.cpp)

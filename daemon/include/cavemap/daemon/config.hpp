@@ -17,6 +17,7 @@
 #include <nlohmann/json.hpp>
 #include <tl/expected.hpp>
 
+#include "cavemap/daemon/acquisition_log_config.hpp"
 #include "cavemap/drivers/device_config.hpp"
 
 namespace cavemap::daemon {
@@ -37,6 +38,7 @@ struct DaemonConfig {
   ApiConfig api;
   std::vector<drivers::DeviceConfig> devices;       // in the order sonar, rov, tether, gps
   std::chrono::milliseconds status_interval{5000};  // STATUS= to systemd, status log line
+  AcquisitionLogConfig acquisition_log;
   nlohmann::json source;  // the file as parsed, for the acquisition log's "config at start"
 };
 
