@@ -16,6 +16,10 @@ add_executable(cavemap
   src/cmd_decode.cpp
   src/cmd_demo.cpp
   src/cmd_status.cpp
+  src/cmd_log.cpp
+  src/cmd_replay.cpp
+  src/log_time.cpp
+  src/mapped_file.cpp
   src/main.cpp
 )
 target_link_libraries(cavemap PRIVATE cavemap::sim CLI11::CLI11)

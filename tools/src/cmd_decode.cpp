@@ -1,17 +1,25 @@
 // cavemap decode --driver D FILE: decode a raw byte capture, one JSON object per line, with a
 // summary line last (DESIGN.md "cavemap decode output"). Bytes that do not frame are skipped
 // and counted, never fatal.
+//
+// FILE may also be an acquisition log (MCAP): then one device's received bytes (--device,
+// needed when the log holds several) are decoded, read by read with their receive times, and
+// --driver defaults to the driver the log says produced them.
 
 #include <cstdio>
 #include <fstream>
 #include <iostream>
+#include <map>
 #include <memory>
 
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
+#include "cavemap/protocol/acqlog/channel_layout.hpp"
+#include "cavemap/protocol/acqlog/mcap_reader.hpp"
 #include "cavemap/protocol/record_json.hpp"
 #include "cavemap/protocol/wire_formats.hpp"
+#include "mapped_file.hpp"
 #include "subcommands.hpp"
 
 namespace cavemap::tools {
@@ -21,6 +29,23 @@ struct DecodeOptions {
   std::string driver;
   std::string options = "{}";
   std::string file;
+  std::string device;
+};
+
+// The received bytes of one device channel of a log, in file order.
+class DeviceBytes final : public protocol::mcap::McapVisitor {
+ public:
+  void on_channel(const protocol::mcap::Channel& c) override {
+    const auto info = protocol::acqlog::raw_channel_info(c);
+    if (info && info->direction == protocol::acqlog::RawDirection::rx) channels[c.id] = *info;
+  }
+  void on_message(const protocol::mcap::MessageView& m, const protocol::mcap::Channel&,
+                  const protocol::mcap::MessagePosition&) override {
+    if (m.channel_id == wanted) messages.push_back(m);
+  }
+  std::map<std::uint16_t, protocol::acqlog::RawChannelInfo> channels;
+  std::uint16_t wanted = 0;
+  std::vector<protocol::mcap::MessageView> messages;
 };
 
 class PrintingSink final : public protocol::StreamSink {
@@ -43,23 +68,92 @@ std::string known_formats() {
   return s.empty() ? "none yet" : s;
 }
 
-int run_decode(const DecodeOptions& o) {
-  const protocol::WireFormat* format = protocol::find_wire_format(o.driver);
+std::unique_ptr<protocol::StreamDecoder> make_decoder(const DecodeOptions& o,
+                                                      const std::string& driver) {
+  const protocol::WireFormat* format = protocol::find_wire_format(driver);
   if (format == nullptr) {
-    throw CommandError(fmt::format("unknown driver \"{}\" (known: {})", o.driver, known_formats()));
+    throw CommandError(fmt::format("unknown driver \"{}\" (known: {})", driver, known_formats()));
   }
   const nlohmann::json options = nlohmann::json::parse(o.options, nullptr, false);
   if (options.is_discarded() || !options.is_object()) {
     throw CommandError("--options must be a JSON object");
   }
-  std::unique_ptr<protocol::StreamDecoder> decoder;
   try {
     protocol::ConfigNode node(options, "options");
-    decoder = format->make(node);
+    auto decoder = format->make(node);
     node.finish();
+    return decoder;
   } catch (const protocol::ConfigError& e) {
     throw CommandError(e.what());
   }
+}
+
+void print_summary(const protocol::StreamStats& s, std::uint64_t bytes) {
+  const nlohmann::json summary = {{"type", "summary"},
+                                  {"frames", s.framer.frames},
+                                  {"errors", s.framer.bad_frames + s.decode_errors},
+                                  {"skipped_bytes", s.framer.skipped_bytes},
+                                  {"bad_frames", s.framer.bad_frames},
+                                  {"decode_errors", s.decode_errors},
+                                  {"overruns", s.framer.overruns},
+                                  {"records", s.records},
+                                  {"bytes", bytes}};
+  std::printf("%s\n", summary.dump().c_str());
+}
+
+int run_decode_log(const DecodeOptions& o) {
+  auto file = MappedFile::open(o.file);
+  if (!file) throw CommandError(file.error());
+  // First pass: which device channels exist (they are all defined before their messages).
+  DeviceBytes pick;
+  auto scanned = protocol::mcap::scan(file->bytes(), pick);
+  if (!scanned) throw CommandError(fmt::format("{}: {}", o.file, scanned.error().message));
+  std::string devices;
+  for (const auto& [id, info] : pick.channels) {
+    devices += (devices.empty() ? "" : ", ") + info.device;
+    if (info.device == o.device || (o.device.empty() && pick.channels.size() == 1)) {
+      pick.wanted = id;
+    }
+  }
+  if (pick.channels.empty()) throw CommandError(fmt::format("{}: no device byte channels", o.file));
+  if (pick.wanted == 0) {
+    throw CommandError(fmt::format("{}: {} (devices in this log: {})", o.file,
+                                   o.device.empty() ? "--device is needed"
+                                                    : "no device \"" + o.device + "\"",
+                                   devices));
+  }
+  const auto& info = pick.channels.at(pick.wanted);
+  const std::string driver = o.driver.empty() ? info.driver : o.driver;
+  if (driver.empty()) {
+    throw CommandError(fmt::format("{}: the log does not say which driver {} used; give --driver",
+                                   o.file, info.device));
+  }
+  auto decoder = make_decoder(o, driver);
+  auto again = protocol::mcap::scan(file->bytes(), pick);
+  if (!again->complete) {
+    std::fprintf(stderr, "cavemap decode: %s is unfinished; decoding what it holds\n",
+                 o.file.c_str());
+  }
+  PrintingSink sink;
+  std::uint64_t bytes = 0;
+  for (const auto& m : pick.messages) {
+    bytes += m.data.size();
+    // publish_time is the monotonic receive time (docs/acquisition-log.md).
+    decoder->feed(m.data,
+                  protocol::RxTime{static_cast<std::int64_t>(m.publish_time),
+                                   static_cast<std::int64_t>(m.log_time)},
+                  sink);
+  }
+  decoder->finish();
+  print_summary(decoder->stats(), bytes);
+  return 0;
+}
+
+int run_decode(const DecodeOptions& o) {
+  if (o.file != "-" && looks_like_mcap(o.file)) return run_decode_log(o);
+  if (o.driver.empty()) throw CommandError("--driver is required for a raw byte capture");
+  if (!o.device.empty()) throw CommandError("--device applies only to acquisition logs");
+  auto decoder = make_decoder(o, o.driver);
 
   std::ifstream file;
   std::istream* in = &std::cin;
@@ -81,17 +175,7 @@ int run_decode(const DecodeOptions& o) {
   }
   if (in->bad()) throw CommandError(fmt::format("{}: read error", o.file));
   decoder->finish();
-  const protocol::StreamStats s = decoder->stats();
-  const nlohmann::json summary = {{"type", "summary"},
-                                  {"frames", s.framer.frames},
-                                  {"errors", s.framer.bad_frames + s.decode_errors},
-                                  {"skipped_bytes", s.framer.skipped_bytes},
-                                  {"bad_frames", s.framer.bad_frames},
-                                  {"decode_errors", s.decode_errors},
-                                  {"overruns", s.framer.overruns},
-                                  {"records", s.records},
-                                  {"bytes", bytes}};
-  std::printf("%s\n", summary.dump().c_str());
+  print_summary(decoder->stats(), bytes);
   return 0;
 }
 
@@ -100,10 +184,15 @@ int run_decode(const DecodeOptions& o) {
 void add_decode(CLI::App& app, Action& action) {
   auto* cmd = app.add_subcommand("decode", "decode a raw byte capture, one JSON object per line");
   auto o = std::make_shared<DecodeOptions>();
-  cmd->add_option("--driver", o->driver, "wire format: " + known_formats())->required();
+  cmd->add_option("--driver", o->driver,
+                  "wire format: " + known_formats() +
+                      " (for a log: default, the driver that recorded the device)");
+  cmd->add_option("--device", o->device,
+                  "for an acquisition log (.mcap): the device whose bytes to decode");
   cmd->add_option("--options", o->options,
                   "decoder options as a JSON object (the keys of the device's config section)");
-  cmd->add_option("file", o->file, "raw bytes as they came off the wire ('-' reads stdin)")
+  cmd->add_option("file", o->file,
+                  "raw bytes as they came off the wire ('-' reads stdin), or an acquisition log")
       ->required();
   cmd->callback([&action, o] { action = [o] { return run_decode(*o); }; });
 }

@@ -20,6 +20,8 @@ int main(int argc, char** argv) {
   tools::add_decode(cli, action);
   tools::add_demo(cli, action);
   tools::add_status(cli, action);
+  tools::add_log(cli, action);
+  tools::add_replay(cli, action);
   try {
     cli.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
