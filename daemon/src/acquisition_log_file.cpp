@@ -304,7 +304,12 @@ void LogFileWriter::enter_fault(int error, const std::string& what, Clock::time_
     }
     ::close(fd_);
     fd_ = -1;
-    previous_file_ = snap_.file;
+    if (durable_size_ == 0) {
+      // Nothing of it reached the disk (a retry on a full disk): leave no empty file behind.
+      ::unlink(snap_.file.c_str());
+    } else {
+      previous_file_ = snap_.file;
+    }
   }
   writer_.reset();
   snap_.file.clear();

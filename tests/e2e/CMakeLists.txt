@@ -1,2 +1,6 @@
 cavemap_add_gtest(test_daemon_e2e LABEL e2e SOURCES test_daemon.cpp)
 add_dependencies(test_daemon_e2e cavemapd cavemap)
+cavemap_add_gtest(test_acqlog_e2e LABEL e2e TIMEOUT 300
+  SOURCES test_acquisition_log_e2e.cpp ../acqlog_support/mcap_check.cpp)
+target_include_directories(test_acqlog_e2e PRIVATE ${PROJECT_SOURCE_DIR}/tests/acqlog_support)
+add_dependencies(test_acqlog_e2e cavemapd cavemap)

@@ -20,14 +20,26 @@ function crcUpdate(crc, bytes) {
   return (c ^ 0xffffffff) >>> 0;
 }
 
+// crc: of the data concatenated in reading order; crc_sum: the sum of each message's CRC, which
+// does not depend on the order (the indexed reader yields messages in log-time order).
 function tally(topics, topic, msg) {
-  const t = topics[topic] ?? (topics[topic] = { count: 0, bytes: 0, crc: 0, first: null, last: null });
+  const t =
+    topics[topic] ??
+    (topics[topic] = { count: 0, bytes: 0, crc: 0, crc_sum: 0, min_time: null, max_time: null });
   t.count++;
   t.bytes += msg.data.length;
   t.crc = crcUpdate(t.crc, msg.data);
-  const time = msg.logTime.toString();
-  if (t.first === null) t.first = time;
-  t.last = time;
+  t.crc_sum += crcUpdate(0, msg.data);
+  if (t.min_time === null || msg.logTime < t.min_time) t.min_time = msg.logTime;
+  if (t.max_time === null || msg.logTime > t.max_time) t.max_time = msg.logTime;
+}
+
+function finish(topics) {
+  for (const t of Object.values(topics)) {
+    t.min_time = t.min_time.toString();
+    t.max_time = t.max_time.toString();
+  }
+  return topics;
 }
 
 async function readStreaming(path) {
@@ -45,7 +57,7 @@ async function readStreaming(path) {
       tally(topics, channels.get(record.channelId).topic, record);
     }
   }
-  return { messages, topics, done: reader.done() };
+  return { messages, topics: finish(topics), done: reader.done() };
 }
 
 async function readIndexed(path) {
@@ -69,7 +81,7 @@ async function readIndexed(path) {
     }
     return {
       messages,
-      topics,
+      topics: finish(topics),
       chunks: reader.chunkIndexes.length,
       statistics_messages: reader.statistics ? Number(reader.statistics.messageCount) : null,
     };

@@ -1,0 +1,409 @@
+// The acquisition log end to end, with the built cavemapd and cavemap as black boxes:
+//  - the round trip: bytes through ptys into a daemon, into its log, out through
+//    `cavemap replay` into a second daemon, compared byte for byte per device, with the
+//    timing kept within 1 ms at speed 1;
+//  - kill -9 during heavy writing: everything but the last flush interval is in the file, which
+//    reads as it is and `cavemap log recover` completes;
+//  - a disk that fills while streaming (a small private tmpfs): acquisition and the API go on,
+//    STATUS says so loudly, logging resumes when space returns.
+// @mcap/core reads every file written here, recovered ones included.
+
+#include <gtest/gtest.h>
+
+#include <signal.h>
+#include <sys/mount.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <fstream>
+#include <random>
+
+#include "cavemap/sim/child_process.hpp"
+#include "cavemap/sim/pty_endpoint.hpp"
+#include "daemon_process.hpp"
+#include "mcap_check.hpp"
+#include "test_support.hpp"
+
+using namespace cavemap;
+using namespace std::chrono_literals;
+namespace fs = std::filesystem;
+using Clock = std::chrono::steady_clock;
+
+namespace {
+
+nlohmann::json raw_device(const fs::path& path) {
+  return {{"driver", "raw"}, {"path", path.string()}, {"baud", 115200}, {"reopen_max_ms", 100}};
+}
+
+// Waits (running `io` meanwhile) until the daemon's STATUS satisfies `pred`.
+std::optional<nlohmann::json> wait_status(boost::asio::io_context& io, test::ApiTestClient& api,
+                                          const std::function<bool(const nlohmann::json&)>& pred,
+                                          std::chrono::milliseconds timeout) {
+  std::optional<nlohmann::json> last;
+  const auto deadline = Clock::now() + timeout;
+  while (Clock::now() < deadline) {
+    last = api.request({{"cmd", "status"}}, "STATUS");
+    if (last && pred(*last)) return last;
+    test::run_for(io, 50ms);
+  }
+  return std::nullopt;
+}
+
+bool all_devices_open(const nlohmann::json& status) {
+  for (const auto& d : status["devices"]) {
+    if (d["state"] == "absent") return false;
+  }
+  return !status["devices"].empty();
+}
+
+protocol::ByteVector random_bytes(std::mt19937& rng, std::size_t n) {
+  protocol::ByteVector v(n);
+  for (auto& b : v) b = static_cast<std::uint8_t>(rng());
+  return v;
+}
+
+std::string run_cavemap(const std::vector<std::string>& args, const fs::path& output,
+                        int expect_rc = 0) {
+  std::vector<std::string> argv = {(test::bin_dir() / "cavemap").string()};
+  argv.insert(argv.end(), args.begin(), args.end());
+  auto c = sim::ChildProcess::spawn(argv, {}, output);
+  EXPECT_TRUE(c);
+  if (!c) return {};
+  const auto rc = c->wait_for(60s);
+  const std::string out = test::read_file(output);
+  EXPECT_EQ(rc, std::optional<int>(expect_rc)) << out;
+  return out;
+}
+
+// Per byte of a device's stream, its monotonic receive time.
+std::vector<std::int64_t> byte_times(const std::vector<test::LoggedPiece>& pieces) {
+  std::vector<std::int64_t> t;
+  for (const auto& p : pieces) t.insert(t.end(), p.bytes.size(), static_cast<std::int64_t>(p.mono_ns));
+  return t;
+}
+
+}  // namespace
+
+TEST(AcquisitionLogE2E, RoundTripThroughReplayIsByteExactAndKeepsTheTiming) {
+  test::TempDir dir;
+  boost::asio::io_context io;
+  fs::create_directories(dir / "in");
+  auto sonar = sim::PtyEndpoint::create(io, {dir / "in/sonar", 0, 1 << 20});
+  auto gps = sim::PtyEndpoint::create(io, {dir / "in/gps", 0, 1 << 20});
+  ASSERT_TRUE(sonar && gps);
+
+  test::DaemonProcess a;
+  ASSERT_TRUE(a.start({{"devices", {{"sonar", raw_device(dir / "in/sonar")},
+                                    {"gps", raw_device(dir / "in/gps")}}}}))
+      << a.error();
+  auto api = a.connect();
+  ASSERT_TRUE(api) << a.output();
+  ASSERT_TRUE(wait_status(io, *api, all_devices_open, 10s)) << a.output();
+
+  // Three seconds of traffic: the sonar in bursts of random size and spacing, the GPS a
+  // sentence every 100 ms.
+  std::mt19937 rng(42);
+  protocol::ByteVector sent_sonar, sent_gps;
+  auto next_sonar = Clock::now(), next_gps = Clock::now();
+  const auto end = Clock::now() + 3s;
+  while (Clock::now() < end) {
+    const auto now = Clock::now();
+    if (now >= next_sonar) {
+      const auto b = random_bytes(rng, 1 + rng() % 300);
+      (*sonar)->write(b);
+      sent_sonar.insert(sent_sonar.end(), b.begin(), b.end());
+      next_sonar = now + std::chrono::milliseconds(3 + rng() % 40);
+    }
+    if (now >= next_gps) {
+      const std::string line = "$GPGGA,031919.00,3747.0873,S,17518.8937,E,1,08,1.1,59.9,M,,,,*" +
+                               std::to_string(rng() % 100) + "\r\n";
+      (*gps)->write(protocol::as_bytes(line));
+      sent_gps.insert(sent_gps.end(), line.begin(), line.end());
+      next_gps = now + 100ms;
+    }
+    test::run_for(io, 1ms);
+  }
+  ASSERT_TRUE(test::run_until(io, [&] { return (*sonar)->backlog() == 0 && (*gps)->backlog() == 0; }, 5s));
+  // Everything written is read and logged before the daemon stops.
+  ASSERT_TRUE(wait_status(io, *api, [&](const nlohmann::json& s) {
+    std::uint64_t in = 0;
+    for (const auto& d : s["devices"]) in += d["bytes_in"].get<std::uint64_t>();
+    return in == sent_sonar.size() + sent_gps.size();
+  }, 5s));
+  const auto status = api->request({{"cmd", "status"}}, "STATUS");
+  ASSERT_TRUE(status);
+  EXPECT_EQ((*status)["log"]["state"], "recording") << status->dump();
+  EXPECT_TRUE((*status)["log"]["fault"].is_null());
+  EXPECT_EQ(a.stop(), std::optional<int>(0));
+
+  const auto files_a = test::log_files(a.state_dir() / "logs");
+  ASSERT_EQ(files_a.size(), 1u);
+  const test::LogContents log_a = test::read_log(files_a[0]);
+  EXPECT_TRUE(log_a.scan.complete);
+  EXPECT_EQ(log_a.concatenated("/sonar/rx"), sent_sonar);
+  EXPECT_EQ(log_a.concatenated("/gps/rx"), sent_gps);
+  EXPECT_TRUE(log_a.topics.count("/sonar/tx") == 0);  // the raw driver sends nothing
+
+  // Replay it into a second, unmodified daemon.
+  test::DaemonProcess b;
+  ASSERT_TRUE(b.start({{"devices", {{"sonar", raw_device(dir / "replay/sonar")},
+                                    {"gps", raw_device(dir / "replay/gps")}}}}))
+      << b.error();
+  ASSERT_TRUE(b.connect()) << b.output();
+  const fs::path replay_out = dir / "replay.out";
+  auto replay = sim::ChildProcess::spawn(
+      {(test::bin_dir() / "cavemap").string(), "replay", files_a[0].string(), "--pty-dir",
+       (dir / "replay").string(), "--start-after", "1.5", "--linger", "0.5"},
+      {}, replay_out);
+  ASSERT_TRUE(replay);
+  const auto replay_rc = replay->wait_for(30s);
+  ASSERT_EQ(replay_rc, std::optional<int>(0)) << test::read_file(replay_out);
+  EXPECT_EQ(b.stop(), std::optional<int>(0));
+  const std::string replay_text = test::read_file(replay_out);
+  EXPECT_NE(replay_text.find("replayed " + std::to_string(sent_sonar.size() + sent_gps.size()) +
+                             " bytes"),
+            std::string::npos)
+      << replay_text;
+
+  const auto files_b = test::log_files(b.state_dir() / "logs");
+  ASSERT_EQ(files_b.size(), 1u);
+  const test::LogContents log_b = test::read_log(files_b[0]);
+  for (const std::string topic : {"/sonar/rx", "/gps/rx"}) {
+    ASSERT_EQ(log_b.concatenated(topic), log_a.concatenated(topic)) << topic;
+    const auto ta = byte_times(log_a.topics.at(topic));
+    const auto tb = byte_times(log_b.topics.at(topic));
+    ASSERT_EQ(ta.size(), tb.size());
+    // The replay started at some moment: what must match is the pace, so each byte's delay is
+    // measured against the typical delay (the median) of the whole stream.
+    std::vector<std::int64_t> delay(ta.size());
+    for (std::size_t i = 0; i < ta.size(); ++i) delay[i] = tb[i] - ta[i];
+    std::vector<std::int64_t> sorted = delay;
+    std::nth_element(sorted.begin(), sorted.begin() + static_cast<std::ptrdiff_t>(sorted.size() / 2),
+                     sorted.end());
+    const std::int64_t typical = sorted[sorted.size() / 2];
+    std::vector<std::int64_t> err(ta.size());
+    for (std::size_t i = 0; i < ta.size(); ++i) err[i] = std::abs(delay[i] - typical);
+    std::sort(err.begin(), err.end());
+    const double p50 = static_cast<double>(err[err.size() / 2]) / 1e6;
+    const double p95 = static_cast<double>(err[err.size() * 95 / 100]) / 1e6;
+    const double p99 = static_cast<double>(err[err.size() * 99 / 100]) / 1e6;
+    const double worst = static_cast<double>(err.back()) / 1e6;
+    std::printf("%s: %zu bytes, replay timing error per byte: median %.3f ms, p95 %.3f ms, p99 "
+                "%.3f ms, max %.3f ms\n",
+                topic.c_str(), ta.size(), p50, p95, p99, worst);
+    // Within 1 ms for 95 % of the bytes: the rest is the scheduler of a loaded machine (the
+    // test machine has two cores shared by many builds), which a replay cannot control.
+    EXPECT_LT(p50, 0.5) << topic;
+    EXPECT_LT(p95, 1.0) << topic;
+  }
+  test::expect_mcap_core_agrees(files_a[0]);
+  test::expect_mcap_core_agrees(files_b[0]);
+}
+
+TEST(AcquisitionLogE2E, KillNineDuringHeavyWritingLosesAtMostTheFlushInterval) {
+  test::TempDir dir;
+  boost::asio::io_context io;
+  auto sonar = sim::PtyEndpoint::create(io, {dir / "sonar", 0, 16 << 20});
+  ASSERT_TRUE(sonar);
+  test::DaemonProcess d;
+  ASSERT_TRUE(d.start({{"acquisition_log", {{"flush_interval_ms", 200}, {"fsync_interval_ms", 1000}}},
+                       {"devices", {{"sonar", raw_device(dir / "sonar")}}}}))
+      << d.error();
+  auto api = d.connect();
+  ASSERT_TRUE(api) << d.output();
+  ASSERT_TRUE(wait_status(io, *api, all_devices_open, 10s));
+
+  // About 1 MB/s for 2.5 s plus a random part of a second, so the kill lands anywhere in the
+  // flush cycle; (time, bytes handed to the pty so far) is sampled as it goes.
+  std::mt19937 rng(std::random_device{}());
+  protocol::ByteVector sent;
+  std::vector<std::pair<Clock::time_point, std::size_t>> progress;
+  const auto end = Clock::now() + 2500ms + std::chrono::milliseconds(rng() % 1000);
+  while (Clock::now() < end) {
+    const auto b = random_bytes(rng, 2048);
+    (*sonar)->write(b);
+    sent.insert(sent.end(), b.begin(), b.end());
+    test::run_for(io, 2ms);
+    progress.emplace_back(Clock::now(), (*sonar)->bytes_written());
+  }
+  ASSERT_TRUE(d.process().signal(SIGKILL));
+  const auto killed = Clock::now();
+  ASSERT_TRUE(d.process().wait_for(5s));
+
+  const auto files = test::log_files(d.state_dir() / "logs");
+  ASSERT_EQ(files.size(), 1u);
+  const test::LogContents log = test::read_log(files[0]);
+  EXPECT_FALSE(log.scan.complete);
+  const protocol::ByteVector logged = log.concatenated("/sonar/rx");
+  ASSERT_LE(logged.size(), sent.size());
+  ASSERT_TRUE(std::equal(logged.begin(), logged.end(), sent.begin())) << "not a prefix";
+  // When was the first byte that is missing handed to the pty?
+  Clock::time_point first_lost = killed;
+  for (const auto& [t, n] : progress) {
+    if (n > logged.size()) {
+      first_lost = t;
+      break;
+    }
+  }
+  const double lost_ms = std::chrono::duration<double, std::milli>(killed - first_lost).count();
+  std::printf("kill -9 after %zu bytes sent: %zu logged; the last %.0f ms were lost\n",
+              sent.size(), logged.size(), lost_ms);
+  // The flush interval, plus scheduling slack on a loaded two-core machine.
+  EXPECT_LT(lost_ms, 200.0 + 250.0);
+
+  // Readable as it is by @mcap/core too; then recovered both ways.
+  test::expect_mcap_core_agrees(files[0]);
+  const fs::path copy = dir / "recovered.mcap";
+  const std::string out = run_cavemap({"log", "recover", files[0].string(), "-o", copy.string()},
+                                      dir / "recover.out");
+  EXPECT_NE(out.find("recovered"), std::string::npos) << out;
+  run_cavemap({"log", "recover", files[0].string()}, dir / "recover2.out");
+  for (const fs::path& f : {copy, files[0]}) {
+    const test::LogContents r = test::read_log(f);
+    EXPECT_TRUE(r.scan.complete) << f;
+    EXPECT_TRUE(r.scan.issues.empty()) << f;
+    EXPECT_EQ(r.concatenated("/sonar/rx"), logged) << f;
+    test::expect_mcap_core_agrees(f);
+  }
+  EXPECT_EQ(test::read_file(copy), test::read_file(files[0]));
+  const std::string info = run_cavemap({"log", "info", files[0].string()}, dir / "info.out");
+  EXPECT_NE(info.find("complete, indexed, summary CRC ok"), std::string::npos) << info;
+  const std::string again = run_cavemap({"log", "recover", files[0].string()}, dir / "again.out");
+  EXPECT_NE(again.find("complete already"), std::string::npos) << again;
+}
+
+// The disk-full test needs a small filesystem of its own: it runs itself again inside a
+// private user and mount namespace (`unshare --user --map-root-user --mount`), where it may
+// mount a tmpfs without being root and without touching the machine's mounts.
+TEST(AcquisitionLogE2E, DiskFullWhileStreamingCostsTheLogNotTheDaemon) {
+  if (std::getenv("CAVEMAP_IN_PRIVATE_MOUNTS") == nullptr) {
+    test::TempDir dir;
+    const fs::path self = fs::read_symlink("/proc/self/exe");
+    ASSERT_TRUE(fs::exists("/usr/bin/unshare")) << "util-linux's unshare is needed";
+    auto child = sim::ChildProcess::spawn(
+        {"/usr/bin/unshare", "--user", "--map-root-user", "--mount", self.string(),
+         "--gtest_filter=AcquisitionLogE2E.DiskFullWhileStreamingCostsTheLogNotTheDaemon"},
+        {"CAVEMAP_IN_PRIVATE_MOUNTS=1"}, dir / "child.out");
+    ASSERT_TRUE(child) << child.error();
+    const auto rc = child->wait_for(120s);
+    const std::string out = test::read_file(dir / "child.out");
+    std::printf("%s", out.c_str());
+    ASSERT_EQ(rc, std::optional<int>(0)) << out;
+    return;
+  }
+
+  test::TempDir dir;
+  const fs::path disk = dir / "disk";
+  fs::create_directories(disk);
+  ASSERT_EQ(::mount("tmpfs", disk.c_str(), "tmpfs", 0, "size=4m"), 0) << std::strerror(errno);
+  {
+    // Leave about 700 kB free: below the 1 MiB warning at once, full within seconds.
+    std::ofstream filler(disk / "filler", std::ios::binary);
+    const std::string block(4096, 'x');
+    for (int i = 0; i < (4 << 20) / 4096 - 175; ++i) filler << block;
+  }
+  boost::asio::io_context io;
+  auto sonar = sim::PtyEndpoint::create(io, {dir / "sonar", 0, 16 << 20});
+  ASSERT_TRUE(sonar);
+  test::DaemonProcess d;
+  ASSERT_TRUE(d.start({{"acquisition_log",
+                        {{"directory", (disk / "logs").string()},
+                         {"flush_interval_ms", 100},
+                         {"fsync_interval_ms", 500},
+                         {"low_space_warn_mb", 1},
+                         {"min_free_mb", 0}}},
+                       {"devices", {{"sonar", raw_device(dir / "sonar")}}}}))
+      << d.error();
+  auto api = d.connect();
+  ASSERT_TRUE(api) << d.output();
+  ASSERT_TRUE(wait_status(io, *api, all_devices_open, 10s));
+
+  std::mt19937 rng(7);
+  protocol::ByteVector sent;
+  bool streaming = true;
+  // 2 kB every 10 ms, for as long as the test runs.
+  std::function<void()> pump;
+  boost::asio::steady_timer tick(io);
+  pump = [&] {
+    if (!streaming) return;
+    const auto b = random_bytes(rng, 2048);
+    (*sonar)->write(b);
+    sent.insert(sent.end(), b.begin(), b.end());
+    tick.expires_after(10ms);
+    tick.async_wait([&](boost::system::error_code ec) {
+      if (!ec) pump();
+    });
+  };
+  pump();
+
+  auto warned = wait_status(io, *api, [](const nlohmann::json& s) {
+    return s["log"]["warning"].is_string();
+  }, 10s);
+  ASSERT_TRUE(warned) << d.output();
+  EXPECT_NE((*warned)["log"]["warning"].get<std::string>().find("low disk space"),
+            std::string::npos);
+  auto full = wait_status(io, *api, [](const nlohmann::json& s) {
+    return s["log"]["state"] == "fault";
+  }, 30s);
+  ASSERT_TRUE(full) << d.output();
+  const std::string fault = (*full)["log"]["fault"].get<std::string>();
+  EXPECT_NE(fault.find("LOGGING STOPPED"), std::string::npos) << fault;
+  EXPECT_NE(fault.find("No space left on device"), std::string::npos) << fault;
+
+  // Acquisition goes on: the device keeps being read, the API keeps answering.
+  const auto in_at_fault = (*full)["devices"][0]["bytes_in"].get<std::uint64_t>();
+  auto still = wait_status(io, *api, [&](const nlohmann::json& s) {
+    return s["devices"][0]["bytes_in"].get<std::uint64_t>() > in_at_fault + 20000 &&
+           s["log"]["dropped_while_stopped"].get<std::uint64_t>() > 0;
+  }, 10s);
+  ASSERT_TRUE(still);
+  EXPECT_EQ((*still)["log"]["state"], "fault");
+
+  // Space returns: logging resumes into a new file.
+  fs::remove(disk / "filler");
+  auto resumed = wait_status(io, *api, [](const nlohmann::json& s) {
+    return s["log"]["state"] == "recording";
+  }, 10s);
+  ASSERT_TRUE(resumed) << d.output();
+  EXPECT_TRUE((*resumed)["log"]["fault"].is_null());
+  test::run_for(io, 500ms);
+  streaming = false;
+  tick.cancel();
+  ASSERT_TRUE(test::run_until(io, [&] { return (*sonar)->backlog() == 0; }, 5s));
+  test::run_for(io, 300ms);
+  EXPECT_EQ(d.stop(), std::optional<int>(0));
+  const std::string out = d.output();
+  EXPECT_NE(out.find("LOGGING STOPPED"), std::string::npos);
+  EXPECT_NE(out.find("resumed"), std::string::npos);
+
+  const auto files = test::log_files(disk / "logs");
+  ASSERT_EQ(files.size(), 2u);
+  const test::LogContents first = test::read_log(files[0]);
+  const test::LogContents second = test::read_log(files[1]);
+  EXPECT_FALSE(first.scan.complete);  // cut off by the full disk, at a record boundary
+  EXPECT_EQ(first.scan.good_end, first.scan.file_size);
+  EXPECT_TRUE(second.scan.complete);
+  const protocol::ByteVector a = first.concatenated("/sonar/rx");
+  const protocol::ByteVector b = second.concatenated("/sonar/rx");
+  ASSERT_FALSE(a.empty());
+  ASSERT_FALSE(b.empty());
+  EXPECT_TRUE(std::equal(a.begin(), a.end(), sent.begin())) << "the first file is a prefix";
+  EXPECT_TRUE(std::equal(b.rbegin(), b.rend(), sent.rbegin())) << "the second file is the tail";
+  bool resumed_event = false;
+  for (const auto& e : second.json("/cavemap/events")) {
+    if (e["type"] == "log_resumed") {
+      resumed_event = true;
+      EXPECT_GT(e["dropped_messages"].get<std::uint64_t>(), 0u);
+    }
+  }
+  EXPECT_TRUE(resumed_event);
+
+  test::expect_mcap_core_agrees(files[0]);
+  test::expect_mcap_core_agrees(files[1]);
+  run_cavemap({"log", "recover", files[0].string()}, dir / "recover.out");
+  const test::LogContents fixed = test::read_log(files[0]);
+  EXPECT_TRUE(fixed.scan.complete);
+  EXPECT_EQ(fixed.concatenated("/sonar/rx"), a);
+  test::expect_mcap_core_agrees(files[0]);
+  ::umount(disk.c_str());
+}
