@@ -5,10 +5,12 @@ if(NOT CAVEMAP_BUILD_BENCHMARKS)
   return()
 endif()
 add_executable(cavemap-bench
+  bench_acqlog.cpp
   bench_main.cpp
   bench_self.cpp
 )
 target_link_libraries(cavemap-bench PRIVATE cavemap_test_support CLI11::CLI11)
+target_link_libraries(cavemap-bench PRIVATE cavemap::daemon)
 cavemap_target_defaults(cavemap-bench)
 add_test(NAME bench.tiny COMMAND cavemap-bench --tiny --json)
 set_tests_properties(bench.tiny PROPERTIES LABELS bench TIMEOUT 300)
