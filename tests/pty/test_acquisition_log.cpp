@@ -14,6 +14,7 @@
 #include "cavemap/drivers/clock.hpp"
 #include "cavemap/drivers/device_session.hpp"
 #include "cavemap/protocol/acqlog/channel_layout.hpp"
+#include "cavemap/protocol/common/log.hpp"
 #include "cavemap/sim/pty_endpoint.hpp"
 #include "line_driver.hpp"
 #include "mcap_check.hpp"
@@ -261,4 +262,24 @@ TEST_F(LogRig, PausesRatherThanFillingTheDisk) {
   EXPECT_NE(s["warning"].get<std::string>().find("low disk space"), std::string::npos);
   log->stop();
   EXPECT_TRUE(test::log_files(dir / "logs").empty());
+}
+
+TEST_F(LogRig, TwoFilesInTheSameSecondGetDistinctNamesAndNothingIsOverwritten) {
+  const auto now = daemon::LogFileWriter::Clock::now();
+  daemon::LogFileWriter a(file_options, log::get("log"));
+  daemon::LogFileWriter b(file_options, log::get("log"));
+  a.start(now);
+  b.start(now);
+  b.rotate("again", now);
+  ASSERT_EQ(a.snapshot().state, daemon::LogState::recording);
+  const std::string first = a.snapshot().file;
+  a.stop("done");
+  b.stop("done");
+  const auto files = test::log_files(dir / "logs");
+  ASSERT_EQ(files.size(), 3u);
+  EXPECT_EQ(files[0].string(), first);
+  for (const auto& f : files) EXPECT_TRUE(test::read_log(f).scan.complete) << f;
+  // Each later name is the first one with -2, -3 (same second) or a later second.
+  EXPECT_NE(files[1], files[0]);
+  EXPECT_NE(files[2], files[1]);
 }

@@ -6,4 +6,4 @@ cavemap_add_gtest(test_drivers_unit LABEL unit
 cavemap_add_gtest(test_daemon_config LABEL unit
   SOURCES test_daemon_config.cpp LIBS cavemap::daemon)
 cavemap_add_gtest(test_acqlog_unit LABEL unit
-  SOURCES test_mcap.cpp test_record_schemas.cpp)
+  SOURCES test_mcap.cpp test_record_schemas.cpp test_acqlog_config.cpp LIBS cavemap::daemon)
