@@ -22,8 +22,8 @@ class Collect final : public mcap::McapVisitor {
   explicit Collect(LogContents& out) : out_(out) {}
   void on_message(const mcap::MessageView& m, const mcap::Channel& c,
                   const mcap::MessagePosition&) override {
-    out_.topics[c.topic].push_back(
-        {m.log_time, m.publish_time, m.sequence, protocol::ByteVector(m.data.begin(), m.data.end())});
+    out_.topics[c.topic].push_back({m.log_time, m.publish_time, m.sequence,
+                                    protocol::ByteVector(m.data.begin(), m.data.end())});
   }
 
  private:

@@ -30,7 +30,9 @@ namespace {
 double cpu_seconds() {
   rusage u{};
   ::getrusage(RUSAGE_SELF, &u);
-  auto s = [](const timeval& t) { return static_cast<double>(t.tv_sec) + static_cast<double>(t.tv_usec) / 1e6; };
+  auto s = [](const timeval& t) {
+    return static_cast<double>(t.tv_sec) + static_cast<double>(t.tv_usec) / 1e6;
+  };
   return s(u.ru_utime) + s(u.ru_stime);
 }
 
@@ -50,7 +52,8 @@ Second make_second() {
   auto add_raw = [&](const char* dev, drivers::Direction d, int n, std::size_t size) {
     for (int i = 0; i < n; ++i) {
       protocol::ByteVector b(size);
-      for (std::size_t k = 0; k < size; ++k) b[k] = static_cast<std::uint8_t>(k * 31 + static_cast<std::size_t>(i));
+      for (std::size_t k = 0; k < size; ++k)
+        b[k] = static_cast<std::uint8_t>(k * 31 + static_cast<std::size_t>(i));
       s.raw.emplace_back(dev, d, std::move(b));
     }
   };
@@ -65,7 +68,8 @@ Second make_second() {
     p.range_m = 30.0;
     p.bin_length_m = 0.06;
     p.intensities.resize(500);
-    for (std::size_t k = 0; k < 500; ++k) p.intensities[k] = static_cast<std::uint8_t>(k ^ static_cast<std::size_t>(i));
+    for (std::size_t k = 0; k < 500; ++k)
+      p.intensities[k] = static_cast<std::uint8_t>(k ^ static_cast<std::size_t>(i));
     s.records.emplace_back("sonar", p);
   }
   for (int i = 0; i < 10; ++i) {
@@ -96,7 +100,6 @@ Second make_second() {
   return s;
 }
 
-
 // Feeds `seconds` of traffic: paced in 10 ms slots (as the devices would, so the writer's
 // wake-ups, 200 ms flushes and 1 s syncs happen as often as in the daemon), or unpaced.
 template <class Deliver>
@@ -108,8 +111,7 @@ void feed(const Second& second, int seconds, bool paced, Deliver&& deliver) {
       for (std::size_t i = static_cast<std::size_t>(slot); i < second.raw.size(); i += kSlots) {
         deliver(&second.raw[i], static_cast<const RecordEntry*>(nullptr));
       }
-      for (std::size_t i = static_cast<std::size_t>(slot); i < second.records.size();
-           i += kSlots) {
+      for (std::size_t i = static_cast<std::size_t>(slot); i < second.records.size(); i += kSlots) {
         deliver(static_cast<const RawEntry*>(nullptr), &second.records[i]);
       }
       if (paced) {
@@ -135,14 +137,16 @@ LogRun run_log(const Second& second, int seconds, bool paced) {
   daemon::DaemonConfig config;
   daemon::ApiServer api(io, daemon::ApiConfig{}, nlohmann::json::object());
   daemon::AppContext context{io, config, bus, raw_sink, api, [](std::string_view) {}};
-  daemon::AcquisitionLogConfig lc;  // the defaults: 200 ms flush, 1 s fdatasync
+  daemon::AcquisitionLogConfig lc;        // the defaults: 200 ms flush, 1 s fdatasync
   lc.queue_bytes = std::size_t{1} << 30;  // nothing dropped: every item costs what it costs
   daemon::LogFileOptions fo;
   fo.directory = dir / "logs";
   fo.library = "bench";
   fo.rotate_bytes = std::uint64_t{1} << 40;
   fo.rotate_interval = std::chrono::seconds(86400);
-  fo.devices = {{"sonar", "seanet", ""}, {"rov", "videoray-pro4", ""}, {"tether", "nmea", ""},
+  fo.devices = {{"sonar", "seanet", ""},
+                {"rov", "videoray-pro4", ""},
+                {"tether", "nmea", ""},
                 {"gps", "nmea", ""}};
   daemon::AcquisitionLog log(context, lc, fo);
   log.start();
@@ -159,7 +163,8 @@ LogRun run_log(const Second& second, int seconds, bool paced) {
     log.stop();
   });
   r.cpu_s = cpu_seconds() - c0;
-  for (const auto& e : std::filesystem::directory_iterator(dir / "logs")) r.file_bytes += e.file_size();
+  for (const auto& e : std::filesystem::directory_iterator(dir / "logs"))
+    r.file_bytes += e.file_size();
   r.dropped = log.dropped_queue_full();
   return r;
 }
@@ -181,7 +186,8 @@ CAVEMAP_BENCH(acqlog_write) {
     int slots = 0;
     const double c0 = cpu_seconds();
     feed(second, seconds, true, [&](const auto* raw, const auto*) {
-      if (raw != nullptr) batch.insert(batch.end(), std::get<2>(*raw).begin(), std::get<2>(*raw).end());
+      if (raw != nullptr)
+        batch.insert(batch.end(), std::get<2>(*raw).begin(), std::get<2>(*raw).end());
       if (++slots % 20 == 0) {
         if (::write(fd, batch.data(), batch.size()) < 0) ctx.note("baseline write failed");
         batch.clear();

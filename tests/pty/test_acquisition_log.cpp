@@ -62,8 +62,8 @@ struct LogRig : testing::Test {
     drivers::DeviceConfig c;
     c.serial.path = (dir / "sonar").string();
     session = std::make_unique<drivers::DeviceSession>(
-        io, "sonar", c.describe_link(), c.transport_factory(),
-        std::make_unique<test::LineDriver>(), raw_sink, bus, drivers::ReopenBackoff{50ms, 200ms});
+        io, "sonar", c.describe_link(), c.transport_factory(), std::make_unique<test::LineDriver>(),
+        raw_sink, bus, drivers::ReopenBackoff{50ms, 200ms});
     session->start();
     ASSERT_TRUE(test::run_until(
         io, [&] { return session->state() != protocol::DeviceState::absent; }, 5s));
@@ -71,7 +71,8 @@ struct LogRig : testing::Test {
 
   bool wait_log(const std::function<bool(const nlohmann::json&)>& pred,
                 std::chrono::milliseconds timeout = 5s) {
-    return test::run_until(io, [&] { return pred(*log->status()); }, timeout);
+    return test::run_until(
+        io, [&] { return pred(*log->status()); }, timeout);
   }
 };
 
@@ -80,11 +81,14 @@ struct LogRig : testing::Test {
 TEST_F(LogRig, RecordsBothDirectionsDecodedRecordsAndDeviceEvents) {
   start_log();
   start_device();
-  const std::string sent = "hello\nPI" "NG\nworld\n";
+  const std::string sent =
+      "hello\nPI"
+      "NG\nworld\n";
   device->write(protocol::as_bytes(sent.substr(0, 4)));
   test::run_for(io, 20ms);
   device->write(protocol::as_bytes(sent.substr(4)));
-  ASSERT_TRUE(test::run_until(io, [&] { return device->bytes_received() == 5; }, 5s));  // PONG\n
+  ASSERT_TRUE(test::run_until(
+      io, [&] { return device->bytes_received() == 5; }, 5s));  // PONG\n
   const auto status = session->status();
   EXPECT_EQ(status.bytes_in, sent.size());
 
@@ -169,7 +173,8 @@ TEST_F(LogRig, RotatesBySizeAndOnReopenWithoutOverwritingAndKeepsSequences) {
     test::run_for(io, 5ms);
     if (i == 40) log->reopen_files();  // SIGHUP
   }
-  ASSERT_TRUE(test::run_until(io, [&] { return session->status().bytes_in == sent.size(); }, 5s));
+  ASSERT_TRUE(test::run_until(
+      io, [&] { return session->status().bytes_in == sent.size(); }, 5s));
   test::run_for(io, 100ms);
   session->stop();
   log->stop();
@@ -201,13 +206,13 @@ TEST_F(LogRig, AnUnwritableDirectoryIsALoudFaultUntilItIsFixed) {
   start_device();
   ASSERT_TRUE(wait_log([](const nlohmann::json& s) { return s["state"] == "fault"; }));
   const auto s = *log->status();
-  EXPECT_NE(s["fault"].get<std::string>().find("LOGGING STOPPED: cannot create"),
-            std::string::npos)
+  EXPECT_NE(s["fault"].get<std::string>().find("LOGGING STOPPED: cannot create"), std::string::npos)
       << s.dump();
   EXPECT_NE(log->status_line().find("LOG LOGGING STOPPED"), std::string::npos);
   // Acquisition does not care.
   device->write(protocol::as_bytes("still here\n"));
-  ASSERT_TRUE(test::run_until(io, [&] { return session->status().records == 1; }, 5s));
+  ASSERT_TRUE(test::run_until(
+      io, [&] { return session->status().records == 1; }, 5s));
   ASSERT_TRUE(wait_log([](const nlohmann::json& st) {
     return st["dropped_while_stopped"].get<std::uint64_t>() > 0;
   }));

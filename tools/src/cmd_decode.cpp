@@ -117,10 +117,9 @@ int run_decode_log(const DecodeOptions& o) {
   }
   if (pick.channels.empty()) throw CommandError(fmt::format("{}: no device byte channels", o.file));
   if (pick.wanted == 0) {
-    throw CommandError(fmt::format("{}: {} (devices in this log: {})", o.file,
-                                   o.device.empty() ? "--device is needed"
-                                                    : "no device \"" + o.device + "\"",
-                                   devices));
+    throw CommandError(fmt::format(
+        "{}: {} (devices in this log: {})", o.file,
+        o.device.empty() ? "--device is needed" : "no device \"" + o.device + "\"", devices));
   }
   const auto& info = pick.channels.at(pick.wanted);
   const std::string driver = o.driver.empty() ? info.driver : o.driver;

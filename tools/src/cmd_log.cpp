@@ -164,9 +164,10 @@ int run_info(const InfoOptions& o) {
                 summary ? (summary->crc_ok ? ", indexed, summary CRC ok" : ", SUMMARY CRC BAD")
                         : (", summary unreadable: " + summary_error).c_str());
   } else {
-    std::printf("state:     UNFINISHED (no footer: a crash or power loss); readable up to byte "
-                "%llu; `cavemap log recover %s` completes it\n",
-                static_cast<unsigned long long>(s.good_end), o.file.c_str());
+    std::printf(
+        "state:     UNFINISHED (no footer: a crash or power loss); readable up to byte "
+        "%llu; `cavemap log recover %s` completes it\n",
+        static_cast<unsigned long long>(s.good_end), o.file.c_str());
   }
   if (v.messages > 0) {
     std::printf("time span: %s .. %s (%.3f s)\n", format_utc(v.start).c_str(),
@@ -177,10 +178,9 @@ int run_info(const InfoOptions& o) {
   std::printf("\n  %-28s %-26s %10s %12s %6s %8s\n", "topic", "encoding", "messages", "bytes",
               "gaps", "missing");
   for (const auto& c : out["channels"]) {
-    std::printf("  %-28s %-26s %10llu %12llu %6llu %8llu\n",
-                c["topic"].get<std::string>().c_str(), c["encoding"].get<std::string>().c_str(),
-                c["messages"].get<unsigned long long>(), c["bytes"].get<unsigned long long>(),
-                c["gaps"].get<unsigned long long>(),
+    std::printf("  %-28s %-26s %10llu %12llu %6llu %8llu\n", c["topic"].get<std::string>().c_str(),
+                c["encoding"].get<std::string>().c_str(), c["messages"].get<unsigned long long>(),
+                c["bytes"].get<unsigned long long>(), c["gaps"].get<unsigned long long>(),
                 c["missing_sequence"].get<unsigned long long>());
   }
   bool any_gap = false;
@@ -205,8 +205,8 @@ int run_info(const InfoOptions& o) {
 void write_file(int fd, protocol::Bytes data, std::uint64_t offset, const std::string& name) {
   std::uint64_t done = 0;
   while (done < data.size()) {
-    const ssize_t n = ::pwrite(fd, data.data() + done, data.size() - done,
-                               static_cast<off_t>(offset + done));
+    const ssize_t n =
+        ::pwrite(fd, data.data() + done, data.size() - done, static_cast<off_t>(offset + done));
     if (n < 0 && errno == EINTR) continue;
     if (n <= 0) throw CommandError(fmt::format("{}: write failed: {}", name, std::strerror(errno)));
     done += static_cast<std::uint64_t>(n);
@@ -244,7 +244,8 @@ int run_recover(const RecoverOptions& o) {
     // In place: only the torn tail (an incomplete record nobody can read) is cut.
     const int fd = ::open(o.file.c_str(), O_WRONLY | O_CLOEXEC);
     if (fd < 0) {
-      throw CommandError(fmt::format("{}: cannot open for writing: {}", o.file, std::strerror(errno)));
+      throw CommandError(
+          fmt::format("{}: cannot open for writing: {}", o.file, std::strerror(errno)));
     }
     if (::ftruncate(fd, static_cast<off_t>(plan->keep_bytes)) != 0) {
       ::close(fd);

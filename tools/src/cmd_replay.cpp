@@ -7,11 +7,14 @@
 // The pace comes from the monotonic receive times (publish_time, docs/acquisition-log.md), so
 // an NTP step during the recording does not distort it; --from/--to select by UTC.
 
+#include <sched.h>
 #include <unistd.h>
 
 #include <algorithm>
+#include <cerrno>
 #include <csignal>
 #include <cstdio>
+#include <cstring>
 #include <map>
 #include <memory>
 
@@ -45,6 +48,7 @@ struct ReplayOptions {
   double linger_s = 1.0;
   std::vector<std::string> devices;
   bool quiet = false;
+  bool realtime = false;
 };
 
 struct Piece {
@@ -72,7 +76,8 @@ class Loader final : public mcap::McapVisitor {
     std::size_t index = static_cast<std::size_t>(it - devices.begin());
     if (it == devices.end()) devices.push_back(info->device);
     const auto meta = c.metadata.find(std::string(acqlog::kMetaPublishTime));
-    const bool monotonic = meta != c.metadata.end() && meta->second == acqlog::kPublishTimeIsMonotonic;
+    const bool monotonic =
+        meta != c.metadata.end() && meta->second == acqlog::kPublishTimeIsMonotonic;
     channels_[c.id] = {index, monotonic};
   }
   void on_message(const mcap::MessageView& m, const mcap::Channel&,
@@ -113,8 +118,8 @@ class Replayer {
     for (std::size_t i = 0; i < devices_.size(); ++i) {
       auto ep = sim::PtyEndpoint::create(io_, {dir / devices_[i], 0, std::size_t{64} << 20});
       if (!ep) {
-        throw CommandError(fmt::format("{}: cannot create a pty: {}",
-                                       (dir / devices_[i]).string(), ep.error().message()));
+        throw CommandError(fmt::format("{}: cannot create a pty: {}", (dir / devices_[i]).string(),
+                                       ep.error().message()));
       }
       (*ep)->on_receive([this, i](protocol::Bytes bytes, protocol::RxTime) {
         received_[i] += bytes.size();
@@ -161,8 +166,8 @@ class Replayer {
 
   [[nodiscard]] Clock::time_point due(std::size_t i) const {
     const double offset_ns = static_cast<double>(pieces_[i].pace - pieces_.front().pace) / o_.speed;
-    return t0_ + std::chrono::duration_cast<Clock::duration>(std::chrono::nanoseconds(
-                     static_cast<std::int64_t>(offset_ns)));
+    return t0_ + std::chrono::duration_cast<Clock::duration>(
+                     std::chrono::nanoseconds(static_cast<std::int64_t>(offset_ns)));
   }
 
   void schedule() {
@@ -185,11 +190,12 @@ class Replayer {
     if (!progress_ || now < next_progress_) return;
     next_progress_ = now + std::chrono::milliseconds(500);
     const double total = static_cast<double>(pieces_.back().pace - pieces_.front().pace) / 1e9;
-    const double at = next_ == 0 ? 0.0
-                                 : static_cast<double>(pieces_[next_ - 1].pace -
-                                                       pieces_.front().pace) / 1e9;
-    std::printf("\r\033[Kreplay %s  %.1f / %.1f s  %3.0f%%", format_utc(pieces_[next_ - 1].utc).c_str(),
-                at, total, total > 0 ? 100.0 * at / total : 100.0);
+    const double at =
+        next_ == 0 ? 0.0
+                   : static_cast<double>(pieces_[next_ - 1].pace - pieces_.front().pace) / 1e9;
+    std::printf("\r\033[Kreplay %s  %.1f / %.1f s  %3.0f%%",
+                format_utc(pieces_[next_ - 1].utc).c_str(), at, total,
+                total > 0 ? 100.0 * at / total : 100.0);
     std::fflush(stdout);
   }
 
@@ -260,9 +266,10 @@ int run_replay(const ReplayOptions& o) {
     auto bound = [&](const std::string& text, const char* what) {
       const auto t = parse_time_spec(text, start);
       if (!t) {
-        throw CommandError(fmt::format("{} {}: not seconds from the start ([[h:]m:]s) nor a UTC "
-                                       "time (2026-01-31T12:00:00Z)",
-                                       what, text));
+        throw CommandError(
+            fmt::format("{} {}: not seconds from the start ([[h:]m:]s) nor a UTC "
+                        "time (2026-01-31T12:00:00Z)",
+                        what, text));
       }
       return *t;
     };
@@ -271,7 +278,18 @@ int run_replay(const ReplayOptions& o) {
     if (to < from) throw CommandError("--to is before --from");
     std::erase_if(pieces, [&](const Piece& p) { return p.utc < from || p.utc > to; });
   }
-  if (pieces.empty()) throw CommandError(fmt::format("{}: no bytes to replay in that range", o.log));
+  if (pieces.empty())
+    throw CommandError(fmt::format("{}: no bytes to replay in that range", o.log));
+  if (o.realtime) {
+    // Pacing to a millisecond on a busy machine needs the scheduler's help; the replay sleeps
+    // between pieces, so a real-time priority costs the rest of the machine next to nothing.
+    sched_param p{};
+    p.sched_priority = 10;
+    if (::sched_setscheduler(0, SCHED_FIFO, &p) != 0) {
+      std::fprintf(stderr, "cavemap replay: --realtime: %s (pacing at normal priority)\n",
+                   std::strerror(errno));
+    }
+  }
   Replayer replayer(o, std::move(loader.devices), std::move(pieces));
   return replayer.run();
 }
@@ -298,6 +316,8 @@ void add_replay(CLI::App& app, Action& action) {
       ->check(CLI::NonNegativeNumber);
   cmd->add_option("--device", o->devices, "replay only these devices (repeatable)");
   cmd->add_flag("-q,--quiet", o->quiet, "do not show what the host writes back");
+  cmd->add_flag("--realtime", o->realtime,
+                "pace at real-time priority (SCHED_FIFO; needs root or CAP_SYS_NICE)");
   cmd->callback([&action, o] { action = [o] { return run_replay(*o); }; });
 }
 

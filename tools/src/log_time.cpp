@@ -14,7 +14,8 @@ std::optional<double> parse_seconds(std::string_view text) {
   int fields = 0;
   while (true) {
     const std::size_t colon = text.find(':', pos);
-    const std::string part(text.substr(pos, colon == std::string_view::npos ? text.npos : colon - pos));
+    const std::string part(
+        text.substr(pos, colon == std::string_view::npos ? text.npos : colon - pos));
     if (part.empty()) return std::nullopt;
     std::size_t used = 0;
     double v = 0.0;
