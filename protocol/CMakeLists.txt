@@ -6,6 +6,7 @@ add_library(cavemap_protocol
   src/acqlog/mcap_recover.cpp
   src/acqlog/mcap_writer.cpp
   src/acqlog/record_schemas.cpp
+  src/api_request.cpp
   src/bytes.cpp
   src/config_reader.cpp
   src/log.cpp

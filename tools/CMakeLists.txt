@@ -20,6 +20,7 @@ add_executable(cavemap
   src/cmd_replay.cpp
   src/log_time.cpp
   src/mapped_file.cpp
+  src/cmd_watch.cpp
   src/main.cpp
 )
 target_link_libraries(cavemap PRIVATE cavemap::sim CLI11::CLI11)

@@ -1,4 +1,4 @@
-cavemap_add_gtest(test_daemon_e2e LABEL e2e SOURCES test_daemon.cpp)
+cavemap_add_gtest(test_daemon_e2e LABEL e2e SOURCES test_daemon.cpp test_systemd_notify.cpp)
 add_dependencies(test_daemon_e2e cavemapd cavemap)
 cavemap_add_gtest(test_acqlog_e2e LABEL e2e TIMEOUT 300
   SOURCES test_acquisition_log_e2e.cpp ../acqlog_support/mcap_check.cpp)

@@ -22,5 +22,6 @@ void add_demo(CLI::App& app, Action& action);
 void add_status(CLI::App& app, Action& action);
 void add_log(CLI::App& app, Action& action);
 void add_replay(CLI::App& app, Action& action);
+void add_watch(CLI::App& app, Action& action);
 
 }  // namespace cavemap::tools
