@@ -19,6 +19,7 @@
 #include "cavemap/daemon/acquisition_log.hpp"
 #include "cavemap/daemon/api_server.hpp"
 #include "cavemap/daemon/config.hpp"
+#include "cavemap/daemon/watch_hub.hpp"
 #include "cavemap/protocol/acqlog/mcap_reader.hpp"
 #include "cavemap/protocol/acqlog/mcap_writer.hpp"
 #include "test_support.hpp"
@@ -136,7 +137,8 @@ LogRun run_log(const Second& second, int seconds, bool paced) {
   drivers::FanoutRawSink raw_sink;
   daemon::DaemonConfig config;
   daemon::ApiServer api(io, daemon::ApiConfig{}, nlohmann::json::object());
-  daemon::AppContext context{io, config, bus, raw_sink, api, [](std::string_view) {}};
+  daemon::WatchHub watch{api};
+  daemon::AppContext context{io, config, bus, raw_sink, api, watch, [](std::string_view) {}};
   daemon::AcquisitionLogConfig lc;        // the defaults: 200 ms flush, 1 s fdatasync
   lc.queue_bytes = std::size_t{1} << 30;  // nothing dropped: every item costs what it costs
   daemon::LogFileOptions fo;

@@ -11,6 +11,7 @@
 #include "cavemap/daemon/acquisition_log.hpp"
 #include "cavemap/daemon/api_server.hpp"
 #include "cavemap/daemon/config.hpp"
+#include "cavemap/daemon/watch_hub.hpp"
 #include "cavemap/drivers/clock.hpp"
 #include "cavemap/drivers/device_session.hpp"
 #include "cavemap/protocol/acqlog/channel_layout.hpp"
@@ -33,7 +34,8 @@ struct LogRig : testing::Test {
   drivers::FanoutRawSink raw_sink;
   daemon::DaemonConfig config;
   daemon::ApiServer api{io, daemon::ApiConfig{}, nlohmann::json::object()};
-  daemon::AppContext context{io, config, bus, raw_sink, api, [](std::string_view) {}};
+  daemon::WatchHub watch{api};
+  daemon::AppContext context{io, config, bus, raw_sink, api, watch, [](std::string_view) {}};
   daemon::AcquisitionLogConfig log_config;
   daemon::LogFileOptions file_options;
   std::unique_ptr<daemon::AcquisitionLog> log;
