@@ -20,6 +20,8 @@
 
 #include <fmt/format.h>
 
+#include "cavemap/protocol/acqlog/channel_layout.hpp"
+#include "cavemap/protocol/acqlog/mcap_writer.hpp"
 #include "cavemap/sim/child_process.hpp"
 #include "cavemap/sim/pty_endpoint.hpp"
 #include "daemon_process.hpp"
@@ -454,4 +456,61 @@ TEST(AcquisitionLogE2E, DiskFullWhileStreamingCostsTheLogNotTheDaemon) {
   EXPECT_EQ(fixed.concatenated("/sonar/rx"), a);
   test::expect_mcap_core_agrees(files[0]);
   ::umount(disk.c_str());
+}
+
+// cavemap log info and cavemap decode on a log written here with known contents.
+TEST(AcquisitionLogE2E, LogInfoAndDecodeReadALogsChannels) {
+  namespace acqlog = protocol::acqlog;
+  test::TempDir dir;
+  protocol::mcap::McapWriter w(protocol::mcap::WriterOptions{"", "test", 1 << 20});
+  const auto sonar = w.add_channel(
+      0, "/sonar/rx", "application/octet-stream",
+      acqlog::raw_channel_metadata({"sonar", acqlog::RawDirection::rx, "raw", "pty"}));
+  const auto gps =
+      w.add_channel(0, "/gps/rx", "application/octet-stream",
+                    acqlog::raw_channel_metadata({"gps", acqlog::RawDirection::rx, "", "pty"}));
+  const std::uint64_t t0 = 1'800'000'000'000'000'000ULL;
+  for (std::uint32_t i = 0; i < 10; ++i) {
+    // A 5 s silence on the sonar after the 5th read, and sequence 7 missing on the GPS.
+    const std::uint64_t t = t0 + i * 100'000'000ULL + (i >= 5 ? 5'000'000'000ULL : 0);
+    w.write_message(sonar, i, t, t, protocol::as_bytes("abc"));
+    if (i != 7) w.write_message(gps, i, t, t, protocol::as_bytes("$GP"));
+  }
+  w.finish();
+  const fs::path log = dir / "log.mcap";
+  {
+    const auto bytes = w.take_output();
+    std::ofstream(log, std::ios::binary)
+        .write(reinterpret_cast<const char*>(bytes.data()),
+               static_cast<std::streamsize>(bytes.size()));
+  }
+  const auto info =
+      nlohmann::json::parse(run_cavemap({"log", "info", log.string(), "--json"}, dir / "info.out"));
+  EXPECT_EQ(info["messages"], 19);
+  EXPECT_EQ(info["complete"], true);
+  EXPECT_EQ(info["indexed"], true);
+  EXPECT_EQ(info["statistics_agree"], true);
+  EXPECT_NEAR(info["duration_s"].get<double>(), 5.9, 1e-9);
+  ASSERT_EQ(info["channels"].size(), 2u);
+  EXPECT_EQ(info["channels"][0]["topic"], "/sonar/rx");
+  EXPECT_EQ(info["channels"][0]["gaps"], 1);
+  EXPECT_NEAR(info["channels"][0]["gap_list"][0]["seconds"].get<double>(), 5.1, 1e-9);
+  EXPECT_EQ(info["channels"][1]["missing_sequence"], 1);
+  const std::string text = run_cavemap({"log", "info", log.string()}, dir / "info.txt");
+  EXPECT_NE(text.find("gaps longer than 2.0 s"), std::string::npos) << text;
+
+  // decode picks the device's channel and the driver the log names.
+  std::string out = run_cavemap({"decode", log.string()}, dir / "d1.out", 1);
+  EXPECT_NE(out.find("--device is needed (devices in this log: sonar, gps)"), std::string::npos)
+      << out;
+  out = run_cavemap({"decode", log.string(), "--device", "rov"}, dir / "d2.out", 1);
+  EXPECT_NE(out.find("no device \"rov\""), std::string::npos) << out;
+  out = run_cavemap({"decode", log.string(), "--device", "gps"}, dir / "d3.out", 1);
+  EXPECT_NE(out.find("does not say which driver gps used; give --driver"), std::string::npos)
+      << out;
+  out = run_cavemap({"decode", log.string(), "--device", "sonar"}, dir / "d4.out", 1);
+  EXPECT_NE(out.find("unknown driver \"raw\""), std::string::npos) << out;  // not a wire format
+  out = run_cavemap({"decode", "--device", "sonar", (dir / "info.out").string(), "--driver", "x"},
+                    dir / "d5.out", 1);
+  EXPECT_NE(out.find("--device applies only to acquisition logs"), std::string::npos) << out;
 }
