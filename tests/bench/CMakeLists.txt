@@ -7,6 +7,7 @@ endif()
 add_executable(cavemap-bench
   bench_acqlog.cpp
   bench_main.cpp
+  bench_nmea.cpp
   bench_self.cpp
 )
 target_link_libraries(cavemap-bench PRIVATE cavemap_test_support CLI11::CLI11)

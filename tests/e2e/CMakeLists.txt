@@ -4,3 +4,5 @@ cavemap_add_gtest(test_acqlog_e2e LABEL e2e TIMEOUT 300
   SOURCES test_acquisition_log_e2e.cpp ../acqlog_support/mcap_check.cpp)
 target_include_directories(test_acqlog_e2e PRIVATE ${PROJECT_SOURCE_DIR}/tests/acqlog_support)
 add_dependencies(test_acqlog_e2e cavemapd cavemap)
+cavemap_add_gtest(test_gps_e2e LABEL e2e SOURCES test_gps_e2e.cpp TIMEOUT 60)
+add_dependencies(test_gps_e2e cavemapd)

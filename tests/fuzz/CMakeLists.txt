@@ -2,3 +2,5 @@
 cavemap_add_fuzzer(fuzz_daemon_config SOURCES fuzz_daemon_config.cpp LIBS cavemap::daemon)
 cavemap_add_fuzzer(fuzz_mcap_reader SOURCES fuzz_mcap_reader.cpp LIBS cavemap::protocol)
 cavemap_add_fuzzer(fuzz_api_request SOURCES fuzz_api_request.cpp LIBS cavemap::protocol)
+cavemap_add_fuzzer(fuzz_nmea SOURCES fuzz_nmea.cpp LIBS cavemap::protocol)
+cavemap_add_fuzzer(fuzz_gpsd_json SOURCES fuzz_gpsd_json.cpp LIBS cavemap::protocol)
