@@ -514,3 +514,38 @@ TEST(AcquisitionLogE2E, LogInfoAndDecodeReadALogsChannels) {
                     dir / "d5.out", 1);
   EXPECT_NE(out.find("--device applies only to acquisition logs"), std::string::npos) << out;
 }
+
+// cavemap decode straight out of a log: the driver the log names, the bytes of that device.
+TEST(AcquisitionLogE2E, DecodeReadsADevicesBytesOutOfALog) {
+  namespace acqlog = protocol::acqlog;
+  test::TempDir dir;
+  protocol::mcap::McapWriter w(protocol::mcap::WriterOptions{"", "test", 1 << 20});
+  const auto gps =
+      w.add_channel(0, "/gps/rx", "application/octet-stream",
+                    acqlog::raw_channel_metadata({"gps", acqlog::RawDirection::rx, "nmea", "pty"}));
+  const auto tx =
+      w.add_channel(0, "/gps/tx", "application/octet-stream",
+                    acqlog::raw_channel_metadata({"gps", acqlog::RawDirection::tx, "nmea", "pty"}));
+  // The reference's GGA (DESIGN.md), split across reads at an awkward place.
+  const std::string gga = "$GPGGA,030719.000,3747.0873,S,17518.8938,E,1,08,1.1,59.9,M,,,,*";
+  const std::string sentence = gga + "28\r\n";
+  const std::uint64_t t0 = 1'800'000'000'000'000'000ULL;
+  w.write_message(gps, 0, t0, 5, protocol::as_bytes(sentence.substr(0, 20)));
+  w.write_message(tx, 0, t0, 5, protocol::as_bytes("must not be decoded\r\n"));
+  w.write_message(gps, 1, t0 + 1, 6, protocol::as_bytes(sentence.substr(20)));
+  w.finish();
+  const fs::path log = dir / "log.mcap";
+  {
+    const auto bytes = w.take_output();
+    std::ofstream(log, std::ios::binary)
+        .write(reinterpret_cast<const char*>(bytes.data()),
+               static_cast<std::streamsize>(bytes.size()));
+  }
+  const fs::path raw = dir / "capture.raw";
+  std::ofstream(raw, std::ios::binary) << sentence;
+  const std::string from_log = run_cavemap({"decode", log.string()}, dir / "log.out");
+  const std::string from_raw =
+      run_cavemap({"decode", "--driver", "nmea", raw.string()}, dir / "raw.out");
+  EXPECT_NE(from_log.find("\"type\":\"fix\""), std::string::npos) << from_log;
+  EXPECT_EQ(from_log, from_raw);  // the same lines as decoding the capture itself
+}
