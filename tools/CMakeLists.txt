@@ -29,6 +29,10 @@ add_executable(cavemap
   src/cmd_decode.cpp
   src/cmd_demo.cpp
   src/cmd_status.cpp
+  src/cmd_log.cpp
+  src/cmd_replay.cpp
+  src/log_time.cpp
+  src/mapped_file.cpp
   src/cmd_watch.cpp
   src/main.cpp
 )

@@ -1,5 +1,4 @@
 #include "cavemap/daemon/app.hpp"
-#include "cavemap/daemon/usb_hotplug.hpp"
 
 #include <cctype>
 #include <csignal>
@@ -9,6 +8,7 @@
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
+#include "cavemap/daemon/acquisition_log.hpp"
 #include "cavemap/daemon/pose_component.hpp"
 #include "cavemap/daemon/usb_hotplug.hpp"
 #include "cavemap/protocol/api/version.hpp"
@@ -75,8 +75,9 @@ int App::run() {
 }
 
 void App::make_components() {
-  // One line per component kind, in start order, as they land:
-  //   components_.push_back(std::make_unique<AcquisitionLog>(*context_));
+  // One line per component kind, in start order (the log first: it records every other
+  // component's events).
+  components_.push_back(std::make_unique<AcquisitionLog>(*context_));
   components_.push_back(std::make_unique<UsbHotplug>(*context_));
   if (config_.pose.enabled) components_.push_back(std::make_unique<PoseComponent>(*context_));
 }

@@ -5,6 +5,7 @@ if(NOT CAVEMAP_BUILD_BENCHMARKS)
   return()
 endif()
 add_executable(cavemap-bench
+  bench_acqlog.cpp
   bench_main.cpp
   bench_nmea.cpp
   bench_seanet.cpp
@@ -14,6 +15,7 @@ add_executable(cavemap-bench
 )
 target_link_libraries(cavemap-bench PRIVATE cavemap_test_support CLI11::CLI11
   cavemap::mapping PkgConfig::GEOGRAPHICLIB)
+target_link_libraries(cavemap-bench PRIVATE cavemap::daemon)
 cavemap_target_defaults(cavemap-bench)
 add_test(NAME bench.tiny COMMAND cavemap-bench --tiny --json)
 set_tests_properties(bench.tiny PROPERTIES LABELS bench TIMEOUT 300)
