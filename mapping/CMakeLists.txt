@@ -2,9 +2,17 @@
 # exports. No Asio, no drivers.
 add_library(cavemap_mapping
   src/placed_ray.cpp
+  # The map core (issue 8): octree, array baseline, beam model, map files, ray placement.
+  src/beam_model.cpp
+  src/dense_array_map.cpp
+  src/map_config.cpp
+  src/map_file.cpp
+  src/octree_map.cpp
+  src/ray_source.cpp
 )
 add_library(cavemap::mapping ALIAS cavemap_mapping)
 target_include_directories(cavemap_mapping PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
 target_link_libraries(cavemap_mapping PUBLIC cavemap::protocol PRIVATE PkgConfig::GEOGRAPHICLIB)
+target_link_libraries(cavemap_mapping PRIVATE ZLIB::ZLIB)  # map file checksums and deflate
 cavemap_target_defaults(cavemap_mapping)

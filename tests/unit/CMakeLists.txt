@@ -5,3 +5,7 @@ cavemap_add_gtest(test_drivers_unit LABEL unit
   SOURCES test_bus.cpp test_device_config.cpp)
 cavemap_add_gtest(test_daemon_config LABEL unit
   SOURCES test_daemon_config.cpp LIBS cavemap::daemon)
+cavemap_add_gtest(test_map LABEL unit
+  SOURCES test_map_log_odds.cpp test_map_octree.cpp test_map_sharing.cpp test_map_beam.cpp
+          test_map_file.cpp
+  LIBS cavemap::mapping ZLIB::ZLIB)

@@ -1,0 +1,120 @@
+#pragma once
+// The nodes of the copy-on-write hybrid octree (octree_map.hpp): inner nodes with eight children
+// and dense bricks of 8-bit cells at the leaves, shared between maps by reference counting.
+//
+// Sharing is Fairfield et al.'s deferred reference counting (thesis Figure 7) in its modern form,
+// a persistent tree with path copying: a node's count is the number of parent pointers (or map
+// roots) that hold it. Copying a map takes one more reference on the root, which defers the
+// counting of everything below, exactly as DRCO's defCount does; a write that meets a node with a
+// count above one copies that node, takes a reference on each of its children (pushing the
+// deferred count down one level) and drops one on the original. The counts are atomic so that a
+// map's snapshots may be read, and released, on other threads: a writer only ever modifies a node
+// it holds the sole reference to, and sees that with an acquire load that pairs with the release
+// of the last other holder.
+//
+// Internal header: use octree_map.hpp.
+
+#include <atomic>
+#include <cstdint>
+#include <cstring>
+#include <new>
+
+namespace cavemap::mapping::octree_detail {
+
+// Bytes held by live nodes and bricks in the whole process (every map and snapshot together):
+// the true footprint when maps share structure.
+struct LiveCounters {
+  std::atomic<std::int64_t> bytes{0};
+  std::atomic<std::int64_t> bricks{0};
+  std::atomic<std::int64_t> inner_nodes{0};
+};
+LiveCounters& live_counters();
+
+struct Node {
+  std::atomic<std::uint32_t> refs{1};
+  std::uint8_t level = 0;     // 0 = brick; an inner node at level l has children at l − 1
+  std::uint64_t version = 0;  // the newest map version written anywhere in this subtree
+};
+
+struct Inner : Node {
+  Node* child[8] = {};
+};
+
+template <int Log2B>
+struct Brick : Node {
+  static constexpr int kSide = 1 << Log2B;
+  static constexpr int kCells = kSide * kSide * kSide;
+  std::uint8_t cells[static_cast<std::size_t>(kCells)];
+};
+
+inline void retain(Node* n) {
+  // Relaxed is enough for an increment: the caller already holds a reference (shared_ptr's rule).
+  n->refs.fetch_add(1, std::memory_order_relaxed);
+}
+
+// True when the caller's reference is the only one, so the node may be modified in place.
+[[nodiscard]] inline bool exclusive(const Node* n) {
+  return n->refs.load(std::memory_order_acquire) == 1;
+}
+
+inline Inner* new_inner(std::uint8_t level) {
+  auto* n = new Inner;
+  n->level = level;
+  auto& c = live_counters();
+  c.bytes.fetch_add(static_cast<std::int64_t>(sizeof(Inner)), std::memory_order_relaxed);
+  c.inner_nodes.fetch_add(1, std::memory_order_relaxed);
+  return n;
+}
+
+template <int Log2B>
+Brick<Log2B>* new_brick() {
+  auto* b = new Brick<Log2B>;
+  std::memset(b->cells, 128, sizeof b->cells);  // unknown: p = 0.5
+  auto& c = live_counters();
+  c.bytes.fetch_add(static_cast<std::int64_t>(sizeof(Brick<Log2B>)), std::memory_order_relaxed);
+  c.bricks.fetch_add(1, std::memory_order_relaxed);
+  return b;
+}
+
+template <int Log2B>
+void release(Node* n) {
+  // acq_rel: the thread that drops the last reference must see every other holder's accesses
+  // before it frees the node.
+  if (n->refs.fetch_sub(1, std::memory_order_acq_rel) != 1) return;
+  auto& c = live_counters();
+  if (n->level == 0) {
+    delete static_cast<Brick<Log2B>*>(n);
+    c.bytes.fetch_sub(static_cast<std::int64_t>(sizeof(Brick<Log2B>)), std::memory_order_relaxed);
+    c.bricks.fetch_sub(1, std::memory_order_relaxed);
+    return;
+  }
+  auto* in = static_cast<Inner*>(n);
+  for (Node* child : in->child) {
+    if (child != nullptr) release<Log2B>(child);  // depth ≤ 32 levels
+  }
+  delete in;
+  c.bytes.fetch_sub(static_cast<std::int64_t>(sizeof(Inner)), std::memory_order_relaxed);
+  c.inner_nodes.fetch_sub(1, std::memory_order_relaxed);
+}
+
+// A private copy of a shared node (count 1). Its children gain a reference each; the original
+// is not released here.
+template <int Log2B>
+Node* clone(const Node* n) {
+  if (n->level == 0) {
+    auto* b = new_brick<Log2B>();
+    std::memcpy(b->cells, static_cast<const Brick<Log2B>*>(n)->cells, sizeof b->cells);
+    b->version = n->version;
+    return b;
+  }
+  const auto* src = static_cast<const Inner*>(n);
+  Inner* in = new_inner(src->level);
+  in->version = src->version;
+  for (int i = 0; i < 8; ++i) {
+    in->child[i] = src->child[i];
+    if (in->child[i] != nullptr) retain(in->child[i]);
+  }
+  return in;
+}
+
+}  // namespace cavemap::mapping::octree_detail

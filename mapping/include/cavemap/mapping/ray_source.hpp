@@ -1,0 +1,67 @@
+#pragma once
+// Where placed rays come from: the step between the records on the bus and the beam model.
+//
+// The map worker (cavemapd) and `cavemap map` (offline) both feed every record to a RaySource and
+// integrate what it emits. The pose estimator (issue 7) implements this interface; until it lands
+// FixedPoseRaySource places every ping with one configured ROV pose. A source may hold rays back
+// until the measurements around their time have arrived, so it emits through a sink rather than
+// returning one ray per ping.
+
+#include <cstdint>
+#include <functional>
+#include <optional>
+#include <string_view>
+
+#include "cavemap/mapping/placed_ray.hpp"
+#include "cavemap/mapping/vec3.hpp"
+#include "cavemap/protocol/records.hpp"
+
+namespace cavemap::mapping {
+
+class RaySource {
+ public:
+  using Sink = std::function<void(PlacedRay&&)>;
+  virtual ~RaySource() = default;
+  // Every record, in bus order. Emits zero or more rays.
+  virtual void on_record(std::string_view device, const protocol::Record& record,
+                         const Sink& sink) = 0;
+  // End of input: emit whatever is still held.
+  virtual void flush(const Sink& /*sink*/) {}
+  // Pings that could not be placed (and why is logged by the source).
+  [[nodiscard]] virtual std::uint64_t rejected() const { return 0; }
+};
+
+// The ROV's pose in the local frame (x east, y north, z up; heading clockwise from north, the
+// compass convention; pitch and roll zero, as in the thesis §1.2).
+struct FixedPose {
+  Vec3 position;
+  double heading_deg = 0.0;
+  friend bool operator==(const FixedPose&, const FixedPose&) = default;
+};
+
+// A ping placed with the ROV at `pose`, using the ping's own mounting (seanet.md §6 for bearings):
+// - bearing b in 1/16 gradian, α = (b − 3200)·0.05625° + bearing_offset_deg, clockwise from
+//   the head's "ahead" seen from above the head; an inverted head mirrors it (α → −α).
+// - horizontal: ahead = ROV forward, positive α to starboard; the scan plane is horizontal.
+// - vertical_athwartships: ahead = up, positive α to starboard; the plane across the ROV.
+// - vertical_fore_aft: ahead = up, positive α forward; the plane along the ROV.
+// - the origin is the head: position + forward·offset_forward + starboard·offset_starboard
+//   − up·offset_down.
+// - the bin length is the ping's (from ADInterval, seanet.md §7), or range / bins if it has none.
+// nullopt for a ping with no bins or no usable bin length.
+[[nodiscard]] std::optional<PlacedRay> place_ping(const protocol::SonarPing& ping,
+                                                  const FixedPose& pose);
+
+class FixedPoseRaySource final : public RaySource {
+ public:
+  explicit FixedPoseRaySource(FixedPose pose) : pose_(pose) {}
+  void on_record(std::string_view device, const protocol::Record& record,
+                 const Sink& sink) override;
+  [[nodiscard]] std::uint64_t rejected() const override { return rejected_; }
+
+ private:
+  FixedPose pose_;
+  std::uint64_t rejected_ = 0;
+};
+
+}  // namespace cavemap::mapping
