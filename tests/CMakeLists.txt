@@ -16,6 +16,12 @@ target_compile_definitions(cavemap_test_support PRIVATE
   CAVEMAP_TEST_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 cavemap_target_defaults(cavemap_test_support)
 
+# A synthetic cave survey for the map's tests and benchmarks (tests/support/map_workload.hpp).
+add_library(cavemap_map_workload STATIC support/map_workload.cpp)
+target_include_directories(cavemap_map_workload PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/support)
+target_link_libraries(cavemap_map_workload PUBLIC cavemap::mapping)
+cavemap_target_defaults(cavemap_map_workload)
+
 # Test executables that carry the "tsan" label; `./setup.sh tsan` builds just these.
 add_custom_target(tsan-tests)
 

@@ -1,6 +1,14 @@
 #include "cavemap/mapping/octree_map.hpp"
 
+#include <sys/mman.h>
+
+#include <cstdint>
+#include <cstdlib>
+#include <utility>
+#include <map>
+#include <mutex>
 #include <random>
+#include <vector>
 
 namespace cavemap::mapping {
 
@@ -9,6 +17,161 @@ namespace octree_detail {
 LiveCounters& live_counters() {
   static LiveCounters counters;
   return counters;
+}
+
+namespace {
+
+constexpr std::size_t kSlabBytes = std::size_t{2} << 20;  // one x86-64 huge page
+// Blocks are 16-byte aligned: a brick's cells start 16 bytes in, so every row of 8 or more
+// cells stays inside one cache line, and a 512-cell brick costs 528 bytes, not 576.
+constexpr std::size_t kBlockAlign = 16;
+
+// A slab: 2 MiB, 2 MiB-aligned (so a block finds its slab by masking its address), its
+// bookkeeping in the first bytes, blocks after it.
+struct Slab {
+  std::size_t live = 0;      // blocks handed out
+  void* free = nullptr;      // blocks given back, linked through their first word
+  char* bump = nullptr;      // never-used space
+  char* end = nullptr;
+  Slab* prev = nullptr;      // in the pool's list of slabs with room, if linked
+  Slab* next = nullptr;
+  bool listed = false;
+};
+constexpr std::size_t kSlabHeader = (sizeof(Slab) + 63) / 64 * 64;
+
+Slab* slab_of(void* p) {
+  return reinterpret_cast<Slab*>(reinterpret_cast<std::uintptr_t>(p) & ~(kSlabBytes - 1));
+}
+
+Slab* map_slab() {
+  // Twice the size, then trim to an aligned 2 MiB: mmap only promises page alignment.
+  void* raw = ::mmap(nullptr, 2 * kSlabBytes, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS,
+                     -1, 0);
+  if (raw == MAP_FAILED) throw std::bad_alloc();
+  const auto base = reinterpret_cast<std::uintptr_t>(raw);
+  const std::uintptr_t aligned = (base + kSlabBytes - 1) & ~(kSlabBytes - 1);
+  if (aligned > base) ::munmap(raw, aligned - base);
+  const std::uintptr_t tail = aligned + kSlabBytes;
+  if (base + 2 * kSlabBytes > tail) {
+    ::munmap(reinterpret_cast<void*>(tail), base + 2 * kSlabBytes - tail);
+  }
+  void* slab = reinterpret_cast<void*>(aligned);
+  // Huge pages where the kernel allows them (transparent_hugepage=madvise): one fault per 2 MiB.
+  ::madvise(slab, kSlabBytes, MADV_HUGEPAGE);
+  auto* s = new (slab) Slab;
+  s->bump = static_cast<char*>(slab) + kSlabHeader;
+  s->end = static_cast<char*>(slab) + kSlabBytes;
+  return s;
+}
+
+}  // namespace
+
+struct BlockPool::Impl {
+  std::size_t block;
+  std::mutex mutex;
+  Slab* current = nullptr;  // where blocks come from
+  Slab* room = nullptr;     // other slabs with free blocks (doubly linked)
+  Slab* spare = nullptr;    // one empty slab kept, so a map that breathes does not thrash mmap
+  std::size_t slabs = 0;
+
+  [[nodiscard]] bool full(const Slab* s) const {
+    return s->free == nullptr && static_cast<std::size_t>(s->end - s->bump) < block;
+  }
+  void link(Slab* s) {
+    s->prev = nullptr;
+    s->next = room;
+    if (room != nullptr) room->prev = s;
+    room = s;
+    s->listed = true;
+  }
+  void unlink(Slab* s) {
+    if (s->prev != nullptr) s->prev->next = s->next;
+    if (s->next != nullptr) s->next->prev = s->prev;
+    if (room == s) room = s->next;
+    s->prev = s->next = nullptr;
+    s->listed = false;
+  }
+  void release(Slab* s) {
+    --slabs;
+    ::munmap(s, kSlabBytes);
+  }
+};
+
+BlockPool::BlockPool(std::size_t block_size) : impl_(new Impl) {
+  impl_->block = (block_size + kBlockAlign - 1) / kBlockAlign * kBlockAlign;
+}
+
+BlockPool::~BlockPool() {
+  delete impl_;  // pools live for the whole process; slabs still in use are left alone
+}
+
+void* BlockPool::allocate() {
+  std::lock_guard lock(impl_->mutex);
+  Impl& m = *impl_;
+  if (m.current == nullptr || m.full(m.current)) {
+    if (m.room != nullptr) {
+      m.current = m.room;
+      m.unlink(m.current);
+    } else if (m.spare != nullptr) {
+      m.current = std::exchange(m.spare, nullptr);
+    } else {
+      m.current = map_slab();
+      ++m.slabs;
+    }
+  }
+  Slab* s = m.current;
+  void* p;
+  if (s->free != nullptr) {
+    p = s->free;
+    s->free = *static_cast<void**>(p);
+  } else {
+    p = s->bump;
+    s->bump += m.block;
+  }
+  ++s->live;
+  return p;
+}
+
+void BlockPool::deallocate(void* p) noexcept {
+  std::lock_guard lock(impl_->mutex);
+  Impl& m = *impl_;
+  Slab* s = slab_of(p);
+  *static_cast<void**>(p) = s->free;
+  s->free = p;
+  --s->live;
+  if (s == m.current) return;
+  if (s->live == 0) {
+    // Empty: keep one for reuse, give the rest back to the system.
+    if (s->listed) m.unlink(s);
+    if (m.spare == nullptr) {
+      s->free = nullptr;
+      s->bump = reinterpret_cast<char*>(s) + kSlabHeader;
+      m.spare = s;
+    } else {
+      m.release(s);
+    }
+    return;
+  }
+  if (!s->listed) m.link(s);
+}
+
+std::size_t BlockPool::reserved_bytes() const {
+  std::lock_guard lock(impl_->mutex);
+  return impl_->slabs * kSlabBytes;
+}
+
+std::size_t BlockPool::block_size() const {
+  return impl_->block;
+}
+
+BlockPool& pool_for(std::size_t size) {
+  // Pools live for the whole process (nodes may be released during static destruction).
+  static std::mutex mutex;
+  static auto* pools = new std::map<std::size_t, BlockPool*>;
+  std::lock_guard lock(mutex);
+  auto& p = (*pools)[size];
+  if (p == nullptr) p = new BlockPool(size);
+  return *p;
 }
 
 }  // namespace octree_detail

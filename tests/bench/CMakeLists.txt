@@ -4,11 +4,18 @@
 if(NOT CAVEMAP_BUILD_BENCHMARKS)
   return()
 endif()
+find_package(octomap REQUIRED)  # the map benchmarks' baseline (Debian liboctomap-dev)
 add_executable(cavemap-bench
   bench_main.cpp
   bench_self.cpp
+  # The map (issue 8).
+  bench_map_copy.cpp
+  bench_map_particles.cpp
+  bench_map_update.cpp
+  map_bench_support.cpp
 )
 target_link_libraries(cavemap-bench PRIVATE cavemap_test_support CLI11::CLI11)
+target_link_libraries(cavemap-bench PRIVATE cavemap_map_workload octomap)
 cavemap_target_defaults(cavemap-bench)
 add_test(NAME bench.tiny COMMAND cavemap-bench --tiny --json)
 set_tests_properties(bench.tiny PROPERTIES LABELS bench TIMEOUT 300)

@@ -93,6 +93,13 @@ class BeamModel {
   template <class Sink>
   std::uint64_t integrate(const PlacedRay& ray, Sink&& sink) const;
 
+  // The geometry alone, without the out-of-plane spread: f(Vec3 a, Vec3 b, int delta) per bin
+  // that contributes, with a–b the bin's chord (a == b for the laser model). integrate() is this
+  // plus the cells each chord crosses; the benchmarks hand the same chords to OctoMap's own ray
+  // traversal.
+  template <class F>
+  void for_each_chord(const PlacedRay& ray, F&& f) const;
+
   // Integrates straight into a map (anything with update(CellKey, int)).
   template <class Map>
   std::uint64_t integrate_into(const PlacedRay& ray, Map& map) const {
@@ -110,49 +117,68 @@ class BeamModel {
   mutable std::vector<std::pair<CellKey, std::uint8_t>> spread_cells_;  // scratch, one bin
 
   [[nodiscard]] int taper_level(double psi) const;
+  // f(range, intensity, delta) for each bin that contributes: the near field, the range limit,
+  // the first-hit rule and zero deltas applied.
+  template <class F>
+  void for_each_bin(const PlacedRay& ray, F&& f) const;
 };
 
-template <class Sink>
-std::uint64_t BeamModel::integrate(const PlacedRay& ray, Sink&& sink) const {
-  if (!accepts(ray)) return 0;
-  const Vec3 o = ray.origin;
-  const Vec3 d = normalized(ray.direction);
-  const Vec3 n = normalized(ray.plane_normal);
-  const Vec3 u = normalized(cross(n, d));  // across the beam, in the scan plane
-  const double L = ray.bin_length_m;
-  const bool spread = params_.out_of_plane_width_deg > 0.0 && params_.shape == BeamShape::slice;
-  const double spread_rad = params_.out_of_plane_width_deg * std::numbers::pi / 180.0;
+template <class F>
+void BeamModel::for_each_bin(const PlacedRay& ray, F&& f) const {
   const auto& full = delta_[kTaperLevels];
-  std::uint64_t updates = 0;
   bool hit_seen = false;
   const std::size_t bins = ray.intensities.size();
   for (std::size_t i = 0; i < bins; ++i) {
-    const double r = (static_cast<double>(i) + 0.5) * L;
+    const double r = (static_cast<double>(i) + 0.5) * ray.bin_length_m;
     if (r < params_.min_range_m) continue;
     if (params_.max_range_m > 0.0 && r > params_.max_range_m) break;
     const std::uint8_t intensity = ray.intensities[i];
-    int dl = full[intensity];
+    const int dl = full[intensity];
     if (hit_seen) {
       if (params_.after_first_hit == AfterFirstHit::nothing) break;
       if (params_.after_first_hit == AfterFirstHit::occupied_only && dl < 0) continue;
     }
     if (static_cast<double>(intensity) >= params_.hit_intensity) hit_seen = true;
-    if (dl == 0) continue;
+    if (dl != 0) f(r, intensity, dl);
+  }
+}
 
-    if (params_.shape == BeamShape::laser) {
-      if (const auto k = cell_of(o + d * r, resolution_)) {
-        sink(*k, dl);
-        ++updates;
-      }
-      continue;
+template <class F>
+void BeamModel::for_each_chord(const PlacedRay& ray, F&& f) const {
+  if (!accepts(ray)) return;
+  const Vec3 o = ray.origin;
+  const Vec3 d = normalized(ray.direction);
+  const Vec3 u = normalized(cross(normalized(ray.plane_normal), d));  // across, in the plane
+  const bool laser = params_.shape == BeamShape::laser;
+  for_each_bin(ray, [&](double r, std::uint8_t, int dl) {
+    if (laser) {
+      const Vec3 p = o + d * r;
+      f(p, p, dl);
+      return;
     }
-    const Vec3 along = d * (r * half_width_cos_);
+    const Vec3 along = o + d * (r * half_width_cos_);
     const Vec3 across = u * (r * half_width_sin_);
-    if (!spread) {
-      updates += for_each_cell_on_segment(o + along - across, o + along + across, resolution_,
-                                          [&](CellKey k) { sink(k, dl); });
-      continue;
-    }
+    f(along - across, along + across, dl);
+  });
+}
+
+template <class Sink>
+std::uint64_t BeamModel::integrate(const PlacedRay& ray, Sink&& sink) const {
+  std::uint64_t updates = 0;
+  if (params_.out_of_plane_width_deg <= 0.0 || params_.shape == BeamShape::laser) {
+    for_each_chord(ray, [&](Vec3 a, Vec3 b, int dl) {
+      updates += for_each_cell_on_segment(a, b, resolution_, [&](CellKey k) { sink(k, dl); });
+    });
+    return updates;
+  }
+  if (!accepts(ray)) return 0;
+  const Vec3 o = ray.origin;
+  const Vec3 d = normalized(ray.direction);
+  const Vec3 n = normalized(ray.plane_normal);
+  const Vec3 u = normalized(cross(n, d));
+  const double spread_rad = params_.out_of_plane_width_deg * std::numbers::pi / 180.0;
+  for_each_bin(ray, [&](double r, std::uint8_t intensity, int) {
+    const Vec3 across = u * (r * half_width_sin_);
     // Copies of the chord across the out-of-plane width, no more than half a cell apart.
     const double max_gap = 0.5 * resolution_ / r;
     const int copies = std::clamp(static_cast<int>(std::ceil(spread_rad / max_gap)) + 1, 2, 4096);
@@ -161,12 +187,10 @@ std::uint64_t BeamModel::integrate(const PlacedRay& ray, Sink&& sink) const {
       const double psi = -0.5 * spread_rad + spread_rad * j / (copies - 1);
       const int level = taper_level(psi / spread_rad);
       if (level == 0) continue;
-      const Vec3 dj = d * std::cos(psi) + n * std::sin(psi);
-      const Vec3 along_j = dj * (r * half_width_cos_);
-      for_each_cell_on_segment(o + along_j - across, o + along_j + across, resolution_,
-                               [&](CellKey k) {
-                                 spread_cells_.emplace_back(k, static_cast<std::uint8_t>(level));
-                               });
+      const Vec3 along = o + (d * std::cos(psi) + n * std::sin(psi)) * (r * half_width_cos_);
+      for_each_cell_on_segment(along - across, along + across, resolution_, [&](CellKey k) {
+        spread_cells_.emplace_back(k, static_cast<std::uint8_t>(level));
+      });
     }
     // One update per cell, at the largest weight that reached it; key order keeps it
     // deterministic.
@@ -180,7 +204,7 @@ std::uint64_t BeamModel::integrate(const PlacedRay& ray, Sink&& sink) const {
       sink(spread_cells_[c].first, dw);
       ++updates;
     }
-  }
+  });
   return updates;
 }
 

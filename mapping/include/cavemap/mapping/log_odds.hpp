@@ -30,11 +30,17 @@ inline constexpr double kDefaultLogOddsStep = 1.0 / 32.0;
 // Applies a delta with the map's clamps. Clamping never moves a value against the evidence: a
 // cell already beyond a clamp (set directly, e.g. by wall filling) is not pulled back by an update
 // that agrees with it.
+//
+// Branch-free: the sign of the delta flips along every ray (free space, then the wall), and a
+// branch on it was the octree's most mispredicted instruction. With t = v + delta, clamping t to
+// [min(v, lo), max(v, hi)] is exactly "min(t, max(v, hi)) for delta > 0, max(t, min(v, lo))
+// otherwise", since t lies on the side of v the delta points to.
 [[nodiscard]] constexpr std::uint8_t apply_delta(std::uint8_t v, int delta, std::uint8_t clamp_lo,
                                                  std::uint8_t clamp_hi) {
   const int t = v + delta;
-  if (delta > 0) return static_cast<std::uint8_t>(std::min(t, std::max<int>(v, clamp_hi)));
-  return static_cast<std::uint8_t>(std::max(t, std::min<int>(v, clamp_lo)));
+  const int lo = std::min<int>(v, clamp_lo);
+  const int hi = std::max<int>(v, clamp_hi);
+  return static_cast<std::uint8_t>(t < lo ? lo : t > hi ? hi : t);
 }
 
 // The scale of a map's cells: the log-odds step and the clamps, in cell units. Stored in the map

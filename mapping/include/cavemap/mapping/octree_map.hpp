@@ -37,7 +37,10 @@ namespace cavemap::mapping {
 
 struct BrickKey {
   std::int32_t x = 0, y = 0, z = 0;
-  friend constexpr bool operator==(BrickKey, BrickKey) = default;
+  // Branch-free: this compare is on the path of every cell update.
+  friend constexpr bool operator==(BrickKey a, BrickKey b) {
+    return ((a.x ^ b.x) | (a.y ^ b.y) | (a.z ^ b.z)) == 0;
+  }
 };
 
 // The order in which bricks are visited and stored: Morton (Z-order) on the two's-complement
@@ -209,7 +212,9 @@ MapStats tree_stats(const Node* root, std::uint64_t version, bool count_cells) {
     s.root_level = root->level;
     count_nodes<Log2B>(root, s, count_cells);
   }
-  s.bytes = s.bricks * sizeof(Brick<Log2B>) + s.inner_nodes * sizeof(Inner);
+  // What the blocks really take in the pool (sizes rounded to its alignment).
+  s.bytes = s.bricks * pool_of<Brick<Log2B>>().block_size() +
+            s.inner_nodes * pool_of<Inner>().block_size();
   return s;
 }
 
@@ -367,14 +372,14 @@ class BasicOctreeMap {
   BasicOctreeMap(const BasicOctreeMap& o)
       : root_(o.root_), params_(o.params_), version_(o.version_), lineage_(new_map_lineage()) {
     if (root_ != nullptr) octree_detail::retain(root_);
-    ++o.epoch_;  // o's cached path is shared now: its next write must copy
+    o.new_epoch();  // o's cached bricks are shared now: its next write to each must copy
   }
   BasicOctreeMap(BasicOctreeMap&& o) noexcept
       : root_(std::exchange(o.root_, nullptr)),
         params_(std::move(o.params_)),
         version_(o.version_),
         lineage_(o.lineage_) {
-    ++o.epoch_;
+    o.new_epoch();
   }
   BasicOctreeMap& operator=(const BasicOctreeMap& o) {
     if (this != &o) *this = BasicOctreeMap(o);
@@ -387,8 +392,8 @@ class BasicOctreeMap {
     params_ = std::move(o.params_);
     version_ = o.version_;
     lineage_ = o.lineage_;
-    ++epoch_;
-    ++o.epoch_;
+    new_epoch();
+    o.new_epoch();
     return *this;
   }
   ~BasicOctreeMap() {
@@ -407,8 +412,8 @@ class BasicOctreeMap {
   // The cell's value; unallocated cells are unknown (128).
   [[nodiscard]] std::uint8_t get(CellKey k) const {
     const BrickKey b = Geometry::brick_of(k);
-    if (path_epoch_ == epoch_ && b == path_key_) [[likely]] {
-      return brick_at_path()->cells[Geometry::index_of(k)];
+    if (const CacheEntry& e = cache_[slot(b)]; e.key == b) [[likely]] {
+      return e.brick->cells[Geometry::index_of(k)];
     }
     if (read_epoch_ != epoch_ || !(b == read_key_)) {
       read_brick_ = octree_detail::find_brick<Log2B>(root_, b);
@@ -435,15 +440,15 @@ class BasicOctreeMap {
   // call of any non-const member.
   [[nodiscard]] std::uint8_t* cell_for_write(CellKey k) {
     const BrickKey b = Geometry::brick_of(k);
-    if (path_epoch_ == epoch_ && b == path_key_) [[likely]] {
-      return brick_at_path()->cells + Geometry::index_of(k);
+    if (const CacheEntry& e = cache_[slot(b)]; e.key == b) [[likely]] {
+      return e.brick->cells + Geometry::index_of(k);
     }
-    return write_slow(b) + Geometry::index_of(k);
+    return write_slow(b)->cells + Geometry::index_of(k);
   }
   // A whole brick's cells for writing (loaders, bulk writers): kBrickCells bytes.
   [[nodiscard]] std::uint8_t* brick_for_write(BrickKey b) {
-    if (path_epoch_ == epoch_ && b == path_key_) return brick_at_path()->cells;
-    return write_slow(b);
+    if (const CacheEntry& e = cache_[slot(b)]; e.key == b) return e.brick->cells;
+    return write_slow(b)->cells;
   }
 
   // An immutable view of the map as it is now, O(1). Later writes carry a newer version and copy
@@ -452,18 +457,18 @@ class BasicOctreeMap {
     if (root_ != nullptr) octree_detail::retain(root_);
     Snapshot s(root_, params_, version_, lineage_);
     ++version_;
-    ++epoch_;
+    new_epoch();
     return s;
   }
   // Versions are normally advanced by snapshot(); a loader restores the saved one.
   void set_version(std::uint64_t v) {
     version_ = v;
-    ++epoch_;
+    new_epoch();
   }
   void clear() {
     if (root_ != nullptr) octree_detail::release<Log2B>(root_);
     root_ = nullptr;
-    ++epoch_;
+    new_epoch();
   }
 
   template <class F>
@@ -479,8 +484,18 @@ class BasicOctreeMap {
   }
 
  private:
-  [[nodiscard]] octree_detail::Brick<Log2B>* brick_at_path() const {
-    return static_cast<octree_detail::Brick<Log2B>*>(path_[0]);
+  // The cache slot of a brick: the low two bits of each coordinate, so any 4×4×4 block of
+  // bricks (a slice's chords and their neighbours) maps without conflicts.
+  [[nodiscard]] static std::size_t slot(BrickKey b) {
+    return static_cast<std::size_t>((b.x & 3) | ((b.y & 3) << 2) | ((b.z & 3) << 4));
+  }
+  // Everything cached may be shared or replaced from now on.
+  void new_epoch() const {
+    ++epoch_;
+    for (std::size_t i = 0; i < kCacheSlots; ++i) {
+      // A key whose low bits differ from the slot's can never match there.
+      cache_[i] = CacheEntry{BrickKey{static_cast<std::int32_t>((i + 1) & 3), 0, 0}, nullptr};
+    }
   }
 
   // Makes the root private and large enough for b.
@@ -520,7 +535,7 @@ class BasicOctreeMap {
 
   // Descends to b's brick, copying shared nodes and allocating missing ones, and stamps the path
   // with the current version. Starts from the cached path where it is still this map's own.
-  std::uint8_t* write_slow(BrickKey b) {
+  octree_detail::Brick<Log2B>* write_slow(BrickKey b) {
     using namespace octree_detail;
     int level;
     if (path_epoch_ == epoch_ && covers(root_->level, b)) {
@@ -548,7 +563,9 @@ class BasicOctreeMap {
     path_key_ = b;
     path_epoch_ = epoch_;
     if (b == read_key_) read_epoch_ = 0;  // the read cache may hold the brick just replaced
-    return brick_at_path()->cells;
+    auto* brick = static_cast<octree_detail::Brick<Log2B>*>(path_[0]);
+    cache_[slot(b)] = CacheEntry{b, brick};
+    return brick;
   }
 
   octree_detail::Node* root_ = nullptr;  // holds one reference
@@ -563,6 +580,23 @@ class BasicOctreeMap {
   std::array<octree_detail::Node*, Geometry::kMaxLevel + 1> path_{};
   BrickKey path_key_;
   std::uint64_t path_epoch_ = 0;
+  // The bricks written last, one per slot: every one private to this map until the next epoch
+  // (each was reached through private nodes, and nothing shares a node without a new epoch,
+  // which empties the cache). A slice's chords straddle brick boundaries and alternate between
+  // neighbouring bricks; with a slot per brick of a 4×4×4 block that costs no descent. The
+  // fast path of every get and update is this one compare.
+  struct CacheEntry {
+    BrickKey key;
+    octree_detail::Brick<Log2B>* brick;
+  };
+  static constexpr std::size_t kCacheSlots = 64;
+  mutable std::array<CacheEntry, kCacheSlots> cache_ = [] {
+    std::array<CacheEntry, kCacheSlots> c{};
+    for (std::size_t i = 0; i < kCacheSlots; ++i) {
+      c[i] = CacheEntry{BrickKey{static_cast<std::int32_t>((i + 1) & 3), 0, 0}, nullptr};
+    }
+    return c;
+  }();
   // The read cache: the brick last read (possibly shared, possibly absent = nullptr).
   mutable const octree_detail::Brick<Log2B>* read_brick_ = nullptr;
   mutable BrickKey read_key_;

@@ -15,6 +15,7 @@
 // Internal header: use octree_map.hpp.
 
 #include <atomic>
+#include <cstddef>
 #include <cstdint>
 #include <cstring>
 #include <new>
@@ -47,6 +48,36 @@ struct Brick : Node {
   std::uint8_t cells[static_cast<std::size_t>(kCells)];
 };
 
+// Fixed-size blocks for nodes and bricks, carved from 2 MiB slabs that the kernel may back with
+// transparent huge pages: a new brick costs a free-list pop, not a malloc and a page fault per
+// 4 KiB (measured: page faults were most of the octree's time on a fresh map). Blocks freed on any
+// thread go back to their slab (a mutex on allocation and release only, never on a cell update);
+// a slab whose blocks are all free is returned to the system, but for one kept as a spare.
+class BlockPool {
+ public:
+  explicit BlockPool(std::size_t block_size);
+  ~BlockPool();
+  BlockPool(const BlockPool&) = delete;
+  BlockPool& operator=(const BlockPool&) = delete;
+  [[nodiscard]] void* allocate();  // throws std::bad_alloc
+  void deallocate(void* p) noexcept;
+  [[nodiscard]] std::size_t reserved_bytes() const;
+  [[nodiscard]] std::size_t block_size() const;  // what one block really costs
+
+ private:
+  struct Impl;
+  Impl* impl_;
+};
+
+// The pool for blocks of `size` bytes (one per node type).
+BlockPool& pool_for(std::size_t size);
+
+template <class T>
+BlockPool& pool_of() {
+  static BlockPool& pool = pool_for(sizeof(T));
+  return pool;
+}
+
 inline void retain(Node* n) {
   // Relaxed is enough for an increment: the caller already holds a reference (shared_ptr's rule).
   n->refs.fetch_add(1, std::memory_order_relaxed);
@@ -58,7 +89,7 @@ inline void retain(Node* n) {
 }
 
 inline Inner* new_inner(std::uint8_t level) {
-  auto* n = new Inner;
+  auto* n = new (pool_of<Inner>().allocate()) Inner;
   n->level = level;
   auto& c = live_counters();
   c.bytes.fetch_add(static_cast<std::int64_t>(sizeof(Inner)), std::memory_order_relaxed);
@@ -68,7 +99,7 @@ inline Inner* new_inner(std::uint8_t level) {
 
 template <int Log2B>
 Brick<Log2B>* new_brick() {
-  auto* b = new Brick<Log2B>;
+  auto* b = new (pool_of<Brick<Log2B>>().allocate()) Brick<Log2B>;
   std::memset(b->cells, 128, sizeof b->cells);  // unknown: p = 0.5
   auto& c = live_counters();
   c.bytes.fetch_add(static_cast<std::int64_t>(sizeof(Brick<Log2B>)), std::memory_order_relaxed);
@@ -83,7 +114,9 @@ void release(Node* n) {
   if (n->refs.fetch_sub(1, std::memory_order_acq_rel) != 1) return;
   auto& c = live_counters();
   if (n->level == 0) {
-    delete static_cast<Brick<Log2B>*>(n);
+    auto* b = static_cast<Brick<Log2B>*>(n);
+    b->~Brick<Log2B>();
+    pool_of<Brick<Log2B>>().deallocate(b);
     c.bytes.fetch_sub(static_cast<std::int64_t>(sizeof(Brick<Log2B>)), std::memory_order_relaxed);
     c.bricks.fetch_sub(1, std::memory_order_relaxed);
     return;
@@ -92,7 +125,8 @@ void release(Node* n) {
   for (Node* child : in->child) {
     if (child != nullptr) release<Log2B>(child);  // depth ≤ 32 levels
   }
-  delete in;
+  in->~Inner();
+  pool_of<Inner>().deallocate(in);
   c.bytes.fetch_sub(static_cast<std::int64_t>(sizeof(Inner)), std::memory_order_relaxed);
   c.inner_nodes.fetch_sub(1, std::memory_order_relaxed);
 }

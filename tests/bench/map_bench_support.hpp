@@ -1,0 +1,82 @@
+#pragma once
+// Shared pieces of the map benchmarks: the workload (a synthetic survey turned into cell-update
+// lists once, with cavemap's slice model, so every structure gets exactly the same work), the
+// OctoMap adapter, process memory figures, and running a measurement in a child process under a
+// memory limit so that a baseline that runs out of memory reports it instead of taking the
+// machine down.
+
+#include <cstdint>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+#include <octomap/OcTree.h>
+
+#include "bench.hpp"
+#include "cavemap/mapping/beam_model.hpp"
+#include "cavemap/mapping/cell_key.hpp"
+#include "map_workload.hpp"
+
+namespace cavemap::bench {
+
+struct CellUpdate {
+  mapping::CellKey key;
+  std::int8_t delta;
+};
+
+struct MapWorkload {
+  std::vector<test::Sweep> survey;
+  std::vector<std::vector<CellUpdate>> per_sweep;  // the slice model's updates, sweep by sweep
+  std::uint64_t updates = 0;
+  std::uint64_t rays = 0;
+  std::uint64_t bins = 0;
+  mapping::CellKey lo, hi;  // bounding box of every update (inclusive)
+  double beam_seconds = 0;  // the beam model alone, producing the lists
+  std::string description;
+};
+
+// Built once per size and shared by the map benchmarks of one run.
+const MapWorkload& map_workload(const Context& ctx);
+// The beam model every benchmark uses (defaults, 0.1 m cells).
+const mapping::BeamModel& bench_beam_model();
+inline constexpr double kBenchResolution = 0.1;
+
+// OctoMap fed our deltas (as float log-odds) with our clamps: the same cell semantics.
+void configure_octomap(octomap::OcTree& tree);
+inline octomap::OcTreeKey octomap_key(mapping::CellKey k) {
+  // OctoMap's lattice is ours offset by 2^15 (mapping-anchors.md §6).
+  return {static_cast<octomap::key_type>(k.x + 32768), static_cast<octomap::key_type>(k.y + 32768),
+          static_cast<octomap::key_type>(k.z + 32768)};
+}
+
+template <class Map>
+void apply_updates(Map& map, const std::vector<CellUpdate>& updates) {
+  for (const CellUpdate& u : updates) map.update(u.key, u.delta);
+}
+void apply_updates(octomap::OcTree& tree, const std::vector<CellUpdate>& updates);
+
+// CPU seconds (user + system) of the calling thread while fn runs. The map benchmarks report
+// these rather than wall-clock seconds: the machine they run on is shared, and a thread's own CPU
+// time (page faults included, as system time) is what other load disturbs least.
+double cpu_seconds(const std::function<void()>& fn);
+
+// Resident set now and its peak since the last reset (bytes), from /proc/self/status.
+std::uint64_t rss_bytes();
+std::uint64_t peak_rss_bytes();
+// Makes the peak equal to the current resident set (writes 5 to /proc/self/clear_refs).
+void reset_peak_rss();
+
+struct IsolatedResult {
+  bool ok = false;
+  bool out_of_memory = false;
+  std::string error;
+  nlohmann::json value;
+};
+// Runs fn in a forked child whose address space may grow by at most `budget_bytes`; fn's JSON
+// comes back through a pipe. bad_alloc in the child is reported as out_of_memory.
+IsolatedResult run_isolated(std::uint64_t budget_bytes, const std::function<nlohmann::json()>& fn);
+
+std::string format_bytes(double bytes);
+
+}  // namespace cavemap::bench
