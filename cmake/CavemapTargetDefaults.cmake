@@ -13,6 +13,11 @@ function(cavemap_sanitize target)
     target_compile_options(${target} PRIVATE -fsanitize=${CAVEMAP_SANITIZE}
       -fno-sanitize-recover=all -fno-omit-frame-pointer)
     target_link_options(${target} PRIVATE -fsanitize=${CAVEMAP_SANITIZE})
+    if(CAVEMAP_SANITIZE MATCHES "thread" AND CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+      # GCC 12 warns (-Wtsan) that TSan does not model std::atomic_thread_fence, which Asio's
+      # handlers use; with -Werror no target that includes Asio would build under TSan.
+      target_compile_options(${target} PRIVATE -Wno-tsan)
+    endif()
   endif()
   if(CAVEMAP_BUILD_FUZZERS)
     # Coverage instrumentation for every library the fuzz targets link; the targets

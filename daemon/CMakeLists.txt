@@ -3,6 +3,7 @@ add_library(cavemap_daemon
   src/api_server.cpp
   src/app.cpp
   src/config.cpp
+  src/map_worker.cpp
   src/notify.cpp
 )
 add_library(cavemap::daemon ALIAS cavemap_daemon)

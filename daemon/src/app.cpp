@@ -7,6 +7,7 @@
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
+#include "cavemap/daemon/map_worker.hpp"
 #include "cavemap/protocol/api/version.hpp"
 #include "cavemap/protocol/common/log.hpp"
 
@@ -70,6 +71,7 @@ int App::run() {
 void App::make_components() {
   // One line per component kind, in start order, as they land:
   //   components_.push_back(std::make_unique<AcquisitionLog>(*context_));
+  if (config_.map.enabled) components_.push_back(std::make_unique<MapWorker>(*context_));
 }
 
 void App::keep_environment() {
@@ -125,6 +127,9 @@ nlohmann::json App::status_json() const {
                       {"api",
                        {{"clients", api_ ? api_->client_count() : 0},
                         {"dropped_clients", api_ ? api_->dropped_clients() : 0}}}};
+  for (const auto& c : components_) {
+    if (auto section = c->status()) j[std::string(c->name())] = std::move(*section);
+  }
   return j;
 }
 

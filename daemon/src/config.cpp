@@ -73,6 +73,10 @@ DaemonConfig parse_root(ConfigNode& root) {
     }
     devices.finish();
   }
+  {
+    ConfigNode map = root.child("map");
+    c.map = mapping::parse_map_config(map);
+  }
   root.finish();
   return c;
 }

@@ -11,3 +11,5 @@ cavemap_add_gtest(test_map LABEL unit
   LIBS cavemap::mapping ZLIB::ZLIB)
 cavemap_add_gtest(test_map_concurrency LABEL "unit;tsan"
   SOURCES test_map_concurrency.cpp LIBS cavemap::mapping cavemap_map_workload TIMEOUT 300)
+cavemap_add_gtest(test_map_worker LABEL "unit;tsan"
+  SOURCES test_map_worker.cpp LIBS cavemap::daemon cavemap_map_workload TIMEOUT 120)

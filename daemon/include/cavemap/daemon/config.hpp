@@ -18,6 +18,7 @@
 #include <tl/expected.hpp>
 
 #include "cavemap/drivers/device_config.hpp"
+#include "cavemap/mapping/map_config.hpp"
 
 namespace cavemap::daemon {
 
@@ -36,6 +37,7 @@ struct DaemonConfig {
   std::filesystem::path state_dir = "/var/lib/cavemap";
   ApiConfig api;
   std::vector<drivers::DeviceConfig> devices;       // in the order sonar, rov, tether, gps
+  mapping::MapConfig map;                           // the map worker (docs/config.md, "map")
   std::chrono::milliseconds status_interval{5000};  // STATUS= to systemd, status log line
   nlohmann::json source;  // the file as parsed, for the acquisition log's "config at start"
 };

@@ -1,0 +1,120 @@
+#pragma once
+// cavemapd's map worker: the map's single writer, on its own thread (docs/map.md).
+//
+// - Rays come from a RaySource on the event loop (the pose estimator, or until it lands a fixed
+//   pose from config: map.fixed_pose), or from submit() on any thread, into a bounded queue; a
+//   full queue drops the ray and counts it, so a slow writer never stalls acquisition.
+// - The thread integrates them with the beam model, publishes a snapshot for readers every
+//   map.publish_interval_ms (snapshot()), and saves one to state_dir/map.file every
+//   map.save_interval_s and on stop; the file it replaces is kept as <file>.prev.
+// - At start it continues from the saved map (or from <file>.prev if the newest is damaged; a
+//   damaged file is renamed aside, never deleted).
+// - Readers (the API, exporters) take snapshot() and read it as long as they like, on any thread:
+//   the writer takes no lock to update cells and never waits for them.
+
+#include <atomic>
+#include <chrono>
+#include <condition_variable>
+#include <cstdint>
+#include <deque>
+#include <filesystem>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <string>
+#include <thread>
+
+#include <spdlog/logger.h>
+
+#include "cavemap/daemon/component.hpp"
+#include "cavemap/mapping/beam_model.hpp"
+#include "cavemap/mapping/map_config.hpp"
+#include "cavemap/mapping/octree_map.hpp"
+#include "cavemap/mapping/ray_source.hpp"
+#include "cavemap/mapping/snapshot_slot.hpp"
+
+namespace cavemap::daemon {
+
+// Figures for STATUS and tests; a consistent copy taken under the worker's lock.
+struct MapWorkerStats {
+  std::string state = "created";  // created, loading, running, stopped
+  std::uint64_t rays_received = 0;    // accepted into the queue
+  std::uint64_t rays_dropped = 0;     // queue full
+  std::uint64_t rays_rejected = 0;    // the ray source could not place the ping
+  std::uint64_t rays_integrated = 0;  // through the beam model
+  std::uint64_t rays_refused = 0;     // the beam model refused the geometry
+  std::uint64_t cell_updates = 0;
+  std::size_t queue_length = 0;
+  std::size_t queue_capacity = 0;
+  mapping::MapStats map;  // as of the last publication (known_cells refreshed every few s)
+  std::uint64_t publications = 0;
+  std::uint64_t saves = 0;
+  std::optional<std::chrono::system_clock::time_point> last_save;
+  double last_save_ms = 0;
+  std::uint64_t last_save_bytes = 0;
+  std::string last_save_error;  // empty when the last save succeeded
+  std::string loaded_from;      // the file the map continued from, if any
+  std::string load_error;       // why a saved map could not be used, if one could not
+};
+
+class MapWorker final : public Component {
+ public:
+  // Reads context.config.map; places rays with a FixedPoseRaySource.
+  explicit MapWorker(AppContext& context);
+  // Explicit settings and source (tests; the pose estimator's wiring). `source` may be null:
+  // then rays arrive only through submit().
+  MapWorker(AppContext& context, mapping::MapConfig config,
+            std::unique_ptr<mapping::RaySource> source);
+  ~MapWorker() override;
+  MapWorker(const MapWorker&) = delete;
+  MapWorker& operator=(const MapWorker&) = delete;
+
+  [[nodiscard]] std::string_view name() const override { return "map"; }
+  void start() override;
+  // Integrates what is queued, saves, and joins the thread.
+  void stop() override;
+  [[nodiscard]] std::optional<nlohmann::json> status() const override;
+  [[nodiscard]] std::string status_line() const override;
+
+  // A ray for the writer, from any thread. False (and counted) when the queue is full.
+  bool submit(mapping::PlacedRay ray);
+  // The latest published snapshot; nullptr until the first. Any thread.
+  [[nodiscard]] std::shared_ptr<const mapping::MapSnapshot> snapshot() const {
+    return slot_.latest();
+  }
+  [[nodiscard]] MapWorkerStats stats() const;
+  [[nodiscard]] const std::filesystem::path& file() const { return file_; }
+  [[nodiscard]] const mapping::MapConfig& config() const { return config_; }
+
+ private:
+  void run();
+  void load();
+  void integrate(std::deque<mapping::PlacedRay>& batch);
+  void publish(bool count_cells);
+  void save();
+
+  AppContext& context_;
+  mapping::MapConfig config_;
+  std::unique_ptr<mapping::RaySource> source_;
+  std::shared_ptr<spdlog::logger> log_;
+  std::filesystem::path file_;
+  std::uint64_t subscription_ = 0;
+
+  // The queue between the event loop and the writer.
+  mutable std::mutex mutex_;
+  std::condition_variable wake_;
+  std::deque<mapping::PlacedRay> queue_;
+  bool stopping_ = false;
+  MapWorkerStats stats_;  // guarded by mutex_
+
+  // The writer's own (only its thread touches them after start()).
+  std::optional<mapping::OctreeMap> map_;
+  std::optional<mapping::BeamModel> model_;
+  std::uint64_t saved_version_ = 0;  // the map version in the file on disk
+  std::chrono::steady_clock::time_point last_cell_count_{};
+
+  mapping::SnapshotSlot<mapping::MapSnapshot> slot_;
+  std::thread thread_;
+};
+
+}  // namespace cavemap::daemon

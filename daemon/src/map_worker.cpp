@@ -1,0 +1,300 @@
+#include "cavemap/daemon/map_worker.hpp"
+
+#include <system_error>
+
+#include <fmt/chrono.h>
+#include <fmt/format.h>
+
+#include "cavemap/daemon/config.hpp"
+#include "cavemap/drivers/bus.hpp"
+#include "cavemap/mapping/map_file.hpp"
+#include "cavemap/protocol/common/log.hpp"
+
+namespace cavemap::daemon {
+namespace {
+
+// Counting every cell of every brick costs a pass over the map; the other figures are cheap.
+constexpr auto kCellCountInterval = std::chrono::seconds(5);
+
+std::filesystem::path with_suffix(const std::filesystem::path& p, std::string_view suffix) {
+  return std::filesystem::path(p.string() + std::string(suffix));
+}
+
+std::string utc_stamp(std::chrono::system_clock::time_point t) {
+  return fmt::format("{:%Y%m%dT%H%M%S}Z", fmt::gmtime(std::chrono::system_clock::to_time_t(t)));
+}
+
+}  // namespace
+
+MapWorker::MapWorker(AppContext& context)
+    : MapWorker(context, context.config.map,
+                std::make_unique<mapping::FixedPoseRaySource>(context.config.map.fixed_pose)) {}
+
+MapWorker::MapWorker(AppContext& context, mapping::MapConfig config,
+                     std::unique_ptr<mapping::RaySource> source)
+    : context_(context),
+      config_(std::move(config)),
+      source_(std::move(source)),
+      log_(log::get("map")),
+      file_(context.config.state_dir / config_.file) {
+  stats_.queue_capacity = config_.queue_rays;
+}
+
+MapWorker::~MapWorker() {
+  stop();
+}
+
+void MapWorker::start() {
+  if (thread_.joinable()) return;
+  if (source_) {
+    subscription_ = context_.bus.subscribe(
+        [this](std::string_view device, const protocol::Record& record) {
+          source_->on_record(device, record,
+                             [this](mapping::PlacedRay&& ray) { submit(std::move(ray)); });
+          const std::uint64_t rejected = source_->rejected();
+          std::lock_guard lock(mutex_);
+          if (rejected != stats_.rays_rejected) {
+            if (stats_.rays_rejected == 0) {
+              log_->warn("a sonar ping could not be placed (no bins or no bin length); counting");
+            }
+            stats_.rays_rejected = rejected;
+          }
+        });
+  }
+  {
+    std::lock_guard lock(mutex_);
+    stats_.state = "loading";
+  }
+  thread_ = std::thread([this] { run(); });
+}
+
+void MapWorker::stop() {
+  if (subscription_ != 0) {
+    context_.bus.unsubscribe(subscription_);
+    subscription_ = 0;
+  }
+  if (!thread_.joinable()) return;
+  {
+    std::lock_guard lock(mutex_);
+    stopping_ = true;
+  }
+  wake_.notify_all();
+  thread_.join();
+}
+
+bool MapWorker::submit(mapping::PlacedRay ray) {
+  std::uint64_t dropped = 0;
+  {
+    std::lock_guard lock(mutex_);
+    if (queue_.size() < config_.queue_rays) {
+      queue_.push_back(std::move(ray));
+      ++stats_.rays_received;
+      stats_.queue_length = queue_.size();
+    } else {
+      dropped = ++stats_.rays_dropped;
+    }
+  }
+  if (dropped == 0) {
+    wake_.notify_one();
+    return true;
+  }
+  // The first, then every thousandth: a stuck writer must not flood the journal.
+  if (dropped == 1 || dropped % 1000 == 0) {
+    log_->warn("map queue full ({} rays): {} rays dropped so far", config_.queue_rays, dropped);
+  }
+  return false;
+}
+
+void MapWorker::run() {
+  load();
+  model_.emplace(config_.beam, map_->scale(), map_->resolution());
+  publish(/*count_cells=*/true);
+  {
+    std::lock_guard lock(mutex_);
+    stats_.state = "running";
+  }
+  log_->info("map {} ({} bricks, version {}), {} m cells, writing {}",
+             stats().loaded_from.empty() ? "started empty" : "continues from " + stats().loaded_from,
+             stats().map.bricks, map_->version(), map_->resolution(), file_.string());
+
+  using clock = std::chrono::steady_clock;
+  auto next_save = clock::now() + config_.save_interval;
+  auto next_publish = clock::now();
+  bool dirty = false;  // integrated since the last publication
+  std::deque<mapping::PlacedRay> batch;
+  while (true) {
+    bool stopping;
+    {
+      std::unique_lock lock(mutex_);
+      const auto deadline = dirty ? std::min(next_publish, next_save) : next_save;
+      wake_.wait_until(lock, deadline, [&] { return stopping_ || !queue_.empty(); });
+      batch.swap(queue_);
+      stats_.queue_length = 0;
+      stopping = stopping_;
+    }
+    if (!batch.empty()) {
+      integrate(batch);
+      batch.clear();
+      dirty = true;
+    }
+    const auto now = clock::now();
+    if (dirty && (now >= next_publish || stopping)) {
+      publish(now - last_cell_count_ >= kCellCountInterval);
+      next_publish = now + config_.publish_interval;
+      dirty = false;
+    }
+    if (now >= next_save || stopping) {
+      save();
+      next_save = now + config_.save_interval;
+    }
+    if (stopping) {
+      std::lock_guard lock(mutex_);
+      if (queue_.empty()) break;  // rays submitted while saving: one more round
+    }
+  }
+  {
+    std::lock_guard lock(mutex_);
+    stats_.state = "stopped";
+  }
+  log_->info("map stopped at version {}, {} rays integrated, {} dropped", map_->version(),
+             stats().rays_integrated, stats().rays_dropped);
+}
+
+void MapWorker::load() {
+  const mapping::MapParams wanted = config_.map_params();
+  map_.emplace(wanted);
+  for (const auto& candidate : {file_, with_suffix(file_, ".prev")}) {
+    std::error_code ec;
+    if (!std::filesystem::exists(candidate, ec)) continue;
+    auto loaded = mapping::load_map<mapping::kDefaultBrickLog2>(candidate);
+    if (!loaded) {
+      // Never delete a survey's map: move it aside for a human, and try the previous one.
+      const auto aside = with_suffix(candidate, ".corrupt-" + utc_stamp(std::chrono::system_clock::now()));
+      std::filesystem::rename(candidate, aside, ec);
+      log_->error("cannot continue from {}: {}; moved it to {}", candidate.string(), loaded.error(),
+                  ec ? "(rename failed: " + ec.message() + ")" : aside.string());
+      std::lock_guard lock(mutex_);
+      stats_.load_error = loaded.error();
+      continue;
+    }
+    if (loaded->resolution() != wanted.resolution_m) {
+      log_->warn("{} has {} m cells, the configuration {} m: continuing at {} m (move the file "
+                 "away to start a new map)",
+                 candidate.string(), loaded->resolution(), wanted.resolution_m,
+                 loaded->resolution());
+    }
+    if (!loaded->params().anchor && wanted.anchor) loaded->set_anchor(wanted.anchor);
+    saved_version_ = loaded->version() - 1;
+    map_.emplace(std::move(*loaded));
+    std::lock_guard lock(mutex_);
+    stats_.loaded_from = candidate.string();
+    return;
+  }
+}
+
+void MapWorker::integrate(std::deque<mapping::PlacedRay>& batch) {
+  std::uint64_t integrated = 0, refused = 0, updates = 0;
+  for (const mapping::PlacedRay& ray : batch) {
+    if (!model_->accepts(ray)) {
+      ++refused;
+      continue;
+    }
+    updates += model_->integrate_into(ray, *map_);
+    ++integrated;
+  }
+  std::lock_guard lock(mutex_);
+  if (refused > 0 && stats_.rays_refused == 0) {
+    log_->warn("a ray with impossible geometry was refused by the beam model; counting");
+  }
+  stats_.rays_integrated += integrated;
+  stats_.rays_refused += refused;
+  stats_.cell_updates += updates;
+}
+
+void MapWorker::publish(bool count_cells) {
+  mapping::MapSnapshot snap = map_->snapshot();
+  mapping::MapStats st = snap.stats(count_cells);
+  if (count_cells) last_cell_count_ = std::chrono::steady_clock::now();
+  slot_.publish(std::move(snap));
+  std::lock_guard lock(mutex_);
+  if (!count_cells) st.known_cells = stats_.map.known_cells;  // as last counted
+  stats_.map = st;
+  ++stats_.publications;
+}
+
+void MapWorker::save() {
+  const auto snap = slot_.latest();
+  if (!snap || snap->version() == saved_version_) return;  // nothing new since the last save
+  const auto t0 = std::chrono::steady_clock::now();
+  std::error_code ec;
+  std::filesystem::create_directories(file_.parent_path(), ec);
+  const std::vector<std::uint8_t> bytes = mapping::encode_map(*snap);
+  // Keep the previous save: if this one is ever found damaged, the map continues from that.
+  if (std::filesystem::exists(file_, ec)) {
+    std::filesystem::rename(file_, with_suffix(file_, ".prev"), ec);
+  }
+  const auto written = mapping::write_file_atomically(file_, bytes);
+  const double ms =
+      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  std::lock_guard lock(mutex_);
+  if (!written) {
+    if (stats_.last_save_error != written.error()) log_->error("map not saved: {}", written.error());
+    stats_.last_save_error = written.error();
+    return;
+  }
+  if (!stats_.last_save_error.empty()) log_->info("map saved again to {}", file_.string());
+  saved_version_ = snap->version();
+  stats_.last_save_error.clear();
+  stats_.last_save = std::chrono::system_clock::now();
+  stats_.last_save_ms = ms;
+  stats_.last_save_bytes = bytes.size();
+  ++stats_.saves;
+}
+
+MapWorkerStats MapWorker::stats() const {
+  std::lock_guard lock(mutex_);
+  return stats_;
+}
+
+std::optional<nlohmann::json> MapWorker::status() const {
+  const MapWorkerStats s = stats();
+  nlohmann::json last_save = nullptr;
+  if (s.last_save) {
+    last_save = {{"utc", fmt::format("{:%Y-%m-%dT%H:%M:%S}Z",
+                                     fmt::gmtime(std::chrono::system_clock::to_time_t(*s.last_save)))},
+                 {"duration_ms", s.last_save_ms},
+                 {"bytes", s.last_save_bytes}};
+  }
+  return nlohmann::json{
+      {"state", s.state},
+      {"resolution_m", config_.resolution_m},
+      {"brick_side", mapping::OctreeMap::kBrickSide},
+      {"version", s.map.version},
+      {"bricks", s.map.bricks},
+      {"known_cells", s.map.known_cells},
+      {"memory_bytes", s.map.bytes},
+      {"rays",
+       {{"received", s.rays_received},
+        {"integrated", s.rays_integrated},
+        {"dropped", s.rays_dropped},
+        {"rejected", s.rays_rejected},
+        {"refused", s.rays_refused}}},
+      {"cell_updates", s.cell_updates},
+      {"queue", {{"length", s.queue_length}, {"capacity", s.queue_capacity}}},
+      {"file", file_.string()},
+      {"saves", s.saves},
+      {"last_save", last_save},
+      {"save_error", s.last_save_error.empty() ? nlohmann::json(nullptr)
+                                               : nlohmann::json(s.last_save_error)},
+      {"loaded_from", s.loaded_from.empty() ? nlohmann::json(nullptr) : nlohmann::json(s.loaded_from)},
+      {"load_error", s.load_error.empty() ? nlohmann::json(nullptr) : nlohmann::json(s.load_error)},
+  };
+}
+
+std::string MapWorker::status_line() const {
+  const MapWorkerStats s = stats();
+  return fmt::format("map {:.2f} M cells, {} dropped", static_cast<double>(s.map.known_cells) / 1e6,
+                     s.rays_dropped);
+}
+
+}  // namespace cavemap::daemon
