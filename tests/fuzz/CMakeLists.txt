@@ -1,2 +1,3 @@
 # One libFuzzer target per framer and decoder (cavemap_add_fuzzer, tests/CMakeLists.txt).
 cavemap_add_fuzzer(fuzz_daemon_config SOURCES fuzz_daemon_config.cpp LIBS cavemap::daemon)
+cavemap_add_fuzzer(fuzz_map_file SOURCES fuzz_map_file.cpp LIBS cavemap::mapping ZLIB::ZLIB)
