@@ -4,6 +4,7 @@ add_library(cavemap_daemon
   src/app.cpp
   src/config.cpp
   src/map_worker.cpp
+  src/watch_hub.cpp
   src/notify.cpp
 )
 add_library(cavemap::daemon ALIAS cavemap_daemon)

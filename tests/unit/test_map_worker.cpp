@@ -10,6 +10,7 @@
 #include "cavemap/daemon/api_server.hpp"
 #include "cavemap/daemon/config.hpp"
 #include "cavemap/daemon/map_worker.hpp"
+#include "cavemap/daemon/watch_hub.hpp"
 #include "cavemap/drivers/bus.hpp"
 #include "cavemap/drivers/raw_sink.hpp"
 #include "cavemap/mapping/map_file.hpp"
@@ -27,14 +28,16 @@ struct Harness {
     config.map.save_interval = std::chrono::seconds(3600);
     config.map.publish_interval = std::chrono::milliseconds(20);
     api = std::make_unique<ApiServer>(io, config.api, nlohmann::json::object());
+    watch = std::make_unique<WatchHub>(*api);
     context = std::make_unique<AppContext>(
-        AppContext{io, config, bus, raw_sink, *api, [](std::string_view) {}});
+        AppContext{io, config, bus, raw_sink, *api, *watch, [](std::string_view) {}});
   }
   boost::asio::io_context io;
   DaemonConfig config;
   drivers::Bus bus;
   drivers::FanoutRawSink raw_sink;
   std::unique_ptr<ApiServer> api;
+  std::unique_ptr<WatchHub> watch;
   std::unique_ptr<AppContext> context;
 };
 
