@@ -188,7 +188,23 @@ CAVEMAP_BENCH(map_update) {
                            }
                          }));
   }
+  // The same pipeline into a pre-built, resident array: what the structure costs per ray.
+  double array_pipe = kInf;
+  {
+    DenseArrayMap a = make_array(w);
+    time_lists(a, w);  // fault every page in first
+    for (int r = 0; r < reps; ++r) {
+      array_pipe = std::min(array_pipe, cpu_seconds([&] {
+                              for (const auto& s : w.survey) {
+                                for (const auto& ray : s.rays) model.integrate_into(ray, a);
+                              }
+                            }));
+    }
+  }
   const double rays = static_cast<double>(w.rays);
+  ctx.row("pipeline: rays into the array (pre-built, resident)", rays / array_pipe, "rays/s", "");
+  ctx.row("pipeline: octree / pre-built array", array_pipe / pipe_best, "x", "rays per second");
+  ctx.metric("map_pipeline_octree_vs_prebuilt_array_ratio", array_pipe / pipe_best);
   ctx.row("pipeline: rays into the octree", rays / pipe_best, "rays/s",
           fmt::format("{:.1f} M upd/s, {:.0f}x the sonar's ~12 pings/s",
                       static_cast<double>(pipe_updates) / pipe_best / 1e6, rays / pipe_best / 12));

@@ -221,6 +221,13 @@ TEST(MapWorker, PeriodicSavesAndASaveErrorIsReported) {
   EXPECT_EQ(blocked.stats().rays_integrated, 1u);
 }
 
+TEST(MapWorker, TheSampleConfigShowsTheDefaults) {
+  auto c = load_config(test::source_dir() / "systemd/cavemapd.sample.json");
+  ASSERT_TRUE(c) << c.error();
+  EXPECT_TRUE(c->map == mapping::MapConfig{});
+  EXPECT_EQ(c->map.map_params().scale, mapping::LogOddsScale{});
+}
+
 TEST(MapWorker, DaemonConfigHasAMapSection) {
   auto c = parse_config(R"({"map": {"resolution_m": 0.05, "beam": {"model": "laser",
       "inverse_model": [[0, 0.3], [255, 0.8]]}, "fixed_pose": {"heading_deg": 90},
