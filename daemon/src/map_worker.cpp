@@ -47,8 +47,8 @@ MapWorker::~MapWorker() {
 void MapWorker::start() {
   if (thread_.joinable()) return;
   if (source_) {
-    subscription_ = context_.bus.subscribe(
-        [this](std::string_view device, const protocol::Record& record) {
+    subscription_ =
+        context_.bus.subscribe([this](std::string_view device, const protocol::Record& record) {
           source_->on_record(device, record,
                              [this](mapping::PlacedRay&& ray) { submit(std::move(ray)); });
           const std::uint64_t rejected = source_->rejected();
@@ -113,9 +113,10 @@ void MapWorker::run() {
     std::lock_guard lock(mutex_);
     stats_.state = "running";
   }
-  log_->info("map {} ({} bricks, version {}), {} m cells, writing {}",
-             stats().loaded_from.empty() ? "started empty" : "continues from " + stats().loaded_from,
-             stats().map.bricks, map_->version(), map_->resolution(), file_.string());
+  log_->info(
+      "map {} ({} bricks, version {}), {} m cells, writing {}",
+      stats().loaded_from.empty() ? "started empty" : "continues from " + stats().loaded_from,
+      stats().map.bricks, map_->version(), map_->resolution(), file_.string());
 
   using clock = std::chrono::steady_clock;
   auto next_save = clock::now() + config_.save_interval;
@@ -169,7 +170,8 @@ void MapWorker::load() {
     auto loaded = mapping::load_map<mapping::kDefaultBrickLog2>(candidate);
     if (!loaded) {
       // Never delete a survey's map: move it aside for a human, and try the previous one.
-      const auto aside = with_suffix(candidate, ".corrupt-" + utc_stamp(std::chrono::system_clock::now()));
+      const auto aside =
+          with_suffix(candidate, ".corrupt-" + utc_stamp(std::chrono::system_clock::now()));
       std::filesystem::rename(candidate, aside, ec);
       log_->error("cannot continue from {}: {}; moved it to {}", candidate.string(), loaded.error(),
                   ec ? "(rename failed: " + ec.message() + ")" : aside.string());
@@ -178,10 +180,10 @@ void MapWorker::load() {
       continue;
     }
     if (loaded->resolution() != wanted.resolution_m) {
-      log_->warn("{} has {} m cells, the configuration {} m: continuing at {} m (move the file "
-                 "away to start a new map)",
-                 candidate.string(), loaded->resolution(), wanted.resolution_m,
-                 loaded->resolution());
+      log_->warn(
+          "{} has {} m cells, the configuration {} m: continuing at {} m (move the file "
+          "away to start a new map)",
+          candidate.string(), loaded->resolution(), wanted.resolution_m, loaded->resolution());
     }
     if (!loaded->params().anchor && wanted.anchor) loaded->set_anchor(wanted.anchor);
     saved_version_ = loaded->version() - 1;
@@ -238,7 +240,8 @@ void MapWorker::save() {
       std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
   std::lock_guard lock(mutex_);
   if (!written) {
-    if (stats_.last_save_error != written.error()) log_->error("map not saved: {}", written.error());
+    if (stats_.last_save_error != written.error())
+      log_->error("map not saved: {}", written.error());
     stats_.last_save_error = written.error();
     return;
   }
@@ -260,10 +263,11 @@ std::optional<nlohmann::json> MapWorker::status() const {
   const MapWorkerStats s = stats();
   nlohmann::json last_save = nullptr;
   if (s.last_save) {
-    last_save = {{"utc", fmt::format("{:%Y-%m-%dT%H:%M:%S}Z",
-                                     fmt::gmtime(std::chrono::system_clock::to_time_t(*s.last_save)))},
-                 {"duration_ms", s.last_save_ms},
-                 {"bytes", s.last_save_bytes}};
+    last_save = {
+        {"utc", fmt::format("{:%Y-%m-%dT%H:%M:%S}Z",
+                            fmt::gmtime(std::chrono::system_clock::to_time_t(*s.last_save)))},
+        {"duration_ms", s.last_save_ms},
+        {"bytes", s.last_save_bytes}};
   }
   return nlohmann::json{
       {"state", s.state},
@@ -284,9 +288,10 @@ std::optional<nlohmann::json> MapWorker::status() const {
       {"file", file_.string()},
       {"saves", s.saves},
       {"last_save", last_save},
-      {"save_error", s.last_save_error.empty() ? nlohmann::json(nullptr)
-                                               : nlohmann::json(s.last_save_error)},
-      {"loaded_from", s.loaded_from.empty() ? nlohmann::json(nullptr) : nlohmann::json(s.loaded_from)},
+      {"save_error",
+       s.last_save_error.empty() ? nlohmann::json(nullptr) : nlohmann::json(s.last_save_error)},
+      {"loaded_from",
+       s.loaded_from.empty() ? nlohmann::json(nullptr) : nlohmann::json(s.loaded_from)},
       {"load_error", s.load_error.empty() ? nlohmann::json(nullptr) : nlohmann::json(s.load_error)},
   };
 }

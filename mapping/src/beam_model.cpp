@@ -74,8 +74,8 @@ BeamModel::BeamModel(BeamModelParams params, LogOddsScale scale, double resoluti
     // Unrounded, so a tapered weight scales the exact log-odds, not an already rounded one.
     const double steps = logit(p_[static_cast<std::size_t>(i)]) / scale_.step;
     for (int w = 0; w <= kTaperLevels; ++w) {
-      delta_[static_cast<std::size_t>(w)][static_cast<std::size_t>(i)] = static_cast<std::int8_t>(
-          std::clamp(std::round(steps * w / kTaperLevels), -127.0, 127.0));
+      delta_[static_cast<std::size_t>(w)][static_cast<std::size_t>(i)] =
+          static_cast<std::int8_t>(std::clamp(std::round(steps * w / kTaperLevels), -127.0, 127.0));
     }
   }
 }

@@ -67,8 +67,8 @@ MapConfig parse_map_config(protocol::ConfigNode& node) {
   c.clamp_max = node.get_double("clamp_max", c.clamp_max, 0.501, 0.999);
   c.file = node.get_string("file", c.file);
   if (c.file.empty() || c.file.find('/') != std::string::npos) {
-    node.fail("file", fmt::format("\"{}\" must be a plain file name (it lives in state_dir)",
-                                  c.file));
+    node.fail("file",
+              fmt::format("\"{}\" must be a plain file name (it lives in state_dir)", c.file));
   }
   c.save_interval =
       std::chrono::seconds(node.get_int("save_interval_s", c.save_interval.count(), 1, 86400));
@@ -82,7 +82,8 @@ MapConfig parse_map_config(protocol::ConfigNode& node) {
     g.lat_deg = a.get_double("lat_deg", 0.0, -90.0, 90.0);
     g.lon_deg = a.get_double("lon_deg", 0.0, -180.0, 180.0);
     g.height_m = a.get_double("height_m", 0.0, -11000.0, 9000.0);
-    if (!a.has("lat_deg") || !a.has("lon_deg")) a.fail("lat_deg", "an anchor needs lat_deg and lon_deg");
+    if (!a.has("lat_deg") || !a.has("lon_deg"))
+      a.fail("lat_deg", "an anchor needs lat_deg and lon_deg");
     a.finish();
     c.anchor = g;
   }

@@ -329,8 +329,8 @@ tl::expected<ParsedHeader, std::string> parse_header(std::span<const std::uint8_
     return unexpected(fmt::format("payload size {} does not hold {} bricks", p.raw_size, m.bricks));
   }
   if (!p.compressed && p.stored_size != p.raw_size) {
-    return unexpected(fmt::format("stored payload size {} differs from its size {}", p.stored_size,
-                                  p.raw_size));
+    return unexpected(
+        fmt::format("stored payload size {} differs from its size {}", p.stored_size, p.raw_size));
   }
   return p;
 }
@@ -339,8 +339,8 @@ tl::expected<ParsedHeader, std::string> parse_header(std::span<const std::uint8_
 
 tl::expected<MapFileDecoder, std::string> MapFileDecoder::open(std::span<const std::uint8_t> file,
                                                                MapLoadLimits limits) {
-  auto parsed = parse_header(file.first(std::min(file.size(), kMapFileHeaderSize)), file.size(),
-                             limits);
+  auto parsed =
+      parse_header(file.first(std::min(file.size(), kMapFileHeaderSize)), file.size(), limits);
   if (!parsed) return tl::unexpected(parsed.error());
   const std::size_t body = file.size() - kTrailerSize;
   if (crc32_of(file.data(), body) != get_u32(file.data() + body)) {
@@ -414,8 +414,7 @@ tl::expected<void, std::string> write_file_atomically(const std::filesystem::pat
                                                       std::span<const std::uint8_t> bytes) {
   const std::filesystem::path tmp = path.string() + ".tmp";
   const auto fail = [&](std::string_view what) {
-    const std::string message =
-        fmt::format("{}: {}: {}", tmp.string(), what, std::strerror(errno));
+    const std::string message = fmt::format("{}: {}: {}", tmp.string(), what, std::strerror(errno));
     ::unlink(tmp.c_str());
     return tl::unexpected(message);
   };
@@ -522,12 +521,12 @@ tl::expected<DenseArrayMap, std::string> decode_dense_map(std::span<const std::u
       box > limits.max_cells) {
     return tl::unexpected(fmt::format("an array over the map's box would need {} cells", box));
   }
-  DenseArrayMap map(h.params,
-                    CellKey{static_cast<std::int32_t>(lo[0]), static_cast<std::int32_t>(lo[1]),
-                            static_cast<std::int32_t>(lo[2])},
-                    CellKey{static_cast<std::int32_t>(hi[0] - lo[0]),
-                            static_cast<std::int32_t>(hi[1] - lo[1]),
-                            static_cast<std::int32_t>(hi[2] - lo[2])});
+  DenseArrayMap map(
+      h.params,
+      CellKey{static_cast<std::int32_t>(lo[0]), static_cast<std::int32_t>(lo[1]),
+              static_cast<std::int32_t>(lo[2])},
+      CellKey{static_cast<std::int32_t>(hi[0] - lo[0]), static_cast<std::int32_t>(hi[1] - lo[1]),
+              static_cast<std::int32_t>(hi[2] - lo[2])});
   auto second = MapFileDecoder::open(file, limits);
   if (!second) return tl::unexpected(second.error());
   while (true) {

@@ -4,10 +4,10 @@
 
 #include <cstdint>
 #include <cstdlib>
-#include <utility>
 #include <map>
 #include <mutex>
 #include <random>
+#include <utility>
 #include <vector>
 
 namespace cavemap::mapping {
@@ -29,11 +29,11 @@ constexpr std::size_t kBlockAlign = 16;
 // A slab: 2 MiB, 2 MiB-aligned (so a block finds its slab by masking its address), its
 // bookkeeping in the first bytes, blocks after it.
 struct Slab {
-  std::size_t live = 0;      // blocks handed out
-  void* free = nullptr;      // blocks given back, linked through their first word
-  char* bump = nullptr;      // never-used space
+  std::size_t live = 0;  // blocks handed out
+  void* free = nullptr;  // blocks given back, linked through their first word
+  char* bump = nullptr;  // never-used space
   char* end = nullptr;
-  Slab* prev = nullptr;      // in the pool's list of slabs with room, if linked
+  Slab* prev = nullptr;  // in the pool's list of slabs with room, if linked
   Slab* next = nullptr;
   bool listed = false;
 };
@@ -45,8 +45,8 @@ Slab* slab_of(void* p) {
 
 Slab* map_slab() {
   // Twice the size, then trim to an aligned 2 MiB: mmap only promises page alignment.
-  void* raw = ::mmap(nullptr, 2 * kSlabBytes, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS,
-                     -1, 0);
+  void* raw =
+      ::mmap(nullptr, 2 * kSlabBytes, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS, -1, 0);
   if (raw == MAP_FAILED) throw std::bad_alloc();
   const auto base = reinterpret_cast<std::uintptr_t>(raw);
   const std::uintptr_t aligned = (base + kSlabBytes - 1) & ~(kSlabBytes - 1);

@@ -24,8 +24,8 @@ std::optional<PlacedRay> place_ping(const protocol::SonarPing& ping, const Fixed
   if (!(bin > 0.0 && std::isfinite(bin))) return std::nullopt;
 
   const protocol::SonarMounting& m = ping.mounting;
-  double alpha_deg = (static_cast<int>(ping.bearing) - kBearingAhead) * kDegPerBearingUnit +
-                     m.bearing_offset_deg;
+  double alpha_deg =
+      (static_cast<int>(ping.bearing) - kBearingAhead) * kDegPerBearingUnit + m.bearing_offset_deg;
   if (m.inverted) alpha_deg = -alpha_deg;
   const double a = radians(alpha_deg);
   const double h = radians(pose.heading_deg);

@@ -14,11 +14,11 @@ namespace cavemap::bench {
 CAVEMAP_BENCH(map_copy) {
   const MapWorkload& w = map_workload(ctx);
   const std::size_t total = w.per_sweep.size();
-  std::vector<std::size_t> sizes = ctx.size() == Size::full
-                                      ? std::vector<std::size_t>{1, std::max<std::size_t>(1, total / 4),
-                                                                 std::max<std::size_t>(1, total / 2),
-                                                                 total}
-                                      : std::vector<std::size_t>{1, total};
+  std::vector<std::size_t> sizes =
+      ctx.size() == Size::full
+          ? std::vector<std::size_t>{1, std::max<std::size_t>(1, total / 4),
+                                     std::max<std::size_t>(1, total / 2), total}
+          : std::vector<std::size_t>{1, total};
   sizes.erase(std::unique(sizes.begin(), sizes.end()), sizes.end());
   mapping::MapParams params;
   params.resolution_m = kBenchResolution;
@@ -39,7 +39,8 @@ CAVEMAP_BENCH(map_copy) {
     }
     tree.updateInnerOccupancy();
     const mapping::MapStats st = map.stats();
-    const std::string size = fmt::format("{} sweeps, {}", sweeps, format_bytes(static_cast<double>(st.bytes)));
+    const std::string size =
+        fmt::format("{} sweeps, {}", sweeps, format_bytes(static_cast<double>(st.bytes)));
 
     // The octree: copy and drop, many times.
     const int n = ctx.pick(100, 20000, 1000000);
@@ -78,8 +79,9 @@ CAVEMAP_BENCH(map_copy) {
                            (void)copy;
                          }));
     }
-    ctx.row(fmt::format("array copy ({} box)", format_bytes(static_cast<double>(array.stats().bytes))),
-            array_s * 1e3, "ms", "");
+    ctx.row(
+        fmt::format("array copy ({} box)", format_bytes(static_cast<double>(array.stats().bytes))),
+        array_s * 1e3, "ms", "");
     double octomap_s = 1e9;
     for (int r = 0; r < m; ++r) {
       octomap_s = std::min(octomap_s, cpu_seconds([&] {

@@ -95,20 +95,22 @@ CAVEMAP_BENCH(map_particles) {
     w.lo = full.lo;
     w.hi = full.hi;
   }
-  const std::size_t sweeps = std::min<std::size_t>(w.per_sweep.size(), ctx.pick<std::size_t>(1, 4, 8));
+  const std::size_t sweeps =
+      std::min<std::size_t>(w.per_sweep.size(), ctx.pick<std::size_t>(1, 4, 8));
   std::uint64_t updates = 0;
   for (std::size_t s = 0; s < sweeps; ++s) updates += w.per_sweep[s].size();
-  ctx.note(fmt::format("{} vertical sweeps, {} cell updates per particle; resampled after every "
-                       "sweep",
-                       sweeps, updates));
+  ctx.note(
+      fmt::format("{} vertical sweeps, {} cell updates per particle; resampled after every "
+                  "sweep",
+                  sweeps, updates));
 
   // The whole run must stay well inside the machine (shared by other engineers): each child may
   // grow by this much, and a run predicted to need more is not started.
   const std::uint64_t budget = ctx.pick<std::uint64_t>(1, 3, 5) << 30;
   const double time_budget = ctx.pick(5.0, 8.0, 240.0);  // CPU seconds per run
-  const std::vector<std::size_t> counts =
-      ctx.size() == Size::tiny ? std::vector<std::size_t>{1, 10}
-                               : std::vector<std::size_t>{1, 10, 100, 1000};
+  const std::vector<std::size_t> counts = ctx.size() == Size::tiny
+                                              ? std::vector<std::size_t>{1, 10}
+                                              : std::vector<std::size_t>{1, 10, 100, 1000};
   const CellKey box{w.hi.x - w.lo.x + 1, w.hi.y - w.lo.y + 1, w.hi.z - w.lo.z + 1};
   const double array_bytes = static_cast<double>(box.x) * box.y * box.z;
 
@@ -131,7 +133,8 @@ CAVEMAP_BENCH(map_particles) {
       {"array",
        [&](std::size_t p) {
          return run_filter<DenseArrayMap>(
-             w, p, sweeps, [&] { return std::make_unique<DenseArrayMap>(bench_params(), w.lo, box); },
+             w, p, sweeps,
+             [&] { return std::make_unique<DenseArrayMap>(bench_params(), w.lo, box); },
              [](const DenseArrayMap& m) { return std::make_unique<DenseArrayMap>(m); },
              [](const auto& maps) {
                std::uint64_t b = 0;
@@ -167,11 +170,13 @@ CAVEMAP_BENCH(map_particles) {
       // Predict from the last run (memory and time grow at most linearly with P).
       const double scale = last_p == 0 ? 1.0 : static_cast<double>(p) / static_cast<double>(last_p);
       double predicted = last_peak * scale;
-      if (std::string(kind.name) == "array") predicted = std::max(predicted, array_bytes * static_cast<double>(p));
+      if (std::string(kind.name) == "array")
+        predicted = std::max(predicted, array_bytes * static_cast<double>(p));
       if (predicted > static_cast<double>(budget)) {
-        ctx.note(fmt::format("{}: not run: would need about {} (budget {}); this is where it runs "
-                             "out of memory",
-                             label, format_bytes(predicted), format_bytes(static_cast<double>(budget))));
+        ctx.note(
+            fmt::format("{}: not run: would need about {} (budget {}); this is where it runs "
+                        "out of memory",
+                        label, format_bytes(predicted), format_bytes(static_cast<double>(budget))));
         stopped = true;
         continue;
       }
@@ -196,7 +201,8 @@ CAVEMAP_BENCH(map_particles) {
       const double cpu = r.value["cpu_s"].get<double>();
       const double peak = r.value["peak_bytes"].get<double>();
       ctx.row(label + ": time", cpu, "s",
-              fmt::format("{:.2f} s copying; {:.2f} ms per particle-sweep", r.value["copy_s"].get<double>(),
+              fmt::format("{:.2f} s copying; {:.2f} ms per particle-sweep",
+                          r.value["copy_s"].get<double>(),
                           cpu / static_cast<double>(p * sweeps) * 1e3));
       ctx.row(label + ": peak memory", peak / (1 << 20), "MiB",
               fmt::format("{} per particle; the structure counts {}",

@@ -44,9 +44,10 @@ CAVEMAP_BENCH(map_update) {
   ctx.note(w.description);
   const int reps = ctx.pick(1, 3, 3);
   const auto n = static_cast<double>(w.updates);
-  ctx.row("beam model: rays to cell-update list", n / w.beam_seconds / 1e6, "M upd/s",
-          fmt::format("{:.0f} rays/s, {:.0f} updates/ping", static_cast<double>(w.rays) / w.beam_seconds,
-                      n / static_cast<double>(w.rays)));
+  ctx.row(
+      "beam model: rays to cell-update list", n / w.beam_seconds / 1e6, "M upd/s",
+      fmt::format("{:.0f} rays/s, {:.0f} updates/ping",
+                  static_cast<double>(w.rays) / w.beam_seconds, n / static_cast<double>(w.rays)));
 
   // The octree, at three brick sizes; the default's figures are the headline.
   std::uint64_t touched = 0;
@@ -110,9 +111,10 @@ CAVEMAP_BENCH(map_update) {
   }
   const double array_rate = n / array_fresh;
   const double array_warm_rate = n / array_warm;
-  ctx.row("dense array, from scratch", array_rate / 1e6, "M upd/s",
-          fmt::format("{} box, {:.1f} B/touched cell", format_bytes(static_cast<double>(array_bytes)),
-                      static_cast<double>(array_bytes) / t));
+  ctx.row(
+      "dense array, from scratch", array_rate / 1e6, "M upd/s",
+      fmt::format("{} box, {:.1f} B/touched cell", format_bytes(static_cast<double>(array_bytes)),
+                  static_cast<double>(array_bytes) / t));
   ctx.row("dense array, pre-built and resident", array_warm_rate / 1e6, "M upd/s",
           "its best case: updates only");
   ctx.row("octree vs array: cells that differ", static_cast<double>(mismatches), "cells",
@@ -158,8 +160,8 @@ CAVEMAP_BENCH(map_update) {
           "goal >= 1");
   ctx.row("octree / array (array pre-built, resident)", octree_rate / array_warm_rate, "x", "");
   ctx.row("octree / OctoMap (update rate)", octree_rate / om_rate, "x", "goal >= 10");
-  ctx.row("OctoMap / octree (bytes per touched cell)",
-          static_cast<double>(om_bytes) / octree_bytes, "x", "");
+  ctx.row("OctoMap / octree (bytes per touched cell)", static_cast<double>(om_bytes) / octree_bytes,
+          "x", "");
   ctx.metric("octree_vs_array_update_ratio", octree_rate / array_rate);
   ctx.metric("octree_vs_prebuilt_array_update_ratio", octree_rate / array_warm_rate);
   ctx.metric("octree_vs_octomap_update_ratio", octree_rate / om_rate);
@@ -184,7 +186,8 @@ CAVEMAP_BENCH(map_update) {
     pipe_updates = 0;
     pipe_best = std::min(pipe_best, cpu_seconds([&] {
                            for (const auto& s : w.survey) {
-                             for (const auto& ray : s.rays) pipe_updates += model.integrate_into(ray, m);
+                             for (const auto& ray : s.rays)
+                               pipe_updates += model.integrate_into(ray, m);
                            }
                          }));
   }

@@ -117,8 +117,7 @@ void reset_peak_rss() {
   std::ofstream("/proc/self/clear_refs") << "5";
 }
 
-IsolatedResult run_isolated(std::uint64_t budget_bytes,
-                            const std::function<nlohmann::json()>& fn) {
+IsolatedResult run_isolated(std::uint64_t budget_bytes, const std::function<nlohmann::json()>& fn) {
   IsolatedResult r;
   int fds[2];
   if (::pipe(fds) != 0) {

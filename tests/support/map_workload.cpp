@@ -67,7 +67,8 @@ std::vector<Sweep> make_survey(const SurveyOptions& o) {
         ping.time.utc_ns = (static_cast<std::int64_t>(sweeps.size()) * o.pings_per_sweep + p) *
                            80'000'000;  // 12.5 pings/s
         ping.time.steady_ns = ping.time.utc_ns;
-        ping.bearing = static_cast<std::uint16_t>((p * step) % protocol::SonarPing::kBearingUnitsPerTurn);
+        ping.bearing =
+            static_cast<std::uint16_t>((p * step) % protocol::SonarPing::kBearingUnitsPerTurn);
         ping.bin_length_m = o.bin_length_m;
         ping.range_m = o.bin_length_m * o.bins;
         ping.mounting.orientation = sw.orientation;

@@ -18,8 +18,8 @@ namespace cavemap::test {
 struct SurveyOptions {
   int stations = 10;
   double station_spacing_m = 2.0;
-  bool vertical = true;    // a cross-section sweep at each station
-  bool horizontal = true;  // and a horizontal one
+  bool vertical = true;       // a cross-section sweep at each station
+  bool horizontal = true;     // and a horizontal one
   int pings_per_sweep = 200;  // step 32 (1.8°), a full circle
   int bins = 300;
   double bin_length_m = 0.0667;  // 300 bins to 20 m

@@ -69,8 +69,7 @@ TEST(MapSegment, VisitsExactlyTheCellsCrossedFaceConnected) {
     const CellKey ka = *cell_of(a, 0.1), kb = *cell_of(b, 0.1);
     ASSERT_EQ(cells.front(), ka);
     ASSERT_EQ(cells.back(), kb);
-    ASSERT_EQ(cells.size(), static_cast<std::size_t>(std::abs(kb.x - ka.x) +
-                                                     std::abs(kb.y - ka.y) +
+    ASSERT_EQ(cells.size(), static_cast<std::size_t>(std::abs(kb.x - ka.x) + std::abs(kb.y - ka.y) +
                                                      std::abs(kb.z - ka.z) + 1));
     std::set<Key> visited;
     for (std::size_t i = 0; i < cells.size(); ++i) {
@@ -107,7 +106,7 @@ TEST(MapBeam, InverseModelInterpolatesAndBecomesDeltas) {
   EXPECT_NEAR(m.probability(95), 0.5, 1e-12);
   EXPECT_DOUBLE_EQ(m.probability(255), 0.9);
   EXPECT_EQ(m.delta(95), 0);
-  EXPECT_EQ(m.delta(0), -13);                                     // logit 0.4 · 32
+  EXPECT_EQ(m.delta(0), -13);                                              // logit 0.4 · 32
   EXPECT_EQ(m.delta(255), static_cast<int>(std::round(logit(0.9) * 32)));  // 70
 }
 
@@ -242,7 +241,7 @@ TEST(MapBeam, OutOfPlaneSpreadUpdatesEachCellOnceWithTheTaper) {
     p.taper = BeamTaper::gaussian;
     const BeamModel m(p, LogOddsScale{}, 0.1);
     PlacedRay one = ray_along_y(std::vector<std::uint8_t>(40, 0), 0.1);  // free, except...
-    one.intensities[35] = 255;  // ...r = 3.55 m
+    one.intensities[35] = 255;                                           // ...r = 3.55 m
     std::map<int, int> by_z;
     m.integrate(one, [&](CellKey k, int d) {
       if (d <= 0) return;

@@ -87,8 +87,8 @@ TEST(MapLogOdds, ClampsHoldAndNeverPushAgainstTheEvidence) {
 
 TEST(MapLogOdds, DeltaRoundsAndSaturates) {
   const LogOddsScale s;
-  EXPECT_EQ(s.delta_for(0.7), 27);    // logit 0.847 · 32 = 27.1
-  EXPECT_EQ(s.delta_for(0.4), -13);   // −0.405 · 32 = −12.97
+  EXPECT_EQ(s.delta_for(0.7), 27);   // logit 0.847 · 32 = 27.1
+  EXPECT_EQ(s.delta_for(0.4), -13);  // −0.405 · 32 = −12.97
   EXPECT_EQ(s.delta_for(0.999999), 127);
   EXPECT_EQ(s.delta_for(0.000001), -127);
   EXPECT_EQ(s.delta_for(1.0 - 0.3), -s.delta_for(0.3));

@@ -21,8 +21,8 @@ constexpr std::int32_t kMax = std::numeric_limits<std::int32_t>::max();
 
 template <class T>
 class MapOctree : public ::testing::Test {};
-using BrickSizes = ::testing::Types<BasicOctreeMap<1>, BasicOctreeMap<3>, BasicOctreeMap<4>,
-                                    BasicOctreeMap<5>>;
+using BrickSizes =
+    ::testing::Types<BasicOctreeMap<1>, BasicOctreeMap<3>, BasicOctreeMap<4>, BasicOctreeMap<5>>;
 TYPED_TEST_SUITE(MapOctree, BrickSizes);
 
 TYPED_TEST(MapOctree, EmptyMapIsUnknownEverywhere) {
@@ -191,8 +191,8 @@ TYPED_TEST(MapOctree, ChangedSinceFindsExactlyTheBricksWrittenAfterAVersion) {
   m.set({0, 0, 0}, 1);
   m.set({100, 0, 0}, 1);
   const auto s1 = m.snapshot();
-  m.set({100, 1, 0}, 2);     // same brick as (100, 0, 0): changed
-  m.set({-500, 7, 3}, 2);    // new brick
+  m.set({100, 1, 0}, 2);   // same brick as (100, 0, 0): changed
+  m.set({-500, 7, 3}, 2);  // new brick
   const auto s2 = m.snapshot();
   m.set({0, 0, 1}, 3);
   const auto s3 = m.snapshot();

@@ -43,8 +43,8 @@ TEST(MapSharing, CopyIsIsolatedBothWays) {
   {
     OctreeMap a;
     for (int i = 0; i < 100; ++i) a.set({i, 0, 0}, 200);
-    OctreeMap b = a;  // O(1)
-    a.set({5, 0, 0}, 10);   // the writer's cached path was shared: must copy
+    OctreeMap b = a;       // O(1)
+    a.set({5, 0, 0}, 10);  // the writer's cached path was shared: must copy
     b.set({6, 0, 0}, 20);
     EXPECT_EQ(a.get({5, 0, 0}), 10);
     EXPECT_EQ(b.get({5, 0, 0}), 200);
@@ -60,9 +60,9 @@ TEST(MapSharing, SnapshotNeverChangesAndSeesNoLaterWrite) {
   OctreeMap m;
   m.set({1, 2, 3}, 50);
   const MapSnapshot s = m.snapshot();
-  m.set({1, 2, 3}, 60);      // same brick, cached for writing before the snapshot
+  m.set({1, 2, 3}, 60);  // same brick, cached for writing before the snapshot
   m.set({1, 2, 4}, 70);
-  m.set({-900, 2, 4}, 80);   // a new brick, a new root child
+  m.set({-900, 2, 4}, 80);  // a new brick, a new root child
   EXPECT_EQ(s.get({1, 2, 3}), 50);
   EXPECT_EQ(s.get({1, 2, 4}), kUnknownCell);
   EXPECT_EQ(s.get({-900, 2, 4}), kUnknownCell);

@@ -75,7 +75,10 @@ TEST(MapWorker, IntegratesPingsFromTheBusWithTheFixedPose) {
   const mapping::BeamModel model(h.config.map.beam, expected.scale(), expected.resolution());
   for (const auto& ray : survey[0].rays) model.integrate_into(ray, expected);
   ASSERT_TRUE(test::run_until(
-      h.io, [&] { return worker.snapshot()->stats(true).known_cells == expected.stats(true).known_cells; },
+      h.io,
+      [&] {
+        return worker.snapshot()->stats(true).known_cells == expected.stats(true).known_cells;
+      },
       5s));
   const auto snap = worker.snapshot();
   expected.for_each_brick([&](const mapping::BrickView<mapping::kDefaultBrickLog2>& b) {
@@ -140,7 +143,8 @@ TEST(MapWorker, SavesOnStopAndARestartContinues) {
     Harness h(dir.path());
     MapWorker worker(*h.context, h.config.map, nullptr);
     worker.start();
-    ASSERT_TRUE(test::run_until(h.io, [&] { return worker.stats().state == "running"; }, 10s));
+    ASSERT_TRUE(test::run_until(
+        h.io, [&] { return worker.stats().state == "running"; }, 10s));
     EXPECT_EQ(worker.stats().loaded_from, worker.file().string());
     EXPECT_EQ(worker.snapshot()->stats(true).known_cells, cells);
     EXPECT_GT(worker.snapshot()->version(), version);  // versions go on, never back
@@ -152,7 +156,8 @@ TEST(MapWorker, SavesOnStopAndARestartContinues) {
   }
   // The two runs together equal one uninterrupted run.
   mapping::OctreeMap expected;
-  const mapping::BeamModel model(mapping::MapConfig{}.beam, expected.scale(), expected.resolution());
+  const mapping::BeamModel model(mapping::MapConfig{}.beam, expected.scale(),
+                                 expected.resolution());
   for (const auto& ray : survey[0].rays) model.integrate_into(ray, expected);
   auto saved = mapping::load_map<mapping::kDefaultBrickLog2>(dir / "map.cvm");
   ASSERT_TRUE(saved) << saved.error();
@@ -183,7 +188,8 @@ TEST(MapWorker, ADamagedSaveIsMovedAsideAndThePreviousOneUsed) {
   Harness h(dir.path());
   MapWorker worker(*h.context, h.config.map, nullptr);
   worker.start();
-  ASSERT_TRUE(test::run_until(h.io, [&] { return worker.stats().state == "running"; }, 10s));
+  ASSERT_TRUE(test::run_until(
+      h.io, [&] { return worker.stats().state == "running"; }, 10s));
   const auto s = worker.stats();
   EXPECT_NE(s.load_error.find("truncated"), std::string::npos) << s.load_error;
   EXPECT_EQ(s.loaded_from, (dir / "map.cvm.prev").string());
@@ -203,7 +209,8 @@ TEST(MapWorker, PeriodicSavesAndASaveErrorIsReported) {
   MapWorker worker(*h.context, h.config.map, nullptr);
   worker.start();
   worker.submit(small_survey()[0].rays[0]);
-  ASSERT_TRUE(test::run_until(h.io, [&] { return worker.stats().saves >= 1; }, 10s));
+  ASSERT_TRUE(test::run_until(
+      h.io, [&] { return worker.stats().saves >= 1; }, 10s));
   EXPECT_TRUE(std::filesystem::exists(worker.file()));
   EXPECT_TRUE((*worker.status())["last_save"].is_object());
   worker.stop();
@@ -249,7 +256,8 @@ TEST(MapWorker, DaemonConfigHasAMapSection) {
             std::string::npos);
   EXPECT_NE(bad(R"({"map": {"beam": {"inverse_model": [[0]]}}})").find("map.beam.inverse_model"),
             std::string::npos);
-  EXPECT_NE(bad(R"({"map": {"file": "../escape.cvm"}})").find("plain file name"), std::string::npos);
+  EXPECT_NE(bad(R"({"map": {"file": "../escape.cvm"}})").find("plain file name"),
+            std::string::npos);
   EXPECT_NE(bad(R"({"map": {"anchor": {"lat_deg": 10}}})").find("lon_deg"), std::string::npos);
   EXPECT_NE(bad(R"({"map": {"beam": {"after_first_hit": "maybe"}}})").find("after_first_hit"),
             std::string::npos);

@@ -37,7 +37,7 @@ namespace cavemap::daemon {
 
 // Figures for STATUS and tests; a consistent copy taken under the worker's lock.
 struct MapWorkerStats {
-  std::string state = "created";  // created, loading, running, stopped
+  std::string state = "created";      // created, loading, running, stopped
   std::uint64_t rays_received = 0;    // accepted into the queue
   std::uint64_t rays_dropped = 0;     // queue full
   std::uint64_t rays_rejected = 0;    // the ray source could not place the ping

@@ -56,10 +56,10 @@ struct LogOddsScale {
                                                 double step = kDefaultLogOddsStep) {
     LogOddsScale s;
     s.step = step;
-    s.clamp_lo = static_cast<std::uint8_t>(
-        std::clamp(128.0 + std::ceil(logit(p_lo) / step), 0.0, 128.0));
-    s.clamp_hi = static_cast<std::uint8_t>(
-        std::clamp(128.0 + std::floor(logit(p_hi) / step), 128.0, 255.0));
+    s.clamp_lo =
+        static_cast<std::uint8_t>(std::clamp(128.0 + std::ceil(logit(p_lo) / step), 0.0, 128.0));
+    s.clamp_hi =
+        static_cast<std::uint8_t>(std::clamp(128.0 + std::floor(logit(p_hi) / step), 128.0, 255.0));
     return s;
   }
 

@@ -141,12 +141,10 @@ template <int Log2B>
       std::copy(cells.begin(), cells.end(), dst);
       continue;
     }
-    const CellKey origin{static_cast<std::int32_t>(static_cast<std::uint32_t>(key.x)
-                                                   << h.brick_log2),
-                         static_cast<std::int32_t>(static_cast<std::uint32_t>(key.y)
-                                                   << h.brick_log2),
-                         static_cast<std::int32_t>(static_cast<std::uint32_t>(key.z)
-                                                   << h.brick_log2)};
+    const CellKey origin{
+        static_cast<std::int32_t>(static_cast<std::uint32_t>(key.x) << h.brick_log2),
+        static_cast<std::int32_t>(static_cast<std::uint32_t>(key.y) << h.brick_log2),
+        static_cast<std::int32_t>(static_cast<std::uint32_t>(key.z) << h.brick_log2)};
     std::size_t i = 0;
     for (int z = 0; z < side; ++z) {
       for (int y = 0; y < side; ++y) {

@@ -120,9 +120,7 @@ namespace octree_detail {
 
 // The smallest root level that covers b.
 [[nodiscard]] constexpr int required_level(BrickKey b) {
-  const auto mag = [](std::int32_t v) {
-    return static_cast<std::uint32_t>(v >= 0 ? v : ~v);
-  };
+  const auto mag = [](std::int32_t v) { return static_cast<std::uint32_t>(v >= 0 ? v : ~v); };
   const std::uint32_t m = mag(b.x) | mag(b.y) | mag(b.z);
   return static_cast<int>(std::bit_width(m)) + 1;
 }
