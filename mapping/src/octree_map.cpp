@@ -164,14 +164,35 @@ std::size_t BlockPool::block_size() const {
   return impl_->block;
 }
 
-BlockPool& pool_for(std::size_t size) {
-  // Pools live for the whole process (nodes may be released during static destruction).
+void BlockPool::trim() {
+  std::lock_guard lock(impl_->mutex);
+  Impl& m = *impl_;
+  if (m.spare != nullptr) m.release(std::exchange(m.spare, nullptr));
+  if (m.current != nullptr && m.current->live == 0) m.release(std::exchange(m.current, nullptr));
+}
+
+namespace {
+std::mutex& pools_mutex() {
   static std::mutex mutex;
-  static auto* pools = new std::map<std::size_t, BlockPool*>;
-  std::lock_guard lock(mutex);
-  auto& p = (*pools)[size];
+  return mutex;
+}
+std::map<std::size_t, BlockPool*>& pools() {
+  // Pools live for the whole process (nodes may be released during static destruction).
+  static auto* all = new std::map<std::size_t, BlockPool*>;
+  return *all;
+}
+}  // namespace
+
+BlockPool& pool_for(std::size_t size) {
+  std::lock_guard lock(pools_mutex());
+  auto& p = pools()[size];
   if (p == nullptr) p = new BlockPool(size);
   return *p;
+}
+
+void trim_block_pools() {
+  std::lock_guard lock(pools_mutex());
+  for (auto& [size, pool] : pools()) pool->trim();
 }
 
 }  // namespace octree_detail

@@ -106,7 +106,7 @@ CAVEMAP_BENCH(map_particles) {
 
   // The whole run must stay well inside the machine (shared by other engineers): each child may
   // grow by this much, and a run predicted to need more is not started.
-  const std::uint64_t budget = ctx.pick<std::uint64_t>(1, 3, 5) << 30;
+  const std::uint64_t budget = ctx.pick<std::uint64_t>(256, 3072, 5120) << 20;
   const double time_budget = ctx.pick(5.0, 8.0, 240.0);  // CPU seconds per run
   const std::vector<std::size_t> counts = ctx.size() == Size::tiny
                                               ? std::vector<std::size_t>{1, 10}

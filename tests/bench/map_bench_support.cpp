@@ -1,5 +1,6 @@
 #include "map_bench_support.hpp"
 
+#include <malloc.h>
 #include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -16,6 +17,7 @@
 #include <fmt/format.h>
 
 #include "cavemap/mapping/log_odds.hpp"
+#include "cavemap/mapping/octree_map.hpp"
 
 namespace cavemap::bench {
 
@@ -124,6 +126,11 @@ IsolatedResult run_isolated(std::uint64_t budget_bytes, const std::function<nloh
     r.error = "pipe failed";
     return r;
   }
+  // Free memory the parent holds (malloc's free lists, the octree's spare slabs) would be reused
+  // by the child without growing its resident set: give it back first, so every structure's
+  // peak is measured from the same start.
+  ::malloc_trim(0);
+  mapping::octree_detail::trim_block_pools();
   std::fflush(stdout);
   const pid_t pid = ::fork();
   if (pid < 0) {

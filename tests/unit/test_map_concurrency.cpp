@@ -60,11 +60,12 @@ TEST(MapConcurrency, SnapshotsStayConsistentWhileTheWriterGoesOn) {
     std::mt19937 rng(3);
     for (std::uint64_t b = 1; b <= kBatches; ++b) {
       for (const CellKey k : cells) map.set(k, value_of(b));
-      // Structural churn between the probes: new bricks, far bricks that grow the root.
+      // Structural churn around the probes (never on them: z from 50 up, the probes' below 40):
+      // new bricks, and far bricks that grow the root.
       for (int i = 0; i < 200; ++i) {
         const int far = (b % 50 == 0 && i == 0) ? static_cast<int>(b) * 100000 : 0;
         map.update({static_cast<int>(rng() % 300) - 150 + far, static_cast<int>(rng() % 300) - 150,
-                    static_cast<int>(rng() % 30)},
+                    50 + static_cast<int>(rng() % 30)},
                    static_cast<int>(rng() % 21) - 10);
       }
       slot.publish(Published{map.snapshot(), b});

@@ -63,6 +63,7 @@ class BlockPool {
   void deallocate(void* p) noexcept;
   [[nodiscard]] std::size_t reserved_bytes() const;
   [[nodiscard]] std::size_t block_size() const;  // what one block really costs
+  void trim();  // releases the spare slab, and the current one if nothing in it is in use
 
  private:
   struct Impl;
@@ -71,6 +72,9 @@ class BlockPool {
 
 // The pool for blocks of `size` bytes (one per node type).
 BlockPool& pool_for(std::size_t size);
+// Gives every pool's unused slabs (the spare, and the current one if it is empty) back to the
+// system. Memory measurements call it; a long-running process may too.
+void trim_block_pools();
 
 template <class T>
 BlockPool& pool_of() {
