@@ -37,8 +37,16 @@ function(cavemap_add_gtest name)
   endif()
   target_link_libraries(${name} PRIVATE cavemap_test_support GTest::gtest_main ${T_LIBS})
   cavemap_target_defaults(${name})
-  gtest_discover_tests(${name} DISCOVERY_MODE PRE_TEST
-    PROPERTIES LABELS "${T_LABEL}" TIMEOUT ${T_TIMEOUT})
+  gtest_discover_tests(${name} DISCOVERY_MODE PRE_TEST PROPERTIES TIMEOUT ${T_TIMEOUT})
+  # Labels are set by a script of our own, run by ctest after the discovered tests are defined:
+  # gtest_discover_tests flattens PROPERTIES, so a list of labels ("unit;tsan") lost every label
+  # but the first, and `ctest -L tsan` found nothing.
+  set(labels_file ${CMAKE_CURRENT_BINARY_DIR}/${name}_labels.cmake)
+  file(WRITE ${labels_file}
+    "foreach(t IN LISTS ${name}_TESTS)\n"
+    "  set_tests_properties(\"\${t}\" PROPERTIES LABELS \"${T_LABEL}\")\n"
+    "endforeach()\n")
+  set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES ${labels_file})
 endfunction()
 
 # cavemap_add_fuzzer(<name> SOURCES ... LIBS ...): a libFuzzer target in the clang build (run
