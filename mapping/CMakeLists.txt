@@ -5,6 +5,7 @@ add_library(cavemap_mapping
   # The map core (issue 8): octree, array baseline, beam model, map files, ray placement.
   src/beam_model.cpp
   src/dense_array_map.cpp
+  src/map_builder.cpp
   src/map_config.cpp
   src/map_file.cpp
   src/octree_map.cpp
