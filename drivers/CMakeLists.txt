@@ -21,12 +21,6 @@ add_library(cavemap_drivers
   rov/src/videoray_pro3_driver.cpp
   rov/src/videoray_pro4_driver.cpp
   rov/src/videoray_cockpit_driver.cpp
-  gps/src/baud_hunter.cpp
-  gps/src/gpsd_driver.cpp
-  gps/src/nmea_gps_driver.cpp
-  tether/src/kcf_tether_driver.cpp
-  usb/src/hotplug_monitor.cpp
-  usb/src/usb_discovery.cpp
 )
 add_library(cavemap::drivers ALIAS cavemap_drivers)
 target_include_directories(cavemap_drivers PUBLIC

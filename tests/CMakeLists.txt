@@ -16,6 +16,12 @@ target_compile_definitions(cavemap_test_support PRIVATE
   CAVEMAP_TEST_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 cavemap_target_defaults(cavemap_test_support)
 
+# A synthetic cave survey for the map's tests and benchmarks (tests/support/map_workload.hpp).
+add_library(cavemap_map_workload STATIC support/map_workload.cpp)
+target_include_directories(cavemap_map_workload PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/support)
+target_link_libraries(cavemap_map_workload PUBLIC cavemap::mapping)
+cavemap_target_defaults(cavemap_map_workload)
+
 # Test executables that carry the "tsan" label; `./setup.sh tsan` builds just these.
 add_custom_target(tsan-tests)
 
@@ -31,8 +37,16 @@ function(cavemap_add_gtest name)
   endif()
   target_link_libraries(${name} PRIVATE cavemap_test_support GTest::gtest_main ${T_LIBS})
   cavemap_target_defaults(${name})
-  gtest_discover_tests(${name} DISCOVERY_MODE PRE_TEST
-    PROPERTIES LABELS "${T_LABEL}" TIMEOUT ${T_TIMEOUT})
+  gtest_discover_tests(${name} DISCOVERY_MODE PRE_TEST PROPERTIES TIMEOUT ${T_TIMEOUT})
+  # Labels are set by a script of our own, run by ctest after the discovered tests are defined:
+  # gtest_discover_tests flattens PROPERTIES, so a list of labels ("unit;tsan") lost every label
+  # but the first, and `ctest -L tsan` found nothing.
+  set(labels_file ${CMAKE_CURRENT_BINARY_DIR}/${name}_labels.cmake)
+  file(WRITE ${labels_file}
+    "foreach(t IN LISTS ${name}_TESTS)\n"
+    "  set_tests_properties(\"\${t}\" PROPERTIES LABELS \"${T_LABEL}\")\n"
+    "endforeach()\n")
+  set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES ${labels_file})
 endfunction()
 
 # cavemap_add_fuzzer(<name> SOURCES ... LIBS ...): a libFuzzer target in the clang build (run

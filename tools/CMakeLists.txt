@@ -28,6 +28,7 @@ add_executable(cavemap
   src/api_client.cpp
   src/cmd_decode.cpp
   src/cmd_demo.cpp
+  src/cmd_map.cpp
   src/cmd_status.cpp
   src/cmd_log.cpp
   src/cmd_replay.cpp

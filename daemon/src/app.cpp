@@ -9,6 +9,7 @@
 #include <spdlog/spdlog.h>
 
 #include "cavemap/daemon/acquisition_log.hpp"
+#include "cavemap/daemon/map_worker.hpp"
 #include "cavemap/daemon/pose_component.hpp"
 #include "cavemap/daemon/usb_hotplug.hpp"
 #include "cavemap/protocol/api/version.hpp"
@@ -80,6 +81,7 @@ void App::make_components() {
   components_.push_back(std::make_unique<AcquisitionLog>(*context_));
   components_.push_back(std::make_unique<UsbHotplug>(*context_));
   if (config_.pose.enabled) components_.push_back(std::make_unique<PoseComponent>(*context_));
+  if (config_.map.enabled) components_.push_back(std::make_unique<MapWorker>(*context_));
 }
 
 void App::keep_environment() {

@@ -109,6 +109,10 @@ DaemonConfig parse_root(ConfigNode& root) {
     ConfigNode pose = root.child("pose");
     c.pose = mapping::pose::parse_pose_config(pose);
   }
+  {
+    ConfigNode map = root.child("map");
+    c.map = mapping::parse_map_config(map);
+  }
   root.finish();
   return c;
 }

@@ -31,12 +31,6 @@ const std::array kDrivers = {
                 115200, &rov::configure_videoray_pro4},
     DriverEntry{"videoray-cockpit", "VideoRay Cockpit's NMEA data export (never transmits)", 4800,
                 &rov::configure_videoray_cockpit},
-    DriverEntry{"nmea-gps", "NMEA 0183 GPS receiver (baud rate hunted)", 4800,
-                &gps::configure_nmea_gps},
-    DriverEntry{"gpsd", "gpsd's JSON socket as the GPS source (link tcp)", 4800,
-                &gps::configure_gpsd},
-    DriverEntry{"kcf-tether", "KCF Smart Tether: KCF's GGA (absolute) or $PKCFR (relative)", 4800,
-                &tether::configure_kcf_tether},
 };
 
 }  // namespace

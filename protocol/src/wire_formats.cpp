@@ -25,10 +25,6 @@ constexpr std::array kFormats{
     WireFormat{"videoray-pro4",
                "VideoRay Pro 4 PRO4 protocol (CSR reads and device-specific replies)",
                &videoray::make_pro4_stream},
-    WireFormat{"nmea", "NMEA 0183: GPS, KCF Smart Tether ($PKCFR) and VideoRay Cockpit sentences",
-               &nmea::make_stream},
-    WireFormat{"gpsd-json", "gpsd's JSON protocol (TPV, ATT), as read from its socket",
-               &gpsd::make_stream},
 };
 
 }  // namespace

@@ -4,6 +4,7 @@
 if(NOT CAVEMAP_BUILD_BENCHMARKS)
   return()
 endif()
+find_package(octomap REQUIRED)  # the map benchmarks' baseline (Debian liboctomap-dev)
 add_executable(cavemap-bench
   bench_acqlog.cpp
   bench_main.cpp
@@ -12,10 +13,16 @@ add_executable(cavemap-bench
   bench_self.cpp
   bench_pose.cpp
   bench_videoray.cpp
+  # The map (issue 8).
+  bench_map_copy.cpp
+  bench_map_particles.cpp
+  bench_map_update.cpp
+  map_bench_support.cpp
 )
 target_link_libraries(cavemap-bench PRIVATE cavemap_test_support CLI11::CLI11
   cavemap::mapping PkgConfig::GEOGRAPHICLIB)
 target_link_libraries(cavemap-bench PRIVATE cavemap::daemon)
+target_link_libraries(cavemap-bench PRIVATE cavemap_map_workload octomap)
 cavemap_target_defaults(cavemap-bench)
 add_test(NAME bench.tiny COMMAND cavemap-bench --tiny --json)
 set_tests_properties(bench.tiny PROPERTIES LABELS bench TIMEOUT 300)

@@ -10,5 +10,4 @@ cavemap_add_fuzzer(fuzz_seanet_commands SOURCES fuzz_seanet_commands.cpp LIBS ca
 cavemap_add_fuzzer(fuzz_pose_pipeline SOURCES fuzz_pose_pipeline.cpp LIBS cavemap::mapping)
 cavemap_add_fuzzer(fuzz_videoray_pro3 SOURCES fuzz_videoray_pro3.cpp LIBS cavemap::protocol)
 cavemap_add_fuzzer(fuzz_videoray_pro4 SOURCES fuzz_videoray_pro4.cpp LIBS cavemap::protocol)
-cavemap_add_fuzzer(fuzz_nmea SOURCES fuzz_nmea.cpp LIBS cavemap::protocol)
-cavemap_add_fuzzer(fuzz_gpsd_json SOURCES fuzz_gpsd_json.cpp LIBS cavemap::protocol)
+cavemap_add_fuzzer(fuzz_map_file SOURCES fuzz_map_file.cpp LIBS cavemap::mapping ZLIB::ZLIB)

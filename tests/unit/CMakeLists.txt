@@ -26,6 +26,14 @@ cavemap_add_gtest(test_pose_daemon LABEL unit
 cavemap_add_gtest(test_videoray_unit LABEL unit
   SOURCES test_videoray_pro3.cpp test_videoray_pro4.cpp test_videoray_driver_config.cpp
   LIBS cavemap::daemon)
-cavemap_add_gtest(test_nmea LABEL unit
-  SOURCES test_nmea_framer.cpp test_nmea_decoder.cpp test_gpsd_json.cpp)
-cavemap_add_gtest(test_usb_discovery LABEL unit SOURCES test_usb_discovery.cpp LIBS cavemap::daemon)
+cavemap_add_gtest(test_map LABEL unit
+  SOURCES test_map_log_odds.cpp test_map_octree.cpp test_map_sharing.cpp test_map_beam.cpp
+          test_map_file.cpp
+  LIBS cavemap::mapping ZLIB::ZLIB)
+find_package(octomap REQUIRED)  # a test-only baseline (Debian liboctomap-dev)
+cavemap_add_gtest(test_map_octomap_parity LABEL unit
+  SOURCES test_map_octomap_parity.cpp LIBS cavemap::mapping cavemap_map_workload octomap)
+cavemap_add_gtest(test_map_concurrency LABEL "unit;tsan"
+  SOURCES test_map_concurrency.cpp LIBS cavemap::mapping cavemap_map_workload TIMEOUT 300)
+cavemap_add_gtest(test_map_worker LABEL "unit;tsan"
+  SOURCES test_map_worker.cpp LIBS cavemap::daemon cavemap_map_workload TIMEOUT 120)

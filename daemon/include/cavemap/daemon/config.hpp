@@ -19,6 +19,7 @@
 
 #include "cavemap/daemon/acquisition_log_config.hpp"
 #include "cavemap/drivers/device_config.hpp"
+#include "cavemap/mapping/map_config.hpp"
 #include "cavemap/mapping/pose/pose_config.hpp"
 
 namespace cavemap::daemon {
@@ -38,6 +39,7 @@ struct DaemonConfig {
   std::filesystem::path state_dir = "/var/lib/cavemap";
   ApiConfig api;
   std::vector<drivers::DeviceConfig> devices;       // in the order sonar, rov, tether, gps
+  mapping::MapConfig map;                           // the map worker (docs/config.md, "map")
   std::chrono::milliseconds status_interval{5000};  // STATUS= to systemd, status log line
   mapping::pose::PoseConfig pose;                   // the pose estimator (docs/pose.md)
   AcquisitionLogConfig acquisition_log;
