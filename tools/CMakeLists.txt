@@ -10,6 +10,18 @@ target_include_directories(cavemap_sim PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/sim/include>)
 target_link_libraries(cavemap_sim PUBLIC cavemap::drivers cavemap::mapping util)
 cavemap_target_defaults(cavemap_sim)
+# Simulated worlds (ground truth), the sonar echo model, survey trajectories, map accuracy.
+target_sources(cavemap_sim PRIVATE
+  sim/src/world/accuracy.cpp
+  sim/src/world/cave_world.cpp
+  sim/src/world/echo_model.cpp
+  sim/src/world/head_pose.cpp
+  sim/src/world/pool_world.cpp
+  sim/src/world/survey.cpp
+  sim/src/world/surveys.cpp
+  sim/src/world/world.cpp
+  sim/src/world/world_sonar.cpp
+)
 
 add_executable(cavemap
   src/api_client.cpp

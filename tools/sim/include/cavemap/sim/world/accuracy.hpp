@@ -1,0 +1,87 @@
+#pragma once
+// How good is a map? The measure, against a world's ground truth:
+//   coverage:  of the true wall surface, the fraction within two cells of an occupied cell;
+//   precision: of the occupied cells, the fraction within two cells of a true surface.
+// "Within two cells" is a Euclidean distance of tolerance_cells * cell size between a point
+// of the true surface and an occupied cell's centre. Coverage is weighted by area (each
+// surface sample carries the area it stands for, World::sample_walls), so it does not depend
+// on how the sampling lattice meets the walls.
+//
+// The map side is plain: occupied cell centres and the cell size, given all at once or one by
+// one (AccuracyMeter::add), so any map can be measured without this code knowing its type.
+// Coverage looks cells up in a spatial hash of buckets one tolerance wide (27 buckets per
+// surface sample, a handful of centres each); precision asks the world's distance function
+// once per occupied cell. Both are linear in their inputs.
+
+#include <cstddef>
+#include <cstdint>
+#include <functional>
+#include <span>
+#include <string>
+#include <unordered_map>
+#include <vector>
+
+#include <tl/expected.hpp>
+
+#include "cavemap/sim/world/world.hpp"
+
+namespace cavemap::sim::world {
+
+struct TruthSurface {
+  std::vector<SurfaceSample> samples;    // points on the true walls, each with its area
+  std::function<double(Vec3)> distance;  // unsigned distance from any point to the true walls
+  double spacing_m = 0.0;                // the sampling lattice's edge
+};
+
+// The truth of a world: its walls sampled at spacing_m (use at most half the map's cell size,
+// so that sampling error stays well inside the two-cell tolerance), and its wall_distance.
+// The world must outlive the result.
+[[nodiscard]] TruthSurface truth_of(const World& world, double spacing_m);
+
+struct AccuracyOptions {
+  double tolerance_cells = 2.0;
+};
+
+struct AccuracyReport {
+  double coverage = 0.0;   // 0..1, by area
+  double precision = 0.0;  // 0..1; 0 for a map with no occupied cells (nothing it claims is
+                           // right), as scikit-learn's zero_division default
+  double tolerance_m = 0.0;
+  double wall_area_m2 = 0.0;
+  double covered_area_m2 = 0.0;
+  std::size_t surface_samples = 0;
+  std::size_t covered_samples = 0;
+  std::size_t occupied_cells = 0;
+  std::size_t precise_cells = 0;
+};
+
+class AccuracyMeter {
+ public:
+  // Errors: a cell size or tolerance that is not a positive finite number.
+  static tl::expected<AccuracyMeter, std::string> create(const TruthSurface& truth,
+                                                         double cell_size_m,
+                                                         AccuracyOptions options = {});
+
+  // One occupied cell. Errors: a centre that is not finite, or farther than about 200 km
+  // (2^20 tolerance buckets) from the origin.
+  tl::expected<void, std::string> add(Vec3 centre);
+  [[nodiscard]] AccuracyReport report() const;
+
+ private:
+  AccuracyMeter(const TruthSurface& truth, double cell_size_m, AccuracyOptions options);
+  struct Entry {
+    std::uint64_t bucket;
+    Vec3 centre;
+  };
+  const TruthSurface* truth_;
+  double tolerance_m_;
+  std::vector<Entry> entries_;
+  std::size_t precise_ = 0;
+};
+
+// All at once. Errors as AccuracyMeter's, naming the first bad centre by its index.
+[[nodiscard]] tl::expected<AccuracyReport, std::string> measure_accuracy(
+    const TruthSurface& truth, std::span<const Vec3> occupied_centres, double cell_size_m,
+    AccuracyOptions options = {});
+
+}  // namespace cavemap::sim::world

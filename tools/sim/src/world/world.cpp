@@ -1,0 +1,154 @@
+#include "cavemap/sim/world/world.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace cavemap::sim::world {
+namespace {
+
+thread_local int g_last_cast_steps = 0;
+
+// The step of the finite differences behind the normals: far below a sonar bin (centimetres)
+// and far above the SDF's rounding error.
+constexpr double kGradientStep = 1e-4;
+
+template <class F>
+Vec3 gradient(const F& f, Vec3 p) {
+  // Central differences: 6 evaluations, second-order accurate.
+  const double h = kGradientStep;
+  return {(f({p.x + h, p.y, p.z}) - f({p.x - h, p.y, p.z})) / (2.0 * h),
+          (f({p.x, p.y + h, p.z}) - f({p.x, p.y - h, p.z})) / (2.0 * h),
+          (f({p.x, p.y, p.z + h}) - f({p.x, p.y, p.z - h})) / (2.0 * h)};
+}
+
+}  // namespace
+
+std::string_view to_string(Material m) {
+  switch (m) {
+    case Material::tile:
+      return "tile";
+    case Material::rock:
+      return "rock";
+    case Material::rubble:
+      return "rubble";
+    case Material::sand:
+      return "sand";
+    case Material::water_surface_calm:
+      return "water_surface_calm";
+    case Material::water_surface_rough:
+      return "water_surface_rough";
+  }
+  return "unknown";
+}
+
+double World::wall_distance(Vec3 p) const {
+  return std::abs(wall_signed_distance(p));
+}
+
+double World::water_distance(Vec3 p) const {
+  // Water is open space below z = 0: the intersection of two regions, whose interior distance
+  // is the smaller of the two.
+  return std::min(wall_signed_distance(p), -p.z);
+}
+
+Material World::material_at(Vec3 p) const {
+  return -p.z < wall_signed_distance(p) ? surface_material() : wall_material_at(p);
+}
+
+Vec3 World::water_normal_at(Vec3 p) const {
+  return mapping::normalized(gradient([this](Vec3 q) { return water_distance(q); }, p));
+}
+
+Vec3 World::wall_normal_at(Vec3 p) const {
+  return mapping::normalized(gradient([this](Vec3 q) { return wall_signed_distance(q); }, p));
+}
+
+double World::trace_distance(Vec3 p) const {
+  return water_distance(p) / lipschitz();
+}
+
+int World::last_cast_steps() {
+  return g_last_cast_steps;
+}
+
+std::optional<Hit> World::cast(Vec3 origin, Vec3 direction, double max_range,
+                               const CastOptions& options) const {
+  g_last_cast_steps = 0;
+  const Vec3 d = mapping::normalized(direction);
+  if (mapping::norm(d) == 0.0 || !(max_range > 0.0)) return std::nullopt;
+  if (water_distance(origin) <= 0.0) return std::nullopt;  // the origin is not in water
+  double t = 0.0;
+  for (int step = 0; step < options.max_steps; ++step) {
+    const Vec3 p = origin + d * t;
+    const double dist = trace_distance(p);
+    ++g_last_cast_steps;
+    if (dist < options.hit_epsilon_m) {
+      return Hit{t, p, water_normal_at(p), material_at(p)};
+    }
+    t += dist;
+    if (t > max_range) return std::nullopt;
+  }
+  return std::nullopt;
+}
+
+std::vector<SurfaceSample> World::sample_walls(double spacing_m) const {
+  std::vector<SurfaceSample> out;
+  if (!(spacing_m > 0.0)) return out;
+  const Aabb b = truth_bounds();
+  const double lip = lipschitz();
+  const auto f = [this](Vec3 q) { return wall_signed_distance(q); };
+  // Root cubes of spacing * 2^k, at least 4 m, tile the bounds; an octree descent skips every
+  // cube the surface cannot reach (|f(centre)| > lipschitz * half-diagonal).
+  double root = spacing_m;
+  while (root < 4.0) root *= 2.0;
+  const auto count = [&](double lo, double hi) {
+    return static_cast<long>(std::ceil((hi - lo) / root));
+  };
+  const long nx = count(b.lo.x, b.hi.x), ny = count(b.lo.y, b.hi.y), nz = count(b.lo.z, b.hi.z);
+  const double half_diagonal = std::sqrt(3.0) / 2.0;
+
+  const auto leaf = [&](Vec3 c) {
+    Vec3 p = c;
+    Vec3 g;
+    for (int i = 0; i < 4; ++i) {  // Newton steps onto the zero set
+      const double v = f(p);
+      g = gradient(f, p);
+      const double gg = mapping::dot(g, g);
+      if (gg < 1e-12) return;
+      p = p - g * (v / gg);
+    }
+    const double h = spacing_m / 2.0;
+    if (std::abs(f(p)) > 1e-3) return;
+    if (p.x < c.x - h || p.x >= c.x + h || p.y < c.y - h || p.y >= c.y + h || p.z < c.z - h ||
+        p.z >= c.z + h)
+      return;
+    if (!(p.z < 0.0) || !in_truth_region(p)) return;
+    const Vec3 n = mapping::normalized(g);
+    const double n_inf = std::max({std::abs(n.x), std::abs(n.y), std::abs(n.z)});
+    out.push_back({p, n, spacing_m * spacing_m * n_inf, wall_material_at(p)});
+  };
+
+  const auto descend = [&](const auto& self, Vec3 c, double size) -> void {
+    if (std::abs(f(c)) > lip * size * half_diagonal) return;
+    if (size <= spacing_m * (1.0 + 1e-9)) {
+      leaf(c);
+      return;
+    }
+    const double q = size / 4.0;
+    for (int i = 0; i < 8; ++i) {
+      self(self, Vec3{c.x + ((i & 1) ? q : -q), c.y + ((i & 2) ? q : -q), c.z + ((i & 4) ? q : -q)},
+           size / 2.0);
+    }
+  };
+  for (long k = 0; k < nz; ++k)
+    for (long j = 0; j < ny; ++j)
+      for (long i = 0; i < nx; ++i) {
+        const Vec3 c{b.lo.x + (static_cast<double>(i) + 0.5) * root,
+                     b.lo.y + (static_cast<double>(j) + 0.5) * root,
+                     b.lo.z + (static_cast<double>(k) + 0.5) * root};
+        descend(descend, c, root);
+      }
+  return out;
+}
+
+}  // namespace cavemap::sim::world
