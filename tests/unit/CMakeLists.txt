@@ -5,3 +5,6 @@ cavemap_add_gtest(test_drivers_unit LABEL unit
   SOURCES test_bus.cpp test_device_config.cpp)
 cavemap_add_gtest(test_daemon_config LABEL unit
   SOURCES test_daemon_config.cpp test_watch_hub.cpp test_api_request.cpp LIBS cavemap::daemon)
+cavemap_add_gtest(test_world LABEL unit TIMEOUT 120
+  SOURCES test_world_geometry.cpp test_world_echo.cpp test_world_accuracy.cpp
+          test_world_survey.cpp test_world_sonar.cpp)

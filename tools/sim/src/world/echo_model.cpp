@@ -40,8 +40,9 @@ BeamPose beam_of(const mapping::PlacedRay& ray) {
 
 std::array<MaterialEcho, kMaterialCount> default_materials() {
   std::array<MaterialEcho, kMaterialCount> m{};
-  // Glazed tile: little diffuse scatter, a bright glint square on, and a good mirror.
-  m[static_cast<std::size_t>(Material::tile)] = {-10.0, 2.0, 6.0, 4.0, 0.7};
+  // Glazed tile: some diffuse scatter (the grout lines), a bright glint square on, and a fair
+  // mirror: the glint of a wall met square on by the mirror path is the pool's echo wall.
+  m[static_cast<std::size_t>(Material::tile)] = {-5.0, 1.0, 3.0, 4.0, 0.5};
   // Rock: the reference, diffuse. Rubble: rougher, more facets face the head.
   m[static_cast<std::size_t>(Material::rock)] = {0.0, 1.5, -200.0, 3.0, 0.0};
   m[static_cast<std::size_t>(Material::rubble)] = {1.0, 1.0, -200.0, 3.0, 0.0};
@@ -192,8 +193,9 @@ void EchoModel::render(const World& world, const BeamPose& beam, const PingSpec&
     if (level > 0.0) {
       const std::uint64_t h = hash_combine(ping_key, i);
       if (p > 0.0) p *= (1.0 - speckle) + speckle * exponential1(h);
+      const double near_db = near_field_db(r) + o.near_field_spread_db * normal01(mix64(h ^ 0x2ULL));
       p += level * (db_to_power(background_db(r)) * exponential1(mix64(h ^ 0x1ULL)) +
-                    db_to_power(near_field_db(r)) * exponential1(mix64(h ^ 0x2ULL)));
+                    db_to_power(near_db));
     }
     const double counts = p > 1.0 ? 10.0 * std::log10(p) * kCountsPerDb : 0.0;
     out[i] = static_cast<std::uint8_t>(std::clamp(std::lround(counts), 0L, 255L));

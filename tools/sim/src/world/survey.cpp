@@ -189,8 +189,8 @@ SurveyState Survey::at(double t) const {
   if (legs_.empty()) return s;
   t = std::clamp(t, 0.0, duration_s());
   s.t_s = t;
-  const auto it = std::lower_bound(legs_.begin(), legs_.end(), t,
-                                   [](const Leg& l, double v) { return l.t1 < v; });
+  const auto it = std::upper_bound(legs_.begin(), legs_.end(), t,
+                                   [](double v, const Leg& l) { return v < l.t1; });
   const Leg& leg = it == legs_.end() ? legs_.back() : *it;
 
   const auto pose = [this, &leg](double tt, Vec3& p, double& h) {

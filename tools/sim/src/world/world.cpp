@@ -12,6 +12,9 @@ thread_local int g_last_cast_steps = 0;
 // and far above the SDF's rounding error.
 constexpr double kGradientStep = 1e-4;
 
+// sqrt(5) - 2: far from any simple fraction.
+constexpr double kLatticeShift = 0.2360679774997897;
+
 template <class F>
 Vec3 gradient(const F& f, Vec3 p) {
   // Central differences: 6 evaluations, second-order accurate.
@@ -104,7 +107,12 @@ std::vector<SurfaceSample> World::sample_walls(double spacing_m) const {
   const auto count = [&](double lo, double hi) {
     return static_cast<long>(std::ceil((hi - lo) / root));
   };
-  const long nx = count(b.lo.x, b.hi.x), ny = count(b.lo.y, b.hi.y), nz = count(b.lo.z, b.hi.z);
+  // The lattice starts a little below the box by an irrational fraction of the spacing, so
+  // that its cube faces do not coincide with a world's round-numbered planes (a wall on a
+  // face would be sampled from both sides, or from neither).
+  const double shift = kLatticeShift * spacing_m;
+  const Vec3 lo{b.lo.x - shift, b.lo.y - shift, b.lo.z - shift};
+  const long nx = count(lo.x, b.hi.x), ny = count(lo.y, b.hi.y), nz = count(lo.z, b.hi.z);
   const double half_diagonal = std::sqrt(3.0) / 2.0;
 
   const auto leaf = [&](Vec3 c) {
@@ -143,9 +151,9 @@ std::vector<SurfaceSample> World::sample_walls(double spacing_m) const {
   for (long k = 0; k < nz; ++k)
     for (long j = 0; j < ny; ++j)
       for (long i = 0; i < nx; ++i) {
-        const Vec3 c{b.lo.x + (static_cast<double>(i) + 0.5) * root,
-                     b.lo.y + (static_cast<double>(j) + 0.5) * root,
-                     b.lo.z + (static_cast<double>(k) + 0.5) * root};
+        const Vec3 c{lo.x + (static_cast<double>(i) + 0.5) * root,
+                     lo.y + (static_cast<double>(j) + 0.5) * root,
+                     lo.z + (static_cast<double>(k) + 0.5) * root};
         descend(descend, c, root);
       }
   return out;

@@ -22,7 +22,8 @@
 //  5. Noise, scaled by noise_level (0: none, a clean return): speckle (the echo's power times
 //     an exponential variate, as fully developed speckle), a background floor that rises
 //     beyond mid range as the head's gain rises with it, and heavy near-field noise decaying
-//     within the first metres (transducer ring-down and the vehicle's own structure): the
+//     within the first metres, log-normal from bin to bin (transducer ring-down and the
+//     vehicle's own structure): the
 //     shape of the thesis's Figure 20 ("extremely noisy close to the ROV, ... little noise at
 //     medium ranges, ... some noise at long ranges").
 //  6. dB to counts: 255 counts = 80 dB; below 0 dB is 0.
@@ -75,12 +76,14 @@ struct EchoOptions {
   // Noise. noise_level scales every noise power (and the speckle's depth, up to 1); 0 is a
   // clean, noise-free return.
   double noise_level = 1.0;
-  double background_db = 4.0;       // mean floor at short and medium range (~13 counts)
+  double background_db = 2.0;       // mean floor at short and medium range (~6 counts)
   double far_noise_rise_db = 8.0;   // the floor rises by this ...
   double far_noise_start_m = 12.0;  // ... from here (Figure 20: "a more gradual increase
   double far_noise_span_m = 10.0;   // between 15 and 20 meters") over this span
   double near_field_db = 55.0;      // ring-down at the transducer (~175 counts) ...
-  double near_field_decay_m = 0.4;  // ... falling 10.9 dB per metre: gone by ~5 m
+  double near_field_decay_m = 0.3;  // ... falling 14.5 dB per metre: gone by ~4 m ...
+  double near_field_spread_db = 12.0;  // ... and wild from bin to bin (log-normal, this sigma):
+                                       // Figure 20's "extremely large peak near 0"
   // Multipath.
   bool multipath = true;
   double ghost_min_weight = 1e-4;  // skip mirror paths weaker than this (sub-ray weight x R^2)

@@ -151,7 +151,9 @@ class Survey {
  public:
   [[nodiscard]] const std::string& name() const { return name_; }
   [[nodiscard]] double duration_s() const { return legs_.empty() ? 0.0 : legs_.back().t1; }
-  // The state at t (clamped to [0, duration]).
+  // The state at t (clamped to [0, duration]). Legs are half-open, [start, end): at the
+  // instant one ends the next has begun (a scan starts at scan_start_s and is over at
+  // scan_end_s).
   [[nodiscard]] SurveyState at(double t_s) const;
   [[nodiscard]] const std::vector<Station>& stations() const { return stations_; }
   [[nodiscard]] const std::vector<TimeWindow>& gps_dropouts() const { return dropouts_; }
