@@ -7,6 +7,7 @@ endif()
 add_executable(cavemap-bench
   bench_main.cpp
   bench_self.cpp
+  bench_world.cpp
 )
 target_link_libraries(cavemap-bench PRIVATE cavemap_test_support CLI11::CLI11)
 cavemap_target_defaults(cavemap-bench)

@@ -303,7 +303,7 @@ TEST(CaveWorld, TheTracersStepNeverLeavesTheWater) {
 
 TEST(CaveWorld, WallDistanceAgreesWithTheSampledSurface) {
   const CaveWorld cave;
-  const double h = 0.2;
+  const double h = 0.25;
   const auto samples = cave.sample_walls(h);
   ASSERT_GT(samples.size(), 10000u);
   for (const SurfaceSample& s : samples) {

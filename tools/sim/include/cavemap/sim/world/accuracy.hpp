@@ -33,9 +33,10 @@ struct TruthSurface {
   double spacing_m = 0.0;                // the sampling lattice's edge
 };
 
-// The truth of a world: its walls sampled at spacing_m (use at most half the map's cell size,
-// so that sampling error stays well inside the two-cell tolerance), and its wall_distance.
-// The world must outlive the result.
+// The truth of a world: its walls sampled at spacing_m, and its wall_distance. A spacing of
+// at most the map's cell size keeps the sampling error (up to half a lattice diagonal, 0.87
+// spacing) well inside the two-cell tolerance. The world must outlive the result. Sampling
+// costs about 15 s for the cave at 0.1 m on one core (docs/worlds.md): do it once per world.
 [[nodiscard]] TruthSurface truth_of(const World& world, double spacing_m);
 
 struct AccuracyOptions {

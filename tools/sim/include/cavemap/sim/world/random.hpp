@@ -88,9 +88,11 @@ class ValueNoise {
  private:
   static constexpr double fade(double t) { return t * t * t * (t * (t * 6.0 - 15.0) + 10.0); }
   [[nodiscard]] double lattice(std::int64_t x, std::int64_t y, std::int64_t z) const {
-    std::uint64_t h = hash_combine(key_, static_cast<std::uint64_t>(x));
-    h = hash_combine(h, static_cast<std::uint64_t>(y));
-    h = hash_combine(h, static_cast<std::uint64_t>(z));
+    // One finaliser over the coordinates spread by large odd constants (the usual spatial
+    // hash, Teschner et al. 2003): eight of these per sample, so it must be cheap.
+    const std::uint64_t h = mix64(key_ ^ (static_cast<std::uint64_t>(x) * 0x9E3779B185EBCA87ULL) ^
+                                  (static_cast<std::uint64_t>(y) * 0xC2B2AE3D27D4EB4FULL) ^
+                                  (static_cast<std::uint64_t>(z) * 0x165667B19E3779F9ULL));
     return 2.0 * unit01(h) - 1.0;
   }
 
