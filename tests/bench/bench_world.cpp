@@ -122,8 +122,8 @@ CAVEMAP_BENCH(world_sdf) {
       }
     });
     (void)sink;
-    ctx.row(std::string(w->name()) + ": distance evaluations", static_cast<double>(n) / secs / 1e6, "M/s",
-            "random points in the truth box");
+    ctx.row(std::string(w->name()) + ": distance evaluations", static_cast<double>(n) / secs / 1e6,
+            "M/s", "random points in the truth box");
   }
 }
 
@@ -151,8 +151,8 @@ CAVEMAP_BENCH(world_accuracy) {
               std::to_string(truth.samples.size()) + " samples",
           secs, "s",
           "coverage " + std::to_string(r.coverage) + ", precision " + std::to_string(r.precision));
-  ctx.row("spatial hash throughput", static_cast<double>(cells.size() + truth.samples.size()) / secs / 1e6,
-          "M items/s");
+  ctx.row("spatial hash throughput",
+          static_cast<double>(cells.size() + truth.samples.size()) / secs / 1e6, "M items/s");
   // Baseline: brute force on a slice small enough for it, and the hash on the same slice.
   const std::size_t m = ctx.pick<std::size_t>(500, 3000, 5000);
   TruthSurface small = truth;
@@ -176,5 +176,6 @@ CAVEMAP_BENCH(world_accuracy) {
           brute, "s", "baseline");
   ctx.row("spatial hash, coverage and precision, same input", hashed, "s");
   ctx.row("brute force / spatial hash, same input", brute / hashed, "x");
-  ctx.metric("world_accuracy_items_per_s", static_cast<double>(cells.size() + truth.samples.size()) / secs);
+  ctx.metric("world_accuracy_items_per_s",
+             static_cast<double>(cells.size() + truth.samples.size()) / secs);
 }

@@ -22,8 +22,8 @@ TruthSurface patch() {
   t.spacing_m = 0.05;
   for (int j = 0; j < 200; ++j)
     for (int i = 0; i < 200; ++i)
-      t.samples.push_back({{0.025 + 0.05 * i, 0.025 + 0.05 * j, 0.0}, {0, 0, 1}, 0.0025,
-                           Material::rock});
+      t.samples.push_back(
+          {{0.025 + 0.05 * i, 0.025 + 0.05 * j, 0.0}, {0, 0, 1}, 0.0025, Material::rock});
   t.distance = [](Vec3 p) {
     const double dx = std::max({0.0, -p.x, p.x - 10.0});
     const double dy = std::max({0.0, -p.y, p.y - 10.0});
@@ -36,7 +36,8 @@ TruthSurface patch() {
 std::vector<Vec3> patch_map(Vec3 shift) {
   std::vector<Vec3> cells;
   for (int j = 0; j < 100; ++j)
-    for (int i = 0; i < 100; ++i) cells.push_back(Vec3{0.05 + 0.1 * i, 0.05 + 0.1 * j, 0.0} + shift);
+    for (int i = 0; i < 100; ++i)
+      cells.push_back(Vec3{0.05 + 0.1 * i, 0.05 + 0.1 * j, 0.0} + shift);
   return cells;
 }
 
@@ -169,10 +170,10 @@ TEST(Accuracy, ThePoolsPerfectMapAndItsShiftedCopy) {
   // 182.5 m^2) are no longer covered, nor the 0.25 m of floor and end walls nearest the west
   // side (1 % of them): 1 - (365 + 0.01 (1259.6 + 182.5)) / 1807.1 = 0.790.
   const PoolOptions& o = pool.options();
-  const double side = o.shallow_depth_m * o.shallow_end_m +
-                      (o.deep_start_m - o.shallow_end_m) *
-                          (o.shallow_depth_m + o.deep_depth_m) / 2.0 +
-                      o.deep_depth_m * (o.length_m - o.deep_start_m);
+  const double side =
+      o.shallow_depth_m * o.shallow_end_m +
+      (o.deep_start_m - o.shallow_end_m) * (o.shallow_depth_m + o.deep_depth_m) / 2.0 +
+      o.deep_depth_m * (o.length_m - o.deep_start_m);
   const double total = pool.wall_area_m2();
   const double strip = 0.25 / o.width_m * (total - 2.0 * side);
   EXPECT_NEAR(s->coverage, 1.0 - (2.0 * side + strip) / total, 0.02);

@@ -105,8 +105,8 @@ TEST(EchoModel, ObliqueIncidenceLowersTheReturnAndLengthensIt) {
   const auto at = [&](double incidence_deg) {
     const double a = incidence_deg * kDeg;
     // Always 10 m from the wall along the beam.
-    const BeamPose b{{12.5, 50.0 - 10.0 * std::cos(a), -3.0}, {std::sin(a), std::cos(a), 0},
-                     {0, 0, 1}};
+    const BeamPose b{
+        {12.5, 50.0 - 10.0 * std::cos(a), -3.0}, {std::sin(a), std::cos(a), 0}, {0, 0, 1}};
     return render(m, pool, b);
   };
   const auto square = at(0.0), oblique = at(40.0), grazing = at(65.0);
@@ -168,7 +168,8 @@ TEST(EchoModel, SpeckleVariesFromPingToPingAroundTheCleanEcho) {
   const EchoModel noisy(narrow(1.0));
   const std::size_t peak = bin_of(10.0);
   std::vector<int> at_peak;
-  for (std::uint64_t p = 0; p < 40; ++p) at_peak.push_back(render(noisy, pool, kAtNorthWall, kBins, p)[peak]);
+  for (std::uint64_t p = 0; p < 40; ++p)
+    at_peak.push_back(render(noisy, pool, kAtNorthWall, kBins, p)[peak]);
   const auto [lo, hi] = std::minmax_element(at_peak.begin(), at_peak.end());
   EXPECT_GT(*hi - *lo, 10);  // speckle
   double mean = 0.0;
@@ -196,8 +197,8 @@ TEST(EchoModel, GhostsAppearBehindTiledWallsInThePoolAndNotInTheCave) {
   const CaveWorld cave;
   const CaveStation cs = cave.at(20.0);
   const double h = cs.heading_deg * kDeg;
-  const BeamPose across{{cs.centre.x, cs.centre.y, -17.0}, {std::cos(h), -std::sin(h), 0},
-                        {0, 0, 1}};
+  const BeamPose across{
+      {cs.centre.x, cs.centre.y, -17.0}, {std::cos(h), -std::sin(h), 0}, {0, 0, 1}};
   EchoStats cst;
   const auto cave_with = render(EchoModel(on), cave, across, kBins, 0, &cst);
   const auto cave_without = render(EchoModel(off), cave, across);

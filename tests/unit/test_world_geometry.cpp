@@ -72,8 +72,7 @@ TEST(PoolWorld, SignedDistancesAreExactInsideAndOutside) {
   // In the water above the ramp: the surface is nearest (1 m); the nearest wall is the ramp,
   // 2.65 m below, square to a plane tilted by atan(3.3 / 14).
   EXPECT_NEAR(pool.water_distance({12.5, 25.0, -1.0}), 1.0, 1e-9);
-  EXPECT_NEAR(pool.wall_distance({12.5, 25.0, -1.0}), 2.65 * std::cos(std::atan(3.3 / 14.0)),
-              1e-9);
+  EXPECT_NEAR(pool.wall_distance({12.5, 25.0, -1.0}), 2.65 * std::cos(std::atan(3.3 / 14.0)), 1e-9);
   // Inside the tiles and the ground around: negative, and the distance to the pool.
   EXPECT_NEAR(pool.wall_signed_distance({12.5, 52.0, -1.0}), -2.0, 1e-9);
   EXPECT_NEAR(pool.wall_signed_distance({27.0, 53.0, -1.0}), -std::sqrt(13.0), 1e-9);
@@ -128,7 +127,8 @@ TEST(PoolWorld, EveryPointOfTheWallsHasASampleNearby) {
     const auto hit = pool.cast(o, d, 100.0);
     ASSERT_TRUE(hit);
     double best = 1e9;
-    for (const SurfaceSample& s : samples) best = std::min(best, cavemap::mapping::norm(s.point - hit->point));
+    for (const SurfaceSample& s : samples)
+      best = std::min(best, cavemap::mapping::norm(s.point - hit->point));
     EXPECT_LT(best, 2.0 * h) << "no sample near " << hit->point.x << "," << hit->point.y;
   }
 }
@@ -147,8 +147,8 @@ double lower_half_width(const CaveOptions& o, double s, double z, double side_sc
   const double depth = o.depth_mouth_m + (o.depth_end_m - o.depth_mouth_m) * s / o.length_m;
   const double z_floor = -depth, z_lower = -depth * 2.0 / 3.0;
   const double f = (z - z_floor) / (z_lower - z_floor);
-  return side_scale * (o.half_width_floor_m +
-                       f * (o.half_width_lower_top_m - o.half_width_floor_m));
+  return side_scale *
+         (o.half_width_floor_m + f * (o.half_width_lower_top_m - o.half_width_floor_m));
 }
 
 TEST(CaveWorld, TheNarrowLowerThirdIsWhereTheSectionPutsIt) {
@@ -169,8 +169,8 @@ TEST(CaveWorld, TheNarrowLowerThirdIsWhereTheSectionPutsIt) {
   ASSERT_TRUE(h);
   EXPECT_NEAR(h->range_m, lower_half_width(o, 5.0, -18.0, 1.0 - o.asymmetry), 2e-3);
   // Steep: the lower wall is within 7 degrees of vertical (0.8 m out over 6.6 m up).
-  const double steep = std::atan((o.half_width_lower_top_m - o.half_width_floor_m) /
-                                 (o.depth_mouth_m / 3.0)) / kDeg;
+  const double steep =
+      std::atan((o.half_width_lower_top_m - o.half_width_floor_m) / (o.depth_mouth_m / 3.0)) / kDeg;
   EXPECT_LT(steep, 7.0);
 }
 
@@ -199,7 +199,7 @@ TEST(CaveWorld, SignsAndDistances) {
   const Vec3 right{std::cos(st.heading_deg * kDeg), -std::sin(st.heading_deg * kDeg), 0.0};
   const Vec3 mid{st.centre.x, st.centre.y, -10.0};
   EXPECT_GT(cave.water_distance(mid), 2.0);
-  EXPECT_LT(cave.wall_signed_distance(mid + right * 15.0), -3.0);   // in the cave's wall
+  EXPECT_LT(cave.wall_signed_distance(mid + right * 15.0), -3.0);     // in the cave's wall
   EXPECT_LT(cave.wall_signed_distance({mid.x, mid.y, -23.0}), -2.0);  // under its floor
   EXPECT_LT(cave.wall_signed_distance(cave.at(65.0).centre + Vec3{0, 0, -10}), -4.0);  // past
                                                                                        // the back
@@ -285,16 +285,16 @@ TEST(CaveWorld, TheTracersStepNeverLeavesTheWater) {
     if (cave.water_distance(p) <= 0.0) continue;
     ++tested;
     const Vec3 d = cavemap::mapping::normalized(Vec3{normal01(hash_combine(key, i + 30000)),
-                                       normal01(hash_combine(key, i + 40000)),
-                                       normal01(hash_combine(key, i + 50000))});
+                                                     normal01(hash_combine(key, i + 40000)),
+                                                     normal01(hash_combine(key, i + 50000))});
     const double step = cave.trace_distance(p);
     EXPECT_GE(step, 0.0);
     ASSERT_GE(cave.water_distance(p + d * step), -1e-9) << "stepped out of the water at " << i;
     // The slope bound holds (finite differences of the wall distance).
     const double h = 1e-3;
-    const double g = std::abs(cave.wall_signed_distance(p + d * h) -
-                              cave.wall_signed_distance(p - d * h)) /
-                     (2.0 * h);
+    const double g =
+        std::abs(cave.wall_signed_distance(p + d * h) - cave.wall_signed_distance(p - d * h)) /
+        (2.0 * h);
     max_gradient = std::max(max_gradient, g);
   }
   EXPECT_GT(tested, 1500);
@@ -312,13 +312,13 @@ TEST(CaveWorld, WallDistanceAgreesWithTheSampledSurface) {
   }
   const std::uint64_t key = 5;
   for (std::uint64_t i = 0; i < 40; ++i) {
-    const SurfaceSample& base =
-        samples[static_cast<std::size_t>(unit01(hash_combine(key, i)) *
-                                         static_cast<double>(samples.size()))];
+    const SurfaceSample& base = samples[static_cast<std::size_t>(
+        unit01(hash_combine(key, i)) * static_cast<double>(samples.size()))];
     const double off = 0.05 + 0.5 * unit01(hash_combine(key, i + 100));
     const Vec3 p = base.point + base.normal * off;
     double brute = 1e9;
-    for (const SurfaceSample& s : samples) brute = std::min(brute, cavemap::mapping::norm(s.point - p));
+    for (const SurfaceSample& s : samples)
+      brute = std::min(brute, cavemap::mapping::norm(s.point - p));
     // The samples sit up to half a lattice diagonal apart from the nearest surface point.
     EXPECT_NEAR(cave.wall_distance(p), brute, 0.5 * std::sqrt(3.0) * h + 0.05 * off)
         << "at offset " << off;

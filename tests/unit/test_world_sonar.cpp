@@ -102,8 +102,7 @@ TEST(WorldSonarView, AHorizontalSweepShowsThePool) {
   auto survey = std::make_shared<const Survey>(pool_survey(*pool));
   const Station& st = survey->stations()[3];
   const double t = st.scan_start_s;
-  const WorldSonarView view(pool, EchoModel{},
-                            [&](std::int64_t) { return survey->head_at(t); });
+  const WorldSonarView view(pool, EchoModel{}, [&](std::int64_t) { return survey->head_at(t); });
   const HeadFrame head = survey->head_at(t);
   int agree = 0, total = 0;
   for (int bearing = 0; bearing < 6400; bearing += 64) {
@@ -121,7 +120,6 @@ TEST(WorldSonarView, AHorizontalSweepShowsThePool) {
     const auto peak = std::max_element(bins.begin() + static_cast<long>(from), bins.end());
     const double r = (static_cast<double>(peak - bins.begin()) + 0.5) * 0.0638;
     if (std::abs(r - wall->range_m) < 0.5) ++agree;
-
   }
   EXPECT_GT(total, 40);
   EXPECT_GE(agree, total * 9 / 10) << agree << " of " << total;

@@ -40,8 +40,8 @@ void expect_continuous_and_wet(const Survey& s, const World& w) {
         << "jump at t=" << t << " (" << to_string(now.phase) << ")";
     const double turn = std::abs(std::remainder(now.rov.heading_deg - prev.rov.heading_deg, 360.0));
     ASSERT_LE(turn, max_turn * dt) << "turn at t=" << t;
-    ASSERT_GT(w.water_distance(now.rov.position), 0.05) << "out of the water at t=" << t << " ("
-                                                        << to_string(now.phase) << ")";
+    ASSERT_GT(w.water_distance(now.rov.position), 0.05)
+        << "out of the water at t=" << t << " (" << to_string(now.phase) << ")";
     ASSERT_NEAR(now.depth_m, -now.rov.position.z, 1e-12);
     if (now.mounting.orientation != prev.mounting.orientation) {
       ASSERT_LT(now.depth_m, 0.5) << "remounted under water at t=" << t;

@@ -58,8 +58,7 @@ tl::expected<AccuracyMeter, std::string> AccuracyMeter::create(const TruthSurfac
   return AccuracyMeter(truth, cell_size_m, options);
 }
 
-AccuracyMeter::AccuracyMeter(const TruthSurface& truth, double cell_size_m,
-                             AccuracyOptions options)
+AccuracyMeter::AccuracyMeter(const TruthSurface& truth, double cell_size_m, AccuracyOptions options)
     : truth_(&truth), tolerance_m_(cell_size_m * options.tolerance_cells) {}
 
 tl::expected<void, std::string> AccuracyMeter::add(Vec3 centre) {
@@ -77,9 +76,8 @@ AccuracyReport AccuracyMeter::report() const {
   r.tolerance_m = tolerance_m_;
   r.occupied_cells = entries_.size();
   r.precise_cells = precise_;
-  r.precision = entries_.empty()
-                    ? 0.0
-                    : static_cast<double>(precise_) / static_cast<double>(entries_.size());
+  r.precision =
+      entries_.empty() ? 0.0 : static_cast<double>(precise_) / static_cast<double>(entries_.size());
   r.surface_samples = truth_->samples.size();
 
   // The spatial hash: bucket -> the run of its centres in a bucket-sorted copy.

@@ -13,9 +13,9 @@ namespace cavemap::sim::world {
 namespace {
 
 constexpr double kPi = std::numbers::pi;
-constexpr double kOpenTop = 30.0;     // the cliff's top: far above anything the sonar sees
-constexpr double kSeaFar = 1000.0;    // the sea polygon's far edge
-constexpr double kFloorVee = 0.3;     // the floor's centre is this much below its edges
+constexpr double kOpenTop = 30.0;   // the cliff's top: far above anything the sonar sees
+constexpr double kSeaFar = 1000.0;  // the sea polygon's far edge
+constexpr double kFloorVee = 0.3;   // the floor's centre is this much below its edges
 // Roughness octaves: wavelengths (m) and weights (they add up to 1, so |displacement| <= a).
 constexpr double kRoughWave1 = 4.0, kRoughWeight1 = 0.75;
 constexpr double kRoughWave2 = 1.0, kRoughWeight2 = 0.25;
@@ -131,9 +131,8 @@ double CaveWorld::floor_z(double s, double u) const {
   const double taper =
       s <= o.taper_start_m
           ? 1.0
-          : 1.0 - (1.0 - o.end_taper) * std::clamp((s - o.taper_start_m) /
-                                                        (o.length_m - o.taper_start_m),
-                                                    0.0, 1.0);
+          : 1.0 - (1.0 - o.end_taper) *
+                      std::clamp((s - o.taper_start_m) / (o.length_m - o.taper_start_m), 0.0, 1.0);
   const double half = o.half_width_floor_m * taper * (1.0 + (u >= 0.0 ? 1.0 : -1.0) * o.asymmetry);
   return -depth - kFloorVee * (1.0 - std::min(std::abs(u) / half, 1.0));
 }
@@ -155,9 +154,8 @@ double CaveWorld::section_distance(double s, double u, double z) const {
   const double taper =
       s <= o.taper_start_m
           ? 1.0
-          : 1.0 - (1.0 - o.end_taper) * std::clamp((s - o.taper_start_m) /
-                                                        (o.length_m - o.taper_start_m),
-                                                    0.0, 1.0);
+          : 1.0 - (1.0 - o.end_taper) *
+                      std::clamp((s - o.taper_start_m) / (o.length_m - o.taper_start_m), 0.0, 1.0);
   const double r = taper * (1.0 + o.asymmetry), l = taper * (1.0 - o.asymmetry);
   const double z_floor = -depth;
   const double z_lower = -depth * 2.0 / 3.0;  // "about one third of the way to the surface"
@@ -214,13 +212,11 @@ double CaveWorld::wall_signed_distance(Vec3 p) const {
 double CaveWorld::trace_distance(Vec3 p) const {
   const CaveOptions& o = options_;
   const CaveStation st = locate(p);
-  const double smooth =
-      -sdf::product(section_distance(st.s_m, st.u_m, p.z), st.s_m - o.length_m);
+  const double smooth = -sdf::product(section_distance(st.s_m, st.u_m, p.z), st.s_m - o.length_m);
   // Far from the walls the roughness cannot reach: step by the smooth distance less its
   // amplitude. Near them, by the rough distance over the rough surface's slope bound.
-  const double canyon = smooth > 2.0 * o.roughness_m
-                            ? (smooth - o.roughness_m) / smooth_lipschitz_
-                            : (smooth + roughness(p)) / lipschitz_;
+  const double canyon = smooth > 2.0 * o.roughness_m ? (smooth - o.roughness_m) / smooth_lipschitz_
+                                                     : (smooth + roughness(p)) / lipschitz_;
   const double h0 = o.mouth_heading_deg * kPi / 180.0;
   const std::array<sdf::Vec2, 4> sea{{{0.0, kOpenTop},
                                       {0.0, -o.seabed_depth_m},
@@ -317,8 +313,7 @@ void CaveWorld::place_rubble() {
     const long j1 = cell(b.centre.y + b.bounding_radius_m, grid_y0_);
     for (long j = std::max(j0, 0L); j <= std::min(j1, grid_ny_ - 1); ++j)
       for (long ii = std::max(i0, 0L); ii <= std::min(i1, grid_nx_ - 1); ++ii)
-        grid_[static_cast<std::size_t>(j * grid_nx_ + ii)].push_back(
-            static_cast<std::uint32_t>(i));
+        grid_[static_cast<std::size_t>(j * grid_nx_ + ii)].push_back(static_cast<std::uint32_t>(i));
   }
 }
 
@@ -336,8 +331,7 @@ double CaveWorld::rock_distance(Vec3 p, double no_need_beyond) const {
   const double fx = (p.x - grid_x0_) / grid_cell_m_, fy = (p.y - grid_y0_) / grid_cell_m_;
   const long ci = static_cast<long>(std::floor(fx)), cj = static_cast<long>(std::floor(fy));
   const double in_x = fx - std::floor(fx), in_y = fy - std::floor(fy);
-  const double block_bound =
-      grid_cell_m_ * (1.0 + std::min({in_x, 1.0 - in_x, in_y, 1.0 - in_y}));
+  const double block_bound = grid_cell_m_ * (1.0 + std::min({in_x, 1.0 - in_x, in_y, 1.0 - in_y}));
   double best = std::numeric_limits<double>::infinity();
   for (long j = cj - 1; j <= cj + 1; ++j) {
     if (j < 0 || j >= grid_ny_) continue;

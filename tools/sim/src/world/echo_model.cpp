@@ -63,8 +63,8 @@ EchoModel::EchoModel(EchoOptions options) : options_(options) {
   step_b_ = 2.0 * wb / nb;
   for (int j = 0; j < nb; ++j) {
     for (int i = 0; i < na; ++i) {
-      grid_.push_back({na == 1 ? 0.0 : -wa + (i + 0.5) * step_a_,
-                       nb == 1 ? 0.0 : -wb + (j + 0.5) * step_b_});
+      grid_.push_back(
+          {na == 1 ? 0.0 : -wa + (i + 0.5) * step_a_, nb == 1 ? 0.0 : -wb + (j + 0.5) * step_b_});
     }
   }
   if (na == 1) step_a_ = wa;
@@ -87,8 +87,8 @@ double EchoModel::background_db(double range_m) const {
 }
 
 double EchoModel::near_field_db(double range_m) const {
-  return options_.near_field_db - 10.0 * std::log10(std::exp(1.0)) * range_m /
-                                      options_.near_field_decay_m;
+  return options_.near_field_db -
+         10.0 * std::log10(std::exp(1.0)) * range_m / options_.near_field_decay_m;
 }
 
 void EchoModel::render(const World& world, const BeamPose& beam, const PingSpec& spec,
@@ -105,7 +105,8 @@ void EchoModel::render(const World& world, const BeamPose& beam, const PingSpec&
   Vec3 n0 = beam.plane_normal - d0 * mapping::dot(beam.plane_normal, d0);
   n0 = mapping::normalized(n0);
   if (mapping::norm(n0) == 0.0) {  // no usable normal: any perpendicular will do
-    n0 = mapping::normalized(mapping::cross(d0, std::abs(d0.z) < 0.9 ? Vec3{0, 0, 1} : Vec3{1, 0, 0}));
+    n0 = mapping::normalized(
+        mapping::cross(d0, std::abs(d0.z) < 0.9 ? Vec3{0, 0, 1} : Vec3{1, 0, 0}));
   }
   const Vec3 lat0 = mapping::cross(n0, d0);
 
@@ -163,24 +164,21 @@ void EchoModel::render(const World& world, const BeamPose& beam, const PingSpec&
     const double tan_i = cos_i > 0.0 ? std::sqrt(1.0 - cos_i * cos_i) / cos_i : kMaxTanIncidence;
     deposit(hit->range_m, w * backscatter(hit->material, incidence) * loss(hit->range_m), tan_i);
 
-    const double mirror =
-        o.materials[static_cast<std::size_t>(hit->material)].mirror_reflectance;
+    const double mirror = o.materials[static_cast<std::size_t>(hit->material)].mirror_reflectance;
     if (!o.multipath || mirror <= 0.0 || w * mirror * mirror < o.ghost_min_weight) continue;
     const Vec3 bounce = dir - hit->normal * (2.0 * mapping::dot(dir, hit->normal));
     const double left = max_range - hit->range_m;
     if (left <= 0.0) continue;
     ++st.ghost_rays;
     // Start just off the mirror, or the tracer would find it again at once.
-    const std::optional<Hit> far =
-        world.cast(hit->point + hit->normal * 0.01, bounce, left);
+    const std::optional<Hit> far = world.cast(hit->point + hit->normal * 0.01, bounce, left);
     st.trace_steps += World::last_cast_steps();
     if (!far) continue;
     ++st.ghosts;
     const double cos2 = std::clamp(-mapping::dot(bounce, far->normal), 0.0, 1.0);
     const double tan2 = cos2 > 0.0 ? std::sqrt(1.0 - cos2 * cos2) / cos2 : kMaxTanIncidence;
     const double range = hit->range_m + 0.01 + far->range_m;
-    deposit(range,
-            w * mirror * mirror * backscatter(far->material, std::acos(cos2)) * loss(range),
+    deposit(range, w * mirror * mirror * backscatter(far->material, std::acos(cos2)) * loss(range),
             tan2);
   }
 
@@ -193,9 +191,10 @@ void EchoModel::render(const World& world, const BeamPose& beam, const PingSpec&
     if (level > 0.0) {
       const std::uint64_t h = hash_combine(ping_key, i);
       if (p > 0.0) p *= (1.0 - speckle) + speckle * exponential1(h);
-      const double near_db = near_field_db(r) + o.near_field_spread_db * normal01(mix64(h ^ 0x2ULL));
-      p += level * (db_to_power(background_db(r)) * exponential1(mix64(h ^ 0x1ULL)) +
-                    db_to_power(near_db));
+      const double near_db =
+          near_field_db(r) + o.near_field_spread_db * normal01(mix64(h ^ 0x2ULL));
+      p += level *
+           (db_to_power(background_db(r)) * exponential1(mix64(h ^ 0x1ULL)) + db_to_power(near_db));
     }
     const double counts = p > 1.0 ? 10.0 * std::log10(p) * kCountsPerDb : 0.0;
     out[i] = static_cast<std::uint8_t>(std::clamp(std::lround(counts), 0L, 255L));
@@ -203,8 +202,8 @@ void EchoModel::render(const World& world, const BeamPose& beam, const PingSpec&
   if (stats != nullptr) *stats = st;
 }
 
-mapping::PlacedRay EchoModel::ping(const World& world, const BeamPose& beam,
-                                   const PingSpec& spec, std::int64_t time_ns) const {
+mapping::PlacedRay EchoModel::ping(const World& world, const BeamPose& beam, const PingSpec& spec,
+                                   std::int64_t time_ns) const {
   mapping::PlacedRay ray;
   ray.time_ns = time_ns;
   ray.origin = beam.origin;

@@ -49,8 +49,7 @@ HeadFrame head_frame(const RovPose& rov, const protocol::SonarMounting& mounting
   const auto to_local = [&](Vec3 v) {
     return body_to_local(v, rov.heading_deg, rov.pitch_deg, rov.roll_deg);
   };
-  const Vec3 offset{mounting.offset_forward_m, mounting.offset_starboard_m,
-                    mounting.offset_down_m};
+  const Vec3 offset{mounting.offset_forward_m, mounting.offset_starboard_m, mounting.offset_down_m};
   return {rov.position + to_local(offset), mapping::normalized(to_local(ahead)),
           mapping::normalized(to_local(right))};
 }

@@ -40,15 +40,16 @@ double PoolWorld::wall_signed_distance(Vec3 p) const {
 Aabb PoolWorld::truth_bounds() const {
   const PoolOptions& o = options_;
   constexpr double margin = 0.5;  // so that every wall lies strictly inside
-  return {{-margin, -margin, -o.deep_depth_m - margin}, {o.width_m + margin, o.length_m + margin, 0.0}};
+  return {{-margin, -margin, -o.deep_depth_m - margin},
+          {o.width_m + margin, o.length_m + margin, 0.0}};
 }
 
 double PoolWorld::wall_area_m2() const {
   const PoolOptions& o = options_;
   const double ramp_len = o.deep_start_m - o.shallow_end_m;
   const double drop = o.deep_depth_m - o.shallow_depth_m;
-  const double floor = o.width_m * (o.shallow_end_m + std::hypot(ramp_len, drop) +
-                                    (o.length_m - o.deep_start_m));
+  const double floor =
+      o.width_m * (o.shallow_end_m + std::hypot(ramp_len, drop) + (o.length_m - o.deep_start_m));
   const double ends = o.width_m * (o.shallow_depth_m + o.deep_depth_m);
   // Each long side: the cross-section's area below the surface.
   const double side = o.shallow_depth_m * o.shallow_end_m +

@@ -27,7 +27,7 @@ struct Vec2 {
     const double t = std::clamp(dot2(w, e) / dot2(e, e), 0.0, 1.0);
     const Vec2 b{w.x - e.x * t, w.y - e.y * t};
     d = std::min(d, dot2(b, b));
-    const bool c1 = p.y >= v[i].y, c2 = p.y < v[j].y, c3 = e.x * w.y > e.y * w.x;
+    const bool c1 = p.y >= v[i].y, c2 = p.y<v[j].y, c3 = e.x * w.y> e.y * w.x;
     if ((c1 && c2 && c3) || (!c1 && !c2 && !c3)) s = -s;
   }
   return s * std::sqrt(d);

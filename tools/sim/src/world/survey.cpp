@@ -235,9 +235,9 @@ SurveyState Survey::at(double t) const {
   s.boat_heading_deg = boat_heading_at(t);
   s.gps_valid = gps_valid(t);
   s.tether_length_m = motion_.tether_slack * mapping::norm(p - s.boat);
-  s.tether_sigma_m = motion_.tether_sigma_m +
-                     motion_.tether_growth *
-                         std::max(0.0, s.tether_length_m - motion_.tether_sensored_m);
+  s.tether_sigma_m =
+      motion_.tether_sigma_m +
+      motion_.tether_growth * std::max(0.0, s.tether_length_m - motion_.tether_sensored_m);
   const std::uint64_t key = stream_key(motion_.seed, Stream::tether);
   s.tether_error = Vec3{unit_process(hash_combine(key, 1), t, 90.0, 35.0),
                         unit_process(hash_combine(key, 2), t, 110.0, 41.0),

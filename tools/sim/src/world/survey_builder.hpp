@@ -32,8 +32,8 @@ class Survey::Builder {
   [[nodiscard]] Survey finish();
 
  private:
-  void push(double seconds, SurveyPhase phase, int station, Vec3 to, double heading_to,
-            bool landed, bool wobble);
+  void push(double seconds, SurveyPhase phase, int station, Vec3 to, double heading_to, bool landed,
+            bool wobble);
 
   Survey survey_;
   double t_ = 0.0;

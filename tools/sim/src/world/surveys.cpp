@@ -192,8 +192,7 @@ Survey cave_survey(const CaveWorld& world, const CaveSurveyOptions& o) {
     vertical_set("vertical-1", o.vertical_first_s_m, o.vertical_depths_1_m);
   }
   if (o.vertical_2 && o.vertical_stations > 0) {
-    vertical_set("vertical-2", o.vertical_first_s_m + o.vertical_offset_2_m,
-                 o.vertical_depths_2_m);
+    vertical_set("vertical-2", o.vertical_first_s_m + o.vertical_offset_2_m, o.vertical_depths_2_m);
   }
   if (here_s != o.boat_s_m) leave();
   b.hold(m.surface_s, SurveyPhase::surface, -1);
@@ -210,8 +209,7 @@ std::vector<std::string> survey_names(const World& world) {
   return {};
 }
 
-std::optional<Survey> named_survey(const World& world, std::string_view name,
-                                   std::uint64_t seed) {
+std::optional<Survey> named_survey(const World& world, std::string_view name, std::uint64_t seed) {
   if (const auto* pool = dynamic_cast<const PoolWorld*>(&world)) {
     PoolSurveyOptions o;
     o.motion.seed = seed;

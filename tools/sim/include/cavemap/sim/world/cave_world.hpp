@@ -81,8 +81,8 @@ struct RubbleBlock {
 struct CaveStation {
   double s_m = 0.0;
   double u_m = 0.0;
-  Vec3 centre;      // on the centre line, z = 0
-  Vec3 direction;   // unit, horizontal, into the cave
+  Vec3 centre;     // on the centre line, z = 0
+  Vec3 direction;  // unit, horizontal, into the cave
   double heading_deg = 0.0;
 };
 
@@ -93,9 +93,7 @@ class CaveWorld final : public World {
   [[nodiscard]] std::string_view name() const override { return "cave"; }
   [[nodiscard]] double wall_signed_distance(Vec3 p) const override;
   [[nodiscard]] Material wall_material_at(Vec3 p) const override;
-  [[nodiscard]] Material surface_material() const override {
-    return Material::water_surface_rough;
-  }
+  [[nodiscard]] Material surface_material() const override { return Material::water_surface_rough; }
   [[nodiscard]] double lipschitz() const override { return lipschitz_; }
   [[nodiscard]] double trace_distance(Vec3 p) const override;
   [[nodiscard]] Aabb truth_bounds() const override { return bounds_; }

@@ -52,7 +52,7 @@ struct BeamPose {
 struct MaterialEcho {
   double diffuse_db = 0.0;
   double lambert_exponent = 1.5;
-  double specular_db = -200.0;    // the mirror's glint straight back (-200: none)
+  double specular_db = -200.0;  // the mirror's glint straight back (-200: none)
   double specular_lobe_deg = 3.0;
   double mirror_reflectance = 0.0;  // fraction of power sent on along the mirror direction
 };
@@ -76,12 +76,12 @@ struct EchoOptions {
   // Noise. noise_level scales every noise power (and the speckle's depth, up to 1); 0 is a
   // clean, noise-free return.
   double noise_level = 1.0;
-  double background_db = 2.0;       // mean floor at short and medium range (~6 counts)
-  double far_noise_rise_db = 8.0;   // the floor rises by this ...
-  double far_noise_start_m = 12.0;  // ... from here (Figure 20: "a more gradual increase
-  double far_noise_span_m = 10.0;   // between 15 and 20 meters") over this span
-  double near_field_db = 55.0;      // ring-down at the transducer (~175 counts) ...
-  double near_field_decay_m = 0.3;  // ... falling 14.5 dB per metre: gone by ~4 m ...
+  double background_db = 2.0;          // mean floor at short and medium range (~6 counts)
+  double far_noise_rise_db = 8.0;      // the floor rises by this ...
+  double far_noise_start_m = 12.0;     // ... from here (Figure 20: "a more gradual increase
+  double far_noise_span_m = 10.0;      // between 15 and 20 meters") over this span
+  double near_field_db = 55.0;         // ring-down at the transducer (~175 counts) ...
+  double near_field_decay_m = 0.3;     // ... falling 14.5 dB per metre: gone by ~4 m ...
   double near_field_spread_db = 12.0;  // ... and wild from bin to bin (log-normal, this sigma):
                                        // Figure 20's "extremely large peak near 0"
   // Multipath.

@@ -32,8 +32,8 @@ struct HeadFrame {
 };
 
 // A vector in ROV body axes (forward, starboard, down) in the local frame (east, north, up).
-[[nodiscard]] Vec3 body_to_local(Vec3 forward_starboard_down, double heading_deg,
-                                 double pitch_deg, double roll_deg);
+[[nodiscard]] Vec3 body_to_local(Vec3 forward_starboard_down, double heading_deg, double pitch_deg,
+                                 double roll_deg);
 
 [[nodiscard]] HeadFrame head_frame(const RovPose& rov, const protocol::SonarMounting& mounting);
 

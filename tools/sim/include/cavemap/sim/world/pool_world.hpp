@@ -39,9 +39,7 @@ class PoolWorld final : public World {
   [[nodiscard]] std::string_view name() const override { return "pool"; }
   [[nodiscard]] double wall_signed_distance(Vec3 p) const override;
   [[nodiscard]] Material wall_material_at(Vec3) const override { return Material::tile; }
-  [[nodiscard]] Material surface_material() const override {
-    return Material::water_surface_calm;
-  }
+  [[nodiscard]] Material surface_material() const override { return Material::water_surface_calm; }
   [[nodiscard]] Aabb truth_bounds() const override;
   [[nodiscard]] GeoPoint anchor() const override { return options_.anchor; }
 

@@ -33,24 +33,24 @@ class PoolWorld;
 class CaveWorld;
 
 enum class SurveyPhase : std::uint8_t {
-  surface,   // at the surface by the boat (start and end)
-  remount,   // at the surface: the head is being turned to its other mounting
-  descend,   // going down to the first station of a set
-  ascend,    // going up to the surface
-  transit,   // moving between stations
-  turn,      // turning on the spot
-  land,      // settling onto the bottom
-  lift,      // lifting off it
-  settle,    // still, at a station, before scanning
-  scan,      // still (landed) or hovering, at a station: the head sweeps
+  surface,  // at the surface by the boat (start and end)
+  remount,  // at the surface: the head is being turned to its other mounting
+  descend,  // going down to the first station of a set
+  ascend,   // going up to the surface
+  transit,  // moving between stations
+  turn,     // turning on the spot
+  land,     // settling onto the bottom
+  lift,     // lifting off it
+  settle,   // still, at a station, before scanning
+  scan,     // still (landed) or hovering, at a station: the head sweeps
 };
 [[nodiscard]] std::string_view to_string(SurveyPhase p);
 
 struct Station {
-  int index = 0;         // in the survey
-  std::string set;       // "horizontal", "vertical", "horizontal-landed", ...
+  int index = 0;    // in the survey
+  std::string set;  // "horizontal", "vertical", "horizontal-landed", ...
   int index_in_set = 0;
-  Vec3 position;         // the ROV while it scans
+  Vec3 position;  // the ROV while it scans
   double heading_deg = 0.0;
   bool landed = false;
   protocol::SonarMounting mounting;
@@ -71,10 +71,10 @@ struct SurveyState {
   Vec3 velocity;         // m/s, local frame
   protocol::SonarMounting mounting;
   SurveyPhase phase = SurveyPhase::surface;
-  int station = -1;      // the station being scanned, approached or left; -1 none
+  int station = -1;  // the station being scanned, approached or left; -1 none
   bool scanning = false;
   bool landed = false;
-  Vec3 boat;             // the boat's GPS antenna, z = 0
+  Vec3 boat;  // the boat's GPS antenna, z = 0
   double boat_heading_deg = 0.0;
   bool gps_valid = true;
   double tether_length_m = 0.0;  // paid out, boat to ROV
@@ -93,9 +93,9 @@ struct SurveyMotion {
   double settle_s = 3.0;
   double remount_s = 180.0;
   double surface_s = 10.0;
-  double hover_wobble_m = 0.15;   // a hovering ROV is never quite still ...
-  double hover_wobble_deg = 3.0;  // ... (the thesis assumed it was; cavemap must not)
-  double rov_height_m = 0.15;     // the reference point above the bottom when landed
+  double hover_wobble_m = 0.15;      // a hovering ROV is never quite still ...
+  double hover_wobble_deg = 3.0;     // ... (the thesis assumed it was; cavemap must not)
+  double rov_height_m = 0.15;        // the reference point above the bottom when landed
   double transit_clearance_m = 2.0;  // above the bottom between landed stations
   // The boat drifts around its anchor point (thesis §4.2: "the boat was able to drift around
   // freely"): a smooth wander of about this radius, and a swinging heading.
@@ -120,10 +120,10 @@ struct PoolSurveyOptions {
   SurveyMotion motion = pool_motion();
   int horizontal_stations = 8;  // thesis §3.3.1: "8 horizontal scans and 7 vertical scans"
   int vertical_stations = 7;
-  double spacing_m = 2.7;       // "approximately 2.7 m apart along the deep end"
-  double line_y_m = 45.0;       // the station line, across the deep end, 5 m from its wall
+  double spacing_m = 2.7;          // "approximately 2.7 m apart along the deep end"
+  double line_y_m = 45.0;          // the station line, across the deep end, 5 m from its wall
   double line_heading_deg = 90.0;  // the ROV faces along the line (east)
-  Vec3 base{12.5, 51.0, 0.0};   // the base station on the deck by the deep end
+  Vec3 base{12.5, 51.0, 0.0};      // the base station on the deck by the deep end
   [[nodiscard]] static SurveyMotion pool_motion();
 };
 

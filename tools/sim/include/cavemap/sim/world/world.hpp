@@ -58,14 +58,14 @@ struct GeoPoint {
 struct Hit {
   double range_m = 0.0;  // along the ray from its origin
   Vec3 point;
-  Vec3 normal;           // unit, pointing into the water
+  Vec3 normal;  // unit, pointing into the water
   Material material = Material::rock;
 };
 
 struct SurfaceSample {
-  Vec3 point;       // on the wall surface (within 1 mm), below the water surface
-  Vec3 normal;      // unit, pointing out of the wall
-  double area_m2;   // the wall area this sample stands for (they add up to the wall's area)
+  Vec3 point;      // on the wall surface (within 1 mm), below the water surface
+  Vec3 normal;     // unit, pointing out of the wall
+  double area_m2;  // the wall area this sample stands for (they add up to the wall's area)
   Material material;
 };
 
