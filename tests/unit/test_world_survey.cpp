@@ -40,7 +40,9 @@ void expect_continuous_and_wet(const Survey& s, const World& w) {
         << "jump at t=" << t << " (" << to_string(now.phase) << ")";
     const double turn = std::abs(std::remainder(now.rov.heading_deg - prev.rov.heading_deg, 360.0));
     ASSERT_LE(turn, max_turn * dt) << "turn at t=" << t;
-    ASSERT_GT(w.water_distance(now.rov.position), 0.05)
+    // Landed, a block may stand close beside it; otherwise it keeps clear.
+    const bool on_bottom = now.landed || now.phase == SurveyPhase::land;
+    ASSERT_GT(w.water_distance(now.rov.position), on_bottom ? 0.0 : 0.05)
         << "out of the water at t=" << t << " (" << to_string(now.phase) << ")";
     ASSERT_NEAR(now.depth_m, -now.rov.position.z, 1e-12);
     if (now.mounting.orientation != prev.mounting.orientation) {
@@ -104,10 +106,11 @@ TEST(CaveSurvey, FourSetsAfterTheThesis) {
   for (const Station* st : sets.at("horizontal-landed")) {
     EXPECT_TRUE(st->landed);
     EXPECT_EQ(st->mounting.orientation, SonarOrientation::horizontal);
-    // On whatever lies below it, rubble included.
+    // On whatever lies below it, rubble included: resting on the highest point under it.
     const auto below = cave.cast(st->position, {0, 0, -1}, 5.0);
     ASSERT_TRUE(below);
-    EXPECT_NEAR(below->range_m, s.motion().rov_height_m, 0.01);
+    EXPECT_GE(below->range_m, s.motion().rov_height_m - 0.01);
+    EXPECT_LT(below->range_m, s.motion().rov_height_m + 0.6);
   }
   for (const Station* st : sets.at("horizontal-hover")) {
     EXPECT_FALSE(st->landed);

@@ -230,7 +230,8 @@ SurveyState Survey::at(double t) const {
   s.phase = leg.phase;
   s.station = leg.station;
   s.scanning = leg.phase == SurveyPhase::scan;
-  s.landed = leg.landed;
+  // A landing move is on the bottom only once it has arrived.
+  s.landed = leg.landed && (leg.from == leg.to || t >= leg.t1);
   s.boat = boat_at(t);
   s.boat_heading_deg = boat_heading_at(t);
   s.gps_valid = gps_valid(t);

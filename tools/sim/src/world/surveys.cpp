@@ -2,6 +2,7 @@
 // offers.
 #include <algorithm>
 #include <cmath>
+#include <utility>
 
 #include "cavemap/sim/world/cave_world.hpp"
 #include "cavemap/sim/world/pool_world.hpp"
@@ -91,12 +92,19 @@ Survey cave_survey(const CaveWorld& world, const CaveSurveyOptions& o) {
                     mounting(protocol::SonarOrientation::horizontal), boat);
   b.hold(m.surface_s, SurveyPhase::surface, -1);
 
-  // Landing: on whatever lies below the centre line (rubble included).
+  // Landing: on whatever lies below the centre line (rubble included), resting on the highest
+  // point under the vehicle's footprint (its centre and four points 0.2 m around it).
   const auto landing_z = [&](double s) {
     const Vec3 c = world.at(s).centre;
-    const Vec3 probe{c.x, c.y, world.floor_z(s, 0.0) + 4.0};
-    const auto hit = world.cast(probe, {0.0, 0.0, -1.0}, 10.0);
-    return (hit ? hit->point.z : world.floor_z(s, 0.0)) + m.rov_height_m;
+    double top = world.floor_z(s, 0.0);
+    for (const auto& [dx, dy] :
+         {std::pair{0.0, 0.0}, {0.2, 0.0}, {-0.2, 0.0}, {0.0, 0.2}, {0.0, -0.2}}) {
+      const Vec3 probe{c.x + dx, c.y + dy, world.floor_z(s, 0.0) + 4.0};
+      if (const auto hit = world.cast(probe, {0.0, 0.0, -1.0}, 10.0)) {
+        top = std::max(top, hit->point.z);
+      }
+    }
+    return top + m.rov_height_m;
   };
   const auto point = [&](double s, double z) {
     const Vec3 c = world.at(s).centre;
