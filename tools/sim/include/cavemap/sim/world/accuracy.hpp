@@ -58,7 +58,8 @@ struct AccuracyReport {
 
 class AccuracyMeter {
  public:
-  // Errors: a cell size or tolerance that is not a positive finite number.
+  // Errors: a cell size or tolerance that is not a positive finite number, a truth without a
+  // distance function. The truth must outlive the meter.
   static tl::expected<AccuracyMeter, std::string> create(const TruthSurface& truth,
                                                          double cell_size_m,
                                                          AccuracyOptions options = {});
