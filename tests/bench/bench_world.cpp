@@ -154,9 +154,10 @@ CAVEMAP_BENCH(world_accuracy) {
   ctx.row("spatial hash throughput",
           static_cast<double>(cells.size() + truth.samples.size()) / secs / 1e6, "M items/s");
   // Baseline: brute force on a slice small enough for it, and the hash on the same slice.
-  const std::size_t m = ctx.pick<std::size_t>(500, 3000, 5000);
+  const std::size_t m = ctx.pick<std::size_t>(500, 20000, 40000);
   TruthSurface small = truth;
   small.samples.resize(std::min(m, small.samples.size()));
+  small.distance = [](Vec3) { return 0.0; };  // coverage against coverage: precision is free
   const std::vector<Vec3> few(cells.begin(), cells.begin() + static_cast<long>(m));
   std::size_t covered = 0;
   const double brute = cavemap::bench::seconds([&] {
@@ -174,7 +175,7 @@ CAVEMAP_BENCH(world_accuracy) {
   const double hashed = cavemap::bench::seconds([&] { (void)measure_accuracy(small, few, cell); });
   ctx.row("brute force O(N M), coverage only: " + std::to_string(m) + " x " + std::to_string(m),
           brute, "s", "baseline");
-  ctx.row("spatial hash, coverage and precision, same input", hashed, "s");
+  ctx.row("spatial hash, same input", hashed, "s");
   ctx.row("brute force / spatial hash, same input", brute / hashed, "x");
   ctx.metric("world_accuracy_items_per_s",
              static_cast<double>(cells.size() + truth.samples.size()) / secs);

@@ -36,7 +36,7 @@ struct TruthSurface {
 // The truth of a world: its walls sampled at spacing_m, and its wall_distance. A spacing of
 // at most the map's cell size keeps the sampling error (up to half a lattice diagonal, 0.87
 // spacing) well inside the two-cell tolerance. The world must outlive the result. Sampling
-// costs about 15 s for the cave at 0.1 m on one core (docs/worlds.md): do it once per world.
+// costs 10-15 s for the cave at 0.1 m on one core (docs/worlds.md): do it once per world.
 [[nodiscard]] TruthSurface truth_of(const World& world, double spacing_m);
 
 struct AccuracyOptions {
