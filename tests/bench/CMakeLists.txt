@@ -6,6 +6,7 @@ if(NOT CAVEMAP_BUILD_BENCHMARKS)
 endif()
 add_executable(cavemap-bench
   bench_main.cpp
+  bench_nmea.cpp
   bench_self.cpp
   bench_world.cpp
 )
