@@ -23,6 +23,7 @@ target_sources(cavemap_sim PRIVATE
   sim/src/world/head_pose.cpp
   sim/src/world/pool_world.cpp
   sim/src/world/survey.cpp
+  sim/src/world/survey_devices.cpp
   sim/src/world/surveys.cpp
   sim/src/world/world.cpp
   sim/src/world/world_sonar.cpp

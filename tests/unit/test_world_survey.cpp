@@ -9,11 +9,17 @@
 #include "cavemap/sim/world/cave_world.hpp"
 #include "cavemap/sim/world/pool_world.hpp"
 #include "cavemap/sim/world/survey.hpp"
+#include "cavemap/sim/world/survey_devices.hpp"
+
+#include <GeographicLib/LocalCartesian.hpp>
+#include <memory>
 
 namespace {
 
 using namespace cavemap::sim::world;
 using cavemap::protocol::SonarOrientation;
+using cavemap::sim::BoatState;
+using cavemap::sim::RovOffset;
 
 std::map<std::string, std::vector<const Station*>> by_set(const Survey& s) {
   std::map<std::string, std::vector<const Station*>> sets;
@@ -227,6 +233,32 @@ TEST(Survey, NamedSurveys) {
   expect_continuous_and_wet(*cave_short, cave);
   expect_continuous_and_wet(*named_survey(cave, "vertical"), cave);
   EXPECT_FALSE(named_survey(cave, "nope"));
+}
+
+// The GPS and tether simulators' view of a survey: the boat in WGS84, the ROV from the boat.
+TEST(SurveyDevices, TheBoatOnEarthAndTheRovFromTheBoat) {
+  const CaveWorld cave;
+  auto s = std::make_shared<const Survey>(cave_survey(cave));
+  const GeoPoint a = cave.anchor();
+  const auto boat = boat_trajectory(s, a);
+  const auto rov = rov_trajectory(s);
+  const GeographicLib::LocalCartesian frame(a.lat_deg, a.lon_deg, a.height_m);
+  for (double t : {0.0, 500.0, 1234.5, 3000.0}) {
+    const BoatState b = boat(t);
+    double x = 0, y = 0, z = 0;
+    frame.Forward(b.lat_deg, b.lon_deg, b.alt_msl_m, x, y, z);
+    const Vec3 want = s->boat_at(t);
+    EXPECT_NEAR(x, want.x, 1e-6);
+    EXPECT_NEAR(y, want.y, 1e-6);
+    EXPECT_NEAR(z, 0.0, 1e-6);
+    EXPECT_DOUBLE_EQ(b.heading_deg, s->boat_heading_at(t));
+    EXPECT_LT(b.speed_mps, 1.0);  // drifting, not steaming
+    const RovOffset o = rov(t);
+    const SurveyState st = s->at(t);
+    EXPECT_NEAR(o.north_m, st.rov.position.y - want.y, 1e-9);
+    EXPECT_NEAR(o.east_m, st.rov.position.x - want.x, 1e-9);
+    EXPECT_NEAR(o.down_m, st.depth_m, 1e-9);
+  }
 }
 
 }  // namespace
