@@ -91,8 +91,10 @@ case "$job" in
   sanitize)
     install_missing "${build_pkgs[@]}" "${test_pkgs[@]}" "${sanitize_pkgs[@]}"
     npm_deps
+    # Benchmarks are left out: the normal build already proves they build and run (bench.tiny).
     CC=clang CXX=clang++ configure_build build-asan -DCMAKE_BUILD_TYPE=Debug \
-      -DCAVEMAP_SANITIZE=address,undefined -DCAVEMAP_BUILD_FUZZERS=ON -DCAVEMAP_BUILD_TESTS=ON
+      -DCAVEMAP_SANITIZE=address,undefined -DCAVEMAP_BUILD_FUZZERS=ON -DCAVEMAP_BUILD_TESTS=ON \
+      -DCAVEMAP_BUILD_BENCHMARKS=OFF
     cd build-asan && exec ctest --output-on-failure --no-tests=error -j "$jobs" "$@"
     ;;
   tsan)

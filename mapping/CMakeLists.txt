@@ -2,6 +2,7 @@
 # exports. No Asio, no drivers.
 add_library(cavemap_mapping
   src/placed_ray.cpp
+  src/placed_ray_codec.cpp
   # pose estimation (docs/pose.md)
   src/pose/local_frame.cpp
   src/pose/pose_config.cpp

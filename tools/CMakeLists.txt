@@ -41,6 +41,7 @@ add_executable(cavemap
   src/api_client.cpp
   src/cmd_decode.cpp
   src/cmd_demo.cpp
+  src/cmd_import_v4log.cpp
   src/cmd_map.cpp
   src/cmd_status.cpp
   src/cmd_log.cpp

@@ -96,6 +96,12 @@ void AcquisitionLog::on_raw(std::string_view device, drivers::Direction directio
                protocol::ByteVector(bytes.begin(), bytes.end())});
 }
 
+void AcquisitionLog::log_derived(std::string_view topic, std::string_view format,
+                                 protocol::RxTime time, protocol::ByteVector bytes) {
+  if (!running_ || bytes.empty()) return;
+  push(DerivedItem{std::string(topic), std::string(format), time, std::move(bytes)});
+}
+
 void AcquisitionLog::push(LogItem item) {
   const std::size_t cost = item_cost(item);
   bool wake = false;

@@ -66,7 +66,7 @@ std::size_t item_cost(const LogItem& item) {
   return std::visit(
       [](const auto& v) -> std::size_t {
         using T = std::decay_t<decltype(v)>;
-        if constexpr (std::is_same_v<T, RawItem>) {
+        if constexpr (std::is_same_v<T, RawItem> || std::is_same_v<T, DerivedItem>) {
           return kOverhead + v.bytes.size();
         } else if constexpr (std::is_same_v<T, RecordItem>) {
           std::size_t extra = 0;
@@ -198,6 +198,9 @@ std::uint16_t LogFileWriter::channel_for(const ChannelKey& key, const std::strin
     id =
         writer_->add_channel(0, acqlog::raw_topic(key.device, info.direction),
                              std::string(acqlog::kRawEncoding), acqlog::raw_channel_metadata(info));
+  } else if (key.kind == 2) {
+    id = writer_->add_channel(0, key.device, std::string(acqlog::kRawEncoding),
+                              acqlog::derived_channel_metadata(key.sub));
   } else {
     const std::string name = acqlog::record_schema_name(key.sub);
     auto s = schemas_.find(name);
@@ -217,6 +220,10 @@ std::uint16_t LogFileWriter::channel_for(const ChannelKey& key, const std::strin
 
 std::uint16_t LogFileWriter::raw_channel(const std::string& device, drivers::Direction d) {
   return channel_for({0, device, d == drivers::Direction::rx ? "rx" : "tx"}, {}, {});
+}
+
+std::uint16_t LogFileWriter::derived_channel(const std::string& topic, const std::string& format) {
+  return channel_for({2, topic, format}, {}, {});
 }
 
 std::uint16_t LogFileWriter::record_channel(const std::string& device, const std::string& type) {
@@ -241,7 +248,10 @@ void LogFileWriter::add(const LogItem& item) {
     ++snap_.dropped_messages;
     snap_.dropped_bytes += std::visit(
         [](const auto& v) -> std::uint64_t {
-          if constexpr (std::is_same_v<std::decay_t<decltype(v)>, RawItem>) return v.bytes.size();
+          using T = std::decay_t<decltype(v)>;
+          if constexpr (std::is_same_v<T, RawItem> || std::is_same_v<T, DerivedItem>) {
+            return v.bytes.size();
+          }
           return 0;
         },
         item);
@@ -252,6 +262,8 @@ void LogFileWriter::add(const LogItem& item) {
         using T = std::decay_t<decltype(v)>;
         if constexpr (std::is_same_v<T, RawItem>) {
           write(raw_channel(v.device, v.direction), v.time, v.bytes);
+        } else if constexpr (std::is_same_v<T, DerivedItem>) {
+          write(derived_channel(v.topic, v.format), v.time, v.bytes);
         } else if constexpr (std::is_same_v<T, RecordItem>) {
           const std::string text =
               protocol::to_json(v.record).dump(-1, ' ', false, json::error_handler_t::replace);

@@ -12,6 +12,10 @@
 #include "cavemap/daemon/map_worker.hpp"
 #include "cavemap/daemon/pose_component.hpp"
 #include "cavemap/daemon/usb_hotplug.hpp"
+#include "cavemap/drivers/clock.hpp"
+#include "cavemap/mapping/map_file.hpp"
+#include "cavemap/mapping/placed_ray_codec.hpp"
+#include "cavemap/protocol/acqlog/channel_layout.hpp"
 #include "cavemap/protocol/api/version.hpp"
 #include "cavemap/protocol/common/log.hpp"
 #include "cavemap/protocol/record_json.hpp"
@@ -75,13 +79,81 @@ int App::run() {
   return 0;
 }
 
+namespace {
+
+// A ray's log times: its ping's UTC receive time, and the monotonic time it was placed.
+protocol::RxTime ray_log_time(const mapping::PlacedRay& ray) {
+  return {drivers::now().steady_ns, ray.time_ns};
+}
+
+}  // namespace
+
 void App::make_components() {
   // One line per component kind, in start order (the log first: it records every other
   // component's events).
-  components_.push_back(std::make_unique<AcquisitionLog>(*context_));
+  auto log = std::make_unique<AcquisitionLog>(*context_);
+  AcquisitionLog* acquisition_log = log.get();
+  components_.push_back(std::move(log));
   components_.push_back(std::make_unique<UsbHotplug>(*context_));
-  if (config_.pose.enabled) components_.push_back(std::make_unique<PoseComponent>(*context_));
-  if (config_.map.enabled) components_.push_back(std::make_unique<MapWorker>(*context_));
+  if (!config_.pose.enabled) {
+    // No pose estimator: the map worker places every ping at map.fixed_pose (a bench test, a
+    // sonar on a fixed tripod).
+    if (config_.map.enabled) components_.push_back(std::make_unique<MapWorker>(*context_));
+    return;
+  }
+  if (config_.map.enabled) continue_map_frame();
+  auto pose = std::make_unique<PoseComponent>(*context_);
+  if (config_.map.enabled) {
+    // The pose estimator places the rays; the map worker only integrates them. Each ray is
+    // also logged (/map/rays) on its way, so `cavemap map` rebuilds this very map offline.
+    auto map = std::make_unique<MapWorker>(*context_, config_.map, nullptr);
+    pose->add_ray_sink([worker = map.get(), acquisition_log](const mapping::PlacedRay& ray) {
+      acquisition_log->log_derived(protocol::acqlog::kPlacedRaysTopic,
+                                   protocol::acqlog::kPlacedRayFormat, ray_log_time(ray),
+                                   mapping::encode_placed_ray(ray));
+      worker->submit(ray);
+    });
+    pose->add_anchor_listener([worker = map.get(),
+                               acquisition_log](const mapping::pose::GeoAnchor& a) {
+      const nlohmann::json j = {
+          {"lat_deg", a.lat_deg}, {"lon_deg", a.lon_deg}, {"height_m", a.height_m}};
+      const std::string text = j.dump();
+      acquisition_log->log_derived(protocol::acqlog::kAnchorTopic, protocol::acqlog::kAnchorFormat,
+                                   drivers::now(), protocol::ByteVector(text.begin(), text.end()));
+      worker->set_anchor(mapping::GeoAnchor{a.lat_deg, a.lon_deg, a.height_m});
+    });
+    // Stopped in reverse: the pose estimator flushes its waiting rays into a running map
+    // worker, which then integrates and saves them, and the log records everything last.
+    components_.push_back(std::move(map));
+    components_.push_back(std::move(pose));
+  } else {
+    components_.push_back(std::move(pose));
+  }
+}
+
+void App::continue_map_frame() {
+  // A map continued from its save is in the frame of the dive that began it: the pose
+  // estimator must use that origin, not the first fix of this run, or the new rays would land
+  // metres off. A configured pose.anchor wins (the map worker warns if they differ).
+  if (config_.pose.anchor) return;
+  const std::filesystem::path file = config_.state_dir / config_.map.file;
+  for (const auto& candidate : {file, std::filesystem::path(file.string() + ".prev")}) {
+    std::error_code ec;
+    if (!std::filesystem::exists(candidate, ec)) continue;
+    const auto header = mapping::read_map_header(candidate);
+    if (!header) continue;  // the map worker says why and moves it aside
+    if (const auto& a = header->params.anchor) {
+      mapping::pose::GeoAnchor anchor;
+      anchor.lat_deg = a->lat_deg;
+      anchor.lon_deg = a->lon_deg;
+      anchor.height_m = a->height_m;
+      anchor.source = "map " + candidate.filename().string();
+      config_.pose.anchor = anchor;
+      log_->info("pose: continuing the frame of {} ({:.7f}, {:.7f})", candidate.string(),
+                 a->lat_deg, a->lon_deg);
+    }
+    return;
+  }
 }
 
 void App::keep_environment() {

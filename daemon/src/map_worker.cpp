@@ -105,6 +105,28 @@ bool MapWorker::submit(mapping::PlacedRay ray) {
   return false;
 }
 
+void MapWorker::set_anchor(const mapping::GeoAnchor& anchor) {
+  {
+    std::lock_guard lock(mutex_);
+    pending_anchor_ = anchor;
+  }
+  wake_.notify_one();
+}
+
+void MapWorker::adopt_anchor(const mapping::GeoAnchor& anchor) {
+  const auto& current = map_->params().anchor;
+  if (!current) {
+    map_->set_anchor(anchor);
+    log_->info("map anchored at {:.7f}, {:.7f}, {:.2f} m", anchor.lat_deg, anchor.lon_deg,
+               anchor.height_m);
+  } else if (!(*current == anchor)) {
+    log_->warn(
+        "the pose estimator's origin ({:.7f}, {:.7f}) differs from the map's ({:.7f}, {:.7f}): "
+        "the map keeps its own; set pose.anchor to the map's to map into it",
+        anchor.lat_deg, anchor.lon_deg, current->lat_deg, current->lon_deg);
+  }
+}
+
 void MapWorker::run() {
   load();
   model_.emplace(config_.beam, map_->scale(), map_->resolution());
@@ -123,15 +145,23 @@ void MapWorker::run() {
   auto next_publish = clock::now();
   bool dirty = false;  // integrated since the last publication
   std::deque<mapping::PlacedRay> batch;
+  std::optional<mapping::GeoAnchor> anchor;
   while (true) {
     bool stopping;
     {
       std::unique_lock lock(mutex_);
       const auto deadline = dirty ? std::min(next_publish, next_save) : next_save;
-      wake_.wait_until(lock, deadline, [&] { return stopping_ || !queue_.empty(); });
+      wake_.wait_until(lock, deadline,
+                       [&] { return stopping_ || !queue_.empty() || pending_anchor_.has_value(); });
+      anchor.swap(pending_anchor_);
       batch.swap(queue_);
       stats_.queue_length = 0;
       stopping = stopping_;
+    }
+    if (anchor) {
+      adopt_anchor(*anchor);
+      anchor.reset();
+      dirty = true;
     }
     if (!batch.empty()) {
       integrate(batch);

@@ -10,3 +10,7 @@ cavemap_add_gtest(test_pose_e2e LABEL e2e SOURCES test_pose_e2e.cpp)
 add_dependencies(test_pose_e2e cavemapd)
 cavemap_add_gtest(test_videoray_e2e LABEL e2e SOURCES test_videoray_daemon.cpp TIMEOUT 120)
 add_dependencies(test_videoray_e2e cavemapd)
+cavemap_add_gtest(test_import_v4log LABEL e2e TIMEOUT 120
+  SOURCES test_import_v4log.cpp ../acqlog_support/mcap_check.cpp)
+target_include_directories(test_import_v4log PRIVATE ${PROJECT_SOURCE_DIR}/tests/acqlog_support)
+add_dependencies(test_import_v4log cavemap)

@@ -11,3 +11,4 @@ cavemap_add_fuzzer(fuzz_pose_pipeline SOURCES fuzz_pose_pipeline.cpp LIBS cavema
 cavemap_add_fuzzer(fuzz_videoray_pro3 SOURCES fuzz_videoray_pro3.cpp LIBS cavemap::protocol)
 cavemap_add_fuzzer(fuzz_videoray_pro4 SOURCES fuzz_videoray_pro4.cpp LIBS cavemap::protocol)
 cavemap_add_fuzzer(fuzz_map_file SOURCES fuzz_map_file.cpp LIBS cavemap::mapping ZLIB::ZLIB)
+cavemap_add_fuzzer(fuzz_placed_ray SOURCES fuzz_placed_ray.cpp LIBS cavemap::mapping)

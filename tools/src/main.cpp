@@ -20,6 +20,7 @@ int main(int argc, char** argv) {
   tools::add_decode(cli, action);
   tools::add_demo(cli, action);
   tools::add_map(cli, action);
+  tools::add_import_v4log(cli, action);
   tools::add_status(cli, action);
   tools::add_log(cli, action);
   tools::add_replay(cli, action);

@@ -20,6 +20,7 @@ class CommandError : public std::runtime_error {
 void add_decode(CLI::App& app, Action& action);
 void add_demo(CLI::App& app, Action& action);
 void add_map(CLI::App& app, Action& action);
+void add_import_v4log(CLI::App& app, Action& action);
 void add_status(CLI::App& app, Action& action);
 void add_log(CLI::App& app, Action& action);
 void add_replay(CLI::App& app, Action& action);

@@ -30,6 +30,7 @@ std::optional<RawChannelInfo> raw_channel_info(const mcap::Channel& channel) {
     const auto it = channel.metadata.find(std::string(key));
     return it == channel.metadata.end() ? std::string() : it->second;
   };
+  if (const std::string kind = get(kMetaKind); !kind.empty() && kind != "raw") return std::nullopt;
   RawChannelInfo info;
   std::string direction = get(kMetaDirection);
   info.device = get(kMetaDevice);
@@ -59,6 +60,12 @@ mcap::StringMap record_channel_metadata(std::string_view device, std::string_vie
   return {{std::string(kMetaKind), "record"},
           {std::string(kMetaDevice), std::string(device)},
           {std::string(kMetaRecordType), std::string(record_type)},
+          {std::string(kMetaPublishTime), std::string(kPublishTimeIsMonotonic)}};
+}
+
+mcap::StringMap derived_channel_metadata(std::string_view format) {
+  return {{std::string(kMetaKind), "derived"},
+          {std::string(kMetaFormat), std::string(format)},
           {std::string(kMetaPublishTime), std::string(kPublishTimeIsMonotonic)}};
 }
 

@@ -12,9 +12,9 @@ namespace {
 using nlohmann::json;
 
 // One row per record type of record_json.cpp. Fields are "name:kind" with kind i (integer),
-// n (number), b (boolean), s (string), ai (array of integers), an (array of numbers), ao
-// (array of objects). Optional fields simply do not appear in a message (to_json leaves
-// absent values out), so no field is "required" except "type".
+// n (number), b (boolean), s (string), o (object), ai (array of integers), an (array of
+// numbers), ao (array of objects). Optional fields simply do not appear in a message (to_json
+// leaves absent values out), so no field is "required" except "type".
 struct Row {
   std::string_view type;
   std::string_view title;
@@ -31,11 +31,13 @@ constexpr std::array kRows = {
     Row{"aux", "SeaNet mtAuxData (bytes from the aux port)", "size:i text:s"},
     Row{"sonar_other", "Other SeaNet message, kept undecoded", "message_type:i payload_bytes:i"},
     Row{"head_data", "SeaNet mtHeadData: one sonar ping",
-        "bearing:i bearing_deg:n nbins:i bin_length_m:n range_m:n adc8:b head_type:i "
-        "head_status:i sweep_code:i hd_ctrl:i gain:i slope:i ad_span:i ad_low:i ad_interval:i "
-        "left_limit:i right_limit:i step:i mounting:s intensities:ai"},
+        "bearing:i bearing_deg:n bearing_rad:n head_angle_rad:n nbins:i bin_length_m:n "
+        "range_m:n adc8:b head_type:i head_status:i sweep_code:i hd_ctrl:i gain:i slope:i "
+        "ad_span:i ad_low:i ad_interval:i left_limit:i right_limit:i step:i mounting:o "
+        "intensities:ai"},
     Row{"telemetry", "ROV telemetry (VideoRay)",
-        "source:s heading_deg:n true_heading_deg:n depth_m:n pitch_deg:n roll_deg:n "
+        "source:s heading_deg:n true_heading_deg:n declination_deg:n depth_m:n pitch_deg:n "
+        "roll_deg:n "
         "water_temp_c:n raw_heading:i raw_depth:i"},
     Row{"fix", "GNSS position fix (GGA, RMC, GLL, gpsd TPV)",
         "sentence:s talker:s valid:b time:s date:s lat:n lon:n quality:i sats:i hdop:n "
@@ -64,6 +66,7 @@ json kind_schema(std::string_view kind) {
   if (kind == "s") return {{"type", "string"}};
   if (kind == "ai") return {{"type", "array"}, {"items", {{"type", "integer"}}}};
   if (kind == "an") return {{"type", "array"}, {"items", {{"type", "number"}}}};
+  if (kind == "o") return {{"type", "object"}};
   return {{"type", "array"}, {"items", {{"type", "object"}}}};  // "ao"
 }
 

@@ -43,6 +43,10 @@ class AcquisitionLog final : public Component, public drivers::RawSink {
   void on_raw(std::string_view device, drivers::Direction direction, protocol::RxTime time,
               protocol::Bytes bytes) override;
 
+  // Data the daemon derived (the placed rays), on `topic` with `format` metadata. Event loop.
+  void log_derived(std::string_view topic, std::string_view format, protocol::RxTime time,
+                   protocol::ByteVector bytes);
+
   // Items accepted and dropped (queue full) so far.
   [[nodiscard]] std::uint64_t accepted() const { return accepted_.load(); }
   [[nodiscard]] std::uint64_t dropped_queue_full() const { return dropped_queue_.load(); }

@@ -41,7 +41,14 @@ struct EventItem {
   protocol::RxTime time;
   nlohmann::json event;  // an object with "type"
 };
-using LogItem = std::variant<RawItem, RecordItem, EventItem>;
+// Data the daemon derived, on a channel of its own (e.g. /map/rays).
+struct DerivedItem {
+  std::string topic;
+  std::string format;  // the channel's "format" metadata
+  protocol::RxTime time;
+  protocol::ByteVector bytes;
+};
+using LogItem = std::variant<RawItem, RecordItem, EventItem, DerivedItem>;
 // About what an item holds in memory, for the queue's bound.
 [[nodiscard]] std::size_t item_cost(const LogItem& item);
 
@@ -114,7 +121,7 @@ class LogFileWriter {
 
  private:
   struct ChannelKey {
-    int kind;  // 0 raw, 1 record
+    int kind;  // 0 raw, 1 record, 2 derived (device = topic, sub = format)
     std::string device;
     std::string sub;  // "rx"/"tx" or the record type
     friend bool operator<(const ChannelKey& a, const ChannelKey& b) {
@@ -132,6 +139,7 @@ class LogFileWriter {
                             const std::string& link);
   std::uint16_t raw_channel(const std::string& device, drivers::Direction d);
   std::uint16_t record_channel(const std::string& device, const std::string& type);
+  std::uint16_t derived_channel(const std::string& topic, const std::string& format);
   void write(std::uint16_t channel, protocol::RxTime time, protocol::Bytes data);
   std::optional<std::uint64_t> free_space() const;
   void check_space(Clock::time_point now);

@@ -48,6 +48,8 @@ class App {
  private:
   // Creates the components the configuration asks for (one line per component kind).
   void make_components();
+  // Before the pose estimator is made: adopt the origin of the map being continued.
+  void continue_map_frame();
   void start_devices();
   void keep_environment();
   // Device events, pings and navigation records to the API's watch streams.

@@ -78,6 +78,10 @@ class MapWorker final : public Component {
 
   // A ray for the writer, from any thread. False (and counted) when the queue is full.
   bool submit(mapping::PlacedRay ray);
+  // The local frame's geodetic origin, once the pose estimator knows it (any thread). A map
+  // without an anchor takes it; a map that has one (continued from a save, or configured)
+  // keeps its own, and a different one is logged: rays are then in the wrong frame.
+  void set_anchor(const mapping::GeoAnchor& anchor);
   // The latest published snapshot; nullptr until the first. Any thread.
   [[nodiscard]] std::shared_ptr<const mapping::MapSnapshot> snapshot() const {
     return slot_.latest();
@@ -90,6 +94,7 @@ class MapWorker final : public Component {
   void run();
   void load();
   void integrate(std::deque<mapping::PlacedRay>& batch);
+  void adopt_anchor(const mapping::GeoAnchor& anchor);
   void publish(bool count_cells);
   void save();
 
@@ -104,6 +109,7 @@ class MapWorker final : public Component {
   mutable std::mutex mutex_;
   std::condition_variable wake_;
   std::deque<mapping::PlacedRay> queue_;
+  std::optional<mapping::GeoAnchor> pending_anchor_;
   bool stopping_ = false;
   MapWorkerStats stats_;  // guarded by mutex_
 

@@ -8,6 +8,12 @@
 //   /<device>/tx           raw bytes the daemon sent to the device (e.g. sonar commands)
 //   /<device>/<type>       decoded records as JSON (protocol::to_json), JSON schema
 //                          "cavemap.<type>" (e.g. /sonar/head_data, /rov/telemetry, /gps/fix)
+//   /map/rays              the rays the pose estimator handed the map worker, one message per
+//                          ray (mapping/placed_ray_codec.hpp), so `cavemap map` can rebuild
+//                          the live map exactly; encoding application/octet-stream, metadata
+//                          cavemap.kind "derived" and "format" cavemap.placed_ray.1
+//   /map/anchor            the local frame's geodetic origin, once known: a JSON object
+//                          {"lat_deg", "lon_deg", "height_m"} (format cavemap.anchor.json)
 //   /cavemap/events        daemon events: device state changes, logging faults, the config
 //                          at start, start/stop/rotation (JSON, schema "cavemap.event")
 //
@@ -30,12 +36,17 @@ inline constexpr std::string_view kRawEncoding = "application/octet-stream";
 inline constexpr std::string_view kJsonEncoding = "json";
 inline constexpr std::string_view kJsonSchemaEncoding = "jsonschema";
 inline constexpr std::string_view kEventsTopic = "/cavemap/events";
+inline constexpr std::string_view kPlacedRaysTopic = "/map/rays";
+inline constexpr std::string_view kPlacedRayFormat = "cavemap.placed_ray.1";
+inline constexpr std::string_view kAnchorTopic = "/map/anchor";
+inline constexpr std::string_view kAnchorFormat = "cavemap.anchor.json";
 inline constexpr std::string_view kEventSchemaName = "cavemap.event";
 // MCAP Metadata record written once per file: the daemon session and the file's place in it.
 inline constexpr std::string_view kSessionMetadataName = "cavemap.session";
 
 // Channel metadata keys.
-inline constexpr std::string_view kMetaKind = "cavemap.kind";    // "raw", "record", "events"
+inline constexpr std::string_view kMetaKind = "cavemap.kind";    // raw, record, events, derived
+inline constexpr std::string_view kMetaFormat = "format";        // a derived channel's encoding
 inline constexpr std::string_view kMetaDevice = "device";        // "sonar", "rov", ...
 inline constexpr std::string_view kMetaDirection = "direction";  // "rx" or "tx"
 inline constexpr std::string_view kMetaDriver = "driver";        // the driver configured, if known
@@ -64,6 +75,8 @@ struct RawChannelInfo {
 [[nodiscard]] mcap::StringMap record_channel_metadata(std::string_view device,
                                                       std::string_view record_type);
 [[nodiscard]] mcap::StringMap events_channel_metadata();
+// A channel of data the daemon derived (not a device's bytes), in a cavemap binary format.
+[[nodiscard]] mcap::StringMap derived_channel_metadata(std::string_view format);
 
 // Bounds on names, so that a device name from a config file cannot make a topic of any size.
 inline constexpr std::size_t kMaxDeviceNameBytes = 64;

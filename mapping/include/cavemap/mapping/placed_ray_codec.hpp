@@ -1,0 +1,43 @@
+#pragma once
+// PlacedRay as bytes: what the acquisition log records on its `/map/rays` channel, so that
+// `cavemap map` can rebuild, offline and bit for bit, the map the live daemon built
+// (docs/map.md "Reproducing the live map").
+//
+// Version 1, little-endian, 100 + n bytes:
+//
+//   offset size
+//        0    1  format version (1)
+//        1    1  zero (reserved)
+//        2    2  bin count n (1 .. kMaxPlacedRayBins)
+//        4    8  time, UTC ns (i64)
+//       12   72  origin, direction, plane normal: 9 × f64 (x, y, z each)
+//       84    8  bin length, m (f64)
+//       92    8  sigma, m (f64)
+//      100    n  intensities
+//
+// The decoder refuses anything it would not have written: another version, a length that does
+// not match n, non-finite numbers, a bin length that is not positive.
+
+#include <cstddef>
+#include <cstdint>
+#include <span>
+#include <string>
+#include <vector>
+
+#include <tl/expected.hpp>
+
+#include "cavemap/mapping/placed_ray.hpp"
+
+namespace cavemap::mapping {
+
+inline constexpr std::uint8_t kPlacedRayFormatVersion = 1;
+inline constexpr std::size_t kPlacedRayHeaderBytes = 100;
+// The largest SeaNet ping has 1500 bins (DST, seanet.md §7); anything past this is not a ray.
+inline constexpr std::size_t kMaxPlacedRayBins = 4096;
+
+[[nodiscard]] std::vector<std::uint8_t> encode_placed_ray(const PlacedRay& ray);
+// The error names what is wrong ("ray: 57 bytes, shorter than the 100-byte header").
+[[nodiscard]] tl::expected<PlacedRay, std::string> decode_placed_ray(
+    std::span<const std::uint8_t> bytes);
+
+}  // namespace cavemap::mapping

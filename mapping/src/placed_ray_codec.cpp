@@ -1,0 +1,100 @@
+#include "cavemap/mapping/placed_ray_codec.hpp"
+
+#include <algorithm>
+#include <bit>
+#include <cmath>
+#include <cstring>
+
+#include <fmt/format.h>
+
+namespace cavemap::mapping {
+namespace {
+
+static_assert(std::endian::native == std::endian::little,
+              "the ray codec writes the host's doubles as they are: little-endian hosts only");
+
+void put_u16(std::vector<std::uint8_t>& out, std::uint16_t v) {
+  out.push_back(static_cast<std::uint8_t>(v & 0xFFu));
+  out.push_back(static_cast<std::uint8_t>(v >> 8));
+}
+
+template <typename T>
+void put_raw(std::vector<std::uint8_t>& out, T v) {
+  std::uint8_t b[sizeof(T)];
+  std::memcpy(b, &v, sizeof(T));
+  out.insert(out.end(), b, b + sizeof(T));
+}
+
+template <typename T>
+T get_raw(const std::uint8_t* p) {
+  T v;
+  std::memcpy(&v, p, sizeof(T));
+  return v;
+}
+
+}  // namespace
+
+std::vector<std::uint8_t> encode_placed_ray(const PlacedRay& ray) {
+  std::vector<std::uint8_t> out;
+  const std::size_t n = std::min(ray.intensities.size(), kMaxPlacedRayBins);
+  out.reserve(kPlacedRayHeaderBytes + n);
+  out.push_back(kPlacedRayFormatVersion);
+  out.push_back(0);
+  put_u16(out, static_cast<std::uint16_t>(n));
+  put_raw(out, ray.time_ns);
+  for (const Vec3& v : {ray.origin, ray.direction, ray.plane_normal}) {
+    put_raw(out, v.x);
+    put_raw(out, v.y);
+    put_raw(out, v.z);
+  }
+  put_raw(out, ray.bin_length_m);
+  put_raw(out, ray.sigma_m);
+  out.insert(out.end(), ray.intensities.begin(),
+             ray.intensities.begin() + static_cast<std::ptrdiff_t>(n));
+  return out;
+}
+
+tl::expected<PlacedRay, std::string> decode_placed_ray(std::span<const std::uint8_t> bytes) {
+  if (bytes.size() < kPlacedRayHeaderBytes) {
+    return tl::unexpected(fmt::format("ray: {} bytes, shorter than the {}-byte header",
+                                      bytes.size(), kPlacedRayHeaderBytes));
+  }
+  const std::uint8_t* p = bytes.data();
+  if (p[0] != kPlacedRayFormatVersion) {
+    return tl::unexpected(
+        fmt::format("ray: format version {} (this build reads {})", p[0], kPlacedRayFormatVersion));
+  }
+  if (p[1] != 0) return tl::unexpected(fmt::format("ray: reserved byte is {}, not 0", p[1]));
+  const std::size_t n = static_cast<std::size_t>(p[2]) | static_cast<std::size_t>(p[3]) << 8;
+  if (n == 0 || n > kMaxPlacedRayBins) {
+    return tl::unexpected(fmt::format("ray: {} bins (1 .. {})", n, kMaxPlacedRayBins));
+  }
+  if (bytes.size() != kPlacedRayHeaderBytes + n) {
+    return tl::unexpected(fmt::format("ray: {} bytes for {} bins (expected {})", bytes.size(), n,
+                                      kPlacedRayHeaderBytes + n));
+  }
+  PlacedRay ray;
+  ray.time_ns = get_raw<std::int64_t>(p + 4);
+  const std::uint8_t* q = p + 12;
+  for (Vec3* v : {&ray.origin, &ray.direction, &ray.plane_normal}) {
+    v->x = get_raw<double>(q);
+    v->y = get_raw<double>(q + 8);
+    v->z = get_raw<double>(q + 16);
+    q += 24;
+    if (!std::isfinite(v->x) || !std::isfinite(v->y) || !std::isfinite(v->z)) {
+      return tl::unexpected(std::string("ray: a position or direction is not finite"));
+    }
+  }
+  ray.bin_length_m = get_raw<double>(p + 84);
+  ray.sigma_m = get_raw<double>(p + 92);
+  if (!std::isfinite(ray.bin_length_m) || ray.bin_length_m <= 0.0) {
+    return tl::unexpected(fmt::format("ray: bin length {} m is not positive", ray.bin_length_m));
+  }
+  if (!std::isfinite(ray.sigma_m) || ray.sigma_m < 0.0) {
+    return tl::unexpected(fmt::format("ray: sigma {} m is negative or not finite", ray.sigma_m));
+  }
+  ray.intensities.assign(p + kPlacedRayHeaderBytes, p + kPlacedRayHeaderBytes + n);
+  return ray;
+}
+
+}  // namespace cavemap::mapping

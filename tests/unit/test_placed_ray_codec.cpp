@@ -1,0 +1,139 @@
+// The /map/rays codec: what `cavemap map` rebuilds the live map from.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstring>
+#include <limits>
+
+#include "cavemap/mapping/placed_ray_codec.hpp"
+
+namespace cavemap::mapping {
+namespace {
+
+PlacedRay sample_ray() {
+  PlacedRay r;
+  r.time_ns = 1'765'000'000'123'456'789;
+  r.origin = {12.5, -3.25, -4.0};
+  r.direction = {0.6, 0.8, 0.0};
+  r.plane_normal = {0.0, 0.0, 1.0};
+  r.bin_length_m = 0.0501;
+  r.sigma_m = 1.75;
+  for (int i = 0; i < 300; ++i) r.intensities.push_back(static_cast<std::uint8_t>(i * 13));
+  return r;
+}
+
+void expect_same(const PlacedRay& a, const PlacedRay& b) {
+  EXPECT_EQ(a.time_ns, b.time_ns);
+  EXPECT_EQ(a.origin, b.origin);
+  EXPECT_EQ(a.direction, b.direction);
+  EXPECT_EQ(a.plane_normal, b.plane_normal);
+  EXPECT_EQ(a.bin_length_m, b.bin_length_m);  // exact: doubles travel as their bits
+  EXPECT_EQ(a.sigma_m, b.sigma_m);
+  EXPECT_EQ(a.intensities, b.intensities);
+}
+
+std::string error_of(const std::vector<std::uint8_t>& bytes) {
+  const auto r = decode_placed_ray(bytes);
+  EXPECT_FALSE(r.has_value());
+  return r ? std::string() : r.error();
+}
+
+void put_double(std::vector<std::uint8_t>& b, std::size_t at, double v) {
+  std::memcpy(b.data() + at, &v, sizeof v);
+}
+
+TEST(PlacedRayCodec, RoundTripsExactly) {
+  const PlacedRay r = sample_ray();
+  const auto bytes = encode_placed_ray(r);
+  ASSERT_EQ(bytes.size(), kPlacedRayHeaderBytes + 300);
+  const auto back = decode_placed_ray(bytes);
+  ASSERT_TRUE(back) << back.error();
+  expect_same(r, *back);
+  EXPECT_EQ(encode_placed_ray(*back), bytes);
+}
+
+TEST(PlacedRayCodec, LayoutIsTheDocumentedOne) {
+  const auto b = encode_placed_ray(sample_ray());
+  EXPECT_EQ(b[0], 1);  // version
+  EXPECT_EQ(b[1], 0);
+  EXPECT_EQ(b[2] | b[3] << 8, 300);
+  std::int64_t t = 0;
+  std::memcpy(&t, b.data() + 4, 8);
+  EXPECT_EQ(t, 1'765'000'000'123'456'789);
+  double x = 0, bin = 0, sigma = 0;
+  std::memcpy(&x, b.data() + 12, 8);
+  std::memcpy(&bin, b.data() + 84, 8);
+  std::memcpy(&sigma, b.data() + 92, 8);
+  EXPECT_EQ(x, 12.5);
+  EXPECT_EQ(bin, 0.0501);
+  EXPECT_EQ(sigma, 1.75);
+  EXPECT_EQ(b[100], 0);
+  EXPECT_EQ(b[101], 13);
+}
+
+TEST(PlacedRayCodec, EveryTruncationIsRefused) {
+  const auto b = encode_placed_ray(sample_ray());
+  for (std::size_t n = 0; n < b.size(); ++n) {
+    const std::vector<std::uint8_t> cut(b.begin(), b.begin() + static_cast<std::ptrdiff_t>(n));
+    EXPECT_FALSE(decode_placed_ray(cut)) << n;
+  }
+  EXPECT_NE(error_of({1, 0, 1}).find("shorter than the 100-byte header"), std::string::npos);
+  auto longer = b;
+  longer.push_back(7);
+  EXPECT_NE(error_of(longer).find("bytes for 300 bins"), std::string::npos);
+}
+
+TEST(PlacedRayCodec, EveryFieldCheckNamesTheField) {
+  const auto good = encode_placed_ray(sample_ray());
+  auto b = good;
+  b[0] = 2;
+  EXPECT_NE(error_of(b).find("format version 2"), std::string::npos);
+  b = good;
+  b[1] = 9;
+  EXPECT_NE(error_of(b).find("reserved byte"), std::string::npos);
+  b = good;
+  b[2] = 0;
+  b[3] = 0;
+  EXPECT_NE(error_of(b).find("0 bins"), std::string::npos);
+  b = good;
+  b[2] = 0x01;
+  b[3] = 0x10;  // 4097
+  EXPECT_NE(error_of(b).find("4097 bins"), std::string::npos);
+  b = good;
+  put_double(b, 36, std::numeric_limits<double>::quiet_NaN());  // direction.x
+  EXPECT_NE(error_of(b).find("not finite"), std::string::npos);
+  b = good;
+  put_double(b, 84, 0.0);
+  EXPECT_NE(error_of(b).find("bin length"), std::string::npos);
+  b = good;
+  put_double(b, 84, std::numeric_limits<double>::infinity());
+  EXPECT_NE(error_of(b).find("bin length"), std::string::npos);
+  b = good;
+  put_double(b, 92, -1.0);
+  EXPECT_NE(error_of(b).find("sigma"), std::string::npos);
+}
+
+TEST(PlacedRayCodec, GarbageNeverDecodes) {
+  std::uint32_t s = 12345;
+  int decoded = 0;
+  for (int i = 0; i < 2000; ++i) {
+    std::vector<std::uint8_t> b(static_cast<std::size_t>(i % 500));
+    for (auto& x : b) {
+      s = s * 1664525u + 1013904223u;
+      x = static_cast<std::uint8_t>(s >> 24);
+    }
+    decoded += decode_placed_ray(b) ? 1 : 0;
+  }
+  EXPECT_EQ(decoded, 0);
+}
+
+TEST(PlacedRayCodec, OversizedRaysAreCutAtTheBound) {
+  PlacedRay r = sample_ray();
+  r.intensities.assign(kMaxPlacedRayBins + 10, 200);
+  const auto back = decode_placed_ray(encode_placed_ray(r));
+  ASSERT_TRUE(back) << back.error();
+  EXPECT_EQ(back->intensities.size(), kMaxPlacedRayBins);
+}
+
+}  // namespace
+}  // namespace cavemap::mapping
