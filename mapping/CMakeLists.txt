@@ -9,6 +9,11 @@ add_library(cavemap_mapping
   src/map_file.cpp
   src/octree_map.cpp
   src/ray_source.cpp
+  # Wall filling (issue 9).
+  src/fill_config.cpp
+  src/fill_layer.cpp
+  src/tunnel_direction.cpp
+  src/wall_fill.cpp
 )
 add_library(cavemap::mapping ALIAS cavemap_mapping)
 target_include_directories(cavemap_mapping PUBLIC

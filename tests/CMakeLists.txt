@@ -22,6 +22,12 @@ target_include_directories(cavemap_map_workload PUBLIC ${CMAKE_CURRENT_SOURCE_DI
 target_link_libraries(cavemap_map_workload PUBLIC cavemap::mapping)
 cavemap_target_defaults(cavemap_map_workload)
 
+# Synthetic tunnels with known walls for wall filling's tests and benchmark (issue 9).
+add_library(cavemap_fill_worlds STATIC support/fill_worlds.cpp)
+target_include_directories(cavemap_fill_worlds PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/support)
+target_link_libraries(cavemap_fill_worlds PUBLIC cavemap::mapping)
+cavemap_target_defaults(cavemap_fill_worlds)
+
 # Test executables that carry the "tsan" label; `./setup.sh tsan` builds just these.
 add_custom_target(tsan-tests)
 

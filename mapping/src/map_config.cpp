@@ -1,5 +1,7 @@
 #include "cavemap/mapping/map_config.hpp"
 
+#include "cavemap/mapping/fill_config.hpp"
+
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
@@ -98,6 +100,13 @@ MapConfig parse_map_config(protocol::ConfigNode& node) {
   {
     protocol::ConfigNode beam = node.child("beam");
     c.beam = parse_beam(beam);
+  }
+  {
+    protocol::ConfigNode fill = node.child("fill");
+    c.fill = parse_fill_params(fill, c.fill);
+    c.fill_keep_files = static_cast<std::size_t>(
+        fill.get_int("keep_files", static_cast<std::int64_t>(c.fill_keep_files), 1, 1000));
+    fill.finish();
   }
   node.finish();
   return c;

@@ -9,6 +9,7 @@
 #include <string>
 
 #include "cavemap/mapping/beam_model.hpp"
+#include "cavemap/mapping/wall_fill.hpp"
 #include "cavemap/mapping/map_params.hpp"
 #include "cavemap/mapping/ray_source.hpp"
 #include "cavemap/protocol/common/config_reader.hpp"
@@ -30,6 +31,10 @@ struct MapConfig {
   std::chrono::seconds save_interval{60};
   std::chrono::milliseconds publish_interval{250};  // how fresh readers' snapshots are
   std::size_t queue_rays = 4096;                    // rays waiting for the writer; more are dropped
+
+  // Wall filling (map.fill, docs/fill.md): the API's `fill` request runs with these.
+  FillParams fill;
+  std::size_t fill_keep_files = 5;  // fill-*.cvm files kept in the state directory
 
   // The map's own parameters.
   [[nodiscard]] MapParams map_params() const;
