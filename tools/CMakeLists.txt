@@ -15,6 +15,7 @@ add_executable(cavemap
   src/api_client.cpp
   src/cmd_decode.cpp
   src/cmd_demo.cpp
+  src/cmd_fill.cpp
   src/cmd_status.cpp
   src/cmd_watch.cpp
   src/main.cpp

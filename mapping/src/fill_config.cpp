@@ -17,6 +17,37 @@ std::string_view to_string(DirectionSource d) {
   return d == DirectionSource::given ? "given" : d == DirectionSource::cells ? "cells" : "track";
 }
 
+nlohmann::json to_json(const FillStats& s) {
+  return {{"layers", s.layers},
+          {"wall_cells", s.wall_cells},
+          {"clusters", s.clusters},
+          {"pairs", s.pairs},
+          {"rejected_angle", s.rejected_angle},
+          {"rejected_taken", s.rejected_taken},
+          {"no_direction", s.no_direction},
+          {"cells_filled", s.cells_filled},
+          {"cells_measured_kept", s.cells_measured_kept},
+          {"seconds", s.seconds}};
+}
+
+nlohmann::json to_json(const FillParams& p) {
+  nlohmann::json j = {{"axis", to_string(p.axis)},
+                      {"threshold", p.threshold},
+                      {"cluster_radius_m", p.cluster_radius_m},
+                      {"cutoff_angle_deg", p.cutoff_angle_deg},
+                      {"max_gap_m", p.max_gap_m},
+                      {"min_cluster_cells", p.min_cluster_cells},
+                      {"interpolation", to_string(p.interpolation)},
+                      {"confidence_length_m", p.confidence_length_m},
+                      {"segment_length_m", p.segment_length_m}};
+  if (p.direction_source == DirectionSource::given) {
+    j["direction"] = {p.direction.x, p.direction.y, p.direction.z};
+  } else {
+    j["direction"] = to_string(p.direction_source);
+  }
+  return j;
+}
+
 FillParams parse_fill_params(protocol::ConfigNode& node, const FillParams& base,
                              bool allow_track) {
   FillParams p = base;

@@ -118,6 +118,7 @@ FillResult fill_walls(const MapSnapshot& measured, const FillParams& params,
   MapSnapshot::Accessor known = measured.accessor();
   const double radius_cells = params.cluster_radius_m / res;
   const double max_gap_cells = params.max_gap_m / res;
+  std::size_t layers_done = 0;
   for (auto& [layer, cells] : layers) {  // bottom to top
     if (options.cancel != nullptr && options.cancel->load(std::memory_order_relaxed)) {
       throw FillCancelled();
@@ -154,6 +155,9 @@ FillResult fill_walls(const MapSnapshot& measured, const FillParams& params,
           *cell = std::max(*cell, value);  // where quadrilaterals overlap, the stronger
         }
       }
+    }
+    if (options.progress) {
+      options.progress(static_cast<double>(++layers_done) / static_cast<double>(layers.size()));
     }
   }
   st.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();

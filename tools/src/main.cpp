@@ -19,6 +19,7 @@ int main(int argc, char** argv) {
   tools::Action action;
   tools::add_decode(cli, action);
   tools::add_demo(cli, action);
+  tools::add_fill(cli, action);
   tools::add_status(cli, action);
   tools::add_watch(cli, action);
   try {

@@ -19,6 +19,7 @@ class CommandError : public std::runtime_error {
 
 void add_decode(CLI::App& app, Action& action);
 void add_demo(CLI::App& app, Action& action);
+void add_fill(CLI::App& app, Action& action);
 void add_status(CLI::App& app, Action& action);
 void add_watch(CLI::App& app, Action& action);
 

@@ -34,6 +34,11 @@ namespace cavemap::mapping {
 [[nodiscard]] tl::expected<FillParams, std::string> parse_fill_params_json(
     std::string_view text, const FillParams& base = {});
 
+// The figures of a fill, as the API's FILL reply and `cavemap fill --json` print them.
+[[nodiscard]] nlohmann::json to_json(const FillStats& s);
+// The parameters, every key as parse_fill_params reads it.
+[[nodiscard]] nlohmann::json to_json(const FillParams& p);
+
 [[nodiscard]] std::string_view to_string(FillAxis a);
 [[nodiscard]] std::string_view to_string(FillInterpolation i);
 [[nodiscard]] std::string_view to_string(DirectionSource d);

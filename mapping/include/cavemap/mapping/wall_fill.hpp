@@ -22,6 +22,7 @@
 
 #include <atomic>
 #include <cstdint>
+#include <functional>
 #include <span>
 #include <string>
 #include <vector>
@@ -83,6 +84,8 @@ struct FillOptions {
   std::span<const Vec3> track;                   // for DirectionSource::track
   const std::atomic<bool>* cancel = nullptr;     // checked between layers: throws FillCancelled
   bool brute_force_pairing = false;              // O(n²) candidate search (tests, benchmark)
+  // Called after each layer with the fraction done (0..1], on the filling thread.
+  std::function<void(double)> progress;
 };
 
 struct FillResult {
