@@ -8,6 +8,7 @@
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
+#include "cavemap/daemon/fill_service.hpp"
 #include "cavemap/daemon/map_worker.hpp"
 #include "cavemap/protocol/api/version.hpp"
 #include "cavemap/protocol/common/log.hpp"
@@ -18,6 +19,17 @@
 #endif
 
 namespace cavemap::daemon {
+namespace {
+
+// The API's fill request, on the map worker's snapshots (issue 9).
+std::unique_ptr<Component> make_fill_service(AppContext& context,
+                                             const std::unique_ptr<Component>& map_worker) {
+  auto* map = static_cast<MapWorker*>(map_worker.get());
+  return std::make_unique<FillService>(context, context.config.map,
+                                       [map] { return map->snapshot(); });
+}
+
+}  // namespace
 
 App::App(DaemonConfig config)
     : config_(std::move(config)),
@@ -76,6 +88,7 @@ void App::make_components() {
   // One line per component kind, in start order, as they land:
   //   components_.push_back(std::make_unique<AcquisitionLog>(*context_));
   if (config_.map.enabled) components_.push_back(std::make_unique<MapWorker>(*context_));
+  if (config_.map.enabled) components_.push_back(make_fill_service(*context_, components_.back()));
 }
 
 void App::keep_environment() {

@@ -9,6 +9,7 @@
 
 #include "cavemap/mapping/map_file.hpp"
 #include "cavemap/sim/child_process.hpp"
+#include "daemon_process.hpp"
 #include "fill_worlds.hpp"
 #include "test_support.hpp"
 
@@ -116,6 +117,36 @@ TEST(CliFill, BadInputIsAOneLineReason) {
   fails({"fill", map, "-o", out, "--direction", "track", "--track", track.string()},
         "trailing text");
   fails({"fill", map, "-o", "/nonexistent/dir/fill.cvm"}, "/nonexistent/dir");
+}
+
+TEST(DaemonFill, FillsTheLiveMapIntoTheStateDirectory) {
+  // cavemapd continues from the map in its state directory; `fill` fills a snapshot of it.
+  test::DaemonProcess d;
+  std::filesystem::create_directories(d.state_dir());
+  test::SyntheticSurvey s = test::survey(test::corridor(12, 3, 2), {});
+  ASSERT_TRUE(mapping::save_map(s.measured.snapshot(), d.state_dir() / "map.cvm"));
+  ASSERT_TRUE(d.start({{"map", {{"fill", {{"direction", {0, 1, 0}}, {"keep_files", 3}}}}}}))
+      << d.error();
+  auto c = d.connect();
+  ASSERT_TRUE(c) << d.output();
+  // The worker publishes the loaded map shortly after start: until then, "no map yet".
+  std::optional<nlohmann::json> r;
+  const auto deadline = std::chrono::steady_clock::now() + 10s;
+  while (std::chrono::steady_clock::now() < deadline) {
+    ASSERT_TRUE(c->send_line(R"({"cmd":"fill"})"));
+    r = c->read_json(30s);
+    ASSERT_TRUE(r);
+    if ((*r)["class"] == "FILL") break;
+    ASSERT_NE((*r)["message"].get<std::string>().find("no map yet"), std::string::npos) << *r;
+  }
+  ASSERT_EQ((*r)["class"], "FILL") << *r;
+  const std::string file = (*r)["file"];
+  EXPECT_TRUE(std::filesystem::exists(d.state_dir() / file)) << file;
+  EXPECT_GT((*r)["cells_filled"].get<std::uint64_t>(), 1000U);
+  auto status = c->request({{"cmd", "status"}}, "STATUS");
+  ASSERT_TRUE(status);
+  EXPECT_EQ((*status)["fill"]["last_file"], file) << *status;
+  EXPECT_EQ(d.stop(), 0);
 }
 
 }  // namespace

@@ -18,3 +18,5 @@ cavemap_add_gtest(test_map_worker LABEL "unit;tsan"
   SOURCES test_map_worker.cpp LIBS cavemap::daemon cavemap_map_workload TIMEOUT 120)
 cavemap_add_gtest(test_wall_fill LABEL unit
   SOURCES test_wall_fill.cpp LIBS cavemap::mapping cavemap_fill_worlds TIMEOUT 120)
+cavemap_add_gtest(test_fill_service LABEL "unit;tsan"
+  SOURCES test_fill_service.cpp LIBS cavemap::daemon cavemap_fill_worlds TIMEOUT 120)

@@ -528,6 +528,9 @@ TEST(FillConfig, ParsesEveryKeyAndNamesBadOnes) {
   EXPECT_EQ(p->direction_source, DirectionSource::given);
   EXPECT_EQ(p->direction, (Vec3{1, 0, 0}));
   EXPECT_EQ(p->segment_length_m, 20);
+  // to_json says what parse reads.
+  EXPECT_EQ(parse_fill_params_value(to_json(*p)).value(), *p);
+  EXPECT_EQ(parse_fill_params_value(to_json(FillParams{})).value(), FillParams{});
   // Only what is given changes.
   FillParams base;
   base.max_gap_m = 7;

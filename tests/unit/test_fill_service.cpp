@@ -1,0 +1,206 @@
+// The API's fill request, in process: a real ApiServer on loopback with its loop on a thread, a
+// FillService on a fixed snapshot, real TCP clients. The fill runs off the loop, writes the fill
+// layer into the state directory under a name of its own, and replies to the client that asked.
+#include <gtest/gtest.h>
+
+#include <fstream>
+#include <future>
+#include <thread>
+
+#include <boost/asio/executor_work_guard.hpp>
+#include <boost/asio/post.hpp>
+
+#include "api_test_client.hpp"
+#include "cavemap/daemon/api_server.hpp"
+#include "cavemap/daemon/config.hpp"
+#include "cavemap/daemon/fill_service.hpp"
+#include "cavemap/daemon/watch_hub.hpp"
+#include "cavemap/drivers/bus.hpp"
+#include "cavemap/drivers/raw_sink.hpp"
+#include "cavemap/mapping/map_file.hpp"
+#include "fill_worlds.hpp"
+#include "test_support.hpp"
+
+namespace cavemap::daemon {
+namespace {
+
+using namespace std::chrono_literals;
+
+struct Fill : testing::Test {
+  test::TempDir dir;
+  boost::asio::io_context io;
+  boost::asio::executor_work_guard<boost::asio::io_context::executor_type> guard =
+      boost::asio::make_work_guard(io);
+  DaemonConfig config;
+  drivers::Bus bus;
+  drivers::FanoutRawSink raw_sink;
+  std::unique_ptr<ApiServer> api;
+  std::unique_ptr<WatchHub> watch;
+  std::unique_ptr<AppContext> context;
+  std::unique_ptr<FillService> service;
+  std::shared_ptr<const mapping::MapSnapshot> snapshot;  // what the "map worker" publishes
+  std::mutex snapshot_mutex;
+  std::thread loop;
+
+  template <class F>
+  auto on_loop(F fn) {
+    std::packaged_task<decltype(fn())()> task(std::move(fn));
+    auto result = task.get_future();
+    boost::asio::post(io, [&task] { task(); });
+    return result.get();
+  }
+  void start(std::size_t keep_files = 5) {
+    config.state_dir = dir.path();
+    config.api.port = 0;
+    config.map.fill.direction_source = mapping::DirectionSource::given;
+    config.map.fill_keep_files = keep_files;
+    api = std::make_unique<ApiServer>(io, config.api, nlohmann::json{{"class", "VERSION"}});
+    watch = std::make_unique<WatchHub>(*api);
+    context = std::make_unique<AppContext>(
+        AppContext{io, config, bus, raw_sink, *api, *watch, [](std::string_view) {}});
+    service = std::make_unique<FillService>(*context, config.map, [this] {
+      std::lock_guard lock(snapshot_mutex);
+      return snapshot;
+    });
+    service->start();
+    api->start();
+    loop = std::thread([this] { io.run(); });
+  }
+  void TearDown() override {
+    if (!loop.joinable()) return;
+    on_loop([this] {
+      service->stop();
+      api->stop();
+      return 0;
+    });
+    guard.reset();
+    io.stop();
+    loop.join();
+  }
+  void publish(const test::TunnelWorld& w) {
+    test::SyntheticSurvey s = test::survey(w, {});
+    std::lock_guard lock(snapshot_mutex);
+    snapshot = std::make_shared<const mapping::MapSnapshot>(s.measured.snapshot());
+  }
+  test::ApiTestClient client() {
+    const unsigned port = on_loop([this] { return unsigned{api->bound_port()}; });
+    auto c = test::ApiTestClient::connect(port, 5s);
+    EXPECT_TRUE(c);
+    EXPECT_TRUE(c->read_json());  // greeting
+    return std::move(*c);
+  }
+  std::vector<std::string> fill_files() const {
+    std::vector<std::string> names;
+    for (const auto& e : std::filesystem::directory_iterator(dir.path())) {
+      const std::string n = e.path().filename().string();
+      if (n != "fill-notes.cvm") names.push_back(n);
+    }
+    std::sort(names.begin(), names.end());
+    return names;
+  }
+};
+
+TEST_F(Fill, NoMapYetIsAnError) {
+  start();
+  auto c = client();
+  auto r = c.request({{"cmd", "fill"}}, "ERROR");
+  ASSERT_TRUE(r);
+  EXPECT_NE((*r)["message"].get<std::string>().find("no map yet"), std::string::npos);
+}
+
+TEST_F(Fill, WritesTheFillLayerIntoTheStateDirectory) {
+  start();
+  publish(test::corridor(12, 3, 2));
+  const std::vector<std::uint8_t> before = mapping::encode_map(*snapshot);
+  auto c = client();
+  auto r = c.request({{"cmd", "fill"}}, "FILL");
+  ASSERT_TRUE(r);
+  const std::string file = (*r)["file"];
+  EXPECT_TRUE(file.starts_with("fill-") && file.ends_with(".cvm")) << file;
+  EXPECT_EQ(file.find('/'), std::string::npos);
+  EXPECT_GT((*r)["cells_filled"].get<std::uint64_t>(), 1000U);
+  EXPECT_EQ((*r)["map_version"], snapshot->version());
+  EXPECT_EQ((*r)["params"]["direction"], nlohmann::json({0.0, 1.0, 0.0}));
+  auto layer = mapping::load_map<mapping::kDefaultBrickLog2>(dir.path() / file);
+  ASSERT_TRUE(layer) << layer.error();
+  EXPECT_EQ(layer->stats(true).known_cells, (*r)["cells_filled"].get<std::uint64_t>());
+  EXPECT_EQ(mapping::encode_map(*snapshot), before) << "the live map's snapshot is untouched";
+  const auto status = on_loop([this] { return *service->status(); });
+  EXPECT_EQ(status["runs"], 1);
+  EXPECT_EQ(status["last_file"], file);
+  EXPECT_EQ(status["state"], "idle");
+}
+
+TEST_F(Fill, RequestParamsOverrideTheConfigAndAreChecked) {
+  start();
+  publish(test::corridor(12, 3, 2));
+  auto c = client();
+  auto r = c.request({{"cmd", "fill"}, {"params", {{"interpolation", "confidence"}}}}, "FILL");
+  ASSERT_TRUE(r);
+  EXPECT_EQ((*r)["params"]["interpolation"], "confidence");
+  EXPECT_EQ((*r)["params"]["direction"], nlohmann::json({0.0, 1.0, 0.0}));  // from the config
+  for (const auto& [bad, why] : std::vector<std::pair<nlohmann::json, std::string>>{
+           {{{"cmd", "fill"}, {"params", {{"threshold", 2}}}}, "params.threshold"},
+           {{{"cmd", "fill"}, {"params", {{"direction", "track"}}}}, "params.direction"},
+           {{{"cmd", "fill"}, {"params", {{"nonsense", 1}}}}, "nonsense"},
+           {{{"cmd", "fill"}, {"params", 5}}, "object"},
+           {{{"cmd", "fill"}, {"file", "/etc/passwd"}}, "unknown argument \"file\""}}) {
+    auto e = c.request(bad, "ERROR");
+    ASSERT_TRUE(e) << bad.dump();
+    EXPECT_NE((*e)["message"].get<std::string>().find(why), std::string::npos) << (*e).dump();
+  }
+}
+
+TEST_F(Fill, OneAtATimeAndOldFilesPruned) {
+  start(2);
+  publish(test::corridor(40, 6, 5));
+  auto c = client();
+  // Two requests in one write: the second arrives while the first fill runs.
+  ASSERT_TRUE(c.send_line(R"({"cmd":"fill"})" "\n" R"({"cmd":"fill"})"));
+  std::optional<nlohmann::json> busy, done;
+  for (int i = 0; i < 2; ++i) {
+    auto r = c.read_json(30s);
+    ASSERT_TRUE(r);
+    ((*r)["class"] == "ERROR" ? busy : done) = r;
+  }
+  ASSERT_TRUE(busy && done);
+  EXPECT_NE((*busy)["message"].get<std::string>().find("already running"), std::string::npos);
+  // Three more: only the newest two files stay (the same second and version: counters).
+  std::ofstream(dir.path() / "fill-notes.cvm") << "mine";
+  std::vector<std::string> last_two;
+  for (int i = 0; i < 3; ++i) {
+    auto r = c.request({{"cmd", "fill"}}, "FILL");
+    ASSERT_TRUE(r);
+    last_two.push_back((*r)["file"]);
+    if (last_two.size() > 2) last_two.erase(last_two.begin());
+  }
+  const auto names = fill_files();
+  ASSERT_EQ(names.size(), 2U) << names.front() << " " << names.back();
+  // The newest two: the last two replies' files.
+  EXPECT_TRUE(std::find(names.begin(), names.end(), last_two[0]) != names.end()) << last_two[0];
+  EXPECT_TRUE(std::find(names.begin(), names.end(), last_two[1]) != names.end()) << last_two[1] << " in " << names[0] << " " << names[1];
+  // A file the service did not write is never pruned.
+  EXPECT_TRUE(std::filesystem::exists(dir.path() / "fill-notes.cvm"));
+}
+
+TEST_F(Fill, StopCancelsARunningFill) {
+  start();
+  publish(test::corridor(60, 8, 6));
+  auto c = client();
+  ASSERT_TRUE(c.send_line(R"({"cmd":"fill"})"));
+  // The request is handled on the loop; wait (with a deadline) until the fill has started.
+  const auto deadline = std::chrono::steady_clock::now() + 5s;
+  while (!service->running() && std::chrono::steady_clock::now() < deadline) {
+    std::this_thread::yield();
+  }
+  const auto t0 = std::chrono::steady_clock::now();
+  on_loop([this] {
+    service->stop();
+    return 0;
+  });
+  EXPECT_LT(std::chrono::steady_clock::now() - t0, 5s);
+  EXPECT_FALSE(service->running());
+}
+
+}  // namespace
+}  // namespace cavemap::daemon
