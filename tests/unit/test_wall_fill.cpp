@@ -7,6 +7,7 @@
 #include <set>
 
 #include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
 
 #include "cavemap/mapping/fill_config.hpp"
 #include "cavemap/mapping/fill_layer.hpp"
