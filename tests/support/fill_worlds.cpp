@@ -2,7 +2,6 @@
 
 #include <cmath>
 #include <numbers>
-#include <random>
 
 #include "cavemap/mapping/cell_key.hpp"
 
@@ -50,6 +49,18 @@ void cross_section(const TunnelWorld& w, std::size_t i, double res, bool inside,
   }
 }
 
+// A uniform number in [0, 1) per cell and seed (splitmix64): the same cell always draws the same.
+double cell_noise(mapping::CellKey k, std::uint32_t seed) {
+  std::uint64_t z = (static_cast<std::uint64_t>(static_cast<std::uint32_t>(k.x)) << 40) ^
+                    (static_cast<std::uint64_t>(static_cast<std::uint32_t>(k.y)) << 20) ^
+                    static_cast<std::uint32_t>(k.z) ^ (static_cast<std::uint64_t>(seed) << 56);
+  z += 0x9e3779b97f4a7c15ULL;
+  z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
+  z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
+  z ^= z >> 31;
+  return static_cast<double>(z >> 11) * 0x1.0p-53;
+}
+
 }  // namespace
 
 TunnelWorld corridor(double length_m, double width_m, double height_m) {
@@ -88,23 +99,22 @@ SyntheticSurvey survey(const TunnelWorld& world, const SurveyParams& p) {
   mp.resolution_m = p.resolution_m;
   SyntheticSurvey s{mapping::OctreeMap(mp), mapping::OctreeMap(mp), {}, 0};
   const std::uint8_t wall = mp.scale.value_for(p.p_wall), free = mp.scale.value_for(p.p_free);
-  std::mt19937 rng(p.seed);
-  std::uniform_real_distribution<double> uni(0.0, 1.0);
   const auto every = static_cast<std::size_t>(std::max(1.0, std::round(p.spacing_m / kStep)));
   std::size_t first = 0, last = 0;
   for (std::size_t i = 0; i < world.centre.size(); i += every) {
     if (s.track.empty()) first = i;
     last = i;
     s.track.push_back(world.centre[i] + Vec3{0, 0, world.height_m / 2});
-    // Free first, then walls: a cell both inside and on the wall band is the wall.
+    // Free first, then walls: a cell both inside and on the wall band is the wall. The noise is
+    // per cell (a cell holds several samples): a missed wall cell stays unknown, a false echo
+    // turns a free cell occupied.
     std::vector<mapping::CellKey> walls;
     cross_section(world, i, p.resolution_m, true, [&](Vec3 q, bool is_wall) {
       const auto k = mapping::cell_of(q, p.resolution_m);
       if (!k) return;
       if (is_wall) {
-        if (p.dropout > 0 && uni(rng) < p.dropout) return;
-        walls.push_back(*k);
-      } else if (p.speckle > 0 && uni(rng) < p.speckle) {
+        if (p.dropout == 0 || cell_noise(*k, p.seed) >= p.dropout) walls.push_back(*k);
+      } else if (p.speckle > 0 && cell_noise(*k, p.seed + 1) < p.speckle) {
         walls.push_back(*k);
       } else {
         s.measured.set(*k, free);

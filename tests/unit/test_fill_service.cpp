@@ -204,3 +204,32 @@ TEST_F(Fill, StopCancelsARunningFill) {
 
 }  // namespace
 }  // namespace cavemap::daemon
+
+namespace cavemap::daemon {
+namespace {
+
+TEST(FillConfigSection, SampleShowsTheDefaultsAndErrorsNameTheKey) {
+  auto c = load_config(test::source_dir() / "systemd/cavemapd.sample.json");
+  ASSERT_TRUE(c) << c.error();
+  EXPECT_EQ(c->map.fill, mapping::FillParams{});
+  EXPECT_EQ(c->map.fill_keep_files, 5U);
+  auto bad = parse_config(R"({"map":{"fill":{"cutoff_angle_deg":120}}})");
+  ASSERT_FALSE(bad);
+  EXPECT_NE(bad.error().find("map.fill.cutoff_angle_deg"), std::string::npos) << bad.error();
+  bad = parse_config(R"({"map":{"fill":{"keep_files":0}}})");
+  ASSERT_FALSE(bad);
+  EXPECT_NE(bad.error().find("map.fill.keep_files"), std::string::npos) << bad.error();
+  bad = parse_config(R"({"map":{"fill":{"direction":"track"}}})");
+  ASSERT_FALSE(bad);
+  EXPECT_NE(bad.error().find("map.fill.direction"), std::string::npos) << bad.error();
+  bad = parse_config(R"({"map":{"fill":{"treshold":0.8}}})");
+  ASSERT_FALSE(bad);
+  EXPECT_NE(bad.error().find("treshold"), std::string::npos) << bad.error();
+  auto good = parse_config(R"({"map":{"fill":{"direction":[1,1,0],"interpolation":"confidence"}}})");
+  ASSERT_TRUE(good) << good.error();
+  EXPECT_EQ(good->map.fill.direction_source, mapping::DirectionSource::given);
+  EXPECT_EQ(good->map.fill.interpolation, mapping::FillInterpolation::confidence);
+}
+
+}  // namespace
+}  // namespace cavemap::daemon
