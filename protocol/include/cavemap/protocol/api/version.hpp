@@ -4,10 +4,11 @@
 // Changelog (bump minor for additions a client may ignore, major for anything that breaks one):
 //   1.0  VERSION greeting; requests "version", "status", "devices", "watch" (streams device,
 //        ping, telemetry, position); ERROR objects.
+//   1.1  "fill" (wall filling into a fill-layer file in the state directory; FILL reply).
 
 namespace cavemap::protocol::api {
 
 inline constexpr int kProtoMajor = 1;
-inline constexpr int kProtoMinor = 0;
+inline constexpr int kProtoMinor = 1;
 
 }  // namespace cavemap::protocol::api
