@@ -2,8 +2,8 @@
 
 #include <algorithm>
 #include <charconv>
-#include <compare>
 #include <chrono>
+#include <compare>
 #include <system_error>
 #include <vector>
 
@@ -82,7 +82,8 @@ void FillService::stop() {
 void FillService::handle(const nlohmann::json& request, ApiClient& client) {
   for (const auto& [key, value] : request.items()) {
     if (key != "cmd" && key != "token" && key != "params") {
-      client.send(ApiServer::error(fmt::format("fill: unknown argument \"{}\" (known: params)", key)));
+      client.send(
+          ApiServer::error(fmt::format("fill: unknown argument \"{}\" (known: params)", key)));
       return;
     }
   }
@@ -174,11 +175,10 @@ FillService::Outcome FillService::run(const mapping::MapSnapshot& snapshot,
 std::filesystem::path FillService::fresh_name(std::uint64_t version) const {
   const auto now = std::chrono::system_clock::now();
   // Milliseconds: a fill takes longer than that, so names never repeat once one is pruned.
-  const auto ms = std::chrono::duration_cast<std::chrono::milliseconds>(
-                      now.time_since_epoch()).count() % 1000;
-  const std::string stamp =
-      fmt::format("{:%Y%m%dT%H%M%S}.{:03}Z",
-                  fmt::gmtime(std::chrono::system_clock::to_time_t(now)), ms);
+  const auto ms =
+      std::chrono::duration_cast<std::chrono::milliseconds>(now.time_since_epoch()).count() % 1000;
+  const std::string stamp = fmt::format("{:%Y%m%dT%H%M%S}.{:03}Z",
+                                        fmt::gmtime(std::chrono::system_clock::to_time_t(now)), ms);
   const std::filesystem::path dir = context_.config.state_dir;
   // Two fills within a second of the same version: a counter keeps both.
   std::filesystem::path path = dir / fmt::format("{}{}-v{}{}", kPrefix, stamp, version, kSuffix);
@@ -205,11 +205,12 @@ void FillService::prune() {
 
 std::optional<nlohmann::json> FillService::status() const {
   std::lock_guard lock(mutex_);
-  nlohmann::json j = {{"state", running_.load() ? "running" : "idle"},
-                      {"runs", runs_},
-                      {"failures", failures_},
-                      {"last_file", last_file_.empty() ? nlohmann::json() : nlohmann::json(last_file_)},
-                      {"last_error", last_error_}};
+  nlohmann::json j = {
+      {"state", running_.load() ? "running" : "idle"},
+      {"runs", runs_},
+      {"failures", failures_},
+      {"last_file", last_file_.empty() ? nlohmann::json() : nlohmann::json(last_file_)},
+      {"last_error", last_error_}};
   if (!last_stats_.is_null()) {
     j["last_cells_filled"] = last_stats_.value("cells_filled", 0);
     j["last_seconds"] = last_stats_.value("seconds", 0.0);

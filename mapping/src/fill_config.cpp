@@ -48,8 +48,7 @@ nlohmann::json to_json(const FillParams& p) {
   return j;
 }
 
-FillParams parse_fill_params(protocol::ConfigNode& node, const FillParams& base,
-                             bool allow_track) {
+FillParams parse_fill_params(protocol::ConfigNode& node, const FillParams& base, bool allow_track) {
   FillParams p = base;
   const std::string axis = node.get_choice("axis", std::string(to_string(p.axis)), {"x", "y", "z"});
   p.axis = axis == "x" ? FillAxis::x : axis == "y" ? FillAxis::y : FillAxis::z;
@@ -62,8 +61,7 @@ FillParams parse_fill_params(protocol::ConfigNode& node, const FillParams& base,
       node.get_int("min_cluster_cells", p.min_cluster_cells, 1, 1'000'000));
   const std::string interp = node.get_choice(
       "interpolation", std::string(to_string(p.interpolation)), {"linear", "confidence"});
-  p.interpolation =
-      interp == "linear" ? FillInterpolation::linear : FillInterpolation::confidence;
+  p.interpolation = interp == "linear" ? FillInterpolation::linear : FillInterpolation::confidence;
   p.confidence_length_m =
       node.get_double("confidence_length_m", p.confidence_length_m, 0.01, 1000.0);
   p.segment_length_m = node.get_double("segment_length_m", p.segment_length_m, 0.1, 10000.0);

@@ -33,27 +33,36 @@ std::int32_t LayerFrame::layer_of(CellKey k) const {
 
 LayerCell LayerFrame::in_layer(CellKey k, std::uint8_t value) const {
   switch (axis) {
-    case FillAxis::x: return {k.y, k.z, value};
-    case FillAxis::y: return {k.z, k.x, value};
-    case FillAxis::z: break;
+    case FillAxis::x:
+      return {k.y, k.z, value};
+    case FillAxis::y:
+      return {k.z, k.x, value};
+    case FillAxis::z:
+      break;
   }
   return {k.x, k.y, value};
 }
 
 CellKey LayerFrame::key(std::int32_t layer, std::int32_t u, std::int32_t v) const {
   switch (axis) {
-    case FillAxis::x: return {layer, u, v};
-    case FillAxis::y: return {v, layer, u};
-    case FillAxis::z: break;
+    case FillAxis::x:
+      return {layer, u, v};
+    case FillAxis::y:
+      return {v, layer, u};
+    case FillAxis::z:
+      break;
   }
   return {u, v, layer};
 }
 
 Vec2 LayerFrame::project(Vec3 d) const {
   switch (axis) {
-    case FillAxis::x: return {d.y, d.z};
-    case FillAxis::y: return {d.z, d.x};
-    case FillAxis::z: break;
+    case FillAxis::x:
+      return {d.y, d.z};
+    case FillAxis::y:
+      return {d.z, d.x};
+    case FillAxis::z:
+      break;
   }
   return {d.x, d.y};
 }
@@ -107,7 +116,8 @@ std::vector<Cluster> cluster_layer(std::vector<LayerCell> cells, double radius_c
     }
     Cluster& c = clusters[slot[root]];
     c.cells.push_back(cells[i]);
-    c.centroid = c.centroid + Vec2{static_cast<double>(cells[i].u), static_cast<double>(cells[i].v)};
+    c.centroid =
+        c.centroid + Vec2{static_cast<double>(cells[i].u), static_cast<double>(cells[i].v)};
     p_sum[slot[root]] += scale.probability(cells[i].value);
   }
   std::vector<Cluster> kept;
@@ -161,7 +171,8 @@ std::vector<Pair> pair_clusters(const std::vector<Cluster>& clusters,
                   static_cast<std::int32_t>(std::floor(c.v / bucket)));
     };
     std::unordered_map<std::uint64_t, std::vector<std::size_t>> grid;
-    for (std::size_t i = 0; i < clusters.size(); ++i) grid[key_of(clusters[i].centroid)].push_back(i);
+    for (std::size_t i = 0; i < clusters.size(); ++i)
+      grid[key_of(clusters[i].centroid)].push_back(i);
     for (std::size_t a = 0; a < clusters.size(); ++a) {
       const Vec2 c = clusters[a].centroid;
       const auto bu = static_cast<std::int32_t>(std::floor(c.u / bucket));
@@ -230,9 +241,9 @@ std::vector<RowSpan> polygon_rows(const std::vector<Vec2>& corners) {
   std::vector<Vec2> pts = corners;
   std::sort(pts.begin(), pts.end(),
             [](Vec2 a, Vec2 b) { return std::tie(a.u, a.v) < std::tie(b.u, b.v); });
-  pts.erase(std::unique(pts.begin(), pts.end(),
-                        [](Vec2 a, Vec2 b) { return a.u == b.u && a.v == b.v; }),
-            pts.end());
+  pts.erase(
+      std::unique(pts.begin(), pts.end(), [](Vec2 a, Vec2 b) { return a.u == b.u && a.v == b.v; }),
+      pts.end());
   std::vector<Vec2> hull;
   if (pts.size() <= 2) {
     hull = pts;
@@ -277,8 +288,8 @@ std::vector<RowSpan> polygon_rows(const std::vector<Vec2>& corners) {
   return rows;
 }
 
-std::uint8_t interpolate(const Cluster& first, const Cluster& second, Vec2 at,
-                         double resolution_m, const FillParams& params, const LogOddsScale& scale) {
+std::uint8_t interpolate(const Cluster& first, const Cluster& second, Vec2 at, double resolution_m,
+                         const FillParams& params, const LogOddsScale& scale) {
   const Vec2 d = second.centroid - first.centroid;
   const double len2 = dot(d, d);
   const double i = len2 > 0 ? std::clamp(dot(at - first.centroid, d) / len2, 0.0, 1.0) : 0.0;

@@ -92,7 +92,8 @@ std::vector<Vec2> DirectionField::densify(std::span<const Vec2> polyline, double
     const double len = std::hypot(b.u - a.u, b.v - a.v);
     // Bounded per segment: a wild track point (a pose bug) must not allocate without limit.
     const double wanted = std::ceil(len / (step > 0 ? step : 1.0));
-    const auto n = static_cast<std::size_t>(std::isfinite(wanted) ? std::clamp(wanted, 1.0, kMaxPerSegment) : 1.0);
+    const auto n = static_cast<std::size_t>(
+        std::isfinite(wanted) ? std::clamp(wanted, 1.0, kMaxPerSegment) : 1.0);
     for (std::size_t k = 1; k <= n; ++k) {
       const double t = static_cast<double>(k) / static_cast<double>(n);
       out.push_back(a + (b - a) * t);

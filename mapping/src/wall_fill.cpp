@@ -146,9 +146,8 @@ FillResult fill_walls(const MapSnapshot& measured, const FillParams& params,
             ++st.cells_measured_kept;  // measured evidence, free or occupied, wins
             continue;
           }
-          const std::uint8_t value =
-              fill::interpolate(a, b, {static_cast<double>(u), static_cast<double>(row.v)}, res,
-                                params, scale);
+          const std::uint8_t value = fill::interpolate(
+              a, b, {static_cast<double>(u), static_cast<double>(row.v)}, res, params, scale);
           if (value <= kUnknownCell) continue;
           std::uint8_t* cell = result.fill.cell_for_write(k);
           if (*cell == kUnknownCell) ++st.cells_filled;

@@ -38,8 +38,8 @@ std::uint64_t thesis_fill(const MapSnapshot& m, const FillParams& p) {
   });
   const double r = p.cluster_radius_m / res;
   const int reach = static_cast<int>(r + 1e-9);
-  const fill::DirectionField2D direction = [v = fill::Vec2{p.direction.x, p.direction.y}](
-                                               fill::Vec2) { return v; };
+  const fill::DirectionField2D direction =
+      [v = fill::Vec2{p.direction.x, p.direction.y}](fill::Vec2) { return v; };
   OctreeMap out(m.params());
   std::uint64_t filled = 0;
   for (int z = lo.z; z <= hi.z; ++z) {
@@ -83,7 +83,8 @@ std::uint64_t thesis_fill(const MapSnapshot& m, const FillParams& p) {
       const auto& b = clusters[pair.second];
       fill::for_each_cell_in_polygon(fill::pair_corners(a, b), [&](int u, int v) {
         if (m.get({u, v, z}) != kUnknownCell) return;
-        const std::uint8_t value = fill::interpolate(a, b, {static_cast<double>(u), static_cast<double>(v)}, res, p, m.scale());
+        const std::uint8_t value = fill::interpolate(
+            a, b, {static_cast<double>(u), static_cast<double>(v)}, res, p, m.scale());
         if (out.get({u, v, z}) == kUnknownCell) ++filled;
         out.set({u, v, z}, std::max(out.get({u, v, z}), value));
       });
@@ -139,9 +140,10 @@ CAVEMAP_BENCH(fill_quality) {
         FillResult r = fill_walls(snap, p, o);
         const test::FillScore sc = test::score(s, r.fill.snapshot(), p.threshold);
         const std::string name = fmt::format("{}{}: {}", w.name, noisy ? " (noisy)" : "", v.name);
-        ctx.row(name, sc.coverage_after * 100, "% covered",
-                fmt::format("before {}; false fill {}; filled at any value {}", pct(sc.coverage_before),
-                            pct(sc.false_fill_rate), pct(sc.coverage_any)));
+        ctx.row(
+            name, sc.coverage_after * 100, "% covered",
+            fmt::format("before {}; false fill {}; filled at any value {}", pct(sc.coverage_before),
+                        pct(sc.false_fill_rate), pct(sc.coverage_any)));
         if (!noisy && v.source == DirectionSource::cells &&
             v.interpolation == FillInterpolation::linear) {
           ctx.metric("fill_" + w.name + "_coverage_after", sc.coverage_after);
@@ -156,15 +158,14 @@ CAVEMAP_BENCH(fill_time) {
   // The map: 100 m × 40 m × 20 m at 0.1 m (1000 × 400 × 200 cells), vertical scans every
   // 2 m. tiny: 20 m × 8 m × 4 m.
   const bool tiny = ctx.size() == Size::tiny;
-  const test::TunnelWorld w =
-      tiny ? test::corridor(20, 8, 4) : test::corridor(100, 40, 20);
+  const test::TunnelWorld w = tiny ? test::corridor(20, 8, 4) : test::corridor(100, 40, 20);
   const test::SyntheticSurvey s = test::survey(w, {});
   OctreeMap measured = s.measured;
   const MapSnapshot snap = measured.snapshot();
   const MapStats st = snap.stats(true);
-  const std::string size = fmt::format("{:.0f} × {:.0f} × {:.0f} m, {} known cells, {}",
-                                       w.width_m, w.centre.back().y, w.height_m, st.known_cells,
-                                       format_bytes(static_cast<double>(st.bytes)));
+  const std::string size =
+      fmt::format("{:.0f} × {:.0f} × {:.0f} m, {} known cells, {}", w.width_m, w.centre.back().y,
+                  w.height_m, st.known_cells, format_bytes(static_cast<double>(st.bytes)));
   FillParams p;
   p.direction_source = DirectionSource::given;
   FillResult r{OctreeMap(), {}};
@@ -182,7 +183,8 @@ CAVEMAP_BENCH(fill_time) {
   FillOptions brute;
   brute.brute_force_pairing = true;
   const double brute_s = cpu_seconds([&] { (void)fill_walls(snap, p, brute); });
-  ctx.row("fill, brute-force pairing", brute_s, "s", fmt::format("{:.2f}× the grid's time", brute_s / fast));
+  ctx.row("fill, brute-force pairing", brute_s, "s",
+          fmt::format("{:.2f}× the grid's time", brute_s / fast));
   std::uint64_t thesis_cells = 0;
   const double thesis = cpu_seconds([&] { thesis_cells = thesis_fill(snap, p); });
   ctx.row("baseline: the thesis's algorithm as written", thesis, "s",

@@ -43,8 +43,7 @@ TEST(CliFill, WritesTheFillLayerAndLeavesTheMapAlone) {
   const std::string before = test::read_file(map);
   const std::string out = (cli.dir.path() / "fill.cvm").string();
   const std::string merged = (cli.dir.path() / "merged.cvm").string();
-  ASSERT_EQ(cli.run({"fill", map, "-o", out, "--merged", merged, "--direction", "0,1,0",
-                     "--json"}),
+  ASSERT_EQ(cli.run({"fill", map, "-o", out, "--merged", merged, "--direction", "0,1,0", "--json"}),
             0)
       << cli.text();
   EXPECT_EQ(test::read_file(map), before);
@@ -62,10 +61,29 @@ TEST(CliFill, WritesTheFillLayerAndLeavesTheMapAlone) {
             measured->stats(true).known_cells + j["cells_filled"].get<std::uint64_t>());
 
   // Every flag, and the readable summary; confidence fills the same cells.
-  ASSERT_EQ(cli.run({"fill", map, "-o", out, "--axis", "z", "--threshold", "0.75",
-                     "--cluster-radius", "0.2", "--cutoff-angle", "20", "--max-gap", "4",
-                     "--min-cluster-cells", "1", "--interpolation", "confidence",
-                     "--confidence-length", "0.5", "--direction", "cells", "--segment-length",
+  ASSERT_EQ(cli.run({"fill",
+                     map,
+                     "-o",
+                     out,
+                     "--axis",
+                     "z",
+                     "--threshold",
+                     "0.75",
+                     "--cluster-radius",
+                     "0.2",
+                     "--cutoff-angle",
+                     "20",
+                     "--max-gap",
+                     "4",
+                     "--min-cluster-cells",
+                     "1",
+                     "--interpolation",
+                     "confidence",
+                     "--confidence-length",
+                     "0.5",
+                     "--direction",
+                     "cells",
+                     "--segment-length",
                      "10"}),
             0)
       << cli.text();
@@ -75,8 +93,7 @@ TEST(CliFill, WritesTheFillLayerAndLeavesTheMapAlone) {
   // V* from a track file.
   const auto track = cli.dir.path() / "track.csv";
   std::ofstream(track) << "# x,y,z\n0,0,1\n0,6,1\n\n0,12,1  # the end\n";
-  EXPECT_EQ(cli.run({"fill", map, "-o", out, "--direction", "track", "--track", track.string()}),
-            0)
+  EXPECT_EQ(cli.run({"fill", map, "-o", out, "--direction", "track", "--track", track.string()}), 0)
       << cli.text();
 }
 

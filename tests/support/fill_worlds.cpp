@@ -174,8 +174,8 @@ FillScore score(const SyntheticSurvey& s, const mapping::MapSnapshot& fill, doub
   r.coverage_before = static_cast<double>(before) / n;
   r.coverage_after = static_cast<double>(after) / n;
   r.coverage_any = static_cast<double>(any) / n;
-  r.false_fill_rate =
-      static_cast<double>(r.false_filled) / static_cast<double>(std::max<std::uint64_t>(r.filled, 1));
+  r.false_fill_rate = static_cast<double>(r.false_filled) /
+                      static_cast<double>(std::max<std::uint64_t>(r.filled, 1));
   return r;
 }
 

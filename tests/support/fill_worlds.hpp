@@ -32,9 +32,9 @@ struct TunnelWorld {
 
 struct SurveyParams {
   double resolution_m = 0.1;
-  double spacing_m = 2.0;   // between stations along the centreline
-  double dropout = 0.0;     // fraction of wall cells the sonar missed
-  double speckle = 0.0;     // fraction of free cells seen as occupied (false echoes)
+  double spacing_m = 2.0;  // between stations along the centreline
+  double dropout = 0.0;    // fraction of wall cells the sonar missed
+  double speckle = 0.0;    // fraction of free cells seen as occupied (false echoes)
   double p_wall = 0.9;
   double p_free = 0.3;
   std::uint32_t seed = 1;

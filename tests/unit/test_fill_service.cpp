@@ -156,7 +156,9 @@ TEST_F(Fill, OneAtATimeAndOldFilesPruned) {
   publish(test::corridor(40, 6, 5));
   auto c = client();
   // Two requests in one write: the second arrives while the first fill runs.
-  ASSERT_TRUE(c.send_line(R"({"cmd":"fill"})" "\n" R"({"cmd":"fill"})"));
+  ASSERT_TRUE(c.send_line(R"({"cmd":"fill"})"
+                          "\n"
+                          R"({"cmd":"fill"})"));
   std::optional<nlohmann::json> busy, done;
   for (int i = 0; i < 2; ++i) {
     auto r = c.read_json(30s);
@@ -178,7 +180,8 @@ TEST_F(Fill, OneAtATimeAndOldFilesPruned) {
   ASSERT_EQ(names.size(), 2U) << names.front() << " " << names.back();
   // The newest two: the last two replies' files.
   EXPECT_TRUE(std::find(names.begin(), names.end(), last_two[0]) != names.end()) << last_two[0];
-  EXPECT_TRUE(std::find(names.begin(), names.end(), last_two[1]) != names.end()) << last_two[1] << " in " << names[0] << " " << names[1];
+  EXPECT_TRUE(std::find(names.begin(), names.end(), last_two[1]) != names.end())
+      << last_two[1] << " in " << names[0] << " " << names[1];
   // A file the service did not write is never pruned.
   EXPECT_TRUE(std::filesystem::exists(dir.path() / "fill-notes.cvm"));
 }
@@ -225,7 +228,8 @@ TEST(FillConfigSection, SampleShowsTheDefaultsAndErrorsNameTheKey) {
   bad = parse_config(R"({"map":{"fill":{"treshold":0.8}}})");
   ASSERT_FALSE(bad);
   EXPECT_NE(bad.error().find("treshold"), std::string::npos) << bad.error();
-  auto good = parse_config(R"({"map":{"fill":{"direction":[1,1,0],"interpolation":"confidence"}}})");
+  auto good =
+      parse_config(R"({"map":{"fill":{"direction":[1,1,0],"interpolation":"confidence"}}})");
   ASSERT_TRUE(good) << good.error();
   EXPECT_EQ(good->map.fill.direction_source, mapping::DirectionSource::given);
   EXPECT_EQ(good->map.fill.interpolation, mapping::FillInterpolation::confidence);

@@ -58,9 +58,9 @@ TEST(FillCluster, EightConnectivityEdgeCases) {
   EXPECT_EQ(count_clusters(cells({{0, 0}, {1, 1}, {2, 2}, {3, 3}, {4, 4}}), 1.0), 5U);
   // Across zero, and a U shape whose arms only meet through the bottom (merged late).
   EXPECT_EQ(count_clusters(cells({{-1, -1}, {0, 0}}), 1.5), 1U);
-  EXPECT_EQ(count_clusters(cells({{0, 3}, {0, 2}, {0, 1}, {1, 0}, {2, 0}, {3, 1}, {3, 2}, {3, 3}}),
-                           1.5),
-            1U);
+  EXPECT_EQ(
+      count_clusters(cells({{0, 3}, {0, 2}, {0, 1}, {1, 0}, {2, 0}, {3, 1}, {3, 2}, {3, 3}}), 1.5),
+      1U);
   // At the edges of the 32-bit lattice: no overflow, no wrap-around.
   EXPECT_EQ(count_clusters(cells({{INT32_MAX, INT32_MAX}, {INT32_MIN, INT32_MIN}}), 1.5), 2U);
   EXPECT_EQ(count_clusters(cells({{INT32_MAX, 0}, {INT32_MAX - 1, 1}}), 1.5), 1U);
@@ -68,9 +68,8 @@ TEST(FillCluster, EightConnectivityEdgeCases) {
 
 TEST(FillCluster, CentroidMeanAndMinimumSize) {
   LogOddsScale scale;
-  std::vector<LayerCell> c = {{0, 0, scale.value_for(0.9)},
-                              {1, 0, scale.value_for(0.7)},
-                              {10, 10, scale.value_for(0.8)}};
+  std::vector<LayerCell> c = {
+      {0, 0, scale.value_for(0.9)}, {1, 0, scale.value_for(0.7)}, {10, 10, scale.value_for(0.8)}};
   auto clusters = fill::cluster_layer(c, 1.5, 1, scale);
   ASSERT_EQ(clusters.size(), 2U);
   EXPECT_DOUBLE_EQ(clusters[0].centroid.u, 0.5);
@@ -168,7 +167,9 @@ TEST(FillPairing, GridSearchMatchesBruteForce) {
 TEST(FillPairing, NoDirectionNoPairs) {
   const std::vector<Cluster> c = {blob(0, 0), blob(0, 10)};
   fill::PairingStats st;
-  EXPECT_TRUE(fill::pair_clusters(c, [](Vec2) { return Vec2{}; }, 25, 50, false, st).empty());
+  EXPECT_TRUE(fill::pair_clusters(
+                  c, [](Vec2) { return Vec2{}; }, 25, 50, false, st)
+                  .empty());
   EXPECT_EQ(st.no_direction, 1U);
 }
 
@@ -214,11 +215,13 @@ TEST(FillQuad, TrapezoidCellsExactly) {
 
 TEST(FillQuad, DegenerateQuadIsAConnectedLine) {
   // Single-cell clusters: the quadrilateral is a segment; its cells still join the two ends.
-  for (const auto& [du, dv] : std::vector<std::pair<int, int>>{{10, 0}, {0, 10}, {7, 3}, {5, 5},
-                                                               {-6, 9}}) {
+  for (const auto& [du, dv] :
+       std::vector<std::pair<int, int>>{{10, 0}, {0, 10}, {7, 3}, {5, 5}, {-6, 9}}) {
     std::vector<std::pair<int, int>> line;
     fill::for_each_cell_in_polygon({{0, 0}, {static_cast<double>(du), static_cast<double>(dv)}},
-                                   [&](int u, int v) { line.push_back({u, v}); });
+                                   [&](int u, int v) {
+                                     line.push_back({u, v});
+                                   });
     std::set<std::pair<int, int>> set(line.begin(), line.end());
     EXPECT_TRUE(set.count({0, 0}) && set.count({du, dv})) << du << "," << dv;
     // Connected (8-neighbours): grow from one end.
@@ -290,7 +293,7 @@ TEST(FillInterpolation, ConfidenceIsLowerMidGap) {
   EXPECT_EQ(at(0), scale.value_for(0.9));  // at a cluster: its own value
   EXPECT_LT(at(20), at(10));
   EXPECT_LT(at(10), at(0));
-  EXPECT_EQ(at(10), at(30));  // symmetric
+  EXPECT_EQ(at(10), at(30));        // symmetric
   EXPECT_GT(at(20), kUnknownCell);  // still evidence of a wall, only weaker
   // Mid-gap, 2 m from either: log-odds scaled by exp(−2).
   const double lo = scale.log_odds(scale.value_for(0.9)) * std::exp(-2.0);

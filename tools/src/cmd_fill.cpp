@@ -78,7 +78,7 @@ bool same_file(const std::string& a, const std::string& b) {
 
 int run_fill(FillOptions o) {
   mapping::FillParams& p = o.params;
-  p.axis = o.axis == "x" ? mapping::FillAxis::x
+  p.axis = o.axis == "x"   ? mapping::FillAxis::x
            : o.axis == "y" ? mapping::FillAxis::y
                            : mapping::FillAxis::z;
   p.interpolation = o.interpolation == "confidence" ? mapping::FillInterpolation::confidence
@@ -180,8 +180,7 @@ void add_fill(CLI::App& app, Action& action) {
   cmd->add_option("--min-cluster-cells", o->params.min_cluster_cells,
                   "smaller clusters are ignored")
       ->default_val(d.min_cluster_cells);
-  cmd->add_option("--interpolation", o->interpolation,
-                  "linear, or confidence (weaker mid-gap)")
+  cmd->add_option("--interpolation", o->interpolation, "linear, or confidence (weaker mid-gap)")
       ->check(CLI::IsMember({"linear", "confidence"}))
       ->capture_default_str();
   cmd->add_option("--confidence-length", o->params.confidence_length_m,

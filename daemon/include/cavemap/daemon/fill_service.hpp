@@ -6,8 +6,8 @@
 //   fills it on a thread of its own with map.fill's parameters, or with the request's "params"
 //   over them. One fill at a time: a second request while one runs gets an ERROR.
 // - The fill layer (only the filled cells; the measured map is never touched) is written to
-//   state_dir/fill-<UTC time, ms>-v<map version>.cvm, atomically; the reply names the file (a client
-//   never chooses a path). The newest map.fill.keep_files such files are kept.
+//   state_dir/fill-<UTC time, ms>-v<map version>.cvm, atomically; the reply names the file (a
+//   client never chooses a path). The newest map.fill.keep_files such files are kept.
 // - The reply, FILL, goes to the client that asked, if it is still connected, from the loop.
 
 #include <atomic>

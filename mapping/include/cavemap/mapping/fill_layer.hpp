@@ -55,8 +55,8 @@ struct Cluster {
 // √2 exact). Cells are given at or above the threshold already; clusters smaller than
 // min_cells are dropped. Deterministic: clusters in order of their first cell in (v, u) order,
 // cells in (v, u) order.
-[[nodiscard]] std::vector<Cluster> cluster_layer(std::vector<LayerCell> cells,
-                                                 double radius_cells, std::uint32_t min_cells,
+[[nodiscard]] std::vector<Cluster> cluster_layer(std::vector<LayerCell> cells, double radius_cells,
+                                                 std::uint32_t min_cells,
                                                  const LogOddsScale& scale);
 
 struct Pair {

@@ -9,9 +9,9 @@
 #include <string>
 
 #include "cavemap/mapping/beam_model.hpp"
-#include "cavemap/mapping/wall_fill.hpp"
 #include "cavemap/mapping/map_params.hpp"
 #include "cavemap/mapping/ray_source.hpp"
+#include "cavemap/mapping/wall_fill.hpp"
 #include "cavemap/protocol/common/config_reader.hpp"
 
 namespace cavemap::mapping {

@@ -24,8 +24,7 @@ class DirectionField {
   // The same V* everywhere.
   [[nodiscard]] static DirectionField constant(Vec2 direction);
   // Per-segment principal axes of `points` (tile_cells: a tile's side, in cells; > 0).
-  [[nodiscard]] static DirectionField from_points(std::span<const Vec2> points,
-                                                  double tile_cells);
+  [[nodiscard]] static DirectionField from_points(std::span<const Vec2> points, double tile_cells);
 
   // V* at p (unit length, either sign), or (0, 0) where it is undefined (no spread at all, or a
   // constant direction across the layer).

@@ -54,7 +54,7 @@ struct FillParams {
   FillInterpolation interpolation = FillInterpolation::linear;
   double confidence_length_m = 1.0;
   DirectionSource direction_source = DirectionSource::cells;
-  Vec3 direction{0.0, 1.0, 0.0};  // V* when given (any length but zero)
+  Vec3 direction{0.0, 1.0, 0.0};   // V* when given (any length but zero)
   double segment_length_m = 12.0;  // the window of the estimated V*: at least twice the width
   friend bool operator==(const FillParams&, const FillParams&) = default;
 };
@@ -63,14 +63,14 @@ struct FillParams {
 [[nodiscard]] std::string validate(const FillParams& p);
 
 struct FillStats {
-  std::uint64_t layers = 0;          // layers holding at least one wall cell
-  std::uint64_t wall_cells = 0;      // cells at or above the threshold
-  std::uint64_t clusters = 0;        // of at least min_cluster_cells
-  std::uint64_t pairs = 0;           // joined
-  std::uint64_t rejected_angle = 0;  // candidate pairs (within max_gap) outside the cut-off
-  std::uint64_t rejected_taken = 0;  // within the cut-off, but a nearer partner came first
-  std::uint64_t no_direction = 0;    // pairs skipped: V* (nearly) across the layers there
-  std::uint64_t cells_filled = 0;    // cells in the fill layer
+  std::uint64_t layers = 0;               // layers holding at least one wall cell
+  std::uint64_t wall_cells = 0;           // cells at or above the threshold
+  std::uint64_t clusters = 0;             // of at least min_cluster_cells
+  std::uint64_t pairs = 0;                // joined
+  std::uint64_t rejected_angle = 0;       // candidate pairs (within max_gap) outside the cut-off
+  std::uint64_t rejected_taken = 0;       // within the cut-off, but a nearer partner came first
+  std::uint64_t no_direction = 0;         // pairs skipped: V* (nearly) across the layers there
+  std::uint64_t cells_filled = 0;         // cells in the fill layer
   std::uint64_t cells_measured_kept = 0;  // inside a quadrilateral but measured: left alone
   double seconds = 0.0;
 };
@@ -81,9 +81,9 @@ class FillCancelled : public std::exception {
 };
 
 struct FillOptions {
-  std::span<const Vec3> track;                   // for DirectionSource::track
-  const std::atomic<bool>* cancel = nullptr;     // checked between layers: throws FillCancelled
-  bool brute_force_pairing = false;              // O(n²) candidate search (tests, benchmark)
+  std::span<const Vec3> track;                // for DirectionSource::track
+  const std::atomic<bool>* cancel = nullptr;  // checked between layers: throws FillCancelled
+  bool brute_force_pairing = false;           // O(n²) candidate search (tests, benchmark)
   // Called after each layer with the fraction done (0..1], on the filling thread.
   std::function<void(double)> progress;
 };
