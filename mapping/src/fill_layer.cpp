@@ -266,8 +266,9 @@ std::vector<RowSpan> polygon_rows(const std::vector<Vec2>& corners) {
   // Rows whose strip [v − ½, v + ½] meets the hull other than at its edge only.
   const auto first_row = static_cast<std::int32_t>(std::floor(v_min - 0.5) + 1);
   const auto last_row = static_cast<std::int32_t>(std::ceil(v_max + 0.5) - 1);
-  for (std::int32_t v = first_row; v <= last_row; ++v) {
-    const double y0 = v - 0.5, y1 = v + 0.5;
+  // 64-bit counters: a row or column at INT32_MAX must end the loop, not overflow it.
+  for (std::int64_t v = first_row; v <= last_row; ++v) {
+    const double y0 = static_cast<double>(v) - 0.5, y1 = static_cast<double>(v) + 0.5;
     double x_lo = INFINITY, x_hi = -INFINITY;
     const auto take = [&](double x) { x_lo = std::min(x_lo, x), x_hi = std::max(x_hi, x); };
     const std::size_t n = hull.size();
@@ -282,7 +283,8 @@ std::vector<RowSpan> polygon_rows(const std::vector<Vec2>& corners) {
       }
     }
     if (x_lo > x_hi) continue;
-    rows.push_back({v, static_cast<std::int32_t>(std::floor(x_lo - 0.5) + 1),
+    rows.push_back({static_cast<std::int32_t>(v),
+                    static_cast<std::int32_t>(std::floor(x_lo - 0.5) + 1),
                     static_cast<std::int32_t>(std::ceil(x_hi + 0.5) - 1)});
   }
   return rows;

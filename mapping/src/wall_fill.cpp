@@ -85,11 +85,10 @@ FillResult fill_walls(const MapSnapshot& measured, const FillParams& params,
   const double tile_cells = params.segment_length_m / 2 / res;
   switch (params.direction_source) {
     case DirectionSource::given: {
-      field = fill::DirectionField::constant(frame.project(normalized(params.direction)));
-      // Across the layers: no in-plane direction, nothing can be paired.
-      const double in_plane = std::hypot(frame.project(normalized(params.direction)).u,
-                                         frame.project(normalized(params.direction)).v);
-      if (in_plane < 1e-6) field = fill::DirectionField::constant({});
+      const fill::Vec2 in_plane = frame.project(normalized(params.direction));
+      // Along the fill axis: no direction in the layers, nothing can be paired.
+      field = fill::DirectionField::constant(
+          std::hypot(in_plane.u, in_plane.v) < 1e-6 ? fill::Vec2{} : in_plane);
       break;
     }
     case DirectionSource::cells: {
@@ -140,7 +139,8 @@ FillResult fill_walls(const MapSnapshot& measured, const FillParams& params,
       const fill::Cluster& a = clusters[pair.first];
       const fill::Cluster& b = clusters[pair.second];
       for (const fill::RowSpan& row : fill::polygon_rows(fill::pair_corners(a, b))) {
-        for (std::int32_t u = row.lo; u <= row.hi; ++u) {
+        for (std::int64_t wide = row.lo; wide <= row.hi; ++wide) {  // ends at INT32_MAX too
+          const auto u = static_cast<std::int32_t>(wide);
           const CellKey k = frame.key(layer, u, row.v);
           if (known.get(k) != kUnknownCell) {
             ++st.cells_measured_kept;  // measured evidence, free or occupied, wins

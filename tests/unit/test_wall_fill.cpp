@@ -240,6 +240,13 @@ TEST(FillQuad, DegenerateQuadIsAConnectedLine) {
     // And thin: no more cells than a supercover line.
     EXPECT_LE(set.size(), static_cast<std::size_t>(std::abs(du) + std::abs(dv) + 1));
   }
+  // At the edge of the lattice the rows end there (no overflow of the loop counters).
+  std::vector<std::pair<int, int>> edge;
+  fill::for_each_cell_in_polygon({{INT32_MAX - 2.0, INT32_MAX - 0.0}, {INT32_MAX, INT32_MAX - 2.0}},
+                                 [&](int u, int v) {
+                                   edge.push_back({u, v});
+                                 });
+  EXPECT_EQ(edge.size(), 3U);
   // A single point is its cell.
   std::vector<std::pair<int, int>> one;
   fill::for_each_cell_in_polygon({{3, -4}}, [&](int u, int v) { one.push_back({u, v}); });
@@ -394,6 +401,20 @@ TEST(FillWalls, AxisChoosesTheLayers) {
   const FillResult c = fill_walls(swapped.snapshot(), p);
   EXPECT_EQ(c.stats.pairs, 0U);
   EXPECT_GT(c.stats.no_direction, 0U);
+}
+
+TEST(FillWalls, AtTheEdgeOfTheKeySpace) {
+  // A wall along the last column of cells: filled up to INT32_MAX, nothing wraps.
+  OctreeMap m;
+  const std::uint8_t wall = m.scale().value_for(0.9);
+  m.set({INT32_MAX, INT32_MAX - 20, 0}, wall);
+  m.set({INT32_MAX, INT32_MAX, 0}, wall);
+  FillParams p;
+  p.direction_source = DirectionSource::given;
+  const FillResult r = fill_walls(m.snapshot(), p);
+  EXPECT_EQ(r.stats.pairs, 1U);
+  EXPECT_EQ(r.stats.cells_filled, 19U);
+  EXPECT_EQ(r.fill.get({INT32_MAX, INT32_MAX - 1, 0}), wall);
 }
 
 TEST(FillWalls, ErrorsAndCancel) {

@@ -101,7 +101,7 @@ struct RowSpan {
 template <class F>
 void for_each_cell_in_polygon(const std::vector<Vec2>& corners, F&& f) {
   for (const RowSpan& r : polygon_rows(corners)) {
-    for (std::int32_t u = r.lo; u <= r.hi; ++u) f(u, r.v);
+    for (std::int64_t u = r.lo; u <= r.hi; ++u) f(static_cast<std::int32_t>(u), r.v);
   }
 }
 
