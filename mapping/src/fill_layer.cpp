@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <numbers>
 #include <numeric>
 #include <tuple>
@@ -9,6 +10,8 @@
 
 namespace cavemap::mapping::fill {
 namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
 
 std::uint64_t pack(std::int32_t u, std::int32_t v) {
   return (static_cast<std::uint64_t>(static_cast<std::uint32_t>(v)) << 32) |
@@ -220,7 +223,7 @@ std::vector<Vec2> pair_corners(const Cluster& first, const Cluster& second) {
   // Figure 13 with its slip fixed: the running extremes are updated as they are found.
   const auto extremes = [&](const Cluster& c) {
     Vec2 hi{}, lo{};
-    double w_hi = -INFINITY, w_lo = INFINITY;
+    double w_hi = -kInf, w_lo = kInf;
     for (const LayerCell& cell : c.cells) {
       const Vec2 p{static_cast<double>(cell.u), static_cast<double>(cell.v)};
       const double w = dot(p - first.centroid, across);
@@ -261,7 +264,7 @@ std::vector<RowSpan> polygon_rows(const std::vector<Vec2>& corners) {
     h.resize(k - 1);
     hull = std::move(h);
   }
-  double v_min = INFINITY, v_max = -INFINITY;
+  double v_min = kInf, v_max = -kInf;
   for (const Vec2 p : hull) v_min = std::min(v_min, p.v), v_max = std::max(v_max, p.v);
   // Rows whose strip [v − ½, v + ½] meets the hull other than at its edge only.
   const auto first_row = static_cast<std::int32_t>(std::floor(v_min - 0.5) + 1);
@@ -269,7 +272,7 @@ std::vector<RowSpan> polygon_rows(const std::vector<Vec2>& corners) {
   // 64-bit counters: a row or column at INT32_MAX must end the loop, not overflow it.
   for (std::int64_t v = first_row; v <= last_row; ++v) {
     const double y0 = static_cast<double>(v) - 0.5, y1 = static_cast<double>(v) + 0.5;
-    double x_lo = INFINITY, x_hi = -INFINITY;
+    double x_lo = kInf, x_hi = -kInf;
     const auto take = [&](double x) { x_lo = std::min(x_lo, x), x_hi = std::max(x_hi, x); };
     const std::size_t n = hull.size();
     for (std::size_t i = 0; i < n; ++i) {
