@@ -43,6 +43,7 @@ add_executable(cavemap
   src/cmd_demo.cpp
   src/cmd_import_v4log.cpp
   src/cmd_map.cpp
+  src/cmd_fill.cpp
   src/cmd_status.cpp
   src/cmd_log.cpp
   src/cmd_replay.cpp

@@ -9,6 +9,7 @@
 #include <spdlog/spdlog.h>
 
 #include "cavemap/daemon/acquisition_log.hpp"
+#include "cavemap/daemon/fill_service.hpp"
 #include "cavemap/daemon/map_worker.hpp"
 #include "cavemap/daemon/pose_component.hpp"
 #include "cavemap/daemon/usb_hotplug.hpp"
@@ -25,7 +26,6 @@
 #endif
 
 namespace cavemap::daemon {
-
 App::App(DaemonConfig config)
     : config_(std::move(config)),
       log_(log::get("core")),
@@ -86,47 +86,54 @@ protocol::RxTime ray_log_time(const mapping::PlacedRay& ray) {
   return {drivers::now().steady_ns, ray.time_ns};
 }
 
+// Every placed ray to the map worker, and to the acquisition log on its way (/map/rays), so
+// `cavemap map` rebuilds this very map offline; the frame's origin likewise (/map/anchor).
+void connect_pose_to_map(PoseComponent& pose, MapWorker& map, AcquisitionLog& log) {
+  pose.add_ray_sink([&map, &log](const mapping::PlacedRay& ray) {
+    log.log_derived(protocol::acqlog::kPlacedRaysTopic, protocol::acqlog::kPlacedRayFormat,
+                    ray_log_time(ray), mapping::encode_placed_ray(ray));
+    map.submit(ray);
+  });
+  pose.add_anchor_listener([&map, &log](const mapping::pose::GeoAnchor& a) {
+    const nlohmann::json j = {
+        {"lat_deg", a.lat_deg}, {"lon_deg", a.lon_deg}, {"height_m", a.height_m}};
+    const std::string text = j.dump();
+    log.log_derived(protocol::acqlog::kAnchorTopic, protocol::acqlog::kAnchorFormat, drivers::now(),
+                    protocol::ByteVector(text.begin(), text.end()));
+    map.set_anchor(mapping::GeoAnchor{a.lat_deg, a.lon_deg, a.height_m});
+  });
+}
+
 }  // namespace
 
 void App::make_components() {
-  // One line per component kind, in start order (the log first: it records every other
-  // component's events).
+  // In start order; App::stop() stops them in reverse: the pose estimator first (it flushes its
+  // waiting rays into a running map worker), the map worker next (it integrates and saves
+  // them), the acquisition log last (it records everything the others did).
   auto log = std::make_unique<AcquisitionLog>(*context_);
   AcquisitionLog* acquisition_log = log.get();
   components_.push_back(std::move(log));
   components_.push_back(std::make_unique<UsbHotplug>(*context_));
-  if (!config_.pose.enabled) {
-    // No pose estimator: the map worker places every ping at map.fixed_pose (a bench test, a
-    // sonar on a fixed tripod).
-    if (config_.map.enabled) components_.push_back(std::make_unique<MapWorker>(*context_));
-    return;
-  }
-  if (config_.map.enabled) continue_map_frame();
-  auto pose = std::make_unique<PoseComponent>(*context_);
+  MapWorker* map = nullptr;
   if (config_.map.enabled) {
-    // The pose estimator places the rays; the map worker only integrates them. Each ray is
-    // also logged (/map/rays) on its way, so `cavemap map` rebuilds this very map offline.
-    auto map = std::make_unique<MapWorker>(*context_, config_.map, nullptr);
-    pose->add_ray_sink([worker = map.get(), acquisition_log](const mapping::PlacedRay& ray) {
-      acquisition_log->log_derived(protocol::acqlog::kPlacedRaysTopic,
-                                   protocol::acqlog::kPlacedRayFormat, ray_log_time(ray),
-                                   mapping::encode_placed_ray(ray));
-      worker->submit(ray);
-    });
-    pose->add_anchor_listener([worker = map.get(),
-                               acquisition_log](const mapping::pose::GeoAnchor& a) {
-      const nlohmann::json j = {
-          {"lat_deg", a.lat_deg}, {"lon_deg", a.lon_deg}, {"height_m", a.height_m}};
-      const std::string text = j.dump();
-      acquisition_log->log_derived(protocol::acqlog::kAnchorTopic, protocol::acqlog::kAnchorFormat,
-                                   drivers::now(), protocol::ByteVector(text.begin(), text.end()));
-      worker->set_anchor(mapping::GeoAnchor{a.lat_deg, a.lon_deg, a.height_m});
-    });
-    // Stopped in reverse: the pose estimator flushes its waiting rays into a running map
-    // worker, which then integrates and saves them, and the log records everything last.
-    components_.push_back(std::move(map));
-    components_.push_back(std::move(pose));
-  } else {
+    std::unique_ptr<MapWorker> worker;
+    if (config_.pose.enabled) {
+      continue_map_frame();
+      // The pose estimator places the rays; the map worker only integrates them.
+      worker = std::make_unique<MapWorker>(*context_, config_.map, nullptr);
+    } else {
+      // No pose estimator: every ping is placed at map.fixed_pose (a tripod, a bench test).
+      worker = std::make_unique<MapWorker>(*context_);
+    }
+    map = worker.get();
+    components_.push_back(std::move(worker));
+    // The API's fill request, on the map worker's snapshots (docs/fill.md).
+    components_.push_back(
+        std::make_unique<FillService>(*context_, config_.map, [map] { return map->snapshot(); }));
+  }
+  if (config_.pose.enabled) {
+    auto pose = std::make_unique<PoseComponent>(*context_);
+    if (map != nullptr) connect_pose_to_map(*pose, *map, *acquisition_log);
     components_.push_back(std::move(pose));
   }
 }

@@ -14,3 +14,6 @@ cavemap_add_gtest(test_import_v4log LABEL e2e TIMEOUT 120
   SOURCES test_import_v4log.cpp ../acqlog_support/mcap_check.cpp)
 target_include_directories(test_import_v4log PRIVATE ${PROJECT_SOURCE_DIR}/tests/acqlog_support)
 add_dependencies(test_import_v4log cavemap)
+cavemap_add_gtest(test_cli_fill LABEL e2e SOURCES test_cli_fill.cpp LIBS cavemap_fill_worlds
+  TIMEOUT 120)
+add_dependencies(test_cli_fill cavemap cavemapd)

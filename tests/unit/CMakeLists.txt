@@ -40,3 +40,7 @@ cavemap_add_gtest(test_map_worker LABEL "unit;tsan"
 cavemap_add_gtest(test_world LABEL unit TIMEOUT 120
   SOURCES test_world_geometry.cpp test_world_echo.cpp test_world_accuracy.cpp
           test_world_survey.cpp test_world_sonar.cpp)
+cavemap_add_gtest(test_wall_fill LABEL unit
+  SOURCES test_wall_fill.cpp LIBS cavemap::mapping cavemap_fill_worlds TIMEOUT 120)
+cavemap_add_gtest(test_fill_service LABEL "unit;tsan"
+  SOURCES test_fill_service.cpp LIBS cavemap::daemon cavemap_fill_worlds TIMEOUT 120)

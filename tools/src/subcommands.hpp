@@ -21,6 +21,7 @@ void add_decode(CLI::App& app, Action& action);
 void add_demo(CLI::App& app, Action& action);
 void add_map(CLI::App& app, Action& action);
 void add_import_v4log(CLI::App& app, Action& action);
+void add_fill(CLI::App& app, Action& action);
 void add_status(CLI::App& app, Action& action);
 void add_log(CLI::App& app, Action& action);
 void add_replay(CLI::App& app, Action& action);
