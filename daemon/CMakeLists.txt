@@ -3,6 +3,7 @@ add_library(cavemap_daemon
   src/api_server.cpp
   src/app.cpp
   src/config.cpp
+  src/map_api.cpp
   src/map_worker.cpp
   src/watch_hub.cpp
   src/notify.cpp

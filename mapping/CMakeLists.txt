@@ -7,6 +7,9 @@ add_library(cavemap_mapping
   src/dense_array_map.cpp
   src/map_config.cpp
   src/map_file.cpp
+  # Slices and exports (issue 10).
+  src/map_export.cpp
+  src/map_slice.cpp
   src/octree_map.cpp
   src/ray_source.cpp
 )

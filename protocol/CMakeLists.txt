@@ -1,6 +1,7 @@
 # cavemap::protocol — wire and file formats: no I/O, no Asio, no clocks.
 add_library(cavemap_protocol
   src/api_request.cpp
+  src/base64.cpp
   src/bytes.cpp
   src/config_reader.cpp
   src/log.cpp

@@ -18,8 +18,15 @@ add_executable(cavemap
   src/cmd_status.cpp
   src/cmd_watch.cpp
   src/main.cpp
+  # Slices and exports (issue 10).
+  src/cmd_export.cpp
+  src/cmd_slice.cpp
+  src/map_source.cpp
+  src/png_image.cpp
+  src/progress.cpp
+  src/slice_output.cpp
 )
-target_link_libraries(cavemap PRIVATE cavemap::sim CLI11::CLI11)
+target_link_libraries(cavemap PRIVATE cavemap::sim CLI11::CLI11 PNG::PNG)
 target_compile_definitions(cavemap PRIVATE
   CAVEMAP_VERSION="${PROJECT_VERSION}"
   CAVEMAP_SAMPLE_CONFIG_SOURCE="${PROJECT_SOURCE_DIR}/systemd/cavemapd.sample.json"

@@ -8,6 +8,7 @@
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
+#include "cavemap/daemon/map_api.hpp"
 #include "cavemap/daemon/map_worker.hpp"
 #include "cavemap/protocol/api/version.hpp"
 #include "cavemap/protocol/common/log.hpp"
@@ -75,7 +76,9 @@ int App::run() {
 void App::make_components() {
   // One line per component kind, in start order, as they land:
   //   components_.push_back(std::make_unique<AcquisitionLog>(*context_));
-  if (config_.map.enabled) components_.push_back(std::make_unique<MapWorker>(*context_));
+  MapWorker* map = nullptr;
+  if (config_.map.enabled) map = add_component(std::make_unique<MapWorker>(*context_));
+  components_.push_back(std::make_unique<MapApi>(*context_, map));  // after the map: stops first
 }
 
 void App::keep_environment() {

@@ -21,6 +21,8 @@ int main(int argc, char** argv) {
   tools::add_demo(cli, action);
   tools::add_status(cli, action);
   tools::add_watch(cli, action);
+  tools::add_slice(cli, action);
+  tools::add_export(cli, action);
   try {
     cli.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

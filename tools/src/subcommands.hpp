@@ -21,5 +21,7 @@ void add_decode(CLI::App& app, Action& action);
 void add_demo(CLI::App& app, Action& action);
 void add_status(CLI::App& app, Action& action);
 void add_watch(CLI::App& app, Action& action);
+void add_slice(CLI::App& app, Action& action);
+void add_export(CLI::App& app, Action& action);
 
 }  // namespace cavemap::tools

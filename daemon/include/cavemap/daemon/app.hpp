@@ -48,6 +48,12 @@ class App {
  private:
   // Creates the components the configuration asks for (one line per component kind).
   void make_components();
+  template <class T>
+  T* add_component(std::unique_ptr<T> c) {
+    T* raw = c.get();
+    components_.push_back(std::move(c));
+    return raw;
+  }
   void start_devices();
   void keep_environment();
   // Device events, pings and navigation records to the API's watch streams.

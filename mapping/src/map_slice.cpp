@@ -1,0 +1,199 @@
+#include "cavemap/mapping/map_slice.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+#include <fmt/format.h>
+
+namespace cavemap::mapping {
+namespace {
+
+std::int32_t& component(CellKey& k, int axis) {
+  return axis == 0 ? k.x : axis == 1 ? k.y : k.z;
+}
+std::int32_t component(const CellKey& k, int axis) {
+  return axis == 0 ? k.x : axis == 1 ? k.y : k.z;
+}
+
+// A coordinate in metres to a cell index, refusing what does not fit an int32 key.
+std::optional<std::int64_t> cell_index(double metres, double resolution) {
+  const double f = std::floor(metres / resolution);
+  if (!(f >= static_cast<double>(std::numeric_limits<std::int32_t>::min()) &&
+        f <= static_cast<double>(std::numeric_limits<std::int32_t>::max()))) {
+    return std::nullopt;
+  }
+  return static_cast<std::int64_t>(f);
+}
+
+}  // namespace
+
+std::string_view to_string(SliceAxis a) {
+  switch (a) {
+    case SliceAxis::x: return "x";
+    case SliceAxis::y: return "y";
+    case SliceAxis::z: return "z";
+  }
+  return "?";
+}
+
+std::string_view to_string(SliceReduce r) {
+  return r == SliceReduce::max ? "max" : "mean";
+}
+
+std::optional<SliceAxis> parse_slice_axis(std::string_view s) {
+  if (s == "x") return SliceAxis::x;
+  if (s == "y") return SliceAxis::y;
+  if (s == "z") return SliceAxis::z;
+  return std::nullopt;
+}
+
+std::optional<SliceReduce> parse_slice_reduce(std::string_view s) {
+  if (s == "max") return SliceReduce::max;
+  if (s == "mean") return SliceReduce::mean;
+  return std::nullopt;
+}
+
+std::array<int, 3> plane_axes(SliceAxis a) {
+  switch (a) {
+    case SliceAxis::x: return {1, 2, 0};
+    case SliceAxis::y: return {0, 2, 1};
+    case SliceAxis::z: return {0, 1, 2};
+  }
+  return {0, 1, 2};
+}
+
+char axis_name(int index) {
+  return static_cast<char>('x' + index);
+}
+
+std::optional<KeyBox> known_cell_box(const MapSnapshot& map) {
+  using G = MapSnapshot::Geometry;
+  std::optional<KeyBox> box;
+  map.for_each_brick([&](const BrickView<MapSnapshot::kBrickLog2>& b) {
+    for (int i = 0; i < G::kCells; ++i) {
+      if (b.cells[i] == kUnknownCell) continue;
+      const CellKey k = G::cell_at(b.key, i);
+      if (!box) {
+        box = KeyBox{k, k};
+        continue;
+      }
+      box->lo = {std::min(box->lo.x, k.x), std::min(box->lo.y, k.y), std::min(box->lo.z, k.z)};
+      box->hi = {std::max(box->hi.x, k.x), std::max(box->hi.y, k.y), std::max(box->hi.z, k.z)};
+    }
+  });
+  return box;
+}
+
+tl::expected<Slice, std::string> extract_slice(const MapSnapshot& map,
+                                               const SliceRequest& request) {
+  return extract_slice(map, request, known_cell_box(map));
+}
+
+tl::expected<Slice, std::string> extract_slice(const MapSnapshot& map, const SliceRequest& req,
+                                               const std::optional<KeyBox>& known) {
+  if (!known) return tl::unexpected(std::string("the map has no known cells yet"));
+  const double res = map.resolution();
+  const auto [ua, va, na] = plane_axes(req.axis);
+  const char an = axis_name(na);
+  if (req.factor < 1 || req.factor > 1024) {
+    return tl::unexpected(fmt::format("factor {} is outside 1..1024", req.factor));
+  }
+  if (!std::isfinite(req.position_m)) {
+    return tl::unexpected(fmt::format("{} is not a finite number", an));
+  }
+  const auto layer = cell_index(req.position_m, res);
+  const std::int32_t lo_n = component(known->lo, na), hi_n = component(known->hi, na);
+  if (!layer || *layer < lo_n || *layer > hi_n) {
+    return tl::unexpected(fmt::format(
+        "{} = {} m is outside the map ({} from {} to {} m)", an, req.position_m, an,
+        static_cast<double>(lo_n) * res, static_cast<double>(hi_n + 1) * res));
+  }
+
+  // The plane's cell range [u0, u1) × [v0, v1).
+  std::int64_t u0 = component(known->lo, ua), v0 = component(known->lo, va);
+  std::int64_t u1 = std::int64_t{component(known->hi, ua)} + 1;
+  std::int64_t v1 = std::int64_t{component(known->hi, va)} + 1;
+  if (req.bounds) {
+    const auto& b = *req.bounds;
+    for (const double d : b) {
+      if (!std::isfinite(d)) return tl::unexpected(std::string("bounds must be finite numbers"));
+    }
+    if (!(b[0] < b[2] && b[1] < b[3])) {
+      return tl::unexpected(fmt::format(
+          "bounds [{}, {}, {}, {}] are not a box: want [{}_min, {}_min, {}_max, {}_max] with "
+          "min < max",
+          b[0], b[1], b[2], b[3], axis_name(ua), axis_name(va), axis_name(ua), axis_name(va)));
+    }
+    const auto bu0 = cell_index(b[0], res), bv0 = cell_index(b[1], res);
+    // The max edge is exclusive: a bound on a cell boundary does not take the next cell.
+    const auto bu1 = cell_index(b[2] - res * 1e-9, res), bv1 = cell_index(b[3] - res * 1e-9, res);
+    if (!bu0 || !bv0 || !bu1 || !bv1) {
+      return tl::unexpected(std::string("bounds lie beyond the map's 32-bit cell range"));
+    }
+    u0 = *bu0;
+    v0 = *bv0;
+    u1 = *bu1 + 1;
+    v1 = *bv1 + 1;
+  }
+  const std::int64_t f = req.factor;
+  const std::int64_t width = (u1 - u0 + f - 1) / f, height = (v1 - v0 + f - 1) / f;
+  const auto pixels = static_cast<std::uint64_t>(width) * static_cast<std::uint64_t>(height);
+  if (pixels > req.max_pixels) {
+    return tl::unexpected(fmt::format(
+        "slice too big: {} × {} = {} pixels, the limit is {}; give smaller bounds or a larger "
+        "factor (factor {} gives about {} × {})",
+        width, height, pixels, req.max_pixels, f * 2, (width + 1) / 2, (height + 1) / 2));
+  }
+
+  Slice s;
+  s.axis = req.axis;
+  s.position_m = req.position_m;
+  s.layer = static_cast<std::int32_t>(*layer);
+  s.factor = req.factor;
+  s.pixel_m = res * static_cast<double>(f);
+  s.reduce = req.reduce;
+  s.origin_u = static_cast<double>(u0) * res;
+  s.origin_v = static_cast<double>(v0) * res;
+  s.width = static_cast<int>(width);
+  s.height = static_cast<int>(height);
+  s.map_version = map.version();
+  s.cells.assign(pixels, kUnknownCell);
+
+  // Row by row of cells: along u consecutive cells share a brick (the accessor's fast path).
+  auto acc = map.accessor();
+  std::vector<std::uint32_t> sum(static_cast<std::size_t>(width));
+  std::vector<std::uint8_t> best(static_cast<std::size_t>(width));
+  CellKey k;
+  component(k, na) = s.layer;
+  for (std::int64_t r = 0; r < height; ++r) {
+    std::fill(sum.begin(), sum.end(), 0U);
+    std::fill(best.begin(), best.end(), std::uint8_t{0});
+    const std::int64_t rv0 = v0 + r * f, rv1 = std::min(v1, rv0 + f);
+    for (std::int64_t v = rv0; v < rv1; ++v) {
+      component(k, va) = static_cast<std::int32_t>(v);
+      for (std::int64_t u = u0; u < u1; ++u) {
+        component(k, ua) = static_cast<std::int32_t>(u);
+        const std::uint8_t c = acc.get(k);
+        const auto col = static_cast<std::size_t>((u - u0) / f);
+        sum[col] += c;
+        best[col] = std::max(best[col], c);
+      }
+    }
+    std::uint8_t* out = s.cells.data() + static_cast<std::size_t>(r * width);
+    for (std::int64_t c = 0; c < width; ++c) {
+      const auto ci = static_cast<std::size_t>(c);
+      if (req.reduce == SliceReduce::max) {
+        out[ci] = best[ci];
+        continue;
+      }
+      // Pixels at the far edges may cover fewer cells.
+      const std::int64_t cu0 = u0 + c * f, cu1 = std::min(u1, cu0 + f);
+      const auto n = static_cast<std::uint32_t>((cu1 - cu0) * (rv1 - rv0));
+      out[ci] = static_cast<std::uint8_t>((sum[ci] + n / 2) / n);
+    }
+  }
+  return s;
+}
+
+}  // namespace cavemap::mapping
