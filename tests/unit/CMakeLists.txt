@@ -16,3 +16,6 @@ cavemap_add_gtest(test_map_concurrency LABEL "unit;tsan"
   SOURCES test_map_concurrency.cpp LIBS cavemap::mapping cavemap_map_workload TIMEOUT 300)
 cavemap_add_gtest(test_map_worker LABEL "unit;tsan"
   SOURCES test_map_worker.cpp LIBS cavemap::daemon cavemap_map_workload TIMEOUT 120)
+# Slices and exports (issue 10); the OctoMap files are loaded back with liboctomap-dev.
+cavemap_add_gtest(test_map_slice_export LABEL unit
+  SOURCES test_map_slice.cpp test_map_export.cpp LIBS cavemap::mapping octomap)

@@ -116,40 +116,52 @@ void RgbImage::line(int x0, int y0, int x1, int y1, mapping::Rgb c) {
   }
 }
 
+namespace {
+
+// Only trivially destructible locals here: libpng reports errors by longjmp back into this frame.
+bool encode_png(FILE* f, const RgbImage& image, png_text* chunks, int n_chunks) {
+  png_structp png = png_create_write_struct(PNG_LIBPNG_VER_STRING, nullptr, nullptr, nullptr);
+  png_infop info = png != nullptr ? png_create_info_struct(png) : nullptr;
+  if (png == nullptr || info == nullptr) {
+    png_destroy_write_struct(&png, &info);
+    return false;
+  }
+  if (setjmp(png_jmpbuf(png))) {
+    png_destroy_write_struct(&png, &info);
+    return false;
+  }
+  png_init_io(png, f);
+  png_set_IHDR(png, info, static_cast<png_uint_32>(image.width),
+               static_cast<png_uint_32>(image.height), 8, PNG_COLOR_TYPE_RGB, PNG_INTERLACE_NONE,
+               PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
+  if (n_chunks > 0) png_set_text(png, info, chunks, n_chunks);
+  png_write_info(png, info);
+  const std::uint8_t* rows = image.rgb.data();
+  const auto stride = static_cast<std::size_t>(image.width) * 3;
+  for (int y = 0; y < image.height; ++y) {
+    png_write_row(png, rows + static_cast<std::size_t>(y) * stride);
+  }
+  png_write_end(png, info);
+  png_destroy_write_struct(&png, &info);
+  return true;
+}
+
+}  // namespace
+
 tl::expected<void, std::string> write_png(
     const RgbImage& image, const std::filesystem::path& path,
     const std::vector<std::pair<std::string, std::string>>& text) {
-  std::unique_ptr<FILE, int (*)(FILE*)> f(std::fopen(path.c_str(), "wb"), &std::fclose);
-  if (!f) return tl::unexpected(fmt::format("cannot write {}", path.string()));
   std::vector<png_text> chunks(text.size());
   for (std::size_t i = 0; i < text.size(); ++i) {
     chunks[i].compression = PNG_TEXT_COMPRESSION_NONE;
     chunks[i].key = const_cast<char*>(text[i].first.c_str());
     chunks[i].text = const_cast<char*>(text[i].second.c_str());
   }
-  png_structp png = png_create_write_struct(PNG_LIBPNG_VER_STRING, nullptr, nullptr, nullptr);
-  png_infop info = png ? png_create_info_struct(png) : nullptr;
-  if (png == nullptr || info == nullptr) {
-    png_destroy_write_struct(&png, &info);
-    return tl::unexpected(std::string("libpng: out of memory"));
-  }
-  // libpng reports errors by longjmp; nothing with a destructor lives between here and the end.
-  if (setjmp(png_jmpbuf(png))) {
-    png_destroy_write_struct(&png, &info);
+  std::unique_ptr<FILE, int (*)(FILE*)> f(std::fopen(path.c_str(), "wb"), &std::fclose);
+  if (!f) return tl::unexpected(fmt::format("cannot write {}", path.string()));
+  if (!encode_png(f.get(), image, chunks.data(), static_cast<int>(chunks.size()))) {
     return tl::unexpected(fmt::format("libpng failed writing {}", path.string()));
   }
-  png_init_io(png, f.get());
-  png_set_IHDR(png, info, static_cast<png_uint_32>(image.width),
-               static_cast<png_uint_32>(image.height), 8, PNG_COLOR_TYPE_RGB, PNG_INTERLACE_NONE,
-               PNG_COMPRESSION_TYPE_DEFAULT, PNG_FILTER_TYPE_DEFAULT);
-  if (!chunks.empty()) png_set_text(png, info, chunks.data(), static_cast<int>(chunks.size()));
-  png_write_info(png, info);
-  for (int y = 0; y < image.height; ++y) {
-    png_write_row(png, image.rgb.data() + static_cast<std::size_t>(y) *
-                                              static_cast<std::size_t>(image.width) * 3);
-  }
-  png_write_end(png, info);
-  png_destroy_write_struct(&png, &info);
   if (std::fflush(f.get()) != 0) return tl::unexpected(fmt::format("cannot write {}", path.string()));
   return {};
 }

@@ -1,0 +1,177 @@
+// Map slices (mapping/map_slice.hpp): every pixel against the cells it covers, the three axes,
+// bounds, factors with max and mean, and every error path; base64 both ways.
+
+#include <random>
+
+#include <gtest/gtest.h>
+
+#include "cavemap/mapping/map_slice.hpp"
+#include "cavemap/protocol/api/base64.hpp"
+
+namespace cavemap::mapping {
+namespace {
+
+OctreeMap random_map(unsigned seed, int n = 4000) {
+  OctreeMap m;
+  std::mt19937 rng(seed);
+  std::uniform_int_distribution<int> coord(-30, 29), value(0, 255);
+  for (int i = 0; i < n; ++i) {
+    m.set({coord(rng), coord(rng), coord(rng) / 3}, static_cast<std::uint8_t>(value(rng)));
+  }
+  return m;
+}
+
+std::int32_t comp(const CellKey& k, int a) {
+  return a == 0 ? k.x : a == 1 ? k.y : k.z;
+}
+
+TEST(MapSlice, EveryPixelIsTheReductionOfItsCells) {
+  OctreeMap m = random_map(1);
+  const MapSnapshot snap = m.snapshot();
+  const auto box = known_cell_box(snap);
+  ASSERT_TRUE(box);
+  const double res = snap.resolution();
+  for (const SliceAxis axis : {SliceAxis::x, SliceAxis::y, SliceAxis::z}) {
+    for (const int factor : {1, 3}) {
+      for (const SliceReduce reduce : {SliceReduce::max, SliceReduce::mean}) {
+        SCOPED_TRACE(testing::Message() << to_string(axis) << " factor " << factor << " "
+                                        << to_string(reduce));
+        SliceRequest req;
+        req.axis = axis;
+        req.position_m = 0.05;  // layer 0 at 0.1 m cells
+        req.factor = factor;
+        req.reduce = reduce;
+        auto s = extract_slice(snap, req);
+        ASSERT_TRUE(s) << s.error();
+        const auto [ua, va, na] = plane_axes(axis);
+        EXPECT_EQ(s->layer, 0);
+        EXPECT_DOUBLE_EQ(s->origin_u, comp(box->lo, ua) * res);
+        EXPECT_DOUBLE_EQ(s->origin_v, comp(box->lo, va) * res);
+        const int cells_u = comp(box->hi, ua) - comp(box->lo, ua) + 1;
+        EXPECT_EQ(s->width, (cells_u + factor - 1) / factor);
+        for (int r = 0; r < s->height; ++r) {
+          for (int c = 0; c < s->width; ++c) {
+            int best = 0, sum = 0, n = 0;
+            for (int dv = 0; dv < factor; ++dv) {
+              for (int du = 0; du < factor; ++du) {
+                const int u = comp(box->lo, ua) + c * factor + du;
+                const int v = comp(box->lo, va) + r * factor + dv;
+                if (u > comp(box->hi, ua) || v > comp(box->hi, va)) continue;
+                CellKey k;
+                (ua == 0 ? k.x : ua == 1 ? k.y : k.z) = u;
+                (va == 0 ? k.x : va == 1 ? k.y : k.z) = v;
+                (na == 0 ? k.x : na == 1 ? k.y : k.z) = 0;
+                const int val = snap.get(k);
+                best = std::max(best, val);
+                sum += val;
+                ++n;
+              }
+            }
+            const int want = reduce == SliceReduce::max ? best : (sum + n / 2) / n;
+            ASSERT_EQ(s->at(c, r), want) << "pixel " << c << "," << r;
+          }
+        }
+      }
+    }
+  }
+}
+
+TEST(MapSlice, BoundsSelectTheCellsAndMayReachIntoUnknownSpace) {
+  OctreeMap m;
+  m.set({0, 0, 0}, 200);
+  m.set({4, 2, 0}, 10);
+  const MapSnapshot snap = m.snapshot();
+  SliceRequest req;
+  req.position_m = 0.01;
+  req.bounds = std::array<double, 4>{-0.2, -0.1, 0.5, 0.3};  // cells u -2..4, v -1..2
+  auto s = extract_slice(snap, req);
+  ASSERT_TRUE(s) << s.error();
+  EXPECT_EQ(s->width, 7);
+  EXPECT_EQ(s->height, 4);
+  EXPECT_DOUBLE_EQ(s->origin_u, -0.2);
+  EXPECT_DOUBLE_EQ(s->origin_v, -0.1);
+  EXPECT_EQ(s->at(2, 1), 200);
+  EXPECT_EQ(s->at(6, 3), 10);
+  EXPECT_EQ(s->at(0, 0), kUnknownCell);
+}
+
+TEST(MapSlice, ErrorsNameWhatIsWrong) {
+  OctreeMap empty;
+  const MapSnapshot none = empty.snapshot();
+  auto e = extract_slice(none, SliceRequest{});
+  ASSERT_FALSE(e);
+  EXPECT_NE(e.error().find("no known cells"), std::string::npos) << e.error();
+
+  OctreeMap m;
+  m.set({0, 0, 0}, 200);
+  m.set({99, 99, 0}, 200);
+  const MapSnapshot snap = m.snapshot();
+  SliceRequest req;
+  req.position_m = 5.0;  // z layer 50: the map has only layer 0
+  e = extract_slice(snap, req);
+  ASSERT_FALSE(e);
+  EXPECT_NE(e.error().find("outside the map (z from 0 to 0.1 m)"), std::string::npos) << e.error();
+
+  req.position_m = std::nan("");
+  e = extract_slice(snap, req);
+  ASSERT_FALSE(e);
+  EXPECT_NE(e.error().find("not a finite number"), std::string::npos) << e.error();
+
+  req.position_m = 0;
+  req.bounds = std::array<double, 4>{1, 0, 0, 1};
+  e = extract_slice(snap, req);
+  ASSERT_FALSE(e);
+  EXPECT_NE(e.error().find("not a box"), std::string::npos) << e.error();
+
+  req.bounds = std::array<double, 4>{0, 0, 1e300, 1};
+  e = extract_slice(snap, req);
+  ASSERT_FALSE(e);
+  EXPECT_NE(e.error().find("32-bit"), std::string::npos) << e.error();
+
+  req.bounds.reset();
+  req.max_pixels = 100 * 100 - 1;
+  e = extract_slice(snap, req);
+  ASSERT_FALSE(e);
+  EXPECT_NE(e.error().find("slice too big: 100 × 100 = 10000 pixels, the limit is 9999"),
+            std::string::npos)
+      << e.error();
+  req.factor = 2;  // what the message suggests fits
+  EXPECT_TRUE(extract_slice(snap, req));
+
+  req.factor = 0;
+  e = extract_slice(snap, req);
+  ASSERT_FALSE(e);
+  EXPECT_NE(e.error().find("factor 0"), std::string::npos) << e.error();
+}
+
+TEST(MapSlice, NamesParseBothWays) {
+  for (const SliceAxis a : {SliceAxis::x, SliceAxis::y, SliceAxis::z}) {
+    EXPECT_EQ(parse_slice_axis(to_string(a)), a);
+  }
+  EXPECT_FALSE(parse_slice_axis("w"));
+  EXPECT_FALSE(parse_slice_axis(""));
+  EXPECT_EQ(parse_slice_reduce("mean"), SliceReduce::mean);
+  EXPECT_FALSE(parse_slice_reduce("median"));
+}
+
+TEST(Base64, RoundTripsEveryLengthAndRefusesGarbage) {
+  using protocol::api::base64_decode;
+  using protocol::api::base64_encode;
+  EXPECT_EQ(base64_encode(std::vector<std::uint8_t>{'M', 'a', 'n'}), "TWFu");  // RFC 4648 §9
+  EXPECT_EQ(base64_encode(std::vector<std::uint8_t>{'M', 'a'}), "TWE=");
+  EXPECT_EQ(base64_encode(std::vector<std::uint8_t>{'M'}), "TQ==");
+  std::vector<std::uint8_t> bytes;
+  for (int n = 0; n < 300; ++n) {
+    const auto text = base64_encode(bytes);
+    const auto back = base64_decode(text);
+    ASSERT_TRUE(back) << n;
+    EXPECT_EQ(*back, bytes);
+    bytes.push_back(static_cast<std::uint8_t>(n * 37 + 11));
+  }
+  for (const char* bad : {"A", "AB", "ABC", "A===", "AB=C", "****", "AB==AB==", "TWFu\n"}) {
+    EXPECT_FALSE(base64_decode(bad)) << bad;
+  }
+}
+
+}  // namespace
+}  // namespace cavemap::mapping
