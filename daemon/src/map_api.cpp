@@ -49,7 +49,8 @@ tl::expected<std::int64_t, std::string> integer_arg(const nlohmann::json& body,
     return tl::unexpected(fmt::format("\"{}\" must be an integer", name));
   }
   if (it->is_number_unsigned() && it->get<std::uint64_t>() > static_cast<std::uint64_t>(max)) {
-    return tl::unexpected(fmt::format("\"{}\" is out of range ({}..{})", name, min, max));
+    return tl::unexpected(fmt::format("\"{}\": {} is out of range ({}..{})", name,
+                                      it->get<std::uint64_t>(), min, max));
   }
   const auto v = it->get<std::int64_t>();
   if (v < min || v > max) {
