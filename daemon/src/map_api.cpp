@@ -141,7 +141,19 @@ std::size_t MapApi::reply_budget() const {
   return q > 2 * kReplyHeadroom ? q - kReplyHeadroom : q / 2;
 }
 
-void MapApi::enqueue(ApiClient& client, std::string command, std::function<nlohmann::json()> work) {
+std::string render_reply(const MapReply& reply) {
+  std::string line = reply.object.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
+  if (!reply.cells_base64.empty() && line.size() >= 2 && line.back() == '}') {
+    line.pop_back();
+    line += ",\"cells\":\"";
+    line += reply.cells_base64;
+    line += "\"}";
+  }
+  line.push_back('\n');
+  return line;
+}
+
+void MapApi::enqueue(ApiClient& client, std::string command, std::function<MapReply()> work) {
   {
     std::lock_guard lock(mutex_);
     if (queries_.size() < kMaxQueuedQueries) {
@@ -168,16 +180,15 @@ void MapApi::run_queries() {
     // A client that left while its request waited costs nothing more.
     if (q.client.expired()) continue;
     const auto t0 = Clock::now();
-    nlohmann::json reply;
+    MapReply reply;
     try {
       reply = q.work();
     } catch (const std::exception& e) {
       log_->error("map request \"{}\" failed: {}", q.command, e.what());
-      reply = ApiServer::error(fmt::format("command \"{}\" failed: {}", q.command, e.what()));
+      reply = {ApiServer::error(fmt::format("command \"{}\" failed: {}", q.command, e.what())), {}};
     }
     // Rendered here, off the loop: a slice's line is megabytes.
-    std::string line = reply.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
-    line.push_back('\n');
+    std::string line = render_reply(reply);
     const double ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
     {
       std::lock_guard lock(mutex_);
@@ -208,7 +219,7 @@ void MapApi::on_map_info(const nlohmann::json&, ApiClient& client) {
   if (!snap) return client.send(ApiServer::error(snap.error()));
   enqueue(client, "map_info", [this, snap = *snap] {
     const mapping::MapStats st = snap->stats(/*count_cells=*/true);
-    return nlohmann::json{
+    return MapReply{nlohmann::json{
         {"class", "MAP_INFO"},
         {"version", snap->version()},
         {"lineage", lineage_string(snap->lineage())},
@@ -220,7 +231,7 @@ void MapApi::on_map_info(const nlohmann::json&, ApiClient& client) {
         {"known_cells", st.known_cells},
         {"allocated_cells", st.bricks * mapping::MapSnapshot::Geometry::kCells},
         {"memory_bytes", st.bytes},
-    };
+    }, {}};
   });
 }
 
@@ -276,9 +287,9 @@ void MapApi::on_slice(const nlohmann::json& body, ApiClient& client) {
   if (!snap) return fail(snap.error());
   enqueue(client, "slice", [this, snap = *snap, req] {
     auto slice = mapping::extract_slice(*snap, req, known_box(*snap));
-    if (!slice) return ApiServer::error("slice: " + slice.error());
+    if (!slice) return MapReply{ApiServer::error("slice: " + slice.error()), {}};
     const auto axes = mapping::plane_axes(slice->axis);
-    return nlohmann::json{
+    nlohmann::json j{
         {"class", "SLICE"},
         {"axis", mapping::to_string(slice->axis)},
         {"position", slice->position_m},
@@ -296,8 +307,8 @@ void MapApi::on_slice(const nlohmann::json& body, ApiClient& client) {
         {"lineage", lineage_string(snap->lineage())},
         {"params", map_params_json(snap->params())},
         {"encoding", "base64"},
-        {"cells", base64_encode(slice->cells)},
     };
+    return MapReply{std::move(j), base64_encode(slice->cells)};
   });
 }
 
@@ -369,7 +380,7 @@ void MapApi::on_changes(const nlohmann::json& body, ApiClient& client) {
     });
     nlohmann::json next = nullptr;
     if (!complete && last) next = {last->x, last->y, last->z};
-    return nlohmann::json{{"class", "CHANGES"},
+    return MapReply{nlohmann::json{{"class", "CHANGES"},
                           {"version", snap->version()},
                           {"lineage", lineage_string(snap->lineage())},
                           {"since", from},
@@ -377,7 +388,7 @@ void MapApi::on_changes(const nlohmann::json& body, ApiClient& client) {
                           {"params", map_params_json(snap->params())},
                           {"complete", complete},
                           {"next", next},
-                          {"bricks", std::move(bricks)}};
+                          {"bricks", std::move(bricks)}}, {}};
   });
 }
 
@@ -398,12 +409,14 @@ void MapApi::on_snapshot(const nlohmann::json& body, ApiClient& client) {
     const std::filesystem::path dir = context_.config.state_dir / "snapshots";
     std::error_code ec;
     std::filesystem::create_directories(dir, ec);
-    if (ec) return ApiServer::error(fmt::format("snapshot: cannot create {}: {}", dir.string(), ec.message()));
+    if (ec) {
+      return MapReply{ApiServer::error(fmt::format("snapshot: cannot create {}: {}", dir.string(), ec.message())), {}};
+    }
     const std::string name = fmt::format("map-{}-v{}.cvm", utc_stamp(), snap->version());
     const auto t0 = Clock::now();
     const std::vector<std::uint8_t> bytes = mapping::encode_map(*snap);
     if (auto w = mapping::write_file_atomically(dir / name, bytes); !w) {
-      return ApiServer::error("snapshot: " + w.error());
+      return MapReply{ApiServer::error("snapshot: " + w.error()), {}};
     }
     const double ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
     {
@@ -412,12 +425,12 @@ void MapApi::on_snapshot(const nlohmann::json& body, ApiClient& client) {
     }
     log_->info("map snapshot {} written ({} bytes, version {})", name, bytes.size(),
                snap->version());
-    return nlohmann::json{{"class", "SNAPSHOT"},
+    return MapReply{nlohmann::json{{"class", "SNAPSHOT"},
                           {"file", "snapshots/" + name},
                           {"version", snap->version()},
                           {"lineage", lineage_string(snap->lineage())},
                           {"bytes", bytes.size()},
-                          {"duration_ms", ms}};
+                          {"duration_ms", ms}}, {}};
   });
 }
 

@@ -13,9 +13,11 @@ add_executable(cavemap-bench
   bench_map_particles.cpp
   bench_map_update.cpp
   map_bench_support.cpp
+  # The map's API (issue 10).
+  bench_map_api.cpp
 )
 target_link_libraries(cavemap-bench PRIVATE cavemap_test_support CLI11::CLI11)
-target_link_libraries(cavemap-bench PRIVATE cavemap_map_workload octomap)
+target_link_libraries(cavemap-bench PRIVATE cavemap_map_workload octomap cavemap::daemon)
 cavemap_target_defaults(cavemap-bench)
 add_test(NAME bench.tiny COMMAND cavemap-bench --tiny --json)
 set_tests_properties(bench.tiny PROPERTIES LABELS bench TIMEOUT 300)

@@ -42,6 +42,15 @@ inline constexpr std::size_t kDefaultChangesBricks = 1024;
 inline constexpr std::size_t kMaxChangesBricks = 4096;
 inline constexpr std::size_t kMaxQueuedQueries = 32;
 
+// A reply and, for a slice, its cells as base64 outside the JSON object: nlohmann's dump would
+// scan every one of a megabyte of characters for escapes that base64 never needs.
+struct MapReply {
+  nlohmann::json object;
+  std::string cells_base64;  // empty: none
+};
+// The reply line as sent: the object, with "cells" appended when there are any, and '\n'.
+[[nodiscard]] std::string render_reply(const MapReply& reply);
+
 class MapApi final : public Component {
  public:
   // `worker` is null when the map is disabled: the requests then answer with an ERROR saying so.
@@ -62,12 +71,12 @@ class MapApi final : public Component {
   struct Query {
     std::weak_ptr<ApiClient> client;
     std::string command;
-    std::function<nlohmann::json()> work;
+    std::function<MapReply()> work;
   };
 
   void register_commands();
   // Runs `work` on the query thread and sends what it returns to the client, from the loop.
-  void enqueue(ApiClient& client, std::string command, std::function<nlohmann::json()> work);
+  void enqueue(ApiClient& client, std::string command, std::function<MapReply()> work);
   void run_queries();
   [[nodiscard]] tl::expected<SnapshotPtr, std::string> latest() const;
   // The known cells' extent of a snapshot, cached by (lineage, version). Query thread only.

@@ -1,0 +1,275 @@
+// The map's API (issue 10): the server-side time of a 1000 × 1000 slice against reading the same
+// cells one lookup each from the root, and the ingest latency (a ray handed to the map worker
+// until a published snapshot shows it) with no client and with 50 clients watching at 10 Hz.
+
+#include <poll.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <atomic>
+#include <future>
+#include <thread>
+
+#include <fmt/format.h>
+#include <boost/asio/executor_work_guard.hpp>
+#include <boost/asio/post.hpp>
+#include <boost/asio/steady_timer.hpp>
+
+#include "api_test_client.hpp"
+#include "cavemap/daemon/api_server.hpp"
+#include "cavemap/daemon/config.hpp"
+#include "cavemap/daemon/map_api.hpp"
+#include "cavemap/daemon/map_worker.hpp"
+#include "cavemap/daemon/watch_hub.hpp"
+#include "cavemap/drivers/bus.hpp"
+#include "cavemap/drivers/raw_sink.hpp"
+#include "cavemap/mapping/map_slice.hpp"
+#include "cavemap/protocol/api/base64.hpp"
+#include "map_bench_support.hpp"
+#include "test_support.hpp"
+
+namespace cavemap::bench {
+namespace {
+
+using namespace std::chrono_literals;
+
+double percentile(std::vector<double> v, double q) {
+  std::sort(v.begin(), v.end());
+  return v.empty() ? 0 : v[std::min(v.size() - 1, static_cast<std::size_t>(q * static_cast<double>(v.size())))];
+}
+
+}  // namespace
+
+CAVEMAP_BENCH(map_api_slice) {
+  const MapWorkload& w = map_workload(ctx);
+  mapping::MapParams params;
+  params.resolution_m = kBenchResolution;
+  mapping::OctreeMap map(params);
+  for (const auto& sweep : w.per_sweep) apply_updates(map, sweep);
+  const mapping::MapSnapshot snap = map.snapshot();
+  const auto box = mapping::known_cell_box(snap);
+  // 1000 × 1000 cells (100 m × 100 m) centred on the survey, across z at its middle.
+  const double cx = (box->lo.x + box->hi.x) / 2 * kBenchResolution;
+  const double cy = (box->lo.y + box->hi.y) / 2 * kBenchResolution;
+  const double z = ((box->lo.z + box->hi.z) / 2 + 0.5) * kBenchResolution;
+  mapping::SliceRequest req;
+  req.axis = mapping::SliceAxis::z;
+  req.position_m = z;
+  req.bounds = std::array<double, 4>{cx - 50, cy - 50, cx + 50, cy + 50};
+  const int repeats = ctx.pick(2, 10, 30);
+
+  // What the query thread does for a SLICE reply: extract, base64, render the JSON line.
+  std::vector<double> server_ms;
+  std::size_t line_bytes = 0;
+  for (int i = 0; i < repeats; ++i) {
+    server_ms.push_back(1e3 * seconds([&] {
+      auto s = mapping::extract_slice(snap, req, box);
+      const daemon::MapReply reply{
+          {{"class", "SLICE"}, {"width", s->width}, {"height", s->height}, {"encoding", "base64"}},
+          protocol::api::base64_encode(s->cells)};
+      line_bytes = daemon::render_reply(reply).size();
+    }));
+  }
+  double extract_ms = 1e9;
+  for (int i = 0; i < repeats; ++i) {
+    extract_ms = std::min(extract_ms, 1e3 * seconds([&] { (void)mapping::extract_slice(snap, req, box); }));
+  }
+  // Baseline: the same million cells, each looked up from the root (snapshot.get()).
+  double naive_ms = 1e9;
+  std::uint64_t sink = 0;
+  for (int i = 0; i < repeats; ++i) {
+    naive_ms = std::min(naive_ms, 1e3 * seconds([&] {
+      const auto u0 = static_cast<std::int32_t>(std::floor((cx - 50) / kBenchResolution));
+      const auto v0 = static_cast<std::int32_t>(std::floor((cy - 50) / kBenchResolution));
+      const auto k = static_cast<std::int32_t>(std::floor(z / kBenchResolution));
+      for (std::int32_t v = v0; v < v0 + 1000; ++v) {
+        for (std::int32_t u = u0; u < u0 + 1000; ++u) sink += snap.get({u, v, k});
+      }
+    }));
+  }
+  const double best = *std::min_element(server_ms.begin(), server_ms.end());
+  ctx.row("slice 1000×1000, server side (extract + base64 + JSON), best", best, "ms",
+          fmt::format("median {:.1f} ms, reply {:.2f} MB, map {} bricks", percentile(server_ms, 0.5),
+                      static_cast<double>(line_bytes) / 1e6, snap.stats().bricks));
+  ctx.row("slice 1000×1000, extraction only", extract_ms, "ms", "the accessor's path cache");
+  ctx.row("baseline: 10^6 lookups from the root", naive_ms, "ms",
+          fmt::format("ratio extraction/baseline {:.2f}", extract_ms / naive_ms));
+  ctx.metric("slice_1000_server_ms", best);
+  ctx.metric("slice_1000_vs_lookups_ratio", extract_ms / naive_ms);
+  if (sink == 42) ctx.note("");  // keeps the baseline's reads
+}
+
+namespace {
+
+// An in-process daemon core: the API server and hub on a loop thread, the map worker and the
+// map API, as cavemapd wires them; a "ping" stream fed at 20 Hz like a sonar's.
+struct Core {
+  boost::asio::io_context io;
+  boost::asio::executor_work_guard<boost::asio::io_context::executor_type> guard =
+      boost::asio::make_work_guard(io);
+  daemon::DaemonConfig config;
+  drivers::Bus bus;
+  drivers::FanoutRawSink raw_sink;
+  std::unique_ptr<daemon::ApiServer> api;
+  std::unique_ptr<daemon::WatchHub> watch;
+  std::unique_ptr<daemon::AppContext> context;
+  std::unique_ptr<daemon::MapWorker> worker;
+  std::unique_ptr<daemon::MapApi> map_api;
+  boost::asio::steady_timer ping_timer{io};
+  std::thread loop;
+  test::TempDir dir;
+  int pings = 0;
+
+  Core() {
+    config.state_dir = dir.path();
+    config.api.port = 0;
+    config.api.max_clients = 64;
+    config.map.publish_interval = 10ms;
+    config.map.save_interval = 3600s;
+    api = std::make_unique<daemon::ApiServer>(io, config.api, nlohmann::json{{"class", "VERSION"}});
+    watch = std::make_unique<daemon::WatchHub>(*api);
+    watch->add_stream("ping", 20, 5, "pings");
+    context = std::make_unique<daemon::AppContext>(
+        daemon::AppContext{io, config, bus, raw_sink, *api, *watch, [](std::string_view) {}});
+    worker = std::make_unique<daemon::MapWorker>(*context, config.map, nullptr);
+    map_api = std::make_unique<daemon::MapApi>(*context, worker.get());
+    map_api->start();
+    worker->start();
+    api->start();
+    tick();
+    loop = std::thread([this] { io.run(); });
+  }
+  void tick() {
+    ping_timer.expires_after(50ms);
+    ping_timer.async_wait([this](boost::system::error_code ec) {
+      if (ec) return;
+      // A ping event of a realistic size: 300 bins of intensities.
+      watch->publish("ping",
+                     {{"class", "HEAD_DATA"}, {"n", pings}, {"bins", std::vector<int>(300, 17)}},
+                     std::chrono::steady_clock::now().time_since_epoch().count());
+      ++pings;
+      tick();
+    });
+  }
+  unsigned port() {
+    std::promise<unsigned> p;
+    boost::asio::post(io, [&] { p.set_value(api->bound_port()); });
+    return p.get_future().get();
+  }
+  ~Core() {
+    std::promise<void> done;
+    boost::asio::post(io, [&] {
+      ping_timer.cancel();
+      api->stop();
+      map_api->stop();
+      done.set_value();
+    });
+    done.get_future().get();
+    worker->stop();
+    guard.reset();
+    io.stop();
+    loop.join();
+  }
+};
+
+// Clients that watch the map and ping streams at 10 Hz and read everything, on one thread.
+struct Watchers {
+  std::vector<int> fds;
+  std::atomic<bool> stop{false};
+  std::atomic<std::uint64_t> bytes{0};
+  std::thread reader;
+  Watchers(unsigned port, int n) {
+    for (int i = 0; i < n; ++i) {
+      auto c = test::ApiTestClient::connect(port, 5s);
+      if (!c) continue;
+      c->read_json();
+      c->request({{"cmd", "watch"}, {"streams", {{"map", 10}, {"ping", 10}}}}, "WATCH");
+      clients.push_back(std::move(*c));
+    }
+    reader = std::thread([this] {
+      while (!stop) {
+        for (auto& c : clients) {
+          while (auto j = c.read_json(0ms)) bytes += j->dump().size();
+        }
+        std::this_thread::sleep_for(1ms);
+      }
+    });
+  }
+  ~Watchers() {
+    stop = true;
+    reader.join();
+  }
+  std::vector<test::ApiTestClient> clients;
+};
+
+// Submits one ray at a time and waits for a snapshot that shows its first updated cell.
+std::vector<double> ingest_latencies(Core& core, const MapWorkload& w, int trials) {
+  std::vector<double> ms;
+  const auto& sweeps = w.survey;
+  const mapping::BeamModel& model = bench_beam_model();
+  int done = 0;
+  for (const auto& sweep : sweeps) {
+    for (const auto& ray : sweep.rays) {
+      if (done == trials) return ms;
+      // The cell this ray changes first, found on a private copy of the published map.
+      auto latest = core.worker->snapshot();
+      if (!latest) {
+        std::this_thread::sleep_for(1ms);
+        continue;
+      }
+      mapping::OctreeMap probe(*latest);
+      model.integrate_into(ray, probe);
+      std::optional<mapping::CellKey> cell;
+      probe.for_each_brick_changed_since(latest->version(), [&](const mapping::BrickView<3>& b) {
+        for (int i = 0; i < mapping::OctreeMap::kBrickCells && !cell; ++i) {
+          const mapping::CellKey k = mapping::OctreeMap::Geometry::cell_at(b.key, i);
+          if (b.cells[i] != latest->get(k)) cell = k;
+        }
+      });
+      if (!cell) continue;
+      const std::uint8_t before = latest->get(*cell);
+      const auto t0 = std::chrono::steady_clock::now();
+      core.worker->submit(ray);
+      while (true) {
+        auto s = core.worker->snapshot();
+        if (s->get(*cell) != before) break;
+        std::this_thread::sleep_for(100us);
+      }
+      ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+      ++done;
+    }
+  }
+  return ms;
+}
+
+}  // namespace
+
+CAVEMAP_BENCH(map_api_ingest_latency) {
+  const MapWorkload& w = map_workload(ctx);
+  const int trials = ctx.pick(5, 100, 300);
+  std::vector<double> idle, loaded;
+  std::uint64_t event_bytes = 0;
+  {
+    Core core;
+    idle = ingest_latencies(core, w, trials);
+  }
+  {
+    Core core;
+    Watchers watchers(core.port(), ctx.pick(5, 50, 50));
+    loaded = ingest_latencies(core, w, trials);
+    event_bytes = watchers.bytes;
+    ctx.note(fmt::format("{} watching clients received {:.2f} MB of events during the run",
+                         watchers.clients.size(), static_cast<double>(event_bytes) / 1e6));
+  }
+  const double m0 = percentile(idle, 0.5), m50 = percentile(loaded, 0.5);
+  ctx.row("ingest latency, no clients, median", m0, "ms",
+          fmt::format("p95 {:.1f} ms, publish interval 10 ms, {} rays", percentile(idle, 0.95), idle.size()));
+  ctx.row("ingest latency, 50 clients watching map+ping at 10 Hz, median", m50, "ms",
+          fmt::format("p95 {:.1f} ms; ratio to no clients {:.2f}", percentile(loaded, 0.95), m50 / m0));
+  ctx.metric("ingest_latency_ms_0_clients", m0);
+  ctx.metric("ingest_latency_ms_50_clients", m50);
+  ctx.metric("ingest_latency_ratio_50_to_0", m50 / m0);
+}
+
+}  // namespace cavemap::bench
