@@ -61,6 +61,8 @@ std::optional<std::vector<std::uint8_t>> base64_decode(std::string_view text) {
       if (v < 0 || pad > 0) return std::nullopt;  // a bad character, or data after padding
       n = (n << 6) | static_cast<std::uint32_t>(v);
     }
+    // Canonical only: the bits padding drops must be zero, so one text means one byte string.
+    if ((pad == 1 && (n & 0xFF) != 0) || (pad == 2 && (n & 0xFFFF) != 0)) return std::nullopt;
     out.push_back(static_cast<std::uint8_t>(n >> 16));
     if (pad < 2) out.push_back(static_cast<std::uint8_t>(n >> 8));
     if (pad < 1) out.push_back(static_cast<std::uint8_t>(n));

@@ -168,7 +168,7 @@ TEST(Base64, RoundTripsEveryLengthAndRefusesGarbage) {
     EXPECT_EQ(*back, bytes);
     bytes.push_back(static_cast<std::uint8_t>(n * 37 + 11));
   }
-  for (const char* bad : {"A", "AB", "ABC", "A===", "AB=C", "****", "AB==AB==", "TWFu\n"}) {
+  for (const char* bad : {"A", "AB", "ABC", "A===", "AB=C", "****", "AB==AB==", "TWFu\n", "TWF=", "TR=="}) {
     EXPECT_FALSE(base64_decode(bad)) << bad;
   }
 }
