@@ -189,10 +189,10 @@ struct Watchers {
     }
     reader = std::thread([this] {
       while (!stop) {
+        // 2 ms: the test client rounds its wait down to whole milliseconds, so 1 ms may not look.
         for (auto& c : clients) {
-          while (auto j = c.read_json(0ms)) bytes += j->dump().size();
+          while (auto j = c.read_json(2ms)) bytes += j->dump().size();
         }
-        std::this_thread::sleep_for(1ms);
       }
     });
   }
@@ -259,6 +259,10 @@ CAVEMAP_BENCH(map_api_ingest_latency) {
     Watchers watchers(core.port(), ctx.pick(5, 50, 50));
     loaded = ingest_latencies(core, w, trials);
     event_bytes = watchers.bytes;
+    std::promise<std::pair<std::uint64_t, std::size_t>> hub;
+    boost::asio::post(core.io, [&] { hub.set_value({core.watch->events_published(), core.watch->watchers()}); });
+    const auto [published, watching] = hub.get_future().get();
+    ctx.note(fmt::format("hub: {} events published to {} watchers", published, watching));
     ctx.note(fmt::format("{} watching clients received {:.2f} MB of events during the run",
                          watchers.clients.size(), static_cast<double>(event_bytes) / 1e6));
   }
