@@ -60,8 +60,9 @@ tl::expected<std::int64_t, std::string> integer_arg(const nlohmann::json& body,
 }
 
 std::string utc_stamp() {
-  return fmt::format("{:%Y%m%dT%H%M%S}Z",
-                     fmt::gmtime(std::chrono::system_clock::to_time_t(std::chrono::system_clock::now())));
+  return fmt::format(
+      "{:%Y%m%dT%H%M%S}Z",
+      fmt::gmtime(std::chrono::system_clock::to_time_t(std::chrono::system_clock::now())));
 }
 
 }  // namespace
@@ -129,7 +130,8 @@ void MapApi::register_commands() {
 
 tl::expected<MapApi::SnapshotPtr, std::string> MapApi::latest() const {
   if (worker_ == nullptr) {
-    return tl::unexpected(std::string("no map: the map is disabled in the configuration (map.enabled)"));
+    return tl::unexpected(
+        std::string("no map: the map is disabled in the configuration (map.enabled)"));
   }
   auto snap = worker_->snapshot();
   if (!snap) return tl::unexpected(std::string("no map yet: the map worker is still loading"));
@@ -163,8 +165,8 @@ void MapApi::enqueue(ApiClient& client, std::string command, std::function<MapRe
     }
     ++refused_busy_;
   }
-  client.send(ApiServer::error(fmt::format(
-      "busy: {} map requests are waiting; try again shortly", kMaxQueuedQueries)));
+  client.send(ApiServer::error(
+      fmt::format("busy: {} map requests are waiting; try again shortly", kMaxQueuedQueries)));
 }
 
 void MapApi::run_queries() {
@@ -196,9 +198,11 @@ void MapApi::run_queries() {
       last_query_ms_ = ms;
       last_query_ = q.command;
     }
-    boost::asio::post(context_.io, [client = std::move(q.client), line = std::move(line)]() mutable {
-      if (auto c = client.lock(); c && c->is_open()) c->send_line(std::move(line));
-    });
+    boost::asio::post(context_.io,
+                      [client = std::move(q.client), line = std::move(line)]() mutable {
+                        if (auto c = client.lock(); c && c->is_open())
+                          c->send_line(std::move(line));
+                      });
   }
 }
 
@@ -220,18 +224,19 @@ void MapApi::on_map_info(const nlohmann::json&, ApiClient& client) {
   enqueue(client, "map_info", [this, snap = *snap] {
     const mapping::MapStats st = snap->stats(/*count_cells=*/true);
     return MapReply{nlohmann::json{
-        {"class", "MAP_INFO"},
-        {"version", snap->version()},
-        {"lineage", lineage_string(snap->lineage())},
-        {"params", map_params_json(snap->params())},
-        {"resolution_m", snap->resolution()},
-        {"bounds", key_box_json(known_box(*snap), snap->resolution())},
-        {"bricks", st.bricks},
-        {"inner_nodes", st.inner_nodes},
-        {"known_cells", st.known_cells},
-        {"allocated_cells", st.bricks * mapping::MapSnapshot::Geometry::kCells},
-        {"memory_bytes", st.bytes},
-    }, {}};
+                        {"class", "MAP_INFO"},
+                        {"version", snap->version()},
+                        {"lineage", lineage_string(snap->lineage())},
+                        {"params", map_params_json(snap->params())},
+                        {"resolution_m", snap->resolution()},
+                        {"bounds", key_box_json(known_box(*snap), snap->resolution())},
+                        {"bricks", st.bricks},
+                        {"inner_nodes", st.inner_nodes},
+                        {"known_cells", st.known_cells},
+                        {"allocated_cells", st.bricks * mapping::MapSnapshot::Geometry::kCells},
+                        {"memory_bytes", st.bytes},
+                    },
+                    {}};
   });
 }
 
@@ -246,9 +251,9 @@ void MapApi::on_slice(const nlohmann::json& body, ApiClient& client) {
   if (!axis_name) return fail(axis_name.error());
   const auto axis = mapping::parse_slice_axis(*axis_name);
   if (!axis) {
-    return fail(axis_name->empty() ? "\"axis\" is required: \"x\", \"y\" or \"z\""
-                                   : fmt::format("axis \"{}\" is not \"x\", \"y\" or \"z\"",
-                                                 *axis_name));
+    return fail(axis_name->empty()
+                    ? "\"axis\" is required: \"x\", \"y\" or \"z\""
+                    : fmt::format("axis \"{}\" is not \"x\", \"y\" or \"z\"", *axis_name));
   }
   req.axis = *axis;
   // The position: "position", or the axis's own name ({"axis":"z","z":-2.5}).
@@ -294,8 +299,9 @@ void MapApi::on_slice(const nlohmann::json& body, ApiClient& client) {
         {"axis", mapping::to_string(slice->axis)},
         {"position", slice->position_m},
         {"layer", slice->layer},
-        {"plane", {std::string(1, mapping::axis_name(axes[0])),
-                   std::string(1, mapping::axis_name(axes[1]))}},
+        {"plane",
+         {std::string(1, mapping::axis_name(axes[0])),
+          std::string(1, mapping::axis_name(axes[1]))}},
         {"resolution_m", snap->resolution()},
         {"factor", slice->factor},
         {"reduce", mapping::to_string(slice->reduce)},
@@ -348,16 +354,16 @@ void MapApi::on_changes(const nlohmann::json& body, ApiClient& client) {
     after = mapping::BrickKey{(*it)[0].get<std::int32_t>(), (*it)[1].get<std::int32_t>(),
                               (*it)[2].get<std::int32_t>()};
   }
-  const auto max_bricks = integer_arg(body, "max_bricks", kDefaultChangesBricks, 1,
-                                      kMaxChangesBricks);
+  const auto max_bricks =
+      integer_arg(body, "max_bricks", kDefaultChangesBricks, 1, kMaxChangesBricks);
   if (!max_bricks) return fail(max_bricks.error());
   auto snap = latest();
   if (!snap) return fail(snap.error());
 
   constexpr std::size_t kBrickCells = mapping::MapSnapshot::Geometry::kCells;
   const std::size_t per_brick = (kBrickCells + 2) / 3 * 4 + kBrickJsonOverhead;
-  const std::size_t limit = std::min<std::size_t>(static_cast<std::size_t>(*max_bricks),
-                                                  std::max<std::size_t>(1, reply_budget() / per_brick));
+  const std::size_t limit = std::min<std::size_t>(
+      static_cast<std::size_t>(*max_bricks), std::max<std::size_t>(1, reply_budget() / per_brick));
   enqueue(client, "changes", [snap = *snap, since, lineage, after, limit] {
     // Another lineage (a restart from a file, a new map) or a version from the future: the
     // client's mirror cannot be patched, it starts again from nothing.
@@ -381,14 +387,15 @@ void MapApi::on_changes(const nlohmann::json& body, ApiClient& client) {
     nlohmann::json next = nullptr;
     if (!complete && last) next = {last->x, last->y, last->z};
     return MapReply{nlohmann::json{{"class", "CHANGES"},
-                          {"version", snap->version()},
-                          {"lineage", lineage_string(snap->lineage())},
-                          {"since", from},
-                          {"resync", resync},
-                          {"params", map_params_json(snap->params())},
-                          {"complete", complete},
-                          {"next", next},
-                          {"bricks", std::move(bricks)}}, {}};
+                                   {"version", snap->version()},
+                                   {"lineage", lineage_string(snap->lineage())},
+                                   {"since", from},
+                                   {"resync", resync},
+                                   {"params", map_params_json(snap->params())},
+                                   {"complete", complete},
+                                   {"next", next},
+                                   {"bricks", std::move(bricks)}},
+                    {}};
   });
 }
 
@@ -410,7 +417,9 @@ void MapApi::on_snapshot(const nlohmann::json& body, ApiClient& client) {
     std::error_code ec;
     std::filesystem::create_directories(dir, ec);
     if (ec) {
-      return MapReply{ApiServer::error(fmt::format("snapshot: cannot create {}: {}", dir.string(), ec.message())), {}};
+      return MapReply{ApiServer::error(fmt::format("snapshot: cannot create {}: {}", dir.string(),
+                                                   ec.message())),
+                      {}};
     }
     const std::string name = fmt::format("map-{}-v{}.cvm", utc_stamp(), snap->version());
     const auto t0 = Clock::now();
@@ -426,11 +435,12 @@ void MapApi::on_snapshot(const nlohmann::json& body, ApiClient& client) {
     log_->info("map snapshot {} written ({} bytes, version {})", name, bytes.size(),
                snap->version());
     return MapReply{nlohmann::json{{"class", "SNAPSHOT"},
-                          {"file", "snapshots/" + name},
-                          {"version", snap->version()},
-                          {"lineage", lineage_string(snap->lineage())},
-                          {"bytes", bytes.size()},
-                          {"duration_ms", ms}}, {}};
+                                   {"file", "snapshots/" + name},
+                                   {"version", snap->version()},
+                                   {"lineage", lineage_string(snap->lineage())},
+                                   {"bytes", bytes.size()},
+                                   {"duration_ms", ms}},
+                    {}};
   });
 }
 
@@ -442,7 +452,8 @@ void MapApi::poll_for_map_events() {
     if (ec) return;
     if (worker_ != nullptr) {
       const auto snap = worker_->snapshot();
-      if (snap && (snap->version() != last_event_version_ || snap->lineage() != last_event_lineage_)) {
+      if (snap &&
+          (snap->version() != last_event_version_ || snap->lineage() != last_event_lineage_)) {
         if (context_.watch.watched("map")) {
           const bool same = snap->lineage() == last_event_lineage_;
           const std::uint64_t since = same ? last_event_version_ : 0;
@@ -450,15 +461,14 @@ void MapApi::poll_for_map_events() {
           std::uint64_t changed = 0;
           snap->for_each_brick_changed_since(since, [&](const auto&) { ++changed; });
           const auto now = std::chrono::system_clock::now().time_since_epoch();
-          context_.watch.publish(
-              "map",
-              {{"class", "MAP"},
-               {"version", snap->version()},
-               {"lineage", lineage_string(snap->lineage())},
-               {"since", since},
-               {"bricks_changed", changed},
-               {"time", std::chrono::duration<double>(now).count()}},
-              Clock::now().time_since_epoch().count());
+          context_.watch.publish("map",
+                                 {{"class", "MAP"},
+                                  {"version", snap->version()},
+                                  {"lineage", lineage_string(snap->lineage())},
+                                  {"since", since},
+                                  {"bricks_changed", changed},
+                                  {"time", std::chrono::duration<double>(now).count()}},
+                                 Clock::now().time_since_epoch().count());
         }
         last_event_version_ = snap->version();
         last_event_lineage_ = snap->lineage();
@@ -470,13 +480,13 @@ void MapApi::poll_for_map_events() {
 
 std::optional<nlohmann::json> MapApi::status() const {
   std::lock_guard lock(mutex_);
-  return nlohmann::json{{"queries_served", served_},
-                        {"queries_waiting", queries_.size()},
-                        {"refused_busy", refused_busy_},
-                        {"snapshots_written", snapshots_written_},
-                        {"last_query", last_query_.empty() ? nlohmann::json(nullptr)
-                                                           : nlohmann::json(last_query_)},
-                        {"last_query_ms", last_query_ms_}};
+  return nlohmann::json{
+      {"queries_served", served_},
+      {"queries_waiting", queries_.size()},
+      {"refused_busy", refused_busy_},
+      {"snapshots_written", snapshots_written_},
+      {"last_query", last_query_.empty() ? nlohmann::json(nullptr) : nlohmann::json(last_query_)},
+      {"last_query_ms", last_query_ms_}};
 }
 
 }  // namespace cavemap::daemon

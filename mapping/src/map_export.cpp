@@ -165,14 +165,14 @@ Rgb probability_colour(double p) {
   // matplotlib's viridis at 0, 1/8, ..., 1: perceptually uniform and readable when printed in
   // grey, so free water (dark) and walls (bright) stay apart for colour-blind readers too.
   static constexpr std::array<Rgb, 9> kStops = {{{68, 1, 84},
-                                                  {71, 44, 122},
-                                                  {59, 81, 139},
-                                                  {44, 113, 142},
-                                                  {33, 144, 141},
-                                                  {39, 173, 129},
-                                                  {92, 200, 99},
-                                                  {170, 220, 50},
-                                                  {253, 231, 37}}};
+                                                 {71, 44, 122},
+                                                 {59, 81, 139},
+                                                 {44, 113, 142},
+                                                 {33, 144, 141},
+                                                 {39, 173, 129},
+                                                 {92, 200, 99},
+                                                 {170, 220, 50},
+                                                 {253, 231, 37}}};
   const double t = std::clamp(std::isfinite(p) ? p : 0.0, 0.0, 1.0) * 8.0;
   const auto i = std::min<std::size_t>(static_cast<std::size_t>(t), 7);
   const double f = t - static_cast<double>(i);
@@ -188,7 +188,8 @@ tl::expected<ExportResult, std::string> write_ply(const MapSnapshot& map, std::o
                                                   const ExportProgress& progress) {
   // Two passes (count, then write) so the file streams: nothing the size of the map is held.
   std::uint64_t n = 0;
-  for_each_known_cell(map, {}, [&](CellKey, std::uint8_t v) { n += occupied(map, v, options.threshold); });
+  for_each_known_cell(map, {},
+                      [&](CellKey, std::uint8_t v) { n += occupied(map, v, options.threshold); });
   std::string header = "ply\nformat binary_little_endian 1.0\n";
   header += fmt::format("comment cavemap map version {}, {} m cells, occupied: p > {}\n",
                         map.version(), map.resolution(), options.threshold);

@@ -30,9 +30,12 @@ std::optional<std::int64_t> cell_index(double metres, double resolution) {
 
 std::string_view to_string(SliceAxis a) {
   switch (a) {
-    case SliceAxis::x: return "x";
-    case SliceAxis::y: return "y";
-    case SliceAxis::z: return "z";
+    case SliceAxis::x:
+      return "x";
+    case SliceAxis::y:
+      return "y";
+    case SliceAxis::z:
+      return "z";
   }
   return "?";
 }
@@ -56,9 +59,12 @@ std::optional<SliceReduce> parse_slice_reduce(std::string_view s) {
 
 std::array<int, 3> plane_axes(SliceAxis a) {
   switch (a) {
-    case SliceAxis::x: return {1, 2, 0};
-    case SliceAxis::y: return {0, 2, 1};
-    case SliceAxis::z: return {0, 1, 2};
+    case SliceAxis::x:
+      return {1, 2, 0};
+    case SliceAxis::y:
+      return {0, 2, 1};
+    case SliceAxis::z:
+      return {0, 1, 2};
   }
   return {0, 1, 2};
 }
@@ -105,9 +111,9 @@ tl::expected<Slice, std::string> extract_slice(const MapSnapshot& map, const Sli
   const auto layer = cell_index(req.position_m, res);
   const std::int32_t lo_n = component(known->lo, na), hi_n = component(known->hi, na);
   if (!layer || *layer < lo_n || *layer > hi_n) {
-    return tl::unexpected(fmt::format(
-        "{} = {} m is outside the map ({} from {} to {} m)", an, req.position_m, an,
-        static_cast<double>(lo_n) * res, static_cast<double>(hi_n + 1) * res));
+    return tl::unexpected(fmt::format("{} = {} m is outside the map ({} from {} to {} m)", an,
+                                      req.position_m, an, static_cast<double>(lo_n) * res,
+                                      static_cast<double>(hi_n + 1) * res));
   }
 
   // The plane's cell range [u0, u1) × [v0, v1).

@@ -36,7 +36,9 @@ using namespace std::chrono_literals;
 
 double percentile(std::vector<double> v, double q) {
   std::sort(v.begin(), v.end());
-  return v.empty() ? 0 : v[std::min(v.size() - 1, static_cast<std::size_t>(q * static_cast<double>(v.size())))];
+  return v.empty() ? 0
+                   : v[std::min(v.size() - 1,
+                                static_cast<std::size_t>(q * static_cast<double>(v.size())))];
 }
 
 }  // namespace
@@ -64,34 +66,40 @@ CAVEMAP_BENCH(map_api_slice) {
   std::size_t line_bytes = 0;
   for (int i = 0; i < repeats; ++i) {
     server_ms.push_back(1e3 * seconds([&] {
-      auto s = mapping::extract_slice(snap, req, box);
-      const daemon::MapReply reply{
-          {{"class", "SLICE"}, {"width", s->width}, {"height", s->height}, {"encoding", "base64"}},
-          protocol::api::base64_encode(s->cells)};
-      line_bytes = daemon::render_reply(reply).size();
-    }));
+                          auto s = mapping::extract_slice(snap, req, box);
+                          const daemon::MapReply reply{{{"class", "SLICE"},
+                                                        {"width", s->width},
+                                                        {"height", s->height},
+                                                        {"encoding", "base64"}},
+                                                       protocol::api::base64_encode(s->cells)};
+                          line_bytes = daemon::render_reply(reply).size();
+                        }));
   }
   double extract_ms = 1e9;
   for (int i = 0; i < repeats; ++i) {
-    extract_ms = std::min(extract_ms, 1e3 * seconds([&] { (void)mapping::extract_slice(snap, req, box); }));
+    extract_ms =
+        std::min(extract_ms, 1e3 * seconds([&] { (void)mapping::extract_slice(snap, req, box); }));
   }
   // Baseline: the same million cells, each looked up from the root (snapshot.get()).
   double naive_ms = 1e9;
   std::uint64_t sink = 0;
   for (int i = 0; i < repeats; ++i) {
-    naive_ms = std::min(naive_ms, 1e3 * seconds([&] {
-      const auto u0 = static_cast<std::int32_t>(std::floor((cx - 50) / kBenchResolution));
-      const auto v0 = static_cast<std::int32_t>(std::floor((cy - 50) / kBenchResolution));
-      const auto k = static_cast<std::int32_t>(std::floor(z / kBenchResolution));
-      for (std::int32_t v = v0; v < v0 + 1000; ++v) {
-        for (std::int32_t u = u0; u < u0 + 1000; ++u) sink += snap.get({u, v, k});
-      }
-    }));
+    naive_ms = std::min(
+        naive_ms,
+        1e3 * seconds([&] {
+          const auto u0 = static_cast<std::int32_t>(std::floor((cx - 50) / kBenchResolution));
+          const auto v0 = static_cast<std::int32_t>(std::floor((cy - 50) / kBenchResolution));
+          const auto k = static_cast<std::int32_t>(std::floor(z / kBenchResolution));
+          for (std::int32_t v = v0; v < v0 + 1000; ++v) {
+            for (std::int32_t u = u0; u < u0 + 1000; ++u) sink += snap.get({u, v, k});
+          }
+        }));
   }
   const double best = *std::min_element(server_ms.begin(), server_ms.end());
-  ctx.row("slice 1000×1000, server side (extract + base64 + JSON), best", best, "ms",
-          fmt::format("median {:.1f} ms, reply {:.2f} MB, map {} bricks", percentile(server_ms, 0.5),
-                      static_cast<double>(line_bytes) / 1e6, snap.stats().bricks));
+  ctx.row(
+      "slice 1000×1000, server side (extract + base64 + JSON), best", best, "ms",
+      fmt::format("median {:.1f} ms, reply {:.2f} MB, map {} bricks", percentile(server_ms, 0.5),
+                  static_cast<double>(line_bytes) / 1e6, snap.stats().bricks));
   ctx.row("slice 1000×1000, extraction only", extract_ms, "ms", "the accessor's path cache");
   ctx.row("baseline: 10^6 lookups from the root", naive_ms, "ms",
           fmt::format("ratio extraction/baseline {:.2f}", extract_ms / naive_ms));
@@ -236,7 +244,8 @@ std::vector<double> ingest_latencies(Core& core, const MapWorkload& w, int trial
         if (s->get(*cell) != before) break;
         std::this_thread::sleep_for(100us);
       }
-      ms.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
+      ms.push_back(
+          std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
       ++done;
     }
   }
@@ -260,7 +269,9 @@ CAVEMAP_BENCH(map_api_ingest_latency) {
     loaded = ingest_latencies(core, w, trials);
     event_bytes = watchers.bytes;
     std::promise<std::pair<std::uint64_t, std::size_t>> hub;
-    boost::asio::post(core.io, [&] { hub.set_value({core.watch->events_published(), core.watch->watchers()}); });
+    boost::asio::post(core.io, [&] {
+      hub.set_value({core.watch->events_published(), core.watch->watchers()});
+    });
     const auto [published, watching] = hub.get_future().get();
     ctx.note(fmt::format("hub: {} events published to {} watchers", published, watching));
     ctx.note(fmt::format("{} watching clients received {:.2f} MB of events during the run",
@@ -268,9 +279,11 @@ CAVEMAP_BENCH(map_api_ingest_latency) {
   }
   const double m0 = percentile(idle, 0.5), m50 = percentile(loaded, 0.5);
   ctx.row("ingest latency, no clients, median", m0, "ms",
-          fmt::format("p95 {:.1f} ms, publish interval 10 ms, {} rays", percentile(idle, 0.95), idle.size()));
-  ctx.row("ingest latency, 50 clients watching map+ping at 10 Hz, median", m50, "ms",
-          fmt::format("p95 {:.1f} ms; ratio to no clients {:.2f}", percentile(loaded, 0.95), m50 / m0));
+          fmt::format("p95 {:.1f} ms, publish interval 10 ms, {} rays", percentile(idle, 0.95),
+                      idle.size()));
+  ctx.row(
+      "ingest latency, 50 clients watching map+ping at 10 Hz, median", m50, "ms",
+      fmt::format("p95 {:.1f} ms; ratio to no clients {:.2f}", percentile(loaded, 0.95), m50 / m0));
   ctx.metric("ingest_latency_ms_0_clients", m0);
   ctx.metric("ingest_latency_ms_50_clients", m50);
   ctx.metric("ingest_latency_ratio_50_to_0", m50 / m0);

@@ -121,7 +121,8 @@ struct MapApiTest : testing::Test {
         // If it already happened nothing is dirty and no other comes: bounded wait, then go on.
         const auto published = s.publications;
         const auto until = std::chrono::steady_clock::now() + 200ms;
-        while (worker->stats().publications == published && std::chrono::steady_clock::now() < until) {
+        while (worker->stats().publications == published &&
+               std::chrono::steady_clock::now() < until) {
           std::this_thread::sleep_for(2ms);
         }
         return;
@@ -145,7 +146,8 @@ std::string error_of(test::ApiTestClient& c, const json& req) {
 
 // Applies CHANGES pages to a mirror until complete; returns the version the mirror is at.
 std::uint64_t sync(test::ApiTestClient& c, std::optional<mapping::OctreeMap>& mirror,
-                   std::uint64_t since, std::string& lineage, int page_bricks, int* pages = nullptr) {
+                   std::uint64_t since, std::string& lineage, int page_bricks,
+                   int* pages = nullptr) {
   json after = nullptr;
   std::uint64_t version = 0;
   bool first = true;
@@ -263,8 +265,8 @@ TEST_F(MapApiTest, ChangesMirrorTheMapPageByPageAndThenOnlyWhatChanged) {
   std::uint64_t changed = 0;
   snap2->for_each_brick_changed_since(v1, [&](const auto&) { ++changed; });
   ASSERT_GT(changed, 0U);
-  auto page = c.request({{"cmd", "changes"}, {"since", v1}, {"lineage", lineage}, {"max_bricks", 4096}},
-                        "CHANGES");
+  auto page = c.request(
+      {{"cmd", "changes"}, {"since", v1}, {"lineage", lineage}, {"max_bricks", 4096}}, "CHANGES");
   ASSERT_TRUE(page);
   EXPECT_EQ((*page)["bricks"].size(), changed) << "only the bricks written after v1";
   EXPECT_FALSE((*page)["resync"].get<bool>());
@@ -336,9 +338,11 @@ TEST_F(MapApiTest, BadArgumentsAreErrorsAndTheConnectionStaysOpen) {
       {{{"cmd", "slice"}, {"axis", "z"}, {"position", 0}, {"bounds", {3, 0, 1, 1}}}, "not a box"},
       {{{"cmd", "slice"}, {"axis", "z"}, {"position", 0}, {"bounds", {-900, -900, 900, 900}}},
        "slice too big: 18000 × 18000"},
-      {{{"cmd", "slice"}, {"axis", "z"}, {"position", 0}, {"factor", 0}}, "\"factor\": 0 is out of range"},
+      {{{"cmd", "slice"}, {"axis", "z"}, {"position", 0}, {"factor", 0}},
+       "\"factor\": 0 is out of range"},
       {{{"cmd", "slice"}, {"axis", "z"}, {"position", 0}, {"factor", 1.5}}, "must be an integer"},
-      {{{"cmd", "slice"}, {"axis", "z"}, {"position", 0}, {"reduce", "median"}}, "reduce \"median\""},
+      {{{"cmd", "slice"}, {"axis", "z"}, {"position", 0}, {"reduce", "median"}},
+       "reduce \"median\""},
       {{{"cmd", "changes"}, {"since", -1}}, "\"since\" must be a map version"},
       {{{"cmd", "changes"}, {"since", 5}}, "needs the \"lineage\""},
       {{{"cmd", "changes"}, {"lineage", "xyz"}}, "\"lineage\" must be the 16 hex digits"},
@@ -392,7 +396,8 @@ TEST_F(MapApiTest, AClientThatNeverReadsIsDroppedWhileTheMapAndOthersCarryOn) {
   auto reader = client();
   // Slices of 360 × 360 cells (173 kB of base64, under the 192 kB a reply may take with this
   // queue bound); the sleeper never reads its replies.
-  const json big = {{"cmd", "slice"}, {"axis", "x"}, {"position", 0.05}, {"bounds", {-18, -18, 18, 18}}};
+  const json big = {
+      {"cmd", "slice"}, {"axis", "x"}, {"position", 0.05}, {"bounds", {-18, -18, 18, 18}}};
   const std::uint64_t dropped0 = on_loop([this] { return api->dropped_clients(); });
   bool dropped = false;
   for (int i = 0; i < 400 && !dropped; ++i) {
@@ -439,7 +444,9 @@ struct Png {
   std::vector<std::uint8_t> rgb;
   std::map<std::string, std::string> text;
   [[nodiscard]] mapping::Rgb at(int x, int y) const {
-    const std::size_t i = (static_cast<std::size_t>(y) * static_cast<std::size_t>(width) + static_cast<std::size_t>(x)) * 3;
+    const std::size_t i = (static_cast<std::size_t>(y) * static_cast<std::size_t>(width) +
+                           static_cast<std::size_t>(x)) *
+                          3;
     return {rgb[i], rgb[i + 1], rgb[i + 2]};
   }
 };
@@ -488,7 +495,8 @@ TEST_F(MapApiTest, CliSlicesAndExportsTheLiveMapAndMapFiles) {
       const mapping::Rgb want = v == mapping::kUnknownCell
                                     ? mapping::Rgb{128, 128, 128}
                                     : mapping::probability_colour(scale.probability(v));
-      const mapping::Rgb got = png->at(64 + col * zoom + zoom / 2, 32 + (slice->height - 1 - row) * zoom + zoom / 2);
+      const mapping::Rgb got =
+          png->at(64 + col * zoom + zoom / 2, 32 + (slice->height - 1 - row) * zoom + zoom / 2);
       ASSERT_TRUE(got.r == want.r && got.g == want.g && got.b == want.b) << col << "," << row;
     }
   }
@@ -568,7 +576,8 @@ TEST_F(MapApiTest, CliSlicesAndExportsTheLiveMapAndMapFiles) {
   r = cavemap_cli("export " + from_file + " -o " + (d / "m.ot").string());
   ASSERT_EQ(r.status, 0) << r.out;
   {
-    std::unique_ptr<octomap::AbstractOcTree> t(octomap::AbstractOcTree::read((d / "m.ot").string()));
+    std::unique_ptr<octomap::AbstractOcTree> t(
+        octomap::AbstractOcTree::read((d / "m.ot").string()));
     ASSERT_NE(t, nullptr);
     auto* tree = dynamic_cast<octomap::OcTree*>(t.get());
     ASSERT_NE(tree, nullptr);
@@ -606,6 +615,7 @@ TEST_F(MapApiTest, CliSlicesAndExportsTheLiveMapAndMapFiles) {
   r = cavemap_cli("export " + from_file + " -o " + (d / "m.obj").string());
   EXPECT_EQ(r.status, 1) << r.out;
   EXPECT_NE(r.out.find("cannot tell the format"), std::string::npos) << r.out;
-  r = cavemap_cli(fmt::format("export --port {} -o {}", test::free_tcp_port(), (d / "x.ply").string()));
+  r = cavemap_cli(
+      fmt::format("export --port {} -o {}", test::free_tcp_port(), (d / "x.ply").string()));
   EXPECT_EQ(r.status, 1) << r.out;
 }

@@ -69,7 +69,7 @@ TEST(OctomapExport, BinaryBtLoadsInOctomapCellForCell) {
       // .bt stores the maximum-likelihood state: OctoMap's clamps, by the side of 0.5.
       EXPECT_EQ(tree.isNodeOccupied(n), v > kUnknownCell);
       EXPECT_FLOAT_EQ(n->getLogOdds(), v > kUnknownCell ? tree.getClampingThresMaxLog()
-                                                       : tree.getClampingThresMinLog());
+                                                        : tree.getClampingThresMinLog());
       ++checked;
     }
   });
@@ -108,7 +108,8 @@ TEST(OctomapExport, FullOtLoadsInOctomapWithEveryLogOdds) {
   const octomap::OcTreeNode* root = tree->getRoot();
   ASSERT_NE(root, nullptr);
   float best = -1e9F;
-  for (auto it = tree->begin_leafs(); it != tree->end_leafs(); ++it) best = std::max(best, it->getLogOdds());
+  for (auto it = tree->begin_leafs(); it != tree->end_leafs(); ++it)
+    best = std::max(best, it->getLogOdds());
   EXPECT_FLOAT_EQ(root->getLogOdds(), best);
 }
 
@@ -138,7 +139,8 @@ TEST(OctomapExport, TheAnchorsWorkedExampleByteForByte) {
   const std::string data = ot.substr(ot.find("data\n") + 5);
   ASSERT_EQ(data.size(), 85U);
   EXPECT_EQ(static_cast<unsigned char>(data[4]), 0x80);
-  for (std::size_t i = 1; i < 16; ++i) EXPECT_EQ(static_cast<unsigned char>(data[i * 5 + 4]), 0x01) << i;
+  for (std::size_t i = 1; i < 16; ++i)
+    EXPECT_EQ(static_cast<unsigned char>(data[i * 5 + 4]), 0x01) << i;
   EXPECT_EQ(static_cast<unsigned char>(data[84]), 0x00);
   float leaf;
   std::memcpy(&leaf, data.data() + 80, 4);

@@ -34,8 +34,8 @@ TEST(MapSlice, EveryPixelIsTheReductionOfItsCells) {
   for (const SliceAxis axis : {SliceAxis::x, SliceAxis::y, SliceAxis::z}) {
     for (const int factor : {1, 3}) {
       for (const SliceReduce reduce : {SliceReduce::max, SliceReduce::mean}) {
-        SCOPED_TRACE(testing::Message() << to_string(axis) << " factor " << factor << " "
-                                        << to_string(reduce));
+        SCOPED_TRACE(testing::Message()
+                     << to_string(axis) << " factor " << factor << " " << to_string(reduce));
         SliceRequest req;
         req.axis = axis;
         req.position_m = 0.05;  // layer 0 at 0.1 m cells
@@ -168,7 +168,8 @@ TEST(Base64, RoundTripsEveryLengthAndRefusesGarbage) {
     EXPECT_EQ(*back, bytes);
     bytes.push_back(static_cast<std::uint8_t>(n * 37 + 11));
   }
-  for (const char* bad : {"A", "AB", "ABC", "A===", "AB=C", "****", "AB==AB==", "TWFu\n", "TWF=", "TR=="}) {
+  for (const char* bad :
+       {"A", "AB", "ABC", "A===", "AB=C", "****", "AB==AB==", "TWFu\n", "TWF=", "TR=="}) {
     EXPECT_FALSE(base64_decode(bad)) << bad;
   }
 }

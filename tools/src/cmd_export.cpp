@@ -48,7 +48,9 @@ int export_stack(const mapping::MapSnapshot& map, const ExportOptions& o) {
   std::filesystem::create_directories(o.output, ec);
   if (ec) throw CommandError(fmt::format("cannot create {}: {}", o.output.string(), ec.message()));
   const auto axes = mapping::plane_axes(*axis);
-  const auto comp = [](const mapping::CellKey& k, int a) { return a == 0 ? k.x : a == 1 ? k.y : k.z; };
+  const auto comp = [](const mapping::CellKey& k, int a) {
+    return a == 0 ? k.x : a == 1 ? k.y : k.z;
+  };
   const double res = map.resolution();
   // Every image covers the same extent, so the stack lines up frame by frame.
   const std::array<double, 4> bounds = {comp(box->lo, axes[0]) * res, comp(box->lo, axes[1]) * res,
@@ -66,9 +68,11 @@ int export_stack(const mapping::MapSnapshot& map, const ExportOptions& o) {
     req.factor = o.factor;
     auto slice = mapping::extract_slice(map, req, box);
     if (!slice) throw CommandError(slice.error());
-    SliceView view{std::move(*slice), map.scale(),
-                   fmt::format("{} = {:.2f} m, map version {}", o.axis, req.position_m, map.version()),
-                   {}};
+    SliceView view{
+        std::move(*slice),
+        map.scale(),
+        fmt::format("{} = {:.2f} m, map version {}", o.axis, req.position_m, map.version()),
+        {}};
     const auto name = o.output / fmt::format("slice_{}_{:04}.png", o.axis, n);
     if (auto w = write_png(render_slice(view), name, {{"Title", view.title}}); !w) {
       throw CommandError(w.error());
@@ -94,17 +98,19 @@ int run_export(const ExportOptions& o) {
   std::ofstream out(tmp, std::ios::binary);
   if (!out) throw CommandError(fmt::format("cannot write {}", o.output.string()));
   Progress progress(fmt::format("writing {}", o.output.filename().string()));
-  const auto on_progress = [&](std::uint64_t done, std::uint64_t total) { progress.update(done, total); };
+  const auto on_progress = [&](std::uint64_t done, std::uint64_t total) {
+    progress.update(done, total);
+  };
   tl::expected<mapping::ExportResult, std::string> r;
   if (format == "ply") {
     r = mapping::write_ply(map, out, {o.threshold}, on_progress);
   } else if (format == "xyz") {
     r = mapping::write_xyz(map, out, {o.threshold}, on_progress);
   } else {
-    r = mapping::write_octomap(map, out,
-                               format == "bt" ? mapping::OctomapFormat::binary_bt
-                                              : mapping::OctomapFormat::full_ot,
-                               on_progress);
+    r = mapping::write_octomap(
+        map, out,
+        format == "bt" ? mapping::OctomapFormat::binary_bt : mapping::OctomapFormat::full_ot,
+        on_progress);
   }
   progress.finish();
   out.close();
@@ -117,10 +123,13 @@ int run_export(const ExportOptions& o) {
   std::filesystem::rename(tmp, o.output, ec);
   if (ec) throw CommandError(fmt::format("cannot write {}: {}", o.output.string(), ec.message()));
   std::fprintf(stderr, "%s: %llu cells, %llu bytes\n", o.output.c_str(),
-               static_cast<unsigned long long>(r->cells), static_cast<unsigned long long>(r->bytes));
+               static_cast<unsigned long long>(r->cells),
+               static_cast<unsigned long long>(r->bytes));
   if (r->outside_octomap > 0) {
-    std::fprintf(stderr, "warning: %llu known cells lie outside OctoMap's +-32768-cell cube and were left out\n",
-                 static_cast<unsigned long long>(r->outside_octomap));
+    std::fprintf(
+        stderr,
+        "warning: %llu known cells lie outside OctoMap's +-32768-cell cube and were left out\n",
+        static_cast<unsigned long long>(r->outside_octomap));
   }
   return 0;
 }
@@ -128,17 +137,24 @@ int run_export(const ExportOptions& o) {
 }  // namespace
 
 void add_export(CLI::App& app, Action& action) {
-  auto* cmd = app.add_subcommand("export", "a map as PLY, OctoMap .bt/.ot, XYZ or a PNG slice stack");
+  auto* cmd =
+      app.add_subcommand("export", "a map as PLY, OctoMap .bt/.ot, XYZ or a PNG slice stack");
   auto o = std::make_shared<ExportOptions>();
   add_map_source_options(*cmd, o->source);
-  cmd->add_option("-o,--output", o->output, "output file, or a directory for png-stack")->required();
+  cmd->add_option("-o,--output", o->output, "output file, or a directory for png-stack")
+      ->required();
   cmd->add_option("--format", o->format, "ply, bt, ot, xyz or png-stack (default: from the name)");
   cmd->add_option("--threshold", o->threshold, "PLY/XYZ: occupied when p is above this")
       ->capture_default_str()
       ->check(CLI::Range(0.0, 1.0));
-  cmd->add_option("--axis", o->axis, "png-stack: the axis across the slices")->capture_default_str();
-  cmd->add_option("--step", o->step, "png-stack: every N-th cell layer")->capture_default_str()->check(CLI::Range(1, 100000));
-  cmd->add_option("--factor", o->factor, "png-stack: pixel = factor × factor cells")->capture_default_str()->check(CLI::Range(1, 1024));
+  cmd->add_option("--axis", o->axis, "png-stack: the axis across the slices")
+      ->capture_default_str();
+  cmd->add_option("--step", o->step, "png-stack: every N-th cell layer")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 100000));
+  cmd->add_option("--factor", o->factor, "png-stack: pixel = factor × factor cells")
+      ->capture_default_str()
+      ->check(CLI::Range(1, 1024));
   cmd->callback([&action, o] { action = [o] { return run_export(*o); }; });
 }
 

@@ -59,7 +59,8 @@ int run_slice(const SliceOptions& o) {
     req.position_m = o.at;
     req.factor = o.factor;
     req.reduce = *reduce;
-    if (!o.bounds.empty()) req.bounds = std::array<double, 4>{o.bounds[0], o.bounds[1], o.bounds[2], o.bounds[3]};
+    if (!o.bounds.empty())
+      req.bounds = std::array<double, 4>{o.bounds[0], o.bounds[1], o.bounds[2], o.bounds[3]};
     auto slice = mapping::extract_slice(snap, req);
     if (!slice) throw CommandError(slice.error());
     view.slice = std::move(*slice);
@@ -67,8 +68,11 @@ int run_slice(const SliceOptions& o) {
   } else {
     ApiClient client(o.source.endpoint);
     client.set_timeout(std::chrono::seconds(30));
-    nlohmann::json req = {{"cmd", "slice"}, {"axis", o.axis}, {"position", o.at},
-                          {"factor", o.factor}, {"reduce", o.reduce}};
+    nlohmann::json req = {{"cmd", "slice"},
+                          {"axis", o.axis},
+                          {"position", o.at},
+                          {"factor", o.factor},
+                          {"reduce", o.reduce}};
     if (!o.bounds.empty()) req["bounds"] = o.bounds;
     const nlohmann::json reply = client.request(req, "SLICE");
     view.slice = slice_from_json(reply);
@@ -84,17 +88,21 @@ int run_slice(const SliceOptions& o) {
 
   if (format == "png") {
     const RgbImage img = render_slice(view);
-    auto w = write_png(img, o.output,
-                       {{"Title", view.title}, {"Software", "cavemap slice"},
-                        {"Comment", fmt::format("origin {} {} m, pixel {} m, {} x {} pixels",
-                                                view.slice.origin_u, view.slice.origin_v,
-                                                view.slice.pixel_m, view.slice.width,
-                                                view.slice.height)}});
+    auto w = write_png(
+        img, o.output,
+        {{"Title", view.title},
+         {"Software", "cavemap slice"},
+         {"Comment", fmt::format("origin {} {} m, pixel {} m, {} x {} pixels", view.slice.origin_u,
+                                 view.slice.origin_v, view.slice.pixel_m, view.slice.width,
+                                 view.slice.height)}});
     if (!w) throw CommandError(w.error());
     return 0;
   }
-  const std::string text = format == "csv" ? slice_csv(view) : format == "text" ? slice_art(view, o.columns) : "";
-  if (text.empty()) throw CommandError(fmt::format("format \"{}\" is not png, csv or text", format));
+  const std::string text = format == "csv"    ? slice_csv(view)
+                           : format == "text" ? slice_art(view, o.columns)
+                                              : "";
+  if (text.empty())
+    throw CommandError(fmt::format("format \"{}\" is not png, csv or text", format));
   if (o.output.empty()) {
     std::fwrite(text.data(), 1, text.size(), stdout);
     return 0;
@@ -112,7 +120,8 @@ void add_slice(CLI::App& app, Action& action) {
   auto o = std::make_shared<SliceOptions>();
   add_map_source_options(*cmd, o->source);
   cmd->add_option("--axis", o->axis, "the axis across the slice: x, y or z")->capture_default_str();
-  cmd->add_option("--at", o->at, "the slice's position along the axis, metres")->capture_default_str();
+  cmd->add_option("--at", o->at, "the slice's position along the axis, metres")
+      ->capture_default_str();
   cmd->add_option("--bounds", o->bounds, "u_min,v_min,u_max,v_max in metres (default: the map)")
       ->delimiter(',')
       ->expected(4);
@@ -124,7 +133,9 @@ void add_slice(CLI::App& app, Action& action) {
   cmd->add_option("-o,--output", o->output, "output file (default: terminal art on stdout)");
   cmd->add_option("--track", o->track, "draw the ROV track from a CSV of x,y,z (metres)")
       ->check(CLI::ExistingFile);
-  cmd->add_option("--columns", o->columns, "terminal art width")->capture_default_str()->check(CLI::Range(10, 1000));
+  cmd->add_option("--columns", o->columns, "terminal art width")
+      ->capture_default_str()
+      ->check(CLI::Range(10, 1000));
   cmd->callback([&action, o] { action = [o] { return run_slice(*o); }; });
 }
 

@@ -32,9 +32,26 @@ void print_table(const nlohmann::json& s) {
         static_cast<unsigned long long>(d.value("reconnects", 0ULL)),
         age(d.value("last_frame_age_s", nlohmann::json())).c_str(), d.value("message", "").c_str());
   }
+  if (const auto m = s.find("map"); m != s.end() && m->is_object()) {
+    // The map's figures a survey team looks at; the rest of the section is in --json.
+    const auto rays = m->value("rays", nlohmann::json::object());
+    std::printf(
+        "map: %s, %.2f m cells, version %llu, %llu bricks, %.2f M known cells, %.1f MiB; rays "
+        "%llu integrated, %llu dropped; last save %s\n",
+        m->value("state", "?").c_str(), m->value("resolution_m", 0.0),
+        static_cast<unsigned long long>(m->value("version", 0ULL)),
+        static_cast<unsigned long long>(m->value("bricks", 0ULL)),
+        static_cast<double>(m->value("known_cells", 0ULL)) / 1e6,
+        static_cast<double>(m->value("memory_bytes", 0ULL)) / (1024.0 * 1024.0),
+        static_cast<unsigned long long>(rays.value("integrated", 0ULL)),
+        static_cast<unsigned long long>(rays.value("dropped", 0ULL)),
+        m->contains("last_save") && (*m)["last_save"].is_object()
+            ? (*m)["last_save"].value("utc", "?").c_str()
+            : "never");
+  }
   for (const auto& [section, value] : s.items()) {
     if (section == "class" || section == "release" || section == "uptime_s" ||
-        section == "state_dir" || section == "devices") {
+        section == "state_dir" || section == "devices" || section == "map") {
       continue;
     }
     std::printf("%s: %s\n", section.c_str(), value.dump().c_str());

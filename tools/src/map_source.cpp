@@ -117,7 +117,8 @@ mapping::MapSnapshot mirror_map(ApiClient& client) {
       progress.update(received, std::max(total, received));
       if (page.at("complete").get<bool>()) break;
       after = page.at("next");
-      if (after.is_null()) throw CommandError("malformed CHANGES reply: incomplete without \"next\"");
+      if (after.is_null())
+        throw CommandError("malformed CHANGES reply: incomplete without \"next\"");
     }
     if (restart) continue;
     progress.finish();

@@ -28,7 +28,8 @@ void Progress::update(std::uint64_t done, std::uint64_t total) {
   if (now - start_ < kShowAfter || now - last_draw_ < kRedraw) return;
   last_draw_ = now;
   const double f =
-      total == 0 ? 0.0 : std::clamp(static_cast<double>(done) / static_cast<double>(total), 0.0, 1.0);
+      total == 0 ? 0.0
+                 : std::clamp(static_cast<double>(done) / static_cast<double>(total), 0.0, 1.0);
   const int filled = static_cast<int>(f * kBarWidth);
   std::string bar(static_cast<std::size_t>(filled), '#');
   bar.resize(kBarWidth, ' ');

@@ -66,8 +66,12 @@ RgbImage render_slice(const SliceView& view, int min_plot_px) {
   const double px_per_m = static_cast<double>(g.zoom) / s.pixel_m;
   const double u0 = s.origin_u, v0 = s.origin_v;
   const double u1 = u0 + s.width * s.pixel_m, v1 = v0 + s.height * s.pixel_m;
-  const auto x_of = [&](double u) { return g.left + static_cast<int>(std::lround((u - u0) * px_per_m)); };
-  const auto y_of = [&](double v) { return g.top + ph - static_cast<int>(std::lround((v - v0) * px_per_m)); };
+  const auto x_of = [&](double u) {
+    return g.left + static_cast<int>(std::lround((u - u0) * px_per_m));
+  };
+  const auto y_of = [&](double v) {
+    return g.top + ph - static_cast<int>(std::lround((v - v0) * px_per_m));
+  };
   const auto axes = mapping::plane_axes(s.axis);
   const char un = mapping::axis_name(axes[0]), vn = mapping::axis_name(axes[1]);
 
@@ -113,7 +117,9 @@ RgbImage render_slice(const SliceView& view, int min_plot_px) {
 
   // The track, projected on the plane.
   for (std::size_t i = 1; i < view.track.size(); ++i) {
-    const auto at = [&](const mapping::Vec3& p, int a) { return a == 0 ? p.x : a == 1 ? p.y : p.z; };
+    const auto at = [&](const mapping::Vec3& p, int a) {
+      return a == 0 ? p.x : a == 1 ? p.y : p.z;
+    };
     const mapping::Vec3& a = view.track[i - 1];
     const mapping::Vec3& b = view.track[i];
     img.line(x_of(at(a, axes[0])), y_of(at(a, axes[1])), x_of(at(b, axes[0])), y_of(at(b, axes[1])),
@@ -146,9 +152,9 @@ std::string slice_art(const SliceView& view, int columns) {
   const int k = std::max(1, (s.width + columns - 1) / std::max(1, columns));
   const int cols = (s.width + k - 1) / k, rows = (s.height + 2 * k - 1) / (2 * k);
   const auto axes = mapping::plane_axes(s.axis);
-  std::string out = fmt::format("{}  ({} right, {} up; one character = {:.2f} × {:.2f} m)\n", view.title,
-                                mapping::axis_name(axes[0]), mapping::axis_name(axes[1]),
-                                k * s.pixel_m, 2 * k * s.pixel_m);
+  std::string out = fmt::format("{}  ({} right, {} up; one character = {:.2f} × {:.2f} m)\n",
+                                view.title, mapping::axis_name(axes[0]),
+                                mapping::axis_name(axes[1]), k * s.pixel_m, 2 * k * s.pixel_m);
   for (int tr = rows - 1; tr >= 0; --tr) {
     std::string line;
     for (int tc = 0; tc < cols; ++tc) {
@@ -170,13 +176,16 @@ std::string slice_art(const SliceView& view, int columns) {
     while (!line.empty() && line.back() == ' ') line.pop_back();
     out += line + '\n';
   }
-  out += fmt::format("{} {:.2f} .. {:.2f} m, {} {:.2f} .. {:.2f} m   ' ' unknown  . free  : weak  + likely  # wall\n",
-                     mapping::axis_name(axes[0]), s.origin_u, s.origin_u + s.width * s.pixel_m,
-                     mapping::axis_name(axes[1]), s.origin_v, s.origin_v + s.height * s.pixel_m);
+  out += fmt::format(
+      "{} {:.2f} .. {:.2f} m, {} {:.2f} .. {:.2f} m   ' ' unknown  . free  : weak  + likely  # "
+      "wall\n",
+      mapping::axis_name(axes[0]), s.origin_u, s.origin_u + s.width * s.pixel_m,
+      mapping::axis_name(axes[1]), s.origin_v, s.origin_v + s.height * s.pixel_m);
   return out;
 }
 
-tl::expected<std::vector<mapping::Vec3>, std::string> read_track_csv(const std::filesystem::path& path) {
+tl::expected<std::vector<mapping::Vec3>, std::string> read_track_csv(
+    const std::filesystem::path& path) {
   std::ifstream in(path);
   if (!in) return tl::unexpected(fmt::format("cannot read track {}", path.string()));
   std::vector<mapping::Vec3> track;

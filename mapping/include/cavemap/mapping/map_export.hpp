@@ -29,9 +29,9 @@ namespace cavemap::mapping {
 using ExportProgress = std::function<void(std::uint64_t done, std::uint64_t total)>;
 
 struct ExportResult {
-  std::uint64_t cells = 0;           // cells written (points, or OctoMap leaves before pruning)
-  std::uint64_t nodes = 0;           // OctoMap: the tree's node count, as in the header
-  std::uint64_t outside_octomap = 0; // known cells beyond OctoMap's key range, not written
+  std::uint64_t cells = 0;            // cells written (points, or OctoMap leaves before pruning)
+  std::uint64_t nodes = 0;            // OctoMap: the tree's node count, as in the header
+  std::uint64_t outside_octomap = 0;  // known cells beyond OctoMap's key range, not written
   std::uint64_t bytes = 0;
 };
 
@@ -39,14 +39,12 @@ struct PointExportOptions {
   double threshold = 0.5;  // a cell is occupied when its probability is above this
 };
 
-[[nodiscard]] tl::expected<ExportResult, std::string> write_ply(const MapSnapshot& map,
-                                                                std::ostream& out,
-                                                                PointExportOptions options = {},
-                                                                const ExportProgress& progress = {});
-[[nodiscard]] tl::expected<ExportResult, std::string> write_xyz(const MapSnapshot& map,
-                                                                std::ostream& out,
-                                                                PointExportOptions options = {},
-                                                                const ExportProgress& progress = {});
+[[nodiscard]] tl::expected<ExportResult, std::string> write_ply(
+    const MapSnapshot& map, std::ostream& out, PointExportOptions options = {},
+    const ExportProgress& progress = {});
+[[nodiscard]] tl::expected<ExportResult, std::string> write_xyz(
+    const MapSnapshot& map, std::ostream& out, PointExportOptions options = {},
+    const ExportProgress& progress = {});
 
 enum class OctomapFormat { binary_bt, full_ot };
 [[nodiscard]] tl::expected<ExportResult, std::string> write_octomap(

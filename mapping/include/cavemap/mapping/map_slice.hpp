@@ -52,9 +52,9 @@ struct SliceRequest {
 
 struct Slice {
   SliceAxis axis = SliceAxis::z;
-  double position_m = 0;      // as asked
-  std::int32_t layer = 0;     // the cell key along the axis
-  double pixel_m = 0;         // factor · resolution
+  double position_m = 0;   // as asked
+  std::int32_t layer = 0;  // the cell key along the axis
+  double pixel_m = 0;      // factor · resolution
   int factor = 1;
   SliceReduce reduce = SliceReduce::max;
   double origin_u = 0, origin_v = 0;  // metres, lower corner of pixel (0, 0)
