@@ -144,7 +144,17 @@ tl::expected<Slice, std::string> extract_slice(const MapSnapshot& map, const Sli
   }
   const std::int64_t f = req.factor;
   const std::int64_t width = (u1 - u0 + f - 1) / f, height = (v1 - v0 + f - 1) / f;
-  const auto pixels = static_cast<std::uint64_t>(width) * static_cast<std::uint64_t>(height);
+  // Either side alone over the limit is refused before the product, which could overflow.
+  const bool huge = static_cast<std::uint64_t>(width) > req.max_pixels ||
+                    static_cast<std::uint64_t>(height) > req.max_pixels;
+  const auto pixels = huge ? std::numeric_limits<std::uint64_t>::max()
+                           : static_cast<std::uint64_t>(width) * static_cast<std::uint64_t>(height);
+  if (huge) {
+    return tl::unexpected(
+        fmt::format("slice too big: {} × {} pixels, the limit is {} pixels; give smaller bounds "
+                    "or a larger factor",
+                    width, height, req.max_pixels));
+  }
   if (pixels > req.max_pixels) {
     return tl::unexpected(fmt::format(
         "slice too big: {} × {} = {} pixels, the limit is {}; give smaller bounds or a larger "

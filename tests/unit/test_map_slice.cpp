@@ -128,6 +128,14 @@ TEST(MapSlice, ErrorsNameWhatIsWrong) {
   ASSERT_FALSE(e);
   EXPECT_NE(e.error().find("32-bit"), std::string::npos) << e.error();
 
+  // 2·10^9 cells a side: refused on one side alone, before the product.
+  req.bounds = std::array<double, 4>{-1e8, -1e8, 1e8, 1e8};
+  req.factor = 1;
+  e = extract_slice(snap, req);
+  ASSERT_FALSE(e);
+  EXPECT_NE(e.error().find("slice too big: 2000000000 × 2000000000 pixels"), std::string::npos)
+      << e.error();
+
   req.bounds.reset();
   req.max_pixels = 100 * 100 - 1;
   e = extract_slice(snap, req);
