@@ -131,16 +131,28 @@ tl::expected<Slice, std::string> extract_slice(const MapSnapshot& map, const Sli
           "min < max",
           b[0], b[1], b[2], b[3], axis_name(ua), axis_name(va), axis_name(ua), axis_name(va)));
     }
-    const auto bu0 = cell_index(b[0], res), bv0 = cell_index(b[1], res);
-    // The max edge is exclusive: a bound on a cell boundary does not take the next cell.
-    const auto bu1 = cell_index(b[2] - res * 1e-9, res), bv1 = cell_index(b[3] - res * 1e-9, res);
+    // Bounds on cell boundaries select exactly the cells between them, whatever the rounding of
+    // the division (0.3 / 0.1 = 2.9999999999999996): edges within a relative 1e-12 of a
+    // boundary are on it. The max edge is exclusive.
+    const auto edge = [res](double m, bool upper) -> std::optional<std::int64_t> {
+      const double x = m / res;
+      const double tol = 1e-12 * std::max(1.0, std::abs(x));
+      const double k = upper ? std::ceil(x - tol) : std::floor(x + tol);
+      if (!(k >= static_cast<double>(std::numeric_limits<std::int32_t>::min()) &&
+            k <= static_cast<double>(std::numeric_limits<std::int32_t>::max()) + 1.0)) {
+        return std::nullopt;
+      }
+      return static_cast<std::int64_t>(k);
+    };
+    const auto bu0 = edge(b[0], false), bv0 = edge(b[1], false);
+    const auto bu1 = edge(b[2], true), bv1 = edge(b[3], true);
     if (!bu0 || !bv0 || !bu1 || !bv1) {
       return tl::unexpected(std::string("bounds lie beyond the map's 32-bit cell range"));
     }
     u0 = *bu0;
     v0 = *bv0;
-    u1 = *bu1 + 1;
-    v1 = *bv1 + 1;
+    u1 = *bu1;
+    v1 = *bv1;
   }
   const std::int64_t f = req.factor;
   const std::int64_t width = (u1 - u0 + f - 1) / f, height = (v1 - v0 + f - 1) / f;

@@ -93,6 +93,14 @@ TEST(MapSlice, BoundsSelectTheCellsAndMayReachIntoUnknownSpace) {
   EXPECT_EQ(s->at(2, 1), 200);
   EXPECT_EQ(s->at(6, 3), 10);
   EXPECT_EQ(s->at(0, 0), kUnknownCell);
+  // Edges whose division rounds off a boundary (0.3 / 0.1 = 2.9999999999999996, 1.1 / 0.1 =
+  // 11.000000000000002) still select whole cells: u 3..10, v 3..10.
+  req.bounds = std::array<double, 4>{0.3, 0.3, 1.1, 1.1};
+  s = extract_slice(snap, req);
+  ASSERT_TRUE(s) << s.error();
+  EXPECT_EQ(s->width, 8);
+  EXPECT_EQ(s->height, 8);
+  EXPECT_NEAR(s->origin_u, 0.3, 1e-12);
 }
 
 TEST(MapSlice, ErrorsNameWhatIsWrong) {
