@@ -1,5 +1,6 @@
 #include "cavemap/daemon/map_api.hpp"
 
+#include <algorithm>
 #include <charconv>
 #include <chrono>
 #include <filesystem>
@@ -158,15 +159,21 @@ std::string render_reply(const MapReply& reply) {
 void MapApi::enqueue(ApiClient& client, std::string command, std::function<MapReply()> work) {
   {
     std::lock_guard lock(mutex_);
-    if (queries_.size() < kMaxQueuedQueries) {
-      queries_.push_back(Query{client.weak_from_this(), std::move(command), std::move(work)});
+    const auto mine = static_cast<std::size_t>(
+        std::count_if(queries_.begin(), queries_.end(),
+                      [&](const Query& q) { return q.client_id == client.id(); }));
+    if (queries_.size() < kMaxQueuedQueries && mine < kMaxQueuedQueriesPerClient) {
+      queries_.push_back(
+          Query{client.weak_from_this(), client.id(), std::move(command), std::move(work)});
       wake_.notify_one();
       return;
     }
     ++refused_busy_;
   }
-  client.send(ApiServer::error(
-      fmt::format("busy: {} map requests are waiting; try again shortly", kMaxQueuedQueries)));
+  client.send(ApiServer::error(fmt::format(
+      "busy: map requests are waiting (at most {} in all, {} per client); try again when "
+      "the replies have come",
+      kMaxQueuedQueries, kMaxQueuedQueriesPerClient)));
 }
 
 void MapApi::run_queries() {

@@ -414,6 +414,9 @@ TEST_F(MapApiTest, AClientThatNeverReadsIsDroppedWhileTheMapAndOthersCarryOn) {
     std::this_thread::sleep_for(10ms);
   }
   EXPECT_TRUE(dropped) << "the sleeper's queue is bounded: it must be dropped";
+  EXPECT_GT(on_loop([this] { return map_api->status()->at("refused_busy").get<std::uint64_t>(); }),
+            0U)
+      << "the sleeper's burst was capped per client";
   feed(1, 2);  // the writer was never held up
   EXPECT_EQ(worker->stats().rays_dropped, 0U);
   auto r = reader.request(big, "SLICE");

@@ -41,6 +41,8 @@ inline constexpr std::uint64_t kMaxSlicePixels = std::uint64_t{1} << 22;  // 204
 inline constexpr std::size_t kDefaultChangesBricks = 1024;
 inline constexpr std::size_t kMaxChangesBricks = 4096;
 inline constexpr std::size_t kMaxQueuedQueries = 32;
+// Per client: one client's burst of big slices must not make everyone else's requests wait.
+inline constexpr std::size_t kMaxQueuedQueriesPerClient = 4;
 
 // A reply and, for a slice, its cells as base64 outside the JSON object: nlohmann's dump would
 // scan every one of a megabyte of characters for escapes that base64 never needs.
@@ -70,6 +72,7 @@ class MapApi final : public Component {
  private:
   struct Query {
     std::weak_ptr<ApiClient> client;
+    std::uint64_t client_id = 0;
     std::string command;
     std::function<MapReply()> work;
   };
