@@ -399,19 +399,32 @@ TEST_F(MapApiTest, AClientThatNeverReadsIsDroppedWhileTheMapAndOthersCarryOn) {
   const json big = {
       {"cmd", "slice"}, {"axis", "x"}, {"position", 0.05}, {"bounds", {-18, -18, 18, 18}}};
   const std::uint64_t dropped0 = on_loop([this] { return api->dropped_clients(); });
+  const auto waiting = [this] {
+    return map_api->status()->at("queries_waiting").get<std::size_t>();  // thread-safe
+  };
   bool dropped = false;
-  for (int i = 0; i < 400 && !dropped; ++i) {
-    if (!sleeper.send_line(big.dump())) break;
-    // Meanwhile the map keeps integrating and another client keeps being served.
-    if (i % 20 == 0) {
-      ASSERT_TRUE(reader.request({{"cmd", "map_info"}}, "MAP_INFO"));
+  int sent = 0;
+  const auto t0 = std::chrono::steady_clock::now();
+  while (!dropped && std::chrono::steady_clock::now() - t0 < 30s) {
+    // Keep the sleeper's share of the query queue full (its cap is 4), so that big replies keep
+    // piling up for it: past the kernel's socket buffers, into its bounded queue.
+    if (waiting() < daemon::kMaxQueuedQueriesPerClient) {
+      if (!sleeper.send_line(big.dump())) break;
+      ++sent;
+      // Meanwhile the map keeps integrating and another client keeps being served.
+      if (sent % 20 == 0) {
+        ASSERT_TRUE(reader.request({{"cmd", "map_info"}}, "MAP_INFO"));
+      }
+      // One more than the cap, now and then: refused at once with "busy", not queued.
+      if (sent % 50 == 1) {
+        for (std::size_t i = 0; i <= daemon::kMaxQueuedQueriesPerClient; ++i) {
+          ASSERT_TRUE(sleeper.send_line(big.dump()));
+        }
+      }
+    } else {
+      std::this_thread::sleep_for(1ms);  // polling the query thread's progress
     }
     dropped = on_loop([this] { return api->dropped_clients(); }) > dropped0;
-  }
-  const auto t0 = std::chrono::steady_clock::now();
-  while (!dropped && std::chrono::steady_clock::now() - t0 < 10s) {
-    dropped = on_loop([this] { return api->dropped_clients(); }) > dropped0;
-    std::this_thread::sleep_for(10ms);
   }
   EXPECT_TRUE(dropped) << "the sleeper's queue is bounded: it must be dropped";
   EXPECT_GT(on_loop([this] { return map_api->status()->at("refused_busy").get<std::uint64_t>(); }),
