@@ -6,6 +6,7 @@ add_library(cavemap_daemon
   src/app.cpp
   src/config.cpp
   src/fill_service.cpp
+  src/map_api.cpp
   src/map_worker.cpp
   src/watch_hub.cpp
   src/notify.cpp

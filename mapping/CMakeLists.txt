@@ -15,6 +15,9 @@ add_library(cavemap_mapping
   src/map_builder.cpp
   src/map_config.cpp
   src/map_file.cpp
+  # Slices and exports (issue 10).
+  src/map_export.cpp
+  src/map_slice.cpp
   src/octree_map.cpp
   src/ray_source.cpp
   # Wall filling (issue 9).

@@ -10,6 +10,7 @@
 
 #include "cavemap/daemon/acquisition_log.hpp"
 #include "cavemap/daemon/fill_service.hpp"
+#include "cavemap/daemon/map_api.hpp"
 #include "cavemap/daemon/map_worker.hpp"
 #include "cavemap/daemon/pose_component.hpp"
 #include "cavemap/daemon/usb_hotplug.hpp"
@@ -131,6 +132,8 @@ void App::make_components() {
     components_.push_back(
         std::make_unique<FillService>(*context_, config_.map, [map] { return map->snapshot(); }));
   }
+  // The map's API requests (map_info, slice, changes, snapshot); without a map they say so.
+  components_.push_back(std::make_unique<MapApi>(*context_, map));
   if (config_.pose.enabled) {
     auto pose = std::make_unique<PoseComponent>(*context_);
     if (map != nullptr) connect_pose_to_map(*pose, *map, *acquisition_log);

@@ -21,6 +21,8 @@ add_executable(cavemap-bench
   bench_world.cpp
   # Wall filling (issue 9).
   bench_fill.cpp
+  # The map's API (issue 10).
+  bench_map_api.cpp
 )
 target_link_libraries(cavemap-bench PRIVATE cavemap_test_support CLI11::CLI11
   cavemap::mapping PkgConfig::GEOGRAPHICLIB)

@@ -26,6 +26,8 @@ int main(int argc, char** argv) {
   tools::add_log(cli, action);
   tools::add_replay(cli, action);
   tools::add_watch(cli, action);
+  tools::add_slice(cli, action);
+  tools::add_export(cli, action);
   try {
     cli.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -26,5 +26,7 @@ void add_status(CLI::App& app, Action& action);
 void add_log(CLI::App& app, Action& action);
 void add_replay(CLI::App& app, Action& action);
 void add_watch(CLI::App& app, Action& action);
+void add_slice(CLI::App& app, Action& action);
+void add_export(CLI::App& app, Action& action);
 
 }  // namespace cavemap::tools

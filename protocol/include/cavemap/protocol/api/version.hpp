@@ -5,10 +5,11 @@
 //   1.0  VERSION greeting; requests "version", "status", "devices", "watch" (streams device,
 //        ping, telemetry, position), "pose"; STATUS component sections ("pose"); ERROR objects.
 //   1.1  "fill" (wall filling into a fill-layer file in the state directory; FILL reply).
+//   1.2  The map: "map_info", "slice", "changes", "snapshot"; the "map" watch stream.
 
 namespace cavemap::protocol::api {
 
 inline constexpr int kProtoMajor = 1;
-inline constexpr int kProtoMinor = 1;
+inline constexpr int kProtoMinor = 2;
 
 }  // namespace cavemap::protocol::api
