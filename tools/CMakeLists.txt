@@ -32,6 +32,8 @@ target_sources(cavemap_sim PRIVATE
   sim/src/world/pool_world.cpp
   sim/src/world/survey.cpp
   sim/src/world/survey_devices.cpp
+  sim/src/world/survey_run.cpp
+  sim/src/world/map_accuracy.cpp
   sim/src/world/surveys.cpp
   sim/src/world/world.cpp
   sim/src/world/world_sonar.cpp
@@ -45,12 +47,14 @@ add_executable(cavemap
   src/cmd_status.cpp
   src/cmd_log.cpp
   src/cmd_replay.cpp
+  src/cmd_sim.cpp
   src/log_time.cpp
+  src/map_pictures.cpp
   src/mapped_file.cpp
   src/cmd_watch.cpp
   src/main.cpp
 )
-target_link_libraries(cavemap PRIVATE cavemap::sim CLI11::CLI11)
+target_link_libraries(cavemap PRIVATE cavemap::sim CLI11::CLI11 PNG::PNG)
 target_compile_definitions(cavemap PRIVATE
   CAVEMAP_VERSION="${PROJECT_VERSION}"
   CAVEMAP_SAMPLE_CONFIG_SOURCE="${PROJECT_SOURCE_DIR}/systemd/cavemapd.sample.json"

@@ -10,3 +10,6 @@ cavemap_add_gtest(test_pose_e2e LABEL e2e SOURCES test_pose_e2e.cpp)
 add_dependencies(test_pose_e2e cavemapd)
 cavemap_add_gtest(test_videoray_e2e LABEL e2e SOURCES test_videoray_daemon.cpp TIMEOUT 120)
 add_dependencies(test_videoray_e2e cavemapd)
+# The short pool survey through cavemapd (cavemap demo), its accuracy and its reproducibility.
+cavemap_add_gtest(test_survey_e2e LABEL e2e SOURCES test_survey_e2e.cpp TIMEOUT 240)
+add_dependencies(test_survey_e2e cavemapd cavemap)

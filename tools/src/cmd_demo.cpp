@@ -1,55 +1,72 @@
 // cavemap demo: the main job with no hardware.
 //
-// For now (until the simulated devices land) this starts a real cavemapd on the sample
-// configuration, with no devices attached (they show as absent), shows its status through the
-// API, and stops it. It says so plainly when it runs.
+// A simulated survey (`cavemap sim`, a child process: the four devices on pseudo-terminals) and
+// a real cavemapd (another child) on a configuration generated for those ptys. The demo shows
+// progress from the daemon's STATUS, restarts the daemon with the new sonar mounting when the
+// survey remounts the head (as a crew would: one configuration per mounting), and at the end
+// writes slices, point clouds, the acquisition log and a summary with the map's accuracy against
+// the world's ground truth into the output folder. docs/accuracy.md describes the measure.
 
 #include <netinet/in.h>
 #include <signal.h>
 #include <sys/socket.h>
 #include <unistd.h>
 
+#include <algorithm>
+#include <array>
 #include <cstdio>
 #include <filesystem>
+#include <fstream>
 #include <memory>
+#include <optional>
 #include <thread>
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
+#include <nlohmann/json.hpp>
 
 #include "api_client.hpp"
+#include "cavemap/mapping/map_file.hpp"
 #include "cavemap/sim/child_process.hpp"
+#include "cavemap/sim/world/map_accuracy.hpp"
+#include "cavemap/sim/world/survey_run.hpp"
+#include "map_pictures.hpp"
 #include "subcommands.hpp"
-
-#ifndef CAVEMAP_SAMPLE_CONFIG_INSTALLED
-#define CAVEMAP_SAMPLE_CONFIG_INSTALLED ""
-#endif
-#ifndef CAVEMAP_SAMPLE_CONFIG_SOURCE
-#define CAVEMAP_SAMPLE_CONFIG_SOURCE ""
-#endif
 
 namespace cavemap::tools {
 namespace {
 
 namespace fs = std::filesystem;
+namespace sw = sim::world;
+using namespace std::chrono_literals;
+using Clock = std::chrono::steady_clock;
 
 struct DemoOptions {
   std::string out = "cavemap-demo";
+  std::string world = "pool";
+  std::string survey = "short";
+  double speed = 0.0;  // 0: the world's default
+  std::uint64_t seed = 1;
+  double noise = 1.0;
+  double position_noise = 1.0;
+  std::string tether = "relative";
+  bool json = false;
+  bool quiet = false;
 };
 
-fs::path find_daemon() {
-  const fs::path beside = sim::executable_dir() / "cavemapd";
+// Defaults that keep the short surveys to about two minutes (7.3 min of pool survey at 4x,
+// 25.5 min of cave survey at 12x); the head pings `speed` times as fast, which the echo model
+// affords with a wide margin (docs/worlds.md: 26x real time in the cave's worst case).
+double default_speed(const std::string& world) { return world == "cave" ? 12.0 : 4.0; }
+
+fs::path find_sibling(const std::string& name) {
+  const fs::path beside = sim::executable_dir() / name;
   if (fs::exists(beside)) return beside;
   for (const char* dir : {"/usr/sbin", "/usr/local/sbin", "/usr/bin", "/usr/local/bin"}) {
-    if (fs::exists(fs::path(dir) / "cavemapd")) return fs::path(dir) / "cavemapd";
+    if (fs::exists(fs::path(dir) / name)) return fs::path(dir) / name;
   }
-  throw CommandError("cannot find cavemapd (looked beside cavemap and in the sbin directories)");
-}
-
-fs::path find_sample_config() {
-  for (const char* p : {CAVEMAP_SAMPLE_CONFIG_SOURCE, CAVEMAP_SAMPLE_CONFIG_INSTALLED}) {
-    if (*p != '\0' && fs::exists(p)) return p;
-  }
-  throw CommandError("cannot find cavemapd.sample.json");
+  throw CommandError(
+      fmt::format("cannot find {} (looked beside cavemap and in the bin directories)", name));
 }
 
 // A port the kernel just gave out and took back: free now, for a daemon we start next.
@@ -69,64 +86,395 @@ unsigned free_port() {
   return port;
 }
 
-int run_demo(const DemoOptions& o) {
-  std::printf(
-      "cavemap demo: NOTE: the simulated devices have not landed yet. This demo only starts\n"
-      "cavemapd on its sample configuration (no devices are attached, so they show as absent),\n"
-      "shows its status through the API, and stops it.\n\n");
-  const fs::path out = fs::absolute(o.out);
-  fs::create_directories(out / "state");
-  const fs::path daemon = find_daemon();
-  const fs::path config = find_sample_config();
-  const unsigned port = free_port();
-  const fs::path daemon_log = out / "cavemapd.log";
-  fs::remove(daemon_log);
-  std::printf("starting %s --config %s (API on 127.0.0.1:%u, log in %s)\n", daemon.c_str(),
-              config.c_str(), port, daemon_log.c_str());
-  auto child =
-      sim::ChildProcess::spawn({daemon.string(), "--config", config.string(), "--state-dir",
-                                (out / "state").string(), "--api-port", std::to_string(port)},
-                               {}, daemon_log);
-  if (!child) throw CommandError(child.error());
+void write_json(const fs::path& path, const nlohmann::json& j) {
+  std::ofstream out(path);
+  out << j.dump(2) << '\n';
+  if (!out) throw CommandError(fmt::format("{}: cannot write", path.string()));
+}
 
-  ApiEndpoint endpoint{"127.0.0.1", port, ""};
-  std::unique_ptr<ApiClient> client;
-  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(10);
-  while (!client) {
-    if (auto rc = child->wait_for(std::chrono::milliseconds(0))) {
+// One cavemapd at a time, on one generated configuration; its output appended to one file.
+class Daemon {
+ public:
+  Daemon(fs::path program, fs::path state_dir, fs::path output)
+      : program_(std::move(program)), state_dir_(std::move(state_dir)), output_(std::move(output)) {}
+
+  void start(const fs::path& config) {
+    port_ = free_port();
+    auto child = sim::ChildProcess::spawn(
+        {program_.string(), "--config", config.string(), "--state-dir", state_dir_.string(),
+         "--api-port", std::to_string(port_)},
+        {}, output_);
+    if (!child) throw CommandError(child.error());
+    child_.emplace(std::move(*child));
+    const auto deadline = Clock::now() + 15s;
+    while (!client_) {
+      if (auto rc = child_->wait_for(0ms)) {
+        throw CommandError(
+            fmt::format("cavemapd exited with code {} (see {})", *rc, output_.string()));
+      }
+      try {
+        client_ = std::make_unique<ApiClient>(ApiEndpoint{"127.0.0.1", port_, ""});
+      } catch (const CommandError&) {
+        if (Clock::now() > deadline) throw;
+        std::this_thread::sleep_for(100ms);
+      }
+    }
+    ++starts_;
+  }
+
+  // The latest STATUS (kept: the summary reports the last one before each stop).
+  const nlohmann::json& poll() {
+    if (client_) {
+      try {
+        last_status_ = client_->request({{"cmd", "status"}}, "STATUS");
+      } catch (const CommandError&) {
+        client_.reset();  // a busy or restarting daemon: try again next time
+      }
+    }
+    return last_status_;
+  }
+
+  int stop() {
+    if (!child_) return 0;
+    poll();
+    client_.reset();
+    child_->signal(SIGTERM);
+    const auto rc = child_->wait_for(30s);
+    if (!rc) throw CommandError("cavemapd did not stop within 30 s of SIGTERM");
+    child_.reset();
+    return *rc;
+  }
+
+  [[nodiscard]] bool running() { return child_ && child_->running(); }
+  [[nodiscard]] const nlohmann::json& last_status() const { return last_status_; }
+  [[nodiscard]] int starts() const { return starts_; }
+
+ private:
+  fs::path program_, state_dir_, output_;
+  unsigned port_ = 0;
+  std::optional<sim::ChildProcess> child_;
+  std::unique_ptr<ApiClient> client_;
+  nlohmann::json last_status_ = nlohmann::json::object();
+  int starts_ = 0;
+};
+
+std::uint64_t counter(const nlohmann::json& j, std::initializer_list<const char*> path) {
+  const nlohmann::json* p = &j;
+  for (const char* k : path) {
+    if (!p->is_object() || !p->contains(k)) return 0;
+    p = &(*p)[k];
+  }
+  return p->is_number() ? p->get<std::uint64_t>() : 0;
+}
+
+std::string bar(double fraction, int width) {
+  const int n = std::clamp(static_cast<int>(fraction * width + 0.5), 0, width);
+  return std::string(static_cast<std::size_t>(n), '#') +
+         std::string(static_cast<std::size_t>(width - n), '.');
+}
+
+bool has_subcommand(const fs::path& cavemap, const std::string& name) {
+  auto child = sim::ChildProcess::spawn({cavemap.string(), name, "--help"}, {}, "/dev/null");
+  if (!child) return false;
+  const auto rc = child->wait_for(10s);
+  return rc && *rc == 0;
+}
+
+void run_tool(const fs::path& cavemap, std::vector<std::string> args, const fs::path& output) {
+  args.insert(args.begin(), cavemap.string());
+  auto child = sim::ChildProcess::spawn(args, {}, output);
+  if (!child) throw CommandError(child.error());
+  const auto rc = child->wait_for(120s);
+  if (!rc || *rc != 0) {
+    throw CommandError(fmt::format("{} failed (see {})", fmt::join(args, " "), output.string()));
+  }
+}
+
+int run_demo(DemoOptions o) {
+  if (o.speed <= 0.0) o.speed = default_speed(o.world);
+  const fs::path out = fs::absolute(o.out);
+  const fs::path state = out / "state", logs = out / "logs", ptys = out / "pty";
+  // A previous demo's results in the same folder are replaced, never mixed with this one's.
+  for (const fs::path& p : {state, logs, ptys}) fs::remove_all(p);
+  for (const char* f : {"cavemapd.log", "sim.log", "summary.json", "truth.json"}) {
+    fs::remove(out / f);
+  }
+  fs::create_directories(state);
+  fs::create_directories(logs);
+  const fs::path cavemap = find_sibling("cavemap");
+  const fs::path cavemapd = find_sibling("cavemapd");
+
+  sw::SurveyRunOptions run;
+  run.world = o.world;
+  run.survey = o.survey;
+  run.pty_dir = ptys;
+  run.speed = o.speed;
+  run.seed = o.seed;
+  run.echo_noise = o.noise;
+  run.position_noise = o.position_noise;
+  run.tether = o.tether == "absolute" ? sw::TetherMode::absolute : sw::TetherMode::relative;
+  auto world = sw::make_world(run.world, run.seed);
+  if (!world) throw CommandError(world.error());
+  auto survey = sw::make_survey(**world, run.survey, run.seed);
+  if (!survey) throw CommandError(survey.error());
+  const double duration = (*survey)->duration_s();
+  const std::vector<sw::MountingSpan> spans = sw::mounting_spans(**survey);
+
+  std::vector<fs::path> configs;
+  for (std::size_t i = 0; i < spans.size(); ++i) {
+    nlohmann::json c = sw::daemon_config(run, **world, spans[i].mounting);
+    c["acquisition_log"]["directory"] = logs.string();
+    configs.push_back(out / fmt::format("cavemapd-{}.json", i + 1));
+    write_json(configs.back(), c);
+  }
+
+  std::printf(
+      "cavemap demo: the %s world, survey \"%s\": %.1f min of survey at %gx real time (about "
+      "%.0f s),\n%zu sonar mounting(s), a real cavemapd on simulated devices. Output: %s\n",
+      std::string((*world)->name()).c_str(), run.survey.c_str(), duration / 60.0, o.speed,
+      duration / o.speed, spans.size(), out.c_str());
+  std::fflush(stdout);
+
+  Daemon daemon(cavemapd, state, out / "cavemapd.log");
+  daemon.start(configs[0]);
+
+  auto sim = sim::ChildProcess::spawn(
+      {cavemap.string(), "sim", "--world", run.world, "--survey", run.survey, "--pty-dir",
+       ptys.string(), "--speed", fmt::format("{}", o.speed), "--seed", std::to_string(o.seed),
+       "--noise", fmt::format("{}", o.noise), "--position-noise",
+       fmt::format("{}", o.position_noise), "--tether", o.tether, "--truth",
+       (out / "truth.json").string(), "--linger", "3"},
+      {}, out / "sim.log");
+  if (!sim) throw CommandError(sim.error());
+
+  // The survey's clock is the simulator's: its truth file holds the start time.
+  std::int64_t start_ns = 0;
+  for (const auto deadline = Clock::now() + 30s; start_ns == 0;) {
+    if (auto rc = sim->wait_for(0ms)) {
+      throw CommandError(fmt::format("cavemap sim exited with code {} (see {})", *rc,
+                                     (out / "sim.log").string()));
+    }
+    std::ifstream in(out / "truth.json");
+    const nlohmann::json t = nlohmann::json::parse(in, nullptr, false);
+    if (!t.is_discarded() && t.contains("start_steady_ns")) {
+      start_ns = t["start_steady_ns"].get<std::int64_t>();
+    } else if (Clock::now() > deadline) {
+      throw CommandError("cavemap sim did not start within 30 s");
+    } else {
+      std::this_thread::sleep_for(100ms);
+    }
+  }
+  const auto survey_time = [&] {
+    const std::int64_t now =
+        std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now().time_since_epoch())
+            .count();
+    return std::clamp(o.speed * static_cast<double>(now - start_ns) * 1e-9, 0.0, duration);
+  };
+
+  const bool tty = ::isatty(STDOUT_FILENO) != 0 && !o.quiet;
+  std::size_t span = 0;
+  int last_decile = -1;
+  // Stop the daemon a little before the head is remounted: the ROV is at the surface then, and
+  // no ping should be placed with the old mounting once the head has turned.
+  const double restart_lead_s = std::min(o.speed * 1.0, 5.0);
+  while (!sim->wait_for(250ms)) {
+    const double t = survey_time();
+    if (span + 1 < spans.size() && t >= spans[span + 1].start_s - restart_lead_s) {
+      ++span;
+      if (!o.quiet) {
+        std::printf("%s  t=%.0f s: the head is remounted (%s): restarting cavemapd on %s\n",
+                    tty ? "\n" : "", t,
+                    spans[span].mounting.orientation == protocol::SonarOrientation::horizontal
+                        ? "horizontal"
+                        : "vertical",
+                    configs[span].filename().c_str());
+      }
+      const int rc = daemon.stop();
+      if (rc != 0) throw CommandError(fmt::format("cavemapd exited with code {}", rc));
+      daemon.start(configs[span]);
+    }
+    if (!daemon.running()) {
       throw CommandError(
-          fmt::format("cavemapd exited with code {} (see {})", *rc, daemon_log.string()));
+          fmt::format("cavemapd stopped unexpectedly (see {})", (out / "cavemapd.log").string()));
     }
-    try {
-      client = std::make_unique<ApiClient>(endpoint);
-    } catch (const CommandError&) {
-      if (std::chrono::steady_clock::now() > deadline) throw;
-      std::this_thread::sleep_for(std::chrono::milliseconds(100));
+    const nlohmann::json& s = daemon.poll();
+    const double f = t / duration;
+    const std::uint64_t rays = counter(s, {"map", "rays", "integrated"});
+    const std::uint64_t bricks = counter(s, {"map", "bricks"});
+    if (tty) {
+      std::printf("\r  [%s] %3.0f%%  survey %5.0f/%.0f s  rays %7llu  bricks %6llu ",
+                  bar(f, 30).c_str(), 100 * f, t, duration, static_cast<unsigned long long>(rays),
+                  static_cast<unsigned long long>(bricks));
+      std::fflush(stdout);
+    } else if (!o.quiet && static_cast<int>(f * 10) > last_decile) {
+      last_decile = static_cast<int>(f * 10);
+      std::printf("  %3d%%  survey %5.0f/%.0f s  rays %llu  bricks %llu\n", last_decile * 10, t,
+                  duration, static_cast<unsigned long long>(rays),
+                  static_cast<unsigned long long>(bricks));
+      std::fflush(stdout);
     }
   }
-  const nlohmann::json status = client->request({{"cmd", "status"}}, "STATUS");
-  std::printf("\ncavemapd is up (protocol %d.%d). Devices:\n",
-              client->greeting().value("proto_major", 0),
-              client->greeting().value("proto_minor", 0));
-  for (const auto& d : status["devices"]) {
-    std::printf("  %-7s %-6s %-10s %s\n", d.value("name", "?").c_str(),
-                d.value("driver", "?").c_str(), d.value("state", "?").c_str(),
-                d.value("message", "").c_str());
+  if (tty) std::printf("\n");
+  const int rc = daemon.stop();
+  if (rc != 0) throw CommandError(fmt::format("cavemapd exited with code {}", rc));
+  const nlohmann::json& status = daemon.last_status();
+
+  // The results.
+  const fs::path map_file = state / "map.cvm";
+  auto map = mapping::load_map<mapping::OctreeMap::kBrickLog2>(map_file);
+  if (!map) throw CommandError(fmt::format("the daemon's map: {}", map.error()));
+  const mapping::MapStats ms = map->stats(true);
+  if (!o.quiet) std::printf("measuring the map against the ground truth ...\n");
+  const sw::TruthSurface truth = sw::truth_of(**world, map->resolution());
+  auto acc = sw::map_accuracy(truth, *map);
+  if (!acc) throw CommandError(fmt::format("accuracy: {}", acc.error()));
+
+  std::vector<std::string> outputs;
+  const bool exporters = has_subcommand(cavemap, "export") && has_subcommand(cavemap, "slice");
+  const fs::path tool_log = out / "exports.log";
+  fs::remove(tool_log);
+  const std::array<char, 3> axes{'z', 'x', 'y'};
+  if (ms.bricks > 0) {
+    if (exporters) {
+      for (const char* ext : {"ply", "bt"}) {
+        const fs::path p = out / fmt::format("map.{}", ext);
+        run_tool(cavemap, {"export", "--map", map_file.string(), "-o", p.string()}, tool_log);
+        outputs.push_back(p.filename().string());
+      }
+    } else {
+      auto n = write_occupied_ply(*map, out / "map.ply", sw::kOccupiedAbove);
+      if (!n) throw CommandError(n.error());
+      outputs.push_back("map.ply");
+    }
+    for (const char axis : axes) {
+      const double at = densest_layer(*map, axis, sw::kOccupiedAbove);
+      const fs::path p = out / fmt::format("slice-{}.png", axis);
+      if (exporters) {
+        run_tool(cavemap,
+                 {"slice", "--map", map_file.string(), "--axis", std::string(1, axis), "--at",
+                  fmt::format("{:.3f}", at), "--factor", "1", "-o", p.string()},
+                 tool_log);
+      } else if (auto w = write_slice_png(*map, axis, at, p); !w) {
+        throw CommandError(w.error());
+      }
+      outputs.push_back(fmt::format("{} ({} = {:.2f} m)", p.filename().string(), axis, at));
+    }
   }
-  client.reset();
-  child->signal(SIGTERM);
-  const auto rc = child->wait_for(std::chrono::seconds(5));
-  if (!rc) throw CommandError("cavemapd did not stop within 5 s of SIGTERM");
-  std::printf("\ncavemapd stopped (exit code %d). Output is in %s\n", *rc, out.c_str());
-  return *rc;
+  std::vector<std::string> log_files;
+  for (const auto& e : fs::directory_iterator(logs)) {
+    if (e.path().extension() == ".mcap") log_files.push_back(e.path().filename().string());
+  }
+  std::sort(log_files.begin(), log_files.end());
+
+  nlohmann::json summary;
+  summary["world"] = run.world;
+  summary["survey"] = run.survey;
+  summary["seed"] = o.seed;
+  summary["speed"] = o.speed;
+  summary["noise"] = o.noise;
+  summary["position_noise"] = o.position_noise;
+  summary["tether"] = o.tether;
+  summary["survey_duration_s"] = duration;
+  summary["daemon_starts"] = daemon.starts();
+  nlohmann::json devices = nlohmann::json::array();
+  if (status.contains("devices")) {
+    for (const auto& d : status["devices"]) {
+      devices.push_back({{"name", d.value("name", "")},
+                         {"driver", d.value("driver", "")},
+                         {"state", d.value("state", "")},
+                         {"frames", d.value("frames", 0)},
+                         {"records", d.value("records", 0)},
+                         {"decode_errors", d.value("decode_errors", 0)},
+                         {"bytes_in", d.value("bytes_in", 0)}});
+    }
+  }
+  summary["devices"] = devices;
+  summary["rays"] = {{"placed", counter(status, {"pose", "rays", "placed"})},
+                     {"unknown", counter(status, {"pose", "rays", "unknown"})},
+                     {"integrated", counter(status, {"map", "rays", "integrated"})},
+                     {"dropped", counter(status, {"map", "rays", "dropped"})}};
+  summary["map"] = {{"file", map_file.string()},
+                    {"file_bytes", fs::file_size(map_file)},
+                    {"resolution_m", map->resolution()},
+                    {"bricks", ms.bricks},
+                    {"known_cells", ms.known_cells},
+                    {"occupied_cells", acc->occupied_cells},
+                    {"memory_bytes", ms.bytes}};
+  summary["accuracy"] = {{"coverage", acc->coverage},
+                         {"precision", acc->precision},
+                         {"tolerance_m", acc->tolerance_m},
+                         {"wall_area_m2", acc->wall_area_m2},
+                         {"covered_area_m2", acc->covered_area_m2},
+                         {"occupied_cells", acc->occupied_cells},
+                         {"precise_cells", acc->precise_cells},
+                         {"wall_filling", false}};
+  summary["logs"] = log_files;
+  summary["exports"] = outputs;
+  summary["exporter"] = exporters ? "cavemap export / cavemap slice" : "built-in (PLY, PNG)";
+  write_json(out / "summary.json", summary);
+
+  if (o.json) {
+    std::printf("%s\n", summary.dump(2).c_str());
+    return 0;
+  }
+  std::printf("\nDevices (at the end):\n");
+  for (const auto& d : devices) {
+    std::printf("  %-7s %-14s %-10s %8llu frames, %llu decode errors\n",
+                d["name"].get<std::string>().c_str(), d["driver"].get<std::string>().c_str(),
+                d["state"].get<std::string>().c_str(), d["frames"].get<unsigned long long>(),
+                d["decode_errors"].get<unsigned long long>());
+  }
+  std::printf("Rays: %llu placed by the pose estimator (%llu unknown), %llu in the map (%llu "
+              "dropped)\n",
+              static_cast<unsigned long long>(counter(summary, {"rays", "placed"})),
+              static_cast<unsigned long long>(counter(summary, {"rays", "unknown"})),
+              static_cast<unsigned long long>(counter(summary, {"rays", "integrated"})),
+              static_cast<unsigned long long>(counter(summary, {"rays", "dropped"})));
+  std::printf("Map: %.2f m cells, %llu bricks, %llu known cells, %llu occupied; %.1f MiB in "
+              "memory, %.1f KiB on disk\n",
+              map->resolution(), static_cast<unsigned long long>(ms.bricks),
+              static_cast<unsigned long long>(ms.known_cells),
+              static_cast<unsigned long long>(acc->occupied_cells),
+              static_cast<double>(ms.bytes) / (1 << 20),
+              static_cast<double>(fs::file_size(map_file)) / 1024.0);
+  std::printf("Accuracy against the ground truth (within %.2f m, no wall filling):\n"
+              "  coverage  %5.1f %% of %.0f m² of true wall\n"
+              "  precision %5.1f %% of %zu occupied cells\n",
+              acc->tolerance_m, 100 * acc->coverage, acc->wall_area_m2, 100 * acc->precision,
+              acc->occupied_cells);
+  std::printf("Acquisition log: %zu file(s) in %s\n", log_files.size(), logs.c_str());
+  std::printf("Exports (%s) in %s:\n", exporters ? "cavemap export/slice" : "built-in", out.c_str());
+  for (const auto& f : outputs) std::printf("  %s\n", f.c_str());
+  std::printf("Summary: %s\n", (out / "summary.json").c_str());
+  return 0;
 }
 
 }  // namespace
 
 void add_demo(CLI::App& app, Action& action) {
-  auto* cmd = app.add_subcommand("demo", "the main job with no hardware");
+  auto* cmd = app.add_subcommand(
+      "demo", "the main job with no hardware: a simulated survey mapped by a real cavemapd");
   auto o = std::make_shared<DemoOptions>();
   cmd->add_option("--out", o->out, "output folder")->capture_default_str();
+  cmd->add_option("--world", o->world, "pool or cave")
+      ->check(CLI::IsMember({"pool", "cave"}))
+      ->capture_default_str();
+  cmd->add_option("--survey", o->survey, "a survey of the world (see cavemap sim --help)")
+      ->capture_default_str();
+  cmd->add_option("--speed", o->speed, "survey seconds per real second (default: pool 4, cave 12)")
+      ->check(CLI::Range(0.1, 100.0));
+  cmd->add_option("--seed", o->seed, "world detail, motion and device noise")->capture_default_str();
+  cmd->add_option("--noise", o->noise, "sonar echo noise level (0 clean, 1 default)")
+      ->check(CLI::Range(0.0, 10.0))
+      ->capture_default_str();
+  cmd->add_option("--position-noise", o->position_noise, "scales the GPS's and tether's errors")
+      ->check(CLI::Range(0.0, 10.0))
+      ->capture_default_str();
+  cmd->add_option("--tether", o->tether, "relative or absolute")
+      ->check(CLI::IsMember({"relative", "absolute"}))
+      ->capture_default_str();
+  cmd->add_flag("--json", o->json, "print the summary as JSON");
+  cmd->add_flag("--quiet", o->quiet, "no progress output");
   cmd->callback([&action, o] { action = [o] { return run_demo(*o); }; });
 }
 

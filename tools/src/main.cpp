@@ -23,6 +23,7 @@ int main(int argc, char** argv) {
   tools::add_status(cli, action);
   tools::add_log(cli, action);
   tools::add_replay(cli, action);
+  tools::add_sim(cli, action);
   tools::add_watch(cli, action);
   try {
     cli.parse(argc, argv);

@@ -23,6 +23,7 @@ void add_map(CLI::App& app, Action& action);
 void add_status(CLI::App& app, Action& action);
 void add_log(CLI::App& app, Action& action);
 void add_replay(CLI::App& app, Action& action);
+void add_sim(CLI::App& app, Action& action);
 void add_watch(CLI::App& app, Action& action);
 
 }  // namespace cavemap::tools

@@ -304,8 +304,9 @@ milliseconds SeanetHead::ping_duration() const {
   // (MoTime in 10 us units per step unit), plus a millisecond of processing.
   const double echo_s = params_->nbins * params_->ad_interval * seanet::kAdIntervalSeconds;
   const double motor_s = params_->step * params_->mo_time * 10e-6;
-  return milliseconds(1) +
-         std::chrono::duration_cast<milliseconds>(std::chrono::duration<double>(echo_s + motor_s));
+  const double scale = options_.time_scale > 0.0 ? options_.time_scale : 1.0;
+  return milliseconds(1) + std::chrono::duration_cast<milliseconds>(
+                               std::chrono::duration<double>((echo_s + motor_s) / scale));
 }
 
 void SeanetHead::start_request() {

@@ -59,6 +59,10 @@ struct SeanetHeadOptions {
   milliseconds centring_time{1500};    // InCentre before Centred
   milliseconds configure_time{600};    // mtHeadCommand -> NoParams clears (motor spin-up)
   double speed_of_sound_mps = 1500.0;  // the water's, for the echo time of each ping
+  // The head's clock against real time: a survey played at N x real time (`cavemap sim
+  // --speed N`) needs a head that pings N times as often, or each scan would see 1/N of a turn.
+  // The echo and motor times of every ping are divided by it (boot and handshake times are not).
+  double time_scale = 1.0;
   std::shared_ptr<SonarScene> scene;   // default: PoolScene with `seed`
   std::uint64_t seed = 1;              // noise, garbage and dropped bytes
 };
