@@ -78,8 +78,8 @@ class SurveyE2e : public ::testing::Test {
   }
   void SetUp() override {
     ASSERT_NE(g_run, nullptr);
-    ASSERT_EQ(g_run->exit_code, 0) << test::read_file(g_run->dir / "demo.out")
-                                   << test::read_file(g_run->out / "cavemapd.log");
+    ASSERT_EQ(g_run->exit_code, 0)
+        << test::read_file(g_run->dir / "demo.out") << test::read_file(g_run->out / "cavemapd.log");
     ASSERT_TRUE(g_run->summary.is_object());
   }
   static fs::path out() { return g_run->out; }
@@ -134,8 +134,8 @@ TEST_F(SurveyE2e, TheMapMeetsTheAccuracyThresholds) {
   ASSERT_TRUE(acc) << acc.error();
   RecordProperty("coverage", std::to_string(acc->coverage));
   RecordProperty("precision", std::to_string(acc->precision));
-  std::printf("coverage %.4f, precision %.4f, %zu occupied cells\n", acc->coverage,
-              acc->precision, acc->occupied_cells);
+  std::printf("coverage %.4f, precision %.4f, %zu occupied cells\n", acc->coverage, acc->precision,
+              acc->occupied_cells);
   EXPECT_GE(acc->coverage, kMinCoverage);
   EXPECT_GE(acc->precision, kMinPrecision);
   // The demo reports the same measure.
@@ -188,7 +188,8 @@ TEST_F(SurveyE2e, CavemapMapRebuildsTheDaemonsMapFromItsLogs) {
   }
   ASSERT_EQ(rebuilt.cells.size(), live.cells.size());
   std::size_t differing = 0;
-  for (std::size_t i = 0; i < live.cells.size(); ++i) differing += rebuilt.cells[i] != live.cells[i];
+  for (std::size_t i = 0; i < live.cells.size(); ++i)
+    differing += rebuilt.cells[i] != live.cells[i];
   EXPECT_EQ(differing, 0u) << "of " << live.cells.size() << " cells";
   EXPECT_GT(live.keys.size(), 0u);
 }

@@ -17,6 +17,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <memory>
 #include <optional>
 #include <thread>
@@ -57,7 +58,9 @@ struct DemoOptions {
 // Defaults that keep the short surveys to about two minutes (7.3 min of pool survey at 4x,
 // 25.5 min of cave survey at 12x); the head pings `speed` times as fast, which the echo model
 // affords with a wide margin (docs/worlds.md: 26x real time in the cave's worst case).
-double default_speed(const std::string& world) { return world == "cave" ? 12.0 : 4.0; }
+double default_speed(const std::string& world) {
+  return world == "cave" ? 12.0 : 4.0;
+}
 
 fs::path find_sibling(const std::string& name) {
   const fs::path beside = sim::executable_dir() / name;
@@ -96,14 +99,16 @@ void write_json(const fs::path& path, const nlohmann::json& j) {
 class Daemon {
  public:
   Daemon(fs::path program, fs::path state_dir, fs::path output)
-      : program_(std::move(program)), state_dir_(std::move(state_dir)), output_(std::move(output)) {}
+      : program_(std::move(program)),
+        state_dir_(std::move(state_dir)),
+        output_(std::move(output)) {}
 
   void start(const fs::path& config) {
     port_ = free_port();
-    auto child = sim::ChildProcess::spawn(
-        {program_.string(), "--config", config.string(), "--state-dir", state_dir_.string(),
-         "--api-port", std::to_string(port_)},
-        {}, output_);
+    auto child =
+        sim::ChildProcess::spawn({program_.string(), "--config", config.string(), "--state-dir",
+                                  state_dir_.string(), "--api-port", std::to_string(port_)},
+                                 {}, output_);
     if (!child) throw CommandError(child.error());
     child_.emplace(std::move(*child));
     const auto deadline = Clock::now() + 15s;
@@ -142,8 +147,11 @@ class Daemon {
     const auto rc = child_->wait_for(30s);
     if (!rc) throw CommandError("cavemapd did not stop within 30 s of SIGTERM");
     child_.reset();
+    finished_runs_.push_back(last_status_);
     return *rc;
   }
+  // The last STATUS of every run that has stopped, in order.
+  [[nodiscard]] const std::vector<nlohmann::json>& finished_runs() const { return finished_runs_; }
 
   [[nodiscard]] bool running() { return child_ && child_->running(); }
   [[nodiscard]] const nlohmann::json& last_status() const { return last_status_; }
@@ -155,6 +163,7 @@ class Daemon {
   std::optional<sim::ChildProcess> child_;
   std::unique_ptr<ApiClient> client_;
   nlohmann::json last_status_ = nlohmann::json::object();
+  std::vector<nlohmann::json> finished_runs_;
   int starts_ = 0;
 };
 
@@ -173,11 +182,18 @@ std::string bar(double fraction, int width) {
          std::string(static_cast<std::size_t>(width - n), '.');
 }
 
-bool has_subcommand(const fs::path& cavemap, const std::string& name) {
-  auto child = sim::ChildProcess::spawn({cavemap.string(), name, "--help"}, {}, "/dev/null");
+// Whether this cavemap has a subcommand that reads map files (`--map`, branch api-map). A
+// plain `--help` exit code is not enough: CLI11 prints the main help, and exits 0, for an
+// unknown subcommand followed by --help.
+bool has_map_subcommand(const fs::path& cavemap, const std::string& name, const fs::path& scratch) {
+  fs::remove(scratch);
+  auto child = sim::ChildProcess::spawn({cavemap.string(), name, "--help"}, {}, scratch);
   if (!child) return false;
   const auto rc = child->wait_for(10s);
-  return rc && *rc == 0;
+  std::ifstream in(scratch);
+  const std::string help((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  fs::remove(scratch);
+  return rc && *rc == 0 && help.find("--map") != std::string::npos;
 }
 
 void run_tool(const fs::path& cavemap, std::vector<std::string> args, const fs::path& output) {
@@ -238,21 +254,26 @@ int run_demo(DemoOptions o) {
   Daemon daemon(cavemapd, state, out / "cavemapd.log");
   daemon.start(configs[0]);
 
-  auto sim = sim::ChildProcess::spawn(
-      {cavemap.string(), "sim", "--world", run.world, "--survey", run.survey, "--pty-dir",
-       ptys.string(), "--speed", fmt::format("{}", o.speed), "--seed", std::to_string(o.seed),
-       "--noise", fmt::format("{}", o.noise), "--position-noise",
-       fmt::format("{}", o.position_noise), "--tether", o.tether, "--truth",
-       (out / "truth.json").string(), "--linger", "3"},
-      {}, out / "sim.log");
+  auto sim = sim::ChildProcess::spawn({cavemap.string(),   "sim",
+                                       "--world",          run.world,
+                                       "--survey",         run.survey,
+                                       "--pty-dir",        ptys.string(),
+                                       "--speed",          fmt::format("{}", o.speed),
+                                       "--seed",           std::to_string(o.seed),
+                                       "--noise",          fmt::format("{}", o.noise),
+                                       "--position-noise", fmt::format("{}", o.position_noise),
+                                       "--tether",         o.tether,
+                                       "--truth",          (out / "truth.json").string(),
+                                       "--linger",         "3"},
+                                      {}, out / "sim.log");
   if (!sim) throw CommandError(sim.error());
 
   // The survey's clock is the simulator's: its truth file holds the start time.
   std::int64_t start_ns = 0;
   for (const auto deadline = Clock::now() + 30s; start_ns == 0;) {
     if (auto rc = sim->wait_for(0ms)) {
-      throw CommandError(fmt::format("cavemap sim exited with code {} (see {})", *rc,
-                                     (out / "sim.log").string()));
+      throw CommandError(
+          fmt::format("cavemap sim exited with code {} (see {})", *rc, (out / "sim.log").string()));
     }
     std::ifstream in(out / "truth.json");
     const nlohmann::json t = nlohmann::json::parse(in, nullptr, false);
@@ -277,6 +298,7 @@ int run_demo(DemoOptions o) {
   // Stop the daemon a little before the head is remounted: the ROV is at the surface then, and
   // no ping should be placed with the old mounting once the head has turned.
   const double restart_lead_s = std::min(o.speed * 1.0, 5.0);
+  nlohmann::json live_devices = nlohmann::json::array();
   while (!sim->wait_for(250ms)) {
     const double t = survey_time();
     if (span + 1 < spans.size() && t >= spans[span + 1].start_s - restart_lead_s) {
@@ -298,8 +320,11 @@ int run_demo(DemoOptions o) {
           fmt::format("cavemapd stopped unexpectedly (see {})", (out / "cavemapd.log").string()));
     }
     const nlohmann::json& s = daemon.poll();
+    // The devices as they were while the survey ran (at the end the simulator has hung up).
+    if (t < duration && s.contains("devices")) live_devices = s["devices"];
     const double f = t / duration;
-    const std::uint64_t rays = counter(s, {"map", "rays", "integrated"});
+    std::uint64_t rays = counter(s, {"map", "rays", "integrated"});
+    for (const auto& r : daemon.finished_runs()) rays += counter(r, {"map", "rays", "integrated"});
     const std::uint64_t bricks = counter(s, {"map", "bricks"});
     if (tty) {
       std::printf("\r  [%s] %3.0f%%  survey %5.0f/%.0f s  rays %7llu  bricks %6llu ",
@@ -317,7 +342,6 @@ int run_demo(DemoOptions o) {
   if (tty) std::printf("\n");
   const int rc = daemon.stop();
   if (rc != 0) throw CommandError(fmt::format("cavemapd exited with code {}", rc));
-  const nlohmann::json& status = daemon.last_status();
 
   // The results.
   const fs::path map_file = state / "map.cvm";
@@ -330,7 +354,8 @@ int run_demo(DemoOptions o) {
   if (!acc) throw CommandError(fmt::format("accuracy: {}", acc.error()));
 
   std::vector<std::string> outputs;
-  const bool exporters = has_subcommand(cavemap, "export") && has_subcommand(cavemap, "slice");
+  const bool exporters = has_map_subcommand(cavemap, "export", out / "help.tmp") &&
+                         has_map_subcommand(cavemap, "slice", out / "help.tmp");
   const fs::path tool_log = out / "exports.log";
   fs::remove(tool_log);
   const std::array<char, 3> axes{'z', 'x', 'y'};
@@ -377,8 +402,8 @@ int run_demo(DemoOptions o) {
   summary["survey_duration_s"] = duration;
   summary["daemon_starts"] = daemon.starts();
   nlohmann::json devices = nlohmann::json::array();
-  if (status.contains("devices")) {
-    for (const auto& d : status["devices"]) {
+  {
+    for (const auto& d : live_devices) {
       devices.push_back({{"name", d.value("name", "")},
                          {"driver", d.value("driver", "")},
                          {"state", d.value("state", "")},
@@ -389,16 +414,19 @@ int run_demo(DemoOptions o) {
     }
   }
   summary["devices"] = devices;
-  summary["rays"] = {{"placed", counter(status, {"pose", "rays", "placed"})},
-                     {"unknown", counter(status, {"pose", "rays", "unknown"})},
-                     {"integrated", counter(status, {"map", "rays", "integrated"})},
-                     {"dropped", counter(status, {"map", "rays", "dropped"})}};
-  summary["map"] = {{"file", map_file.string()},
-                    {"file_bytes", fs::file_size(map_file)},
-                    {"resolution_m", map->resolution()},
-                    {"bricks", ms.bricks},
-                    {"known_cells", ms.known_cells},
-                    {"occupied_cells", acc->occupied_cells},
+  // Each daemon run counts from zero: the totals add up every run's last STATUS.
+  const auto total = [&](std::initializer_list<const char*> path) {
+    std::uint64_t n = 0;
+    for (const auto& r : daemon.finished_runs()) n += counter(r, path);
+    return n;
+  };
+  summary["rays"] = {{"placed", total({"pose", "rays", "placed"})},
+                     {"unknown", total({"pose", "rays", "unknown"})},
+                     {"integrated", total({"map", "rays", "integrated"})},
+                     {"dropped", total({"map", "rays", "dropped"})}};
+  summary["map"] = {{"file", map_file.string()},         {"file_bytes", fs::file_size(map_file)},
+                    {"resolution_m", map->resolution()}, {"bricks", ms.bricks},
+                    {"known_cells", ms.known_cells},     {"occupied_cells", acc->occupied_cells},
                     {"memory_bytes", ms.bytes}};
   summary["accuracy"] = {{"coverage", acc->coverage},
                          {"precision", acc->precision},
@@ -417,33 +445,37 @@ int run_demo(DemoOptions o) {
     std::printf("%s\n", summary.dump(2).c_str());
     return 0;
   }
-  std::printf("\nDevices (at the end):\n");
+  std::printf("\nDevices (during the survey):\n");
   for (const auto& d : devices) {
     std::printf("  %-7s %-14s %-10s %8llu frames, %llu decode errors\n",
                 d["name"].get<std::string>().c_str(), d["driver"].get<std::string>().c_str(),
                 d["state"].get<std::string>().c_str(), d["frames"].get<unsigned long long>(),
                 d["decode_errors"].get<unsigned long long>());
   }
-  std::printf("Rays: %llu placed by the pose estimator (%llu unknown), %llu in the map (%llu "
-              "dropped)\n",
-              static_cast<unsigned long long>(counter(summary, {"rays", "placed"})),
-              static_cast<unsigned long long>(counter(summary, {"rays", "unknown"})),
-              static_cast<unsigned long long>(counter(summary, {"rays", "integrated"})),
-              static_cast<unsigned long long>(counter(summary, {"rays", "dropped"})));
-  std::printf("Map: %.2f m cells, %llu bricks, %llu known cells, %llu occupied; %.1f MiB in "
-              "memory, %.1f KiB on disk\n",
-              map->resolution(), static_cast<unsigned long long>(ms.bricks),
-              static_cast<unsigned long long>(ms.known_cells),
-              static_cast<unsigned long long>(acc->occupied_cells),
-              static_cast<double>(ms.bytes) / (1 << 20),
-              static_cast<double>(fs::file_size(map_file)) / 1024.0);
-  std::printf("Accuracy against the ground truth (within %.2f m, no wall filling):\n"
-              "  coverage  %5.1f %% of %.0f m² of true wall\n"
-              "  precision %5.1f %% of %zu occupied cells\n",
-              acc->tolerance_m, 100 * acc->coverage, acc->wall_area_m2, 100 * acc->precision,
-              acc->occupied_cells);
+  std::printf(
+      "Rays: %llu placed by the pose estimator (%llu unknown), %llu in the map (%llu "
+      "dropped)\n",
+      static_cast<unsigned long long>(counter(summary, {"rays", "placed"})),
+      static_cast<unsigned long long>(counter(summary, {"rays", "unknown"})),
+      static_cast<unsigned long long>(counter(summary, {"rays", "integrated"})),
+      static_cast<unsigned long long>(counter(summary, {"rays", "dropped"})));
+  std::printf(
+      "Map: %.2f m cells, %llu bricks, %llu known cells, %llu occupied; %.1f MiB in "
+      "memory, %.1f KiB on disk\n",
+      map->resolution(), static_cast<unsigned long long>(ms.bricks),
+      static_cast<unsigned long long>(ms.known_cells),
+      static_cast<unsigned long long>(acc->occupied_cells),
+      static_cast<double>(ms.bytes) / (1 << 20),
+      static_cast<double>(fs::file_size(map_file)) / 1024.0);
+  std::printf(
+      "Accuracy against the ground truth (within %.2f m, no wall filling):\n"
+      "  coverage  %5.1f %% of %.0f m² of true wall\n"
+      "  precision %5.1f %% of %zu occupied cells\n",
+      acc->tolerance_m, 100 * acc->coverage, acc->wall_area_m2, 100 * acc->precision,
+      acc->occupied_cells);
   std::printf("Acquisition log: %zu file(s) in %s\n", log_files.size(), logs.c_str());
-  std::printf("Exports (%s) in %s:\n", exporters ? "cavemap export/slice" : "built-in", out.c_str());
+  std::printf("Exports (%s) in %s:\n", exporters ? "cavemap export/slice" : "built-in",
+              out.c_str());
   for (const auto& f : outputs) std::printf("  %s\n", f.c_str());
   std::printf("Summary: %s\n", (out / "summary.json").c_str());
   return 0;
@@ -463,7 +495,8 @@ void add_demo(CLI::App& app, Action& action) {
       ->capture_default_str();
   cmd->add_option("--speed", o->speed, "survey seconds per real second (default: pool 4, cave 12)")
       ->check(CLI::Range(0.1, 100.0));
-  cmd->add_option("--seed", o->seed, "world detail, motion and device noise")->capture_default_str();
+  cmd->add_option("--seed", o->seed, "world detail, motion and device noise")
+      ->capture_default_str();
   cmd->add_option("--noise", o->noise, "sonar echo noise level (0 clean, 1 default)")
       ->check(CLI::Range(0.0, 10.0))
       ->capture_default_str();

@@ -104,7 +104,8 @@ int run_map(const MapOptions& o) {
   const protocol::WireFormat* format = protocol::find_wire_format(o.driver);
   if (format == nullptr) {
     std::string known;
-    for (const auto& f : protocol::wire_formats()) known += (known.empty() ? "" : ", ") + std::string(f.name);
+    for (const auto& f : protocol::wire_formats())
+      known += (known.empty() ? "" : ", ") + std::string(f.name);
     throw CommandError(fmt::format("unknown driver \"{}\" (known: {})", o.driver,
                                    known.empty() ? "none yet" : known));
   }
@@ -140,7 +141,9 @@ int run_map(const MapOptions& o) {
     const auto now = std::chrono::steady_clock::now();
     if (progress && now - t0 > std::chrono::seconds(1) &&
         now - last_report > std::chrono::milliseconds(250)) {
-      std::fprintf(stderr, "\r  %5.1f %%  %llu rays", 100.0 * static_cast<double>(done) / static_cast<double>(std::max<std::uintmax_t>(total, 1)),
+      std::fprintf(stderr, "\r  %5.1f %%  %llu rays",
+                   100.0 * static_cast<double>(done) /
+                       static_cast<double>(std::max<std::uintmax_t>(total, 1)),
                    static_cast<unsigned long long>(builder.stats().rays));
       last_report = now;
     }
@@ -174,8 +177,7 @@ void add_map(CLI::App& app, Action& action) {
   auto* cmd = app.add_subcommand(
       "map", "build a map offline from a recording, with the daemon's map pipeline");
   auto o = std::make_shared<MapOptions>();
-  cmd->add_option("input", o->input, "a raw sonar capture (acquisition logs: not yet)")
-      ->required();
+  cmd->add_option("input", o->input, "a raw sonar capture (acquisition logs: not yet)")->required();
   cmd->add_option("-o,--output", o->output, "the map file to write (.cvm)")->required();
   cmd->add_option("--driver", o->driver, "the capture's wire format (as cavemap decode)");
   cmd->add_option("--options", o->options, "decoder options as a JSON object");

@@ -8,10 +8,10 @@
 #include <fstream>
 #include <memory>
 
+#include <fmt/format.h>
 #include <boost/asio/io_context.hpp>
 #include <boost/asio/signal_set.hpp>
 #include <boost/asio/steady_timer.hpp>
-#include <fmt/format.h>
 
 #include "cavemap/sim/world/survey_run.hpp"
 #include "subcommands.hpp"
@@ -41,8 +41,8 @@ void write_json(const fs::path& path, const nlohmann::json& j) {
 fs::path span_config_path(const fs::path& first, std::size_t index) {
   if (index == 0) return first;
   fs::path p = first;
-  p.replace_filename(fmt::format("{}-{}{}", first.stem().string(), index + 1,
-                                 first.extension().string()));
+  p.replace_filename(
+      fmt::format("{}-{}{}", first.stem().string(), index + 1, first.extension().string()));
   return p;
 }
 
@@ -70,8 +70,7 @@ int run_sim(SimOptions o) {
   const double duration = run.survey().duration_s();
   std::printf("cavemap sim: %s, survey \"%s\" (%.1f min of survey, %.1f s at %gx), seed %llu\n",
               std::string(run.world().name()).c_str(), o.run.survey.c_str(), duration / 60.0,
-              duration / o.run.speed, o.run.speed,
-              static_cast<unsigned long long>(o.run.seed));
+              duration / o.run.speed, o.run.speed, static_cast<unsigned long long>(o.run.seed));
   for (const char* role : {"sonar", "rov", "tether", "gps"}) {
     std::printf("  %-6s %s\n", role, run.device_path(role).c_str());
   }
@@ -124,14 +123,14 @@ int run_sim(SimOptions o) {
   run.stop();
 
   const sw::SurveyRunStats st = run.stats();
-  std::printf("%ssurvey %s at %.1f s: %llu pings, %llu ROV replies, %llu tether sentences, "
-              "%llu GPS epochs, %llu GPS dropouts\n",
-              tty ? "\n" : "", stopping ? "stopped" : "finished", run.survey_time_s(),
-              static_cast<unsigned long long>(st.pings),
-              static_cast<unsigned long long>(st.rov_replies),
-              static_cast<unsigned long long>(st.tether_sentences),
-              static_cast<unsigned long long>(st.gps_epochs),
-              static_cast<unsigned long long>(st.gps_dropouts));
+  std::printf(
+      "%ssurvey %s at %.1f s: %llu pings, %llu ROV replies, %llu tether sentences, "
+      "%llu GPS epochs, %llu GPS dropouts\n",
+      tty ? "\n" : "", stopping ? "stopped" : "finished", run.survey_time_s(),
+      static_cast<unsigned long long>(st.pings), static_cast<unsigned long long>(st.rov_replies),
+      static_cast<unsigned long long>(st.tether_sentences),
+      static_cast<unsigned long long>(st.gps_epochs),
+      static_cast<unsigned long long>(st.gps_dropouts));
   return 0;
 }
 

@@ -25,12 +25,15 @@ template <typename F>
 void for_each_known_cell(const mapping::OctreeMap& map, F&& f) {
   map.for_each_brick([&](const Brick& brick) {
     for (int i = 0; i < Geometry::kCells; ++i) {
-      if (brick.cells[i] != mapping::kUnknownCell) f(Geometry::cell_at(brick.key, i), brick.cells[i]);
+      if (brick.cells[i] != mapping::kUnknownCell)
+        f(Geometry::cell_at(brick.key, i), brick.cells[i]);
     }
   });
 }
 
-int coordinate(mapping::CellKey k, char axis) { return axis == 'x' ? k.x : axis == 'y' ? k.y : k.z; }
+int coordinate(mapping::CellKey k, char axis) {
+  return axis == 'x' ? k.x : axis == 'y' ? k.y : k.z;
+}
 
 struct Bounds {
   mapping::CellKey lo{std::numeric_limits<int>::max(), std::numeric_limits<int>::max(),
@@ -92,7 +95,8 @@ tl::expected<std::uint64_t, std::string> write_occupied_ply(const mapping::Octre
                  static_cast<int>(80 + 100 * (1 - h)), static_cast<int>(255 * (1 - h)));
   }
   const bool ok = std::ferror(f) == 0;
-  if (std::fclose(f) != 0 || !ok) return tl::unexpected(fmt::format("{}: write failed", path.string()));
+  if (std::fclose(f) != 0 || !ok)
+    return tl::unexpected(fmt::format("{}: write failed", path.string()));
   return cells.size();
 }
 
@@ -162,7 +166,8 @@ tl::expected<void, std::string> write_slice_png(const mapping::OctreeMap& map, c
   for (std::size_t y = 0; y < h; ++y) {
     for (std::size_t x = 0; x < w; ++x) {
       const auto c = colour_of(cells[y * w + x]);
-      for (std::size_t i = 0; i < f; ++i) std::copy(c.begin(), c.end(), row.begin() + static_cast<std::ptrdiff_t>(((x * f) + i) * 3));
+      for (std::size_t i = 0; i < f; ++i)
+        std::copy(c.begin(), c.end(), row.begin() + static_cast<std::ptrdiff_t>(((x * f) + i) * 3));
     }
     for (std::size_t i = 0; i < f; ++i) png_write_row(png, row.data());
   }

@@ -57,7 +57,9 @@ nlohmann::json mounting_json(const protocol::SonarMounting& m) {
           {"bearing_offset_deg", m.bearing_offset_deg}};
 }
 
-bool is_pool(const SurveyRunOptions& o) { return o.world == "pool"; }
+bool is_pool(const SurveyRunOptions& o) {
+  return o.world == "pool";
+}
 
 }  // namespace
 
@@ -136,24 +138,30 @@ std::vector<MountingSpan> mounting_spans(const Survey& survey) {
 
 nlohmann::json daemon_config(const SurveyRunOptions& o, const World& world,
                              const protocol::SonarMounting& mounting) {
+  // Rate limits (a move faster than this is a jump, sigma grows at this rate) are scaled by the
+  // speed, within each key's documented range (docs/config.md).
   const double n = std::max(o.speed, 1e-3);
   const DeviceErrors e = device_errors(o);
   const GeoPoint anchor = world.anchor();
   const auto dev = [&](std::string_view role) { return (o.pty_dir / role).string(); };
   nlohmann::json c;
   c["log_level"] = "info";
-  c["devices"]["sonar"] = {
-      {"driver", "seanet"},         {"path", dev("sonar")},        {"baud", 115200},
-      {"range_m", kSonarRangeM},    {"resolution_m", kSonarResolutionM},
-      {"step_deg", kSonarStepDeg},  {"continuous", true},          {"mounting", mounting_json(mounting)},
-      {"reopen_max_ms", 500}};
+  c["devices"]["sonar"] = {{"driver", "seanet"},
+                           {"path", dev("sonar")},
+                           {"baud", 115200},
+                           {"range_m", kSonarRangeM},
+                           {"resolution_m", kSonarResolutionM},
+                           {"step_deg", kSonarStepDeg},
+                           {"continuous", true},
+                           {"mounting", mounting_json(mounting)},
+                           {"reopen_max_ms", 500}};
   c["devices"]["rov"] = {{"driver", "videoray-pro3"},
                          {"path", dev("rov")},
                          {"baud", 9600},
                          {"water", e.water_density},
                          {"declination_deg", 0.0},
-                         {"max_depth_rate_mps", 2.0 * n},
-                         {"max_turn_rate_dps", 180.0 * n},
+                         {"max_depth_rate_mps", std::min(2.0 * n, 100.0)},
+                         {"max_turn_rate_dps", std::min(180.0 * n, 3600.0)},
                          {"reopen_max_ms", 500}};
   c["devices"]["tether"] = {{"driver", "kcf-tether"},
                             {"path", dev("tether")},
@@ -172,15 +180,17 @@ nlohmann::json daemon_config(const SurveyRunOptions& o, const World& world,
       {"declination_deg", 0.0},
       {"boat",
        {{"gps_sigma_m", std::max(e.gps_drift_sigma_m, 0.01)},
-        {"drift_mps", 0.2 * n},
-        {"max_speed_mps", 10.0 * n},
-        {"turn_rate_dps", 2.0 * n}}},
+        {"drift_mps", std::min(0.2 * n, 50.0)},
+        {"max_speed_mps", std::min(10.0 * n, 100.0)},
+        {"turn_rate_dps", std::min(2.0 * n, 360.0)}}},
       {"tether",
        {{"mode", o.tether == TetherMode::relative ? "relative" : "absolute"},
         {"sigma_m", std::max(e.tether_base_m, 0.01)},
         {"sigma_per_m", e.tether_per_m},
-        {"rov_speed_mps", 1.5 * n}}},
-      {"rov", {{"vertical_speed_mps", 1.0 * n}, {"turn_rate_dps", 30.0 * n}}}};
+        {"rov_speed_mps", std::min(1.5 * n, 50.0)}}},
+      {"rov",
+       {{"vertical_speed_mps", std::min(1.0 * n, 50.0)},
+        {"turn_rate_dps", std::min(30.0 * n, 3600.0)}}}};
   c["map"] = {{"resolution_m", 0.1}};
   return c;
 }
@@ -193,10 +203,12 @@ SurveyRun::SurveyRun(boost::asio::io_context& io, SurveyRunOptions options,
       survey_(std::move(survey)),
       gps_timer_(io) {}
 
-SurveyRun::~SurveyRun() { stop(); }
+SurveyRun::~SurveyRun() {
+  stop();
+}
 
-tl::expected<std::unique_ptr<SurveyRun>, std::string> SurveyRun::create(
-    boost::asio::io_context& io, SurveyRunOptions o) {
+tl::expected<std::unique_ptr<SurveyRun>, std::string> SurveyRun::create(boost::asio::io_context& io,
+                                                                        SurveyRunOptions o) {
   if (!(o.speed > 0.0) || o.speed > 1000.0) {
     return tl::unexpected(fmt::format("speed {} is not in (0, 1000]", o.speed));
   }
@@ -283,7 +295,8 @@ tl::expected<std::unique_ptr<SurveyRun>, std::string> SurveyRun::create(
 
 void SurveyRun::start() {
   start_ = std::chrono::steady_clock::now();
-  start_ns_ = std::chrono::duration_cast<std::chrono::nanoseconds>(start_.time_since_epoch()).count();
+  start_ns_ =
+      std::chrono::duration_cast<std::chrono::nanoseconds>(start_.time_since_epoch()).count();
   *start_ns_holder_ = start_ns_;
   started_ = true;
   rov_->start();
@@ -368,15 +381,16 @@ nlohmann::json SurveyRun::truth_json() const {
   j["stations"] = std::move(stations);
   nlohmann::json spans = nlohmann::json::array();
   for (const MountingSpan& m : mounting_spans(*survey_)) {
-    spans.push_back({{"start_s", m.start_s}, {"end_s", m.end_s}, {"mounting", mounting_json(m.mounting)}});
+    spans.push_back(
+        {{"start_s", m.start_s}, {"end_s", m.end_s}, {"mounting", mounting_json(m.mounting)}});
   }
   j["mounting_spans"] = std::move(spans);
   // The ROV's reference point once a survey second: t, x, y, z, heading, phase, gps_valid.
   nlohmann::json track = nlohmann::json::array();
   for (double t = 0.0; t <= survey_->duration_s(); t += 1.0) {
     const SurveyState st = survey_->at(t);
-    track.push_back({t, st.rov.position.x, st.rov.position.y, st.rov.position.z,
-                     st.rov.heading_deg, to_string(st.phase), st.gps_valid});
+    track.push_back({t, st.rov.position.x, st.rov.position.y, st.rov.position.z, st.rov.heading_deg,
+                     to_string(st.phase), st.gps_valid});
   }
   j["track"] = std::move(track);
   return j;
@@ -397,8 +411,8 @@ tl::expected<RunTruth, std::string> read_truth(const std::filesystem::path& file
     t.options.speed = j.at("speed").get<double>();
     t.options.echo_noise = j.at("echo_noise").get<double>();
     t.options.position_noise = j.at("position_noise").get<double>();
-    t.options.tether =
-        j.at("tether").get<std::string>() == "absolute" ? TetherMode::absolute : TetherMode::relative;
+    t.options.tether = j.at("tether").get<std::string>() == "absolute" ? TetherMode::absolute
+                                                                       : TetherMode::relative;
     t.duration_s = j.at("duration_s").get<double>();
   } catch (const nlohmann::json::exception& e) {
     return tl::unexpected(fmt::format("{}: {}", file.string(), e.what()));
