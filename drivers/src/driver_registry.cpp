@@ -5,8 +5,9 @@
 #include "cavemap/drivers/gps/gpsd_driver.hpp"
 #include "cavemap/drivers/gps/nmea_gps_driver.hpp"
 #include "cavemap/drivers/raw_driver.hpp"
-#include "cavemap/drivers/rov/videoray.hpp"
+#include "cavemap/drivers/tether/kcf_tether_driver.hpp"
 #include "cavemap/drivers/sonar/seanet_driver.hpp"
+#include "cavemap/drivers/rov/videoray.hpp"
 #include "cavemap/drivers/tether/kcf_tether_driver.hpp"
 
 namespace cavemap::drivers {

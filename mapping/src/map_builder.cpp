@@ -5,8 +5,7 @@ namespace cavemap::mapping {
 MapBuilder::MapBuilder(const MapConfig& config, std::unique_ptr<RaySource> source)
     : map_(config.map_params()),
       model_(config.beam, map_.scale(), map_.resolution()),
-      source_(source ? std::move(source)
-                     : std::make_unique<FixedPoseRaySource>(config.fixed_pose)) {}
+      source_(source ? std::move(source) : std::make_unique<FixedPoseRaySource>(config.fixed_pose)) {}
 
 void MapBuilder::add(const PlacedRay& ray) {
   ++stats_.rays;
