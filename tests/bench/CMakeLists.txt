@@ -19,6 +19,7 @@ add_executable(cavemap-bench
   bench_map_update.cpp
   map_bench_support.cpp
   bench_world.cpp
+  bench_survey_accuracy.cpp
 )
 target_link_libraries(cavemap-bench PRIVATE cavemap_test_support CLI11::CLI11
   cavemap::mapping PkgConfig::GEOGRAPHICLIB)
