@@ -87,12 +87,12 @@ CAVEMAP_BENCH(survey_accuracy) {
   const std::string survey_name = ctx.pick<std::string>("short", "short", "full");
   // tiny: the first minute of the pool survey, to prove it runs.
   const double max_s = ctx.pick(60.0, 1e9, 1e9);
-  const std::vector<std::string> worlds =
-      ctx.size() == Size::tiny ? std::vector<std::string>{"pool"}
-                               : std::vector<std::string>{"pool", "cave"};
-  const std::vector<double> noises = ctx.pick(std::vector<double>{0.0, 1.0},
-                                              std::vector<double>{0.0, 0.5, 1.0, 2.0},
-                                              std::vector<double>{0.0, 0.5, 1.0, 2.0});
+  const std::vector<std::string> worlds = ctx.size() == Size::tiny
+                                              ? std::vector<std::string>{"pool"}
+                                              : std::vector<std::string>{"pool", "cave"};
+  const std::vector<double> noises =
+      ctx.pick(std::vector<double>{0.0, 1.0}, std::vector<double>{0.0, 0.5, 1.0, 2.0},
+               std::vector<double>{0.0, 0.5, 1.0, 2.0});
   for (const std::string& name : worlds) {
     auto world = sw::make_world(name, 1).value();
     auto survey = sw::make_survey(*world, survey_name, 1).value();
@@ -119,7 +119,8 @@ CAVEMAP_BENCH(survey_accuracy) {
     if (ctx.size() == Size::tiny) continue;
     for (const double cut : {0.75, 1.5, 2.0, 3.0}) {
       const Figures f = map_survey(*world, survey, world, 1.0, cut, truth, max_s);
-      const std::string what = fmt::format("{} {}, echo noise 1, min_range_m {}", name, survey_name, cut);
+      const std::string what =
+          fmt::format("{} {}, echo noise 1, min_range_m {}", name, survey_name, cut);
       ctx.row(what + ": coverage", 100 * f.report.coverage, "%");
       ctx.row(what + ": precision", 100 * f.report.precision, "%",
               fmt::format("{} occupied cells", f.report.occupied_cells));

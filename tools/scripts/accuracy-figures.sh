@@ -5,7 +5,7 @@
 #   tools/scripts/accuracy-figures.sh [BUILD_DIR] [OUT_DIR]
 #
 # Environment: WORLDS ("pool cave"), SURVEY (short), ECHO ("0 1 2"; echo noise levels),
-# POSITION ("1"; position noise scales), SEEDS ("1"), POOL_SPEED (4), CAVE_SPEED (12).
+# POSITION ("1"; position noise scales), SEEDS ("1"), POOL_SPEED (4), CAVE_SPEED (6).
 # Needs jq. Each run takes the survey's duration / speed plus about 20 s.
 set -euo pipefail
 build=${1:-build}
@@ -15,7 +15,7 @@ echo "| world | survey | echo noise | position noise | seed | coverage | precisi
 echo "|---|---|---|---|---|---|---|---|---|---|"
 for world in ${WORLDS:-pool cave}; do
   speed=${POOL_SPEED:-4}
-  [ "$world" = cave ] && speed=${CAVE_SPEED:-12}
+  [ "$world" = cave ] && speed=${CAVE_SPEED:-6}
   for seed in ${SEEDS:-1}; do
     for pn in ${POSITION:-1}; do
       for en in ${ECHO:-0 1 2}; do

@@ -493,7 +493,7 @@ void add_demo(CLI::App& app, Action& action) {
       ->capture_default_str();
   cmd->add_option("--survey", o->survey, "a survey of the world (see cavemap sim --help)")
       ->capture_default_str();
-  cmd->add_option("--speed", o->speed, "survey seconds per real second (default: pool 4, cave 12)")
+  cmd->add_option("--speed", o->speed, "survey seconds per real second (default: pool 4, cave 6)")
       ->check(CLI::Range(0.1, 100.0));
   cmd->add_option("--seed", o->seed, "world detail, motion and device noise")
       ->capture_default_str();

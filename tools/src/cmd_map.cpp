@@ -1,13 +1,9 @@
 // cavemap map FILE -o MAP: build a map offline, with the daemon's pipeline (the `map` section of
 // cavemapd.json, a RaySource, the beam model), as fast as the machine allows.
 //
-// Two inputs:
-// - Acquisition logs (one or more files of a run, in order): the rays the live daemon's pose
-//   estimator placed, as logged on /map/rays, integrated with the map settings of the log's
-//   config event (or --config). This reproduces the live map exactly: same rays, same order,
-//   same code (docs/map.md "Reproducing the live map").
-// - A raw capture of the sonar's bytes, decoded with a registered wire format (--driver, as
-//   `cavemap decode`), every ping placed with map.fixed_pose and the --mounting given.
+// Input today: a raw capture of the sonar's bytes, decoded with a registered wire format
+// (--driver, as `cavemap decode`), every ping placed with map.fixed_pose and the --mounting
+// given. Acquisition logs (issue 6) and the pose estimator (issue 7) slot in here as they land.
 
 #include <unistd.h>
 
@@ -18,28 +14,20 @@
 #include <filesystem>
 #include <fstream>
 #include <memory>
-#include <optional>
-#include <set>
-#include <string>
-#include <vector>
 
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
 #include "cavemap/mapping/map_builder.hpp"
 #include "cavemap/mapping/map_file.hpp"
-#include "cavemap/mapping/placed_ray_codec.hpp"
-#include "cavemap/protocol/acqlog/channel_layout.hpp"
-#include "cavemap/protocol/acqlog/mcap_reader.hpp"
 #include "cavemap/protocol/wire_formats.hpp"
-#include "mapped_file.hpp"
 #include "subcommands.hpp"
 
 namespace cavemap::tools {
 namespace {
 
 struct MapOptions {
-  std::vector<std::string> inputs;
+  std::string input;
   std::string output;
   std::string driver;
   std::string options = "{}";
@@ -51,18 +39,6 @@ struct MapOptions {
 // An acquisition log begins with the MCAP magic (reference/mcap.md).
 constexpr std::array<std::uint8_t, 8> kMcapMagic = {0x89, 'M', 'C', 'A', 'P', '0', '\r', '\n'};
 
-// The "map" section of a whole cavemapd.json (a file, or the config a log recorded).
-mapping::MapConfig map_section(const nlohmann::json& j, const std::string& where) {
-  if (!j.is_object()) throw CommandError(fmt::format("{}: not a JSON object", where));
-  if (!j.contains("map")) return {};
-  try {
-    protocol::ConfigNode map_json(j.at("map"), "map");
-    return mapping::parse_map_config(map_json);
-  } catch (const protocol::ConfigError& e) {
-    throw CommandError(fmt::format("{}: {}", where, e.what()));
-  }
-}
-
 mapping::MapConfig map_config(const MapOptions& o) {
   if (o.config.empty()) return {};
   std::ifstream in(o.config);
@@ -71,99 +47,13 @@ mapping::MapConfig map_config(const MapOptions& o) {
   if (j.is_discarded() || !j.is_object()) {
     throw CommandError(fmt::format("{}: not valid JSON", o.config));
   }
-  return map_section(j, o.config);
-}
-
-// The placed rays of a log and the config it recorded, in file order.
-class LoggedRays final : public protocol::mcap::McapVisitor {
- public:
-  void on_channel(const protocol::mcap::Channel& c) override {
-    if (c.topic == protocol::acqlog::kPlacedRaysTopic) rays_channels.insert(c.id);
-    if (c.topic == protocol::acqlog::kEventsTopic) events_channels.insert(c.id);
-    if (c.topic == protocol::acqlog::kAnchorTopic) anchor_channels.insert(c.id);
+  try {
+    protocol::ConfigNode root(j, "");
+    protocol::ConfigNode node = root.child("map");
+    return mapping::parse_map_config(node);
+  } catch (const protocol::ConfigError& e) {
+    throw CommandError(fmt::format("{}: {}", o.config, e.what()));
   }
-  void on_message(const protocol::mcap::MessageView& m, const protocol::mcap::Channel&,
-                  const protocol::mcap::MessagePosition&) override {
-    if (rays_channels.count(m.channel_id) != 0) {
-      rays.emplace_back(m.data.begin(), m.data.end());
-    } else if (!anchor && anchor_channels.count(m.channel_id) != 0) {
-      const auto j = nlohmann::json::parse(m.data.begin(), m.data.end(), nullptr, false);
-      if (j.is_object() && j.contains("lat_deg") && j["lat_deg"].is_number() &&
-          j.contains("lon_deg") && j["lon_deg"].is_number() && j.contains("height_m") &&
-          j["height_m"].is_number()) {
-        anchor = mapping::GeoAnchor{j["lat_deg"].get<double>(), j["lon_deg"].get<double>(),
-                                    j["height_m"].get<double>()};
-      }
-    } else if (!config && events_channels.count(m.channel_id) != 0) {
-      const auto j = nlohmann::json::parse(m.data.begin(), m.data.end(), nullptr, false);
-      if (j.is_object() && j.value("type", "") == "config" && j.contains("config")) {
-        config = j.at("config");
-      }
-    }
-  }
-  std::set<std::uint16_t> rays_channels, events_channels, anchor_channels;
-  std::optional<mapping::GeoAnchor> anchor;
-  std::vector<std::vector<std::uint8_t>> rays;
-  std::optional<nlohmann::json> config;
-};
-
-int run_map_logs(const MapOptions& o) {
-  const auto t0 = std::chrono::steady_clock::now();
-  std::optional<mapping::MapConfig> config;
-  if (!o.config.empty()) config = map_config(o);
-  std::optional<mapping::MapBuilder> builder;
-  std::uint64_t bad = 0;
-  std::string first_bad;
-  for (const std::string& input : o.inputs) {
-    auto file = MappedFile::open(input);
-    if (!file) throw CommandError(file.error());
-    LoggedRays logged;
-    auto scanned = protocol::mcap::scan(file->bytes(), logged);
-    if (!scanned) throw CommandError(fmt::format("{}: {}", input, scanned.error().message));
-    if (!scanned->complete) {
-      std::fprintf(stderr, "cavemap map: %s is unfinished; using what it holds\n", input.c_str());
-    }
-    if (!config) {
-      config = logged.config ? map_section(*logged.config, input + " (its config event)")
-                             : mapping::MapConfig{};
-    }
-    if (!builder) builder.emplace(*config);
-    // As the live map worker: a map without a configured anchor takes the pose estimator's.
-    if (logged.anchor && !builder->map().params().anchor) builder->map().set_anchor(logged.anchor);
-    for (const auto& bytes : logged.rays) {
-      auto ray = mapping::decode_placed_ray(bytes);
-      if (!ray) {
-        if (bad++ == 0) first_bad = ray.error();
-        continue;
-      }
-      builder->add(*ray);
-    }
-  }
-  if (bad != 0) {
-    std::fprintf(stderr, "cavemap map: %llu logged rays could not be read (first: %s)\n",
-                 static_cast<unsigned long long>(bad), first_bad.c_str());
-  }
-  if (builder->stats().rays == 0) {
-    throw CommandError(fmt::format(
-        "{}: no placed rays on {} (a log from before rays were logged, or a run without a pose "
-        "estimator: give a raw sonar capture with --driver instead)",
-        o.inputs.front(), protocol::acqlog::kPlacedRaysTopic));
-  }
-  mapping::OctreeMap& map = builder->finish();
-  auto saved = mapping::save_map(map.snapshot(), o.output);
-  if (!saved) throw CommandError(saved.error());
-  const double seconds =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  const mapping::MapStats st = map.stats(true);
-  std::printf(
-      "%s: %llu rays from %zu log file(s) (%llu refused), %llu cell updates, %llu known cells in "
-      "%llu bricks, %.1f s\n",
-      o.output.c_str(), static_cast<unsigned long long>(builder->stats().rays), o.inputs.size(),
-      static_cast<unsigned long long>(builder->stats().rays_refused),
-      static_cast<unsigned long long>(builder->stats().cell_updates),
-      static_cast<unsigned long long>(st.known_cells), static_cast<unsigned long long>(st.bricks),
-      seconds);
-  return 0;
 }
 
 protocol::SonarOrientation orientation(const std::string& name) {
@@ -192,27 +82,22 @@ class BuildingSink final : public protocol::StreamSink {
   protocol::SonarOrientation orientation_;
 };
 
-bool is_log(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw CommandError(fmt::format("{}: cannot open", path));
-  std::array<std::uint8_t, 8> head{};
-  in.read(reinterpret_cast<char*>(head.data()), head.size());
-  return in.gcount() == 8 && head == kMcapMagic;
-}
-
 int run_map(const MapOptions& o) {
   if (std::filesystem::exists(o.output) && !o.force) {
     throw CommandError(fmt::format("{} exists (--force replaces it)", o.output));
   }
-  std::size_t logs = 0;
-  for (const auto& input : o.inputs) logs += is_log(input) ? 1 : 0;
-  if (logs == o.inputs.size()) return run_map_logs(o);
-  if (logs != 0 || o.inputs.size() != 1) {
-    throw CommandError("give acquisition logs (any number), or one raw sonar capture");
+  std::ifstream in(o.input, std::ios::binary);
+  if (!in) throw CommandError(fmt::format("{}: cannot open", o.input));
+  std::array<std::uint8_t, 8> head{};
+  in.read(reinterpret_cast<char*>(head.data()), head.size());
+  if (in.gcount() == 8 && head == kMcapMagic) {
+    throw CommandError(fmt::format(
+        "{} is an acquisition log; this build cannot read logs yet (issue 6): give a raw sonar "
+        "capture with --driver",
+        o.input));
   }
-  const std::string& input = o.inputs.front();
-  std::ifstream in(input, std::ios::binary);
-  if (!in) throw CommandError(fmt::format("{}: cannot open", input));
+  in.clear();
+  in.seekg(0);
   if (o.driver.empty()) {
     throw CommandError("a raw capture needs --driver (the wire format of its bytes)");
   }
@@ -239,7 +124,7 @@ int run_map(const MapOptions& o) {
   const mapping::MapConfig config = map_config(o);
   mapping::MapBuilder builder(config);
   BuildingSink sink(builder, orientation(o.mounting));
-  const auto total = std::filesystem::file_size(input);
+  const auto total = std::filesystem::file_size(o.input);
   const bool progress = ::isatty(STDERR_FILENO) == 1;
   const auto t0 = std::chrono::steady_clock::now();
   auto last_report = t0;
@@ -260,7 +145,7 @@ int run_map(const MapOptions& o) {
       last_report = now;
     }
   }
-  if (in.bad()) throw CommandError(fmt::format("{}: read error", input));
+  if (in.bad()) throw CommandError(fmt::format("{}: read error", o.input));
   decoder->finish();
   if (progress && last_report != t0) std::fputc('\n', stderr);
   mapping::OctreeMap& map = builder.finish();
@@ -289,8 +174,7 @@ void add_map(CLI::App& app, Action& action) {
   auto* cmd = app.add_subcommand(
       "map", "build a map offline from a recording, with the daemon's map pipeline");
   auto o = std::make_shared<MapOptions>();
-  cmd->add_option("input", o->inputs,
-                  "acquisition log files of one run, in order; or one raw sonar capture")
+  cmd->add_option("input", o->input, "a raw sonar capture (acquisition logs: not yet)")
       ->required();
   cmd->add_option("-o,--output", o->output, "the map file to write (.cvm)")->required();
   cmd->add_option("--driver", o->driver, "the capture's wire format (as cavemap decode)");

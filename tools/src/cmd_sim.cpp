@@ -97,8 +97,7 @@ int run_sim(SimOptions o) {
         fmt::format("{}{}", sw::to_string(s.phase),
                     s.station >= 0 ? fmt::format(" station {}", s.station + 1) : std::string());
     if (tty) {
-      std::printf("\r  %6.1f / %.1f s  %-24s pings %llu", s.t_s, duration, phase.c_str(),
-                  static_cast<unsigned long long>(run.stats().pings));
+      std::printf("\r  %6.1f / %.1f s  %-24s", s.t_s, duration, phase.c_str());
       std::fflush(stdout);
     } else if (phase != last_phase) {
       std::printf("  t=%7.1f s  %s\n", s.t_s, phase.c_str());

@@ -1,6 +1,7 @@
 #include "cavemap/sim/world/survey_run.hpp"
 
 #include <algorithm>
+#include <boost/asio/executor_work_guard.hpp>
 #include <cmath>
 #include <fstream>
 #include <utility>
@@ -205,6 +206,13 @@ SurveyRun::SurveyRun(boost::asio::io_context& io, SurveyRunOptions options,
 
 SurveyRun::~SurveyRun() {
   stop();
+  stop_head();
+}
+
+void SurveyRun::stop_head() {
+  if (!head_thread_.joinable()) return;
+  head_io_.stop();
+  head_thread_.join();
 }
 
 tl::expected<std::unique_ptr<SurveyRun>, std::string> SurveyRun::create(boost::asio::io_context& io,
@@ -235,9 +243,9 @@ tl::expected<std::unique_ptr<SurveyRun>, std::string> SurveyRun::create(boost::a
   EchoOptions echo;
   echo.noise_level = o.echo_noise;
   echo.seed = o.seed;
-  auto start_ns = std::make_shared<std::int64_t>(0);
+  auto start_ns = std::make_shared<std::atomic<std::int64_t>>(0);
   HeadPoseSource pose = [s, start_ns, n](std::int64_t time_ns) {
-    return s->head_at(n * static_cast<double>(time_ns - *start_ns) * 1e-9);
+    return s->head_at(n * static_cast<double>(time_ns - start_ns->load()) * 1e-9);
   };
   SeanetHeadOptions head;
   head.link = r.device_path("sonar");
@@ -245,10 +253,15 @@ tl::expected<std::unique_ptr<SurveyRun>, std::string> SurveyRun::create(boost::a
   head.time_scale = n;
   head.seed = o.seed;
   head.scene = std::make_shared<WorldScene>(WorldSonarView(r.world_, EchoModel(echo), pose));
-  auto h = SeanetHead::create(io, head);
+  auto h = SeanetHead::create(r.head_io_, head);
   if (!h) return tl::unexpected(fmt::format("sonar pty: {}", h.error().message()));
   r.head_ = std::move(*h);
   r.start_ns_holder_ = start_ns;
+  // The head boots now, while the host connects; its loop never runs out of work before stop().
+  r.head_thread_ = std::thread([&r] {
+    auto guard = boost::asio::make_work_guard(r.head_io_);
+    r.head_io_.run();
+  });
 
   // The ROV: depth and heading (true = magnetic: the run's declination is 0) from the survey.
   rov::VideoRayPro3Sim::Options ro;
@@ -297,7 +310,7 @@ void SurveyRun::start() {
   start_ = std::chrono::steady_clock::now();
   start_ns_ =
       std::chrono::duration_cast<std::chrono::nanoseconds>(start_.time_since_epoch()).count();
-  *start_ns_holder_ = start_ns_;
+  start_ns_holder_->store(start_ns_);
   started_ = true;
   rov_->start();
   tether_->start();
@@ -314,6 +327,7 @@ void SurveyRun::stop() {
   if (rov_) rov_->stop();
   if (tether_) tether_->stop();
   if (gps_) gps_->stop();
+  stop_head();
 }
 
 void SurveyRun::watch_gps() {
@@ -339,7 +353,7 @@ double SurveyRun::survey_time_s() const {
 
 SurveyRunStats SurveyRun::stats() const {
   SurveyRunStats s;
-  s.pings = head_->stats().pings;
+  s.pings = head_thread_.joinable() ? 0 : head_->stats().pings;
   s.rov_replies = rov_->replies_sent();
   s.tether_sentences = tether_->sentences();
   s.gps_epochs = gps_->epochs();

@@ -5,6 +5,9 @@
 // boat's GPS (drift, dropouts), each on a pseudo-terminal symlinked in one folder (sonar, rov,
 // tether, gps), all from the same trajectory, at `speed` times real time.
 //
+// The head renders its pings (the echo model: milliseconds each in the cave) on a thread of its
+// own, so that a slow render never delays the other devices' bytes.
+//
 // At speed N everything moves N times faster in the eyes of a real-time host: the survey time is
 // N × the time since start(); the head pings N times as often (SeanetHeadOptions::time_scale)
 // so that each scan still sees its turns; the tether's and GPS's error correlation times are
@@ -15,12 +18,14 @@
 // The truth (`truth_json`, `cavemap sim --truth FILE`) is what the accuracy measure needs to
 // rebuild the world (its name and seed), plus the run's parameters and the ROV's trajectory.
 
+#include <atomic>
 #include <chrono>
 #include <cstdint>
 #include <filesystem>
 #include <memory>
 #include <string>
 #include <string_view>
+#include <thread>
 #include <vector>
 
 #include <boost/asio/io_context.hpp>
@@ -113,6 +118,7 @@ class SurveyRun {
   [[nodiscard]] const Survey& survey() const { return *survey_; }
   [[nodiscard]] const World& world() const { return *world_; }
   [[nodiscard]] const SurveyRunOptions& options() const { return options_; }
+  // The head's figures are complete once stop() has joined its thread (0 pings before).
   [[nodiscard]] SurveyRunStats stats() const;
   [[nodiscard]] std::filesystem::path device_path(std::string_view role) const {
     return options_.pty_dir / role;
@@ -125,8 +131,11 @@ class SurveyRun {
 
  private:
   void watch_gps();
+  void stop_head();
 
   boost::asio::io_context& io_;
+  boost::asio::io_context head_io_;  // the sonar head's own loop and thread
+  std::thread head_thread_;
   SurveyRunOptions options_;
   std::shared_ptr<const World> world_;
   std::shared_ptr<const Survey> survey_;
@@ -137,7 +146,7 @@ class SurveyRun {
   boost::asio::steady_timer gps_timer_;
   std::chrono::steady_clock::time_point start_{};
   std::int64_t start_ns_ = 0;
-  std::shared_ptr<std::int64_t> start_ns_holder_;  // the head's pose source reads it
+  std::shared_ptr<std::atomic<std::int64_t>> start_ns_holder_;  // read on the head's thread
   bool started_ = false;
   bool gps_fix_ = true;
   std::uint64_t gps_dropouts_ = 0;
