@@ -35,6 +35,7 @@ constexpr std::size_t kBins = 300;
 constexpr double kBinLengthM = 0.1;
 constexpr int kStepUnits = 32;  // 1.8 degrees in 1/16 gradian
 constexpr double kPingsPerSecond = 12.8;
+constexpr double kNearFieldCutM = 3.0;  // map.beam.min_range_m in the generated configuration
 
 struct Figures {
   sw::AccuracyReport report;
@@ -99,7 +100,7 @@ CAVEMAP_BENCH(survey_accuracy) {
     const sw::TruthSurface truth = sw::truth_of(*world, 0.1);
     double clean_coverage = 0.0, clean_precision = 0.0;
     for (const double noise : noises) {
-      const Figures f = map_survey(*world, survey, world, noise, 0.75, truth, max_s);
+      const Figures f = map_survey(*world, survey, world, noise, kNearFieldCutM, truth, max_s);
       if (noise == 0.0) {
         clean_coverage = f.report.coverage;
         clean_precision = f.report.precision;
@@ -117,7 +118,7 @@ CAVEMAP_BENCH(survey_accuracy) {
     // The near-field cut at the default noise: the head's ring-down and near-field noise
     // (docs/worlds.md, Figure 20) against the first-strong-return rule of the beam model.
     if (ctx.size() == Size::tiny) continue;
-    for (const double cut : {0.75, 1.5, 2.0, 3.0}) {
+    for (const double cut : {0.75, 1.5, 2.0}) {
       const Figures f = map_survey(*world, survey, world, 1.0, cut, truth, max_s);
       const std::string what =
           fmt::format("{} {}, echo noise 1, min_range_m {}", name, survey_name, cut);

@@ -39,8 +39,8 @@ namespace {
 
 // Thresholds for the short pool survey at the default noise (docs/accuracy.md, "The e2e
 // thresholds": measured figures less a margin for run-to-run variation).
-constexpr double kMinCoverage = 0.0;
-constexpr double kMinPrecision = 0.0;
+constexpr double kMinCoverage = 0.12;   // measured 0.155 (ideal pose: 0.163)
+constexpr double kMinPrecision = 0.12;  // measured 0.155 (ideal pose: 0.160)
 
 std::string speed() {
   const char* s = std::getenv("CAVEMAP_E2E_SPEED");
@@ -170,7 +170,8 @@ TEST_F(SurveyE2e, CavemapMapRebuildsTheDaemonsMapFromItsLogs) {
   const fs::path offline = out() / "offline.cvm";
   std::vector<std::string> argv{(test::bin_dir() / "cavemap").string(), "map"};
   for (const auto& l : logs) argv.push_back(l.string());
-  argv.insert(argv.end(), {"-o", offline.string()});
+  // The daemon's map configuration (the same for both runs): resolution, beam model, anchor.
+  argv.insert(argv.end(), {"--config", (out() / "cavemapd-1.json").string(), "-o", offline.string()});
   auto child = sim::ChildProcess::spawn(argv, {}, out() / "map.out");
   ASSERT_TRUE(child) << child.error();
   const auto rc = child->wait_for(120s);

@@ -10,7 +10,7 @@ namespace cavemap::sim::world {
 
 BoatTrajectory boat_trajectory(std::shared_ptr<const Survey> survey, GeoPoint anchor) {
   const GeographicLib::LocalCartesian frame(anchor.lat_deg, anchor.lon_deg, anchor.height_m);
-  return [survey = std::move(survey), frame, anchor](double t) {
+  return [survey = std::move(survey), frame](double t) {
     const Vec3 p = survey->boat_at(t);
     BoatState b;
     double h = 0.0;

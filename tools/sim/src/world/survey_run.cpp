@@ -30,6 +30,7 @@ using namespace std::chrono_literals;
 constexpr double kSonarRangeM = 30.0;
 constexpr double kSonarResolutionM = 0.1;
 constexpr double kSonarStepDeg = 1.8;
+constexpr double kNearFieldCutM = 3.0;
 // The Smart Tether's own error correlation time and the GPS's (smart_tether.hpp,
 // gps_receiver.hpp defaults), in survey seconds.
 constexpr double kTetherTauS = 5.0;
@@ -192,7 +193,16 @@ nlohmann::json daemon_config(const SurveyRunOptions& o, const World& world,
       {"rov",
        {{"vertical_speed_mps", std::min(1.0 * n, 50.0)},
         {"turn_rate_dps", std::min(30.0 * n, 3600.0)}}}};
-  c["map"] = {{"resolution_m", 0.1}};
+  // The map carries the same anchor (so `cavemap map --config` of this file rebuilds it with
+  // the same parameters), and ignores the simulated head's near field: the echo model's
+  // near-field noise (55 dB falling 14.5 dB/m, log-normal, docs/worlds.md after the thesis's
+  // Figure 20) crosses the beam model's 90-count "strong return" out to about 3 m, and a first
+  // "hit" there stops all free-space evidence for the rest of the ping (docs/accuracy.md).
+  c["map"] = {
+      {"resolution_m", 0.1},
+      {"anchor",
+       {{"lat_deg", anchor.lat_deg}, {"lon_deg", anchor.lon_deg}, {"height_m", anchor.height_m}}},
+      {"beam", {{"min_range_m", kNearFieldCutM}}}};
   return c;
 }
 
