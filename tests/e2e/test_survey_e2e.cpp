@@ -171,7 +171,8 @@ TEST_F(SurveyE2e, CavemapMapRebuildsTheDaemonsMapFromItsLogs) {
   std::vector<std::string> argv{(test::bin_dir() / "cavemap").string(), "map"};
   for (const auto& l : logs) argv.push_back(l.string());
   // The daemon's map configuration (the same for both runs): resolution, beam model, anchor.
-  argv.insert(argv.end(), {"--config", (out() / "cavemapd-1.json").string(), "-o", offline.string()});
+  argv.insert(argv.end(),
+              {"--config", (out() / "cavemapd-1.json").string(), "-o", offline.string()});
   auto child = sim::ChildProcess::spawn(argv, {}, out() / "map.out");
   ASSERT_TRUE(child) << child.error();
   const auto rc = child->wait_for(120s);
