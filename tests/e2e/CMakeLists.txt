@@ -15,5 +15,5 @@ cavemap_add_gtest(test_import_v4log LABEL e2e TIMEOUT 120
 target_include_directories(test_import_v4log PRIVATE ${PROJECT_SOURCE_DIR}/tests/acqlog_support)
 add_dependencies(test_import_v4log cavemap)
 # The short pool survey through cavemapd (cavemap demo), its accuracy and its reproducibility.
-cavemap_add_gtest(test_survey_e2e LABEL e2e SOURCES test_survey_e2e.cpp TIMEOUT 240)
+cavemap_add_gtest(test_survey_e2e LABEL e2e SOURCES test_survey_e2e.cpp TIMEOUT 300)
 add_dependencies(test_survey_e2e cavemapd cavemap)

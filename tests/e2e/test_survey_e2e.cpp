@@ -66,8 +66,10 @@ class SurveyE2e : public ::testing::Test {
          "--speed", speed(), "--out", g_run->out.string(), "--quiet"},
         {}, g_run->dir / "demo.out");
     ASSERT_TRUE(child) << child.error();
-    const auto rc = child->wait_for(170s);
-    ASSERT_TRUE(rc) << "cavemap demo did not finish in 170 s";
+    // 7.3 min of survey at 6x is 73 s; the rest is start-up, the restart and the measure. The
+    // sanitizer build needs longer (docs/testing.md).
+    const auto rc = child->wait_for(280s);
+    ASSERT_TRUE(rc) << "cavemap demo did not finish in 280 s";
     g_run->exit_code = *rc;
     std::ifstream in(g_run->out / "summary.json");
     g_run->summary = nlohmann::json::parse(in, nullptr, false);
