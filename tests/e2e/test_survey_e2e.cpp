@@ -39,7 +39,21 @@ namespace {
 
 // Thresholds for the short pool survey at the default noise (docs/accuracy.md, "The e2e
 // thresholds": measured figures less a margin for run-to-run variation).
-constexpr double kMinCoverage = 0.12;   // measured 0.155 (ideal pose: 0.163)
+#if defined(__SANITIZE_ADDRESS__)
+#define CAVEMAP_E2E_SANITIZED 1
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+#define CAVEMAP_E2E_SANITIZED 1
+#endif
+#endif
+#ifdef CAVEMAP_E2E_SANITIZED
+// Under AddressSanitizer the simulated head renders about 60 % of its pings in time (the echo
+// model is the cost), so a survey scans less: measured 0.104 at 3x. Precision does not depend on
+// how many pings arrive (measured 0.161).
+constexpr double kMinCoverage = 0.08;
+#else
+constexpr double kMinCoverage = 0.12;  // measured 0.155 (ideal pose: 0.163)
+#endif
 constexpr double kMinPrecision = 0.12;  // measured 0.155 (ideal pose: 0.160)
 
 std::string speed() {
