@@ -32,6 +32,8 @@ target_sources(cavemap_sim PRIVATE
   sim/src/world/pool_world.cpp
   sim/src/world/survey.cpp
   sim/src/world/survey_devices.cpp
+  sim/src/world/survey_run.cpp
+  sim/src/world/map_accuracy.cpp
   sim/src/world/surveys.cpp
   sim/src/world/world.cpp
   sim/src/world/world_sonar.cpp
@@ -47,7 +49,9 @@ add_executable(cavemap
   src/cmd_status.cpp
   src/cmd_log.cpp
   src/cmd_replay.cpp
+  src/cmd_sim.cpp
   src/log_time.cpp
+  src/map_pictures.cpp
   src/mapped_file.cpp
   src/cmd_watch.cpp
   src/main.cpp

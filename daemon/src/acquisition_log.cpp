@@ -64,6 +64,9 @@ void AcquisitionLog::start() {
         }
       });
   writer_ = std::thread([this] { run_writer(); });
+  started_once_ = true;
+  for (DerivedItem& item : before_start_) push(std::move(item));
+  before_start_.clear();
 }
 
 void AcquisitionLog::stop() {
@@ -98,8 +101,15 @@ void AcquisitionLog::on_raw(std::string_view device, drivers::Direction directio
 
 void AcquisitionLog::log_derived(std::string_view topic, std::string_view format,
                                  protocol::RxTime time, protocol::ByteVector bytes) {
-  if (!running_ || bytes.empty()) return;
-  push(DerivedItem{std::string(topic), std::string(format), time, std::move(bytes)});
+  if (bytes.empty()) return;
+  DerivedItem item{std::string(topic), std::string(format), time, std::move(bytes)};
+  if (running_) {
+    push(std::move(item));
+  } else if (!started_once_ && before_start_.size() < kMaxBeforeStart) {
+    // Known before the log starts (a configured anchor is announced while the components are
+    // made): kept, and written first when it starts.
+    before_start_.push_back(std::move(item));
+  }
 }
 
 void AcquisitionLog::push(LogItem item) {

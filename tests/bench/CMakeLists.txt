@@ -23,6 +23,7 @@ add_executable(cavemap-bench
   bench_fill.cpp
   # The map's API (issue 10).
   bench_map_api.cpp
+  bench_survey_accuracy.cpp
 )
 target_link_libraries(cavemap-bench PRIVATE cavemap_test_support CLI11::CLI11
   cavemap::mapping PkgConfig::GEOGRAPHICLIB)

@@ -17,3 +17,6 @@ add_dependencies(test_import_v4log cavemap)
 cavemap_add_gtest(test_cli_fill LABEL e2e SOURCES test_cli_fill.cpp LIBS cavemap_fill_worlds
   TIMEOUT 120)
 add_dependencies(test_cli_fill cavemap cavemapd)
+# The short pool survey through cavemapd (cavemap demo), its accuracy and its reproducibility.
+cavemap_add_gtest(test_survey_e2e LABEL e2e SOURCES test_survey_e2e.cpp TIMEOUT 300)
+add_dependencies(test_survey_e2e cavemapd cavemap)

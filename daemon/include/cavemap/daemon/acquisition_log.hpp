@@ -63,6 +63,10 @@ class AcquisitionLog final : public Component, public drivers::RawSink {
   std::shared_ptr<spdlog::logger> log_;
   std::optional<drivers::Bus::SubscriptionId> subscription_;
   bool running_ = false;
+  bool started_once_ = false;
+  // Derived items handed over before start() (event loop only; bounded).
+  static constexpr std::size_t kMaxBeforeStart = 64;
+  std::vector<DerivedItem> before_start_;
 
   // Event loop -> writer thread.
   mutable std::mutex mutex_;
