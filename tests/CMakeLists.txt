@@ -31,9 +31,11 @@ cavemap_target_defaults(cavemap_fill_worlds)
 # Test executables that carry the "tsan" label; `./setup.sh tsan` builds just these.
 add_custom_target(tsan-tests)
 
-# cavemap_add_gtest(<name> LABEL <label>[;tsan] SOURCES ... [LIBS ...] [TIMEOUT s])
+# cavemap_add_gtest(<name> LABEL <label>[;tsan] SOURCES ... [LIBS ...] [TIMEOUT s] [WHOLE])
+# WHOLE: one ctest entry for the whole executable instead of one per test case, for suites
+# whose cases share one expensive run (SetUpTestSuite runs once per process).
 function(cavemap_add_gtest name)
-  cmake_parse_arguments(T "" "TIMEOUT" "LABEL;SOURCES;LIBS" ${ARGN})
+  cmake_parse_arguments(T "WHOLE" "TIMEOUT" "LABEL;SOURCES;LIBS" ${ARGN})
   if(NOT T_TIMEOUT)
     set(T_TIMEOUT 60)
   endif()
@@ -43,6 +45,11 @@ function(cavemap_add_gtest name)
   endif()
   target_link_libraries(${name} PRIVATE cavemap_test_support GTest::gtest_main ${T_LIBS})
   cavemap_target_defaults(${name})
+  if(T_WHOLE)
+    add_test(NAME ${name} COMMAND ${name})
+    set_tests_properties(${name} PROPERTIES TIMEOUT ${T_TIMEOUT} LABELS "${T_LABEL}")
+    return()
+  endif()
   gtest_discover_tests(${name} DISCOVERY_MODE PRE_TEST PROPERTIES TIMEOUT ${T_TIMEOUT})
   # Labels are set by a script of our own, run by ctest after the discovered tests are defined:
   # gtest_discover_tests flattens PROPERTIES, so a list of labels ("unit;tsan") lost every label
