@@ -27,6 +27,7 @@
 #endif
 
 namespace cavemap::daemon {
+
 App::App(DaemonConfig config)
     : config_(std::move(config)),
       log_(log::get("core")),
