@@ -174,7 +174,7 @@ TEST_F(SurveyE2e, EveryDeviceStreamedAndTheOutputsAreWritten) {
   EXPECT_GT(s["rays"]["integrated"].get<std::uint64_t>(), 1000u);
   EXPECT_EQ(s["rays"]["dropped"].get<std::uint64_t>(), 0u);
   EXPECT_EQ(log_files(out() / "logs").size(), 2u) << "one acquisition log per daemon start";
-  for (const char* f : {"map.ply", "slice-z.png", "slice-x.png", "slice-y.png"}) {
+  for (const char* f : {"map.ply", "map.bt", "slice-z.png", "slice-x.png", "slice-y.png"}) {
     ASSERT_TRUE(fs::exists(out() / f)) << f;
     EXPECT_GT(fs::file_size(out() / f), 100u) << f;
   }
