@@ -51,7 +51,7 @@ add_executable(cavemap
   src/cmd_replay.cpp
   src/cmd_sim.cpp
   src/log_time.cpp
-  src/map_pictures.cpp
+  src/densest_layer.cpp
   src/mapped_file.cpp
   src/cmd_watch.cpp
   src/main.cpp

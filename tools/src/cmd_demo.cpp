@@ -31,7 +31,7 @@
 #include "cavemap/sim/child_process.hpp"
 #include "cavemap/sim/world/map_accuracy.hpp"
 #include "cavemap/sim/world/survey_run.hpp"
-#include "map_pictures.hpp"
+#include "densest_layer.hpp"
 #include "subcommands.hpp"
 
 namespace cavemap::tools {
@@ -180,20 +180,6 @@ std::string bar(double fraction, int width) {
   const int n = std::clamp(static_cast<int>(fraction * width + 0.5), 0, width);
   return std::string(static_cast<std::size_t>(n), '#') +
          std::string(static_cast<std::size_t>(width - n), '.');
-}
-
-// Whether this cavemap has a subcommand that reads map files (`--map`, branch api-map). A
-// plain `--help` exit code is not enough: CLI11 prints the main help, and exits 0, for an
-// unknown subcommand followed by --help.
-bool has_map_subcommand(const fs::path& cavemap, const std::string& name, const fs::path& scratch) {
-  fs::remove(scratch);
-  auto child = sim::ChildProcess::spawn({cavemap.string(), name, "--help"}, {}, scratch);
-  if (!child) return false;
-  const auto rc = child->wait_for(10s);
-  std::ifstream in(scratch);
-  const std::string help((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  fs::remove(scratch);
-  return rc && *rc == 0 && help.find("--map") != std::string::npos;
 }
 
 void run_tool(const fs::path& cavemap, std::vector<std::string> args, const fs::path& output) {
@@ -354,34 +340,22 @@ int run_demo(DemoOptions o) {
   if (!acc) throw CommandError(fmt::format("accuracy: {}", acc.error()));
 
   std::vector<std::string> outputs;
-  const bool exporters = has_map_subcommand(cavemap, "export", out / "help.tmp") &&
-                         has_map_subcommand(cavemap, "slice", out / "help.tmp");
   const fs::path tool_log = out / "exports.log";
   fs::remove(tool_log);
   const std::array<char, 3> axes{'z', 'x', 'y'};
   if (ms.bricks > 0) {
-    if (exporters) {
-      for (const char* ext : {"ply", "bt"}) {
-        const fs::path p = out / fmt::format("map.{}", ext);
-        run_tool(cavemap, {"export", "--map", map_file.string(), "-o", p.string()}, tool_log);
-        outputs.push_back(p.filename().string());
-      }
-    } else {
-      auto n = write_occupied_ply(*map, out / "map.ply", sw::kOccupiedAbove);
-      if (!n) throw CommandError(n.error());
-      outputs.push_back("map.ply");
+    for (const char* ext : {"ply", "bt"}) {
+      const fs::path p = out / fmt::format("map.{}", ext);
+      run_tool(cavemap, {"export", "--map", map_file.string(), "-o", p.string()}, tool_log);
+      outputs.push_back(p.filename().string());
     }
     for (const char axis : axes) {
       const double at = densest_layer(*map, axis, sw::kOccupiedAbove);
       const fs::path p = out / fmt::format("slice-{}.png", axis);
-      if (exporters) {
-        run_tool(cavemap,
-                 {"slice", "--map", map_file.string(), "--axis", std::string(1, axis), "--at",
-                  fmt::format("{:.3f}", at), "--factor", "1", "-o", p.string()},
-                 tool_log);
-      } else if (auto w = write_slice_png(*map, axis, at, p); !w) {
-        throw CommandError(w.error());
-      }
+      run_tool(cavemap,
+               {"slice", "--map", map_file.string(), "--axis", std::string(1, axis), "--at",
+                fmt::format("{:.3f}", at), "--factor", "1", "-o", p.string()},
+               tool_log);
       outputs.push_back(fmt::format("{} ({} = {:.2f} m)", p.filename().string(), axis, at));
     }
   }
@@ -438,7 +412,6 @@ int run_demo(DemoOptions o) {
                          {"wall_filling", false}};
   summary["logs"] = log_files;
   summary["exports"] = outputs;
-  summary["exporter"] = exporters ? "cavemap export / cavemap slice" : "built-in (PLY, PNG)";
   write_json(out / "summary.json", summary);
 
   if (o.json) {
@@ -474,8 +447,7 @@ int run_demo(DemoOptions o) {
       acc->tolerance_m, 100 * acc->coverage, acc->wall_area_m2, 100 * acc->precision,
       acc->occupied_cells);
   std::printf("Acquisition log: %zu file(s) in %s\n", log_files.size(), logs.c_str());
-  std::printf("Exports (%s) in %s:\n", exporters ? "cavemap export/slice" : "built-in",
-              out.c_str());
+  std::printf("Exports (cavemap export, cavemap slice) in %s:\n", out.c_str());
   for (const auto& f : outputs) std::printf("  %s\n", f.c_str());
   std::printf("Summary: %s\n", (out / "summary.json").c_str());
   return 0;
