@@ -66,19 +66,6 @@ protocol::ByteVector random_bytes(std::mt19937& rng, std::size_t n) {
   return v;
 }
 
-std::string run_cavemap(const std::vector<std::string>& args, const fs::path& output,
-                        int expect_rc = 0) {
-  std::vector<std::string> argv = {(test::bin_dir() / "cavemap").string()};
-  argv.insert(argv.end(), args.begin(), args.end());
-  auto c = sim::ChildProcess::spawn(argv, {}, output);
-  EXPECT_TRUE(c);
-  if (!c) return {};
-  const auto rc = c->wait_for(60s);
-  const std::string out = test::read_file(output);
-  EXPECT_EQ(rc, std::optional<int>(expect_rc)) << out;
-  return out;
-}
-
 // Per byte of a device's stream, its monotonic receive time.
 std::vector<std::int64_t> byte_times(const std::vector<test::LoggedPiece>& pieces) {
   std::vector<std::int64_t> t;
@@ -303,10 +290,10 @@ TEST(AcquisitionLogE2E, KillNineDuringHeavyWritingLosesAtMostTheFlushInterval) {
   // Readable as it is by @mcap/core too; then recovered both ways.
   test::expect_mcap_core_agrees(files[0]);
   const fs::path copy = dir / "recovered.mcap";
-  const std::string out =
-      run_cavemap({"log", "recover", files[0].string(), "-o", copy.string()}, dir / "recover.out");
+  const std::string out = test::run_cavemap(
+      {"log", "recover", files[0].string(), "-o", copy.string()}, dir / "recover.out");
   EXPECT_NE(out.find("recovered"), std::string::npos) << out;
-  run_cavemap({"log", "recover", files[0].string()}, dir / "recover2.out");
+  test::run_cavemap({"log", "recover", files[0].string()}, dir / "recover2.out");
   for (const fs::path& f : {copy, files[0]}) {
     const test::LogContents r = test::read_log(f);
     EXPECT_TRUE(r.scan.complete) << f;
@@ -315,9 +302,10 @@ TEST(AcquisitionLogE2E, KillNineDuringHeavyWritingLosesAtMostTheFlushInterval) {
     test::expect_mcap_core_agrees(f);
   }
   EXPECT_EQ(test::read_file(copy), test::read_file(files[0]));
-  const std::string info = run_cavemap({"log", "info", files[0].string()}, dir / "info.out");
+  const std::string info = test::run_cavemap({"log", "info", files[0].string()}, dir / "info.out");
   EXPECT_NE(info.find("complete, indexed, summary CRC ok"), std::string::npos) << info;
-  const std::string again = run_cavemap({"log", "recover", files[0].string()}, dir / "again.out");
+  const std::string again =
+      test::run_cavemap({"log", "recover", files[0].string()}, dir / "again.out");
   EXPECT_NE(again.find("complete already"), std::string::npos) << again;
 }
 
@@ -450,7 +438,7 @@ TEST(AcquisitionLogE2E, DiskFullWhileStreamingCostsTheLogNotTheDaemon) {
 
   test::expect_mcap_core_agrees(files[0]);
   test::expect_mcap_core_agrees(files[1]);
-  run_cavemap({"log", "recover", files[0].string()}, dir / "recover.out");
+  test::run_cavemap({"log", "recover", files[0].string()}, dir / "recover.out");
   const test::LogContents fixed = test::read_log(files[0]);
   EXPECT_TRUE(fixed.scan.complete);
   EXPECT_EQ(fixed.concatenated("/sonar/rx"), a);
@@ -484,8 +472,8 @@ TEST(AcquisitionLogE2E, LogInfoAndDecodeReadALogsChannels) {
         .write(reinterpret_cast<const char*>(bytes.data()),
                static_cast<std::streamsize>(bytes.size()));
   }
-  const auto info =
-      nlohmann::json::parse(run_cavemap({"log", "info", log.string(), "--json"}, dir / "info.out"));
+  const auto info = nlohmann::json::parse(
+      test::run_cavemap({"log", "info", log.string(), "--json"}, dir / "info.out"));
   EXPECT_EQ(info["messages"], 19);
   EXPECT_EQ(info["complete"], true);
   EXPECT_EQ(info["indexed"], true);
@@ -496,22 +484,23 @@ TEST(AcquisitionLogE2E, LogInfoAndDecodeReadALogsChannels) {
   EXPECT_EQ(info["channels"][0]["gaps"], 1);
   EXPECT_NEAR(info["channels"][0]["gap_list"][0]["seconds"].get<double>(), 5.1, 1e-9);
   EXPECT_EQ(info["channels"][1]["missing_sequence"], 1);
-  const std::string text = run_cavemap({"log", "info", log.string()}, dir / "info.txt");
+  const std::string text = test::run_cavemap({"log", "info", log.string()}, dir / "info.txt");
   EXPECT_NE(text.find("gaps longer than 2.0 s"), std::string::npos) << text;
 
   // decode picks the device's channel and the driver the log names.
-  std::string out = run_cavemap({"decode", log.string()}, dir / "d1.out", 1);
+  std::string out = test::run_cavemap({"decode", log.string()}, dir / "d1.out", 1);
   EXPECT_NE(out.find("--device is needed (devices in this log: sonar, gps)"), std::string::npos)
       << out;
-  out = run_cavemap({"decode", log.string(), "--device", "rov"}, dir / "d2.out", 1);
+  out = test::run_cavemap({"decode", log.string(), "--device", "rov"}, dir / "d2.out", 1);
   EXPECT_NE(out.find("no device \"rov\""), std::string::npos) << out;
-  out = run_cavemap({"decode", log.string(), "--device", "gps"}, dir / "d3.out", 1);
+  out = test::run_cavemap({"decode", log.string(), "--device", "gps"}, dir / "d3.out", 1);
   EXPECT_NE(out.find("does not say which driver gps used; give --driver"), std::string::npos)
       << out;
-  out = run_cavemap({"decode", log.string(), "--device", "sonar"}, dir / "d4.out", 1);
+  out = test::run_cavemap({"decode", log.string(), "--device", "sonar"}, dir / "d4.out", 1);
   EXPECT_NE(out.find("unknown driver \"raw\""), std::string::npos) << out;  // not a wire format
-  out = run_cavemap({"decode", "--device", "sonar", (dir / "info.out").string(), "--driver", "x"},
-                    dir / "d5.out", 1);
+  out = test::run_cavemap(
+      {"decode", "--device", "sonar", (dir / "info.out").string(), "--driver", "x"}, dir / "d5.out",
+      1);
   EXPECT_NE(out.find("--device applies only to acquisition logs"), std::string::npos) << out;
 }
 
@@ -543,9 +532,9 @@ TEST(AcquisitionLogE2E, DecodeReadsADevicesBytesOutOfALog) {
   }
   const fs::path raw = dir / "capture.raw";
   std::ofstream(raw, std::ios::binary) << sentence;
-  const std::string from_log = run_cavemap({"decode", log.string()}, dir / "log.out");
+  const std::string from_log = test::run_cavemap({"decode", log.string()}, dir / "log.out");
   const std::string from_raw =
-      run_cavemap({"decode", "--driver", "nmea", raw.string()}, dir / "raw.out");
+      test::run_cavemap({"decode", "--driver", "nmea", raw.string()}, dir / "raw.out");
   EXPECT_NE(from_log.find("\"type\":\"fix\""), std::string::npos) << from_log;
   EXPECT_EQ(from_log, from_raw);  // the same lines as decoding the capture itself
 }

@@ -25,19 +25,6 @@ fs::path golden(const char* name) {
   return test::source_dir() / "tests/golden/data/seanet-v4log" / name;
 }
 
-std::string run_cavemap(const std::vector<std::string>& args, const fs::path& output,
-                        int expect_rc) {
-  std::vector<std::string> argv = {(test::bin_dir() / "cavemap").string()};
-  argv.insert(argv.end(), args.begin(), args.end());
-  auto c = sim::ChildProcess::spawn(argv, {}, output);
-  EXPECT_TRUE(c);
-  if (!c) return {};
-  const auto rc = c->wait_for(60s);
-  const std::string out = test::read_file(output);
-  EXPECT_EQ(rc, std::optional<int>(expect_rc)) << out;
-  return out;
-}
-
 std::size_t count_of(const std::string& text, const std::string& what) {
   std::size_t n = 0;
   for (auto at = text.find(what); at != std::string::npos; at = text.find(what, at + 1)) ++n;
@@ -57,8 +44,8 @@ TEST(ImportV4log, EveryRecordBecomesOneSonarMessageWithItsTime) {
   test::TempDir dir;
   const fs::path in = golden("seaking_2005_like.raw");
   const fs::path out = dir.path() / "dive.mcap";
-  const std::string said =
-      run_cavemap({"import-v4log", in.string(), "-o", out.string()}, dir.path() / "import.out", 0);
+  const std::string said = test::run_cavemap({"import-v4log", in.string(), "-o", out.string()},
+                                             dir.path() / "import.out", 0);
   EXPECT_NE(said.find("6 SeaNet packets (4 scanlines, 2 config records)"), std::string::npos)
       << said;
 
@@ -91,8 +78,8 @@ TEST(ImportV4log, EveryRecordBecomesOneSonarMessageWithItsTime) {
   EXPECT_TRUE(found);
   test::expect_mcap_core_agrees(out);
 
-  const std::string decoded =
-      run_cavemap({"decode", out.string(), "--device", "sonar"}, dir.path() / "decode.out", 0);
+  const std::string decoded = test::run_cavemap({"decode", out.string(), "--device", "sonar"},
+                                                dir.path() / "decode.out", 0);
   EXPECT_EQ(count_of(decoded, "\"type\":\"head_data\""), 4u) << decoded;
   EXPECT_NE(decoded.find("\"type\":\"bbuser\""), std::string::npos) << decoded;
   EXPECT_NE(decoded.find("\"errors\":0"), std::string::npos) << decoded;
@@ -101,7 +88,7 @@ TEST(ImportV4log, EveryRecordBecomesOneSonarMessageWithItsTime) {
 TEST(ImportV4log, BadInputFailsClearlyAndLeavesNoFile) {
   test::TempDir dir;
   const fs::path out = dir.path() / "x.mcap";
-  std::string said = run_cavemap(
+  std::string said = test::run_cavemap(
       {"import-v4log", golden("bad_magic.raw").string(), "-o", out.string()}, dir.path() / "a", 1);
   EXPECT_NE(said.find("V4LOG"), std::string::npos) << said;
   EXPECT_FALSE(fs::exists(out));
@@ -109,23 +96,26 @@ TEST(ImportV4log, BadInputFailsClearlyAndLeavesNoFile) {
 
   // A damaged recording keeps what was read before the damage, and says where it stopped.
   const fs::path partial = dir.path() / "partial.mcap";
-  said = run_cavemap({"import-v4log", golden("truncated.raw").string(), "-o", partial.string()},
-                     dir.path() / "b", 0);
+  said =
+      test::run_cavemap({"import-v4log", golden("truncated.raw").string(), "-o", partial.string()},
+                        dir.path() / "b", 0);
   EXPECT_NE(said.find("warning"), std::string::npos) << said;
   EXPECT_NE(said.find("imported the 2 records before it"), std::string::npos) << said;
   EXPECT_EQ(test::read_log(partial).topics.at("/sonar/rx").size(), 2u);
 
-  said = run_cavemap({"import-v4log", (dir.path() / "missing.V4LOG").string(), "-o", out.string()},
-                     dir.path() / "c", 1);
+  said = test::run_cavemap(
+      {"import-v4log", (dir.path() / "missing.V4LOG").string(), "-o", out.string()},
+      dir.path() / "c", 1);
   EXPECT_NE(said.find("missing.V4LOG"), std::string::npos) << said;
 
   // Never overwrite without being asked.
-  run_cavemap({"import-v4log", golden("seaking_2005_like.raw").string(), "-o", out.string()},
-              dir.path() / "d", 0);
-  said = run_cavemap({"import-v4log", golden("seaking_2005_like.raw").string(), "-o", out.string()},
-                     dir.path() / "e", 1);
+  test::run_cavemap({"import-v4log", golden("seaking_2005_like.raw").string(), "-o", out.string()},
+                    dir.path() / "d", 0);
+  said = test::run_cavemap(
+      {"import-v4log", golden("seaking_2005_like.raw").string(), "-o", out.string()},
+      dir.path() / "e", 1);
   EXPECT_NE(said.find("exists (--force replaces it)"), std::string::npos) << said;
-  run_cavemap(
+  test::run_cavemap(
       {"import-v4log", golden("seaking_2005_like.raw").string(), "-o", out.string(), "--force"},
       dir.path() / "f", 0);
 }

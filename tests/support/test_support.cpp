@@ -1,15 +1,20 @@
 #include "test_support.hpp"
 
+#include <gtest/gtest.h>
+
 #include <netinet/in.h>
 #include <sys/socket.h>
 #include <unistd.h>
 
 #include <cstdlib>
 #include <fstream>
+#include <optional>
 #include <random>
 #include <sstream>
 
 #include <boost/asio/executor_work_guard.hpp>
+
+#include "cavemap/sim/child_process.hpp"
 
 namespace cavemap::test {
 
@@ -77,6 +82,19 @@ std::string read_file(const std::filesystem::path& p) {
   std::ostringstream s;
   s << in.rdbuf();
   return s.str();
+}
+
+std::string run_cavemap(const std::vector<std::string>& args, const std::filesystem::path& output,
+                        int expect_rc) {
+  std::vector<std::string> argv = {(bin_dir() / "cavemap").string()};
+  argv.insert(argv.end(), args.begin(), args.end());
+  auto c = sim::ChildProcess::spawn(argv, {}, output);
+  EXPECT_TRUE(c);
+  if (!c) return {};
+  const auto rc = c->wait_for(std::chrono::seconds(60));
+  const std::string out = read_file(output);
+  EXPECT_EQ(rc, std::optional<int>(expect_rc)) << out;
+  return out;
 }
 
 }  // namespace cavemap::test

@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <functional>
 #include <string>
+#include <vector>
 
 #include <boost/asio/io_context.hpp>
 
@@ -44,5 +45,10 @@ class TempDir {
 
 // Reads a whole file; empty if missing.
 [[nodiscard]] std::string read_file(const std::filesystem::path& p);
+
+// Runs the built `cavemap` with `args`, its stdout and stderr into `output`, and returns what
+// it printed; a test failure if it does not exit with `expect_rc` within 60 s.
+std::string run_cavemap(const std::vector<std::string>& args, const std::filesystem::path& output,
+                        int expect_rc = 0);
 
 }  // namespace cavemap::test
