@@ -19,6 +19,7 @@
 
 #include "bench.hpp"
 #include "cavemap/mapping/map_builder.hpp"
+#include "cavemap/mapping/wall_fill.hpp"
 #include "cavemap/protocol/seanet/message.hpp"
 #include "cavemap/sim/world/map_accuracy.hpp"
 #include "cavemap/sim/world/survey_run.hpp"
@@ -39,8 +40,11 @@ constexpr double kNearFieldCutM = 3.0;  // map.beam.min_range_m in the generated
 
 struct Figures {
   sw::AccuracyReport report;
+  sw::AccuracyReport filled;  // the map merged with its fill layer (default FillParams)
   std::uint64_t pings = 0;
+  std::uint64_t cells_filled = 0;
   double seconds = 0.0;
+  double fill_seconds = 0.0;
 };
 
 Figures map_survey(const sw::World& world, std::shared_ptr<const sw::Survey> survey,
@@ -76,8 +80,16 @@ Figures map_survey(const sw::World& world, std::shared_ptr<const sw::Survey> sur
       bearing = (bearing + kStepUnits) % protocol::seanet::kBearingUnitsPerTurn;
     }
   });
-  auto r = sw::map_accuracy(truth, builder.finish());
+  mapping::OctreeMap& map = builder.finish();
+  auto r = sw::map_accuracy(truth, map);
   if (r) f.report = *r;
+  // After wall filling, as `cavemap fill MAP -o FILL --merged MERGED` does it (the defaults).
+  const mapping::MapSnapshot measured = map.snapshot();
+  mapping::FillResult fill;
+  f.fill_seconds = seconds([&] { fill = mapping::fill_walls(measured, mapping::FillParams{}); });
+  f.cells_filled = fill.stats.cells_filled;
+  auto rf = sw::map_accuracy(truth, mapping::merge_fill(measured, fill.fill.snapshot()));
+  if (rf) f.filled = *rf;
   (void)world;
   return f;
 }
@@ -112,8 +124,17 @@ CAVEMAP_BENCH(survey_accuracy) {
       ctx.row(what + ": precision", 100 * f.report.precision, "%",
               fmt::format("{} occupied cells, ratio to noise 0: {:.2f}", f.report.occupied_cells,
                           clean_precision > 0 ? f.report.precision / clean_precision : 0.0));
+      ctx.row(what + ", after filling: coverage", 100 * f.filled.coverage, "%",
+              fmt::format("{} cells filled in {:.2f} s, ratio to unfilled: {:.2f}", f.cells_filled,
+                          f.fill_seconds,
+                          f.report.coverage > 0 ? f.filled.coverage / f.report.coverage : 0.0));
+      ctx.row(what + ", after filling: precision", 100 * f.filled.precision, "%",
+              fmt::format("{} occupied cells, ratio to unfilled: {:.2f}", f.filled.occupied_cells,
+                          f.report.precision > 0 ? f.filled.precision / f.report.precision : 0.0));
       ctx.metric(fmt::format("{}_noise_{}_coverage", name, noise), f.report.coverage);
       ctx.metric(fmt::format("{}_noise_{}_precision", name, noise), f.report.precision);
+      ctx.metric(fmt::format("{}_noise_{}_filled_coverage", name, noise), f.filled.coverage);
+      ctx.metric(fmt::format("{}_noise_{}_filled_precision", name, noise), f.filled.precision);
     }
     // The near-field cut at the default noise: the head's ring-down and near-field noise
     // (docs/worlds.md, Figure 20) against the first-strong-return rule of the beam model.

@@ -55,6 +55,10 @@ constexpr double kMinCoverage = 0.08;
 constexpr double kMinCoverage = 0.12;  // measured 0.155 (ideal pose: 0.163)
 #endif
 constexpr double kMinPrecision = 0.12;  // measured 0.155 (ideal pose: 0.160)
+// After wall filling (cavemap fill's defaults) the coverage rose by 1.35x and 1.37x (to 0.242
+// and 0.243), and precision was 0.173 and 0.184: what the fill invents lies near the walls.
+constexpr double kMinFillCoverageGain = 1.2;
+constexpr double kMinFilledPrecision = 0.12;
 
 std::string speed() {
   const char* s = std::getenv("CAVEMAP_E2E_SPEED");
@@ -160,6 +164,32 @@ TEST_F(SurveyE2e, TheMapMeetsTheAccuracyThresholds) {
   EXPECT_EQ(g_run->summary["accuracy"]["occupied_cells"].get<std::size_t>(), acc->occupied_cells);
 }
 
+// Wall filling (cavemap fill with its defaults, run by the demo) joins the scan planes: the
+// merged map covers more of the true wall than the measured one, and what the fill invents stays
+// near the walls (docs/accuracy.md, "After wall filling").
+TEST_F(SurveyE2e, WallFillingRaisesCoverageAndKeepsPrecision) {
+  auto truth_file = sw::read_truth(out() / "truth.json");
+  ASSERT_TRUE(truth_file) << truth_file.error();
+  auto map = mapping::load_map<mapping::OctreeMap::kBrickLog2>(out() / "state" / "map.cvm");
+  ASSERT_TRUE(map) << map.error();
+  auto merged = mapping::load_map<mapping::OctreeMap::kBrickLog2>(out() / "map-filled.cvm");
+  ASSERT_TRUE(merged) << merged.error();
+  const sw::TruthSurface truth = sw::truth_of(*truth_file->world, map->resolution());
+  auto before = sw::map_accuracy(truth, *map);
+  auto after = sw::map_accuracy(truth, *merged);
+  ASSERT_TRUE(before && after);
+  std::printf("after filling: coverage %.4f (before %.4f), precision %.4f (before %.4f)\n",
+              after->coverage, before->coverage, after->precision, before->precision);
+  EXPECT_GE(after->coverage, before->coverage * kMinFillCoverageGain);
+  EXPECT_GE(after->precision, kMinFilledPrecision);
+  // Filling only adds cells where the measured map knows nothing.
+  EXPECT_GT(after->occupied_cells, before->occupied_cells);
+  const nlohmann::json& f = g_run->summary["accuracy_filled"];
+  EXPECT_NEAR(f["coverage"].get<double>(), after->coverage, 1e-12);
+  EXPECT_NEAR(f["precision"].get<double>(), after->precision, 1e-12);
+  EXPECT_GT(f["cells_filled"].get<std::uint64_t>(), 0u);
+}
+
 TEST_F(SurveyE2e, EveryDeviceStreamedAndTheOutputsAreWritten) {
   const nlohmann::json& s = g_run->summary;
   std::vector<std::string> names;
@@ -174,7 +204,8 @@ TEST_F(SurveyE2e, EveryDeviceStreamedAndTheOutputsAreWritten) {
   EXPECT_GT(s["rays"]["integrated"].get<std::uint64_t>(), 1000u);
   EXPECT_EQ(s["rays"]["dropped"].get<std::uint64_t>(), 0u);
   EXPECT_EQ(log_files(out() / "logs").size(), 2u) << "one acquisition log per daemon start";
-  for (const char* f : {"map.ply", "map.bt", "slice-z.png", "slice-x.png", "slice-y.png"}) {
+  for (const char* f : {"map.ply", "map.bt", "slice-z.png", "slice-x.png", "slice-y.png",
+                        "fill.cvm", "map-filled.cvm", "map-filled.ply"}) {
     ASSERT_TRUE(fs::exists(out() / f)) << f;
     EXPECT_GT(fs::file_size(out() / f), 100u) << f;
   }

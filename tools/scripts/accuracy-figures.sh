@@ -6,13 +6,14 @@
 #
 # Environment: WORLDS ("pool cave"), SURVEY (short), ECHO ("0 1 2"; echo noise levels),
 # POSITION ("1"; position noise scales), SEEDS ("1"), POOL_SPEED (4), CAVE_SPEED (6).
-# Needs jq. Each run takes the survey's duration / speed plus about 20 s.
+# The last three columns are after wall filling (`cavemap fill` with its defaults, run by the
+# demo). Needs jq. Each run takes the survey's duration / speed plus about 20 s.
 set -euo pipefail
 build=${1:-build}
 out=${2:-accuracy-runs}
 mkdir -p "$out"
-echo "| world | survey | echo noise | position noise | seed | coverage | precision | occupied cells | rays | map memory |"
-echo "|---|---|---|---|---|---|---|---|---|---|"
+echo "| world | survey | echo noise | position noise | seed | coverage | precision | occupied cells | rays | map memory | coverage filled | precision filled | cells filled |"
+echo "|---|---|---|---|---|---|---|---|---|---|---|---|---|"
 for world in ${WORLDS:-pool cave}; do
   speed=${POOL_SPEED:-4}
   [ "$world" = cave ] && speed=${CAVE_SPEED:-6}
@@ -26,7 +27,10 @@ for world in ${WORLDS:-pool cave}; do
         jq -r '"| \(.world) | \(.survey) | \(.noise) | \(.position_noise) | \(.seed) | " +
                "\(.accuracy.coverage * 1000 | round / 10) % | \(.accuracy.precision * 1000 | round / 10) % | " +
                "\(.accuracy.occupied_cells) | \(.rays.integrated) | " +
-               "\(.map.memory_bytes / 1048576 * 10 | round / 10) MiB |"' "$dir/summary.json"
+               "\(.map.memory_bytes / 1048576 * 10 | round / 10) MiB | " +
+               "\(.accuracy_filled.coverage * 1000 | round / 10) % | " +
+               "\(.accuracy_filled.precision * 1000 | round / 10) % | \(.accuracy_filled.cells_filled) |"' \
+          "$dir/summary.json"
       done
     done
   done

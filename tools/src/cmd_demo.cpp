@@ -192,13 +192,28 @@ void run_tool(const fs::path& cavemap, std::vector<std::string> args, const fs::
   }
 }
 
+// The number of filled cells from `cavemap fill --json`'s JSON line (the file has the tool's
+// stderr too).
+std::uint64_t read_fill_cells(const fs::path& json_file) {
+  std::ifstream in(json_file);
+  nlohmann::json j;
+  for (std::string line; std::getline(in, line);) {
+    if (line.starts_with('{')) j = nlohmann::json::parse(line, nullptr, false);
+  }
+  if (!j.is_object() || !j.contains("cells_filled") || !j["cells_filled"].is_number_unsigned()) {
+    throw CommandError(fmt::format("{}: not the JSON of cavemap fill", json_file.string()));
+  }
+  return j["cells_filled"].get<std::uint64_t>();
+}
+
 int run_demo(DemoOptions o) {
   if (o.speed <= 0.0) o.speed = default_speed(o.world);
   const fs::path out = fs::absolute(o.out);
   const fs::path state = out / "state", logs = out / "logs", ptys = out / "pty";
   // A previous demo's results in the same folder are replaced, never mixed with this one's.
   for (const fs::path& p : {state, logs, ptys}) fs::remove_all(p);
-  for (const char* f : {"cavemapd.log", "sim.log", "summary.json", "truth.json"}) {
+  for (const char* f : {"cavemapd.log", "sim.log", "summary.json", "truth.json", "fill.cvm",
+                        "map-filled.cvm", "map-filled.ply", "fill.json"}) {
     fs::remove(out / f);
   }
   fs::create_directories(state);
@@ -359,6 +374,29 @@ int run_demo(DemoOptions o) {
       outputs.push_back(fmt::format("{} ({} = {:.2f} m)", p.filename().string(), axis, at));
     }
   }
+  // Wall filling, as a user runs it: `cavemap fill` with its defaults writes the fill layer and
+  // the measured map merged with it; the merged map is measured like the map.
+  std::optional<sw::AccuracyReport> filled_acc;
+  std::uint64_t cells_filled = 0;
+  if (ms.bricks > 0) {
+    const fs::path fill_file = out / "fill.cvm", merged_file = out / "map-filled.cvm";
+    const fs::path fill_json = out / "fill.json";
+    run_tool(cavemap,
+             {"fill", map_file.string(), "-o", fill_file.string(), "--merged", merged_file.string(),
+              "--json"},
+             fill_json);
+    cells_filled = read_fill_cells(fill_json);
+    auto merged = mapping::load_map<mapping::OctreeMap::kBrickLog2>(merged_file);
+    if (!merged) throw CommandError(fmt::format("the filled map: {}", merged.error()));
+    auto a = sw::map_accuracy(truth, *merged);
+    if (!a) throw CommandError(fmt::format("accuracy after filling: {}", a.error()));
+    filled_acc = *a;
+    const fs::path ply = out / "map-filled.ply";
+    run_tool(cavemap, {"export", "--map", merged_file.string(), "-o", ply.string()}, tool_log);
+    outputs.push_back(fill_file.filename().string());
+    outputs.push_back(merged_file.filename().string());
+    outputs.push_back(ply.filename().string());
+  }
   std::vector<std::string> log_files;
   for (const auto& e : fs::directory_iterator(logs)) {
     if (e.path().extension() == ".mcap") log_files.push_back(e.path().filename().string());
@@ -410,6 +448,16 @@ int run_demo(DemoOptions o) {
                          {"occupied_cells", acc->occupied_cells},
                          {"precise_cells", acc->precise_cells},
                          {"wall_filling", false}};
+  if (filled_acc) {
+    summary["accuracy_filled"] = {{"coverage", filled_acc->coverage},
+                                  {"precision", filled_acc->precision},
+                                  {"tolerance_m", filled_acc->tolerance_m},
+                                  {"covered_area_m2", filled_acc->covered_area_m2},
+                                  {"occupied_cells", filled_acc->occupied_cells},
+                                  {"precise_cells", filled_acc->precise_cells},
+                                  {"cells_filled", cells_filled},
+                                  {"wall_filling", true}};
+  }
   summary["logs"] = log_files;
   summary["exports"] = outputs;
   write_json(out / "summary.json", summary);
@@ -446,6 +494,14 @@ int run_demo(DemoOptions o) {
       "  precision %5.1f %% of %zu occupied cells\n",
       acc->tolerance_m, 100 * acc->coverage, acc->wall_area_m2, 100 * acc->precision,
       acc->occupied_cells);
+  if (filled_acc) {
+    std::printf(
+        "After wall filling (cavemap fill, its defaults: %llu cells filled):\n"
+        "  coverage  %5.1f %%\n"
+        "  precision %5.1f %% of %zu occupied cells\n",
+        static_cast<unsigned long long>(cells_filled), 100 * filled_acc->coverage,
+        100 * filled_acc->precision, filled_acc->occupied_cells);
+  }
   std::printf("Acquisition log: %zu file(s) in %s\n", log_files.size(), logs.c_str());
   std::printf("Exports (cavemap export, cavemap slice) in %s:\n", out.c_str());
   for (const auto& f : outputs) std::printf("  %s\n", f.c_str());
