@@ -26,8 +26,19 @@ function(cavemap_sanitize target)
   endif()
 endfunction()
 
+# Debug information in the Debug and RelWithDebInfo builds. -g1 (clang: line tables only) keeps
+# what backtraces, sanitizer reports, perf and core dumps need (function names, files, lines)
+# and drops the variables' descriptions: it cuts compile time by about a quarter (measured on
+# the heaviest files: 19.4 s -> 16.4 s, 21.5 s -> 14.2 s, 24.8 s -> 14.9 s with g++ 12 -O2), and
+# the three builds of CI are mostly compile time. Set CAVEMAP_DEBUG_INFO=-g for a debugger's
+# view of local variables.
+set(CAVEMAP_DEBUG_INFO "-g1" CACHE STRING "debug information flag for Debug and RelWithDebInfo")
+
 function(cavemap_target_defaults target)
   target_compile_features(${target} PUBLIC cxx_std_20)
+  # After CMake's own -g in the command line: the last -g level wins.
+  target_compile_options(${target} PRIVATE
+    $<$<CONFIG:Debug,RelWithDebInfo>:${CAVEMAP_DEBUG_INFO}>)
   set_target_properties(${target} PROPERTIES CXX_EXTENSIONS OFF)
   target_compile_options(${target} PRIVATE ${cavemap_warning_flags})
   if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")

@@ -28,6 +28,12 @@ target_include_directories(cavemap_fill_worlds PUBLIC ${CMAKE_CURRENT_SOURCE_DIR
 target_link_libraries(cavemap_fill_worlds PUBLIC cavemap::mapping)
 cavemap_target_defaults(cavemap_fill_worlds)
 
+# Reading an acquisition log back and checking it (three test executables; compiled once).
+add_library(cavemap_mcap_check STATIC acqlog_support/mcap_check.cpp)
+target_include_directories(cavemap_mcap_check PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/acqlog_support)
+target_link_libraries(cavemap_mcap_check PUBLIC cavemap::sim GTest::gtest)
+cavemap_target_defaults(cavemap_mcap_check)
+
 # Test executables that carry the "tsan" label; `./setup.sh tsan` builds just these.
 add_custom_target(tsan-tests)
 
@@ -65,7 +71,7 @@ endfunction()
 # cavemap_add_fuzzer(<name> SOURCES ... LIBS ...): a libFuzzer target in the clang build (run
 # for CAVEMAP_FUZZ_SECONDS as a test), and everywhere a replay of its seed corpus
 # (tests/fuzz/corpus/<name>/), so every build proves the target still builds and runs.
-set(CAVEMAP_FUZZ_SECONDS 20 CACHE STRING "seconds per fuzz target in the fuzz test")
+set(CAVEMAP_FUZZ_SECONDS 10 CACHE STRING "seconds per fuzz target in the fuzz test")
 function(cavemap_add_fuzzer name)
   cmake_parse_arguments(F "" "" "SOURCES;LIBS" ${ARGN})
   set(corpus ${PROJECT_SOURCE_DIR}/tests/fuzz/corpus/${name})

@@ -1,8 +1,7 @@
 cavemap_add_gtest(test_daemon_e2e LABEL e2e SOURCES test_daemon.cpp test_systemd_notify.cpp)
 add_dependencies(test_daemon_e2e cavemapd cavemap)
 cavemap_add_gtest(test_acqlog_e2e LABEL e2e TIMEOUT 300
-  SOURCES test_acquisition_log_e2e.cpp ../acqlog_support/mcap_check.cpp)
-target_include_directories(test_acqlog_e2e PRIVATE ${PROJECT_SOURCE_DIR}/tests/acqlog_support)
+  SOURCES test_acquisition_log_e2e.cpp LIBS cavemap_mcap_check)
 add_dependencies(test_acqlog_e2e cavemapd cavemap)
 cavemap_add_gtest(test_gps_e2e LABEL e2e SOURCES test_gps_e2e.cpp TIMEOUT 60)
 add_dependencies(test_gps_e2e cavemapd)
@@ -11,8 +10,7 @@ add_dependencies(test_pose_e2e cavemapd)
 cavemap_add_gtest(test_videoray_e2e LABEL e2e SOURCES test_videoray_daemon.cpp TIMEOUT 120)
 add_dependencies(test_videoray_e2e cavemapd)
 cavemap_add_gtest(test_import_v4log LABEL e2e TIMEOUT 120
-  SOURCES test_import_v4log.cpp ../acqlog_support/mcap_check.cpp)
-target_include_directories(test_import_v4log PRIVATE ${PROJECT_SOURCE_DIR}/tests/acqlog_support)
+  SOURCES test_import_v4log.cpp LIBS cavemap_mcap_check)
 add_dependencies(test_import_v4log cavemap)
 cavemap_add_gtest(test_cli_fill LABEL e2e SOURCES test_cli_fill.cpp LIBS cavemap_fill_worlds
   TIMEOUT 120)

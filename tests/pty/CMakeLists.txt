@@ -1,8 +1,7 @@
 cavemap_add_gtest(test_serial_pty LABEL pty
   SOURCES test_serial_transport.cpp test_device_session.cpp test_pty_endpoint.cpp)
 cavemap_add_gtest(test_acqlog_pty LABEL "pty;tsan" TIMEOUT 120
-  SOURCES test_acquisition_log.cpp ../acqlog_support/mcap_check.cpp LIBS cavemap::daemon)
-target_include_directories(test_acqlog_pty PRIVATE ${PROJECT_SOURCE_DIR}/tests/acqlog_support)
+  SOURCES test_acquisition_log.cpp LIBS cavemap::daemon cavemap_mcap_check)
 cavemap_add_gtest(test_gps_tether_pty LABEL pty SOURCES test_gps_tether.cpp TIMEOUT 120)
 cavemap_add_gtest(test_gpsd_source LABEL pty SOURCES test_gpsd_source.cpp TIMEOUT 120)
 cavemap_add_gtest(test_usb_link LABEL pty SOURCES test_usb_link.cpp TIMEOUT 60)
