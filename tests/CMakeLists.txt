@@ -31,7 +31,7 @@ cavemap_target_defaults(cavemap_fill_worlds)
 # Reading an acquisition log back and checking it (three test executables; compiled once).
 add_library(cavemap_mcap_check STATIC acqlog_support/mcap_check.cpp)
 target_include_directories(cavemap_mcap_check PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/acqlog_support)
-target_link_libraries(cavemap_mcap_check PUBLIC cavemap::sim GTest::gtest)
+target_link_libraries(cavemap_mcap_check PUBLIC cavemap_test_support)
 cavemap_target_defaults(cavemap_mcap_check)
 
 # Test executables that carry the "tsan" label; `./setup.sh tsan` builds just these.
