@@ -101,8 +101,11 @@ case "$job" in
     install_missing "${build_pkgs[@]}" "${test_pkgs[@]}"
     # Only the tests labelled "tsan" (concurrency between the map writer and its readers) are
     # built and run: TSan is for the code that has threads, and it is slow.
+    # -O1, the level ThreadSanitizer's documentation builds with: the build is most of this
+    # job's time, and g++ 12 compiles our heaviest files at -O1 in 0.65-0.9 of the -O2 time.
     if [ ! -f build-tsan/CMakeCache.txt ]; then
       cmake -S . -B build-tsan -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+        "-DCMAKE_CXX_FLAGS_RELWITHDEBINFO=-O1 -DNDEBUG" \
         -DCAVEMAP_SANITIZE=thread -DCAVEMAP_BUILD_TESTS=ON -DCAVEMAP_BUILD_BENCHMARKS=OFF
     fi
     cmake --build build-tsan -j "$jobs" --target tsan-tests

@@ -12,7 +12,7 @@
 //    the same bricks in the same order, every cell byte for byte. The header's version counter
 //    counts the daemon's publications and is not compared.
 //
-// CAVEMAP_E2E_SPEED overrides the survey speed (default 6: about 75 s of survey).
+// CAVEMAP_E2E_SPEED overrides the survey speed (default 6: about 75 s of survey; 3 under ASan).
 
 #include <gtest/gtest.h>
 
@@ -60,9 +60,17 @@ constexpr double kMinPrecision = 0.12;  // measured 0.155 (ideal pose: 0.160)
 constexpr double kMinFillCoverageGain = 1.2;
 constexpr double kMinFilledPrecision = 0.12;
 
+// Under AddressSanitizer the survey runs at 3x: at 6x the sanitized simulator rendered so few
+// pings that coverage (0.083) sat just above its bound.
+#ifdef CAVEMAP_E2E_SANITIZED
+constexpr const char* kDefaultSpeed = "3";
+#else
+constexpr const char* kDefaultSpeed = "6";
+#endif
+
 std::string speed() {
   const char* s = std::getenv("CAVEMAP_E2E_SPEED");
-  return s != nullptr && *s != '\0' ? s : "6";
+  return s != nullptr && *s != '\0' ? s : kDefaultSpeed;
 }
 
 struct DemoRun {
