@@ -26,6 +26,7 @@
 #include "cavemap/drivers/raw_sink.hpp"
 #include "cavemap/mapping/map_slice.hpp"
 #include "cavemap/protocol/api/base64.hpp"
+#include "daemon_core.hpp"
 #include "map_bench_support.hpp"
 #include "test_support.hpp"
 
@@ -112,20 +113,10 @@ namespace {
 
 // An in-process daemon core: the API server and hub on a loop thread, the map worker and the
 // map API, as cavemapd wires them; a "ping" stream fed at 20 Hz like a sonar's.
-struct Core {
-  boost::asio::io_context io;
-  boost::asio::executor_work_guard<boost::asio::io_context::executor_type> guard =
-      boost::asio::make_work_guard(io);
-  daemon::DaemonConfig config;
-  drivers::Bus bus;
-  drivers::FanoutRawSink raw_sink;
-  std::unique_ptr<daemon::ApiServer> api;
-  std::unique_ptr<daemon::WatchHub> watch;
-  std::unique_ptr<daemon::AppContext> context;
+struct Core : test::DaemonCore {
   std::unique_ptr<daemon::MapWorker> worker;
   std::unique_ptr<daemon::MapApi> map_api;
   boost::asio::steady_timer ping_timer{io};
-  std::thread loop;
   test::TempDir dir;
   int pings = 0;
 
@@ -135,18 +126,14 @@ struct Core {
     config.api.max_clients = 64;
     config.map.publish_interval = 10ms;
     config.map.save_interval = 3600s;
-    api = std::make_unique<daemon::ApiServer>(io, config.api, nlohmann::json{{"class", "VERSION"}});
-    watch = std::make_unique<daemon::WatchHub>(*api);
+    make_context();
     watch->add_stream("ping", 20, 5, "pings");
-    context = std::make_unique<daemon::AppContext>(
-        daemon::AppContext{io, config, bus, raw_sink, *api, *watch, [](std::string_view) {}});
     worker = std::make_unique<daemon::MapWorker>(*context, config.map, nullptr);
     map_api = std::make_unique<daemon::MapApi>(*context, worker.get());
     map_api->start();
     worker->start();
-    api->start();
     tick();
-    loop = std::thread([this] { io.run(); });
+    run_loop();
   }
   void tick() {
     ping_timer.expires_after(50ms);
@@ -160,24 +147,15 @@ struct Core {
       tick();
     });
   }
-  unsigned port() {
-    std::promise<unsigned> p;
-    boost::asio::post(io, [&] { p.set_value(api->bound_port()); });
-    return p.get_future().get();
-  }
   ~Core() {
-    std::promise<void> done;
-    boost::asio::post(io, [&] {
+    on_loop([this] {
       ping_timer.cancel();
       api->stop();
       map_api->stop();
-      done.set_value();
+      return 0;
     });
-    done.get_future().get();
     worker->stop();
-    guard.reset();
-    io.stop();
-    loop.join();
+    stop_loop();
   }
 };
 

@@ -18,6 +18,7 @@
 #include "cavemap/drivers/bus.hpp"
 #include "cavemap/drivers/raw_sink.hpp"
 #include "cavemap/mapping/map_file.hpp"
+#include "daemon_core.hpp"
 #include "fill_worlds.hpp"
 #include "test_support.hpp"
 
@@ -26,45 +27,24 @@ namespace {
 
 using namespace std::chrono_literals;
 
-struct Fill : testing::Test {
+struct Fill : testing::Test, test::DaemonCore {
   test::TempDir dir;
-  boost::asio::io_context io;
-  boost::asio::executor_work_guard<boost::asio::io_context::executor_type> guard =
-      boost::asio::make_work_guard(io);
-  DaemonConfig config;
-  drivers::Bus bus;
-  drivers::FanoutRawSink raw_sink;
-  std::unique_ptr<ApiServer> api;
-  std::unique_ptr<WatchHub> watch;
-  std::unique_ptr<AppContext> context;
   std::unique_ptr<FillService> service;
   std::shared_ptr<const mapping::MapSnapshot> snapshot;  // what the "map worker" publishes
   std::mutex snapshot_mutex;
-  std::thread loop;
 
-  template <class F>
-  auto on_loop(F fn) {
-    std::packaged_task<decltype(fn())()> task(std::move(fn));
-    auto result = task.get_future();
-    boost::asio::post(io, [&task] { task(); });
-    return result.get();
-  }
   void start(std::size_t keep_files = 5) {
     config.state_dir = dir.path();
     config.api.port = 0;
     config.map.fill.direction_source = mapping::DirectionSource::given;
     config.map.fill_keep_files = keep_files;
-    api = std::make_unique<ApiServer>(io, config.api, nlohmann::json{{"class", "VERSION"}});
-    watch = std::make_unique<WatchHub>(*api);
-    context = std::make_unique<AppContext>(
-        AppContext{io, config, bus, raw_sink, *api, *watch, [](std::string_view) {}});
+    make_context();
     service = std::make_unique<FillService>(*context, config.map, [this] {
       std::lock_guard lock(snapshot_mutex);
       return snapshot;
     });
     service->start();
-    api->start();
-    loop = std::thread([this] { io.run(); });
+    run_loop();
   }
   void TearDown() override {
     if (!loop.joinable()) return;
@@ -73,9 +53,7 @@ struct Fill : testing::Test {
       api->stop();
       return 0;
     });
-    guard.reset();
-    io.stop();
-    loop.join();
+    stop_loop();
   }
   void publish(const test::TunnelWorld& w) {
     test::SyntheticSurvey s = test::survey(w, {});

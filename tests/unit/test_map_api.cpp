@@ -28,6 +28,7 @@
 #include "cavemap/mapping/map_export.hpp"
 #include "cavemap/mapping/map_file.hpp"
 #include "cavemap/protocol/api/base64.hpp"
+#include "daemon_core.hpp"
 #include "map_workload.hpp"
 #include "test_support.hpp"
 
@@ -44,29 +45,12 @@ std::vector<test::Sweep> survey() {
   return test::make_survey(o);
 }
 
-struct MapApiTest : testing::Test {
+struct MapApiTest : testing::Test, test::DaemonCore {
   test::TempDir dir;
-  boost::asio::io_context io;
-  boost::asio::executor_work_guard<boost::asio::io_context::executor_type> guard =
-      boost::asio::make_work_guard(io);
-  daemon::DaemonConfig config;
-  drivers::Bus bus;
-  drivers::FanoutRawSink raw_sink;
-  std::unique_ptr<daemon::ApiServer> api;
-  std::unique_ptr<daemon::WatchHub> watch;
-  std::unique_ptr<daemon::AppContext> context;
   std::unique_ptr<daemon::MapWorker> worker;
   std::unique_ptr<daemon::MapApi> map_api;
-  std::thread loop;
   std::vector<test::Sweep> sweeps = survey();
 
-  template <class F>
-  auto on_loop(F fn) {
-    std::packaged_task<decltype(fn())()> task(std::move(fn));
-    auto result = task.get_future();
-    boost::asio::post(io, [&task] { task(); });
-    return result.get();
-  }
   // with_worker false: the map is disabled. start_worker false: enabled but not yet published.
   void start(bool with_worker = true, bool start_worker = true, std::size_t queue_bytes = 8 << 20) {
     config.state_dir = dir.path() / "state";
@@ -74,16 +58,12 @@ struct MapApiTest : testing::Test {
     config.api.max_queue_bytes = queue_bytes;
     config.map.publish_interval = 20ms;
     config.map.save_interval = 3600s;
-    api = std::make_unique<daemon::ApiServer>(io, config.api, json{{"class", "VERSION"}});
-    watch = std::make_unique<daemon::WatchHub>(*api);
-    context = std::make_unique<daemon::AppContext>(
-        daemon::AppContext{io, config, bus, raw_sink, *api, *watch, [](std::string_view) {}});
+    make_context();
     if (with_worker) worker = std::make_unique<daemon::MapWorker>(*context, config.map, nullptr);
     map_api = std::make_unique<daemon::MapApi>(*context, worker.get());
     map_api->start();
     if (worker && start_worker) worker->start();
-    api->start();
-    loop = std::thread([this] { io.run(); });
+    run_loop();
   }
   void TearDown() override {
     if (!loop.joinable()) return;
@@ -93,12 +73,7 @@ struct MapApiTest : testing::Test {
       return 0;
     });
     if (worker) worker->stop();
-    guard.reset();
-    io.stop();
-    loop.join();
-  }
-  unsigned port() {
-    return on_loop([this] { return unsigned{api->bound_port()}; });
+    stop_loop();
   }
   test::ApiTestClient client() {
     auto c = test::ApiTestClient::connect(port(), 5s);
