@@ -8,9 +8,11 @@ add_library(cavemap_mapping
   src/pose/pose_config.cpp
   src/pose/pose_estimator.cpp
   src/pose/pose_pipeline.cpp
-  src/pose/sonar_geometry.cpp
   # The map core (issue 8): octree, array baseline, beam model, map files, ray placement.
   src/beam_model.cpp
+  src/head_geometry.cpp
+  src/echo_detector.cpp
+  src/fan_model.cpp
   src/dense_array_map.cpp
   src/map_builder.cpp
   src/map_config.cpp

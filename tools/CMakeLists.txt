@@ -28,13 +28,13 @@ target_sources(cavemap_sim PRIVATE
   sim/src/world/accuracy.cpp
   sim/src/world/cave_world.cpp
   sim/src/world/echo_model.cpp
-  sim/src/world/head_pose.cpp
   sim/src/world/pool_world.cpp
   sim/src/world/survey.cpp
   sim/src/world/survey_devices.cpp
   sim/src/world/survey_run.cpp
   sim/src/world/map_accuracy.cpp
   sim/src/world/surveys.cpp
+  sim/src/world/visibility.cpp
   sim/src/world/world.cpp
   sim/src/world/world_sonar.cpp
 )

@@ -86,7 +86,7 @@ struct ToJson {
   json operator()(const SonarPing& r) const {
     json j = {{"type", "head_data"},
               {"bearing", r.bearing},
-              {"bearing_deg", r.bearing * 360.0 / SonarPing::kBearingUnitsPerTurn},
+              {"bearing_deg", r.bearing * 360.0 / seanet::kBearingUnitsPerTurn},
               {"bearing_rad", r.bearing_rad()},
               {"head_angle_rad", r.head_angle_rad()},
               {"nbins", r.intensities.size()},

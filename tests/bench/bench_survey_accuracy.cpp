@@ -66,7 +66,7 @@ Figures map_survey(const sw::World& world, std::shared_ptr<const sw::Survey> sur
                            (2.0 * std::numbers::pi / protocol::seanet::kBearingUnitsPerTurn);
       const auto time_ns = static_cast<std::int64_t>(t * 1e9);
       mapping::PlacedRay ray;
-      const sw::BeamPose beam = view.beam(angle, time_ns);
+      const sw::Beam beam = view.beam(angle, time_ns);
       ray.time_ns = time_ns;
       ray.origin = beam.origin;
       ray.direction = beam.direction;

@@ -54,7 +54,7 @@ double cast_rate(const Scene& s, int pings, long* steps) {
   const double secs = cavemap::bench::seconds([&] {
     for (int p = 0; p < pings; ++p) {
       const double angle = (p % 200) * 2.0 * std::numbers::pi / 200.0;
-      const BeamPose b = beam_at(s.head, angle);
+      const Beam b = beam_at(s.head, angle);
       const auto h = s.world->cast(b.origin, b.direction, kBins * kBin);
       *steps += World::last_cast_steps();
       sink = h ? h->range_m : 0.0;

@@ -18,7 +18,7 @@ cavemap_add_gtest(test_seanet LABEL unit
 # Pose estimation (docs/pose.md): mapping-level tests, and the component with cavemapd's config.
 cavemap_add_gtest(test_pose LABEL unit
   SOURCES test_pose_series.cpp test_pose_frame.cpp test_pose_estimator.cpp
-          test_pose_geometry.cpp test_pose_pipeline.cpp
+          test_head_geometry.cpp test_pose_pipeline.cpp
   LIBS cavemap::mapping PkgConfig::GEOGRAPHICLIB)
 cavemap_add_gtest(test_pose_daemon LABEL unit
   SOURCES test_pose_config.cpp test_pose_component.cpp

@@ -336,8 +336,7 @@ TEST(SeanetDecoder, MountingIsStampedFromTheOptions) {
   auto r = decode_head_data(v::head_data_dst_2017(), o);
   ASSERT_TRUE(r);
   EXPECT_EQ(r->mounting, o.mounting);
-  // Bearing 3118 is 82 units (4.6125 deg) left of ahead: -4.6125 deg in the head frame,
-  // +4.6125 inverted, +90 offset.
+  // Bearing 3118 is 82 units (4.6125 deg) left of ahead: -4.6125 deg in the head frame (the
+  // mounting is applied by mapping/head_geometry.hpp, tested in test_head_geometry.cpp).
   EXPECT_NEAR(r->head_angle_rad() * 180 / 3.14159265358979, -4.6125, 1e-9);
-  EXPECT_NEAR(r->mounted_angle_rad() * 180 / 3.14159265358979, 94.6125, 1e-9);
 }

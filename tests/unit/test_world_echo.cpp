@@ -29,7 +29,7 @@ EchoOptions narrow(double noise, bool multipath = true) {
   return o;
 }
 
-std::vector<std::uint8_t> render(const EchoModel& m, const World& w, const BeamPose& b,
+std::vector<std::uint8_t> render(const EchoModel& m, const World& w, const Beam& b,
                                  std::size_t bins = kBins, std::uint64_t ping = 0,
                                  EchoStats* stats = nullptr) {
   std::vector<std::uint8_t> out(bins);
@@ -56,7 +56,7 @@ double mean_in(const std::vector<double>& v, double r0, double r1) {
 }
 
 // Figure 20's statistic: the mean absolute difference between successive bins, by range.
-std::vector<double> successive_difference(const EchoModel& m, const World& w, const BeamPose& b,
+std::vector<double> successive_difference(const EchoModel& m, const World& w, const Beam& b,
                                           int pings) {
   std::vector<double> acc(kBins, 0.0);
   for (int p = 0; p < pings; ++p) {
@@ -68,10 +68,10 @@ std::vector<double> successive_difference(const EchoModel& m, const World& w, co
 }
 
 // A horizontal scan in the pool, 10 m from the deep end's wall, looking at it.
-const BeamPose kAtNorthWall{{12.5, 40.0, -3.0}, {0, 1, 0}, {0, 0, 1}};
+const Beam kAtNorthWall{{12.5, 40.0, -3.0}, {0, 1, 0}, {0, 0, 1}};
 
 // In the open sea outside the cave, looking out: nothing within 50 m.
-BeamPose open_sea(const CaveWorld& cave) {
+Beam open_sea(const CaveWorld& cave) {
   const CaveStation st = cave.at(-20.0);
   return {{st.centre.x, st.centre.y, -10.0}, st.direction * -1.0, {0, 0, 1}};
 }
@@ -105,7 +105,7 @@ TEST(EchoModel, ObliqueIncidenceLowersTheReturnAndLengthensIt) {
   const auto at = [&](double incidence_deg) {
     const double a = incidence_deg * kDeg;
     // Always 10 m from the wall along the beam.
-    const BeamPose b{
+    const Beam b{
         {12.5, 50.0 - 10.0 * std::cos(a), -3.0}, {std::sin(a), std::cos(a), 0}, {0, 0, 1}};
     return render(m, pool, b);
   };
@@ -130,7 +130,7 @@ TEST(EchoModel, ObliqueIncidenceLowersTheReturnAndLengthensIt) {
 TEST(EchoModel, NearFieldNoiseOnlyNearTheHeadLikeFigure20) {
   const CaveWorld cave;
   const EchoModel m(narrow(1.0));
-  const BeamPose b = open_sea(cave);
+  const Beam b = open_sea(cave);
   const auto diff = successive_difference(m, cave, b, 60);
   const double near = mean_in(diff, 0.0, 0.5);
   const double medium = mean_in(diff, 5.0, 10.0);
@@ -185,7 +185,7 @@ TEST(EchoModel, GhostsAppearBehindTiledWallsInThePoolAndNotInTheCave) {
   // In the pool, 12.5 m from the east wall, looking at it: the mirror path bounces back across
   // to the west wall (25 m) and returns the same way: a false wall at 12.5 + 25 = 37.5 m.
   const PoolWorld pool;
-  const BeamPose east{{12.5, 40.0, -2.65}, {1, 0, 0}, {0, 0, 1}};
+  const Beam east{{12.5, 40.0, -2.65}, {1, 0, 0}, {0, 0, 1}};
   EchoStats st;
   const auto with = render(EchoModel(on), pool, east, kBins, 0, &st);
   const auto without = render(EchoModel(off), pool, east);
@@ -197,7 +197,7 @@ TEST(EchoModel, GhostsAppearBehindTiledWallsInThePoolAndNotInTheCave) {
   const CaveWorld cave;
   const CaveStation cs = cave.at(20.0);
   const double h = cs.heading_deg * kDeg;
-  const BeamPose across{
+  const Beam across{
       {cs.centre.x, cs.centre.y, -17.0}, {std::cos(h), -std::sin(h), 0}, {0, 0, 1}};
   EchoStats cst;
   const auto cave_with = render(EchoModel(on), cave, across, kBins, 0, &cst);
@@ -229,7 +229,7 @@ TEST(EchoModel, PingIsThePlacedRayOfTheBeam) {
   EXPECT_DOUBLE_EQ(ray.bin_length_m, kBin);
   EXPECT_DOUBLE_EQ(ray.direction.y, 1.0);
   EXPECT_DOUBLE_EQ(ray.plane_normal.z, 1.0);
-  const BeamPose back = beam_of(ray);
+  const Beam back = beam_of(ray);
   EXPECT_EQ(render(m, pool, back, kBins, 3), ray.intensities);
 }
 

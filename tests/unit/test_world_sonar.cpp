@@ -26,7 +26,7 @@ void expect_near(Vec3 a, Vec3 b, double tol = 1e-12) {
 }
 
 TEST(HeadPose, MountingsPointWhereTheConventionsSay) {
-  RovPose rov{{10.0, 20.0, -5.0}, 90.0, 0.0, 0.0};  // facing east
+  BodyPose rov{{10.0, 20.0, -5.0}, 90.0, 0.0, 0.0};  // facing east
   SonarMounting m;
   m.offset_forward_m = 0.1;
   m.offset_down_m = -0.15;
@@ -34,7 +34,7 @@ TEST(HeadPose, MountingsPointWhereTheConventionsSay) {
   expect_near(h.origin, {10.1, 20.0, -4.85});
   expect_near(h.ahead, {1, 0, 0});   // forward
   expect_near(h.right, {0, -1, 0});  // starboard of an east-facing ROV: south
-  BeamPose b = beam_at(h, kPi / 2.0);
+  Beam b = beam_at(h, kPi / 2.0);
   expect_near(b.direction, {0, -1, 0});
   expect_near(b.plane_normal, {0, 0, -1});  // ahead x right: the bearing turns clockwise
 
@@ -110,7 +110,7 @@ TEST(WorldSonarView, AHorizontalSweepShowsThePool) {
     std::vector<std::uint8_t> bins(794);
     view.render(angle, static_cast<std::uint16_t>(bearing), 0.0638, 0,
                 static_cast<std::uint64_t>(bearing), bins);
-    const BeamPose beam = beam_at(head, angle);
+    const Beam beam = beam_at(head, angle);
     const auto wall = pool->cast(beam.origin, beam.direction, 50.0);
     if (!wall || wall->range_m < 4.5) continue;
     const double incidence = std::acos(-cavemap::mapping::dot(beam.direction, wall->normal));

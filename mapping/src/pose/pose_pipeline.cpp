@@ -7,7 +7,7 @@
 #include <fmt/format.h>
 
 #include "cavemap/mapping/pose/angles.hpp"
-#include "cavemap/mapping/pose/sonar_geometry.hpp"
+#include "cavemap/mapping/head_geometry.hpp"
 #include "cavemap/protocol/common/log.hpp"
 
 namespace cavemap::mapping::pose {
@@ -102,9 +102,10 @@ IngestOutcome PosePipeline::on_ping(const protocol::SonarPing& ping) {
     return reject_ping(Rejection::head_fault,
                        "the head reports a motor error (MotErr): the bearing is not to be trusted");
   }
-  if (ping.bearing >= kBearingUnitsPerTurn) {
-    return reject_ping(Rejection::out_of_range, fmt::format("bearing {} beyond 0..{}", ping.bearing,
-                                                            kBearingUnitsPerTurn - 1));
+  if (ping.bearing >= protocol::seanet::kBearingUnitsPerTurn) {
+    return reject_ping(Rejection::out_of_range,
+                       fmt::format("bearing {} beyond 0..{}", ping.bearing,
+                                   protocol::seanet::kBearingUnitsPerTurn - 1));
   }
   if (!std::isfinite(ping.bin_length_m)) {
     return reject_ping(Rejection::not_finite, fmt::format("bin length {}", ping.bin_length_m));
@@ -186,7 +187,9 @@ void PosePipeline::place(Pending& p) {
     log_->info("rays placed{}", rays_.placed == 0 ? " (first ray)" : " again");
   }
   last_outcome_ = kPlaced;
-  const BeamGeometry g = beam_geometry(*state, p.ping.mounting, p.ping.bearing);
+  const Beam g = beam_of(BodyPose{state->position, state->heading_deg, state->pitch_deg,
+                                  state->roll_deg},
+                         p.ping.mounting, p.ping.bearing);
   PlacedRay ray;
   ray.time_ns = p.ping.time.utc_ns;
   ray.origin = g.origin;
@@ -195,6 +198,7 @@ void PosePipeline::place(Pending& p) {
   ray.bin_length_m = p.ping.bin_length_m;
   ray.intensities = std::move(p.ping.intensities);
   ray.sigma_m = state->sigma_m();
+  ray.water_surface_z = 0.0;  // the local frame's z = 0 is the sea surface (docs/pose.md)
   ++rays_.placed;
   last_placed_ = *state;
   for (const RaySink& sink : sinks_) sink(ray);

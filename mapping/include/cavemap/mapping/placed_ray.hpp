@@ -5,6 +5,7 @@
 // model turns this into cell updates. Neither side needs to know about the other.
 
 #include <cstdint>
+#include <limits>
 #include <vector>
 
 #include "cavemap/mapping/vec3.hpp"
@@ -20,6 +21,9 @@ struct PlacedRay {
   double bin_length_m = 0.0;
   std::vector<std::uint8_t> intensities;  // 0..255, bin i starts at i * bin_length_m
   double sigma_m = 0.0;                   // position uncertainty of the origin (1 sigma)
+  // The water surface's height in the local frame (z = 0 for the pose estimator's frame, which
+  // puts the sea surface at z = 0); NaN when unknown. Nothing above it is water.
+  double water_surface_z = std::numeric_limits<double>::quiet_NaN();
 };
 
 }  // namespace cavemap::mapping

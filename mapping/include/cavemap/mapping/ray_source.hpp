@@ -7,7 +7,9 @@
 // until the measurements around their time have arrived, so it emits through a sink rather than
 // returning one ray per ping.
 
+#include <cmath>
 #include <cstdint>
+#include <limits>
 #include <functional>
 #include <optional>
 #include <string_view>
@@ -36,18 +38,18 @@ class RaySource {
 struct FixedPose {
   Vec3 position;
   double heading_deg = 0.0;
-  friend bool operator==(const FixedPose&, const FixedPose&) = default;
+  // Where the water surface is in this frame, if known: nothing above it is water.
+  double water_surface_z = std::numeric_limits<double>::quiet_NaN();
+  friend bool operator==(const FixedPose& a, const FixedPose& b) {
+    const bool same_surface = (std::isnan(a.water_surface_z) && std::isnan(b.water_surface_z)) ||
+                              a.water_surface_z == b.water_surface_z;
+    return a.position == b.position && a.heading_deg == b.heading_deg && same_surface;
+  }
 };
 
-// A ping placed with the ROV at `pose`, using the ping's own mounting (seanet.md §6 for bearings):
-// - bearing b in 1/16 gradian, α = (b − 3200)·0.05625° + bearing_offset_deg, clockwise from
-//   the head's "ahead" seen from above the head; an inverted head mirrors it (α → −α).
-// - horizontal: ahead = ROV forward, positive α to starboard; the scan plane is horizontal.
-// - vertical_athwartships: ahead = up, positive α to starboard; the plane across the ROV.
-// - vertical_fore_aft: ahead = up, positive α forward; the plane along the ROV.
-// - the origin is the head: position + forward·offset_forward + starboard·offset_starboard
-//   − up·offset_down.
-// - the bin length is the ping's (from ADInterval, seanet.md §7), or range / bins if it has none.
+// A ping placed with the ROV level at `pose`, with the ping's own mounting (head_geometry.hpp);
+// the bin length is the ping's (from ADInterval, docs/protocols/seanet.md), or range / bins if it
+// has none.
 // nullopt for a ping with no bins or no usable bin length.
 [[nodiscard]] std::optional<PlacedRay> place_ping(const protocol::SonarPing& ping,
                                                   const FixedPose& pose);

@@ -39,6 +39,7 @@ TruthSurface truth_of(const World& world, double spacing_m) {
   TruthSurface t;
   t.samples = world.sample_walls(spacing_m);
   t.distance = [&world](Vec3 p) { return world.wall_distance(p); };
+  t.signed_distance = [&world](Vec3 p) { return world.wall_signed_distance(p); };
   t.spacing_m = spacing_m;
   return t;
 }
@@ -67,7 +68,19 @@ tl::expected<void, std::string> AccuracyMeter::add(Vec3 centre) {
     return tl::unexpected(std::string("accuracy: cell centre is not finite or too far out"));
   }
   entries_.push_back({pack(b[0], b[1], b[2]), centre});
-  if (truth_->distance(centre) <= tolerance_m_) ++precise_;
+  const double d = truth_->distance(centre);
+  for (std::size_t i = 0; i < kPrecisionDistancesM.size(); ++i) {
+    if (d <= kPrecisionDistancesM[i]) ++within_[i];
+  }
+  if (d <= tolerance_m_) {
+    ++precise_;
+  } else if (centre.z > truth_->water_surface_z + tolerance_m_) {
+    ++false_positives_.above_water;
+  } else if (truth_->signed_distance && truth_->signed_distance(centre) < 0.0) {
+    ++false_positives_.behind_wall;
+  } else {
+    ++false_positives_.open_water;
+  }
   return {};
 }
 
@@ -78,6 +91,13 @@ AccuracyReport AccuracyMeter::report() const {
   r.precise_cells = precise_;
   r.precision =
       entries_.empty() ? 0.0 : static_cast<double>(precise_) / static_cast<double>(entries_.size());
+  for (std::size_t i = 0; i < kPrecisionDistancesM.size(); ++i) {
+    r.precision_at[i] = entries_.empty() ? 0.0
+                                         : static_cast<double>(within_[i]) /
+                                               static_cast<double>(entries_.size());
+  }
+  r.false_positives = false_positives_;
+  double covered_in_plane = 0.0, covered_fan = 0.0;
   r.surface_samples = truth_->samples.size();
 
   // The spatial hash: bucket -> the run of its centres in a bucket-sorted copy.
@@ -95,8 +115,13 @@ AccuracyReport AccuracyMeter::report() const {
   }
 
   const double tol2 = tolerance_m_ * tolerance_m_;
-  for (const SurfaceSample& s : truth_->samples) {
+  const bool with_flags = visibility_ != nullptr && visibility_->size() == truth_->samples.size();
+  for (std::size_t si = 0; si < truth_->samples.size(); ++si) {
+    const SurfaceSample& s = truth_->samples[si];
+    const std::uint8_t flags = with_flags ? (*visibility_)[si] : 0;
     r.wall_area_m2 += s.area_m2;
+    if ((flags & kVisibleInPlane) != 0) r.in_plane_area_m2 += s.area_m2;
+    if ((flags & kVisibleInFan) != 0) r.fan_area_m2 += s.area_m2;
     std::int64_t b[3];
     if (!bucket_of(s.point, tolerance_m_, b)) continue;
     bool covered = false;
@@ -119,9 +144,13 @@ AccuracyReport AccuracyMeter::report() const {
     if (covered) {
       ++r.covered_samples;
       r.covered_area_m2 += s.area_m2;
+      if ((flags & kVisibleInPlane) != 0) covered_in_plane += s.area_m2;
+      if ((flags & kVisibleInFan) != 0) covered_fan += s.area_m2;
     }
   }
   r.coverage = r.wall_area_m2 > 0.0 ? r.covered_area_m2 / r.wall_area_m2 : 0.0;
+  r.coverage_in_plane = r.in_plane_area_m2 > 0.0 ? covered_in_plane / r.in_plane_area_m2 : 0.0;
+  r.coverage_fan = r.fan_area_m2 > 0.0 ? covered_fan / r.fan_area_m2 : 0.0;
   return r;
 }
 

@@ -34,7 +34,7 @@ double smoothstep01(double x) {
 
 }  // namespace
 
-BeamPose beam_of(const mapping::PlacedRay& ray) {
+Beam beam_of(const mapping::PlacedRay& ray) {
   return {ray.origin, ray.direction, ray.plane_normal};
 }
 
@@ -91,7 +91,7 @@ double EchoModel::near_field_db(double range_m) const {
          10.0 * std::log10(std::exp(1.0)) * range_m / options_.near_field_decay_m;
 }
 
-void EchoModel::render(const World& world, const BeamPose& beam, const PingSpec& spec,
+void EchoModel::render(const World& world, const Beam& beam, const PingSpec& spec,
                        std::span<std::uint8_t> out, EchoStats* stats) const {
   const EchoOptions& o = options_;
   const std::size_t bins = out.size();
@@ -202,7 +202,7 @@ void EchoModel::render(const World& world, const BeamPose& beam, const PingSpec&
   if (stats != nullptr) *stats = st;
 }
 
-mapping::PlacedRay EchoModel::ping(const World& world, const BeamPose& beam, const PingSpec& spec,
+mapping::PlacedRay EchoModel::ping(const World& world, const Beam& beam, const PingSpec& spec,
                                    std::int64_t time_ns) const {
   mapping::PlacedRay ray;
   ray.time_ns = time_ns;

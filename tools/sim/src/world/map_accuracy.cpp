@@ -6,9 +6,11 @@ namespace cavemap::sim::world {
 
 tl::expected<AccuracyReport, std::string> map_accuracy(const TruthSurface& truth,
                                                        const mapping::OctreeMap& map,
+                                                       const std::vector<std::uint8_t>* visibility,
                                                        std::uint8_t occupied_above) {
   auto meter = AccuracyMeter::create(truth, map.resolution());
   if (!meter) return tl::unexpected(meter.error());
+  meter->set_visibility(visibility);
   using Geometry = mapping::BrickGeometry<mapping::OctreeMap::kBrickLog2>;
   std::string error;
   map.for_each_brick([&](const mapping::BrickView<mapping::OctreeMap::kBrickLog2>& brick) {

@@ -247,9 +247,9 @@ SurveyState Survey::at(double t) const {
   return s;
 }
 
-HeadFrame Survey::head_at(double t) const {
+mapping::HeadFrame Survey::head_at(double t) const {
   const SurveyState s = at(t);
-  return head_frame(s.rov, s.mounting);
+  return mapping::head_frame(s.rov, s.mounting);
 }
 
 }  // namespace cavemap::sim::world

@@ -18,7 +18,7 @@ WorldSonarView::WorldSonarView(std::shared_ptr<const World> world, EchoModel ech
                                HeadPoseSource pose)
     : world_(std::move(world)), echo_(std::move(echo)), pose_(std::move(pose)) {}
 
-BeamPose WorldSonarView::beam(double angle_rad, std::int64_t time_ns) const {
+Beam WorldSonarView::beam(double angle_rad, std::int64_t time_ns) const {
   return beam_at(pose_(time_ns), angle_rad);
 }
 

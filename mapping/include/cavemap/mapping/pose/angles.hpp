@@ -1,9 +1,8 @@
 #pragma once
-// Angles for the pose estimator: compass headings (degrees, 0 = north, clockwise) on the circle,
-// and SeaNet bearings (reference/seanet.md §6).
+// Angles for the pose estimator: compass headings (degrees, 0 = north, clockwise) on the circle.
+// SeaNet bearings are protocol::seanet's (docs/protocols/seanet.md), placed by head_geometry.hpp.
 
 #include <cmath>
-#include <cstdint>
 #include <numbers>
 
 namespace cavemap::mapping::pose {
@@ -34,17 +33,6 @@ namespace cavemap::mapping::pose {
 // A fraction f of the way from heading a to heading b, never the long way round.
 [[nodiscard]] inline double lerp_heading_deg(double a, double b, double f) {
   return wrap_360(a + f * heading_delta_deg(a, b));
-}
-
-// SeaNet bearing units: 1/16 gradian, 6400 per revolution (seanet.md §6; 6400, not ROCK's 6399).
-inline constexpr int kBearingUnitsPerTurn = 6400;
-inline constexpr int kBearingAhead = 3200;  // "ahead" on an upright head
-inline constexpr double kDegPerBearingUnit = 360.0 / kBearingUnitsPerTurn;  // 0.05625
-
-// Degrees from the head's "ahead" mark, clockwise on an upright head (starboard positive):
-// 4622 -> +80.0, 1600 -> -90, 0 -> -180 (astern).
-[[nodiscard]] constexpr double bearing_from_ahead_deg(std::uint16_t bearing) {
-  return (static_cast<int>(bearing) - kBearingAhead) * kDegPerBearingUnit;
 }
 
 }  // namespace cavemap::mapping::pose

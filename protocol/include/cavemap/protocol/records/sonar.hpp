@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "cavemap/protocol/common/rx_time.hpp"
+#include "cavemap/protocol/seanet/message.hpp"
 
 namespace cavemap::protocol {
 
@@ -69,8 +70,8 @@ struct SonarOther {
 //   horizontal             the X-Y plane: forward = +X, positive angles turn to +Y (starboard)
 //   vertical_athwartships  the Y-Z plane: forward = -Z (up), positive angles turn to +Y
 //   vertical_fore_aft      the X-Z plane: forward = -Z (up), positive angles turn to +X
-// (the pose estimator, the map's fixed-pose placement and the simulated worlds all use this).
-// `inverted` flips the sense; `bearing_offset_deg` is added last (SonarPing::mounted_angle_rad).
+// `inverted` flips the sense; `bearing_offset_deg` turns the head about the scan-plane normal in
+// the vehicle's frame. mapping/head_geometry.hpp is the one place that turns this into beams.
 enum class SonarOrientation : std::uint8_t {
   horizontal,             // scans the horizontal plane; bearing 3200 = ROV forward
   vertical_athwartships,  // scans the vertical plane across the ROV (cross-sections)
@@ -113,32 +114,23 @@ struct SonarPing {
   std::vector<std::uint8_t> intensities;
   SonarMounting mounting;
 
-  static constexpr int kBearingUnitsPerTurn = 6400;
-  static constexpr int kBearingAhead = 3200;
   static constexpr std::uint8_t kStatusHdPwrLoss = 0x01;
   static constexpr std::uint8_t kStatusMotErr = 0x02;
 
   // The raw bearing in radians, 0..2pi, on the same scale as `bearing` (0 = astern, §6).
   [[nodiscard]] double bearing_rad() const {
-    return bearing * (2.0 * std::numbers::pi / kBearingUnitsPerTurn);
+    return bearing * (2.0 * std::numbers::pi / seanet::kBearingUnitsPerTurn);
   }
   // The bearing as an angle in the head's own frame: radians from the head's forward (3200),
   // positive to the head's right (starboard on an upright head), in [-pi, pi). seanet.md §6
   // "degrees from ahead, clockwise" in radians.
   [[nodiscard]] double head_angle_rad() const {
-    constexpr double kRadPerUnit = 2.0 * std::numbers::pi / kBearingUnitsPerTurn;
-    int rel = (static_cast<int>(bearing) - kBearingAhead) % kBearingUnitsPerTurn;
-    if (rel >= kBearingUnitsPerTurn / 2) rel -= kBearingUnitsPerTurn;
-    if (rel < -kBearingUnitsPerTurn / 2) rel += kBearingUnitsPerTurn;
+    constexpr int kTurn = seanet::kBearingUnitsPerTurn;
+    constexpr double kRadPerUnit = 2.0 * std::numbers::pi / kTurn;
+    int rel = (static_cast<int>(bearing) - seanet::kBearingAhead) % kTurn;
+    if (rel >= kTurn / 2) rel -= kTurn;
+    if (rel < -kTurn / 2) rel += kTurn;
     return rel * kRadPerUnit;
-  }
-  // The angle in the scan plane of the ROV body frame, with the mounting applied (see
-  // SonarMounting), in [-pi, pi).
-  [[nodiscard]] double mounted_angle_rad() const {
-    double a = mounting.inverted ? -head_angle_rad() : head_angle_rad();
-    a += mounting.bearing_offset_deg * std::numbers::pi / 180.0;
-    a = std::remainder(a, 2.0 * std::numbers::pi);  // [-pi, pi]
-    return a >= std::numbers::pi ? a - 2.0 * std::numbers::pi : a;
   }
   // The head reported that its motor lost sync (§5): the bearing cannot be trusted.
   [[nodiscard]] bool motor_error() const { return (head_status & kStatusMotErr) != 0; }

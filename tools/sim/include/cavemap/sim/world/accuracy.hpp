@@ -13,6 +13,7 @@
 // surface sample, a handful of centres each); precision asks the world's distance function
 // once per occupied cell. Both are linear in their inputs.
 
+#include <array>
 #include <cstddef>
 #include <cstdint>
 #include <functional>
@@ -30,6 +31,10 @@ namespace cavemap::sim::world {
 struct TruthSurface {
   std::vector<SurfaceSample> samples;    // points on the true walls, each with its area
   std::function<double(Vec3)> distance;  // unsigned distance from any point to the true walls
+  // Signed: negative inside a wall (behind it, as the sonar sees it). Optional: without it no
+  // false positive is classed as behind a wall.
+  std::function<double(Vec3)> signed_distance;
+  double water_surface_z = 0.0;          // the worlds' water surface
   double spacing_m = 0.0;                // the sampling lattice's edge
 };
 
@@ -43,6 +48,21 @@ struct AccuracyOptions {
   double tolerance_cells = 2.0;
 };
 
+// The visible sets a truth sample may belong to (visibility.hpp).
+inline constexpr std::uint8_t kVisibleInPlane = 1;
+inline constexpr std::uint8_t kVisibleInFan = 2;
+
+// Precision is also given at these distances from a wall (metres), beside the tolerance's.
+inline constexpr std::array<double, 3> kPrecisionDistancesM = {0.2, 0.5, 1.0};
+
+// Where the occupied cells that are not within the tolerance of a wall lie: the cause of a false
+// positive, so that a regression names it.
+struct FalsePositives {
+  std::size_t above_water = 0;   // above the water surface (by more than the tolerance)
+  std::size_t behind_wall = 0;   // inside a wall or below the floor: behind what the sonar saw
+  std::size_t open_water = 0;    // in the water, away from every wall
+};
+
 struct AccuracyReport {
   double coverage = 0.0;   // 0..1, by area
   double precision = 0.0;  // 0..1; 0 for a map with no occupied cells (nothing it claims is
@@ -54,6 +74,14 @@ struct AccuracyReport {
   std::size_t covered_samples = 0;
   std::size_t occupied_cells = 0;
   std::size_t precise_cells = 0;
+  std::array<double, kPrecisionDistancesM.size()> precision_at{};  // at kPrecisionDistancesM
+  FalsePositives false_positives;
+  // Coverage of the walls a survey could have seen (visibility.hpp), when the meter was given
+  // the visibility flags: in the scan planes, and over the whole fan. 0 when not.
+  double coverage_in_plane = 0.0;
+  double coverage_fan = 0.0;
+  double in_plane_area_m2 = 0.0;
+  double fan_area_m2 = 0.0;
 };
 
 class AccuracyMeter {
@@ -67,6 +95,9 @@ class AccuracyMeter {
   // One occupied cell. Errors: a centre that is not finite, or farther than about 200 km
   // (2^20 tolerance buckets) from the origin.
   tl::expected<void, std::string> add(Vec3 centre);
+  // Per truth sample, which visible sets it belongs to (SurfaceVisibility::flags()); kept by
+  // reference, so it must outlive the meter. Without it, only the whole-world coverage.
+  void set_visibility(const std::vector<std::uint8_t>* flags) { visibility_ = flags; }
   [[nodiscard]] AccuracyReport report() const;
 
  private:
@@ -79,6 +110,9 @@ class AccuracyMeter {
   double tolerance_m_;
   std::vector<Entry> entries_;
   std::size_t precise_ = 0;
+  std::array<std::size_t, kPrecisionDistancesM.size()> within_{};
+  FalsePositives false_positives_;
+  const std::vector<std::uint8_t>* visibility_ = nullptr;
 };
 
 // All at once. Errors as AccuracyMeter's, naming the first bad centre by its index.

@@ -34,18 +34,22 @@
 #include <span>
 #include <vector>
 
+#include "cavemap/mapping/head_geometry.hpp"
 #include "cavemap/mapping/placed_ray.hpp"
 #include "cavemap/sim/world/world.hpp"
 
 namespace cavemap::sim::world {
 
-// Where the transducer is and how it points: the geometry of mapping::PlacedRay.
-struct BeamPose {
-  Vec3 origin;        // the transducer, local frame
-  Vec3 direction;     // the beam axis (normalised by the model)
-  Vec3 plane_normal;  // the scan plane's normal: the beam's out-of-plane width lies along it
-};
-[[nodiscard]] BeamPose beam_of(const mapping::PlacedRay& ray);
+// Where the transducer is and how it points: the map's own beam geometry
+// (mapping/head_geometry.hpp), so the simulator renders each ping exactly where the pose
+// estimator places it.
+using mapping::BodyPose;
+using mapping::HeadFrame;
+using mapping::Beam;
+using mapping::beam_at;
+using mapping::body_to_local;
+using mapping::head_frame;
+[[nodiscard]] Beam beam_of(const mapping::PlacedRay& ray);
 
 // How a material returns sound. Backscatter (linear, relative to rock seen square on) at
 // incidence theta: 10^(diffuse_db/10) cos^k(theta) + 10^(specular_db/10) exp(-(theta/lobe)^2).
@@ -111,11 +115,11 @@ class EchoModel {
   explicit EchoModel(EchoOptions options = {});
 
   // out.size() bins are filled (spec.bins is ignored when it differs: out decides).
-  void render(const World& world, const BeamPose& beam, const PingSpec& spec,
+  void render(const World& world, const Beam& beam, const PingSpec& spec,
               std::span<std::uint8_t> out, EchoStats* stats = nullptr) const;
 
   // The same, as the PlacedRay the pose estimator would hand the map for this ping.
-  [[nodiscard]] mapping::PlacedRay ping(const World& world, const BeamPose& beam,
+  [[nodiscard]] mapping::PlacedRay ping(const World& world, const Beam& beam,
                                         const PingSpec& spec, std::int64_t time_ns = 0) const;
 
   [[nodiscard]] const EchoOptions& options() const { return options_; }

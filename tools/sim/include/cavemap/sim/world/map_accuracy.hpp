@@ -5,6 +5,7 @@
 
 #include <cstdint>
 #include <string>
+#include <vector>
 
 #include <tl/expected.hpp>
 
@@ -16,8 +17,11 @@ namespace cavemap::sim::world {
 
 inline constexpr std::uint8_t kOccupiedAbove = mapping::kUnknownCell;
 
+// `visibility`: per truth sample, its visible sets (SurfaceVisibility::flags()), for the
+// in-plane and fan coverage; null for the whole-world coverage only.
 [[nodiscard]] tl::expected<AccuracyReport, std::string> map_accuracy(
     const TruthSurface& truth, const mapping::OctreeMap& map,
+    const std::vector<std::uint8_t>* visibility = nullptr,
     std::uint8_t occupied_above = kOccupiedAbove);
 
 }  // namespace cavemap::sim::world

@@ -24,7 +24,7 @@
 #include <vector>
 
 #include "cavemap/protocol/records/sonar.hpp"
-#include "cavemap/sim/world/head_pose.hpp"
+#include "cavemap/mapping/head_geometry.hpp"
 #include "cavemap/sim/world/world.hpp"
 
 namespace cavemap::sim::world {
@@ -66,7 +66,7 @@ struct TimeWindow {
 
 struct SurveyState {
   double t_s = 0.0;
-  RovPose rov;           // position (reference point), heading, pitch and roll (level: 0)
+  mapping::BodyPose rov;  // position (reference point), heading, pitch and roll (level: 0)
   double depth_m = 0.0;  // below the surface (= -rov.position.z)
   Vec3 velocity;         // m/s, local frame
   protocol::SonarMounting mounting;
@@ -162,7 +162,7 @@ class Survey {
   [[nodiscard]] double boat_heading_at(double t_s) const;
   [[nodiscard]] const SurveyMotion& motion() const { return motion_; }
   // The transducer and its axes at t (head_frame of the state's pose and mounting).
-  [[nodiscard]] HeadFrame head_at(double t_s) const;
+  [[nodiscard]] mapping::HeadFrame head_at(double t_s) const;
 
   class Builder;
 

@@ -15,13 +15,13 @@
 #include <span>
 
 #include "cavemap/sim/world/echo_model.hpp"
-#include "cavemap/sim/world/head_pose.hpp"
+#include "cavemap/mapping/head_geometry.hpp"
 #include "cavemap/sim/world/survey.hpp"
 
 namespace cavemap::sim::world {
 
 // The head's frame at a time (the time the head stamps its pings with: steady-clock ns).
-using HeadPoseSource = std::function<HeadFrame(std::int64_t time_ns)>;
+using HeadPoseSource = std::function<mapping::HeadFrame(std::int64_t time_ns)>;
 
 // A survey played from start_ns at `speed` times real time (survey time = speed * elapsed).
 [[nodiscard]] HeadPoseSource survey_head_pose(std::shared_ptr<const Survey> survey,
@@ -36,7 +36,7 @@ class WorldSonarView {
   void render(double angle_rad, std::uint16_t bearing, double bin_length_m, std::int64_t time_ns,
               std::uint64_t ping_index, std::span<std::uint8_t> out) const;
   // Where that beam really was (the truth a test compares the pose estimator's ray with).
-  [[nodiscard]] BeamPose beam(double angle_rad, std::int64_t time_ns) const;
+  [[nodiscard]] Beam beam(double angle_rad, std::int64_t time_ns) const;
 
   [[nodiscard]] const World& world() const { return *world_; }
   [[nodiscard]] const EchoModel& echo() const { return echo_; }

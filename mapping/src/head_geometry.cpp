@@ -1,12 +1,16 @@
-#include "cavemap/sim/world/head_pose.hpp"
+#include "cavemap/mapping/head_geometry.hpp"
 
 #include <cmath>
 #include <numbers>
 
-namespace cavemap::sim::world {
+namespace cavemap::mapping {
 namespace {
 
 constexpr double kDeg = std::numbers::pi / 180.0;
+// Body axes: forward, starboard, down.
+constexpr Vec3 kForward{1.0, 0.0, 0.0};
+constexpr Vec3 kStarboard{0.0, 1.0, 0.0};
+constexpr Vec3 kUp{0.0, 0.0, -1.0};
 
 }  // namespace
 
@@ -23,40 +27,46 @@ Vec3 body_to_local(Vec3 v, double heading_deg, double pitch_deg, double roll_deg
   return {east, north, -down};
 }
 
-HeadFrame head_frame(const RovPose& rov, const protocol::SonarMounting& mounting) {
-  constexpr Vec3 forward{1.0, 0.0, 0.0}, starboard{0.0, 1.0, 0.0}, up{0.0, 0.0, -1.0};
-  Vec3 ahead = forward, right = starboard;
+HeadFrame head_frame(const BodyPose& rov, const protocol::SonarMounting& mounting) {
+  Vec3 ahead = kForward, right = kStarboard;
   switch (mounting.orientation) {
     case protocol::SonarOrientation::horizontal:
       break;
     case protocol::SonarOrientation::vertical_athwartships:
-      ahead = up;
-      right = starboard;
+      ahead = kUp;
+      right = kStarboard;
       break;
     case protocol::SonarOrientation::vertical_fore_aft:
-      ahead = up;
-      right = forward;
+      ahead = kUp;
+      right = kForward;
       break;
   }
-  // The alignment offset turns the bearing zero: a bearing b points where b + offset would on
-  // a perfectly aligned head (for an inverted head, where offset - b would).
+  // The alignment offset turns both axes about the scan plane's normal, towards the vehicle's
+  // right; then an inverted head's bearings run the other way.
   const double c = std::cos(mounting.bearing_offset_deg * kDeg);
   const double s = std::sin(mounting.bearing_offset_deg * kDeg);
-  const double sign = mounting.inverted ? -1.0 : 1.0;
   const Vec3 a0 = ahead, r0 = right;
   ahead = a0 * c + r0 * s;
-  right = (a0 * -s + r0 * c) * sign;
+  right = r0 * c - a0 * s;
+  if (mounting.inverted) right = right * -1.0;
   const auto to_local = [&](Vec3 v) {
     return body_to_local(v, rov.heading_deg, rov.pitch_deg, rov.roll_deg);
   };
   const Vec3 offset{mounting.offset_forward_m, mounting.offset_starboard_m, mounting.offset_down_m};
-  return {rov.position + to_local(offset), mapping::normalized(to_local(ahead)),
-          mapping::normalized(to_local(right))};
+  return {rov.position + to_local(offset), normalized(to_local(ahead)),
+          normalized(to_local(right))};
 }
 
-BeamPose beam_at(const HeadFrame& head, double angle_rad) {
-  return {head.origin, head.ahead * std::cos(angle_rad) + head.right * std::sin(angle_rad),
-          mapping::cross(head.ahead, head.right)};
+Beam beam_at(const HeadFrame& head, double angle_rad) {
+  return {head.origin,
+          normalized(head.ahead * std::cos(angle_rad) + head.right * std::sin(angle_rad)),
+          normalized(head.normal())};
 }
 
-}  // namespace cavemap::sim::world
+Beam beam_of(const BodyPose& rov, const protocol::SonarMounting& mounting, std::uint16_t bearing) {
+  protocol::SonarPing ping;
+  ping.bearing = bearing;
+  return beam_at(head_frame(rov, mounting), ping.head_angle_rad());
+}
+
+}  // namespace cavemap::mapping

@@ -1,0 +1,438 @@
+#include "cavemap/mapping/fan_model.hpp"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstring>
+#include <limits>
+#include <numbers>
+#include <stdexcept>
+
+#include <fmt/format.h>
+
+namespace cavemap::mapping {
+namespace {
+
+constexpr double kDeg = std::numbers::pi / 180.0;
+constexpr int kPatternLevels = 16;
+constexpr std::size_t kBrickSlots = 8192;  // open addressing; a ping touches a few hundred
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+// Two-way power pattern of a Gaussian beam, relative to the axis, at angle x from it: the one-way
+// pattern is −3 dB at ±full_width/2.
+double two_way(double x, double full_width) {
+  const double r = 2.0 * x / full_width;
+  return std::exp2(-2.0 * r * r);
+}
+
+std::size_t brick_hash(CellKey origin) {
+  const auto ux = static_cast<std::uint32_t>(origin.x >> 3);
+  const auto uy = static_cast<std::uint32_t>(origin.y >> 3);
+  const auto uz = static_cast<std::uint32_t>(origin.z >> 3);
+  const std::uint32_t h = ux * 73856093U ^ uy * 19349663U ^ uz * 83492791U;
+  return h & (kBrickSlots - 1);
+}
+
+// The cells a straight leg of a path crosses, in order, from `start` (at path length t0) along
+// the unit vector `dir` to path length t1: visit(key, t_in, t_out) per cell (the path lengths at
+// which it is entered and left, clipped to the leg), until it returns false. A 3-D DDA
+// (Amanatides & Woo) in the map's cells. Returns false if visit stopped it.
+template <class Visit>
+bool walk_cells(Vec3 start, Vec3 dir, double t0, double t1, double resolution, Visit&& visit) {
+  const double inv = 1.0 / resolution;
+  const double pv[3] = {start.x * inv, start.y * inv, start.z * inv};
+  const double dv[3] = {dir.x, dir.y, dir.z};
+  std::int32_t cell[3];
+  int step[3];
+  double t_max[3], t_delta[3];
+  for (int a = 0; a < 3; ++a) {
+    cell[a] = static_cast<std::int32_t>(std::floor(pv[a]));
+    if (dv[a] > 0.0) {
+      step[a] = 1;
+      t_max[a] = t0 + (cell[a] + 1.0 - pv[a]) * resolution / dv[a];
+      t_delta[a] = resolution / dv[a];
+    } else if (dv[a] < 0.0) {
+      step[a] = -1;
+      t_max[a] = t0 + (pv[a] - cell[a]) * resolution / -dv[a];
+      t_delta[a] = resolution / -dv[a];
+    } else {
+      step[a] = 0;
+      t_max[a] = kInf;
+      t_delta[a] = kInf;
+    }
+  }
+  double t_in = t0;
+  // Three axes: at most three cell boundaries per cell length along the path, and a margin.
+  const int max_steps = static_cast<int>((t1 - t0) * inv * 3.0) + 4;
+  for (int s = 0; s < max_steps && t_in < t1; ++s) {
+    const int axis = t_max[0] < t_max[1] ? (t_max[0] < t_max[2] ? 0 : 2)
+                                         : (t_max[1] < t_max[2] ? 1 : 2);
+    const double t_out = std::min(t_max[axis], t1);
+    if (!visit(CellKey{cell[0], cell[1], cell[2]}, t_in, t_out)) return false;
+    cell[axis] += step[axis];
+    t_max[axis] += t_delta[axis];
+    t_in = t_out;
+  }
+  return true;
+}
+
+CellKey brick_origin(CellKey k) {
+  return {k.x & ~7, k.y & ~7, k.z & ~7};
+}
+
+int brick_index(CellKey k) {
+  return (k.x & 7) | ((k.y & 7) << 3) | ((k.z & 7) << 6);
+}
+
+}  // namespace
+
+std::string validate(const FanParams& p) {
+  if (!(p.in_plane_width_deg > 0.0 && p.in_plane_width_deg < 90.0)) {
+    return fmt::format("fan in-plane width {} deg is not in (0, 90)", p.in_plane_width_deg);
+  }
+  if (!(p.out_of_plane_width_deg > 0.0 && p.out_of_plane_width_deg < 120.0)) {
+    return fmt::format("fan out-of-plane width {} deg is not in (0, 120)",
+                       p.out_of_plane_width_deg);
+  }
+  if (!(p.free_p > 0.0 && p.free_p <= 0.5)) {
+    return fmt::format("fan free_p {} is not in (0, 0.5]", p.free_p);
+  }
+  if (!(p.return_p >= 0.5 && p.return_p < 1.0)) {
+    return fmt::format("fan return_p {} is not in [0.5, 1)", p.return_p);
+  }
+  if (!(p.confident_p > 0.5 && p.confident_p <= 1.0)) {
+    return fmt::format("fan confident_p {} is not in (0.5, 1]", p.confident_p);
+  }
+  if (!(p.prior_exponent >= 0.0 && p.prior_exponent <= 16.0)) {
+    return fmt::format("fan prior_exponent {} is not in 0..16", p.prior_exponent);
+  }
+  if (!(p.arc_half_depth_m >= 0.0 && p.arc_half_depth_m <= 5.0)) {
+    return fmt::format("fan arc_half_depth_m {} is not in 0..5", p.arc_half_depth_m);
+  }
+  if (!(p.max_return_extent_m >= 0.0 && std::isfinite(p.max_return_extent_m))) {
+    return fmt::format("fan max_return_extent_m {} is not a distance", p.max_return_extent_m);
+  }
+  if (p.free_margin_bins < 0 || p.free_margin_bins > 16) {
+    return fmt::format("fan free_margin_bins {} is not in 0..16", p.free_margin_bins);
+  }
+  if (!(p.max_range_m >= 0.0 && std::isfinite(p.max_range_m))) {
+    return fmt::format("fan max range {} m is not a distance", p.max_range_m);
+  }
+  return validate(p.detection);
+}
+
+FanModel::FanModel(FanParams params, LogOddsScale scale, double resolution_m)
+    : params_(params), scale_(scale), resolution_(resolution_m), detector_(params.detection) {
+  if (const std::string why = validate(params_); !why.empty()) throw std::invalid_argument(why);
+  if (!(resolution_m > 0.0 && std::isfinite(resolution_m))) {
+    throw std::invalid_argument(fmt::format("resolution {} m is not positive", resolution_m));
+  }
+  const double free_steps = logit(params_.free_p) / scale_.step;
+  for (int w = 0; w <= kPatternLevels; ++w) {
+    free_delta_[w] = static_cast<int>(
+        std::clamp(std::round(free_steps * w / kPatternLevels), -127.0, 127.0));
+  }
+  // The smallest cell value whose probability reaches confident_p.
+  for (int v = 0; v <= 255; ++v) {
+    if (scale_.probability(static_cast<std::uint8_t>(v)) >= params_.confident_p) {
+      confident_value_ = static_cast<std::uint8_t>(v);
+      break;
+    }
+  }
+  if (params_.confident_p >= 1.0) confident_value_ = 255;
+  const double lambda = params_.return_p / (1.0 - params_.return_p);
+  lambda_minus_1_ = lambda - 1.0;
+  brick_slots_.assign(kBrickSlots, -1);
+}
+
+struct FanModel::Geometry {
+  Vec3 o, d, n, u;
+  double r_near = 0.0;
+  double r_free_end = 0.0;  // free space in [r_near, r_free_end)
+  double r_arc0 = kInf;     // the return's arc in [r_arc0, r_arc1)
+  double r_arc1 = kInf;
+  double r_end = 0.0;  // where tracing stops
+  double surface_z = kInf;
+};
+
+FanModel::ScratchBrick& FanModel::scratch_for(CellKey k) {
+  const CellKey origin = brick_origin(k);
+  std::size_t slot = brick_hash(origin);
+  while (true) {
+    const std::int32_t at = brick_slots_[slot];
+    if (at < 0) break;
+    if (bricks_[static_cast<std::size_t>(at)].origin == origin) {
+      return bricks_[static_cast<std::size_t>(at)];
+    }
+    slot = (slot + 1) & (kBrickSlots - 1);
+  }
+  brick_slots_[slot] = static_cast<std::int32_t>(bricks_.size());
+  ScratchBrick& b = bricks_.emplace_back();
+  b.origin = origin;
+  std::memset(b.free_level, 0, sizeof b.free_level);
+  std::memset(b.arc, 0, sizeof b.arc);
+  return b;
+}
+
+void FanModel::clear_scratch() {
+  for (const ScratchBrick& b : bricks_) {
+    std::size_t slot = brick_hash(b.origin);
+    while (brick_slots_[slot] >= 0) {
+      brick_slots_[slot] = -1;
+      slot = (slot + 1) & (kBrickSlots - 1);
+    }
+  }
+  bricks_.clear();
+  arc_.clear();
+}
+
+std::uint32_t FanModel::trace(const Geometry& g, const void* map, Reader read) {
+  const double half_a = 0.5 * params_.in_plane_width_deg * kDeg;
+  const double half_b = 0.5 * params_.out_of_plane_width_deg * kDeg;
+  const double wa = params_.in_plane_width_deg * kDeg;
+  const double wb = params_.out_of_plane_width_deg * kDeg;
+  // The finest directions are no more than 0.9 cells apart at the end of the trace; nearer
+  // octaves of range use every 2nd, 4th, ... of them.
+  const double fine = 0.9 * resolution_ / g.r_end;
+  const int na = std::max(1, static_cast<int>(std::ceil(2.0 * half_a / fine)));
+  const int nb = std::max(1, static_cast<int>(std::ceil(2.0 * half_b / fine)));
+  block_range_.assign(static_cast<std::size_t>(na) * static_cast<std::size_t>(nb), kInf);
+  const double step_a = 2.0 * half_a / na, step_b = 2.0 * half_b / nb;
+  const double occupied_half_a = params_.occupied_in_plane_half_deg > 0.0
+                                     ? params_.occupied_in_plane_half_deg * kDeg
+                                     : half_a;
+  const double free_half = params_.free_half_width_deg > 0.0
+                               ? params_.free_half_width_deg * kDeg
+                               : half_b;
+
+  // From the head itself: the near field carries no evidence, but a wall the map already knows
+  // there still stops the beam.
+  std::vector<double> bounds{std::min(resolution_, 0.5 * g.r_end)};
+  while (bounds.back() * 2.0 < g.r_end) bounds.push_back(bounds.back() * 2.0);
+  bounds.push_back(g.r_end);
+  const int octaves = static_cast<int>(bounds.size()) - 1;
+
+  std::uint32_t sub_rays = 0;
+  ScratchBrick* last = nullptr;
+  const auto brick_of_cell = [&](CellKey k) -> ScratchBrick& {
+    const CellKey origin = brick_origin(k);
+    if (last == nullptr || !(last->origin == origin)) last = &scratch_for(k);
+    return *last;
+  };
+
+  for (int j = 0; j < octaves; ++j) {
+    const double r0 = bounds[static_cast<std::size_t>(j)];
+    const double r1 = bounds[static_cast<std::size_t>(j) + 1];
+    const int stride = 1 << (octaves - 1 - j);
+    for (int kb = stride / 2; kb < nb + stride / 2; kb += stride) {
+      const int cb = std::min(kb, nb - 1);
+      const double psi = -half_b + (cb + 0.5) * step_b;
+      const bool free_here = std::abs(psi) <= free_half;
+      const double pattern_b = two_way(psi, wb);
+      const double cpsi = std::cos(psi), spsi = std::sin(psi);
+      for (int ka = stride / 2; ka < na + stride / 2; ka += stride) {
+        const int ca = std::min(ka, na - 1);
+        double& blocked = block_range_[static_cast<std::size_t>(cb) * static_cast<std::size_t>(na) +
+                                       static_cast<std::size_t>(ca)];
+        if (blocked <= r0) continue;
+        const double theta = -half_a + (ca + 0.5) * step_a;
+        const bool occupied_here = std::abs(theta) <= occupied_half_a;
+        const double pattern = pattern_b * two_way(theta, wa);
+        const int level = std::clamp(static_cast<int>(std::lround(pattern * kPatternLevels)), 1,
+                                     kPatternLevels);
+        const double density = pattern * static_cast<double>(stride) * static_cast<double>(stride);
+        const Vec3 dir = (g.d * std::cos(theta) + g.u * std::sin(theta)) * cpsi + g.n * spsi;
+        ++sub_rays;
+
+        // The path over [r0, r1]: straight, or, where it meets the water surface, on along its
+        // mirror image (the air-water interface reflects sound almost entirely; what a beam
+        // sees "above the water" is the mirror image of what lies below).
+        const bool mirror = params_.mirror_surface && std::isfinite(g.surface_z);
+        Vec3 start = g.o + dir * r0;
+        Vec3 leg_dir = dir;
+        if (mirror && start.z > g.surface_z) {
+          start.z = 2.0 * g.surface_z - start.z;
+          leg_dir.z = -leg_dir.z;
+        }
+        double leg_end = r1;
+        double cross = kInf;
+        if (mirror && leg_dir.z > 0.0) cross = r0 + (g.surface_z - start.z) / leg_dir.z;
+        if (cross < r1) leg_end = cross;
+        const auto visit = [&](CellKey key, double t_in, double t_out) {
+          const double t_mid = 0.5 * (t_in + t_out);
+          const double z = (key.z + 0.5) * resolution_;
+          if (z > g.surface_z) {
+            if (mirror) return true;  // the cell the path turns in: air, skipped
+            blocked = t_in;           // out of the water: nothing beyond
+            return false;
+          }
+          const bool in_arc = t_mid >= g.r_arc0 && t_mid < g.r_arc1;
+          const std::uint8_t value = read(map, key);
+          if (value >= confident_value_) {
+            // A wall the map is sure of: not carved, nothing behind it; on the arc it is the
+            // return's most likely reflector.
+            if (in_arc && occupied_here) {
+              arc_.push_back({key, static_cast<float>(density), static_cast<float>(psi)});
+            }
+            blocked = t_in;
+            return false;
+          }
+          if (in_arc) {
+            if (occupied_here && z <= g.surface_z - params_.surface_margin_m) {
+              arc_.push_back({key, static_cast<float>(density), static_cast<float>(psi)});
+            }
+          } else if (free_here && t_in >= g.r_near && t_out <= g.r_free_end) {
+            ScratchBrick& b = brick_of_cell(key);
+            std::uint8_t& lv = b.free_level[brick_index(key)];
+            lv = std::max(lv, static_cast<std::uint8_t>(level));
+          }
+          if (t_mid >= g.r_arc1) {
+            blocked = t_in;  // nothing after the return
+            return false;
+          }
+          return true;
+        };
+        if (walk_cells(start, leg_dir, r0, leg_end, resolution_, visit) && leg_end < r1) {
+          Vec3 turn = start + leg_dir * (leg_end - r0);
+          turn.z = g.surface_z;
+          walk_cells(turn, Vec3{leg_dir.x, leg_dir.y, -leg_dir.z}, leg_end, r1, resolution_, visit);
+        }
+        if (blocked < kInf && stride > 1) {
+          // The coarse ray stands for a block of fine directions: they are all blocked there.
+          for (int y = std::max(0, kb - stride / 2); y < std::min(nb, kb - stride / 2 + stride); ++y)
+            for (int x = std::max(0, ka - stride / 2); x < std::min(na, ka - stride / 2 + stride);
+                 ++x) {
+              double& b2 = block_range_[static_cast<std::size_t>(y) * static_cast<std::size_t>(na) +
+                                        static_cast<std::size_t>(x)];
+              b2 = std::min(b2, blocked);
+            }
+        }
+      }
+    }
+  }
+  return sub_rays;
+}
+
+bool FanModel::plan(const PlacedRay& ray, const void* map, Reader read, FanPingStats& st) {
+  clear_scratch();
+  const auto finite = [](Vec3 v) {
+    return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z);
+  };
+  if (ray.intensities.empty() || !(ray.bin_length_m > 0.0 && std::isfinite(ray.bin_length_m)))
+    return false;
+  if (!finite(ray.origin) || !finite(ray.direction) || !finite(ray.plane_normal)) return false;
+  const double max_range = ray.bin_length_m * static_cast<double>(ray.intensities.size());
+  if (max_range > 1000.0 || norm(ray.origin) > 1e6) return false;
+
+  const PingReading reading = detector_.read(ray.intensities, ray.bin_length_m);
+  if (reading.learning || reading.blocked_in_near_field) return false;
+
+  Geometry g;
+  g.o = ray.origin;
+  g.d = normalized(ray.direction);
+  Vec3 n = ray.plane_normal - g.d * dot(ray.plane_normal, g.d);
+  if (norm(n) < 1e-6) return false;
+  g.n = normalized(n);
+  g.u = cross(g.n, g.d);
+  const double bin = ray.bin_length_m;
+  const double end = params_.max_range_m > 0.0 ? std::min(max_range, params_.max_range_m)
+                                                : max_range;
+  g.r_near = reading.near_field_bins * bin;
+  if (reading.first) {
+    const EchoReturn& r = *reading.first;
+    const double half = std::max(params_.arc_half_depth_m, 0.5 * bin);
+    const double centre = r.centroid_bin * bin;
+    g.r_arc0 = centre - half;
+    g.r_arc1 = centre + half;
+    const double extent = (r.last_bin - r.first_bin + 1) * bin;
+    if (params_.max_return_extent_m > 0.0 && extent > params_.max_return_extent_m) {
+      // Free space up to the return, occupied nowhere: the arc is out of reach.
+      g.r_arc0 = g.r_arc1 = centre + 1e-9;
+    }
+    g.r_free_end = std::max(g.r_near, (r.first_bin - params_.free_margin_bins) * bin);
+    g.r_end = std::min(g.r_arc1, end);
+    st.has_return = g.r_arc0 < end;
+    if (!st.has_return) {
+      g.r_arc0 = g.r_arc1 = kInf;
+      g.r_free_end = std::min(g.r_free_end, end);
+    }
+  } else {
+    g.r_free_end = end;
+    g.r_end = end;
+  }
+  if (std::isfinite(ray.water_surface_z)) g.surface_z = ray.water_surface_z;
+  if (!(g.r_end > g.r_near)) return false;
+  st.used = true;
+  st.sub_rays = trace(g, map, read);
+
+  if (!arc_.empty()) {
+    // Merge the arc's samples per cell, then share one reflector among the cells.
+    std::sort(arc_.begin(), arc_.end(), [](const ArcCell& a, const ArcCell& b) { return a.key < b.key; });
+    std::size_t out = 0;
+    for (std::size_t i = 0; i < arc_.size(); ++i) {
+      if (out > 0 && arc_[out - 1].key == arc_[i].key) {
+        ArcCell& c = arc_[out - 1];
+        const float d = c.density + arc_[i].density;
+        c.psi = (c.psi * c.density + arc_[i].psi * arc_[i].density) / d;
+        c.density = d;
+      } else {
+        arc_[out++] = arc_[i];
+      }
+    }
+    arc_.resize(out);
+    double total = 0.0, largest = 0.0;
+    std::vector<double>& mass = share_scratch_;
+    mass.resize(arc_.size());
+    for (std::size_t i = 0; i < arc_.size(); ++i) {
+      const double p = scale_.probability(read(map, arc_[i].key));
+      mass[i] = static_cast<double>(arc_[i].density) * std::pow(p, params_.prior_exponent);
+      total += mass[i];
+      largest = std::max(largest, mass[i]);
+    }
+    if (params_.elevation_band_deg > 0.0 && largest > 0.0) {
+      // The band of elevations that holds the most of the shares; the rest of the arc gets none.
+      const double band = params_.elevation_band_deg * kDeg;
+      const double half_b = 0.5 * params_.out_of_plane_width_deg * kDeg;
+      constexpr int kBins = 128;
+      std::array<double, kBins> hist{};
+      const auto bin_of = [&](double psi) {
+        return std::clamp(static_cast<int>((psi + half_b) / (2.0 * half_b) * kBins), 0, kBins - 1);
+      };
+      for (std::size_t i = 0; i < arc_.size(); ++i) hist[static_cast<std::size_t>(bin_of(arc_[i].psi))] += mass[i];
+      const int width = std::max(1, static_cast<int>(std::lround(band / (2.0 * half_b) * kBins)));
+      double best = -1.0;
+      int best_from = 0;
+      for (int from = 0; from + width <= kBins; ++from) {
+        double sum = 0.0;
+        for (int k = from; k < from + width; ++k) sum += hist[static_cast<std::size_t>(k)];
+        if (sum > best) {
+          best = sum;
+          best_from = from;
+        }
+      }
+      total = largest = 0.0;
+      for (std::size_t i = 0; i < arc_.size(); ++i) {
+        const int b = bin_of(arc_[i].psi);
+        if (b < best_from || b >= best_from + width) mass[i] = 0.0;
+        total += mass[i];
+        largest = std::max(largest, mass[i]);
+      }
+    }
+    if (!params_.split_shares) total = largest;
+    for (std::size_t i = 0; i < arc_.size(); ++i) {
+      const double w = total > 0.0 ? mass[i] / total : 0.0;
+      const double steps = std::log1p(lambda_minus_1_ * w) / scale_.step;
+      arc_[i].delta = static_cast<int>(std::clamp(std::round(steps), 0.0, 127.0));
+      if (arc_[i].delta > 0) {
+        ++st.occupied_cells;
+        scratch_for(arc_[i].key).arc[brick_index(arc_[i].key)] = true;
+      }
+    }
+  }
+  for (const ScratchBrick& b : bricks_) {
+    for (int i = 0; i < 512; ++i) st.free_cells += (b.free_level[i] != 0 && !b.arc[i]) ? 1U : 0U;
+  }
+  return true;
+}
+
+}  // namespace cavemap::mapping
