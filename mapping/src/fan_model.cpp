@@ -142,6 +142,8 @@ FanModel::FanModel(FanParams params, LogOddsScale scale, double resolution_m)
   if (params_.confident_p >= 1.0) confident_value_ = 255;
   const double lambda = params_.return_p / (1.0 - params_.return_p);
   lambda_minus_1_ = lambda - 1.0;
+  prior_delta_ = static_cast<int>(
+      std::clamp(std::round(logit(params_.first_observation_p) / scale_.step), -127.0, 127.0));
   brick_slots_.assign(kBrickSlots, -1);
 }
 
@@ -201,6 +203,8 @@ std::uint32_t FanModel::trace(const Geometry& g, const void* map, Reader read) {
   const double occupied_half_a = params_.occupied_in_plane_half_deg > 0.0
                                      ? params_.occupied_in_plane_half_deg * kDeg
                                      : half_a;
+  const double arc_half =
+      params_.arc_half_width_deg > 0.0 ? params_.arc_half_width_deg * kDeg : half_b;
   const double free_half = params_.free_half_width_deg > 0.0
                                ? params_.free_half_width_deg * kDeg
                                : half_b;
@@ -228,6 +232,7 @@ std::uint32_t FanModel::trace(const Geometry& g, const void* map, Reader read) {
       const int cb = std::min(kb, nb - 1);
       const double psi = -half_b + (cb + 0.5) * step_b;
       const bool free_here = std::abs(psi) <= free_half;
+      const bool arc_here = std::abs(psi) <= arc_half;
       const double pattern_b = two_way(psi, wb);
       const double cpsi = std::cos(psi), spsi = std::sin(psi);
       for (int ka = stride / 2; ka < na + stride / 2; ka += stride) {
@@ -236,7 +241,7 @@ std::uint32_t FanModel::trace(const Geometry& g, const void* map, Reader read) {
                                        static_cast<std::size_t>(ca)];
         if (blocked <= r0) continue;
         const double theta = -half_a + (ca + 0.5) * step_a;
-        const bool occupied_here = std::abs(theta) <= occupied_half_a;
+        const bool occupied_here = arc_here && std::abs(theta) <= occupied_half_a;
         const double pattern = pattern_b * two_way(theta, wa);
         const int level = std::clamp(static_cast<int>(std::lround(pattern * kPatternLevels)), 1,
                                      kPatternLevels);
@@ -419,9 +424,16 @@ bool FanModel::plan(const PlacedRay& ray, const void* map, Reader read, FanPingS
       }
     }
     if (!params_.split_shares) total = largest;
+    double lambda_minus_1 = lambda_minus_1_;
+    if (params_.strong_return_p > 0.0 && reading.first) {
+      const double lo = params_.detection.min_threshold, hi = params_.strong_return_counts;
+      const double f = std::clamp((reading.first->peak - lo) / std::max(hi - lo, 1.0), 0.0, 1.0);
+      const double p = params_.return_p + f * (params_.strong_return_p - params_.return_p);
+      lambda_minus_1 = p / (1.0 - p) - 1.0;
+    }
     for (std::size_t i = 0; i < arc_.size(); ++i) {
       const double w = total > 0.0 ? mass[i] / total : 0.0;
-      const double steps = std::log1p(lambda_minus_1_ * w) / scale_.step;
+      const double steps = std::log1p(lambda_minus_1 * w) / scale_.step;
       arc_[i].delta = static_cast<int>(std::clamp(std::round(steps), 0.0, 127.0));
       if (arc_[i].delta > 0) {
         ++st.occupied_cells;

@@ -49,29 +49,35 @@ std::vector<std::uint8_t> encode_placed_ray(const PlacedRay& ray) {
   }
   put_raw(out, ray.bin_length_m);
   put_raw(out, ray.sigma_m);
+  put_raw(out, ray.water_surface_z);
   out.insert(out.end(), ray.intensities.begin(),
              ray.intensities.begin() + static_cast<std::ptrdiff_t>(n));
   return out;
 }
 
 tl::expected<PlacedRay, std::string> decode_placed_ray(std::span<const std::uint8_t> bytes) {
-  if (bytes.size() < kPlacedRayHeaderBytes) {
+  if (bytes.size() < kPlacedRayV1HeaderBytes) {
     return tl::unexpected(fmt::format("ray: {} bytes, shorter than the {}-byte header",
-                                      bytes.size(), kPlacedRayHeaderBytes));
+                                      bytes.size(), kPlacedRayV1HeaderBytes));
   }
   const std::uint8_t* p = bytes.data();
-  if (p[0] != kPlacedRayFormatVersion) {
-    return tl::unexpected(
-        fmt::format("ray: format version {} (this build reads {})", p[0], kPlacedRayFormatVersion));
+  if (p[0] != 1 && p[0] != kPlacedRayFormatVersion) {
+    return tl::unexpected(fmt::format("ray: format version {} (this build reads 1 and {})", p[0],
+                                      kPlacedRayFormatVersion));
+  }
+  const std::size_t header = p[0] == 1 ? kPlacedRayV1HeaderBytes : kPlacedRayHeaderBytes;
+  if (bytes.size() < header) {
+    return tl::unexpected(fmt::format("ray: {} bytes, shorter than the {}-byte header",
+                                      bytes.size(), header));
   }
   if (p[1] != 0) return tl::unexpected(fmt::format("ray: reserved byte is {}, not 0", p[1]));
   const std::size_t n = static_cast<std::size_t>(p[2]) | static_cast<std::size_t>(p[3]) << 8;
   if (n == 0 || n > kMaxPlacedRayBins) {
     return tl::unexpected(fmt::format("ray: {} bins (1 .. {})", n, kMaxPlacedRayBins));
   }
-  if (bytes.size() != kPlacedRayHeaderBytes + n) {
-    return tl::unexpected(fmt::format("ray: {} bytes for {} bins (expected {})", bytes.size(), n,
-                                      kPlacedRayHeaderBytes + n));
+  if (bytes.size() != header + n) {
+    return tl::unexpected(
+        fmt::format("ray: {} bytes for {} bins (expected {})", bytes.size(), n, header + n));
   }
   PlacedRay ray;
   ray.time_ns = get_raw<std::int64_t>(p + 4);
@@ -93,7 +99,11 @@ tl::expected<PlacedRay, std::string> decode_placed_ray(std::span<const std::uint
   if (!std::isfinite(ray.sigma_m) || ray.sigma_m < 0.0) {
     return tl::unexpected(fmt::format("ray: sigma {} m is negative or not finite", ray.sigma_m));
   }
-  ray.intensities.assign(p + kPlacedRayHeaderBytes, p + kPlacedRayHeaderBytes + n);
+  ray.water_surface_z = p[0] == 1 ? 0.0 : get_raw<double>(p + 100);
+  if (std::isinf(ray.water_surface_z)) {
+    return tl::unexpected(std::string("ray: the water surface height is infinite"));
+  }
+  ray.intensities.assign(p + header, p + header + n);
   return ray;
 }
 

@@ -18,6 +18,7 @@ PlacedRay sample_ray() {
   r.plane_normal = {0.0, 0.0, 1.0};
   r.bin_length_m = 0.0501;
   r.sigma_m = 1.75;
+  r.water_surface_z = 0.25;
   for (int i = 0; i < 300; ++i) r.intensities.push_back(static_cast<std::uint8_t>(i * 13));
   return r;
 }
@@ -29,6 +30,11 @@ void expect_same(const PlacedRay& a, const PlacedRay& b) {
   EXPECT_EQ(a.plane_normal, b.plane_normal);
   EXPECT_EQ(a.bin_length_m, b.bin_length_m);  // exact: doubles travel as their bits
   EXPECT_EQ(a.sigma_m, b.sigma_m);
+  if (std::isnan(a.water_surface_z)) {
+    EXPECT_TRUE(std::isnan(b.water_surface_z));
+  } else {
+    EXPECT_EQ(a.water_surface_z, b.water_surface_z);
+  }
   EXPECT_EQ(a.intensities, b.intensities);
 }
 
@@ -54,21 +60,46 @@ TEST(PlacedRayCodec, RoundTripsExactly) {
 
 TEST(PlacedRayCodec, LayoutIsTheDocumentedOne) {
   const auto b = encode_placed_ray(sample_ray());
-  EXPECT_EQ(b[0], 1);  // version
+  EXPECT_EQ(b[0], 2);  // version
   EXPECT_EQ(b[1], 0);
   EXPECT_EQ(b[2] | b[3] << 8, 300);
   std::int64_t t = 0;
   std::memcpy(&t, b.data() + 4, 8);
   EXPECT_EQ(t, 1'765'000'000'123'456'789);
-  double x = 0, bin = 0, sigma = 0;
+  double x = 0, bin = 0, sigma = 0, surface = 0;
   std::memcpy(&x, b.data() + 12, 8);
   std::memcpy(&bin, b.data() + 84, 8);
   std::memcpy(&sigma, b.data() + 92, 8);
+  std::memcpy(&surface, b.data() + 100, 8);
   EXPECT_EQ(x, 12.5);
   EXPECT_EQ(bin, 0.0501);
   EXPECT_EQ(sigma, 1.75);
-  EXPECT_EQ(b[100], 0);
-  EXPECT_EQ(b[101], 13);
+  EXPECT_EQ(surface, 0.25);
+  EXPECT_EQ(b[108], 0);
+  EXPECT_EQ(b[109], 13);
+}
+
+TEST(PlacedRayCodec, AnUnknownSurfaceTravelsAsNaN) {
+  PlacedRay r = sample_ray();
+  r.water_surface_z = std::numeric_limits<double>::quiet_NaN();
+  const auto back = decode_placed_ray(encode_placed_ray(r));
+  ASSERT_TRUE(back) << back.error();
+  expect_same(r, *back);
+}
+
+TEST(PlacedRayCodec, VersionOneRaysStillDecodeWithTheSurfaceAtZero) {
+  // A version 1 ray is version 2 without bytes 100..107; only the pose estimator wrote them, in
+  // a frame whose z = 0 is the sea surface.
+  auto b = encode_placed_ray(sample_ray());
+  b.erase(b.begin() + 100, b.begin() + 108);
+  b[0] = 1;
+  const auto back = decode_placed_ray(b);
+  ASSERT_TRUE(back) << back.error();
+  PlacedRay want = sample_ray();
+  want.water_surface_z = 0.0;
+  expect_same(want, *back);
+  EXPECT_NE(error_of(std::vector<std::uint8_t>(b.begin(), b.end() - 1)).find("bytes for 300 bins"),
+            std::string::npos);
 }
 
 TEST(PlacedRayCodec, EveryTruncationIsRefused) {
@@ -77,7 +108,10 @@ TEST(PlacedRayCodec, EveryTruncationIsRefused) {
     const std::vector<std::uint8_t> cut(b.begin(), b.begin() + static_cast<std::ptrdiff_t>(n));
     EXPECT_FALSE(decode_placed_ray(cut)) << n;
   }
-  EXPECT_NE(error_of({1, 0, 1}).find("shorter than the 100-byte header"), std::string::npos);
+  EXPECT_NE(error_of({2, 0, 1}).find("shorter than the 100-byte header"), std::string::npos);
+  std::vector<std::uint8_t> v2_short(104, 0);
+  v2_short[0] = 2;
+  EXPECT_NE(error_of(v2_short).find("shorter than the 108-byte header"), std::string::npos);
   auto longer = b;
   longer.push_back(7);
   EXPECT_NE(error_of(longer).find("bytes for 300 bins"), std::string::npos);
@@ -86,8 +120,8 @@ TEST(PlacedRayCodec, EveryTruncationIsRefused) {
 TEST(PlacedRayCodec, EveryFieldCheckNamesTheField) {
   const auto good = encode_placed_ray(sample_ray());
   auto b = good;
-  b[0] = 2;
-  EXPECT_NE(error_of(b).find("format version 2"), std::string::npos);
+  b[0] = 3;
+  EXPECT_NE(error_of(b).find("format version 3"), std::string::npos);
   b = good;
   b[1] = 9;
   EXPECT_NE(error_of(b).find("reserved byte"), std::string::npos);
@@ -111,6 +145,9 @@ TEST(PlacedRayCodec, EveryFieldCheckNamesTheField) {
   b = good;
   put_double(b, 92, -1.0);
   EXPECT_NE(error_of(b).find("sigma"), std::string::npos);
+  b = good;
+  put_double(b, 100, std::numeric_limits<double>::infinity());
+  EXPECT_NE(error_of(b).find("surface"), std::string::npos);
 }
 
 TEST(PlacedRayCodec, GarbageNeverDecodes) {

@@ -50,6 +50,8 @@ struct FanParams {
   double free_half_width_deg = 0.0;
   // Occupied evidence over ±this of the in-plane width (0: the full in-plane half width).
   double occupied_in_plane_half_deg = 0.0;
+  // Occupied evidence over ±this of the elevation (0: the full out-of-plane half width).
+  double arc_half_width_deg = 0.0;
   // split: the arc's shares sum to one (one reflector somewhere); peak: the likeliest cell gets
   // the full update and the others in proportion.
   bool split_shares = true;
@@ -57,6 +59,14 @@ struct FanParams {
   // most of the shares: the likeliest elevation of the reflector, not the whole arc (0: all).
   double elevation_band_deg = 0.0;
   double surface_margin_m = 0.2;  // nothing this close below the water surface is a wall
+  // The occupancy a cell is believed to have before its first observation: most of a cave is
+  // water, so a single weak return should not make a wall of a cell never seen before (0.5: no
+  // prior, a cell's first evidence decides).
+  double first_observation_p = 0.5;
+  // The odds of a confirmed return for its reflector rise from return_p at the detection
+  // threshold's floor to strong_return_p at strong_return_counts (linearly in counts).
+  double strong_return_p = 0.0;      // 0: return_p for every return
+  double strong_return_counts = 150.0;
   // The water surface as a mirror: a path that meets it goes on along its reflection (what a
   // beam sees "above the water" is the mirror image of what lies below). Off: it stops there.
   bool mirror_surface = true;
@@ -128,6 +138,7 @@ class FanModel {
   int free_delta_[17] = {};  // by pattern level (sixteenths)
   std::uint8_t confident_value_ = 255;
   double lambda_minus_1_ = 0.0;
+  int prior_delta_ = 0;  // first_observation_p, in cell steps
 
   // Per-ping scratch, kept between pings to avoid allocation.
   std::vector<ScratchBrick> bricks_;
@@ -146,17 +157,19 @@ std::uint64_t FanModel::integrate_into(const PlacedRay& ray, const Prior& prior,
     return static_cast<const Prior*>(m)->get(k);
   };
   if (plan(ray, &prior, read, st)) {
-    for (const ArcCell& c : arc_) {
-      if (c.delta == 0) continue;
-      map.update(c.key, c.delta);
+    const auto apply = [&](CellKey k, int delta) {
+      if (prior_delta_ != 0 && map.get(k) == kUnknownCell) delta += prior_delta_;
+      map.update(k, delta);
       ++updates;
+    };
+    for (const ArcCell& c : arc_) {
+      if (c.delta != 0) apply(c.key, c.delta);
     }
     for (const ScratchBrick& b : bricks_) {
       for (int i = 0; i < 512; ++i) {
         if (b.free_level[i] == 0 || b.arc[i]) continue;
-        const CellKey k{b.origin.x + (i & 7), b.origin.y + ((i >> 3) & 7), b.origin.z + (i >> 6)};
-        map.update(k, free_delta_[b.free_level[i]]);
-        ++updates;
+        apply({b.origin.x + (i & 7), b.origin.y + ((i >> 3) & 7), b.origin.z + (i >> 6)},
+              free_delta_[b.free_level[i]]);
       }
     }
   }

@@ -3,20 +3,26 @@
 // `cavemap map` can rebuild, offline and bit for bit, the map the live daemon built
 // (docs/map.md "Reproducing the live map").
 //
-// Version 1, little-endian, 100 + n bytes:
+// Version 2, little-endian, 108 + n bytes:
 //
 //   offset size
-//        0    1  format version (1)
+//        0    1  format version (2)
 //        1    1  zero (reserved)
 //        2    2  bin count n (1 .. kMaxPlacedRayBins)
 //        4    8  time, UTC ns (i64)
 //       12   72  origin, direction, plane normal: 9 × f64 (x, y, z each)
 //       84    8  bin length, m (f64)
 //       92    8  sigma, m (f64)
-//      100    n  intensities
+//      100    8  water surface height z, m (f64; NaN: unknown)
+//      108    n  intensities
+//
+// Version 1 is version 2 without the surface height (100 + n bytes). Only the pose estimator
+// wrote version 1 rays, in a frame whose z = 0 is the sea surface, so they decode with the
+// surface at z = 0.
 //
 // The decoder refuses anything it would not have written: another version, a length that does
-// not match n, non-finite numbers, a bin length that is not positive.
+// not match n, non-finite numbers (but for an unknown surface), a bin length that is not
+// positive.
 
 #include <cstddef>
 #include <cstdint>
@@ -30,8 +36,9 @@
 
 namespace cavemap::mapping {
 
-inline constexpr std::uint8_t kPlacedRayFormatVersion = 1;
-inline constexpr std::size_t kPlacedRayHeaderBytes = 100;
+inline constexpr std::uint8_t kPlacedRayFormatVersion = 2;
+inline constexpr std::size_t kPlacedRayHeaderBytes = 108;
+inline constexpr std::size_t kPlacedRayV1HeaderBytes = 100;
 // The largest SeaNet ping has 1500 bins (DST, seanet.md §7); anything past this is not a ray.
 inline constexpr std::size_t kMaxPlacedRayBins = 4096;
 
