@@ -10,6 +10,7 @@ add_library(cavemap_mapping
   src/pose/pose_pipeline.cpp
   # The map core (issue 8): octree, array baseline, beam model, map files, ray placement.
   src/beam_model.cpp
+  src/sonar_model.cpp
   src/head_geometry.cpp
   src/echo_detector.cpp
   src/fan_model.cpp
@@ -23,6 +24,7 @@ add_library(cavemap_mapping
   src/octree_map.cpp
   src/ray_source.cpp
   # Wall filling (issue 9).
+  src/fan_config.cpp
   src/fill_config.cpp
   src/fill_layer.cpp
   src/tunnel_direction.cpp

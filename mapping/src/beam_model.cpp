@@ -40,6 +40,7 @@ std::string validate(const BeamModelParams& p) {
   if (!(p.hit_intensity >= 0.0 && p.hit_intensity <= 256.0)) {
     return fmt::format("hit intensity {} is not in 0..256 (256: never)", p.hit_intensity);
   }
+  if (p.shape == BeamShape::fan) return validate(p.fan);
   return {};
 }
 
@@ -106,7 +107,7 @@ bool BeamModel::accepts(const PlacedRay& ray) const {
   // Unit vectors, within rounding, and a normal that is not along the beam.
   const double dn = norm(ray.direction);
   if (std::abs(dn - 1.0) > 1e-3) return false;
-  if (params_.shape == BeamShape::slice) {
+  if (params_.shape != BeamShape::laser) {
     const double nn = norm(ray.plane_normal);
     if (std::abs(nn - 1.0) > 1e-3) return false;
     if (norm(cross(ray.plane_normal, ray.direction)) < 0.5) return false;  // > 30° apart

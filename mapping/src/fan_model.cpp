@@ -100,6 +100,27 @@ std::string validate(const FanParams& p) {
   if (!(p.return_p >= 0.5 && p.return_p < 1.0)) {
     return fmt::format("fan return_p {} is not in [0.5, 1)", p.return_p);
   }
+  if (!(p.free_half_width_deg >= 0.0 && p.free_half_width_deg <= 0.5 * p.out_of_plane_width_deg)) {
+    return fmt::format("fan free_half_width_deg {} is not in 0..half the out-of-plane width",
+                       p.free_half_width_deg);
+  }
+  if (!(p.occupied_in_plane_half_deg > 0.0 &&
+        p.occupied_in_plane_half_deg <= 0.5 * p.in_plane_width_deg)) {
+    return fmt::format("fan occupied_in_plane_half_deg {} is not in (0, half the in-plane width]",
+                       p.occupied_in_plane_half_deg);
+  }
+  if (!(p.strong_return_p >= p.return_p && p.strong_return_p < 1.0)) {
+    return fmt::format("fan strong_return_p {} is not in [return_p, 1)", p.strong_return_p);
+  }
+  if (!(p.strong_return_counts >= 1.0 && p.strong_return_counts <= 255.0)) {
+    return fmt::format("fan strong_return_counts {} is not in 1..255", p.strong_return_counts);
+  }
+  if (!(p.first_observation_p > 0.0 && p.first_observation_p < 1.0)) {
+    return fmt::format("fan first_observation_p {} is not in (0, 1)", p.first_observation_p);
+  }
+  if (!(p.surface_margin_m >= 0.0 && p.surface_margin_m <= 10.0)) {
+    return fmt::format("fan surface_margin_m {} is not in 0..10", p.surface_margin_m);
+  }
   if (!(p.confident_p > 0.5 && p.confident_p <= 1.0)) {
     return fmt::format("fan confident_p {} is not in (0.5, 1]", p.confident_p);
   }
@@ -108,9 +129,6 @@ std::string validate(const FanParams& p) {
   }
   if (!(p.arc_half_depth_m >= 0.0 && p.arc_half_depth_m <= 5.0)) {
     return fmt::format("fan arc_half_depth_m {} is not in 0..5", p.arc_half_depth_m);
-  }
-  if (!(p.max_return_extent_m >= 0.0 && std::isfinite(p.max_return_extent_m))) {
-    return fmt::format("fan max_return_extent_m {} is not a distance", p.max_return_extent_m);
   }
   if (p.free_margin_bins < 0 || p.free_margin_bins > 16) {
     return fmt::format("fan free_margin_bins {} is not in 0..16", p.free_margin_bins);
@@ -140,8 +158,6 @@ FanModel::FanModel(FanParams params, LogOddsScale scale, double resolution_m)
     }
   }
   if (params_.confident_p >= 1.0) confident_value_ = 255;
-  const double lambda = params_.return_p / (1.0 - params_.return_p);
-  lambda_minus_1_ = lambda - 1.0;
   prior_delta_ = static_cast<int>(
       std::clamp(std::round(logit(params_.first_observation_p) / scale_.step), -127.0, 127.0));
   brick_slots_.assign(kBrickSlots, -1);
@@ -193,28 +209,46 @@ std::uint32_t FanModel::trace(const Geometry& g, const void* map, Reader read) {
   const double half_b = 0.5 * params_.out_of_plane_width_deg * kDeg;
   const double wa = params_.in_plane_width_deg * kDeg;
   const double wb = params_.out_of_plane_width_deg * kDeg;
-  // The finest directions are no more than 0.9 cells apart at the end of the trace; nearer
-  // octaves of range use every 2nd, 4th, ... of them.
+  // The finest directions are no more than 0.9 cells apart at the end of the trace: the arc and
+  // the free space's far part use all of them; nearer octaves of range every 2nd, 4th, ...
   const double fine = 0.9 * resolution_ / g.r_end;
   const int na = std::max(1, static_cast<int>(std::ceil(2.0 * half_a / fine)));
   const int nb = std::max(1, static_cast<int>(std::ceil(2.0 * half_b / fine)));
   block_range_.assign(static_cast<std::size_t>(na) * static_cast<std::size_t>(nb), kInf);
   const double step_a = 2.0 * half_a / na, step_b = 2.0 * half_b / nb;
-  const double occupied_half_a = params_.occupied_in_plane_half_deg > 0.0
-                                     ? params_.occupied_in_plane_half_deg * kDeg
-                                     : half_a;
-  const double arc_half =
-      params_.arc_half_width_deg > 0.0 ? params_.arc_half_width_deg * kDeg : half_b;
-  const double free_half = params_.free_half_width_deg > 0.0
-                               ? params_.free_half_width_deg * kDeg
-                               : half_b;
-
-  // From the head itself: the near field carries no evidence, but a wall the map already knows
-  // there still stops the beam.
-  std::vector<double> bounds{std::min(resolution_, 0.5 * g.r_end)};
-  while (bounds.back() * 2.0 < g.r_end) bounds.push_back(bounds.back() * 2.0);
-  bounds.push_back(g.r_end);
-  const int octaves = static_cast<int>(bounds.size()) - 1;
+  const double occupied_half_a = params_.occupied_in_plane_half_deg * kDeg;
+  const double free_half = params_.free_half_width_deg * kDeg;
+  const bool mirror = params_.mirror_surface && std::isfinite(g.surface_z);
+  const auto blocked_at = [&](int row, int col) -> double& {
+    return block_range_[static_cast<std::size_t>(row) * static_cast<std::size_t>(na) +
+                        static_cast<std::size_t>(col)];
+  };
+  const auto psi_of = [&](int row) { return -half_b + (row + 0.5) * step_b; };
+  const auto theta_of = [&](int col) { return -half_a + (col + 0.5) * step_a; };
+  const auto direction = [&](double theta, double psi) {
+    return (g.d * std::cos(theta) + g.u * std::sin(theta)) * std::cos(psi) + g.n * std::sin(psi);
+  };
+  // The cells along a direction over path lengths [t0, t1): straight, or, where the path meets
+  // the water surface, on along its mirror image. visit(key, t_in, t_out) until it says false;
+  // cells of the turn that lie in the air are skipped.
+  const auto follow = [&](Vec3 dir, double t0, double t1, auto&& visit) {
+    Vec3 start = g.o + dir * t0;
+    if (mirror && start.z > g.surface_z) {
+      start.z = 2.0 * g.surface_z - start.z;
+      dir.z = -dir.z;
+    }
+    double leg_end = t1;
+    if (mirror && dir.z > 0.0) leg_end = std::min(t1, t0 + (g.surface_z - start.z) / dir.z);
+    const auto in_water = [&](CellKey key, double t_in, double t_out) {
+      if ((key.z + 0.5) * resolution_ > g.surface_z) return mirror;  // air: skipped, or the end
+      return visit(key, t_in, t_out);
+    };
+    if (!walk_cells(start, dir, t0, leg_end, resolution_, in_water)) return;
+    if (leg_end >= t1) return;
+    Vec3 turn = start + dir * (leg_end - t0);
+    turn.z = g.surface_z;
+    walk_cells(turn, Vec3{dir.x, dir.y, -dir.z}, leg_end, t1, resolution_, in_water);
+  };
 
   std::uint32_t sub_rays = 0;
   ScratchBrick* last = nullptr;
@@ -224,94 +258,83 @@ std::uint32_t FanModel::trace(const Geometry& g, const void* map, Reader read) {
     return *last;
   };
 
+  // Free space, and the search for walls the map already knows, up to the arc: octaves of range
+  // from the head itself (the near field carries no evidence, but a known wall there still stops
+  // the beam). Directions outside the free band only look for known walls, at a quarter of the
+  // angular resolution.
+  const double reach = std::min(g.r_end, g.r_arc0);
+  std::vector<double> bounds{std::min(resolution_, 0.5 * reach)};
+  while (bounds.back() * 2.0 < reach) bounds.push_back(bounds.back() * 2.0);
+  bounds.push_back(reach);
+  const int octaves = static_cast<int>(bounds.size()) - 1;
+  constexpr int kLookStride = 4;
   for (int j = 0; j < octaves; ++j) {
     const double r0 = bounds[static_cast<std::size_t>(j)];
     const double r1 = bounds[static_cast<std::size_t>(j) + 1];
-    const int stride = 1 << (octaves - 1 - j);
-    for (int kb = stride / 2; kb < nb + stride / 2; kb += stride) {
-      const int cb = std::min(kb, nb - 1);
-      const double psi = -half_b + (cb + 0.5) * step_b;
-      const bool free_here = std::abs(psi) <= free_half;
-      const bool arc_here = std::abs(psi) <= arc_half;
-      const double pattern_b = two_way(psi, wb);
-      const double cpsi = std::cos(psi), spsi = std::sin(psi);
-      for (int ka = stride / 2; ka < na + stride / 2; ka += stride) {
-        const int ca = std::min(ka, na - 1);
-        double& blocked = block_range_[static_cast<std::size_t>(cb) * static_cast<std::size_t>(na) +
-                                       static_cast<std::size_t>(ca)];
-        if (blocked <= r0) continue;
-        const double theta = -half_a + (ca + 0.5) * step_a;
-        const bool occupied_here = arc_here && std::abs(theta) <= occupied_half_a;
-        const double pattern = pattern_b * two_way(theta, wa);
-        const int level = std::clamp(static_cast<int>(std::lround(pattern * kPatternLevels)), 1,
-                                     kPatternLevels);
-        const double density = pattern * static_cast<double>(stride) * static_cast<double>(stride);
-        const Vec3 dir = (g.d * std::cos(theta) + g.u * std::sin(theta)) * cpsi + g.n * spsi;
-        ++sub_rays;
+    const int octave_stride = 1 << std::min(octaves - 1 - j, 20);
+    for (const bool free_rows : {true, false}) {
+      const int stride = free_rows ? octave_stride : std::max(octave_stride, kLookStride);
+      for (int kb = stride / 2; kb < nb + stride / 2; kb += stride) {
+        const int cb = std::min(kb, nb - 1);
+        const double psi = psi_of(cb);
+        const bool free_here = std::abs(psi) <= free_half;
+        if (free_here != free_rows) continue;
+        const double pattern_b = two_way(psi, wb);
+        for (int ka = stride / 2; ka < na + stride / 2; ka += stride) {
+          const int ca = std::min(ka, na - 1);
+          double& blocked = blocked_at(cb, ca);
+          if (blocked <= r0) continue;
+          const double theta = theta_of(ca);
+          const int level = std::clamp(
+              static_cast<int>(std::lround(pattern_b * two_way(theta, wa) * kPatternLevels)), 1,
+              kPatternLevels);
+          ++sub_rays;
+          follow(direction(theta, psi), r0, r1, [&](CellKey key, double t_in, double t_out) {
+            if (read(map, key) >= confident_value_) {
+              blocked = t_in;  // a wall the map is sure of: not carved, nothing behind it
+              return false;
+            }
+            if (free_here && t_in >= g.r_near && t_out <= g.r_free_end) {
+              std::uint8_t& lv = brick_of_cell(key).free_level[brick_index(key)];
+              lv = std::max(lv, static_cast<std::uint8_t>(level));
+            }
+            return true;
+          });
+          if (blocked < kInf && stride > 1) {
+            // The coarse ray stands for a block of fine directions of its own kind: they are all
+            // blocked there.
+            for (int y = std::max(0, kb - stride / 2); y < std::min(nb, kb - stride / 2 + stride);
+                 ++y) {
+              if ((std::abs(psi_of(y)) <= free_half) != free_rows) continue;
+              for (int x = std::max(0, ka - stride / 2);
+                   x < std::min(na, ka - stride / 2 + stride); ++x) {
+                blocked_at(y, x) = std::min(blocked_at(y, x), blocked);
+              }
+            }
+          }
+        }
+      }
+    }
+  }
 
-        // The path over [r0, r1]: straight, or, where it meets the water surface, on along its
-        // mirror image (the air-water interface reflects sound almost entirely; what a beam
-        // sees "above the water" is the mirror image of what lies below).
-        const bool mirror = params_.mirror_surface && std::isfinite(g.surface_z);
-        Vec3 start = g.o + dir * r0;
-        Vec3 leg_dir = dir;
-        if (mirror && start.z > g.surface_z) {
-          start.z = 2.0 * g.surface_z - start.z;
-          leg_dir.z = -leg_dir.z;
-        }
-        double leg_end = r1;
-        double cross = kInf;
-        if (mirror && leg_dir.z > 0.0) cross = r0 + (g.surface_z - start.z) / leg_dir.z;
-        if (cross < r1) leg_end = cross;
-        const auto visit = [&](CellKey key, double t_in, double t_out) {
-          const double t_mid = 0.5 * (t_in + t_out);
-          const double z = (key.z + 0.5) * resolution_;
-          if (z > g.surface_z) {
-            if (mirror) return true;  // the cell the path turns in: air, skipped
-            blocked = t_in;           // out of the water: nothing beyond
-            return false;
+  // The arc: every fine direction within the occupied in-plane band that reaches it.
+  if (g.r_arc0 < g.r_end) {
+    for (int cb = 0; cb < nb; ++cb) {
+      const double psi = psi_of(cb);
+      const double pattern_b = two_way(psi, wb);
+      for (int ca = 0; ca < na; ++ca) {
+        const double theta = theta_of(ca);
+        if (std::abs(theta) > occupied_half_a || blocked_at(cb, ca) <= g.r_arc0) continue;
+        const auto density = static_cast<float>(pattern_b * two_way(theta, wa));
+        follow(direction(theta, psi), g.r_arc0, g.r_arc1, [&](CellKey key, double, double) {
+          const bool confident = read(map, key) >= confident_value_;
+          // A wall the map is sure of is the return's likeliest reflector, and nothing lies
+          // behind it; the water surface itself is not a wall.
+          if (confident || (key.z + 0.5) * resolution_ <= g.surface_z - params_.surface_margin_m) {
+            arc_.push_back({key, density, static_cast<float>(psi)});
           }
-          const bool in_arc = t_mid >= g.r_arc0 && t_mid < g.r_arc1;
-          const std::uint8_t value = read(map, key);
-          if (value >= confident_value_) {
-            // A wall the map is sure of: not carved, nothing behind it; on the arc it is the
-            // return's most likely reflector.
-            if (in_arc && occupied_here) {
-              arc_.push_back({key, static_cast<float>(density), static_cast<float>(psi)});
-            }
-            blocked = t_in;
-            return false;
-          }
-          if (in_arc) {
-            if (occupied_here && z <= g.surface_z - params_.surface_margin_m) {
-              arc_.push_back({key, static_cast<float>(density), static_cast<float>(psi)});
-            }
-          } else if (free_here && t_in >= g.r_near && t_out <= g.r_free_end) {
-            ScratchBrick& b = brick_of_cell(key);
-            std::uint8_t& lv = b.free_level[brick_index(key)];
-            lv = std::max(lv, static_cast<std::uint8_t>(level));
-          }
-          if (t_mid >= g.r_arc1) {
-            blocked = t_in;  // nothing after the return
-            return false;
-          }
-          return true;
-        };
-        if (walk_cells(start, leg_dir, r0, leg_end, resolution_, visit) && leg_end < r1) {
-          Vec3 turn = start + leg_dir * (leg_end - r0);
-          turn.z = g.surface_z;
-          walk_cells(turn, Vec3{leg_dir.x, leg_dir.y, -leg_dir.z}, leg_end, r1, resolution_, visit);
-        }
-        if (blocked < kInf && stride > 1) {
-          // The coarse ray stands for a block of fine directions: they are all blocked there.
-          for (int y = std::max(0, kb - stride / 2); y < std::min(nb, kb - stride / 2 + stride); ++y)
-            for (int x = std::max(0, ka - stride / 2); x < std::min(na, ka - stride / 2 + stride);
-                 ++x) {
-              double& b2 = block_range_[static_cast<std::size_t>(y) * static_cast<std::size_t>(na) +
-                                        static_cast<std::size_t>(x)];
-              b2 = std::min(b2, blocked);
-            }
-        }
+          return !confident;
+        });
       }
     }
   }
@@ -329,7 +352,8 @@ bool FanModel::plan(const PlacedRay& ray, const void* map, Reader read, FanPingS
   const double max_range = ray.bin_length_m * static_cast<double>(ray.intensities.size());
   if (max_range > 1000.0 || norm(ray.origin) > 1e6) return false;
 
-  const PingReading reading = detector_.read(ray.intensities, ray.bin_length_m);
+  const PingReading reading =
+      ray.reading ? *ray.reading : detector_.read(ray.intensities, ray.bin_length_m);
   if (reading.learning || reading.blocked_in_near_field) return false;
 
   Geometry g;
@@ -349,11 +373,6 @@ bool FanModel::plan(const PlacedRay& ray, const void* map, Reader read, FanPingS
     const double centre = r.centroid_bin * bin;
     g.r_arc0 = centre - half;
     g.r_arc1 = centre + half;
-    const double extent = (r.last_bin - r.first_bin + 1) * bin;
-    if (params_.max_return_extent_m > 0.0 && extent > params_.max_return_extent_m) {
-      // Free space up to the return, occupied nowhere: the arc is out of reach.
-      g.r_arc0 = g.r_arc1 = centre + 1e-9;
-    }
     g.r_free_end = std::max(g.r_near, (r.first_bin - params_.free_margin_bins) * bin);
     g.r_end = std::min(g.r_arc1, end);
     st.has_return = g.r_arc0 < end;
@@ -385,54 +404,24 @@ bool FanModel::plan(const PlacedRay& ray, const void* map, Reader read, FanPingS
       }
     }
     arc_.resize(out);
-    double total = 0.0, largest = 0.0;
+    // Each cell's share: the beam pattern that fell into it times what the map believes of it,
+    // relative to the likeliest cell of the arc.
+    double largest = 0.0;
     std::vector<double>& mass = share_scratch_;
     mass.resize(arc_.size());
     for (std::size_t i = 0; i < arc_.size(); ++i) {
       const double p = scale_.probability(read(map, arc_[i].key));
       mass[i] = static_cast<double>(arc_[i].density) * std::pow(p, params_.prior_exponent);
-      total += mass[i];
       largest = std::max(largest, mass[i]);
     }
-    if (params_.elevation_band_deg > 0.0 && largest > 0.0) {
-      // The band of elevations that holds the most of the shares; the rest of the arc gets none.
-      const double band = params_.elevation_band_deg * kDeg;
-      const double half_b = 0.5 * params_.out_of_plane_width_deg * kDeg;
-      constexpr int kBins = 128;
-      std::array<double, kBins> hist{};
-      const auto bin_of = [&](double psi) {
-        return std::clamp(static_cast<int>((psi + half_b) / (2.0 * half_b) * kBins), 0, kBins - 1);
-      };
-      for (std::size_t i = 0; i < arc_.size(); ++i) hist[static_cast<std::size_t>(bin_of(arc_[i].psi))] += mass[i];
-      const int width = std::max(1, static_cast<int>(std::lround(band / (2.0 * half_b) * kBins)));
-      double best = -1.0;
-      int best_from = 0;
-      for (int from = 0; from + width <= kBins; ++from) {
-        double sum = 0.0;
-        for (int k = from; k < from + width; ++k) sum += hist[static_cast<std::size_t>(k)];
-        if (sum > best) {
-          best = sum;
-          best_from = from;
-        }
-      }
-      total = largest = 0.0;
-      for (std::size_t i = 0; i < arc_.size(); ++i) {
-        const int b = bin_of(arc_[i].psi);
-        if (b < best_from || b >= best_from + width) mass[i] = 0.0;
-        total += mass[i];
-        largest = std::max(largest, mass[i]);
-      }
-    }
-    if (!params_.split_shares) total = largest;
-    double lambda_minus_1 = lambda_minus_1_;
-    if (params_.strong_return_p > 0.0 && reading.first) {
-      const double lo = params_.detection.min_threshold, hi = params_.strong_return_counts;
-      const double f = std::clamp((reading.first->peak - lo) / std::max(hi - lo, 1.0), 0.0, 1.0);
-      const double p = params_.return_p + f * (params_.strong_return_p - params_.return_p);
-      lambda_minus_1 = p / (1.0 - p) - 1.0;
-    }
+    // A stronger return is likelier a wall: its odds rise from return_p at the detection floor to
+    // strong_return_p at strong_return_counts.
+    const double lo = params_.detection.min_threshold, hi = params_.strong_return_counts;
+    const double f = std::clamp((reading.first->peak - lo) / std::max(hi - lo, 1.0), 0.0, 1.0);
+    const double p_return = params_.return_p + f * (params_.strong_return_p - params_.return_p);
+    const double lambda_minus_1 = p_return / (1.0 - p_return) - 1.0;
     for (std::size_t i = 0; i < arc_.size(); ++i) {
-      const double w = total > 0.0 ? mass[i] / total : 0.0;
+      const double w = largest > 0.0 ? mass[i] / largest : 0.0;
       const double steps = std::log1p(lambda_minus_1 * w) / scale_.step;
       arc_[i].delta = static_cast<int>(std::clamp(std::round(steps), 0.0, 127.0));
       if (arc_[i].delta > 0) {

@@ -14,7 +14,8 @@ void MapBuilder::add(const PlacedRay& ray) {
     ++stats_.rays_refused;
     return;
   }
-  stats_.cell_updates += model_.integrate_into(ray, map_);
+  stats_.cell_updates +=
+      prior_ != nullptr ? model_.integrate_into(ray, *prior_, map_) : model_.integrate_into(ray, map_);
 }
 
 void MapBuilder::on_record(std::string_view device, const protocol::Record& record) {

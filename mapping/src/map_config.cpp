@@ -1,6 +1,9 @@
 #include "cavemap/mapping/map_config.hpp"
 
+#include "cavemap/mapping/fan_config.hpp"
 #include "cavemap/mapping/fill_config.hpp"
+
+#include <cmath>
 
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
@@ -36,8 +39,10 @@ std::vector<InversePoint> parse_inverse_model(protocol::ConfigNode& beam) {
 
 BeamModelParams parse_beam(protocol::ConfigNode& node) {
   BeamModelParams b;
-  const std::string model = node.get_choice("model", "slice", {"slice", "laser"});
-  b.shape = model == "laser" ? BeamShape::laser : BeamShape::slice;
+  const std::string model = node.get_choice("model", "fan", {"fan", "slice", "laser"});
+  b.shape = model == "laser"   ? BeamShape::laser
+            : model == "slice" ? BeamShape::slice
+                               : BeamShape::fan;
   b.in_plane_width_deg = node.get_double("in_plane_width_deg", b.in_plane_width_deg, 0.0, 90.0);
   b.out_of_plane_width_deg =
       node.get_double("out_of_plane_width_deg", b.out_of_plane_width_deg, 0.0, 90.0);
@@ -54,6 +59,10 @@ BeamModelParams parse_beam(protocol::ConfigNode& node) {
   b.after_first_hit = after == "all"             ? AfterFirstHit::all
                       : after == "occupied_only" ? AfterFirstHit::occupied_only
                                                  : AfterFirstHit::nothing;
+  {
+    protocol::ConfigNode fan = node.child("fan");
+    b.fan = parse_fan_params(fan);
+  }
   if (const std::string why = validate(b); !why.empty()) node.fail("inverse_model", why);
   node.finish();
   return b;
@@ -95,6 +104,14 @@ MapConfig parse_map_config(protocol::ConfigNode& node) {
     c.fixed_pose.position.y = p.get_double("y_m", 0.0, -1e6, 1e6);
     c.fixed_pose.position.z = p.get_double("z_m", 0.0, -12000.0, 1000.0);
     c.fixed_pose.heading_deg = p.get_double("heading_deg", 0.0, -360.0, 360.0);
+    // null or absent: the surface is not known (a tank with no depth reference, a bench).
+    if (const nlohmann::json* s = p.raw("water_surface_z_m"); s != nullptr && !s->is_null()) {
+      if (!s->is_number() || !std::isfinite(s->get<double>()) ||
+          std::abs(s->get<double>()) > 12000.0) {
+        p.fail("water_surface_z_m", "expected a height in metres (within ±12000) or null");
+      }
+      c.fixed_pose.water_surface_z = s->get<double>();
+    }
     p.finish();
   }
   {

@@ -32,6 +32,45 @@ T get_raw(const std::uint8_t* p) {
   return v;
 }
 
+std::uint16_t get_u16(const std::uint8_t* p) {
+  return static_cast<std::uint16_t>(p[0] | p[1] << 8);
+}
+
+// Bytes 108..127 of a version 2 ray; n is its bin count.
+tl::expected<std::optional<PingReading>, std::string> decode_reading(const std::uint8_t* p,
+                                                                    std::size_t n) {
+  const std::uint8_t flags = p[108];
+  if ((flags & ~0x0Fu) != 0 || ((flags & 1) == 0 && flags != 0)) {
+    return tl::unexpected(fmt::format("ray: reading flags {:#x}", flags));
+  }
+  if (get_u16(p + 118) != 0) return tl::unexpected(std::string("ray: reserved reading bytes"));
+  if ((flags & 1) == 0) return std::optional<PingReading>{};
+  PingReading r;
+  r.learning = (flags & 2) != 0;
+  r.blocked_in_near_field = (flags & 4) != 0;
+  r.near_field_bins = get_u16(p + 110);
+  if (static_cast<std::size_t>(r.near_field_bins) > n) {
+    return tl::unexpected(fmt::format("ray: a near field of {} bins in {}", r.near_field_bins, n));
+  }
+  if ((flags & 8) != 0) {
+    EchoReturn e;
+    e.peak = p[109];
+    e.first_bin = get_u16(p + 112);
+    e.peak_bin = get_u16(p + 114);
+    e.last_bin = get_u16(p + 116);
+    e.centroid_bin = get_raw<double>(p + 120);
+    const bool inside = static_cast<std::size_t>(e.last_bin) < n && e.first_bin <= e.peak_bin &&
+                        e.peak_bin <= e.last_bin && e.centroid_bin >= e.first_bin &&
+                        e.centroid_bin <= e.last_bin + 1;
+    if (!inside) {
+      return tl::unexpected(fmt::format("ray: a return at bins {}..{}..{} (centre {}) in {}",
+                                        e.first_bin, e.peak_bin, e.last_bin, e.centroid_bin, n));
+    }
+    r.first = e;
+  }
+  return std::optional<PingReading>{r};
+}
+
 }  // namespace
 
 std::vector<std::uint8_t> encode_placed_ray(const PlacedRay& ray) {
@@ -50,6 +89,18 @@ std::vector<std::uint8_t> encode_placed_ray(const PlacedRay& ray) {
   put_raw(out, ray.bin_length_m);
   put_raw(out, ray.sigma_m);
   put_raw(out, ray.water_surface_z);
+  const std::optional<PingReading>& r = ray.reading;
+  const bool ret = r && r->first.has_value();
+  out.push_back(static_cast<std::uint8_t>((r ? 1 : 0) | (r && r->learning ? 2 : 0) |
+                                          (r && r->blocked_in_near_field ? 4 : 0) | (ret ? 8 : 0)));
+  out.push_back(ret ? r->first->peak : 0);
+  put_u16(out, static_cast<std::uint16_t>(r ? std::clamp(r->near_field_bins, 0, 65535) : 0));
+  for (const int bin : {ret ? r->first->first_bin : 0, ret ? r->first->peak_bin : 0,
+                        ret ? r->first->last_bin : 0}) {
+    put_u16(out, static_cast<std::uint16_t>(std::clamp(bin, 0, 65535)));
+  }
+  put_u16(out, 0);
+  put_raw(out, ret ? r->first->centroid_bin : 0.0);
   out.insert(out.end(), ray.intensities.begin(),
              ray.intensities.begin() + static_cast<std::ptrdiff_t>(n));
   return out;
@@ -102,6 +153,11 @@ tl::expected<PlacedRay, std::string> decode_placed_ray(std::span<const std::uint
   ray.water_surface_z = p[0] == 1 ? 0.0 : get_raw<double>(p + 100);
   if (std::isinf(ray.water_surface_z)) {
     return tl::unexpected(std::string("ray: the water surface height is infinite"));
+  }
+  if (p[0] != 1) {
+    auto reading = decode_reading(p, n);
+    if (!reading) return tl::unexpected(reading.error());
+    ray.reading = *reading;
   }
   ray.intensities.assign(p + header, p + header + n);
   return ray;

@@ -30,6 +30,7 @@ void expect_same(const PlacedRay& a, const PlacedRay& b) {
   EXPECT_EQ(a.plane_normal, b.plane_normal);
   EXPECT_EQ(a.bin_length_m, b.bin_length_m);  // exact: doubles travel as their bits
   EXPECT_EQ(a.sigma_m, b.sigma_m);
+  EXPECT_EQ(a.reading, b.reading);
   if (std::isnan(a.water_surface_z)) {
     EXPECT_TRUE(std::isnan(b.water_surface_z));
   } else {
@@ -75,8 +76,46 @@ TEST(PlacedRayCodec, LayoutIsTheDocumentedOne) {
   EXPECT_EQ(bin, 0.0501);
   EXPECT_EQ(sigma, 1.75);
   EXPECT_EQ(surface, 0.25);
-  EXPECT_EQ(b[108], 0);
-  EXPECT_EQ(b[109], 13);
+  EXPECT_EQ(b[108], 0);  // no reading
+  EXPECT_EQ(b[128], 0);
+  EXPECT_EQ(b[129], 13);
+}
+
+TEST(PlacedRayCodec, TheEchoReadingTravelsWithTheRay) {
+  for (const bool learning : {false, true}) {
+    PlacedRay r = sample_ray();
+    PingReading reading;
+    reading.near_field_bins = 26;
+    reading.learning = learning;
+    EchoReturn e;
+    e.first_bin = 97;
+    e.peak_bin = 99;
+    e.last_bin = 103;
+    e.centroid_bin = 99.83;
+    e.peak = 142;
+    reading.first = e;
+    r.reading = reading;
+    const auto bytes = encode_placed_ray(r);
+    EXPECT_EQ(bytes[108], learning ? 0x0B : 0x09);
+    const auto back = decode_placed_ray(bytes);
+    ASSERT_TRUE(back) << back.error();
+    expect_same(r, *back);
+    // A reading that cannot belong to this ping is refused, naming it.
+    auto bad = bytes;
+    bad[116] = 0x2C;  // last bin 300: beyond the ping
+    bad[117] = 0x01;
+    EXPECT_NE(error_of(bad).find("a return at bins"), std::string::npos);
+    bad = bytes;
+    bad[108] = 0x10;
+    EXPECT_NE(error_of(bad).find("reading flags"), std::string::npos);
+  }
+  PlacedRay blocked = sample_ray();
+  blocked.reading = PingReading{};
+  blocked.reading->blocked_in_near_field = true;
+  blocked.reading->near_field_bins = 40;
+  const auto back = decode_placed_ray(encode_placed_ray(blocked));
+  ASSERT_TRUE(back) << back.error();
+  expect_same(blocked, *back);
 }
 
 TEST(PlacedRayCodec, AnUnknownSurfaceTravelsAsNaN) {
@@ -88,10 +127,10 @@ TEST(PlacedRayCodec, AnUnknownSurfaceTravelsAsNaN) {
 }
 
 TEST(PlacedRayCodec, VersionOneRaysStillDecodeWithTheSurfaceAtZero) {
-  // A version 1 ray is version 2 without bytes 100..107; only the pose estimator wrote them, in
+  // A version 1 ray is version 2 without bytes 100..127; only the pose estimator wrote them, in
   // a frame whose z = 0 is the sea surface.
   auto b = encode_placed_ray(sample_ray());
-  b.erase(b.begin() + 100, b.begin() + 108);
+  b.erase(b.begin() + 100, b.begin() + 128);
   b[0] = 1;
   const auto back = decode_placed_ray(b);
   ASSERT_TRUE(back) << back.error();
@@ -111,7 +150,7 @@ TEST(PlacedRayCodec, EveryTruncationIsRefused) {
   EXPECT_NE(error_of({2, 0, 1}).find("shorter than the 100-byte header"), std::string::npos);
   std::vector<std::uint8_t> v2_short(104, 0);
   v2_short[0] = 2;
-  EXPECT_NE(error_of(v2_short).find("shorter than the 108-byte header"), std::string::npos);
+  EXPECT_NE(error_of(v2_short).find("shorter than the 128-byte header"), std::string::npos);
   auto longer = b;
   longer.push_back(7);
   EXPECT_NE(error_of(longer).find("bytes for 300 bins"), std::string::npos);

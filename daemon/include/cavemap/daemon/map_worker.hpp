@@ -27,7 +27,7 @@
 #include <spdlog/logger.h>
 
 #include "cavemap/daemon/component.hpp"
-#include "cavemap/mapping/beam_model.hpp"
+#include "cavemap/mapping/sonar_model.hpp"
 #include "cavemap/mapping/map_config.hpp"
 #include "cavemap/mapping/octree_map.hpp"
 #include "cavemap/mapping/ray_source.hpp"
@@ -115,7 +115,7 @@ class MapWorker final : public Component {
 
   // The writer's own (only its thread touches them after start()).
   std::optional<mapping::OctreeMap> map_;
-  std::optional<mapping::BeamModel> model_;
+  std::optional<mapping::SonarModel> model_;
   std::uint64_t saved_version_ = 0;  // the map version in the file on disk
   std::chrono::steady_clock::time_point last_cell_count_{};
 

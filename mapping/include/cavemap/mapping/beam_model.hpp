@@ -30,13 +30,16 @@
 #include <algorithm>
 
 #include "cavemap/mapping/cell_key.hpp"
+#include "cavemap/mapping/fan_model.hpp"
 #include "cavemap/mapping/log_odds.hpp"
 #include "cavemap/mapping/placed_ray.hpp"
 #include "cavemap/mapping/segment_cells.hpp"
 
 namespace cavemap::mapping {
 
-enum class BeamShape : std::uint8_t { slice, laser };
+// fan: the 3-D fan model (fan_model.hpp, the default); slice and laser: the thesis's (§2.4),
+// integrated by BeamModel below.
+enum class BeamShape : std::uint8_t { fan, slice, laser };
 enum class BeamTaper : std::uint8_t { none, cosine, gaussian };
 enum class AfterFirstHit : std::uint8_t { all, occupied_only, nothing };
 
@@ -47,7 +50,7 @@ struct InversePoint {
 };
 
 struct BeamModelParams {
-  BeamShape shape = BeamShape::slice;
+  BeamShape shape = BeamShape::fan;
   // The Micron's beam is about 3° in the scan plane and 35° across it (mapping-anchors.md §9.1;
   // check the head's datasheet).
   double in_plane_width_deg = 3.0;
@@ -62,6 +65,7 @@ struct BeamModelParams {
       {0.0, 0.40}, {30.0, 0.40}, {60.0, 0.50}, {90.0, 0.75}, {255.0, 0.90}};
   double hit_intensity = 90.0;  // a "strong return"
   AfterFirstHit after_first_hit = AfterFirstHit::occupied_only;
+  FanParams fan;  // the fan model's; the fields above are the slice and laser models'
 
   friend bool operator==(const BeamModelParams&, const BeamModelParams&) = default;
 };
@@ -76,7 +80,9 @@ class BeamModel {
   // stall the writer on one gigantic chord.
   static constexpr double kMaxRayRangeM = 1000.0;
 
-  // Throws std::invalid_argument if validate(params) is not empty or resolution is not positive.
+  // The slice or laser model of the parameters (whatever their shape says: the fan model is
+  // FanModel's, sonar_model.hpp chooses). Throws std::invalid_argument if validate(params) is not
+  // empty or resolution is not positive.
   BeamModel(BeamModelParams params, LogOddsScale scale, double resolution_m);
 
   [[nodiscard]] const BeamModelParams& params() const { return params_; }

@@ -60,6 +60,7 @@ struct EchoReturn {
   double centroid_bin = 0.0;
   int last_bin = 0;   // the end of the run (inclusive)
   std::uint8_t peak = 0;
+  friend bool operator==(const EchoReturn&, const EchoReturn&) = default;
 };
 
 struct PingReading {
@@ -69,6 +70,7 @@ struct PingReading {
   bool blocked_in_near_field = false;
   // The adaptive threshold has not seen enough pings of this geometry yet: no evidence.
   bool learning = false;
+  friend bool operator==(const PingReading&, const PingReading&) = default;
 };
 
 class EchoDetector {

@@ -1,22 +1,36 @@
 #pragma once
-// The fan sensor model (docs/map.md, "The fan model"): a ping as what it really is, a 3-D beam
-// narrow in the scan plane (about 3°) and wide across it (about 35°), read by the echo detector
-// (echo_detector.hpp) into a near field, one confirmed return, and nothing after it.
+// The fan sensor model (docs/map.md, "The fan model"): a ping read as a 3-D beam, narrow in the
+// scan plane and wide across it, by the echo detector (echo_detector.hpp) into a near field, one
+// confirmed return and nothing after it.
 //
 // Per ping:
-//  - free space over the whole fan, from the end of the near field to just before the return's
-//    leading edge (to the end of the ping if there is no return), each cell weighted by the
-//    two-way beam pattern at its direction; a direction stops at the first cell the map already
-//    holds as confidently occupied (a wall is not carved through) and at the water surface
-//    (nothing above it is water);
-//  - occupied evidence "somewhere on the arc" at the return's range: one reflector among the
-//    arc's cells, each cell's share (its posterior, summing to one over the arc) proportional to
-//    the beam pattern there times what the map already says of the cell (its probability of
-//    being occupied, sharpened by `prior_exponent`): cells other pings carved free get little,
-//    cells other pings saw as walls get much. A cell with share w has its odds multiplied by
-//    1 + (λ − 1)·w, λ the odds of a confirmed return (`return_p`). Directions shadowed by a
-//    confident wall in front of the arc and cells above the water surface get no share;
-//  - nothing in the near field and nothing after the return.
+//  - nothing in the near field, and nothing after the return: what follows the first wall is
+//    the same wall seen off axis (the wide beam's range tails), multipath ghosts behind it and
+//    its acoustic shadow;
+//  - free space from the end of the near field to just before the return's leading edge (to the
+//    end of the ping without a return), over the beam's in-plane width and ±free_half_width_deg
+//    of its elevation, each cell weighted by the two-way beam pattern at its direction;
+//  - occupied evidence on the arc at the return's centre of power: the cells at that range over
+//    ±half the modelled out-of-plane width and ±occupied_in_plane_half_deg in plane, each with a
+//    share proportional to the beam pattern there times what the map already believes of the
+//    cell (its probability of being occupied, to the power prior_exponent), the likeliest cell
+//    getting the full update: cells other pings carved free get little, cells other pings saw as
+//    walls get much. A cell with share w has its odds multiplied by 1 + (λ − 1)·w, λ the odds of
+//    a return of that strength being a wall (return_p at the detection floor rising to
+//    strong_return_p at strong_return_counts);
+//  - a cell observed for the first time starts from first_observation_p: most of a cave is
+//    water, so one weak return does not make a wall of a cell no ping saw before;
+//  - a direction stops at the first cell the map already holds as confidently occupied, from the
+//    head on (a known wall is neither carved nor looked through, even inside the near field),
+//    and the water surface (PlacedRay::water_surface_z) is a mirror: a path that meets it goes
+//    on along its reflection, so what the beam sees "above the water" is placed where it really
+//    is, below; nothing within surface_margin_m below the surface becomes a wall.
+//
+// Why free space is not carved over the whole 35° beam, and the modelled fan is narrower than
+// the head's: measured on the simulated surveys (docs/accuracy.md), free space over the whole
+// fan erases walls and floors met at grazing incidence, which return nothing the detector can
+// see, and occupied evidence over the whole arc puts its lower part inside the floor near a
+// landed head, where no later ping can carve it.
 //
 // Each cell is updated at most once per ping (occupied wins over free). Deterministic: the same
 // rays in the same order into the same map give the same updates.
@@ -33,43 +47,25 @@
 namespace cavemap::mapping {
 
 struct FanParams {
-  double in_plane_width_deg = 3.0;      // full width at −3 dB (one way)
-  double out_of_plane_width_deg = 35.0;
-  double free_p = 0.40;                 // a cell on the beam's axis seen as water
-  double return_p = 0.90;               // the odds λ of a confirmed return, for its reflector
-  double confident_p = 0.80;            // a cell this likely occupied stops free space
-  double prior_exponent = 2.0;          // how strongly the map's belief shapes the arc's shares
+  // The beam: full widths at −3 dB one way (the Micron's are about 3° by 35°); the modelled fan
+  // spans ±half the out-of-plane width.
+  double in_plane_width_deg = 3.0;
+  double out_of_plane_width_deg = 20.0;
+  double free_half_width_deg = 1.5;        // free space over ±this of elevation
+  double occupied_in_plane_half_deg = 0.9;  // occupied evidence over ±this in plane
+  double free_p = 0.40;                     // a cell on the beam's axis seen as water
+  double return_p = 0.55;                   // a return at the detection floor is this likely a wall
+  double strong_return_p = 0.92;            // ... rising to this at strong_return_counts
+  double strong_return_counts = 160.0;
+  double first_observation_p = 0.30;        // a cell's belief before its first observation
+  double confident_p = 0.80;                // a cell this likely occupied stops a direction
+  double prior_exponent = 2.0;              // how strongly the map's belief shapes the shares
   // The arc lies at the return's centre of power, ± this many metres (at least half a bin).
   double arc_half_depth_m = 0.05;
-  // A return spread over more than this (metres) met a surface so obliquely that where it lies
-  // in the beam is not known: free space up to it, but no occupied evidence (0: no limit).
-  double max_return_extent_m = 0.0;
-  int free_margin_bins = 1;             // free space stops this many bins before the return
-  double max_range_m = 0.0;             // 0: the whole ping
-  // Free space over ±this of the fan's elevation (0: the full out-of-plane half width).
-  double free_half_width_deg = 0.0;
-  // Occupied evidence over ±this of the in-plane width (0: the full in-plane half width).
-  double occupied_in_plane_half_deg = 0.0;
-  // Occupied evidence over ±this of the elevation (0: the full out-of-plane half width).
-  double arc_half_width_deg = 0.0;
-  // split: the arc's shares sum to one (one reflector somewhere); peak: the likeliest cell gets
-  // the full update and the others in proportion.
-  bool split_shares = true;
-  // The arc's evidence goes to the elevation band of this full width (degrees) that holds the
-  // most of the shares: the likeliest elevation of the reflector, not the whole arc (0: all).
-  double elevation_band_deg = 0.0;
-  double surface_margin_m = 0.2;  // nothing this close below the water surface is a wall
-  // The occupancy a cell is believed to have before its first observation: most of a cave is
-  // water, so a single weak return should not make a wall of a cell never seen before (0.5: no
-  // prior, a cell's first evidence decides).
-  double first_observation_p = 0.5;
-  // The odds of a confirmed return for its reflector rise from return_p at the detection
-  // threshold's floor to strong_return_p at strong_return_counts (linearly in counts).
-  double strong_return_p = 0.0;      // 0: return_p for every return
-  double strong_return_counts = 150.0;
-  // The water surface as a mirror: a path that meets it goes on along its reflection (what a
-  // beam sees "above the water" is the mirror image of what lies below). Off: it stops there.
-  bool mirror_surface = true;
+  int free_margin_bins = 1;        // free space stops this many bins before the return
+  double max_range_m = 0.0;        // 0: the whole ping
+  double surface_margin_m = 0.2;   // nothing this close below the water surface is a wall
+  bool mirror_surface = true;      // off: a path that meets the surface stops there
   EchoDetectorParams detection;
   friend bool operator==(const FanParams&, const FanParams&) = default;
 };
@@ -137,7 +133,6 @@ class FanModel {
   EchoDetector detector_;
   int free_delta_[17] = {};  // by pattern level (sixteenths)
   std::uint8_t confident_value_ = 255;
-  double lambda_minus_1_ = 0.0;
   int prior_delta_ = 0;  // first_observation_p, in cell steps
 
   // Per-ping scratch, kept between pings to avoid allocation.

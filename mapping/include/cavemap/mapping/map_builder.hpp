@@ -8,7 +8,7 @@
 #include <memory>
 #include <string_view>
 
-#include "cavemap/mapping/beam_model.hpp"
+#include "cavemap/mapping/sonar_model.hpp"
 #include "cavemap/mapping/map_config.hpp"
 #include "cavemap/mapping/octree_map.hpp"
 #include "cavemap/mapping/ray_source.hpp"
@@ -29,6 +29,10 @@ class MapBuilder {
 
   void on_record(std::string_view device, const protocol::Record& record);
   void add(const PlacedRay& ray);
+  // Judge every ray from now on against `prior` (kept by reference, it must outlive the
+  // builder) instead of the map being built: a refinement pass over a survey, judged against the
+  // first pass's finished map (`cavemap map --refine`, docs/map.md).
+  void judge_against(const OctreeMap* prior) { prior_ = prior; }
   // Flushes the source (rays it still held) and returns the map.
   OctreeMap& finish();
 
@@ -38,7 +42,8 @@ class MapBuilder {
 
  private:
   OctreeMap map_;
-  BeamModel model_;
+  SonarModel model_;
+  const OctreeMap* prior_ = nullptr;
   std::unique_ptr<RaySource> source_;
   MapBuilderStats stats_;
 };

@@ -6,8 +6,10 @@
 
 #include <cstdint>
 #include <limits>
+#include <optional>
 #include <vector>
 
+#include "cavemap/mapping/echo_detector.hpp"
 #include "cavemap/mapping/vec3.hpp"
 
 namespace cavemap::mapping {
@@ -24,6 +26,11 @@ struct PlacedRay {
   // The water surface's height in the local frame (z = 0 for the pose estimator's frame, which
   // puts the sea surface at z = 0); NaN when unknown. Nothing above it is water.
   double water_surface_z = std::numeric_limits<double>::quiet_NaN();
+  // What the echo detector read in the ping, when it was read where the ray was placed (the
+  // daemon's ray road, `cavemap map` on raw records): it travels with the ray into the log, so
+  // a map rebuilt from logged rays reads every ping as the live map did, whatever the
+  // detector had learnt then (docs/map.md).
+  std::optional<PingReading> reading;
 };
 
 }  // namespace cavemap::mapping

@@ -3,7 +3,7 @@
 // `cavemap map` can rebuild, offline and bit for bit, the map the live daemon built
 // (docs/map.md "Reproducing the live map").
 //
-// Version 2, little-endian, 108 + n bytes:
+// Version 2, little-endian, 128 + n bytes:
 //
 //   offset size
 //        0    1  format version (2)
@@ -14,7 +14,14 @@
 //       84    8  bin length, m (f64)
 //       92    8  sigma, m (f64)
 //      100    8  water surface height z, m (f64; NaN: unknown)
-//      108    n  intensities
+//      108    1  the echo detector's reading: bit 0 present, 1 learning, 2 blocked in the near
+//                field, 3 a return (the fields below are zero when their bit is clear)
+//      109    1  the return's peak intensity
+//      110    2  near-field bins
+//      112    6  the return's first, peak and last bin (3 × u16)
+//      118    2  zero (reserved)
+//      120    8  the return's centre of power, bins (f64)
+//      128    n  intensities
 //
 // Version 1 is version 2 without the surface height (100 + n bytes). Only the pose estimator
 // wrote version 1 rays, in a frame whose z = 0 is the sea surface, so they decode with the
@@ -37,7 +44,7 @@
 namespace cavemap::mapping {
 
 inline constexpr std::uint8_t kPlacedRayFormatVersion = 2;
-inline constexpr std::size_t kPlacedRayHeaderBytes = 108;
+inline constexpr std::size_t kPlacedRayHeaderBytes = 128;
 inline constexpr std::size_t kPlacedRayV1HeaderBytes = 100;
 // The largest SeaNet ping has 1500 bins (DST, seanet.md §7); anything past this is not a ray.
 inline constexpr std::size_t kMaxPlacedRayBins = 4096;
