@@ -34,6 +34,7 @@ find_package(PkgConfig REQUIRED)
 pkg_check_modules(SYSTEMD REQUIRED IMPORTED_TARGET libsystemd)
 pkg_check_modules(LIBUSB REQUIRED IMPORTED_TARGET libusb-1.0)
 pkg_check_modules(GEOGRAPHICLIB REQUIRED IMPORTED_TARGET geographiclib)
+find_package(GDAL 3.6 CONFIG REQUIRED)            # GeoTIFF, GeoJSON, KML exports (libgdal-dev)
 include(cmake/CavemapInstallDirs.cmake)
 
 add_subdirectory(protocol)

@@ -21,11 +21,13 @@ here=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
 cd "$here"
 
 # What building and running needs, and what only the tests need (node for @mcap/core, gpsd
-# and gpsfake for the gpsd-source test, systemd-analyze for the unit checks, clang for fuzzers).
+# and gpsfake for the gpsd-source test, systemd-analyze for the unit checks, clang for fuzzers,
+# GDAL's command-line tools and CloudCompare to read the georeferenced exports back).
 build_pkgs=(build-essential cmake ninja-build pkg-config
   libboost-dev libusb-1.0-0-dev libgeographiclib-dev libspdlog-dev libfmt-dev nlohmann-json3-dev
-  libexpected-dev libcli11-dev libpng-dev zlib1g-dev liboctomap-dev libsystemd-dev)
-test_pkgs=(libgtest-dev libgmock-dev gpsd gpsd-clients python3-gps systemd dpkg-dev file clang-format)
+  libexpected-dev libcli11-dev libpng-dev zlib1g-dev liboctomap-dev libsystemd-dev libgdal-dev)
+test_pkgs=(libgtest-dev libgmock-dev gpsd gpsd-clients python3-gps systemd dpkg-dev file clang-format
+  gdal-bin cloudcompare)
 sanitize_pkgs=(clang libclang-rt-14-dev)
 
 as_root() {

@@ -12,6 +12,12 @@ add_library(cavemap_daemon
   src/notify.cpp
   src/usb_hotplug.cpp
   src/pose_component.cpp
+  src/pose_track_log.cpp
+  # The ROV's position as NMEA 0183 (docs/georeferencing.md).
+  src/nmea_line_output.cpp
+  src/nmea_output.cpp
+  src/nmea_output_config.cpp
+  src/nmea_server.cpp
 )
 add_library(cavemap::daemon ALIAS cavemap_daemon)
 target_include_directories(cavemap_daemon PUBLIC

@@ -17,6 +17,10 @@ add_library(cavemap_mapping
   src/map_file.cpp
   # Slices and exports (issue 10).
   src/map_export.cpp
+  # Georeferenced exports (docs/georeferencing.md).
+  src/geo/plan_view.cpp
+  src/geo/projected_frame.cpp
+  src/geo/projected_raster.cpp
   src/map_slice.cpp
   src/octree_map.cpp
   src/ray_source.cpp

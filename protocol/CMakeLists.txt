@@ -17,6 +17,7 @@ add_library(cavemap_protocol
   src/nmea/encoder.cpp
   src/nmea/framer.cpp
   src/nmea/gpsd_json.cpp
+  src/nmea/position_report.cpp
   src/nmea/sentence.cpp
   src/nmea/stream.cpp
   src/record_json.cpp

@@ -39,6 +39,22 @@ target_sources(cavemap_sim PRIVATE
   sim/src/world/world_sonar.cpp
 )
 
+# cavemap::geo — the GIS exports through GDAL (docs/georeferencing.md): GeoTIFF, GeoJSON, KML,
+# .prj. Only the cavemap tool links GDAL; cavemapd does not.
+add_library(cavemap_geo
+  src/geo/gdal_support.cpp
+  src/geo/geometry_transform.cpp
+  src/geo/georef_export.cpp
+  src/geo/georef_options.cpp
+  src/geo/geotiff.cpp
+  src/geo/outline.cpp
+  src/geo/vector_file.cpp
+)
+add_library(cavemap::geo ALIAS cavemap_geo)
+target_include_directories(cavemap_geo PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/src>)
+target_link_libraries(cavemap_geo PUBLIC cavemap::mapping GDAL::GDAL CLI11::CLI11)
+cavemap_target_defaults(cavemap_geo)
+
 add_executable(cavemap
   src/api_client.cpp
   src/cmd_decode.cpp
@@ -62,8 +78,11 @@ add_executable(cavemap
   src/png_image.cpp
   src/progress.cpp
   src/slice_output.cpp
+  # Tracks for GIS (docs/georeferencing.md).
+  src/cmd_track.cpp
+  src/track_log.cpp
 )
-target_link_libraries(cavemap PRIVATE cavemap::sim CLI11::CLI11 PNG::PNG)
+target_link_libraries(cavemap PRIVATE cavemap::sim cavemap::geo CLI11::CLI11 PNG::PNG)
 target_compile_definitions(cavemap PRIVATE
   CAVEMAP_VERSION="${PROJECT_VERSION}"
   CAVEMAP_SAMPLE_CONFIG_SOURCE="${PROJECT_SOURCE_DIR}/systemd/cavemapd.sample.json"

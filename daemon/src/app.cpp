@@ -12,6 +12,7 @@
 #include "cavemap/daemon/fill_service.hpp"
 #include "cavemap/daemon/map_api.hpp"
 #include "cavemap/daemon/map_worker.hpp"
+#include "cavemap/daemon/nmea_output.hpp"
 #include "cavemap/daemon/pose_component.hpp"
 #include "cavemap/daemon/usb_hotplug.hpp"
 #include "cavemap/drivers/clock.hpp"
@@ -21,6 +22,7 @@
 #include "cavemap/protocol/api/version.hpp"
 #include "cavemap/protocol/common/log.hpp"
 #include "cavemap/protocol/record_json.hpp"
+#include "pose_track_log.hpp"
 
 #ifndef CAVEMAP_VERSION
 #define CAVEMAP_VERSION "0.0.0"
@@ -138,7 +140,14 @@ void App::make_components() {
   if (config_.pose.enabled) {
     auto pose = std::make_unique<PoseComponent>(*context_);
     if (map != nullptr) connect_pose_to_map(*pose, *map, *acquisition_log);
+    log_pose_track(*pose, *acquisition_log);
+    // The ROV's position for chart plotters (docs/georeferencing.md); after the pose estimator
+    // in start order, so it stops first.
+    PositionSource position = estimated_position_of(*pose);
     components_.push_back(std::move(pose));
+    if (config_.nmea.enabled) {
+      components_.push_back(std::make_unique<NmeaOutput>(*context_, std::move(position)));
+    }
   }
 }
 

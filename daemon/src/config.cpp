@@ -94,16 +94,21 @@ DaemonConfig parse_root(ConfigNode& root) {
     ConfigNode log = root.child("acquisition_log");
     c.acquisition_log = parse_acquisition_log(log);
   }
+  std::vector<drivers::DeviceConfig> configured;  // enabled or not
   {
     ConfigNode devices = root.child("devices");
     for (const DeviceRole& role : kRoles) {
       if (!devices.has(role.name)) continue;
       ConfigNode node = devices.child(role.name);
-      drivers::DeviceConfig d =
-          drivers::parse_device_config(node, std::string(role.name), role.default_driver);
-      if (d.enabled) c.devices.push_back(std::move(d));
+      configured.push_back(
+          drivers::parse_device_config(node, std::string(role.name), role.default_driver));
+      if (configured.back().enabled) c.devices.push_back(configured.back());
     }
     devices.finish();
+  }
+  {
+    ConfigNode nmea = root.child("nmea");
+    c.nmea = parse_nmea_output(nmea, configured);
   }
   {
     ConfigNode pose = root.child("pose");

@@ -11,6 +11,8 @@
 
 #include <fmt/format.h>
 
+#include "cavemap/mapping/geo/projected_frame.hpp"
+
 namespace cavemap::mapping {
 namespace {
 
@@ -44,6 +46,41 @@ void put_f32(std::string& out, float v) {
 
 bool occupied(const MapSnapshot& map, std::uint8_t v, double threshold) {
   return map.scale().probability(v) > threshold;
+}
+
+void put_f64(std::string& out, double v) {
+  char b[8];
+  std::memcpy(b, &v, 8);
+  out.append(b, 8);
+}
+
+// A projected export needs the map's own anchor: the frame's must be it.
+std::optional<std::string> check_projection(const MapSnapshot& map,
+                                            const PointExportOptions& options) {
+  if (options.projected == nullptr) return std::nullopt;
+  const auto& a = map.params().anchor;
+  if (!a) return std::string("the map has no geodetic anchor: it cannot be georeferenced");
+  const auto& f = options.projected->local_frame().anchor();
+  if (f.lat_deg != a->lat_deg || f.lon_deg != a->lon_deg || f.height_m != a->height_m) {
+    return std::string("the projection is not at the map's anchor");
+  }
+  return std::nullopt;
+}
+
+std::string cell_outside(const geo::ProjectedFrame& frame, Vec3 c) {
+  return fmt::format(
+      "the cell at ({:.2f}, {:.2f}, {:.2f}) m cannot be projected in {}: choose "
+      "another zone (--epsg)",
+      c.x, c.y, c.z, frame.name());
+}
+
+std::string projection_comments(const geo::ProjectedFrame& f) {
+  const Vec3 s = f.global_shift();
+  return fmt::format(
+      "comment crs EPSG:{} {}: x easting, y northing (m), z height above mean sea level (m)\n"
+      "comment global_shift {:.0f} {:.0f} {:.0f} (CloudCompare's Global Shift: local = global + "
+      "shift)\n",
+      f.epsg(), f.name(), s.x, s.y, s.z);
 }
 
 // A known cell in OctoMap's key space: its Morton code (three bits per level, z y x, root
@@ -186,6 +223,8 @@ Rgb probability_colour(double p) {
 tl::expected<ExportResult, std::string> write_ply(const MapSnapshot& map, std::ostream& out,
                                                   PointExportOptions options,
                                                   const ExportProgress& progress) {
+  if (auto bad = check_projection(map, options)) return tl::unexpected(*bad);
+  const geo::ProjectedFrame* proj = options.projected;
   // Two passes (count, then write) so the file streams: nothing the size of the map is held.
   std::uint64_t n = 0;
   for_each_known_cell(map, {},
@@ -198,23 +237,37 @@ tl::expected<ExportResult, std::string> write_ply(const MapSnapshot& map, std::o
         "comment origin lat {:.9f} lon {:.9f} height {:.3f} m (WGS84), x east y north z up\n",
         a->lat_deg, a->lon_deg, a->height_m);
   }
+  if (proj != nullptr) header += projection_comments(*proj);
   header += fmt::format("element vertex {}\n", n);
+  header += proj != nullptr ? "property double x\nproperty double y\nproperty double z\n"
+                            : "property float x\nproperty float y\nproperty float z\n";
   header +=
-      "property float x\nproperty float y\nproperty float z\n"
       "property uchar red\nproperty uchar green\nproperty uchar blue\n"
       "property float probability\nproperty uchar value\nend_header\n";
   out << header;
   ExportResult r;
   r.bytes = header.size();
   std::string chunk;
+  std::optional<std::string> failed;
   for_each_known_cell(map, progress, [&](CellKey k, std::uint8_t v) {
-    if (!occupied(map, v, options.threshold)) return;
+    if (failed || !occupied(map, v, options.threshold)) return;
     const Vec3 c = center_of(k, map.resolution());
     const double p = map.scale().probability(v);
     const Rgb rgb = probability_colour(p);
-    put_f32(chunk, static_cast<float>(c.x));
-    put_f32(chunk, static_cast<float>(c.y));
-    put_f32(chunk, static_cast<float>(c.z));
+    if (proj != nullptr) {
+      const auto g = proj->to_projected(c);
+      if (!g) {
+        failed = cell_outside(*proj, c);
+        return;
+      }
+      put_f64(chunk, g->x);
+      put_f64(chunk, g->y);
+      put_f64(chunk, g->z);
+    } else {
+      put_f32(chunk, static_cast<float>(c.x));
+      put_f32(chunk, static_cast<float>(c.y));
+      put_f32(chunk, static_cast<float>(c.z));
+    }
     chunk.push_back(static_cast<char>(rgb.r));
     chunk.push_back(static_cast<char>(rgb.g));
     chunk.push_back(static_cast<char>(rgb.b));
@@ -227,6 +280,7 @@ tl::expected<ExportResult, std::string> write_ply(const MapSnapshot& map, std::o
       chunk.clear();
     }
   });
+  if (failed) return tl::unexpected(*failed);
   out.write(chunk.data(), static_cast<std::streamsize>(chunk.size()));
   r.bytes += chunk.size();
   return finish(out, r);
@@ -235,11 +289,22 @@ tl::expected<ExportResult, std::string> write_ply(const MapSnapshot& map, std::o
 tl::expected<ExportResult, std::string> write_xyz(const MapSnapshot& map, std::ostream& out,
                                                   PointExportOptions options,
                                                   const ExportProgress& progress) {
+  if (auto bad = check_projection(map, options)) return tl::unexpected(*bad);
+  const geo::ProjectedFrame* proj = options.projected;
   ExportResult r;
   std::string chunk;
+  std::optional<std::string> failed;
   for_each_known_cell(map, progress, [&](CellKey k, std::uint8_t v) {
-    if (!occupied(map, v, options.threshold)) return;
-    const Vec3 c = center_of(k, map.resolution());
+    if (failed || !occupied(map, v, options.threshold)) return;
+    Vec3 c = center_of(k, map.resolution());
+    if (proj != nullptr) {
+      const auto g = proj->to_projected(c);
+      if (!g) {
+        failed = cell_outside(*proj, c);
+        return;
+      }
+      c = *g;
+    }
     // Millimetres are far below any cell size; four decimals keep p distinguishable per value.
     fmt::format_to(std::back_inserter(chunk), "{:.3f} {:.3f} {:.3f} {:.4f}\n", c.x, c.y, c.z,
                    map.scale().probability(v));
@@ -250,6 +315,7 @@ tl::expected<ExportResult, std::string> write_xyz(const MapSnapshot& map, std::o
       chunk.clear();
     }
   });
+  if (failed) return tl::unexpected(*failed);
   out << chunk;
   r.bytes += chunk.size();
   return finish(out, r);

@@ -8,7 +8,10 @@ cavemap_add_gtest(test_daemon_config LABEL unit
 cavemap_add_gtest(test_acqlog_unit LABEL unit
   SOURCES test_mcap.cpp test_record_schemas.cpp test_acqlog_config.cpp LIBS cavemap::daemon)
 cavemap_add_gtest(test_nmea LABEL unit
-  SOURCES test_nmea_framer.cpp test_nmea_decoder.cpp test_gpsd_json.cpp)
+  SOURCES test_nmea_framer.cpp test_nmea_decoder.cpp test_gpsd_json.cpp
+          test_nmea_position_report.cpp)
+# The ROV's position as NMEA 0183 (docs/georeferencing.md): config, TCP, pty and serial outputs.
+cavemap_add_gtest(test_nmea_output LABEL unit SOURCES test_nmea_output.cpp LIBS cavemap::daemon)
 cavemap_add_gtest(test_usb_discovery LABEL unit SOURCES test_usb_discovery.cpp LIBS cavemap::daemon)
 cavemap_add_gtest(test_seanet LABEL unit
   SOURCES test_seanet_framer.cpp test_seanet_commands.cpp test_seanet_decoder.cpp

@@ -1,13 +1,19 @@
 // cavemap export: a map (live from the daemon, or a map file) as PLY, OctoMap .bt / .ot, XYZ or
-// a stack of PNG slices, with a progress bar on a terminal.
+// a stack of PNG slices, with a progress bar on a terminal; and georeferenced for GIS
+// (docs/georeferencing.md): PLY and XYZ in UTM with a .prj, a GeoTIFF plan view or slice, the
+// cave's outline at a depth as GeoJSON or KML.
 
 #include <cstdio>
 #include <fstream>
 #include <memory>
+#include <optional>
 
 #include <fmt/format.h>
 
 #include "cavemap/mapping/map_export.hpp"
+#include "geo/gdal_support.hpp"
+#include "geo/georef_export.hpp"
+#include "geo/georef_options.hpp"
 #include "map_source.hpp"
 #include "progress.hpp"
 #include "slice_output.hpp"
@@ -22,8 +28,11 @@ struct ExportOptions {
   std::string format;  // ply, bt, ot, xyz, png-stack; default from the output name
   double threshold = 0.5;
   std::string axis = "z";
-  int step = 1;    // png-stack: every step-th cell layer
-  int factor = 1;  // png-stack: pixel = factor × factor cells
+  int step = 1;                   // png-stack: every step-th cell layer
+  int factor = 1;                 // png-stack: pixel = factor × factor cells
+  geo::CrsOptions crs;            // ply, xyz: local (default) or utm; outline: wgs84 or utm
+  std::optional<double> depth_m;  // slice-tiff, outline: the depth (m, positive down)
+  std::optional<double> pixel_m;  // GeoTIFF pixel (default: the map's cell)
 };
 
 std::string format_of(const ExportOptions& o) {
@@ -33,10 +42,14 @@ std::string format_of(const ExportOptions& o) {
   if (ext == ".bt") return "bt";
   if (ext == ".ot") return "ot";
   if (ext == ".xyz") return "xyz";
+  if (ext == ".tif" || ext == ".tiff") return o.depth_m ? "slice-tiff" : "plan-tiff";
+  if (ext == ".geojson" || ext == ".json") return "outline-geojson";
+  if (ext == ".kml") return "outline-kml";
   if (ext.empty()) return "png-stack";
-  throw CommandError(fmt::format(
-      "cannot tell the format of {}: use .ply, .bt, .ot, .xyz, a directory, or --format",
-      o.output.string()));
+  throw CommandError(
+      fmt::format("cannot tell the format of {}: use .ply, .bt, .ot, .xyz, .tif, .geojson, .kml, a "
+                  "directory, or --format",
+                  o.output.string()));
 }
 
 int export_stack(const mapping::MapSnapshot& map, const ExportOptions& o) {
@@ -86,12 +99,35 @@ int export_stack(const mapping::MapSnapshot& map, const ExportOptions& o) {
 
 int run_export(const ExportOptions& o) {
   const std::string format = format_of(o);
+  const bool georef = format == "plan-tiff" || format == "slice-tiff" ||
+                      format == "outline-geojson" || format == "outline-kml";
   if (format != "ply" && format != "bt" && format != "ot" && format != "xyz" &&
-      format != "png-stack") {
-    throw CommandError(fmt::format("format \"{}\" is not ply, bt, ot, xyz or png-stack", format));
+      format != "png-stack" && !georef) {
+    throw CommandError(
+        fmt::format("format \"{}\" is not ply, bt, ot, xyz, png-stack, plan-tiff, slice-tiff, "
+                    "outline-geojson or outline-kml",
+                    format));
   }
   const mapping::MapSnapshot map = load_map_source(o.source);
   if (format == "png-stack") return export_stack(map, o);
+  if (georef) {
+    geo::GeorefExport g;
+    g.output = o.output;
+    g.format = format;
+    g.crs = o.crs;
+    g.threshold = o.threshold;
+    g.depth_m = o.depth_m;
+    g.pixel_m = o.pixel_m;
+    return geo::run_georef_export(map, g);
+  }
+  const std::string crs = geo::chosen_crs(o.crs, "local");
+  if (crs != "local" && crs != "utm") throw CommandError("--crs is local or utm for PLY and XYZ");
+  if (crs == "utm" && format != "ply" && format != "xyz") {
+    throw CommandError("--crs utm is for PLY and XYZ (OctoMap files are in the local frame)");
+  }
+  std::optional<mapping::geo::ProjectedFrame> frame;
+  if (crs == "utm") frame.emplace(geo::projected_frame(o.crs, map.params().anchor));
+  const mapping::PointExportOptions points{o.threshold, frame ? &*frame : nullptr};
 
   // A temporary beside the output, renamed when complete: a cancelled export leaves no torn file.
   const std::filesystem::path tmp = o.output.string() + ".partial";
@@ -103,9 +139,9 @@ int run_export(const ExportOptions& o) {
   };
   tl::expected<mapping::ExportResult, std::string> r;
   if (format == "ply") {
-    r = mapping::write_ply(map, out, {o.threshold}, on_progress);
+    r = mapping::write_ply(map, out, points, on_progress);
   } else if (format == "xyz") {
-    r = mapping::write_xyz(map, out, {o.threshold}, on_progress);
+    r = mapping::write_xyz(map, out, points, on_progress);
   } else {
     r = mapping::write_octomap(
         map, out,
@@ -125,6 +161,14 @@ int run_export(const ExportOptions& o) {
   std::fprintf(stderr, "%s: %llu cells, %llu bytes\n", o.output.c_str(),
                static_cast<unsigned long long>(r->cells),
                static_cast<unsigned long long>(r->bytes));
+  if (frame) {
+    // The CRS beside the points, as GIS software looks for it: map.ply -> map.prj.
+    const auto prj = std::filesystem::path(o.output).replace_extension(".prj");
+    if (auto w = geo::write_prj(prj, frame->epsg()); !w) throw CommandError(w.error());
+    const mapping::Vec3 shift = frame->global_shift();
+    std::fprintf(stderr, "%s: EPSG:%d %s; CloudCompare global shift %.0f %.0f %.0f\n", prj.c_str(),
+                 frame->epsg(), frame->name().c_str(), shift.x, shift.y, shift.z);
+  }
   if (r->outside_octomap > 0) {
     std::fprintf(
         stderr,
@@ -137,13 +181,17 @@ int run_export(const ExportOptions& o) {
 }  // namespace
 
 void add_export(CLI::App& app, Action& action) {
-  auto* cmd =
-      app.add_subcommand("export", "a map as PLY, OctoMap .bt/.ot, XYZ or a PNG slice stack");
+  auto* cmd = app.add_subcommand(
+      "export",
+      "a map as PLY, OctoMap .bt/.ot, XYZ, a PNG slice stack, a GeoTIFF plan view or slice, or "
+      "the outline at a depth as GeoJSON/KML");
   auto o = std::make_shared<ExportOptions>();
   add_map_source_options(*cmd, o->source);
   cmd->add_option("-o,--output", o->output, "output file, or a directory for png-stack")
       ->required();
-  cmd->add_option("--format", o->format, "ply, bt, ot, xyz or png-stack (default: from the name)");
+  cmd->add_option("--format", o->format,
+                  "ply, bt, ot, xyz, png-stack, plan-tiff, slice-tiff, outline-geojson or "
+                  "outline-kml (default: from the name; .tif with --depth is slice-tiff)");
   cmd->add_option("--threshold", o->threshold, "PLY/XYZ: occupied when p is above this")
       ->capture_default_str()
       ->check(CLI::Range(0.0, 1.0));
@@ -155,6 +203,12 @@ void add_export(CLI::App& app, Action& action) {
   cmd->add_option("--factor", o->factor, "png-stack: pixel = factor × factor cells")
       ->capture_default_str()
       ->check(CLI::Range(1, 1024));
+  geo::add_crs_options(*cmd, o->crs, "local or utm (PLY, XYZ); wgs84 or utm (GeoJSON)",
+                       "local; GeoJSON wgs84");
+  cmd->add_option("--depth", o->depth_m,
+                  "slice-tiff, outline: the depth, metres below the surface");
+  cmd->add_option("--pixel", o->pixel_m, "GeoTIFF pixel size, metres (default: the map's cell)")
+      ->check(CLI::Range(0.001, 1000.0));
   cmd->callback([&action, o] { action = [o] { return run_export(*o); }; });
 }
 

@@ -69,7 +69,8 @@ std::string encode_gga(const GnssFix& f, const Style& st) {
       "{}GGA,{},{},{},{},{},{},{},M,{},M,,", f.talker, time_field(f.utc, st.time_decimals),
       coordinate(f.lat_deg, 2, st.minute_decimals, 'N', 'S'),
       coordinate(f.lon_deg, 3, st.minute_decimals, 'E', 'W'), num(f.quality), num(f.satellites, 2),
-      num(f.hdop, st.dop_decimals), num(f.alt_msl_m, 1), num(f.geoid_sep_m, 1)));
+      num(f.hdop, st.dop_decimals), num(f.alt_msl_m, st.altitude_decimals),
+      num(f.geoid_sep_m, st.altitude_decimals)));
 }
 
 std::string encode_rmc(const GnssFix& f, const Style& st) {
@@ -158,10 +159,12 @@ std::string encode_zda(const GnssDateTime& z, const Style& st) {
 }
 
 std::string encode_gst(const GnssErrorStats& e, const Style& st) {
-  return finish(fmt::format(
-      "{}GST,{},{},{},{},{},{},{},{}", e.talker, time_field(e.utc, st.time_decimals), num(e.rms, 1),
-      num(e.semi_major_m, 1), num(e.semi_minor_m, 1), num(e.orientation_deg, 1), num(e.sd_lat_m, 1),
-      num(e.sd_lon_m, 1), num(e.sd_alt_m, 1)));
+  return finish(fmt::format("{}GST,{},{},{},{},{},{},{},{}", e.talker,
+                            time_field(e.utc, st.time_decimals), num(e.rms, st.error_decimals),
+                            num(e.semi_major_m, st.error_decimals),
+                            num(e.semi_minor_m, st.error_decimals), num(e.orientation_deg, 1),
+                            num(e.sd_lat_m, st.error_decimals), num(e.sd_lon_m, st.error_decimals),
+                            num(e.sd_alt_m, st.error_decimals)));
 }
 
 std::string encode_pkcfr(const TetherOffset& o) {

@@ -18,6 +18,7 @@
 #include <tl/expected.hpp>
 
 #include "cavemap/daemon/acquisition_log_config.hpp"
+#include "cavemap/daemon/nmea_output_config.hpp"
 #include "cavemap/drivers/device_config.hpp"
 #include "cavemap/mapping/map_config.hpp"
 #include "cavemap/mapping/pose/pose_config.hpp"
@@ -43,6 +44,7 @@ struct DaemonConfig {
   std::chrono::milliseconds status_interval{5000};  // STATUS= to systemd, status log line
   mapping::pose::PoseConfig pose;                   // the pose estimator (docs/pose.md)
   AcquisitionLogConfig acquisition_log;
+  NmeaOutputConfig nmea;  // the ROV's position for chart plotters (docs/georeferencing.md)
   nlohmann::json source;  // the file as parsed, for the acquisition log's "config at start"
 };
 

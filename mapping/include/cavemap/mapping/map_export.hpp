@@ -12,6 +12,11 @@
 //   cell's log-odds (as float; inner nodes the maximum of their children) and is not pruned.
 //   Cells outside OctoMap's ±32768-cell cube cannot be written and are counted.
 //
+// PLY and XYZ can also be written in a projected CRS (geo/projected_frame.hpp, UTM): then
+// every cell centre is transformed exactly, PLY coordinates are doubles (a float cannot hold
+// UTM metres to a centimetre; CloudCompare writes shifted clouds the same way), and the header
+// names the CRS and the global shift CloudCompare should apply (docs/georeferencing.md).
+//
 // Every writer streams to an std::ostream and reports progress in bricks.
 
 #include <cstdint>
@@ -35,8 +40,15 @@ struct ExportResult {
   std::uint64_t bytes = 0;
 };
 
+namespace geo {
+class ProjectedFrame;
+}
+
 struct PointExportOptions {
   double threshold = 0.5;  // a cell is occupied when its probability is above this
+  // Non-null: write grid coordinates (easting, northing, height above MSL) of this frame,
+  // which must be the map's anchor's. The map needs an anchor.
+  const geo::ProjectedFrame* projected = nullptr;
 };
 
 [[nodiscard]] tl::expected<ExportResult, std::string> write_ply(

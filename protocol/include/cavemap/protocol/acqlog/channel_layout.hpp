@@ -14,6 +14,9 @@
 //                          cavemap.kind "derived" and "format" cavemap.placed_ray.1
 //   /map/anchor            the local frame's geodetic origin, once known: a JSON object
 //                          {"lat_deg", "lon_deg", "height_m"} (format cavemap.anchor.json)
+//   /pose                  the ROV's state the pose estimator placed rays with, at most 5 a
+//                          second of ping time: a JSON object (format cavemap.pose.json, keys
+//                          in docs/acquisition-log.md), for tracks (`cavemap track`)
 //   /cavemap/events        daemon events: device state changes, logging faults, the config
 //                          at start, start/stop/rotation (JSON, schema "cavemap.event")
 //
@@ -40,6 +43,8 @@ inline constexpr std::string_view kPlacedRaysTopic = "/map/rays";
 inline constexpr std::string_view kPlacedRayFormat = "cavemap.placed_ray.1";
 inline constexpr std::string_view kAnchorTopic = "/map/anchor";
 inline constexpr std::string_view kAnchorFormat = "cavemap.anchor.json";
+inline constexpr std::string_view kPoseTopic = "/pose";
+inline constexpr std::string_view kPoseFormat = "cavemap.pose.json";
 inline constexpr std::string_view kEventSchemaName = "cavemap.event";
 // MCAP Metadata record written once per file: the daemon session and the file's place in it.
 inline constexpr std::string_view kSessionMetadataName = "cavemap.session";

@@ -13,10 +13,12 @@ namespace cavemap::protocol::nmea {
 
 // How a receiver formats numbers; the defaults are a u-blox's (hhmmss.00, ddmm.mmmmm).
 struct Style {
-  int time_decimals = 2;    // u-blox 2 ("hhmmss.00"), SiRF 3 ("hhmmss.000")
-  int minute_decimals = 5;  // of ddmm.mmmm: u-blox 5, SiRF 4
-  int dop_decimals = 2;     // u-blox 2, SiRF 1
-  int speed_decimals = 3;   // knots: u-blox 3, SiRF 2
+  int time_decimals = 2;      // u-blox 2 ("hhmmss.00"), SiRF 3 ("hhmmss.000")
+  int minute_decimals = 5;    // of ddmm.mmmm: u-blox 5, SiRF 4
+  int dop_decimals = 2;       // u-blox 2, SiRF 1
+  int speed_decimals = 3;     // knots: u-blox 3, SiRF 2
+  int altitude_decimals = 1;  // GGA altitude and geoid separation, metres
+  int error_decimals = 1;     // GST errors, metres
 };
 
 // "$" + body + "*hh" + CR LF, with the checksum of body.
