@@ -74,28 +74,26 @@ int run_track(const TrackOptions& o) {
   if (format == "kml" && crs != "wgs84") throw CommandError("KML is WGS84 only: leave out --crs");
   const mapping::geo::ProjectedFrame frame = geo::projected_frame(o.crs, track->anchor);
   const bool wgs84 = crs == "wgs84";
+  const geo::VectorCoordinates coordinates = format == "kml" ? geo::VectorCoordinates::kml_wgs84
+                                             : wgs84         ? geo::VectorCoordinates::geojson_wgs84
+                                                             : geo::VectorCoordinates::projected;
 
   // One line per stretch without a gap longer than max_gap_s (a daemon restart, the sonar off).
   auto lines = std::make_unique<OGRMultiLineString>();
-  auto* line = new OGRLineString();
+  auto line = std::make_unique<OGRLineString>();
   std::int64_t last = track->points.front().utc_ns;
   for (const TrackPoint& p : track->points) {
     if (static_cast<double>(p.utc_ns - last) * 1e-9 > o.max_gap_s && line->getNumPoints() > 0) {
-      lines->addGeometryDirectly(line);
-      line = new OGRLineString();
+      lines->addGeometryDirectly(line.release());
+      line = std::make_unique<OGRLineString>();
     }
     last = p.utc_ns;
-    if (wgs84) {
-      const auto g = frame.to_geodetic(p.local);
-      line->addPoint(g.lon_deg, g.lat_deg, g.height_m);
-    } else {
-      const auto g = frame.to_projected(p.local);
-      if (!g)
-        throw CommandError(fmt::format("a track point cannot be projected in {}", frame.name()));
-      line->addPoint(g->x, g->y, g->z);
-    }
+    const auto g = geo::vector_point(frame, p.local, coordinates);
+    if (!g)
+      throw CommandError(fmt::format("a track point cannot be projected in {}", frame.name()));
+    line->addPoint(g->x, g->y, g->z);
   }
-  lines->addGeometryDirectly(line);
+  lines->addGeometryDirectly(line.release());
   std::vector<geo::Feature> features(1);
   features[0].geometry = std::move(lines);
   const auto& pts = track->points;

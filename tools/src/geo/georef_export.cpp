@@ -125,14 +125,11 @@ int outline(const mapping::MapSnapshot& map, const GeorefExport& o,
   auto shape = outline_at_depth(map, *o.depth_m, o.threshold);
   if (!shape) throw CommandError(shape.error());
   const bool wgs84 = crs == "wgs84";
-  const bool ok =
-      transform_points(*shape->polygons, [&](mapping::Vec3 p) -> std::optional<mapping::Vec3> {
-        if (wgs84) {
-          const auto g = frame.to_geodetic(p);
-          return mapping::Vec3{g.lon_deg, g.lat_deg, g.height_m};
-        }
-        return frame.to_projected(p);
-      });
+  const VectorCoordinates coordinates = kml     ? VectorCoordinates::kml_wgs84
+                                        : wgs84 ? VectorCoordinates::geojson_wgs84
+                                                : VectorCoordinates::projected;
+  const bool ok = transform_points(
+      *shape->polygons, [&](mapping::Vec3 p) { return vector_point(frame, p, coordinates); });
   if (!ok) throw CommandError(fmt::format("the outline cannot be projected in {}", frame.name()));
   std::vector<Feature> features(1);
   const std::size_t parts = static_cast<std::size_t>(shape->polygons->getNumGeometries());

@@ -32,4 +32,21 @@ mapping::geo::ProjectedFrame projected_frame(const CrsOptions& o,
   return std::move(*f);
 }
 
+std::optional<mapping::Vec3> vector_point(const mapping::geo::ProjectedFrame& frame,
+                                          mapping::Vec3 local, VectorCoordinates coordinates) {
+  switch (coordinates) {
+    case VectorCoordinates::geojson_wgs84: {
+      const auto g = frame.local_frame().to_geodetic(local);
+      return mapping::Vec3{g.lon_deg, g.lat_deg, g.height_m};
+    }
+    case VectorCoordinates::kml_wgs84: {
+      const auto g = frame.to_geodetic(local);
+      return mapping::Vec3{g.lon_deg, g.lat_deg, g.height_m};
+    }
+    case VectorCoordinates::projected:
+      return frame.to_projected(local);
+  }
+  return std::nullopt;
+}
+
 }  // namespace cavemap::tools::geo

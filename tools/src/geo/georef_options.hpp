@@ -23,4 +23,13 @@ void add_crs_options(CLI::App& cmd, CrsOptions& o, const std::string& choices,
 [[nodiscard]] mapping::geo::ProjectedFrame projected_frame(
     const CrsOptions& o, const std::optional<mapping::GeoAnchor>& anchor);
 
+// A local point as a vector file's coordinate: GeoJSON in WGS84 (RFC 7946) longitude, latitude
+// and ellipsoidal height; KML longitude, latitude and height above mean sea level (what its
+// "absolute" altitude means); a projected file easting, northing and height above mean sea
+// level. nullopt when the point cannot be projected.
+enum class VectorCoordinates { geojson_wgs84, kml_wgs84, projected };
+[[nodiscard]] std::optional<mapping::Vec3> vector_point(const mapping::geo::ProjectedFrame& frame,
+                                                        mapping::Vec3 local,
+                                                        VectorCoordinates coordinates);
+
 }  // namespace cavemap::tools::geo
