@@ -50,6 +50,8 @@ cavemap_add_gtest(test_fill_service LABEL "unit;tsan"
 # Slices and exports (issue 10); the OctoMap files are loaded back with liboctomap-dev.
 cavemap_add_gtest(test_map_slice_export LABEL unit
   SOURCES test_map_slice.cpp test_map_export.cpp LIBS cavemap::mapping octomap)
+# The map in UTM (docs/georeferencing.md): frame, rasters, plan view, PLY/XYZ.
+cavemap_add_gtest(test_georef LABEL unit SOURCES test_georef.cpp LIBS cavemap::mapping)
 cavemap_add_gtest(test_map_api LABEL "unit;tsan"
   SOURCES test_map_api.cpp LIBS cavemap::daemon cavemap_map_workload octomap PNG::PNG TIMEOUT 180)
 add_dependencies(test_map_api cavemap)  # the CLI tests run the built cavemap
