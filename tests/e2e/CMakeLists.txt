@@ -9,6 +9,10 @@ cavemap_add_gtest(test_pose_e2e LABEL e2e SOURCES test_pose_e2e.cpp)
 # The NMEA output read by gpsd and gpspipe (docs/georeferencing.md).
 cavemap_add_gtest(test_nmea_e2e LABEL e2e SOURCES test_nmea_e2e.cpp TIMEOUT 90)
 add_dependencies(test_nmea_e2e cavemapd)
+# The GIS exports read back by GDAL/OGR and CloudCompare (docs/georeferencing.md).
+cavemap_add_gtest(test_georef_export LABEL e2e SOURCES test_georef_export.cpp TIMEOUT 120
+  LIBS PkgConfig::GEOGRAPHICLIB)
+add_dependencies(test_georef_export cavemap)
 add_dependencies(test_pose_e2e cavemapd)
 cavemap_add_gtest(test_videoray_e2e LABEL e2e SOURCES test_videoray_daemon.cpp TIMEOUT 120)
 add_dependencies(test_videoray_e2e cavemapd)

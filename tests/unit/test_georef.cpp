@@ -80,8 +80,8 @@ TEST(ProjectedFrame, LocalPointsMapExactlyAndBack) {
   const double d = std::hypot(e->x - origin->x, e->y - origin->y);
   EXPECT_NEAR(d, 100.0 * f.scale() * 6371000.0 / (6371000.0 + 38.4), 1e-5);
   EXPECT_LT(f.convergence_deg(), 0.0);
-  EXPECT_NEAR(std::atan2(e->y - origin->y, e->x - origin->x) * 180.0 / M_PI,
-              f.convergence_deg(), 1e-4);
+  EXPECT_NEAR(std::atan2(e->y - origin->y, e->x - origin->x) * 180.0 / M_PI, f.convergence_deg(),
+              1e-4);
   // 1 km away the tangent plane lies 8 cm above the ellipsoid: the height says so.
   EXPECT_NEAR(f.to_projected(Vec3{1000, 0, 0})->z, 0.078, 0.002);
 }
@@ -192,8 +192,7 @@ TEST(GeoreferencedPointExport, PlyAndXyzCarryUtmCoordinatesTheCrsAndTheShift) {
   const std::string s = ply.str();
   EXPECT_NE(s.find("comment crs EPSG:32633 WGS 84 / UTM zone 33N"), std::string::npos);
   EXPECT_NE(s.find("comment global_shift -427000 -3989000 0"), std::string::npos);
-  EXPECT_NE(s.find("property double x\nproperty double y\nproperty double z\n"),
-            std::string::npos);
+  EXPECT_NE(s.find("property double x\nproperty double y\nproperty double z\n"), std::string::npos);
   const auto body = s.find("end_header\n") + std::strlen("end_header\n");
   ASSERT_EQ(s.size() - body, 3 * 8 + 3 + 4 + 1);
   double xyz_bin[3];
