@@ -24,5 +24,6 @@ cavemap_add_gtest(test_cli_fill LABEL e2e SOURCES test_cli_fill.cpp LIBS cavemap
 add_dependencies(test_cli_fill cavemap cavemapd)
 # The short pool survey through cavemapd (cavemap demo), its accuracy and its reproducibility.
 # WHOLE: its three cases share one survey run; one process runs it once, not three times.
-cavemap_add_gtest(test_survey_e2e LABEL e2e SOURCES test_survey_e2e.cpp TIMEOUT 420 WHOLE)
+cavemap_add_gtest(test_survey_e2e LABEL e2e SOURCES test_survey_e2e.cpp TIMEOUT 420 WHOLE
+  LIBS PkgConfig::GEOGRAPHICLIB)
 add_dependencies(test_survey_e2e cavemapd cavemap)

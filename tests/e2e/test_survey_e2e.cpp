@@ -11,6 +11,10 @@
 //    daemon saved: the same map parameters (resolution, log-odds scale, anchor) and brick size,
 //    the same bricks in the same order, every cell byte for byte. The header's version counter
 //    counts the daemon's publications and is not compared.
+//  - Georeferencing (docs/georeferencing.md): a true wall point the map found lands within one
+//    cell of its UTM position (PROJ's, not cavemap's) in the plan-view GeoTIFF, as GDAL reads
+//    it, and in the UTM PLY as CloudCompare loads it with its global shift; the ROV track
+//    exported from the logs' /pose follows the simulator's true track.
 //
 // CAVEMAP_E2E_SPEED overrides the survey speed (default 6: about 75 s of survey; 3 under ASan).
 
@@ -19,15 +23,19 @@
 #include <algorithm>
 #include <cstdlib>
 #include <fstream>
+#include <limits>
 #include <memory>
 #include <vector>
 
 #include <nlohmann/json.hpp>
 
+#include <GeographicLib/LocalCartesian.hpp>
+
 #include "cavemap/mapping/map_file.hpp"
 #include "cavemap/sim/child_process.hpp"
 #include "cavemap/sim/world/map_accuracy.hpp"
 #include "cavemap/sim/world/survey_run.hpp"
+#include "georef_checks.hpp"
 #include "test_support.hpp"
 
 using namespace cavemap;
@@ -249,4 +257,138 @@ TEST_F(SurveyE2e, CavemapMapRebuildsTheDaemonsMapFromItsLogs) {
     differing += rebuilt.cells[i] != live.cells[i];
   EXPECT_EQ(differing, 0u) << "of " << live.cells.size() << " cells";
   EXPECT_GT(live.keys.size(), 0u);
+}
+
+namespace {
+
+// The EPSG code gdalinfo reports for a raster's CRS (its WKT's last ID).
+int epsg_of(const nlohmann::json& info) {
+  const std::string wkt = info["coordinateSystem"]["wkt"].get<std::string>();
+  const auto at = wkt.rfind("ID[\"EPSG\",");
+  return at == std::string::npos ? 0 : std::stoi(wkt.substr(at + 10));
+}
+
+}  // namespace
+
+TEST_F(SurveyE2e, GeoreferencedExportsPutTheWallsAndTheTrackWhereTheWorldHasThem) {
+  CAVEMAP_REQUIRE_TOOL(test::georef::kGdalinfo, "gdal-bin");
+  namespace gr = test::georef;
+  auto truth_file = sw::read_truth(out() / "truth.json");
+  ASSERT_TRUE(truth_file) << truth_file.error();
+  const sw::GeoPoint a = truth_file->world->anchor();
+  const GeographicLib::LocalCartesian world_frame(a.lat_deg, a.lon_deg, a.height_m);
+  const auto map_file = out() / "state" / "map.cvm";
+  auto map = mapping::load_map<mapping::OctreeMap::kBrickLog2>(map_file);
+  ASSERT_TRUE(map) << map.error();
+  const double res = map->resolution();
+
+  // A known wall point: the true wall sample with the most occupied cells within one cell.
+  const sw::TruthSurface truth = sw::truth_of(*truth_file->world, res / 2);
+  mapping::Vec3 wall;
+  int best = 0;
+  for (const auto& sample : truth.samples) {
+    const auto k = mapping::cell_of(sample.point, res);
+    int n = 0;
+    for (int dx = -1; dx <= 1; ++dx)
+      for (int dy = -1; dy <= 1; ++dy)
+        for (int dz = -1; dz <= 1; ++dz) {
+          const mapping::CellKey c{k->x + dx, k->y + dy, k->z + dz};
+          const mapping::Vec3 p = mapping::center_of(c, res);
+          n += map->probability(c) > 0.5 &&
+               std::hypot(p.x - sample.point.x, p.y - sample.point.y, p.z - sample.point.z) <= res;
+        }
+    if (n > best) {
+      best = n;
+      wall = sample.point;
+    }
+  }
+  ASSERT_GT(best, 0) << "the map found no wall";
+  double lat = 0, lon = 0, h = 0;
+  world_frame.Reverse(wall.x, wall.y, wall.z, lat, lon, h);
+
+  const auto dir = out() / "georef";
+  fs::create_directories(dir);
+  const auto tif = dir / "plan.tif";
+  test::run_cavemap({"export", "--map", map_file.string(), "-o", tif.string()}, dir / "plan.out");
+  auto info = gr::run_tool({gr::kGdalinfo, "-json", tif.string()}, dir / "gdalinfo.out");
+  ASSERT_TRUE(info);
+  const int epsg = epsg_of(nlohmann::json::parse(*info));
+  ASSERT_GT(epsg, 32600) << *info;
+  const auto utm = gr::proj_utm(lon, lat, epsg, dir);
+  ASSERT_TRUE(utm);
+  bool found = false;
+  for (int di = -1; di <= 1; ++di)
+    for (int dj = -1; dj <= 1; ++dj) {
+      const auto v = gr::raster_values(tif, {utm->easting + di * res, utm->northing + dj * res}, dir);
+      ASSERT_EQ(v.size(), 3u);
+      found |= v[2] > 0;
+    }
+  EXPECT_TRUE(found) << "no occupied column within a cell of the wall at " << wall.x << " "
+                     << wall.y << " " << wall.z;
+
+  if (std::filesystem::exists(gr::kCloudCompare) || std::getenv("CI") != nullptr) {
+    const auto ply = dir / "map.ply";
+    test::run_cavemap({"export", "--map", map_file.string(), "-o", ply.string(), "--crs", "utm"},
+                      dir / "ply.out");
+    const auto shift = gr::ply_global_shift(ply);
+    ASSERT_TRUE(shift);
+    const auto pts = gr::cloudcompare_points(ply, *shift, dir);
+    ASSERT_FALSE(pts.empty()) << test::read_file(dir / "cloudcompare.out");
+    const double height_msl = wall.z;  // the world's z is up from mean sea level
+    double nearest = std::numeric_limits<double>::infinity();
+    for (const auto& q : pts) {
+      nearest = std::min(nearest,
+                         std::hypot(q[0] - utm->easting, q[1] - utm->northing, q[2] - height_msl));
+    }
+    EXPECT_LE(nearest, res) << "CloudCompare's nearest point to the wall";
+  }
+
+  // The track: /pose of both logs, as GeoJSON, against the simulator's truth (1 Hz of survey
+  // time, straight lines in between).
+  std::vector<std::string> args{"track"};
+  for (const auto& l : log_files(out() / "logs")) args.push_back(l.string());
+  const auto track = dir / "track.geojson";
+  args.insert(args.end(), {"-o", track.string()});
+  test::run_cavemap(args, dir / "track.out");
+  EXPECT_EQ(gr::ogr_feature_count(track, std::nullopt, dir), 1);
+  const auto geo = nlohmann::json::parse(test::read_file(track));
+  const auto truth_json = nlohmann::json::parse(test::read_file(out() / "truth.json"));
+  std::vector<mapping::Vec3> truth_track;
+  for (const auto& row : truth_json["track"]) {
+    truth_track.push_back({row[1].get<double>(), row[2].get<double>(), row[3].get<double>()});
+  }
+  const auto distance_to_truth = [&](mapping::Vec3 p) {
+    double d = std::numeric_limits<double>::infinity();
+    for (std::size_t i = 0; i + 1 < truth_track.size(); ++i) {
+      const mapping::Vec3 s0 = truth_track[i], s1 = truth_track[i + 1];
+      const mapping::Vec3 u{s1.x - s0.x, s1.y - s0.y, s1.z - s0.z};
+      const double uu = u.x * u.x + u.y * u.y + u.z * u.z;
+      double t = uu > 0 ? ((p.x - s0.x) * u.x + (p.y - s0.y) * u.y + (p.z - s0.z) * u.z) / uu : 0;
+      t = std::clamp(t, 0.0, 1.0);
+      d = std::min(d, std::hypot(p.x - s0.x - t * u.x, p.y - s0.y - t * u.y, p.z - s0.z - t * u.z));
+    }
+    return d;
+  };
+  const auto& g = geo["features"][0]["geometry"];
+  std::vector<nlohmann::json> lines;
+  if (g["type"] == "LineString") lines.push_back(g["coordinates"]);
+  for (const auto& l : g.value("coordinates", nlohmann::json::array())) {
+    if (g["type"] == "MultiLineString") lines.push_back(l);
+  }
+  std::size_t points = 0;
+  double worst = 0;
+  for (const auto& line : lines) {
+    for (const auto& c : line) {
+      double x = 0, y = 0, z = 0;
+      // RFC 7946: longitude, latitude, ellipsoidal height.
+      world_frame.Forward(c[1].get<double>(), c[0].get<double>(), c[2].get<double>(), x, y, z);
+      worst = std::max(worst, distance_to_truth({x, y, z}));
+      ++points;
+    }
+  }
+  std::printf("track: %zu points, farthest %.3f m from the true track\n", points, worst);
+  EXPECT_GT(points, 100u);
+  // The pool's position error (GPS 2 cm, tether 5 cm + 0.5 %, depth) plus the lever of a
+  // wobble-free ROV: half a metre is several sigma.
+  EXPECT_LT(worst, 0.5);
 }
