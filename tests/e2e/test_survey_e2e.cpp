@@ -283,7 +283,7 @@ TEST_F(SurveyE2e, GeoreferencedExportsPutTheWallsAndTheTrackWhereTheWorldHasThem
   const double res = map->resolution();
 
   // A known wall point: the true wall sample with the most occupied cells within one cell.
-  const sw::TruthSurface truth = sw::truth_of(*truth_file->world, res / 2);
+  const sw::TruthSurface truth = sw::truth_of(*truth_file->world, res);
   mapping::Vec3 wall;
   int best = 0;
   for (const auto& sample : truth.samples) {
@@ -319,7 +319,8 @@ TEST_F(SurveyE2e, GeoreferencedExportsPutTheWallsAndTheTrackWhereTheWorldHasThem
   bool found = false;
   for (int di = -1; di <= 1; ++di)
     for (int dj = -1; dj <= 1; ++dj) {
-      const auto v = gr::raster_values(tif, {utm->easting + di * res, utm->northing + dj * res}, dir);
+      const auto v =
+          gr::raster_values(tif, {utm->easting + di * res, utm->northing + dj * res}, dir);
       ASSERT_EQ(v.size(), 3u);
       found |= v[2] > 0;
     }
