@@ -121,7 +121,18 @@ void NmeaLineOutput::open_pty() {
     ::tcsetattr(fd, TCSANOW, &tio);
   }
   const std::filesystem::path link = config_.pty_link;
-  std::filesystem::remove(link, ec);  // a stale link from a previous run
+  // Only a symlink is replaced (a stale one from a previous run): a file or a device at that
+  // path is someone else's.
+  const auto existing = std::filesystem::symlink_status(link, ec);
+  if (std::filesystem::exists(existing) && !std::filesystem::is_symlink(existing)) {
+    message_ = fmt::format("{} exists and is not a symlink: not replacing it", link.string());
+    state_ = "refused";
+    ++refused_;
+    log_->error("{}", message_);
+    ::close(fd);
+    return;
+  }
+  std::filesystem::remove(link, ec);
   std::filesystem::create_symlink(name, link, ec);
   if (ec) {
     message_ = fmt::format("cannot link {} to {}: {}", link.string(), name, ec.message());

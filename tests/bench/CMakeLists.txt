@@ -24,6 +24,8 @@ add_executable(cavemap-bench
   # The map's API (issue 10).
   bench_map_api.cpp
   bench_survey_accuracy.cpp
+  # Georeferenced exports (docs/georeferencing.md).
+  bench_georef.cpp
 )
 target_link_libraries(cavemap-bench PRIVATE cavemap_test_support CLI11::CLI11
   cavemap::mapping PkgConfig::GEOGRAPHICLIB)

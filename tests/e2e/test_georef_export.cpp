@@ -225,6 +225,10 @@ TEST(GeorefExport, ErrorsNameWhatIsWrong) {
       {"export", "--map", b.map.string(), "-o", (b.dir / "x.bt").string(), "--crs", "utm"},
       b.dir / "export.out", 1);
   EXPECT_NE(out.find("--crs utm is for PLY and XYZ"), std::string::npos) << out;
+  out = test::run_cavemap(
+      {"export", "--map", b.map.string(), "-o", (b.dir / "x.ply").string(), "--depth", "3"},
+      b.dir / "export.out", 1);
+  EXPECT_NE(out.find("--depth and --pixel are for the GeoTIFF"), std::string::npos) << out;
   // A map without an anchor cannot be georeferenced.
   mapping::OctreeMap lost;
   lost.set({1, 1, 1}, kWall);

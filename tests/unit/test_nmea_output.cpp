@@ -378,3 +378,14 @@ TEST(NmeaOutput, ASerialPortToAPlotterIsWrittenAtItsBaud) {
   EXPECT_GT(h.nmea.status()->at("serial").at("bytes_out").get<int>(), 150);
   h.nmea.stop();
 }
+
+TEST(NmeaOutput, APtyLinkNeverReplacesAFileThatIsNotASymlink) {
+  test::TempDir dir;
+  const auto path = dir / "precious";
+  std::ofstream(path) << "not ours";
+  Harness h(config_with({{"port", 0}, {"pty_link", path.string()}}));
+  h.nmea.start();
+  EXPECT_EQ(h.nmea.status()->at("pty").at("state"), "refused");
+  EXPECT_EQ(test::read_file(path), "not ours");
+  h.nmea.stop();
+}

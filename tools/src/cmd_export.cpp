@@ -108,6 +108,16 @@ int run_export(const ExportOptions& o) {
                     "outline-geojson or outline-kml",
                     format));
   }
+  // Options that do not apply are errors before any work, not silently ignored.
+  const std::string crs = geo::chosen_crs(o.crs, georef ? "utm" : "local");
+  if (!georef && crs != "local" && !(crs == "utm" && (format == "ply" || format == "xyz"))) {
+    throw CommandError(crs == "utm" ? "--crs utm is for PLY and XYZ (OctoMap files and PNG "
+                                      "stacks are in the local frame)"
+                                    : "--crs is local or utm for PLY and XYZ");
+  }
+  if (!georef && (o.depth_m || o.pixel_m)) {
+    throw CommandError("--depth and --pixel are for the GeoTIFF and outline formats");
+  }
   const mapping::MapSnapshot map = load_map_source(o.source);
   if (format == "png-stack") return export_stack(map, o);
   if (georef) {
@@ -119,11 +129,6 @@ int run_export(const ExportOptions& o) {
     g.depth_m = o.depth_m;
     g.pixel_m = o.pixel_m;
     return geo::run_georef_export(map, g);
-  }
-  const std::string crs = geo::chosen_crs(o.crs, "local");
-  if (crs != "local" && crs != "utm") throw CommandError("--crs is local or utm for PLY and XYZ");
-  if (crs == "utm" && format != "ply" && format != "xyz") {
-    throw CommandError("--crs utm is for PLY and XYZ (OctoMap files are in the local frame)");
   }
   std::optional<mapping::geo::ProjectedFrame> frame;
   if (crs == "utm") frame.emplace(geo::projected_frame(o.crs, map.params().anchor));
