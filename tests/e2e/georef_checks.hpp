@@ -81,19 +81,50 @@ inline std::optional<GridPoint> proj_utm(double lon, double lat, int epsg,
   return p;
 }
 
-// Every band's value at a grid position (gdallocationinfo -valonly -geoloc): empty outside.
-inline std::vector<double> raster_values(const std::filesystem::path& tif, GridPoint p,
-                                         const std::filesystem::path& dir) {
-  auto out = run_tool({"/usr/bin/gdallocationinfo", "-valonly", "-geoloc", tif.string(),
-                       fmt_double(p.easting), fmt_double(p.northing)},
-                      dir / "gdallocationinfo.out");
-  std::vector<double> v;
-  if (!out) return v;
-  std::istringstream in(*out);
-  for (std::string line; std::getline(in, line);) {
-    if (!line.empty()) v.push_back(std::stod(line));
+// Every band's value at each grid position (gdallocationinfo -valonly -geoloc, the positions on
+// its standard input): per position, the bands in order, or nothing outside the raster.
+inline std::vector<std::vector<double>> raster_values(const std::filesystem::path& tif,
+                                                      const std::vector<GridPoint>& points,
+                                                      std::size_t bands,
+                                                      const std::filesystem::path& dir) {
+  const auto in = dir / "gdallocationinfo.in";
+  {
+    std::ofstream f(in);
+    for (const GridPoint& p : points)
+      f << fmt_double(p.easting) << " " << fmt_double(p.northing) << "\n";
+  }
+  auto out =
+      run_tool({"/bin/sh", "-c",
+                "/usr/bin/gdallocationinfo -valonly -geoloc " + tif.string() + " < " + in.string()},
+               dir / "gdallocationinfo.out");
+  std::vector<double> flat;
+  if (out) {
+    std::istringstream lines(*out);
+    for (std::string line; std::getline(lines, line);) {
+      if (!line.empty()) flat.push_back(std::stod(line));
+    }
+  }
+  std::vector<std::vector<double>> v;
+  if (flat.size() != points.size() * bands) return v;  // a position outside: the caller sees none
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    v.emplace_back(flat.begin() + static_cast<std::ptrdiff_t>(i * bands),
+                   flat.begin() + static_cast<std::ptrdiff_t>((i + 1) * bands));
   }
   return v;
+}
+inline std::vector<double> raster_values(const std::filesystem::path& tif, GridPoint p,
+                                         std::size_t bands, const std::filesystem::path& dir) {
+  auto v = raster_values(tif, std::vector<GridPoint>{p}, bands, dir);
+  return v.empty() ? std::vector<double>{} : v.front();
+}
+// The 3 × 3 grid positions one pixel apart around p.
+inline std::vector<GridPoint> neighbourhood(GridPoint p, double pixel) {
+  std::vector<GridPoint> out;
+  for (int di = -1; di <= 1; ++di) {
+    for (int dj = -1; dj <= 1; ++dj)
+      out.push_back({p.easting + di * pixel, p.northing + dj * pixel});
+  }
+  return out;
 }
 
 // The global shift the PLY's header names (comment global_shift X Y Z).

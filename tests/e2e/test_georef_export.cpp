@@ -86,29 +86,26 @@ TEST(GeorefExport, PlanViewGeoTiffPutsTheWallWithinACellOfItsUtmPosition) {
   const auto p = gr::proj_utm(g[0], g[1], kEpsg, b.dir.path());
   ASSERT_TRUE(p);
   bool found = false;
-  for (int di = -1; di <= 1 && !found; ++di) {
-    for (int dj = -1; dj <= 1 && !found; ++dj) {
-      const auto v =
-          gr::raster_values(tif, {p->easting + di * kRes, p->northing + dj * kRes}, b.dir.path());
-      ASSERT_EQ(v.size(), 3u);
-      if (v[2] == 53.0) {
-        found = true;
-        EXPECT_NEAR(v[0], -5.25, 1e-3);  // deepest: the floor's layer
-        EXPECT_NEAR(v[1], -0.05, 1e-3);  // shallowest: the top cell
-      }
+  const auto around = gr::raster_values(tif, gr::neighbourhood(*p, kRes), 3, b.dir.path());
+  ASSERT_EQ(around.size(), 9u);
+  for (const auto& v : around) {
+    if (v[2] == 53.0 && !found) {
+      found = true;
+      EXPECT_NEAR(v[0], -5.25, 1e-3);  // deepest: the floor's layer
+      EXPECT_NEAR(v[1], -0.05, 1e-3);  // shallowest: the top cell
     }
   }
   EXPECT_TRUE(found) << "no wall column within one cell of " << p->easting << " " << p->northing;
   // A metre inside: known, one occupied cell (the floor); where the sonar never looked, nodata.
   const auto inside = Basin::geodetic(kWx - 1.0, kWy, 0);
   const auto pi = gr::proj_utm(inside[0], inside[1], kEpsg, b.dir.path());
-  const auto vi = gr::raster_values(tif, *pi, b.dir.path());
+  const auto vi = gr::raster_values(tif, *pi, 3, b.dir.path());
   ASSERT_EQ(vi.size(), 3u);
   EXPECT_EQ(vi[2], 1.0) << "the floor only";
   EXPECT_NEAR(vi[0], -5.25, 1e-3);
   const auto outside = Basin::geodetic(12.5, 42.5, 0);
   const auto po = gr::proj_utm(outside[0], outside[1], kEpsg, b.dir.path());
-  const auto vo = gr::raster_values(tif, *po, b.dir.path());
+  const auto vo = gr::raster_values(tif, *po, 3, b.dir.path());
   ASSERT_EQ(vo.size(), 3u);
   EXPECT_EQ(vo[0], -9999.0);
   EXPECT_EQ(vo[2], -9999.0);
@@ -133,14 +130,9 @@ TEST(GeorefExport, SliceGeoTiffAndOutlineAtADepthLandOnTheWall) {
   const auto p = gr::proj_utm(g[0], g[1], kEpsg, b.dir.path());
   ASSERT_TRUE(p);
   double most = 0.0;
-  for (int di = -1; di <= 1; ++di) {
-    for (int dj = -1; dj <= 1; ++dj) {
-      const auto v =
-          gr::raster_values(tif, {p->easting + di * kRes, p->northing + dj * kRes}, b.dir.path());
-      ASSERT_EQ(v.size(), 1u);
-      most = std::max(most, v[0]);
-    }
-  }
+  const auto around = gr::raster_values(tif, gr::neighbourhood(*p, kRes), 1, b.dir.path());
+  ASSERT_EQ(around.size(), 9u);
+  for (const auto& v : around) most = std::max(most, v[0]);
   EXPECT_GT(most, 0.9);
   const auto water = Basin::geodetic(12.5, 25.0, -2.95);
   out = gr::run_tool({"/usr/bin/gdallocationinfo", "-valonly", "-wgs84", tif.string(),

@@ -317,13 +317,9 @@ TEST_F(SurveyE2e, GeoreferencedExportsPutTheWallsAndTheTrackWhereTheWorldHasThem
   const auto utm = gr::proj_utm(lon, lat, epsg, dir);
   ASSERT_TRUE(utm);
   bool found = false;
-  for (int di = -1; di <= 1; ++di)
-    for (int dj = -1; dj <= 1; ++dj) {
-      const auto v =
-          gr::raster_values(tif, {utm->easting + di * res, utm->northing + dj * res}, dir);
-      ASSERT_EQ(v.size(), 3u);
-      found |= v[2] > 0;
-    }
+  const auto around = gr::raster_values(tif, gr::neighbourhood(*utm, res), 3, dir);
+  ASSERT_EQ(around.size(), 9u);
+  for (const auto& v : around) found |= v[2] > 0;
   EXPECT_TRUE(found) << "no occupied column within a cell of the wall at " << wall.x << " "
                      << wall.y << " " << wall.z;
 
