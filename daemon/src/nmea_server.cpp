@@ -12,6 +12,7 @@ namespace {
 
 namespace ip = boost::asio::ip;
 constexpr auto kListenRetry = std::chrono::seconds(3);
+constexpr int kSendBufferBytes = 16 * 1024;
 
 }  // namespace
 
@@ -101,6 +102,10 @@ void NmeaServer::accept_next() {
       c->socket.close(ignored);
     } else {
       ++accepted_;
+      // A few kilobytes of kernel buffer is minutes of sentences: a client that stops reading
+      // then shows in the bounded queue soon, not after megabytes the kernel would hold.
+      boost::system::error_code ignored;
+      c->socket.set_option(boost::asio::socket_base::send_buffer_size(kSendBufferBytes), ignored);
       log_->info("client {} connected", c->peer);
       clients_[c->id] = c;
       read_more(c);

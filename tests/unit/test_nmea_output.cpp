@@ -292,8 +292,9 @@ TEST(NmeaOutput, AClientThatStopsReadingIsDroppedAndTheOthersGoOn) {
   ASSERT_TRUE(reader.connect(h.nmea.port()));
   ASSERT_TRUE(test::run_until(
       h.io, [&] { return h.nmea.status()->at("clients") == 2; }, 5s));
-  // The kernel's buffers take the first megabytes; then the queue grows to its bound. Bursts of
-  // 100 rounds (30 kB) stay below the bound for the client that reads between them.
+  // The kernel's buffers (a small send buffer, the reader's smaller receive buffer) take the
+  // first tens of kilobytes; then the queue grows to its bound. Bursts of 100 rounds (30 kB)
+  // stay below the bound for the client that reads between them.
   ASSERT_TRUE(test::run_until(
       h.io,
       [&] {
