@@ -12,12 +12,13 @@ add_library(cavemap_daemon
   src/notify.cpp
   src/usb_hotplug.cpp
   src/pose_component.cpp
+  src/viewer_component.cpp
 )
 add_library(cavemap::daemon ALIAS cavemap_daemon)
 target_include_directories(cavemap_daemon PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
 target_link_libraries(cavemap_daemon
-  PUBLIC cavemap::drivers cavemap::mapping PkgConfig::SYSTEMD)
+  PUBLIC cavemap::drivers cavemap::mapping cavemap::viewer PkgConfig::SYSTEMD)
 target_compile_definitions(cavemap_daemon PRIVATE CAVEMAP_VERSION="${PROJECT_VERSION}")
 cavemap_target_defaults(cavemap_daemon)
 

@@ -102,7 +102,20 @@ void AcquisitionLog::on_raw(std::string_view device, drivers::Direction directio
 void AcquisitionLog::log_derived(std::string_view topic, std::string_view format,
                                  protocol::RxTime time, protocol::ByteVector bytes) {
   if (bytes.empty()) return;
-  DerivedItem item{std::string(topic), std::string(format), time, std::move(bytes)};
+  DerivedItem item{std::string(topic), std::string(format), time, std::move(bytes), {}, {}};
+  hand_over(std::move(item));
+}
+
+void AcquisitionLog::log_json(std::string_view topic, std::string_view schema_name,
+                              std::string_view schema_text, protocol::RxTime time,
+                              std::string_view json) {
+  if (json.empty()) return;
+  hand_over(DerivedItem{std::string(topic), std::string(schema_name), time,
+                        protocol::ByteVector(json.begin(), json.end()), std::string(schema_name),
+                        schema_text});
+}
+
+void AcquisitionLog::hand_over(DerivedItem item) {
   if (running_) {
     push(std::move(item));
   } else if (!started_once_ && before_start_.size() < kMaxBeforeStart) {

@@ -226,6 +226,22 @@ std::uint16_t LogFileWriter::derived_channel(const std::string& topic, const std
   return channel_for({2, topic, format}, {}, {});
 }
 
+std::uint16_t LogFileWriter::schema_channel(const DerivedItem& item) {
+  const ChannelKey key{3, item.topic, item.schema_name};
+  if (auto it = channels_.find(key); it != channels_.end()) return it->second;
+  auto s = schemas_.find(item.schema_name);
+  if (s == schemas_.end()) {
+    const auto sid =
+        writer_->add_schema(item.schema_name, std::string(acqlog::kJsonSchemaEncoding),
+                            protocol::ByteVector(item.schema_text.begin(), item.schema_text.end()));
+    s = schemas_.emplace(item.schema_name, sid).first;
+  }
+  const auto id = writer_->add_channel(s->second, item.topic, std::string(acqlog::kJsonEncoding),
+                                       acqlog::derived_channel_metadata(item.format));
+  channels_.emplace(key, id);
+  return id;
+}
+
 std::uint16_t LogFileWriter::record_channel(const std::string& device, const std::string& type) {
   return channel_for({1, device, type}, {}, {});
 }
@@ -263,7 +279,8 @@ void LogFileWriter::add(const LogItem& item) {
         if constexpr (std::is_same_v<T, RawItem>) {
           write(raw_channel(v.device, v.direction), v.time, v.bytes);
         } else if constexpr (std::is_same_v<T, DerivedItem>) {
-          write(derived_channel(v.topic, v.format), v.time, v.bytes);
+          write(v.schema_name.empty() ? derived_channel(v.topic, v.format) : schema_channel(v),
+                v.time, v.bytes);
         } else if constexpr (std::is_same_v<T, RecordItem>) {
           const std::string text =
               protocol::to_json(v.record).dump(-1, ' ', false, json::error_handler_t::replace);

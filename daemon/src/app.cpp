@@ -14,6 +14,7 @@
 #include "cavemap/daemon/map_worker.hpp"
 #include "cavemap/daemon/pose_component.hpp"
 #include "cavemap/daemon/usb_hotplug.hpp"
+#include "cavemap/daemon/viewer_component.hpp"
 #include "cavemap/drivers/clock.hpp"
 #include "cavemap/mapping/map_file.hpp"
 #include "cavemap/mapping/placed_ray_codec.hpp"
@@ -106,6 +107,14 @@ void connect_pose_to_map(PoseComponent& pose, MapWorker& map, AcquisitionLog& lo
   });
 }
 
+// The viewer's hook on the ray path: each placed ray and the pose it was placed with, for the
+// ROV marker, its track and the beam (the page, Foxglove clients, the log's Foxglove channels).
+void connect_pose_to_viewer(PoseComponent& pose, ViewerComponent& viewer) {
+  pose.add_ray_sink([&pose, &viewer](const mapping::PlacedRay& ray) {
+    viewer.on_placed_ray(ray, pose.pipeline());
+  });
+}
+
 }  // namespace
 
 void App::make_components() {
@@ -117,6 +126,7 @@ void App::make_components() {
   components_.push_back(std::move(log));
   components_.push_back(std::make_unique<UsbHotplug>(*context_));
   MapWorker* map = nullptr;
+  FillService* fill = nullptr;
   if (config_.map.enabled) {
     std::unique_ptr<MapWorker> worker;
     if (config_.pose.enabled) {
@@ -130,14 +140,22 @@ void App::make_components() {
     map = worker.get();
     components_.push_back(std::move(worker));
     // The API's fill request, on the map worker's snapshots (docs/fill.md).
-    components_.push_back(
-        std::make_unique<FillService>(*context_, config_.map, [map] { return map->snapshot(); }));
+    auto fill_service =
+        std::make_unique<FillService>(*context_, config_.map, [map] { return map->snapshot(); });
+    fill = fill_service.get();
+    components_.push_back(std::move(fill_service));
   }
   // The map's API requests (map_info, slice, changes, snapshot); without a map they say so.
   components_.push_back(std::make_unique<MapApi>(*context_, map));
+  // The live viewer (docs/viewer.md): the page, Foxglove clients, the log's Foxglove channels.
+  auto viewer = std::make_unique<ViewerComponent>(
+      *context_, map, fill, [this] { return status_json(); }, *acquisition_log);
+  ViewerComponent* live_viewer = viewer.get();
+  components_.push_back(std::move(viewer));
   if (config_.pose.enabled) {
     auto pose = std::make_unique<PoseComponent>(*context_);
     if (map != nullptr) connect_pose_to_map(*pose, *map, *acquisition_log);
+    connect_pose_to_viewer(*pose, *live_viewer);
     components_.push_back(std::move(pose));
   }
 }

@@ -24,6 +24,33 @@ constexpr std::array kRoles = {
     DeviceRole{"gps", "nmea-gps"},
 };
 
+viewer::HttpConfig parse_http(ConfigNode& node, const std::string& api_token) {
+  viewer::HttpConfig h;
+  constexpr std::int64_t kMiB = 1 << 20;
+  h.enabled = node.get_bool("enabled", h.enabled);
+  h.bind = node.get_string("bind", h.bind);
+  boost::system::error_code ec;
+  const auto address = boost::asio::ip::make_address(h.bind, ec);
+  if (ec) node.fail("bind", fmt::format("\"{}\" is not an IP address", h.bind));
+  h.port = static_cast<unsigned>(node.get_int("port", h.port, 0, 65535));
+  h.token = node.get_string("token", api_token);  // the JSON API's token unless set here
+  if (h.enabled && !address.is_loopback() && h.token.empty()) {
+    node.fail("token", fmt::format("required (here or as api.token) when api.http.bind ({}) is "
+                                   "not a loopback address",
+                                   h.bind));
+  }
+  h.max_connections = static_cast<std::size_t>(node.get_int("max_connections", 32, 1, 1024));
+  h.max_queue_bytes = static_cast<std::size_t>(node.get_int("max_queue_mb", 32, 1, 1024) * kMiB);
+  h.update_interval =
+      std::chrono::milliseconds(node.get_int("update_interval_ms", 500, 50, 60'000));
+  h.write_timeout = std::chrono::seconds(node.get_int("write_timeout_s", 20, 1, 3600));
+  h.idle_timeout = std::chrono::seconds(node.get_int("idle_timeout_s", 30, 1, 3600));
+  h.web_root = node.get_string("web_root", "");
+  h.three_dir = node.get_string("three_dir", h.three_dir.string());
+  node.finish();
+  return h;
+}
+
 ApiConfig parse_api(ConfigNode& node) {
   ApiConfig a;
   a.bind = node.get_string("bind", a.bind);
@@ -42,6 +69,10 @@ ApiConfig parse_api(ConfigNode& node) {
   a.max_queue_bytes =
       static_cast<std::size_t>(node.get_int("max_queue_bytes", 8 << 20, 4096, 1 << 30));
   a.idle_timeout = std::chrono::seconds(node.get_int("idle_timeout_s", 300, 1, 86400 * 7));
+  {
+    ConfigNode http = node.child("http");
+    a.http = parse_http(http, a.token);
+  }
   node.finish();
   return a;
 }
@@ -70,6 +101,9 @@ AcquisitionLogConfig parse_acquisition_log(ConfigNode& node) {
     node.fail("low_space_warn_mb", "must not be below min_free_mb (the warning comes first)");
   }
   a.decoded = node.get_bool("decoded", a.decoded);
+  a.foxglove = node.get_bool("foxglove", a.foxglove);
+  a.foxglove_map_interval =
+      std::chrono::seconds(node.get_int("foxglove_map_interval_s", 30, 0, 86400));
   node.finish();
   return a;
 }

@@ -144,7 +144,8 @@ FillService::Outcome FillService::run(const mapping::MapSnapshot& snapshot,
     options.cancel = &cancel_;
     mapping::FillResult r = mapping::fill_walls(snapshot, p, options);
     const std::filesystem::path path = fresh_name(snapshot.version());
-    const std::vector<std::uint8_t> bytes = mapping::encode_map(r.fill.snapshot());
+    mapping::MapSnapshot layer = r.fill.snapshot();
+    const std::vector<std::uint8_t> bytes = mapping::encode_map(layer);
     if (auto w = mapping::write_file_atomically(path, bytes); !w) {
       o.error = w.error();
     } else {
@@ -156,6 +157,10 @@ FillService::Outcome FillService::run(const mapping::MapSnapshot& snapshot,
       reply["map_version"] = snapshot.version();
       reply["params"] = mapping::to_json(p);
       o.reply = std::move(reply);
+      {
+        std::lock_guard lock(mutex_);
+        last_layer_ = std::make_shared<const mapping::MapSnapshot>(std::move(layer));
+      }
       log_->info("filled {} cells of map version {} in {:.2f} s: {}", r.stats.cells_filled,
                  snapshot.version(), r.stats.seconds, o.file);
       prune();
@@ -170,6 +175,11 @@ FillService::Outcome FillService::run(const mapping::MapSnapshot& snapshot,
     o.reply = ApiServer::error(fmt::format("fill failed: {}", o.error));
   }
   return o;
+}
+
+std::shared_ptr<const mapping::MapSnapshot> FillService::last_layer() const {
+  std::lock_guard lock(mutex_);
+  return last_layer_;
 }
 
 std::filesystem::path FillService::fresh_name(std::uint64_t version) const {

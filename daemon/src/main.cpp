@@ -25,12 +25,15 @@ int main(int argc, char** argv) {
   std::string log_level;
   std::optional<unsigned> api_port;
   std::string api_bind;
+  std::optional<unsigned> http_port;
   cli.add_option("-c,--config", config_file, "configuration file")->capture_default_str();
   cli.add_option("--check-config", check_file, "validate FILE, print the result and exit");
   cli.add_option("--state-dir", state_dir, "override state_dir (logs, map snapshots)");
   cli.add_option("--log-level", log_level, "override log_level (trace..critical)");
   cli.add_option("--api-port", api_port, "override api.port")->check(CLI::Range(0, 65535));
   cli.add_option("--api-bind", api_bind, "override api.bind");
+  cli.add_option("--http-port", http_port, "override api.http.port (the viewer; 0: any free port)")
+      ->check(CLI::Range(0, 65535));
   cli.set_version_flag("--version", CAVEMAP_VERSION);
   try {
     cli.parse(argc, argv);
@@ -60,6 +63,7 @@ int main(int argc, char** argv) {
   if (!state_dir.empty()) config->state_dir = state_dir;
   if (api_port) config->api.port = *api_port;
   if (!api_bind.empty()) config->api.bind = api_bind;
+  if (http_port) config->api.http.port = *http_port;
   if (!log_level.empty() && !log::parse_level(log_level, config->log_level)) {
     std::fprintf(stderr, "cavemapd: --log-level: \"%s\" is not a log level\n", log_level.c_str());
     return 2;

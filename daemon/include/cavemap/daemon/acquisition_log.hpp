@@ -47,6 +47,14 @@ class AcquisitionLog final : public Component, public drivers::RawSink {
   void log_derived(std::string_view topic, std::string_view format, protocol::RxTime time,
                    protocol::ByteVector bytes);
 
+  // A JSON message of a well-known schema (Foxglove's, docs/viewer.md) on a derived channel of
+  // its own: encoding json, the schema as JSON Schema. `schema_text` has static storage.
+  // Event loop.
+  void log_json(std::string_view topic, std::string_view schema_name, std::string_view schema_text,
+                protocol::RxTime time, std::string_view json);
+  [[nodiscard]] bool enabled() const { return config_.enabled; }
+  [[nodiscard]] const AcquisitionLogConfig& config() const { return config_; }
+
   // Items accepted and dropped (queue full) so far.
   [[nodiscard]] std::uint64_t accepted() const { return accepted_.load(); }
   [[nodiscard]] std::uint64_t dropped_queue_full() const { return dropped_queue_.load(); }
@@ -54,6 +62,7 @@ class AcquisitionLog final : public Component, public drivers::RawSink {
 
  private:
   void push(LogItem item);
+  void hand_over(DerivedItem item);
   void run_writer();
   void publish_snapshot(const LogFileSnapshot& s);
 

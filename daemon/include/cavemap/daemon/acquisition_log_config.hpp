@@ -27,6 +27,10 @@ struct AcquisitionLogConfig {
   std::uint64_t min_free_bytes = std::uint64_t{64} << 20;
   // Log decoded records as JSON channels besides the raw bytes.
   bool decoded = true;
+  // Foxglove channels beside the raw bytes (pose, beam, track, GPS, the map as a point cloud),
+  // so Lichtblick shows a recorded dive without cavemap (docs/viewer.md).
+  bool foxglove = true;
+  std::chrono::seconds foxglove_map_interval{30};  // the map's cloud and slice; 0: never
 };
 
 }  // namespace cavemap::daemon

@@ -47,6 +47,10 @@ struct DerivedItem {
   std::string format;  // the channel's "format" metadata
   protocol::RxTime time;
   protocol::ByteVector bytes;
+  // Set for JSON messages of a well-known schema (Foxglove's): the channel is then json with
+  // this JSON Schema, instead of octet-stream. The text has static storage.
+  std::string schema_name;
+  std::string_view schema_text;
 };
 using LogItem = std::variant<RawItem, RecordItem, EventItem, DerivedItem>;
 // About what an item holds in memory, for the queue's bound.
@@ -121,7 +125,7 @@ class LogFileWriter {
 
  private:
   struct ChannelKey {
-    int kind;  // 0 raw, 1 record, 2 derived (device = topic, sub = format)
+    int kind;  // 0 raw, 1 record, 2 derived (device = topic, sub = format), 3 derived JSON
     std::string device;
     std::string sub;  // "rx"/"tx" or the record type
     friend bool operator<(const ChannelKey& a, const ChannelKey& b) {
@@ -140,6 +144,7 @@ class LogFileWriter {
   std::uint16_t raw_channel(const std::string& device, drivers::Direction d);
   std::uint16_t record_channel(const std::string& device, const std::string& type);
   std::uint16_t derived_channel(const std::string& topic, const std::string& format);
+  std::uint16_t schema_channel(const DerivedItem& item);
   void write(std::uint16_t channel, protocol::RxTime time, protocol::Bytes data);
   std::optional<std::uint64_t> free_space() const;
   void check_space(Clock::time_point now);

@@ -21,6 +21,7 @@
 #include "cavemap/drivers/device_config.hpp"
 #include "cavemap/mapping/map_config.hpp"
 #include "cavemap/mapping/pose/pose_config.hpp"
+#include "cavemap/viewer/http_config.hpp"
 
 namespace cavemap::daemon {
 
@@ -32,6 +33,7 @@ struct ApiConfig {
   std::size_t max_line_bytes = 64 * 1024;         // a longer request is refused
   std::size_t max_queue_bytes = 8 * 1024 * 1024;  // a client this far behind is dropped
   std::chrono::seconds idle_timeout{300};         // clients with no request and no watch
+  viewer::HttpConfig http;                        // the live viewer (docs/viewer.md)
 };
 
 struct DaemonConfig {

@@ -50,6 +50,8 @@ class FillService final : public Component {
   // The request handler (event-loop thread); public for tests.
   void handle(const nlohmann::json& request, ApiClient& client);
   [[nodiscard]] bool running() const { return running_.load(); }
+  // The fill layer of the last successful fill (the viewer shows it), null before one. Any thread.
+  [[nodiscard]] std::shared_ptr<const mapping::MapSnapshot> last_layer() const;
 
  private:
   struct Outcome {
@@ -75,6 +77,7 @@ class FillService final : public Component {
   std::uint64_t runs_ = 0, failures_ = 0;
   std::string last_file_, last_error_;
   nlohmann::json last_stats_;
+  std::shared_ptr<const mapping::MapSnapshot> last_layer_;
 };
 
 }  // namespace cavemap::daemon
