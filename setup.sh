@@ -21,11 +21,13 @@ here=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
 cd "$here"
 
 # What building and running needs, and what only the tests need (node for @mcap/core, gpsd
-# and gpsfake for the gpsd-source test, systemd-analyze for the unit checks, clang for fuzzers).
+# and gpsfake for the gpsd-source test, systemd-analyze for the unit checks, clang for fuzzers,
+# Chromium for the viewer page's browser test). libjs-three is three.js for the viewer's page.
 build_pkgs=(build-essential cmake ninja-build pkg-config
   libboost-dev libusb-1.0-0-dev libgeographiclib-dev libspdlog-dev libfmt-dev nlohmann-json3-dev
-  libexpected-dev libcli11-dev libpng-dev zlib1g-dev liboctomap-dev libsystemd-dev)
-test_pkgs=(libgtest-dev libgmock-dev gpsd gpsd-clients python3-gps systemd dpkg-dev file clang-format)
+  libexpected-dev libcli11-dev libpng-dev zlib1g-dev liboctomap-dev libsystemd-dev libjs-three)
+test_pkgs=(libgtest-dev libgmock-dev gpsd gpsd-clients python3-gps systemd dpkg-dev file clang-format
+  chromium)
 sanitize_pkgs=(clang libclang-rt-14-dev)
 
 as_root() {
@@ -49,8 +51,10 @@ npm_deps() {
   # (NodeSource's nodejs bundles npm and conflicts with Debian's npm): only install when absent.
   command -v node >/dev/null 2>&1 || install_missing nodejs
   command -v npm >/dev/null 2>&1 || install_missing npm
-  # Test-only JavaScript tools (the official MCAP reader), pinned by package-lock.json.
-  if [ -f tests/node/package.json ] && [ ! -d tests/node/node_modules ]; then
+  # Test-only JavaScript tools (the official MCAP reader, playwright-core, a Foxglove client),
+  # pinned by package-lock.json; installed again when the lock is newer than what is installed.
+  if [ -f tests/node/package.json ] && { [ ! -f tests/node/node_modules/.package-lock.json ] ||
+    [ tests/node/package-lock.json -nt tests/node/node_modules/.package-lock.json ]; }; then
     (cd tests/node && npm ci --no-audit --no-fund --loglevel=error)
   fi
 }

@@ -9,7 +9,8 @@ set(CPACK_GENERATOR DEB)
 set(CPACK_DEBIAN_FILE_NAME DEB-DEFAULT)
 set(CPACK_DEBIAN_PACKAGE_SECTION science)
 set(CPACK_DEBIAN_PACKAGE_SHLIBDEPS ON)   # dpkg-shlibdeps fills Depends: from the binaries
-set(CPACK_DEBIAN_PACKAGE_DEPENDS "adduser | systemd")
+# libjs-three: three.js for the viewer page (read at run time from /usr/share/javascript/three).
+set(CPACK_DEBIAN_PACKAGE_DEPENDS "adduser | systemd, libjs-three")
 set(CPACK_DEBIAN_PACKAGE_RECOMMENDS "udev")
 set(CPACK_DEBIAN_PACKAGE_DESCRIPTION
   "Acquisition daemon and tools that turn a small ROV with a Tritech scanning sonar into a\n\

@@ -62,8 +62,9 @@ add_executable(cavemap
   src/png_image.cpp
   src/progress.cpp
   src/slice_output.cpp
+  src/cmd_view.cpp
 )
-target_link_libraries(cavemap PRIVATE cavemap::sim CLI11::CLI11 PNG::PNG)
+target_link_libraries(cavemap PRIVATE cavemap::sim cavemap::viewer CLI11::CLI11 PNG::PNG)
 target_compile_definitions(cavemap PRIVATE
   CAVEMAP_VERSION="${PROJECT_VERSION}"
   CAVEMAP_SAMPLE_CONFIG_SOURCE="${PROJECT_SOURCE_DIR}/systemd/cavemapd.sample.json"

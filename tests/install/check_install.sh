@@ -18,7 +18,9 @@ DESTDIR="$work/stage" cmake --install "$build" --prefix /usr > "$work/install.lo
 for f in usr/sbin/cavemapd usr/bin/cavemap usr/lib/systemd/system/cavemapd.service \
          usr/lib/sysusers.d/cavemap.conf usr/lib/udev/rules.d/60-cavemap.rules \
          etc/cavemap/cavemapd.json usr/share/doc/cavemap/cavemapd.sample.json \
-         usr/share/doc/cavemap/README.md usr/share/doc/cavemap/config.md; do
+         usr/share/doc/cavemap/README.md usr/share/doc/cavemap/config.md \
+         usr/share/cavemap/web/index.html usr/share/cavemap/web/viewer.js \
+         usr/share/cavemap/web/viewer.css; do
   [ -e "$work/stage/$f" ] || fail "missing /$f after install"
 done
 [ -x "$work/stage/usr/sbin/cavemapd" ] || fail "cavemapd is not executable"
@@ -28,7 +30,7 @@ grep -qx 'ExecStart=/usr/sbin/cavemapd --config /etc/cavemap/cavemapd.json' "$un
 grep -qx 'Type=notify' "$unit" || fail "unit is not Type=notify"
 grep -q '^WatchdogSec=' "$unit" || fail "unit has no watchdog"
 # Nothing a user did not ask for: no tests, no benchmarks, no headers.
-extra=$(cd "$work/stage" && find . -type f | grep -Ev '^\./(usr/sbin/cavemapd|usr/bin/cavemap|usr/lib/systemd/system/cavemapd.service|usr/lib/sysusers.d/cavemap.conf|usr/lib/udev/rules.d/60-cavemap.rules|etc/cavemap/cavemapd.json|usr/share/doc/cavemap/.*)$' || true)
+extra=$(cd "$work/stage" && find . -type f | grep -Ev '^\./(usr/sbin/cavemapd|usr/bin/cavemap|usr/lib/systemd/system/cavemapd.service|usr/lib/sysusers.d/cavemap.conf|usr/lib/udev/rules.d/60-cavemap.rules|etc/cavemap/cavemapd.json|usr/share/doc/cavemap/.*|usr/share/cavemap/web/(index.html|viewer.js|viewer.css))$' || true)
 [ -z "$extra" ] || fail "unexpected files installed: $extra"
 # The installed configuration is the sample, and the installed daemon accepts it.
 "$work/stage/usr/sbin/cavemapd" --check-config "$work/stage/etc/cavemap/cavemapd.json" > /dev/null ||
@@ -58,10 +60,11 @@ deb=$(ls "$work"/deb/cavemap_*.deb 2>/dev/null | head -n 1)
 dpkg-deb --info "$deb" > "$work/info"
 grep -q '^ Package: cavemap$' "$work/info" || fail "package name"
 grep -q '^ Depends:.*libspdlog' "$work/info" || fail "Depends lacks the shared libraries: $(grep Depends "$work/info")"
+grep -q '^ Depends:.*libjs-three' "$work/info" || fail "Depends lacks libjs-three (the viewer's three.js)"
 dpkg-deb --contents "$deb" > "$work/contents"
 for f in ./usr/sbin/cavemapd ./usr/bin/cavemap ./usr/lib/systemd/system/cavemapd.service \
          ./usr/lib/sysusers.d/cavemap.conf ./usr/lib/udev/rules.d/60-cavemap.rules \
-         ./etc/cavemap/cavemapd.json; do
+         ./etc/cavemap/cavemapd.json ./usr/share/cavemap/web/viewer.js; do
   grep -q " $f\$" "$work/contents" || fail "package lacks $f"
 done
 dpkg-deb --ctrl-tarfile "$deb" | tar -t > "$work/control"

@@ -16,13 +16,16 @@ bool DaemonProcess::start(const nlohmann::json& config, const std::vector<std::s
 bool DaemonProcess::start_file(const std::filesystem::path& config,
                                const std::vector<std::string>& extra_args,
                                const std::vector<std::string>& extra_env) {
-  std::vector<std::string> argv = {(bin_dir() / "cavemapd").string(),
-                                   "--config",
-                                   config.string(),
-                                   "--state-dir",
-                                   state_dir().string(),
-                                   "--api-port",
-                                   std::to_string(port_)};
+  std::vector<std::string> argv = {
+      (bin_dir() / "cavemapd").string(),
+      "--config",
+      config.string(),
+      "--state-dir",
+      state_dir().string(),
+      "--api-port",
+      std::to_string(port_),
+      "--http-port",  // the viewer on any free port: tests run in parallel
+      "0"};
   argv.insert(argv.end(), extra_args.begin(), extra_args.end());
   auto c = sim::ChildProcess::spawn(argv, extra_env, log_file());
   if (!c) {

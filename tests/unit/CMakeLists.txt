@@ -50,3 +50,5 @@ cavemap_add_gtest(test_map_slice_export LABEL unit
 cavemap_add_gtest(test_map_api LABEL "unit;tsan"
   SOURCES test_map_api.cpp LIBS cavemap::daemon cavemap_map_workload octomap PNG::PNG TIMEOUT 180)
 add_dependencies(test_map_api cavemap)  # the CLI tests run the built cavemap
+# The live viewer's frames, Foxglove messages, file table, live model and configuration.
+cavemap_add_gtest(test_viewer LABEL unit SOURCES test_viewer.cpp LIBS cavemap::daemon)

@@ -29,6 +29,7 @@ int main(int argc, char** argv) {
   tools::add_watch(cli, action);
   tools::add_slice(cli, action);
   tools::add_export(cli, action);
+  tools::add_view(cli, action);
   try {
     cli.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

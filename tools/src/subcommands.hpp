@@ -29,5 +29,6 @@ void add_sim(CLI::App& app, Action& action);
 void add_watch(CLI::App& app, Action& action);
 void add_slice(CLI::App& app, Action& action);
 void add_export(CLI::App& app, Action& action);
+void add_view(CLI::App& app, Action& action);
 
 }  // namespace cavemap::tools
