@@ -19,3 +19,8 @@ add_dependencies(test_cli_fill cavemap cavemapd)
 # WHOLE: its three cases share one survey run; one process runs it once, not three times.
 cavemap_add_gtest(test_survey_e2e LABEL e2e SOURCES test_survey_e2e.cpp TIMEOUT 420 WHOLE)
 add_dependencies(test_survey_e2e cavemapd cavemap)
+# The live viewer: headless Chromium on the page, a Foxglove client, hostile HTTP input, the
+# log's Foxglove channels; one survey shared by the cases (WHOLE).
+cavemap_add_gtest(test_viewer_e2e LABEL e2e SOURCES test_viewer_e2e.cpp LIBS cavemap_mcap_check
+  TIMEOUT 240 WHOLE)
+add_dependencies(test_viewer_e2e cavemapd cavemap)

@@ -1,5 +1,6 @@
 // Loads the cavemap viewer page in Debian's Chromium (headless, driven by playwright-core), waits
-// until the map has cells, the ROV marker has moved and the device panel has a status, takes a
+// until the map has cells, the slice panel a slice, the ROV marker has moved and the status line
+// a status, takes a
 // screenshot, and prints one JSON line: the page's own figures (window.cavemapViewer.stats()),
 // how many distinct colours the 3-D canvas shows and what share of it is not background, and the
 // status line. Exit code 1 (with "error" in the JSON) if the page did not get there in time.
@@ -44,10 +45,11 @@ try {
       const v = window.cavemapViewer;
       if (!v) return false;
       const s = v.stats();
-      return s.cells > 0 && s.mapComplete && (!rov || s.rovMoved) && s.statusLine.includes("map v");
+      return s.cells > 0 && s.mapComplete && s.slice !== null && (!rov || s.rovMoved) &&
+        s.statusLine.includes("map v");
     }, needRov, { timeout, polling: 200 });
   } catch (e) {
-    result.error = "the page did not show the map" + (needRov ? " and a moving ROV" : "") + ` within ${timeout} ms`;
+    result.error = "the page did not show the map, a slice" + (needRov ? " and a moving ROV" : "") + ` within ${timeout} ms`;
     code = 1;
   }
   // Two more frames so that the screenshot shows what the figures say.

@@ -28,6 +28,10 @@ constexpr std::size_t kMaxClientMessageBytes = 64 * 1024;
 constexpr auto kListenRetry = std::chrono::seconds(3);
 constexpr auto kHandshakeTimeout = std::chrono::seconds(10);
 constexpr auto kRefusalTimeout = std::chrono::seconds(5);
+// A WebSocket's kernel send buffer: ample for a LAN's bandwidth-delay product, and small enough
+// that a browser that stops reading fills it quickly, so write_timeout finds it in seconds
+// instead of after the kernel has buffered megabytes for it.
+constexpr int kWebSocketSendBuffer = 512 * 1024;
 
 std::string remote_of(const tcp::socket& s) {
   boost::system::error_code ec;
@@ -95,6 +99,9 @@ class WsSession final : public Connection,
 
   void accept(http::request<http::empty_body> request) {
     beast::get_lowest_layer(ws_).expires_never();  // the websocket's own timeouts from here on
+    boost::system::error_code ignored;
+    beast::get_lowest_layer(ws_).socket().set_option(
+        asio::socket_base::send_buffer_size(kWebSocketSendBuffer), ignored);
     ws_.set_option(
         websocket::stream_base::timeout{kHandshakeTimeout, websocket::stream_base::none(), false});
     ws_.set_option(

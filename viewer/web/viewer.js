@@ -418,11 +418,44 @@
     slider.min = b.lo[a].toFixed(2); slider.max = (b.hi[a] - res / 2).toFixed(2); slider.step = res;
     if (!S.slice.placed) {
       S.slice.placed = true;
-      S.slice.pos = S.pose && a === 2 ? S.pose.z : (b.lo[a] + b.hi[a]) / 2;
+      S.slice.pos = a === 2 ? densestLayer(res) : (b.lo[a] + b.hi[a]) / 2;
     }
     S.slice.pos = Math.min(Math.max(S.slice.pos, b.lo[a]), b.hi[a] - res / 2);
     slider.value = S.slice.pos;
     document.getElementById("slice-pos-value").textContent = S.slice.axis + " = " + S.slice.pos.toFixed(2) + " m";
+  }
+  // The z of the layer with the most occupied cells: a plan slice there shows the walls.
+  function densestLayer(res) {
+    const counts = new Map();
+    for (const b of S.layers[0].bricks.values()) {
+      for (let i = 0; i < b.idx.length; i++) {
+        const z = b.z * BRICK + (b.idx[i] >> 6);
+        counts.set(z, (counts.get(z) || 0) + 1);
+      }
+    }
+    let best = 0, bestZ = 0;
+    for (const [z, n] of counts) if (n > best) { best = n; bestZ = z; }
+    return (bestZ + 0.5) * res;
+  }
+  // The heights that hold most of the occupied cells (2 % to 98 %): stray cells far above or
+  // below do not squeeze the colour ramp.
+  function heightRange() {
+    const counts = new Map();
+    let total = 0;
+    for (const b of S.layers[0].bricks.values()) {
+      counts.set(b.z, (counts.get(b.z) || 0) + b.idx.length);
+      total += b.idx.length;
+    }
+    const zs = Array.from(counts.keys()).sort((p, q) => p - q);
+    const res = S.params ? S.params.resolution_m : 0.1;
+    let acc = 0, lo = null, hi = null;
+    for (const z of zs) {
+      acc += counts.get(z);
+      if (lo === null && acc >= 0.02 * total) lo = z;
+      if (hi === null && acc >= 0.98 * total) hi = z + 1;
+    }
+    if (lo === null) return null;
+    return [lo * BRICK * res, (hi === null ? zs[zs.length - 1] + 1 : hi) * BRICK * res];
   }
   function askSlice(force) {
     if (!S.authed || !S.params || !bounds()) return;
@@ -723,12 +756,22 @@
     S.colourMode = m;
     document.getElementById("colour").value = String(m);
     for (const l of S.layers) l.material.uniforms.uMode.value = m;
+    setLegend();
+  }
+  function setLegend() {
+    const m = S.colourMode;
     const legend = document.getElementById("legend");
     legend.style.background = cssGradient(m === 0 ? "height" : "probability");
     legend.textContent = "";
-    const b = bounds();
-    const labels = m === 0 ? (b ? [b.lo[2].toFixed(1) + " m", "height", b.hi[2].toFixed(1) + " m"] : ["low", "height", "high"]) : ["p 0.5", "probability", "p 1.0"];
-    labels.forEach((t, i) => { const s = el("span", t); s.style.left = (i * 45) + "%"; legend.appendChild(s); });
+    const h = S.heights;
+    const labels = m === 0 ? (h ? ["z " + h[0].toFixed(1) + " m", "height", h[1].toFixed(1) + " m"] : ["low", "height", "high"]) : ["p 0.5", "probability", "p 1.0"];
+    labels.forEach((t, i) => {
+      const s = el("span", t);
+      if (i === 0) s.style.left = "0";
+      else if (i === 1) { s.style.left = "50%"; s.style.transform = "translateX(-50%)"; }
+      else s.style.right = "0";
+      legend.appendChild(s);
+    });
   }
   document.getElementById("colour").addEventListener("change", (e) => setColourMode(parseInt(e.target.value, 10)));
   const thr = document.getElementById("threshold");
@@ -800,7 +843,12 @@
     if (b && !S.viewFitted) { S.viewFitted = true; fitView(false); setColourMode(S.colourMode); syncSlider(); placeSlicePlane(); askSlice(true); }
     if (b) {
       updateGrid();
-      for (const l of S.layers) { l.material.uniforms.uZmin.value = b.lo[2]; l.material.uniforms.uZmax.value = b.hi[2]; }
+      if (S.boundsAt !== S.layers[0].cells) {
+        S.boundsAt = S.layers[0].cells;
+        S.heights = heightRange() || [b.lo[2], b.hi[2]];
+        setLegend();
+      }
+      for (const l of S.layers) { l.material.uniforms.uZmin.value = S.heights[0]; l.material.uniforms.uZmax.value = S.heights[1]; }
       const now = performance.now();
       if (now - lastSliceRefresh > 2000 && S.version !== lastSliceVersion) {
         lastSliceRefresh = now; lastSliceVersion = S.version; syncSlider(); placeSlicePlane(); askSlice(true);
