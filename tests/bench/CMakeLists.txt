@@ -24,6 +24,8 @@ add_executable(cavemap-bench
   # The map's API (issue 10).
   bench_map_api.cpp
   bench_survey_accuracy.cpp
+  # The live viewer (issue 20).
+  bench_viewer.cpp
 )
 target_link_libraries(cavemap-bench PRIVATE cavemap_test_support CLI11::CLI11
   cavemap::mapping PkgConfig::GEOGRAPHICLIB)
@@ -31,5 +33,8 @@ target_link_libraries(cavemap-bench PRIVATE cavemap::daemon)
 target_link_libraries(cavemap-bench PRIVATE cavemap_map_workload octomap)
 target_link_libraries(cavemap-bench PRIVATE cavemap_fill_worlds)
 cavemap_target_defaults(cavemap-bench)
+# Its Beast client uses the implementation compiled once in cavemap::viewer.
+set_source_files_properties(bench_viewer.cpp PROPERTIES COMPILE_DEFINITIONS
+  BOOST_BEAST_SEPARATE_COMPILATION)
 add_test(NAME bench.tiny COMMAND cavemap-bench --tiny --json)
 set_tests_properties(bench.tiny PROPERTIES LABELS bench TIMEOUT 300)
