@@ -11,6 +11,7 @@
 #include <map>
 #include <mutex>
 #include <numbers>
+#include <random>
 #include <thread>
 
 #include <fmt/format.h>
@@ -189,6 +190,8 @@ struct Latencies {
 Latencies ray_latencies(Core& core, PageClient& page, const MapWorkload& w, int trials) {
   Latencies out;
   const mapping::BeamModel& model = bench_beam_model();
+  std::mt19937 random(20);
+  std::uniform_int_distribution<int> jitter(0, 600);
   int done = 0;
   for (const auto& sweep : w.survey) {
     for (const auto& ray : sweep.rays) {
@@ -210,6 +213,9 @@ Latencies ray_latencies(Core& core, PageClient& page, const MapWorkload& w, int 
       if (!cell) continue;
       const std::uint8_t before = latest->get(*cell);
       const auto key = mapping::OctreeMap::Geometry::brick_of(*cell);
+      // Rays arrive at any moment of the page's update cycle, not right after a round began:
+      // a pause of a random part of the cycle before each (a fixed seed: the same run twice).
+      std::this_thread::sleep_for(std::chrono::milliseconds(jitter(random)));
       const auto t0 = Clock::now();
       core.worker->submit(ray);
       std::uint64_t version = 0;
@@ -258,7 +264,8 @@ CAVEMAP_BENCH(viewer_ray_to_page) {
           fmt::format("p99 {:.0f} ms, {} rays; defaults: publish 250 ms, page changes 500 ms",
                       percentile(l.to_page_ms, 0.99), l.to_page_ms.size()));
   ctx.row("baseline: ray to a published snapshot, median", snap_median, "ms",
-          fmt::format("p99 {:.0f} ms; ratio page/snapshot {:.2f}",
+          fmt::format("p99 {:.0f} ms; ratio page/snapshot {:.0f}; the page's share is its "
+                      "update interval (500 ms)",
                       percentile(l.to_snapshot_ms, 0.99), page_median / snap_median));
   ctx.metric("viewer_ray_to_page_median_ms", page_median);
   ctx.metric("viewer_ray_to_page_p99_ms", percentile(l.to_page_ms, 0.99));

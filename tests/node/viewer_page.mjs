@@ -5,14 +5,18 @@
 // how many distinct colours the 3-D canvas shows and what share of it is not background, and the
 // status line. Exit code 1 (with "error" in the JSON) if the page did not get there in time.
 //
-//   node viewer_page.mjs URL SCREENSHOT.png [TIMEOUT_MS] [--no-rov]
+//   node viewer_page.mjs URL SCREENSHOT.png [TIMEOUT_MS] [--no-rov] [--hold SECONDS]
 //
 // --no-rov: a map file (`cavemap view`) has no ROV; wait for the map alone.
+// --hold S: then stay S seconds and report what the page received meanwhile ("hold": bytes,
+// map frames, per second): the update traffic of a page that watches.
 import { chromium } from "playwright-core";
 import { existsSync } from "node:fs";
 
 const [url, screenshot, timeoutArg] = process.argv.slice(2);
 const needRov = !process.argv.includes("--no-rov");
+const holdAt = process.argv.indexOf("--hold");
+const holdSeconds = holdAt > 0 ? Number(process.argv[holdAt + 1]) : 0;
 const timeout = Number(timeoutArg || 30000);
 const executablePath = "/usr/bin/chromium";
 if (!url || !screenshot) {
@@ -54,6 +58,14 @@ try {
   }
   // Two more frames so that the screenshot shows what the figures say.
   await page.waitForTimeout(1500);
+  if (holdSeconds > 0 && code === 0) {
+    const a = await page.evaluate(() => window.cavemapViewer.stats());
+    await page.waitForTimeout(holdSeconds * 1000);
+    const b = await page.evaluate(() => window.cavemapViewer.stats());
+    result.hold = { seconds: holdSeconds, bytes: b.bytes - a.bytes, frames: b.frames - a.frames,
+      bytes_per_s: (b.bytes - a.bytes) / holdSeconds, cells_before: a.cells, cells_after: b.cells,
+      version_before: a.version, version_after: b.version };
+  }
   result.wait_ms = Date.now() - t0;
   result.stats = await page.evaluate(() => window.cavemapViewer ? window.cavemapViewer.stats() : null);
   result.canvas = await page.evaluate(() => {

@@ -563,6 +563,7 @@
       setTimeout(connect, 2000);
     };
     ws.onmessage = (e) => {
+      S.invalidate();
       if (typeof e.data === "string") onText(JSON.parse(e.data));
       else onBinary(e.data);
     };
@@ -836,9 +837,28 @@
   window.addEventListener("resize", resize);
   resize();
   let lastSliceRefresh = 0, lastSliceVersion = -1;
+  // Drawn only when something changed (new data, the view moved, a control): a laptop on
+  // battery draws nothing while nothing happens. While the first load streams in, at most once
+  // a second, so that a slow renderer leaves time to take the frames in.
+  let lastFrameMs = 0, lastRender = 0, needsRender = true;
+  const invalidate = () => { needsRender = true; };
+  controls.addEventListener("change", invalidate);
+  for (const ev of ["input", "change", "keydown", "pointerdown", "wheel"]) window.addEventListener(ev, invalidate, true);
+  window.addEventListener("resize", invalidate);
+  S.invalidate = invalidate;
   function frame() {
     requestAnimationFrame(frame);
-    for (const l of S.layers) l.rebuild(25);
+    const frameStart = performance.now();
+    const loading = S.connected && !S.mapComplete;
+    if (!needsRender || (loading && frameStart - lastRender < 1000)) {
+      controls.update();
+      return;
+    }
+    needsRender = false;
+    lastRender = frameStart;
+    // Rebuilding changed chunks gets at least as long as drawing took: where drawing is slow
+    // (a software renderer, a million cells) the map still arrives in a few frames.
+    for (const l of S.layers) l.rebuild(Math.max(25, lastFrameMs));
     const b = bounds();
     if (b && !S.viewFitted) { S.viewFitted = true; fitView(false); setColourMode(S.colourMode); syncSlider(); placeSlicePlane(); askSlice(true); }
     if (b) {
@@ -886,6 +906,8 @@
     renderer.render(gizmoScene, gizmoCamera);
     renderer.setScissorTest(false);
     if (S.mapComplete && S.drawnAt === null && S.layers[0].dirty.size === 0) S.drawnAt = performance.now();
+    for (const l of S.layers) if (l.dirty.size) needsRender = true;  // the rest of the chunks
+    lastFrameMs = performance.now() - frameStart;
   }
   setColourMode(0);
   setThreshold();
