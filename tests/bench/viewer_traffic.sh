@@ -30,12 +30,19 @@ for _ in $(seq 200); do
   sleep 0.2
 done
 sleep 20  # a map to look at
-log_before=$(status | node -e 'let s="";process.stdin.on("data",d=>s+=d).on("end",()=>console.log(JSON.parse(s).log.bytes_written))')
+status > "$dir/before.json"
 node "$here/tests/node/viewer_page.mjs" "http://127.0.0.1:$port/" "$dir/shot.png" 60000 --hold "$hold" > "$dir/page.json"
-log_after=$(status | node -e 'let s="";process.stdin.on("data",d=>s+=d).on("end",()=>console.log(JSON.parse(s).log.bytes_written))')
+status > "$dir/after.json"
 node -e '
-const r = JSON.parse(require("fs").readFileSync(process.argv[1], "utf8").trim().split("\n").pop());
-const logRate = (Number(process.argv[3]) - Number(process.argv[2])) / (r.hold.seconds + 1.5 + r.wait_ms / 1000);
+const fs = require("fs");
+const r = JSON.parse(fs.readFileSync(process.argv[1], "utf8").trim().split("\n").pop());
+const a = JSON.parse(fs.readFileSync(process.argv[2])), b = JSON.parse(fs.readFileSync(process.argv[3]));
+const seconds = r.hold.seconds + 1.5 + r.wait_ms / 1000;  // what the two STATUS replies span
+const rate = (f) => (f(b) - f(a)) / seconds;
+const logRate = rate((s) => s.log.bytes_written);
 console.log(JSON.stringify({ world: process.argv[4], speed: Number(process.argv[5]), hold: r.hold,
+  server_bytes_per_s: rate((s) => s.viewer.http.bytes_sent),
+  map_frame_bytes_per_s: rate((s) => s.viewer.http.map_frame_bytes),
+  slices_per_s: rate((s) => s.viewer.http.slices),
   log_bytes_per_s: logRate, ratio_page_to_log: r.hold.bytes_per_s / logRate }));' \
-  "$dir/page.json" "$log_before" "$log_after" "$world" "$speed"
+  "$dir/page.json" "$dir/before.json" "$dir/after.json" "$world" "$speed"

@@ -13,3 +13,8 @@ cavemap_add_fuzzer(fuzz_videoray_pro4 SOURCES fuzz_videoray_pro4.cpp LIBS cavema
 cavemap_add_fuzzer(fuzz_map_file SOURCES fuzz_map_file.cpp LIBS cavemap::mapping ZLIB::ZLIB)
 cavemap_add_fuzzer(fuzz_placed_ray SOURCES fuzz_placed_ray.cpp LIBS cavemap::mapping)
 cavemap_add_fuzzer(fuzz_fill_params SOURCES fuzz_fill_params.cpp LIBS cavemap::mapping)
+# The live viewer's client messages (the page's protocol, Foxglove's) and request targets.
+cavemap_add_fuzzer(fuzz_viewer_messages SOURCES fuzz_viewer_messages.cpp LIBS cavemap::viewer)
+if(TARGET fuzz_viewer_messages)
+  target_include_directories(fuzz_viewer_messages PRIVATE ${PROJECT_SOURCE_DIR}/viewer/src)
+endif()

@@ -17,8 +17,9 @@ using nlohmann::json;
 constexpr int kMaxAuthFailures = 3;
 constexpr std::size_t kBricksPerPage = 2048;
 constexpr std::size_t kPageBytes = 2 << 20;
-// The longest side of a slice the page gets; larger planes are reduced by an integer factor.
-constexpr int kMaxSliceSide = 1024;
+// The longest side of a slice the page gets (its panel is 320 pixels wide); larger planes are
+// reduced by an integer factor.
+constexpr int kMaxSliceSide = 480;
 
 json vec_json(mapping::Vec3 v) {
   return json::array({v.x, v.y, v.z});

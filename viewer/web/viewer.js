@@ -870,7 +870,7 @@
       }
       for (const l of S.layers) { l.material.uniforms.uZmin.value = S.heights[0]; l.material.uniforms.uZmax.value = S.heights[1]; }
       const now = performance.now();
-      if (now - lastSliceRefresh > 2000 && S.version !== lastSliceVersion) {
+      if (now - lastSliceRefresh > 5000 && S.version !== lastSliceVersion) {
         lastSliceRefresh = now; lastSliceVersion = S.version; syncSlider(); placeSlicePlane(); askSlice(true);
       }
     }
