@@ -22,7 +22,7 @@ c.acquisition_log = { directory: process.argv[2] }; c.api = { port: Number(proce
 fs.writeFileSync(process.argv[4], JSON.stringify(c));' "$dir/sim.json" "$dir/logs" "$api" "$dir/cfg.json"
 "$bin/cavemapd" --config "$dir/cfg.json" --state-dir "$dir/state" > "$dir/cavemapd.log" 2>&1 &
 daemon=$!
-status() { "$bin/cavemap" status --json --port "$api" 2>/dev/null; }
+status() { "$bin/cavemap" status --json --port "$api" 2>/dev/null || true; }
 port=0
 for _ in $(seq 200); do
   port=$(status | node -e 'let s="";process.stdin.on("data",d=>s+=d).on("end",()=>{try{const j=JSON.parse(s);console.log(j.viewer.http.port||0)}catch(e){console.log(0)}})')

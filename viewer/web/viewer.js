@@ -564,6 +564,7 @@
     };
     ws.onmessage = (e) => {
       S.invalidate();
+      S.bytes += typeof e.data === "string" ? e.data.length : e.data.byteLength;
       if (typeof e.data === "string") onText(JSON.parse(e.data));
       else onBinary(e.data);
     };
@@ -612,7 +613,6 @@
   });
 
   function onBinary(buf) {
-    S.bytes += buf.byteLength;
     const dv = new DataView(buf);
     const kind = dv.getUint8(0);
     if (kind === 1) return onBricks(dv, buf);
