@@ -389,7 +389,7 @@
 
   // --- the slice plane in 3-D and the slice panel ----------------------------------------------
   const slicePlane = new THREE.Mesh(new THREE.PlaneGeometry(1, 1),
-    new THREE.MeshBasicMaterial({ color: 0x4aa3ff, transparent: true, opacity: 0.13, side: THREE.DoubleSide, depthWrite: false }));
+    new THREE.MeshBasicMaterial({ color: 0x4aa3ff, transparent: true, opacity: 0.07, side: THREE.DoubleSide, depthWrite: false }));
   const sliceEdge = new THREE.LineSegments(new THREE.EdgesGeometry(new THREE.PlaneGeometry(1, 1)),
     new THREE.LineBasicMaterial({ color: 0x4aa3ff }));
   slicePlane.add(sliceEdge);
@@ -704,10 +704,12 @@
     if (s.mode === "file") parts.push("map file " + (s.file || ""));
     if (s.log) parts.push("log " + s.log.state + (s.log.file_bytes !== undefined ? " " + fmtBytes(s.log.file_bytes) : ""));
     if (s.pose && s.pose.state) parts.push(s.pose.state.known ? "pose σ " + s.pose.state.sigma_m.toFixed(2) + " m" : "pose unknown (" + s.pose.state.reason + ")");
-    parts.push("map v" + S.version + ", " + (S.layers[0].cells).toLocaleString("en") + " cells shown");
+    parts.push("map v" + S.version + ", " + (S.layers[0].cells).toLocaleString("en") + " cells shown" +
+      (S.mapComplete ? "" : " (loading…)"));
     document.getElementById("statusline").textContent = parts.join(" · ");
     const tbody = document.querySelector("#devices tbody");
     tbody.textContent = "";
+    document.getElementById("devices").hidden = devices.length === 0;
     for (const d of devices) {
       const tr = document.createElement("tr");
       tr.appendChild(el("td", d.name));
@@ -838,19 +840,23 @@
   resize();
   let lastSliceRefresh = 0, lastSliceVersion = -1;
   // Drawn only when something changed (new data, the view moved, a control): a laptop on
-  // battery draws nothing while nothing happens. While the first load streams in, at most once
-  // a second, so that a slow renderer leaves time to take the frames in.
+  // battery draws nothing while nothing happens. While the first load streams in, every 3 s at
+  // most: the browser takes WebSocket messages in only between frames, so a slow renderer
+  // drawing all the time would slow the load itself.
   let lastFrameMs = 0, lastRender = 0, needsRender = true;
   const invalidate = () => { needsRender = true; };
   controls.addEventListener("change", invalidate);
-  for (const ev of ["input", "change", "keydown", "pointerdown", "wheel"]) window.addEventListener(ev, invalidate, true);
+  for (const ev of ["input", "change", "keydown", "pointerdown", "wheel"]) {
+    window.addEventListener(ev, invalidate, true);
+    renderer.domElement.addEventListener(ev, () => { S.userMoved = true; });
+  }
   window.addEventListener("resize", invalidate);
   S.invalidate = invalidate;
   function frame() {
     requestAnimationFrame(frame);
     const frameStart = performance.now();
     const loading = S.connected && !S.mapComplete;
-    if (!needsRender || (loading && frameStart - lastRender < 1000)) {
+    if (!needsRender || (loading && frameStart - lastRender < 3000)) {
       controls.update();
       return;
     }
@@ -861,6 +867,11 @@
     for (const l of S.layers) l.rebuild(Math.max(25, lastFrameMs));
     const b = bounds();
     if (b && !S.viewFitted) { S.viewFitted = true; fitView(false); setColourMode(S.colourMode); syncSlider(); placeSlicePlane(); askSlice(true); }
+    // Once the whole map is in, the view and the plan slice fit it (unless the user moved).
+    if (b && S.mapComplete && !S.refitted) {
+      S.refitted = true;
+      if (!S.userMoved) { fitView(false); S.slice.placed = false; syncSlider(); placeSlicePlane(); askSlice(true); }
+    }
     if (b) {
       updateGrid();
       if (S.boundsAt !== S.layers[0].cells) {
