@@ -234,7 +234,9 @@ void FoxgloveSession::pump_map() {
   auto p = peer_.lock();
   if (!p || !p->is_open() || p->queued_bytes() > kMapBacklogBytes) return;
   const auto now = Clock::now();
-  if (now - last_map_ < kMinMapInterval) return;
+  // Every 2 s at most, and a second more per MB the last cloud took: a big map is not re-sent
+  // whole faster than a link can sensibly carry it.
+  if (now - last_map_ < kMinMapInterval + std::chrono::seconds(last_cloud_bytes_ >> 20)) return;
   SnapshotPtr snap = state_.sources.map();
   if (!snap) return;
   const auto stale = [&](std::size_t channel) {

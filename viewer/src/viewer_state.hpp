@@ -155,6 +155,7 @@ class FoxgloveSession final : public WsHandler,
   std::uint64_t map_lineage_sent_ = 0;
   bool map_busy_ = false;
   Clock::time_point last_map_{};
+  std::size_t last_cloud_bytes_ = 0;
   std::uint64_t pose_cursor_ = 0, beam_cursor_ = 0, fix_cursor_ = 0;
   std::uint64_t track_generation_ = 0;
   std::size_t track_size_ = 0;
