@@ -18,12 +18,13 @@ add_library(cavemap_daemon
   src/nmea_output.cpp
   src/nmea_output_config.cpp
   src/nmea_server.cpp
+  src/viewer_component.cpp
 )
 add_library(cavemap::daemon ALIAS cavemap_daemon)
 target_include_directories(cavemap_daemon PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
 target_link_libraries(cavemap_daemon
-  PUBLIC cavemap::drivers cavemap::mapping PkgConfig::SYSTEMD)
+  PUBLIC cavemap::drivers cavemap::mapping cavemap::viewer PkgConfig::SYSTEMD)
 target_compile_definitions(cavemap_daemon PRIVATE CAVEMAP_VERSION="${PROJECT_VERSION}")
 cavemap_target_defaults(cavemap_daemon)
 

@@ -81,8 +81,10 @@ add_executable(cavemap
   # Tracks for GIS (docs/georeferencing.md).
   src/cmd_track.cpp
   src/track_log.cpp
+  src/cmd_view.cpp
 )
-target_link_libraries(cavemap PRIVATE cavemap::sim cavemap::geo CLI11::CLI11 PNG::PNG)
+target_link_libraries(cavemap PRIVATE cavemap::sim cavemap::geo cavemap::viewer CLI11::CLI11
+  PNG::PNG)
 target_compile_definitions(cavemap PRIVATE
   CAVEMAP_VERSION="${PROJECT_VERSION}"
   CAVEMAP_SAMPLE_CONFIG_SOURCE="${PROJECT_SOURCE_DIR}/systemd/cavemapd.sample.json"
