@@ -22,12 +22,14 @@ cd "$here"
 
 # What building and running needs, and what only the tests need (node for @mcap/core, gpsd
 # and gpsfake for the gpsd-source test, systemd-analyze for the unit checks, clang for fuzzers,
-# Chromium for the viewer page's browser test). libjs-three is three.js for the viewer's page.
+# Chromium for the viewer page's browser test, GDAL's command-line tools and CloudCompare to read
+# the georeferenced exports back). libjs-three is three.js for the viewer's page.
 build_pkgs=(build-essential cmake ninja-build pkg-config
   libboost-dev libusb-1.0-0-dev libgeographiclib-dev libspdlog-dev libfmt-dev nlohmann-json3-dev
-  libexpected-dev libcli11-dev libpng-dev zlib1g-dev liboctomap-dev libsystemd-dev libjs-three)
+  libexpected-dev libcli11-dev libpng-dev zlib1g-dev liboctomap-dev libsystemd-dev libjs-three
+  libgdal-dev)
 test_pkgs=(libgtest-dev libgmock-dev gpsd gpsd-clients python3-gps systemd dpkg-dev file clang-format
-  chromium)
+  chromium gdal-bin cloudcompare)
 sanitize_pkgs=(clang libclang-rt-14-dev)
 
 as_root() {
