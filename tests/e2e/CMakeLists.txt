@@ -6,6 +6,13 @@ add_dependencies(test_acqlog_e2e cavemapd cavemap)
 cavemap_add_gtest(test_gps_e2e LABEL e2e SOURCES test_gps_e2e.cpp TIMEOUT 60)
 add_dependencies(test_gps_e2e cavemapd)
 cavemap_add_gtest(test_pose_e2e LABEL e2e SOURCES test_pose_e2e.cpp)
+# The NMEA output read by gpsd and gpspipe (docs/georeferencing.md).
+cavemap_add_gtest(test_nmea_e2e LABEL e2e SOURCES test_nmea_e2e.cpp TIMEOUT 90)
+add_dependencies(test_nmea_e2e cavemapd)
+# The GIS exports read back by GDAL/OGR and CloudCompare (docs/georeferencing.md).
+cavemap_add_gtest(test_georef_export LABEL e2e SOURCES test_georef_export.cpp TIMEOUT 120
+  LIBS PkgConfig::GEOGRAPHICLIB)
+add_dependencies(test_georef_export cavemap)
 add_dependencies(test_pose_e2e cavemapd)
 cavemap_add_gtest(test_videoray_e2e LABEL e2e SOURCES test_videoray_daemon.cpp TIMEOUT 120)
 add_dependencies(test_videoray_e2e cavemapd)
@@ -17,5 +24,11 @@ cavemap_add_gtest(test_cli_fill LABEL e2e SOURCES test_cli_fill.cpp LIBS cavemap
 add_dependencies(test_cli_fill cavemap cavemapd)
 # The short pool survey through cavemapd (cavemap demo), its accuracy and its reproducibility.
 # WHOLE: its three cases share one survey run; one process runs it once, not three times.
-cavemap_add_gtest(test_survey_e2e LABEL e2e SOURCES test_survey_e2e.cpp TIMEOUT 420 WHOLE)
+cavemap_add_gtest(test_survey_e2e LABEL e2e SOURCES test_survey_e2e.cpp TIMEOUT 420 WHOLE
+  LIBS PkgConfig::GEOGRAPHICLIB)
 add_dependencies(test_survey_e2e cavemapd cavemap)
+# The live viewer: headless Chromium on the page, a Foxglove client, hostile HTTP input, the
+# log's Foxglove channels; one survey shared by the cases (WHOLE).
+cavemap_add_gtest(test_viewer_e2e LABEL e2e SOURCES test_viewer_e2e.cpp LIBS cavemap_mcap_check
+  TIMEOUT 240 WHOLE)
+add_dependencies(test_viewer_e2e cavemapd cavemap)
