@@ -114,8 +114,8 @@ void FillService::handle(const nlohmann::json& request, ApiClient& client) {
   cancel_.store(false);
   std::weak_ptr<ApiClient> who = client.shared_from_this();
   log_->info("fill of map version {} requested by client {}", snapshot->version(), client.id());
-  thread_ = std::thread([this, snapshot, params, who] {
-    Outcome outcome = run(*snapshot, params);
+  thread_ = std::thread([this, snapshot, params, who, observer = progress_observer_] {
+    Outcome outcome = run(*snapshot, params, observer);
     {
       std::lock_guard lock(mutex_);
       ++runs_;
@@ -137,11 +137,13 @@ void FillService::handle(const nlohmann::json& request, ApiClient& client) {
 }
 
 FillService::Outcome FillService::run(const mapping::MapSnapshot& snapshot,
-                                      const mapping::FillParams& p) {
+                                      const mapping::FillParams& p,
+                                      const std::function<void(double)>& observer) {
   Outcome o;
   try {
     mapping::FillOptions options;
     options.cancel = &cancel_;
+    options.progress = observer;
     mapping::FillResult r = mapping::fill_walls(snapshot, p, options);
     const std::filesystem::path path = fresh_name(snapshot.version());
     const std::vector<std::uint8_t> bytes = mapping::encode_map(r.fill.snapshot());

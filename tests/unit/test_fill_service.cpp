@@ -6,6 +6,7 @@
 #include <fstream>
 #include <future>
 #include <thread>
+#include <utility>
 
 #include <boost/asio/executor_work_guard.hpp>
 #include <boost/asio/post.hpp>
@@ -164,23 +165,44 @@ TEST_F(Fill, OneAtATimeAndOldFilesPruned) {
   EXPECT_TRUE(std::filesystem::exists(dir.path() / "fill-notes.cvm"));
 }
 
+// The fill is caught after its first layer: the service's progress observer holds it there
+// until stop() has raised the cancel flag (or 20 s pass). From then on only the flag can end
+// it: with cancellation broken the fill goes on through its remaining layers, writes its file
+// and counts a success, and every assertion below the stop fails.
 TEST_F(Fill, StopCancelsARunningFill) {
   start();
   publish(test::corridor(60, 8, 6));
+  std::promise<double> first_layer;
+  bool reported = false;  // the filling thread's own
+  on_loop([&] {
+    service->set_progress_observer([&](double fraction) {
+      if (std::exchange(reported, true)) return;
+      first_layer.set_value(fraction);
+      const auto deadline = std::chrono::steady_clock::now() + 20s;
+      while (!service->cancelling() && std::chrono::steady_clock::now() < deadline) {
+        std::this_thread::sleep_for(1ms);
+      }
+    });
+    return 0;
+  });
   auto c = client();
   ASSERT_TRUE(c.send_line(R"({"cmd":"fill"})"));
-  // The request is handled on the loop; wait (with a deadline) until the fill has started.
-  const auto deadline = std::chrono::steady_clock::now() + 5s;
-  while (!service->running() && std::chrono::steady_clock::now() < deadline) {
-    std::this_thread::yield();
-  }
-  const auto t0 = std::chrono::steady_clock::now();
+  auto started = first_layer.get_future();
+  ASSERT_EQ(started.wait_for(30s), std::future_status::ready) << "the fill never started";
+  EXPECT_LT(started.get(), 1.0) << "the corridor must have layers left after the first";
+  EXPECT_TRUE(service->running());
   on_loop([this] {
     service->stop();
     return 0;
   });
-  EXPECT_LT(std::chrono::steady_clock::now() - t0, 5s);
   EXPECT_FALSE(service->running());
+  EXPECT_TRUE(fill_files().empty()) << "a cancelled fill writes no file: " << fill_files().front();
+  const auto status = on_loop([this] { return *service->status(); });
+  EXPECT_EQ(status["runs"], 1);
+  EXPECT_EQ(status["failures"], 1);
+  EXPECT_EQ(status["last_error"], "wall filling cancelled");
+  EXPECT_TRUE(status["last_file"].is_null()) << status.dump();
+  EXPECT_EQ(status["state"], "idle");
 }
 
 }  // namespace

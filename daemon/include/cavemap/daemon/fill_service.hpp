@@ -50,6 +50,13 @@ class FillService final : public Component {
   // The request handler (event-loop thread); public for tests.
   void handle(const nlohmann::json& request, ApiClient& client);
   [[nodiscard]] bool running() const { return running_.load(); }
+  // Whether stop() has asked a running fill to end (it ends before its next layer).
+  [[nodiscard]] bool cancelling() const { return cancel_.load(); }
+  // Called on the filling thread after each layer with the fraction done, for tests that
+  // need a fill caught in the middle. Event-loop thread, before the request it should see.
+  void set_progress_observer(std::function<void(double)> observer) {
+    progress_observer_ = std::move(observer);
+  }
 
  private:
   struct Outcome {
@@ -57,7 +64,8 @@ class FillService final : public Component {
     std::string file;      // written, or empty
     std::string error;
   };
-  [[nodiscard]] Outcome run(const mapping::MapSnapshot& snapshot, const mapping::FillParams& p);
+  [[nodiscard]] Outcome run(const mapping::MapSnapshot& snapshot, const mapping::FillParams& p,
+                            const std::function<void(double)>& observer);
   [[nodiscard]] std::filesystem::path fresh_name(std::uint64_t version) const;
   void prune();
 
@@ -69,6 +77,7 @@ class FillService final : public Component {
   std::shared_ptr<std::atomic<bool>> alive_ = std::make_shared<std::atomic<bool>>(true);
   std::atomic<bool> running_{false};
   std::atomic<bool> cancel_{false};
+  std::function<void(double)> progress_observer_;
   std::thread thread_;
 
   mutable std::mutex mutex_;  // guards the figures below (STATUS reads them on the loop)
