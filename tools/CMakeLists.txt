@@ -3,6 +3,7 @@
 # cavemap::sim — simulated devices on pseudo-terminals, and process helpers (tests use these too).
 add_library(cavemap_sim
   sim/src/child_process.cpp
+  sim/src/daemon_port.cpp
   sim/src/gps_receiver.cpp
   sim/src/smart_tether.cpp
   sim/src/trajectory.cpp

@@ -199,6 +199,7 @@ void ApiServer::try_listen() {
   }
   bound_port_ = acceptor_.local_endpoint().port();
   log_->info("listening on {}:{}", config_.bind, bound_port_);
+  if (on_listening_) on_listening_(bound_port_);
   accept_next();
 }
 

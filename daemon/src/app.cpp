@@ -4,6 +4,7 @@
 #include <csignal>
 #include <filesystem>
 #include <system_error>
+#include <vector>
 
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
@@ -18,6 +19,7 @@
 #include "cavemap/mapping/map_file.hpp"
 #include "cavemap/mapping/placed_ray_codec.hpp"
 #include "cavemap/protocol/acqlog/channel_layout.hpp"
+#include "cavemap/protocol/api/port_file.hpp"
 #include "cavemap/protocol/api/version.hpp"
 #include "cavemap/protocol/common/log.hpp"
 #include "cavemap/protocol/record_json.hpp"
@@ -27,6 +29,17 @@
 #endif
 
 namespace cavemap::daemon {
+namespace {
+
+// docs/api.md, "Which port": the port the API got, for the clients of a daemon on api.port 0.
+void write_port_file(const std::filesystem::path& state_dir, unsigned port, spdlog::logger& log) {
+  const std::string text = protocol::api::format_port_file(port);
+  const std::vector<std::uint8_t> bytes(text.begin(), text.end());
+  const auto w = mapping::write_file_atomically(state_dir / protocol::api::kPortFileName, bytes);
+  if (!w) log.warn("cannot tell the API's port in the state directory: {}", w.error());
+}
+
+}  // namespace
 
 App::App(DaemonConfig config)
     : config_(std::move(config)),
@@ -54,6 +67,7 @@ int App::run() {
                                    {"proto_major", protocol::api::kProtoMajor},
                                    {"proto_minor", protocol::api::kProtoMinor}};
   api_ = std::make_unique<ApiServer>(io_, config_.api, greeting);
+  api_->on_listening([this](unsigned port) { write_port_file(config_.state_dir, port, *log_); });
   watch_ = std::make_unique<WatchHub>(*api_);
   context_ = std::make_unique<AppContext>(
       AppContext{io_, config_, bus_, raw_sink_, *api_, *watch_, [this](std::string_view device) {
@@ -295,6 +309,8 @@ void App::request_stop(std::string_view why) {
   boost::system::error_code ignored;
   signals_.cancel(ignored);
   if (api_) api_->stop();
+  std::error_code ec;
+  std::filesystem::remove(config_.state_dir / protocol::api::kPortFileName, ec);
   for (auto& s : sessions_) s->stop();
   // Reverse order: the log, started first, stops last and records the devices' last words.
   for (auto it = components_.rbegin(); it != components_.rend(); ++it) (*it)->stop();

@@ -23,6 +23,7 @@
 #include "cavemap/protocol/acqlog/channel_layout.hpp"
 #include "cavemap/protocol/acqlog/mcap_writer.hpp"
 #include "cavemap/sim/child_process.hpp"
+#include "cavemap/sim/daemon_port.hpp"
 #include "cavemap/sim/pty_endpoint.hpp"
 #include "daemon_process.hpp"
 #include "mcap_check.hpp"
@@ -152,19 +153,21 @@ TEST(AcquisitionLogE2E, RoundTripThroughReplayIsByteExactAndKeepsTheTiming) {
        {{"sonar", raw_device(dir / "replay/sonar")},
         {"gps",
          raw_device(dir / "replay/gps")}}}}.dump();
-  const unsigned b_port = test::free_tcp_port();
   std::vector<std::string> b_argv = {(test::bin_dir() / "cavemapd").string(),
                                      "--config",
                                      (b_dir / "cavemapd.json").string(),
                                      "--state-dir",
                                      (b_dir / "state").string(),
                                      "--api-port",
-                                     std::to_string(b_port)};
+                                     "0"};
   const bool realtime = ::geteuid() == 0 && fs::exists("/usr/bin/chrt");
   if (realtime) b_argv.insert(b_argv.begin(), {"/usr/bin/chrt", "-f", "10"});
   auto b = sim::ChildProcess::spawn(b_argv, {}, b_dir / "cavemapd.log");
   ASSERT_TRUE(b) << b.error();
-  ASSERT_TRUE(test::ApiTestClient::connect(b_port, 10s)) << test::read_file(b_dir / "cavemapd.log");
+  const auto b_port = sim::wait_for_api_port(*b, b_dir / "state", 10s);
+  ASSERT_TRUE(b_port) << b_port.error() << "\n" << test::read_file(b_dir / "cavemapd.log");
+  ASSERT_TRUE(test::ApiTestClient::connect(*b_port, 10s))
+      << test::read_file(b_dir / "cavemapd.log");
   const fs::path replay_out = dir / "replay.out";
   std::vector<std::string> replay_argv = {(test::bin_dir() / "cavemap").string(),
                                           "replay",

@@ -67,6 +67,22 @@ TEST(Daemon, StartsOnTheSampleConfigAndStopsWithinOneSecond) {
   EXPECT_NE(log.find("[core] stopped"), std::string::npos) << log;
 }
 
+// On --api-port 0 (every test daemon's) the kernel chooses the port and the daemon says which
+// in state_dir/api.port while it runs (docs/api.md, "Which port").
+TEST(Daemon, ListensOnThePortTheKernelChoseAndSaysWhich) {
+  Daemon d;
+  d.start(test::source_dir() / "systemd/cavemapd.sample.json");
+  const unsigned port = d.port();
+  ASSERT_NE(port, 0u) << d.error() << "\n" << d.output();
+  EXPECT_EQ(test::read_file(d.state_dir() / "api.port"), std::to_string(port) + "\n");
+  EXPECT_NE(d.output().find("listening on 127.0.0.1:" + std::to_string(port)), std::string::npos)
+      << d.output();
+  ASSERT_TRUE(d.connect()) << d.output();
+  EXPECT_EQ(d.stop(), std::optional<int>(0));
+  EXPECT_FALSE(std::filesystem::exists(d.state_dir() / "api.port"))
+      << "a stopped daemon's port file is removed";
+}
+
 TEST(Daemon, SigintAlsoStopsCleanly) {
   Daemon d;
   d.start(test::source_dir() / "systemd/cavemapd.sample.json");
@@ -247,6 +263,7 @@ TEST(Daemon, CliStatusAndWatchTalkToTheDaemon) {
   // Unknown streams and unreachable daemons are one-line errors.
   EXPECT_EQ(run({"watch", "--port", port, "--streams", "sonarr", "--seconds", "1"}), 1);
   EXPECT_NE(test::read_file(out).find("unknown stream \"sonarr\""), std::string::npos);
-  EXPECT_EQ(run({"status", "--port", "1"}), 1);
+  const test::RefusingPort nobody;
+  EXPECT_EQ(run({"status", "--port", std::to_string(nobody.port())}), 1);
   EXPECT_NE(test::read_file(out).find("cannot reach cavemapd"), std::string::npos);
 }

@@ -10,6 +10,11 @@
 #include <filesystem>
 #include <fstream>
 
+#include <netinet/in.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
+#include "api_test_client.hpp"
 #include "cavemap/protocol/nmea/encoder.hpp"
 #include "cavemap/protocol/nmea/gpsd_json.hpp"
 #include "cavemap/sim/child_process.hpp"
@@ -36,6 +41,24 @@ protocol::UtcDate today() {
   return {tm.tm_year + 1900, tm.tm_mon + 1, tm.tm_mday};
 }
 
+// A port the kernel just gave out and took back. gpsd cannot be told to take any free port and
+// say which (as cavemapd can), so start_gpsfake() checks that the gpsd it started answers there
+// and tries another port if not.
+unsigned recently_free_tcp_port() {
+  const int s = ::socket(AF_INET, SOCK_STREAM | SOCK_CLOEXEC, 0);
+  sockaddr_in a{};
+  a.sin_family = AF_INET;
+  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  socklen_t len = sizeof a;
+  unsigned port = 0;
+  if (::bind(s, reinterpret_cast<sockaddr*>(&a), sizeof a) == 0 &&
+      ::getsockname(s, reinterpret_cast<sockaddr*>(&a), &len) == 0) {
+    port = ntohs(a.sin_port);
+  }
+  ::close(s);
+  return port;
+}
+
 struct GpsdSource : testing::Test {
   test::TempDir dir;
   test::DeviceHarness h;
@@ -47,7 +70,6 @@ struct GpsdSource : testing::Test {
       GTEST_SKIP() << "gpsd or gpsfake is not installed (Debian packages gpsd, gpsd-clients)";
     }
     write_log();
-    port = test::free_tcp_port();
   }
   void TearDown() override { stop_gpsfake(); }
 
@@ -66,16 +88,39 @@ struct GpsdSource : testing::Test {
       out << protocol::nmea::encode_hdt(protocol::GnssHeading{{}, "GP", 274.07});
     }
   }
+  // The first start picks the port; a restart (gpsd comes back) keeps it, as the driver's
+  // configuration names it.
   void start_gpsfake() {
-    // -n: gpsd reads the pty at once; -c: a sentence every 50 ms; the log loops.
-    const char* path = std::getenv("PATH");
-    auto c = sim::ChildProcess::spawn(
-        {kGpsfake, "-q", "-n", "-c", "0.05", "-P", std::to_string(port),
-         (dir / "sim.log").string()},
-        {std::string("PATH=") + (path ? path : "/usr/bin:/bin") + ":/usr/sbin:/sbin"},
-        dir / "gpsfake.out");
-    ASSERT_TRUE(c) << c.error();
-    gpsfake.emplace(std::move(*c));
+    const bool pick_port = port == 0;
+    for (int attempt = 0; attempt < 5; ++attempt) {
+      if (pick_port) port = recently_free_tcp_port();
+      // -n: gpsd reads the pty at once; -c: a sentence every 50 ms; the log loops.
+      const char* path = std::getenv("PATH");
+      auto c = sim::ChildProcess::spawn(
+          {kGpsfake, "-q", "-n", "-c", "0.05", "-P", std::to_string(port),
+           (dir / "sim.log").string()},
+          {std::string("PATH=") + (path ? path : "/usr/bin:/bin") + ":/usr/sbin:/sbin"},
+          dir / "gpsfake.out");
+      ASSERT_TRUE(c) << c.error();
+      gpsfake.emplace(std::move(*c));
+      if (gpsd_answers(20s)) return;
+      stop_gpsfake();
+      if (!pick_port) break;
+    }
+    FAIL() << "gpsd did not answer on port " << port << "; gpsfake output:\n"
+           << test::read_file(dir / "gpsfake.out");
+  }
+  // Our gpsd listens on `port`: it greets a client with its VERSION. False if gpsfake exits
+  // first (its gpsd could not bind the port) or the deadline passes.
+  bool gpsd_answers(std::chrono::milliseconds timeout) {
+    const auto deadline = std::chrono::steady_clock::now() + timeout;
+    while (std::chrono::steady_clock::now() < deadline && gpsfake->running()) {
+      if (auto c = test::ApiTestClient::connect(port, 200ms)) {
+        const auto greeting = c->read_json(2s);
+        return greeting && greeting->value("class", "") == "VERSION";
+      }
+    }
+    return false;
   }
   void stop_gpsfake() {
     if (!gpsfake) return;

@@ -4,6 +4,8 @@
 
 #include <fstream>
 
+#include "cavemap/sim/daemon_port.hpp"
+
 namespace cavemap::test {
 
 bool DaemonProcess::start(const nlohmann::json& config, const std::vector<std::string>& extra_args,
@@ -22,8 +24,10 @@ bool DaemonProcess::start_file(const std::filesystem::path& config,
                                    "--state-dir",
                                    state_dir().string(),
                                    "--api-port",
-                                   std::to_string(port_)};
+                                   "0"};
   argv.insert(argv.end(), extra_args.begin(), extra_args.end());
+  port_ = 0;
+  sim::forget_api_port(state_dir());
   auto c = sim::ChildProcess::spawn(argv, extra_env, log_file());
   if (!c) {
     error_ = c.error();
@@ -33,7 +37,19 @@ bool DaemonProcess::start_file(const std::filesystem::path& config,
   return true;
 }
 
+unsigned DaemonProcess::port() {
+  if (port_ != 0 || !child_) return port_;
+  auto p = sim::wait_for_api_port(*child_, state_dir(), std::chrono::seconds(10));
+  if (p) {
+    port_ = *p;
+  } else {
+    error_ = p.error();
+  }
+  return port_;
+}
+
 std::optional<ApiTestClient> DaemonProcess::connect(std::chrono::milliseconds timeout) {
+  if (port() == 0) return std::nullopt;
   auto client = ApiTestClient::connect(port_, timeout);
   if (!client) return std::nullopt;
   auto greeting = client->read_json();

@@ -1,6 +1,7 @@
 #pragma once
 // The built cavemapd as a child process, for end-to-end tests: its own temporary directory
-// (config, state directory, captured output) and a free API port.
+// (config, state directory, captured output), and the API on a port the kernel chose
+// (`--api-port 0`; the daemon tells it in state_dir/api.port, docs/api.md).
 
 #include <chrono>
 #include <filesystem>
@@ -21,7 +22,7 @@ class DaemonProcess {
   DaemonProcess() = default;
 
   // Writes `config` to dir()/cavemapd.json and starts cavemapd on it with --state-dir
-  // dir()/state and --api-port port(). Returns false (and the reason in error()) if it cannot.
+  // dir()/state and --api-port 0. Returns false (and the reason in error()) if it cannot.
   bool start(const nlohmann::json& config, const std::vector<std::string>& extra_args = {},
              const std::vector<std::string>& extra_env = {});
   // Starts on an existing config file.
@@ -39,13 +40,15 @@ class DaemonProcess {
   [[nodiscard]] std::filesystem::path state_dir() const { return dir_.path() / "state"; }
   [[nodiscard]] std::filesystem::path log_file() const { return dir_.path() / "cavemapd.log"; }
   [[nodiscard]] std::string output() const { return read_file(log_file()); }
-  [[nodiscard]] unsigned port() const { return port_; }
+  // The port the running daemon's API listens on, waiting (up to 10 s) until it says; 0 (and
+  // the reason in error()) if it does not.
+  [[nodiscard]] unsigned port();
   [[nodiscard]] const std::string& error() const { return error_; }
   sim::ChildProcess& process() { return *child_; }
 
  private:
   TempDir dir_;
-  unsigned port_ = free_tcp_port();
+  unsigned port_ = 0;  // known once the daemon wrote it
   std::optional<sim::ChildProcess> child_;
   std::string error_;
 };

@@ -62,19 +62,21 @@ std::filesystem::path source_dir() {
   return CAVEMAP_TEST_SOURCE_DIR;
 }
 
-unsigned free_tcp_port() {
-  const int s = ::socket(AF_INET, SOCK_STREAM, 0);
+RefusingPort::RefusingPort() {
+  fd_ = ::socket(AF_INET, SOCK_STREAM | SOCK_CLOEXEC, 0);
   sockaddr_in a{};
   a.sin_family = AF_INET;
   a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
   socklen_t len = sizeof a;
-  unsigned port = 0;
-  if (::bind(s, reinterpret_cast<sockaddr*>(&a), sizeof a) == 0 &&
-      ::getsockname(s, reinterpret_cast<sockaddr*>(&a), &len) == 0) {
-    port = ntohs(a.sin_port);
+  if (fd_ >= 0 && ::bind(fd_, reinterpret_cast<sockaddr*>(&a), sizeof a) == 0 &&
+      ::getsockname(fd_, reinterpret_cast<sockaddr*>(&a), &len) == 0) {
+    port_ = ntohs(a.sin_port);
   }
-  ::close(s);
-  return port;
+  EXPECT_NE(port_, 0u) << "cannot bind a socket on 127.0.0.1";
+}
+
+RefusingPort::~RefusingPort() {
+  if (fd_ >= 0) ::close(fd_);
 }
 
 std::string read_file(const std::filesystem::path& p) {

@@ -40,8 +40,21 @@ class TempDir {
 // The project's source tree, from CMake (for reference files and the sample config).
 [[nodiscard]] std::filesystem::path source_dir();
 
-// A TCP port that was free a moment ago on 127.0.0.1.
-[[nodiscard]] unsigned free_tcp_port();
+// A port on 127.0.0.1 that refuses connections for as long as this object lives: bound by
+// this process and never listened on, so no other process can take it meanwhile (for testing
+// "no daemon there" without guessing a free port).
+class RefusingPort {
+ public:
+  RefusingPort();
+  ~RefusingPort();
+  RefusingPort(const RefusingPort&) = delete;
+  RefusingPort& operator=(const RefusingPort&) = delete;
+  [[nodiscard]] unsigned port() const { return port_; }
+
+ private:
+  int fd_ = -1;
+  unsigned port_ = 0;
+};
 
 // Reads a whole file; empty if missing.
 [[nodiscard]] std::string read_file(const std::filesystem::path& p);

@@ -1,5 +1,6 @@
 #include <gtest/gtest.h>
 
+#include "cavemap/protocol/api/port_file.hpp"
 #include "cavemap/protocol/api/request.hpp"
 
 using namespace cavemap::protocol::api;
@@ -41,4 +42,19 @@ TEST(ApiRequest, TypedArguments) {
   EXPECT_EQ(bool_arg(b, "axis", false).error(), "\"axis\" must be true or false");
   EXPECT_EQ(*string_arg(b, "axis", "z"), "x");
   EXPECT_EQ(string_arg(b, "z", "").error(), "\"z\" must be a string");
+}
+
+TEST(ApiPortFile, RoundTripsAndNamesWhatIsWrong) {
+  EXPECT_EQ(format_port_file(4730), "4730\n");
+  EXPECT_EQ(parse_port_file("4730\n").value(), 4730u);
+  EXPECT_EQ(parse_port_file("65535").value(), 65535u);  // the newline is optional
+  EXPECT_EQ(parse_port_file("").error(), "api.port is empty");
+  EXPECT_EQ(parse_port_file("\n").error(), "api.port: \"\" is not a port");
+  EXPECT_EQ(parse_port_file("47 30\n").error(), "api.port: \"47 30\" is not a port");
+  EXPECT_EQ(parse_port_file("4730\n\n").error(), "api.port: \"4730\n\" is not a port");
+  EXPECT_EQ(parse_port_file("-1").error(), "api.port: \"-1\" is not a port");
+  EXPECT_EQ(parse_port_file("0\n").error(), "api.port: 0 is not in 1..65535");
+  EXPECT_EQ(parse_port_file("65536\n").error(), "api.port: 65536 is not in 1..65535");
+  EXPECT_EQ(parse_port_file("99999999999999999999").error(),
+            "api.port: \"9999999999999999\" is not a port");
 }

@@ -606,7 +606,7 @@ TEST_F(MapApiTest, CliSlicesAndExportsTheLiveMapAndMapFiles) {
   r = cavemap_cli("export " + from_file + " -o " + (d / "m.obj").string());
   EXPECT_EQ(r.status, 1) << r.out;
   EXPECT_NE(r.out.find("cannot tell the format"), std::string::npos) << r.out;
-  r = cavemap_cli(
-      fmt::format("export --port {} -o {}", test::free_tcp_port(), (d / "x.ply").string()));
+  const test::RefusingPort nobody;
+  r = cavemap_cli(fmt::format("export --port {} -o {}", nobody.port(), (d / "x.ply").string()));
   EXPECT_EQ(r.status, 1) << r.out;
 }

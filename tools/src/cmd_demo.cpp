@@ -7,9 +7,7 @@
 // writes slices, point clouds, the acquisition log and a summary with the map's accuracy against
 // the world's ground truth into the output folder. docs/accuracy.md describes the measure.
 
-#include <netinet/in.h>
 #include <signal.h>
-#include <sys/socket.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -29,6 +27,7 @@
 #include "api_client.hpp"
 #include "cavemap/mapping/map_file.hpp"
 #include "cavemap/sim/child_process.hpp"
+#include "cavemap/sim/daemon_port.hpp"
 #include "cavemap/sim/world/map_accuracy.hpp"
 #include "cavemap/sim/world/survey_run.hpp"
 #include "densest_layer.hpp"
@@ -72,23 +71,6 @@ fs::path find_sibling(const std::string& name) {
       fmt::format("cannot find {} (looked beside cavemap and in the bin directories)", name));
 }
 
-// A port the kernel just gave out and took back: free now, for a daemon we start next.
-unsigned free_port() {
-  const int s = ::socket(AF_INET, SOCK_STREAM, 0);
-  sockaddr_in a{};
-  a.sin_family = AF_INET;
-  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-  socklen_t len = sizeof a;
-  unsigned port = 0;
-  if (::bind(s, reinterpret_cast<sockaddr*>(&a), sizeof a) == 0 &&
-      ::getsockname(s, reinterpret_cast<sockaddr*>(&a), &len) == 0) {
-    port = ntohs(a.sin_port);
-  }
-  ::close(s);
-  if (port == 0) throw CommandError("cannot find a free TCP port on 127.0.0.1");
-  return port;
-}
-
 void write_json(const fs::path& path, const nlohmann::json& j) {
   std::ofstream out(path);
   out << j.dump(2) << '\n';
@@ -103,14 +85,18 @@ class Daemon {
         state_dir_(std::move(state_dir)),
         output_(std::move(output)) {}
 
+  // On a port the kernel chooses, which the daemon tells in its state directory (docs/api.md,
+  // "Which port"): nothing else can take it between our choosing and its binding.
   void start(const fs::path& config) {
-    port_ = free_port();
-    auto child =
-        sim::ChildProcess::spawn({program_.string(), "--config", config.string(), "--state-dir",
-                                  state_dir_.string(), "--api-port", std::to_string(port_)},
-                                 {}, output_);
+    sim::forget_api_port(state_dir_);
+    auto child = sim::ChildProcess::spawn({program_.string(), "--config", config.string(),
+                                           "--state-dir", state_dir_.string(), "--api-port", "0"},
+                                          {}, output_);
     if (!child) throw CommandError(child.error());
     child_.emplace(std::move(*child));
+    const auto port = sim::wait_for_api_port(*child_, state_dir_, 15s);
+    if (!port) throw CommandError(fmt::format("{} (see {})", port.error(), output_.string()));
+    port_ = *port;
     const auto deadline = Clock::now() + 15s;
     while (!client_) {
       if (auto rc = child_->wait_for(0ms)) {

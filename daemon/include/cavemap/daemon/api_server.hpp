@@ -81,6 +81,11 @@ class ApiServer {
   ~ApiServer();
 
   void add_command(std::string name, Command command);
+  // Called on the loop whenever the socket starts listening, with the port it got: the
+  // configured one, or the kernel's choice when api.port is 0.
+  void on_listening(std::function<void(unsigned port)> handler) {
+    on_listening_ = std::move(handler);
+  }
   // Binds and listens; if the port is taken, logs and retries every few seconds.
   void start();
   void stop();
@@ -111,6 +116,7 @@ class ApiServer {
   std::uint64_t dropped_clients_ = 0;
   bool running_ = false;
   std::string last_listen_error_;
+  std::function<void(unsigned)> on_listening_;
 };
 
 }  // namespace cavemap::daemon
