@@ -252,6 +252,7 @@ void MapWorker::publish(bool count_cells) {
   if (!count_cells) st.known_cells = stats_.map.known_cells;  // as last counted
   stats_.map = st;
   ++stats_.publications;
+  stats_.rays_published = stats_.rays_integrated;  // this thread integrated them all into `snap`
 }
 
 void MapWorker::save() {

@@ -262,3 +262,49 @@ CAVEMAP_BENCH(acqlog_read) {
   ctx.row("ratio read / crc32", best_crc / best, "x");
   ctx.metric("acqlog_read_mb_per_s", mb / best);
 }
+
+// What an offer costs the event loop when the log's queue is full (the item is dropped and
+// counted), against an offer the queue accepts: the acquisition log's promise that a stalled
+// disk never stalls acquisition (docs/acquisition-log.md). Both offers copy the chunk first.
+CAVEMAP_BENCH(acqlog_queue_full) {
+  const int offers = ctx.pick(2000, 100000, 500000);
+  const protocol::ByteVector chunk(1024, 0x55);
+  const auto per_offer_ns = [&](std::size_t queue_bytes, std::uint64_t& dropped) {
+    test::TempDir dir;
+    boost::asio::io_context io;
+    drivers::Bus bus;
+    drivers::FanoutRawSink raw_sink;
+    daemon::DaemonConfig config;
+    daemon::ApiServer api(io, daemon::ApiConfig{}, nlohmann::json::object());
+    daemon::WatchHub watch{api};
+    daemon::AppContext context{io, config, bus, raw_sink, api, watch, [](std::string_view) {}};
+    daemon::AcquisitionLogConfig lc;
+    lc.queue_bytes = queue_bytes;
+    lc.flush_interval = std::chrono::hours(1);  // the writer sleeps: nothing frees the queue
+    lc.fsync_interval = std::chrono::hours(1);
+    daemon::LogFileOptions fo;
+    fo.directory = dir / "logs";
+    fo.library = "bench";
+    daemon::AcquisitionLog log(context, lc, fo);
+    log.start();
+    const protocol::RxTime t{1'000'000'000, 1'700'000'000'000'000'000};
+    const double s = bench::seconds([&] {
+      for (int i = 0; i < offers; ++i) log.on_raw("sonar", drivers::Direction::rx, t, chunk);
+    });
+    dropped = log.dropped_queue_full();
+    log.stop();
+    return s * 1e9 / offers;
+  };
+  std::uint64_t dropped_full = 0, dropped_open = 0;
+  // A queue smaller than one chunk is full for every offer (and never wakes its writer); the
+  // baseline's holds them all (2 GiB: more than twice what is offered, so its writer is not
+  // woken either).
+  const double accepted = per_offer_ns(std::size_t{2} << 30, dropped_open);
+  const double full = per_offer_ns(512, dropped_full);
+  ctx.row("offer into a full queue (dropped, counted)", full, "ns", "1 kB chunks");
+  ctx.row("baseline: offer the queue accepts", accepted, "ns", "same chunks, writer asleep");
+  ctx.row("ratio full / accepted", accepted > 0 ? full / accepted : 0.0, "x");
+  ctx.metric("acqlog_queue_full_offer_ns", full);
+  if (dropped_full != static_cast<std::uint64_t>(offers)) ctx.note("not every full offer dropped");
+  if (dropped_open != 0) ctx.note("the baseline dropped offers");
+}

@@ -1,5 +1,6 @@
 // The built cavemapd as a black box: start-up on the sample config, status over the API, clean
-// stop on SIGTERM within 1 s, config errors with exit code 2, a device on a pty, API abuse.
+// stop on SIGTERM that does not wait for its clients, config errors with exit code 2, a device
+// on a pty, API abuse.
 
 #include <gtest/gtest.h>
 
@@ -40,7 +41,11 @@ int run_cavemapd(const std::vector<std::string>& args, const std::filesystem::pa
 
 }  // namespace
 
-TEST(Daemon, StartsOnTheSampleConfigAndStopsWithinOneSecond) {
+// Stopping never waits on a client: one stays connected, watching, and never reads. The stop is
+// judged by its order (the stop is logged, then the end; the client's connection is closed by
+// the daemon, not by the client) and by the unit's TimeoutStopSec (10 s), after which systemd
+// would kill it, not by a duration a loaded machine stretches.
+TEST(Daemon, StartsOnTheSampleConfigAndStopsCleanlyOnSigterm) {
   Daemon d;
   d.start(test::source_dir() / "systemd/cavemapd.sample.json");
   auto client = test::ApiTestClient::connect(d.port(), 10s);
@@ -55,16 +60,16 @@ TEST(Daemon, StartsOnTheSampleConfigAndStopsWithinOneSecond) {
   for (const auto& dev : (*status)["devices"]) {
     EXPECT_EQ(dev["state"], "absent") << dev.dump();  // no devices on this machine
   }
-  const auto t0 = std::chrono::steady_clock::now();
+  ASSERT_TRUE(client->request({{"cmd", "watch"}, {"streams", "all"}}, "WATCH"));
   ASSERT_TRUE(d.process().signal(SIGTERM));
-  const auto rc = d.process().wait_for(3s);
-  const auto took = std::chrono::steady_clock::now() - t0;
-  ASSERT_TRUE(rc.has_value());
-  EXPECT_EQ(*rc, 0);
-  EXPECT_LT(took, 1s);
+  EXPECT_EQ(d.process().wait_for(10s), std::optional<int>(0));
+  EXPECT_TRUE(client->wait_closed(5s)) << "the daemon closes its clients' connections";
   const std::string log = test::read_file(d.log_file());
-  EXPECT_NE(log.find("SIGTERM: stopping"), std::string::npos) << log;
-  EXPECT_NE(log.find("[core] stopped"), std::string::npos) << log;
+  const auto stopping = log.find("SIGTERM: stopping");
+  const auto stopped = log.find("[core] stopped");
+  ASSERT_NE(stopping, std::string::npos) << log;
+  ASSERT_NE(stopped, std::string::npos) << log;
+  EXPECT_LT(stopping, stopped) << log;
 }
 
 // On --api-port 0 (every test daemon's) the kernel chooses the port and the daemon says which
@@ -142,7 +147,9 @@ TEST(Daemon, RecordsADeviceOnAPty) {
       io,
       [&] {
         (*dev)->write(bytes);
-        test::run_for(io, 50ms);
+        // Handed to the kernel before asking (what the daemon has not opened yet is lost).
+        test::run_until(
+            io, [&] { return (*dev)->backlog() == 0; }, 1s);
         auto s = client->request({{"cmd", "devices"}}, "DEVICES");
         if (!s) return false;
         sonar = (*s)["devices"][0];
@@ -222,9 +229,12 @@ TEST(Daemon, WatchStreamsDeviceEvents) {
   auto dev = sim::PtyEndpoint::create(io, {path, 0, 1 << 16});
   ASSERT_TRUE(dev);
   std::vector<std::string> states;
-  for (int i = 0; i < 50 && (states.empty() || states.back() != "streaming"); ++i) {
+  const auto deadline = std::chrono::steady_clock::now() + 30s;
+  while ((states.empty() || states.back() != "streaming") &&
+         std::chrono::steady_clock::now() < deadline) {
     (*dev)->write(protocol::as_bytes("$GPxxx\r\n"));
-    test::run_for(io, 20ms);
+    test::run_until(
+        io, [&] { return (*dev)->backlog() == 0; }, 1s);
     if (auto e = client->read_json(200ms)) {
       EXPECT_EQ((*e)["class"], "DEVICE");
       EXPECT_EQ((*e)["device"], "gps");

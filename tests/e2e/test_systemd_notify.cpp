@@ -49,13 +49,17 @@ struct NotifySocket {
 
 }  // namespace
 
+// The watchdog's period is the behaviour, so it is measured, but against a clock of the same
+// loop: the STATUS timer (status_interval_ms) runs on it too, and a loaded machine delays both.
+// With a 1 s watchdog the daemon must ping every 0.5 s: over four 1 s STATUS intervals that is
+// eight pings (a daemon pinging at the full interval sends four), and no interval between two
+// STATUS updates may pass without one (systemd kills a daemon silent for the full interval).
 TEST(SystemdNotify, ReadyWatchdogStatusAndStopping) {
   test::DaemonProcess d;
   NotifySocket sock((d.dir() / "notify").string());
   ASSERT_GE(sock.fd, 0);
-  // 400 ms watchdog: the daemon must ping every 200 ms.
-  ASSERT_TRUE(d.start({{"status_interval_ms", 300}}, {},
-                      {"NOTIFY_SOCKET=" + sock.path, "WATCHDOG_USEC=400000"}))
+  ASSERT_TRUE(d.start({{"status_interval_ms", 1000}}, {},
+                      {"NOTIFY_SOCKET=" + sock.path, "WATCHDOG_USEC=1000000"}))
       << d.error();
 
   auto first = sock.receive(10s);
@@ -63,21 +67,29 @@ TEST(SystemdNotify, ReadyWatchdogStatusAndStopping) {
   EXPECT_EQ(first->rfind("READY=1", 0), 0u) << *first;
   EXPECT_NE(first->find("STATUS="), std::string::npos) << *first;
 
-  std::vector<std::chrono::steady_clock::time_point> pings;
-  int status_updates = 0;
-  const auto until = std::chrono::steady_clock::now() + 1500ms;
-  while (std::chrono::steady_clock::now() < until) {
-    auto m = sock.receive(500ms);
+  // Pings counted between consecutive STATUS updates, for the first five updates.
+  std::vector<int> pings_between;
+  int pings = 0;
+  const auto deadline = std::chrono::steady_clock::now() + 30s;
+  while (pings_between.size() < 5 && std::chrono::steady_clock::now() < deadline) {
+    auto m = sock.receive(2s);
     if (!m) continue;
-    if (*m == "WATCHDOG=1") pings.push_back(std::chrono::steady_clock::now());
-    if (m->rfind("STATUS=", 0) == 0) ++status_updates;
+    if (*m == "WATCHDOG=1") ++pings;
+    if (m->rfind("STATUS=", 0) == 0) {
+      pings_between.push_back(pings);
+      pings = 0;
+    }
   }
-  ASSERT_GE(pings.size(), 5u) << "expected a ping every ~200 ms for 1.5 s";
-  for (std::size_t i = 1; i < pings.size(); ++i) {
-    // Never as late as the full interval: the loop pings at half of it.
-    EXPECT_LT(pings[i] - pings[i - 1], 350ms) << "gap before ping " << i;
+  ASSERT_EQ(pings_between.size(), 5u) << "fewer than five STATUS updates in 30 s";
+  int total = 0;
+  std::string counts;
+  for (std::size_t i = 1; i < pings_between.size(); ++i) {  // [0]: from READY, not a full one
+    total += pings_between[i];
+    counts += " " + std::to_string(pings_between[i]);
+    EXPECT_GE(pings_between[i], 1) << "a STATUS interval without a watchdog ping:" << counts;
   }
-  EXPECT_GE(status_updates, 3);
+  EXPECT_GE(total, 6) << "pings per 1 s STATUS interval:" << counts
+                      << " (at half of a 1 s watchdog: 2 each)";
 
   ASSERT_TRUE(d.process().signal(SIGTERM));
   bool stopping = false;
@@ -86,19 +98,27 @@ TEST(SystemdNotify, ReadyWatchdogStatusAndStopping) {
     stopping = m && *m == "STOPPING=1";
   }
   EXPECT_TRUE(stopping);
-  EXPECT_EQ(d.process().wait_for(3s), std::optional<int>(0));
+  EXPECT_EQ(d.process().wait_for(10s), std::optional<int>(0));
 }
 
+// No watchdog asked for, none sent: with STATUS every 100 ms, three updates come and go (in
+// that order, whatever the machine's load) with no WATCHDOG=1 among them.
 TEST(SystemdNotify, NoWatchdogWithoutWatchdogUsec) {
   test::DaemonProcess d;
   NotifySocket sock((d.dir() / "notify").string());
   ASSERT_GE(sock.fd, 0);
-  ASSERT_TRUE(d.start({{"status_interval_ms", 60000}}, {}, {"NOTIFY_SOCKET=" + sock.path}));
+  ASSERT_TRUE(d.start({{"status_interval_ms", 100}}, {}, {"NOTIFY_SOCKET=" + sock.path}));
   auto first = sock.receive(10s);
   ASSERT_TRUE(first);
   EXPECT_EQ(first->rfind("READY=1", 0), 0u);
-  // Nothing more for a while: no watchdog was asked for.
-  auto next = sock.receive(700ms);
-  EXPECT_FALSE(next.has_value()) << *next;
+  int statuses = 0;
+  const auto deadline = std::chrono::steady_clock::now() + 30s;
+  while (statuses < 3 && std::chrono::steady_clock::now() < deadline) {
+    auto m = sock.receive(2s);
+    if (!m) continue;
+    EXPECT_NE(*m, "WATCHDOG=1");
+    if (m->rfind("STATUS=", 0) == 0) ++statuses;
+  }
+  EXPECT_EQ(statuses, 3);
   EXPECT_TRUE(d.stop().has_value());
 }

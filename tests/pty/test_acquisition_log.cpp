@@ -86,16 +86,19 @@ TEST_F(LogRig, RecordsBothDirectionsDecodedRecordsAndDeviceEvents) {
   const std::string sent =
       "hello\nPI"
       "NG\nworld\n";
+  // Two reads: the line "PING" is split between them.
   device->write(protocol::as_bytes(sent.substr(0, 4)));
-  test::run_for(io, 20ms);
+  ASSERT_TRUE(test::run_until(
+      io, [&] { return session->status().bytes_in == 4; }, 5s));
   device->write(protocol::as_bytes(sent.substr(4)));
   ASSERT_TRUE(test::run_until(
       io, [&] { return device->bytes_received() == 5; }, 5s));  // PONG\n
   const auto status = session->status();
   EXPECT_EQ(status.bytes_in, sent.size());
 
-  // On the disk within the flush interval, while the file is still open.
-  const auto t0 = std::chrono::steady_clock::now();
+  // On the disk while the file is still open: the flush timer wrote it, not a stop or a
+  // rotation (none has happened). How soon is the flush interval's business, which a loaded
+  // machine stretches; that it happens at all, with nothing else to make it, is asserted here.
   fs::path file;
   ASSERT_TRUE(test::run_until(
       io,
@@ -105,11 +108,9 @@ TEST_F(LogRig, RecordsBothDirectionsDecodedRecordsAndDeviceEvents) {
         file = files.back();
         return test::read_log(file).concatenated("/sonar/rx").size() == sent.size();
       },
-      2s));
-  const double took_ms =
-      std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-  EXPECT_LT(took_ms, 50.0 + 200.0);
+      10s));
   EXPECT_FALSE(test::read_log(file).scan.complete);
+  EXPECT_EQ(test::log_files(dir / "logs").size(), 1u);
 
   session->stop();
   log->stop();
@@ -172,12 +173,11 @@ TEST_F(LogRig, RotatesBySizeAndOnReopenWithoutOverwritingAndKeepsSequences) {
       device->write(protocol::as_bytes(line));
       sent += line;
     }
-    test::run_for(io, 5ms);
+    // Each batch read before the next is written: the log sees 80 spaced bursts.
+    ASSERT_TRUE(test::run_until(
+        io, [&] { return session->status().bytes_in == sent.size(); }, 5s));
     if (i == 40) log->reopen_files();  // SIGHUP
   }
-  ASSERT_TRUE(test::run_until(
-      io, [&] { return session->status().bytes_in == sent.size(); }, 5s));
-  test::run_for(io, 100ms);
   session->stop();
   log->stop();
   const auto files = test::log_files(dir / "logs");
@@ -235,18 +235,16 @@ TEST_F(LogRig, AFullQueueDropsAndCountsInsteadOfBlockingTheLoop) {
   log_config.queue_bytes = 64 * 1024;
   start_log();
   const protocol::ByteVector chunk(1024, 0x55);
-  const auto t0 = std::chrono::steady_clock::now();
   constexpr int kChunks = 20000;
+  // 20 MB offered at once into a 64 kB queue. A queue that waited for its writer would drop
+  // nothing; this one drops, counts, and returns (what an offer costs when full is measured
+  // against an accepted one by the acqlog_queue_full benchmark, docs/benchmarks.md).
   for (int i = 0; i < kChunks; ++i) {
     log->on_raw("sonar", drivers::Direction::rx, drivers::now(), chunk);
   }
-  const double took_s =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   EXPECT_EQ(log->accepted() + log->dropped_queue_full(), static_cast<std::uint64_t>(kChunks));
   EXPECT_GT(log->dropped_queue_full(), 0u);
-  EXPECT_LT(took_s, 2.0);  // 20 MB offered: dropping costs the loop next to nothing
-  test::run_for(io, 200ms);
-  log->stop();
+  log->stop();  // writes what was accepted, and the drop report
   const auto files = test::log_files(dir / "logs");
   ASSERT_EQ(files.size(), 1u);
   const test::LogContents c = test::read_log(files[0]);

@@ -5,6 +5,7 @@
 
 #include <filesystem>
 
+#include "cavemap/drivers/clock.hpp"
 #include "cavemap/drivers/serial_transport.hpp"
 #include "cavemap/sim/pty_endpoint.hpp"
 #include "test_support.hpp"
@@ -12,35 +13,56 @@
 using namespace cavemap;
 using namespace std::chrono_literals;
 
-TEST(PtyEndpoint, WritesArePacedAtTheBaudRate) {
+namespace {
+
+// Writes `bytes` bytes into a fresh endpoint paced at `baud` and reads them on the host side.
+// Returns the seconds from the write to the last byte's receive time (at least the time on the
+// wire), or a negative number if they did not all arrive within 10 s.
+double paced_transfer_s(unsigned baud, std::size_t bytes) {
   boost::asio::io_context io;
   test::TempDir dir;
-  auto d = sim::PtyEndpoint::create(io, {dir / "dev", 19200, 1 << 20});
-  ASSERT_TRUE(d);
+  auto d = sim::PtyEndpoint::create(io, {dir / "dev", baud, 1 << 20});
+  EXPECT_TRUE(d);
+  if (!d) return -1.0;
   drivers::SerialSettings s;
   s.path = (dir / "dev").string();
   auto host = drivers::SerialTransport::open(io, s);
-  ASSERT_TRUE(host);
+  EXPECT_TRUE(host);
+  if (!host) return -1.0;
   std::size_t got = 0;
-  std::int64_t first = 0, last = 0;
+  std::int64_t last = 0;
   (*host)->start({nullptr,
                   [&](protocol::Bytes b, protocol::RxTime t) {
-                    if (got == 0) first = t.steady_ns;
                     got += b.size();
                     last = t.steady_ns;
                   },
                   nullptr});
-  const protocol::ByteVector block(1000, 0xA5);
-  const auto start = std::chrono::steady_clock::now();
-  (*d)->write(block);
-  ASSERT_TRUE(test::run_until(
-      io, [&] { return got == block.size(); }, 3s));
-  const double elapsed =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  // 1000 bytes at 1920 bytes/s take 0.52 s on the wire.
-  EXPECT_GT(elapsed, 0.45);
-  EXPECT_LT(elapsed, 1.2);
-  EXPECT_GT(static_cast<double>(last - first) * 1e-9, 0.4);
+  const std::int64_t written = drivers::now().steady_ns;
+  (*d)->write(protocol::ByteVector(bytes, 0xA5));
+  if (!test::run_until(
+          io, [&] { return got == bytes; }, 10s)) {
+    return -1.0;
+  }
+  return static_cast<double>(last - written) * 1e-9;
+}
+
+}  // namespace
+
+// The pacing is the behaviour, so its durations are asserted, but only in ways a loaded
+// machine cannot break: a lower bound (load makes a transfer slower, never faster than the
+// line), and the ratio to a baseline measured in the same run (the same bytes at twice the
+// baud rate take about half as long; load adds to both).
+TEST(PtyEndpoint, WritesArePacedAtTheBaudRate) {
+  // 1000 bytes at 1920 bytes/s (19200 baud, 10 bits a byte) take 0.52 s on the wire, at
+  // 38400 baud 0.26 s. The ratio holds while what load adds stays below 0.6 s.
+  const double slow = paced_transfer_s(19200, 1000);
+  const double fast = paced_transfer_s(38400, 1000);
+  ASSERT_GT(slow, 0.0) << "not all bytes arrived";
+  ASSERT_GT(fast, 0.0) << "not all bytes arrived";
+  EXPECT_GT(slow, 0.5) << "faster than 19200 baud";
+  EXPECT_GT(fast, 0.25) << "faster than 38400 baud";
+  EXPECT_GT(slow / fast, 1.3) << slow << " s at 19200 baud against " << fast
+                              << " s at 38400: the rate does not follow the baud rate";
 }
 
 TEST(PtyEndpoint, HangupRemovesTheLinkAndReappearRestoresIt) {

@@ -226,10 +226,24 @@ TEST_F(SonarPty, LenientHeadTakesAHeadCommandFirstAndStrictOneDoesNot) {
     ASSERT_TRUE((*t)->send(seanet::encode_head_command(plan->command)));
     ASSERT_TRUE(test::run_until(
         io, [&] { return commands(seanet::MessageType::head_command) == 1; }, 2s));
-    test::run_for(io, 300ms);  // longer than the spin-up
-    EXPECT_EQ(head->configured(), !strict) << (strict ? "strict" : "lenient");
-    EXPECT_EQ(head->stats().ignored_head_commands, strict ? 1u : 0u);
-    EXPECT_EQ((head->head_inf() & protocol::SonarAlive::kNoParams) != 0, strict);
+    if (strict) {
+      // Refused on arrival, so no spin-up ever starts: wait for the refusal, then for two more
+      // alives, which must still ask for parameters.
+      ASSERT_TRUE(test::run_until(
+          io, [&] { return head->stats().ignored_head_commands == 1; }, 5s));
+      const auto alives = head->stats().alives;
+      ASSERT_TRUE(test::run_until(
+          io, [&] { return head->stats().alives >= alives + 2; }, 5s));
+      EXPECT_FALSE(head->configured()) << "strict";
+      EXPECT_NE(head->head_inf() & protocol::SonarAlive::kNoParams, 0) << "strict";
+    } else {
+      // Taken: the head spins up, then its parameters are set and NoParams clears.
+      ASSERT_TRUE(test::run_until(
+          io, [&] { return head->configured(); }, 5s))
+          << "lenient";
+      EXPECT_EQ(head->stats().ignored_head_commands, 0u) << "lenient";
+      EXPECT_EQ(head->head_inf() & protocol::SonarAlive::kNoParams, 0) << "lenient";
+    }
     (*t)->close();
     head.reset();
   }

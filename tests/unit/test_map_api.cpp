@@ -90,21 +90,12 @@ struct MapApiTest : testing::Test, test::DaemonCore {
     }
     const auto deadline = std::chrono::steady_clock::now() + 20s;
     while (std::chrono::steady_clock::now() < deadline) {
-      const auto s = worker->stats();
-      if (s.rays_integrated >= n && s.queue_length == 0) {
-        // Integrated; the publication that follows (within publish_interval, 20 ms) holds it.
-        // If it already happened nothing is dirty and no other comes: bounded wait, then go on.
-        const auto published = s.publications;
-        const auto until = std::chrono::steady_clock::now() + 200ms;
-        while (worker->stats().publications == published &&
-               std::chrono::steady_clock::now() < until) {
-          std::this_thread::sleep_for(2ms);
-        }
-        return;
-      }
+      // Integrated and in the snapshot readers get (the worker publishes within
+      // publish_interval of integrating).
+      if (worker->stats().rays_published >= n) return;
       std::this_thread::sleep_for(5ms);  // polling a worker thread; nothing here is timing
     }
-    FAIL() << "rays not integrated in time";
+    FAIL() << "rays not integrated and published in time";
   }
   // The connection is still usable after an ERROR.
   static void still_open(test::ApiTestClient& c) {

@@ -48,6 +48,7 @@ struct MapWorkerStats {
   std::size_t queue_capacity = 0;
   mapping::MapStats map;  // as of the last publication (known_cells refreshed every few s)
   std::uint64_t publications = 0;
+  std::uint64_t rays_published = 0;  // integrated into the latest published snapshot
   std::uint64_t saves = 0;
   std::optional<std::chrono::system_clock::time_point> last_save;
   double last_save_ms = 0;
