@@ -21,6 +21,7 @@
 #include <random>
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 
 #include "cavemap/protocol/acqlog/channel_layout.hpp"
 #include "cavemap/protocol/acqlog/mcap_writer.hpp"
@@ -380,18 +381,58 @@ TEST(AcquisitionLogE2E, KillNineDuringHeavyWritingLosesAtMostTheFlushInterval) {
   EXPECT_NE(again.find("complete already"), std::string::npos) << again;
 }
 
+namespace {
+
+// How this machine lets the test mount a small tmpfs of its own without touching the
+// machine's mounts: a private user and mount namespace (any user, where the kernel allows
+// unprivileged user namespaces), or, for root, a private mount namespace alone. Each is tried
+// for real (a tmpfs mounted in a scratch folder); the error says exactly what is missing.
+tl::expected<std::vector<std::string>, std::string> private_mount_command(const fs::path& scratch) {
+  const fs::path unshare = "/usr/bin/unshare";
+  if (!fs::exists(unshare)) {
+    return tl::unexpected(std::string(
+        "/usr/bin/unshare is missing (Debian package util-linux, part of every Debian system)"));
+  }
+  std::vector<std::vector<std::string>> ways = {
+      {unshare.string(), "--user", "--map-root-user", "--mount"}};
+  if (::geteuid() == 0) ways.push_back({unshare.string(), "--mount"});
+  fs::create_directories(scratch / "mnt");
+  std::string tried;
+  for (const auto& way : ways) {
+    std::vector<std::string> probe = way;
+    probe.insert(probe.end(), {"/bin/mount", "-t", "tmpfs", "-o", "size=1m", "tmpfs",
+                               (scratch / "mnt").string()});
+    auto child = sim::ChildProcess::spawn(probe, {}, scratch / "probe.out");
+    if (!child) return tl::unexpected(child.error());
+    const auto rc = child->wait_for(10s);
+    if (rc == std::optional<int>(0)) return way;
+    tried += fmt::format("\n  `{} ...` exited with {}: {}", fmt::join(way, " "),
+                         rc ? std::to_string(*rc) : "no exit in 10 s",
+                         test::read_file(scratch / "probe.out"));
+  }
+  return tl::unexpected(fmt::format(
+      "this machine lets no test mount a private tmpfs:{}\n(unprivileged user namespaces are "
+      "off: sysctl kernel.unprivileged_userns_clone=1 or user.max_user_namespaces > 0 allows "
+      "them; or run the tests as root)",
+      tried));
+}
+
+}  // namespace
+
 // The disk-full test needs a small filesystem of its own: it runs itself again inside a
-// private user and mount namespace (`unshare --user --map-root-user --mount`), where it may
-// mount a tmpfs without being root and without touching the machine's mounts.
+// private mount namespace (private_mount_command), where it mounts a tmpfs without touching
+// the machine's mounts.
 TEST(AcquisitionLogE2E, DiskFullWhileStreamingCostsTheLogNotTheDaemon) {
   if (std::getenv("CAVEMAP_IN_PRIVATE_MOUNTS") == nullptr) {
     test::TempDir dir;
     const fs::path self = fs::read_symlink("/proc/self/exe");
-    ASSERT_TRUE(fs::exists("/usr/bin/unshare")) << "util-linux's unshare is needed";
-    auto child = sim::ChildProcess::spawn(
-        {"/usr/bin/unshare", "--user", "--map-root-user", "--mount", self.string(),
-         "--gtest_filter=AcquisitionLogE2E.DiskFullWhileStreamingCostsTheLogNotTheDaemon"},
-        {"CAVEMAP_IN_PRIVATE_MOUNTS=1"}, dir / "child.out");
+    const auto how = private_mount_command(dir.path());
+    CAVEMAP_REQUIRE_SETUP(how.has_value(), (how ? std::string() : how.error()));
+    std::vector<std::string> argv = *how;
+    argv.insert(argv.end(), {self.string(),
+                             "--gtest_filter=AcquisitionLogE2E."
+                             "DiskFullWhileStreamingCostsTheLogNotTheDaemon"});
+    auto child = sim::ChildProcess::spawn(argv, {"CAVEMAP_IN_PRIVATE_MOUNTS=1"}, dir / "child.out");
     ASSERT_TRUE(child) << child.error();
     const auto rc = child->wait_for(120s);
     const std::string out = test::read_file(dir / "child.out");

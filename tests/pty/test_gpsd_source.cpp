@@ -66,9 +66,9 @@ struct GpsdSource : testing::Test {
   std::optional<sim::ChildProcess> gpsfake;
 
   void SetUp() override {
-    if (!std::filesystem::exists(kGpsfake) || !std::filesystem::exists(kGpsd)) {
-      GTEST_SKIP() << "gpsd or gpsfake is not installed (Debian packages gpsd, gpsd-clients)";
-    }
+    CAVEMAP_REQUIRE_SETUP(std::filesystem::exists(kGpsfake) && std::filesystem::exists(kGpsd),
+                          "gpsd or gpsfake is not installed (Debian packages gpsd, gpsd-clients; "
+                          "./setup.sh test installs them)");
     write_log();
   }
   void TearDown() override { stop_gpsfake(); }

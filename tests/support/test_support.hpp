@@ -3,6 +3,7 @@
 // directories, paths of built binaries and of the source tree.
 
 #include <chrono>
+#include <cstdlib>
 #include <filesystem>
 #include <functional>
 #include <string>
@@ -35,6 +36,11 @@ class TempDir {
   std::filesystem::path path_;
 };
 
+// Whether this is a CI run: CI set to anything but "" or "false" (.ci/run sets CI=true). There
+// a test that cannot run because the machine lacks something set-up should have installed
+// fails instead of skipping, so that a green CI run never hides a missing package.
+[[nodiscard]] bool in_ci();
+
 // Directory of the built executables (cavemapd, cavemap), from CMake.
 [[nodiscard]] std::filesystem::path bin_dir();
 // The project's source tree, from CMake (for reference files and the sample config).
@@ -65,3 +71,16 @@ std::string run_cavemap(const std::vector<std::string>& args, const std::filesys
                         int expect_rc = 0);
 
 }  // namespace cavemap::test
+
+// In a test body or SetUp: when `ready` is false, skip with `why` (which must name what is
+// missing and where it comes from), or, in CI, fail with it (docs/testing.md, "Skips").
+#define CAVEMAP_REQUIRE_SETUP(ready, why)                                                   \
+  do {                                                                                      \
+    if (!(ready)) {                                                                         \
+      if (::cavemap::test::in_ci()) {                                                       \
+        FAIL() << "CI=" << std::getenv("CI") << ": a missing set-up is a failure: " << why; \
+      } else {                                                                              \
+        GTEST_SKIP() << why;                                                                \
+      }                                                                                     \
+    }                                                                                       \
+  } while (false)

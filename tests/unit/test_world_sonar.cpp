@@ -125,7 +125,6 @@ TEST(WorldSonarView, AHorizontalSweepShowsThePool) {
   EXPECT_GE(agree, total * 9 / 10) << agree << " of " << total;
 }
 
-#ifdef CAVEMAP_SIM_HAS_WORLD_SCENE
 TEST(WorldScene, IsTheSimulatedHeadsScene) {
   auto pool = std::make_shared<const PoolWorld>();
   const HeadFrame fixed{{12.5, 40.0, -3.0}, {0, 1, 0}, {1, 0, 0}};
@@ -143,10 +142,5 @@ TEST(WorldScene, IsTheSimulatedHeadsScene) {
   EXPECT_EQ(a, b);
   EXPECT_GT(*std::max_element(a.begin(), a.end()), 100);
 }
-#else
-TEST(WorldScene, IsTheSimulatedHeadsScene) {
-  GTEST_SKIP() << "sim::SonarScene (branch seanet) is not in this tree yet";
-}
-#endif
 
 }  // namespace

@@ -1,19 +1,20 @@
 #pragma once
-// A world seen through a moving sonar head: what the simulated SeaNet head (sim::SeanetHead,
-// branch `seanet`) asks its scene once per ping, answered from a world, the echo model and
+// A world seen through a moving sonar head: what the simulated SeaNet head (sim::SeanetHead)
+// asks its scene once per ping, answered from a world, the echo model and
 // the head's pose at the ping's time.
 //
 // The head knows only its own frame: the ping's angle from its "ahead" (bearing 3200,
 // positive to its right), the bin count and length, the time and a ping counter. The pose
 // source turns the time into where the head is (a survey, `cavemap sim`, a test's fixed pose).
 // WorldSonarView does the work and stands alone; WorldScene is the few lines that make it a
-// sim::SonarScene, compiled when that interface is in the tree.
+// sim::SonarScene.
 
 #include <cstdint>
 #include <functional>
 #include <memory>
 #include <span>
 
+#include "cavemap/sim/sonar_scene.hpp"
 #include "cavemap/sim/world/echo_model.hpp"
 #include "cavemap/sim/world/head_pose.hpp"
 #include "cavemap/sim/world/survey.hpp"
@@ -49,10 +50,6 @@ class WorldSonarView {
 
 }  // namespace cavemap::sim::world
 
-#if __has_include("cavemap/sim/sonar_scene.hpp")
-#include "cavemap/sim/sonar_scene.hpp"
-#define CAVEMAP_SIM_HAS_WORLD_SCENE 1
-
 namespace cavemap::sim::world {
 
 // The adapter: a world as the simulated head's scene.
@@ -69,4 +66,3 @@ class WorldScene final : public SonarScene {
 };
 
 }  // namespace cavemap::sim::world
-#endif
