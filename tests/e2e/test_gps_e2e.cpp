@@ -68,7 +68,7 @@ TEST(GpsTetherDaemon, UsbDiscoveryWithoutUsbAndATetherOnAPty) {
       },
       15s);
   EXPECT_TRUE(streaming) << tether_status.dump() << "\n" << d.output();
-  EXPECT_TRUE(d.stop().has_value());
+  EXPECT_EQ(d.stop(), std::optional<int>(0)) << "a clean stop on SIGTERM\n" << d.output();
   const std::string log = d.output();
   if (!std::filesystem::exists("/sys/bus/usb/devices")) {
     EXPECT_EQ(occurrences(log, "no USB on this machine"), 1u) << log;

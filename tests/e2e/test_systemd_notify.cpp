@@ -120,5 +120,5 @@ TEST(SystemdNotify, NoWatchdogWithoutWatchdogUsec) {
     if (m->rfind("STATUS=", 0) == 0) ++statuses;
   }
   EXPECT_EQ(statuses, 3);
-  EXPECT_TRUE(d.stop().has_value());
+  EXPECT_EQ(d.stop(), std::optional<int>(0)) << d.output();
 }

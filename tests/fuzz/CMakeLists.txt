@@ -13,3 +13,4 @@ cavemap_add_fuzzer(fuzz_videoray_pro4 SOURCES fuzz_videoray_pro4.cpp LIBS cavema
 cavemap_add_fuzzer(fuzz_map_file SOURCES fuzz_map_file.cpp LIBS cavemap::mapping ZLIB::ZLIB)
 cavemap_add_fuzzer(fuzz_placed_ray SOURCES fuzz_placed_ray.cpp LIBS cavemap::mapping)
 cavemap_add_fuzzer(fuzz_fill_params SOURCES fuzz_fill_params.cpp LIBS cavemap::mapping)
+cavemap_add_fuzzer(fuzz_usb_sysfs SOURCES fuzz_usb_sysfs.cpp LIBS cavemap::drivers)

@@ -33,7 +33,8 @@ constexpr double kLat = 20.5;
 constexpr double kLon = -87.2;
 
 // Today's UTC date: gpsd "corrects" dates it finds implausible (its WKRO check), so the log
-// must not be from years ago.
+// must not be from years ago. Read once, when the log is written: the fixes carry the log's
+// date, whatever the clock says by the time they are checked (a run across midnight UTC).
 protocol::UtcDate today() {
   const std::time_t now = std::time(nullptr);
   std::tm tm{};
@@ -63,6 +64,7 @@ struct GpsdSource : testing::Test {
   test::TempDir dir;
   test::DeviceHarness h;
   unsigned port = 0;
+  protocol::UtcDate log_date;  // the date in the log's RMC sentences
   std::optional<sim::ChildProcess> gpsfake;
 
   void SetUp() override {
@@ -78,7 +80,8 @@ struct GpsdSource : testing::Test {
     sim::GpsReceiverOptions o;
     o.model = sim::GpsModel::sirf;
     o.magvar_deg = 20.5;
-    o.start_date = today();
+    log_date = today();
+    o.start_date = log_date;
     o.start_tod_ms = 0;  // 00:00:00 so that 30 s never crosses midnight
     sim::GpsSentenceGenerator g(o, sim::anchored_boat(kLat, kLon, 30.0));
     std::ofstream out(dir / "sim.log", std::ios::binary);
@@ -169,7 +172,7 @@ TEST_F(GpsdSource, TpvAndAttFromARealGpsdAndARestart) {
     EXPECT_TRUE(f.alt_msl_m);
     // gpsd gives time only once RMC has supplied the date.
     if (f.date) {
-      EXPECT_EQ(*f.date, today());
+      EXPECT_EQ(*f.date, log_date);
     }
     dated |= f.date.has_value();
   }

@@ -1,8 +1,11 @@
 // Snapshots read on other threads while the single writer goes on (run under ThreadSanitizer by
 // `./setup.sh tsan`): every snapshot is internally consistent, stays unchanged for as long as it
 // is held, and may be released, or thawed and written, on the reader's thread.
+#include <array>
 #include <atomic>
+#include <chrono>
 #include <cstdint>
+#include <functional>
 #include <random>
 #include <thread>
 #include <vector>
@@ -47,11 +50,17 @@ bool consistent(const MapSnapshot& s, std::uint64_t batch, const std::vector<Cel
   return true;
 }
 
+// Yields until `ready()` holds or 10 s pass: a writer waiting for its readers to have run.
+void wait_until(const std::function<bool()>& ready) {
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(10);
+  while (!ready() && std::chrono::steady_clock::now() < deadline) std::this_thread::yield();
+}
+
 TEST(MapConcurrency, SnapshotsStayConsistentWhileTheWriterGoesOn) {
   const auto cells = probe_cells();
   SnapshotSlot<Published> slot;
   std::atomic<bool> done{false};
-  std::atomic<std::uint64_t> checks{0};
+  std::array<std::atomic<std::uint64_t>, 2> checks{};
   std::atomic<int> failures{0};
   constexpr std::uint64_t kBatches = 400;
 
@@ -59,6 +68,9 @@ TEST(MapConcurrency, SnapshotsStayConsistentWhileTheWriterGoesOn) {
     OctreeMap map;
     std::mt19937 rng(3);
     for (std::uint64_t b = 1; b <= kBatches; ++b) {
+      // Halfway, until both readers have checked a snapshot (10 s at most): the threads did
+      // overlap, whatever the scheduler did, and the counts asserted below prove it.
+      if (b == kBatches / 2) wait_until([&] { return checks[0] > 0 && checks[1] > 0; });
       for (const CellKey k : cells) map.set(k, value_of(b));
       // Structural churn around the probes (never on them: z from 50 up, the probes' below 40):
       // new bricks, and far bricks that grow the root.
@@ -77,7 +89,7 @@ TEST(MapConcurrency, SnapshotsStayConsistentWhileTheWriterGoesOn) {
     done = true;
   });
 
-  const auto reader = [&](unsigned seed) {
+  const auto reader = [&](unsigned seed, std::atomic<std::uint64_t>& my_checks) {
     std::mt19937 rng(seed);
     std::vector<std::shared_ptr<const Published>> kept;
     while (!done.load()) {
@@ -100,16 +112,17 @@ TEST(MapConcurrency, SnapshotsStayConsistentWhileTheWriterGoesOn) {
         for (const CellKey k : cells) mine.set(k, 255);
         if (!consistent(p->snapshot, p->batch, cells)) failures.fetch_add(1);
       }
-      checks.fetch_add(1);
+      my_checks.fetch_add(1);
     }
     // Dropping `kept` here releases the last references on this thread.
   };
-  std::thread r1(reader, 11u), r2(reader, 12u);
+  std::thread r1(reader, 11u, std::ref(checks[0])), r2(reader, 12u, std::ref(checks[1]));
   writer.join();
   r1.join();
   r2.join();
   EXPECT_EQ(failures.load(), 0);
-  EXPECT_GT(checks.load(), 0u);
+  EXPECT_GT(checks[0].load(), 0u) << "the first reader never read while the writer wrote";
+  EXPECT_GT(checks[1].load(), 0u) << "the second reader never read while the writer wrote";
 }
 
 TEST(MapConcurrency, IntegratingWhileReadersExport) {
@@ -123,13 +136,18 @@ TEST(MapConcurrency, IntegratingWhileReadersExport) {
   SnapshotSlot<MapSnapshot> slot;
   std::atomic<bool> done{false};
   std::atomic<int> failures{0};
+  std::atomic<std::uint64_t> reads{0};
+  std::size_t rays = 0;
+  for (const auto& sweep : survey) rays += sweep.rays.size();
   std::thread writer([&] {
     OctreeMap map;
-    int n = 0;
+    std::size_t n = 0;
     for (const auto& sweep : survey) {
       for (const auto& ray : sweep.rays) {
         model.integrate_into(ray, map);
         if (++n % 5 == 0) slot.publish(map.snapshot());
+        // Halfway, until the reader has read a snapshot (10 s at most): see above.
+        if (n == rays / 2) wait_until([&] { return reads > 0; });
       }
     }
     slot.publish(map.snapshot());
@@ -145,11 +163,13 @@ TEST(MapConcurrency, IntegratingWhileReadersExport) {
       const auto a = s->stats(true);
       const auto b = s->stats(true);
       if (a.known_cells != b.known_cells || a.bricks != b.bricks) failures.fetch_add(1);
+      reads.fetch_add(1);
     }
   });
   writer.join();
   reader.join();
   EXPECT_EQ(failures.load(), 0);
+  EXPECT_GT(reads.load(), 0u) << "the reader never read while the writer wrote";
   EXPECT_GT(slot.latest()->stats().bricks, 10u);
 }
 

@@ -430,7 +430,14 @@ TEST(FillWalls, ErrorsAndCancel) {
   FillOptions o;
   o.cancel = &cancel;
   EXPECT_THROW((void)fill_walls(m.snapshot(), p, o), FillCancelled);
-  EXPECT_NO_THROW((void)fill_walls(OctreeMap().snapshot(), p));  // an empty map fills nothing
+  // An empty map fills nothing: no layers, no walls, no cell in the fill layer.
+  FillResult empty = fill_walls(OctreeMap().snapshot(), p);
+  EXPECT_EQ(empty.stats.layers, 0u);
+  EXPECT_EQ(empty.stats.wall_cells, 0u);
+  EXPECT_EQ(empty.stats.pairs, 0u);
+  EXPECT_EQ(empty.stats.cells_filled, 0u);
+  EXPECT_EQ(empty.fill.snapshot().stats(true).known_cells, 0u);
+  EXPECT_EQ(empty.fill.snapshot().stats(true).bricks, 0u);
 }
 
 double angle_deg(Vec2 a, Vec2 b) {
