@@ -19,3 +19,7 @@ add_dependencies(test_cli_fill cavemap cavemapd)
 # WHOLE: its three cases share one survey run; one process runs it once, not three times.
 cavemap_add_gtest(test_survey_e2e LABEL e2e SOURCES test_survey_e2e.cpp TIMEOUT 420 WHOLE)
 add_dependencies(test_survey_e2e cavemapd cavemap)
+# Its simulated head renders pings on a thread of its own and drops what it cannot render in
+# time, so the map it measures depends on the CPU it gets: it takes both of CI's cores, and
+# ctest starts nothing else beside it (docs/testing.md).
+set_tests_properties(test_survey_e2e PROPERTIES PROCESSORS 2)
