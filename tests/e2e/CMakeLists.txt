@@ -7,6 +7,13 @@ cavemap_add_gtest(test_gps_e2e LABEL e2e SOURCES test_gps_e2e.cpp TIMEOUT 60)
 add_dependencies(test_gps_e2e cavemapd)
 cavemap_add_gtest(test_pose_e2e LABEL e2e SOURCES test_pose_e2e.cpp)
 add_dependencies(test_pose_e2e cavemapd)
+# The daemon's pose against the simulator's true track (two pool stations at 8x, about 20 s).
+# Its bounds for moving phases allow for scheduling delays; like the survey, it takes both of
+# CI's cores so that ctest runs nothing beside it.
+cavemap_add_gtest(test_pose_track_e2e LABEL e2e SOURCES test_pose_track_e2e.cpp TIMEOUT 180
+  WHOLE)
+add_dependencies(test_pose_track_e2e cavemapd)
+set_tests_properties(test_pose_track_e2e PROPERTIES PROCESSORS 2)
 cavemap_add_gtest(test_videoray_e2e LABEL e2e SOURCES test_videoray_daemon.cpp TIMEOUT 120)
 add_dependencies(test_videoray_e2e cavemapd)
 cavemap_add_gtest(test_import_v4log LABEL e2e TIMEOUT 120
