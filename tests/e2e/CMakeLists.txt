@@ -30,3 +30,8 @@ add_dependencies(test_survey_e2e cavemapd cavemap)
 # time, so the map it measures depends on the CPU it gets: it takes both of CI's cores, and
 # ctest starts nothing else beside it (docs/testing.md).
 set_tests_properties(test_survey_e2e PROPERTIES PROCESSORS 2)
+# The live viewer: headless Chromium on the page, a Foxglove client, hostile HTTP input, the
+# log's Foxglove channels; one survey shared by the cases (WHOLE).
+cavemap_add_gtest(test_viewer_e2e LABEL e2e SOURCES test_viewer_e2e.cpp LIBS cavemap_mcap_check
+  TIMEOUT 240 WHOLE)
+add_dependencies(test_viewer_e2e cavemapd cavemap)

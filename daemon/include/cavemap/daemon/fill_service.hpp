@@ -57,6 +57,8 @@ class FillService final : public Component {
   void set_progress_observer(std::function<void(double)> observer) {
     progress_observer_ = std::move(observer);
   }
+  // The fill layer of the last successful fill (the viewer shows it), null before one. Any thread.
+  [[nodiscard]] std::shared_ptr<const mapping::MapSnapshot> last_layer() const;
 
  private:
   struct Outcome {
@@ -84,6 +86,7 @@ class FillService final : public Component {
   std::uint64_t runs_ = 0, failures_ = 0;
   std::string last_file_, last_error_;
   nlohmann::json last_stats_;
+  std::shared_ptr<const mapping::MapSnapshot> last_layer_;
 };
 
 }  // namespace cavemap::daemon
