@@ -198,6 +198,8 @@ TEST(AcquisitionLogE2E, RoundTripThroughReplayIsByteExactAndKeepsTheTiming) {
                                      "--state-dir",
                                      (b_dir / "state").string(),
                                      "--api-port",
+                                     "0",
+                                     "--http-port",
                                      "0"};
   const bool realtime = ::geteuid() == 0 && fs::exists("/usr/bin/chrt");
   if (realtime) b_argv.insert(b_argv.begin(), {"/usr/bin/chrt", "-f", "10"});
