@@ -1,8 +1,8 @@
 // The acquisition log end to end, with the built cavemapd and cavemap as black boxes:
 //  - the round trip: bytes through ptys into a daemon, into its log, out through
 //    `cavemap replay` into a second daemon, compared byte for byte per device, with the
-//    timing kept within 1 ms at speed 1 (or, on a busy machine, within twice what the recording
-//    path itself showed in the same run);
+//    timing kept within 1 ms at speed 1 (or, on a busy machine, within twice what a probe
+//    stream into the same daemon showed at the same moments);
 //  - kill -9 during heavy writing: everything but the last flush is in the file (measured
 //    against the flush cadence and the read path's delay in the same run), which reads as it
 //    is and `cavemap log recover` completes;
@@ -73,7 +73,7 @@ protocol::ByteVector random_bytes(std::mt19937& rng, std::size_t n) {
 // How far one stream's per-byte times stray from another's, each byte's delay measured
 // against the median delay (so a constant offset, the replay's start, does not count).
 struct TimingError {
-  double p50_ms = 0.0, p90_ms = 0.0, max_ms = 0.0;
+  double p50_ms = 0.0, p90_ms = 0.0, p99_ms = 0.0, max_ms = 0.0;
   double within_1ms = 0.0;  // fraction
 };
 TimingError timing_error(const std::vector<std::int64_t>& from,
@@ -90,6 +90,7 @@ TimingError timing_error(const std::vector<std::int64_t>& from,
   TimingError t;
   t.p50_ms = static_cast<double>(err[err.size() / 2]) / 1e6;
   t.p90_ms = static_cast<double>(err[err.size() * 9 / 10]) / 1e6;
+  t.p99_ms = static_cast<double>(err[err.size() * 99 / 100]) / 1e6;
   t.max_ms = static_cast<double>(err.back()) / 1e6;
   t.within_1ms =
       static_cast<double>(std::upper_bound(err.begin(), err.end(), 1'000'000) - err.begin()) /
@@ -128,20 +129,12 @@ TEST(AcquisitionLogE2E, RoundTripThroughReplayIsByteExactAndKeepsTheTiming) {
   // sentence every 100 ms.
   std::mt19937 rng(42);
   protocol::ByteVector sent_sonar, sent_gps;
-  // Per byte handed to a pty, when (monotonic ns): the recording path's own timing, the
-  // baseline the replay's is judged against.
-  std::vector<std::int64_t> handed_sonar, handed_gps;
-  const auto mono_ns = [] {
-    return std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now().time_since_epoch())
-        .count();
-  };
   auto next_sonar = Clock::now(), next_gps = Clock::now();
   const auto end = Clock::now() + 3s;
   while (Clock::now() < end) {
     const auto now = Clock::now();
     if (now >= next_sonar) {
       const auto b = random_bytes(rng, 1 + rng() % 300);
-      handed_sonar.insert(handed_sonar.end(), b.size(), mono_ns());
       (*sonar)->write(b);
       sent_sonar.insert(sent_sonar.end(), b.begin(), b.end());
       next_sonar = now + std::chrono::milliseconds(3 + rng() % 40);
@@ -149,7 +142,6 @@ TEST(AcquisitionLogE2E, RoundTripThroughReplayIsByteExactAndKeepsTheTiming) {
     if (now >= next_gps) {
       const std::string line = "$GPGGA,031919.00,3747.0873,S,17518.8937,E,1,08,1.1,59.9,M,,,,*" +
                                std::to_string(rng() % 100) + "\r\n";
-      handed_gps.insert(handed_gps.end(), line.size(), mono_ns());
       (*gps)->write(protocol::as_bytes(line));
       sent_gps.insert(sent_gps.end(), line.begin(), line.end());
       next_gps = now + 100ms;
@@ -187,11 +179,16 @@ TEST(AcquisitionLogE2E, RoundTripThroughReplayIsByteExactAndKeepsTheTiming) {
   // milliseconds, whatever the replay does.
   const fs::path b_dir = dir / "b";
   fs::create_directories(b_dir / "state");
+  // Daemon B also reads a probe: a pty this test feeds while the replay plays, so that the
+  // same path (a process writing a pty, daemon B reading it) is timed at the same moments as
+  // the replay. Its timing error is the baseline the replay's is judged against.
+  auto probe = sim::PtyEndpoint::create(io, {dir / "probe", 0, 1 << 20});
+  ASSERT_TRUE(probe);
   std::ofstream(b_dir / "cavemapd.json") << nlohmann::json{
       {"devices",
        {{"sonar", raw_device(dir / "replay/sonar")},
-        {"gps",
-         raw_device(dir / "replay/gps")}}}}.dump();
+        {"gps", raw_device(dir / "replay/gps")},
+        {"rov", raw_device(dir / "probe")}}}}.dump();  // the probe, in a free device role
   std::vector<std::string> b_argv = {(test::bin_dir() / "cavemapd").string(),
                                      "--config",
                                      (b_dir / "cavemapd.json").string(),
@@ -207,7 +204,17 @@ TEST(AcquisitionLogE2E, RoundTripThroughReplayIsByteExactAndKeepsTheTiming) {
   ASSERT_TRUE(b) << b.error();
   const auto b_port = sim::wait_for_api_port(*b, b_dir / "state", 10s);
   ASSERT_TRUE(b_port) << b_port.error() << "\n" << test::read_file(b_dir / "cavemapd.log");
-  ASSERT_TRUE(test::ApiTestClient::connect(*b_port, 10s))
+  auto b_api = test::ApiTestClient::connect(*b_port, 10s);
+  ASSERT_TRUE(b_api) << test::read_file(b_dir / "cavemapd.log");
+  ASSERT_TRUE(b_api->read_json());  // greeting
+  const auto probe_in = [](const nlohmann::json& st) -> std::optional<std::uint64_t> {
+    for (const auto& dev : st["devices"]) {
+      if (dev["name"] == "rov" && dev["state"] != "absent") return dev["bytes_in"];
+    }
+    return std::nullopt;
+  };
+  ASSERT_TRUE(wait_status(
+      io, *b_api, [&](const nlohmann::json& st) { return probe_in(st).has_value(); }, 10s))
       << test::read_file(b_dir / "cavemapd.log");
   const fs::path replay_out = dir / "replay.out";
   std::vector<std::string> replay_argv = {(test::bin_dir() / "cavemap").string(),
@@ -222,8 +229,25 @@ TEST(AcquisitionLogE2E, RoundTripThroughReplayIsByteExactAndKeepsTheTiming) {
   if (realtime) replay_argv.push_back("--realtime");
   auto replay = sim::ChildProcess::spawn(replay_argv, {}, replay_out);
   ASSERT_TRUE(replay);
-  const auto replay_rc = replay->wait_for(30s);
+  std::mt19937 probe_rng(7);
+  protocol::ByteVector sent_probe;
+  std::vector<std::int64_t> handed_probe;  // per probe byte, when it was handed to the pty
+  std::optional<int> replay_rc;
+  const auto replay_deadline = Clock::now() + 30s;
+  while (!(replay_rc = replay->wait_for(0ms)) && Clock::now() < replay_deadline) {
+    const auto bytes = random_bytes(probe_rng, 1 + probe_rng() % 64);
+    handed_probe.insert(
+        handed_probe.end(), bytes.size(),
+        std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now().time_since_epoch())
+            .count());
+    (*probe)->write(bytes);
+    sent_probe.insert(sent_probe.end(), bytes.begin(), bytes.end());
+    test::run_for(io, std::chrono::milliseconds(3 + probe_rng() % 10));
+  }
   ASSERT_EQ(replay_rc, std::optional<int>(0)) << test::read_file(replay_out);
+  ASSERT_TRUE(wait_status(
+      io, *b_api, [&](const nlohmann::json& st) { return probe_in(st) == sent_probe.size(); },
+      10s));
   ASSERT_TRUE(b->signal(SIGTERM));
   EXPECT_EQ(b->wait_for(5s), std::optional<int>(0));
   const std::string replay_text = test::read_file(replay_out);
@@ -235,30 +259,31 @@ TEST(AcquisitionLogE2E, RoundTripThroughReplayIsByteExactAndKeepsTheTiming) {
   const auto files_b = test::log_files(b_dir / "state/logs");
   ASSERT_EQ(files_b.size(), 1u);
   const test::LogContents log_b = test::read_log(files_b[0]);
+  ASSERT_EQ(log_b.concatenated("/rov/rx"), sent_probe);
+  // The probe's timing error: the noise this machine put on a pty-to-daemon-B path while the
+  // replay played, which no replay controls.
+  const TimingError noise = timing_error(handed_probe, byte_times(log_b.topics.at("/rov/rx")));
   for (const std::string topic : {"/sonar/rx", "/gps/rx"}) {
     ASSERT_EQ(log_b.concatenated(topic), log_a.concatenated(topic)) << topic;
     const auto ta = byte_times(log_a.topics.at(topic));
     const auto tb = byte_times(log_b.topics.at(topic));
-    const auto& handed = topic == "/sonar/rx" ? handed_sonar : handed_gps;
     ASSERT_EQ(ta.size(), tb.size());
-    ASSERT_EQ(ta.size(), handed.size());
     // The replay started at some moment: what must match is the pace, so each byte's delay is
-    // measured against the typical delay (the median) of the whole stream. The same measure of
-    // the recording itself (handed to the pty, read by daemon A) is the baseline: the noise a
-    // two-core machine puts on any pty-to-daemon path in this run, which no replay controls.
+    // measured against the typical delay (the median) of the whole stream.
     const TimingError replayed = timing_error(ta, tb);
-    const TimingError recorded = timing_error(handed, ta);
     std::printf(
         "%s: %zu bytes; replay timing error per byte: median %.3f ms, p90 %.3f ms, max "
-        "%.3f ms, %.1f %% within 1 ms; the recording's own: median %.3f ms, p90 %.3f "
-        "ms%s\n",
+        "%.3f ms, %.1f %% within 1 ms; the probe's at the same time: median %.3f ms, p90 %.3f "
+        "ms, p99 %.3f ms, max %.3f ms%s\n",
         topic.c_str(), ta.size(), replayed.p50_ms, replayed.p90_ms, replayed.max_ms,
-        100.0 * replayed.within_1ms, recorded.p50_ms, recorded.p90_ms,
+        100.0 * replayed.within_1ms, noise.p50_ms, noise.p90_ms, noise.p99_ms, noise.max_ms,
         realtime ? "" : " (no real-time priority)");
-    // Within 1 ms for nearly every byte on a quiet machine; on a busy one, within what the
-    // recording path itself showed in this run, twice over.
-    EXPECT_LE(replayed.p50_ms, std::max(0.5, 2.0 * recorded.p50_ms)) << topic;
-    EXPECT_LE(replayed.p90_ms, std::max(1.0, 2.0 * recorded.p90_ms)) << topic;
+    // Within 0.5 ms (median) and 1 ms (nine bytes in ten) on a quiet machine. On a busy one,
+    // within what the probe showed at the same moments: twice its median; for nine bytes in
+    // ten, twice its 90th percentile or its 99th, whichever is more (the GPS stream is 30
+    // sentences: three caught by one of the machine's stalls are a tenth of it).
+    EXPECT_LE(replayed.p50_ms, std::max(0.5, 2.0 * noise.p50_ms)) << topic;
+    EXPECT_LE(replayed.p90_ms, std::max({1.0, 2.0 * noise.p90_ms, noise.p99_ms})) << topic;
   }
   test::expect_mcap_core_agrees(files_a[0]);
   test::expect_mcap_core_agrees(files_b[0]);
