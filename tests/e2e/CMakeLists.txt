@@ -14,6 +14,13 @@ cavemap_add_gtest(test_georef_export LABEL e2e SOURCES test_georef_export.cpp TI
   LIBS PkgConfig::GEOGRAPHICLIB)
 add_dependencies(test_georef_export cavemap)
 add_dependencies(test_pose_e2e cavemapd)
+# The daemon's pose against the simulator's true track (two pool stations at 8x, about 20 s).
+# Its bounds for moving phases allow for scheduling delays; like the survey, it takes both of
+# CI's cores so that ctest runs nothing beside it.
+cavemap_add_gtest(test_pose_track_e2e LABEL e2e SOURCES test_pose_track_e2e.cpp TIMEOUT 180
+  WHOLE)
+add_dependencies(test_pose_track_e2e cavemapd)
+set_tests_properties(test_pose_track_e2e PROPERTIES PROCESSORS 2)
 cavemap_add_gtest(test_videoray_e2e LABEL e2e SOURCES test_videoray_daemon.cpp TIMEOUT 120)
 add_dependencies(test_videoray_e2e cavemapd)
 cavemap_add_gtest(test_import_v4log LABEL e2e TIMEOUT 120
@@ -27,6 +34,10 @@ add_dependencies(test_cli_fill cavemap cavemapd)
 cavemap_add_gtest(test_survey_e2e LABEL e2e SOURCES test_survey_e2e.cpp TIMEOUT 420 WHOLE
   LIBS PkgConfig::GEOGRAPHICLIB)
 add_dependencies(test_survey_e2e cavemapd cavemap)
+# Its simulated head renders pings on a thread of its own and drops what it cannot render in
+# time, so the map it measures depends on the CPU it gets: it takes both of CI's cores, and
+# ctest starts nothing else beside it (docs/testing.md).
+set_tests_properties(test_survey_e2e PROPERTIES PROCESSORS 2)
 # The live viewer: headless Chromium on the page, a Foxglove client, hostile HTTP input, the
 # log's Foxglove channels; one survey shared by the cases (WHOLE).
 cavemap_add_gtest(test_viewer_e2e LABEL e2e SOURCES test_viewer_e2e.cpp LIBS cavemap_mcap_check
