@@ -223,7 +223,7 @@ TEST_F(NmeaE2e, TheProjectsDecoderReadsTheDaemonsPoseBack) {
 }
 
 TEST_F(NmeaE2e, GpsdReadsTheTcpStreamAndThePtyAndItsTpvMatchesThePose) {
-  const unsigned gpsd_port = test::free_tcp_port();
+  const unsigned gpsd_port = test::recently_free_tcp_port();
   const auto pty = d.dir() / "nmea-pty";
   ASSERT_TRUE(std::filesystem::exists(pty));
   // -N foreground, -n poll at once, -b never write to a device (the pty is ours), -S its port.

@@ -10,8 +10,6 @@
 #include <filesystem>
 #include <fstream>
 
-#include <netinet/in.h>
-#include <sys/socket.h>
 #include <unistd.h>
 
 #include "api_test_client.hpp"
@@ -40,24 +38,6 @@ protocol::UtcDate today() {
   std::tm tm{};
   gmtime_r(&now, &tm);
   return {tm.tm_year + 1900, tm.tm_mon + 1, tm.tm_mday};
-}
-
-// A port the kernel just gave out and took back. gpsd cannot be told to take any free port and
-// say which (as cavemapd can), so start_gpsfake() checks that the gpsd it started answers there
-// and tries another port if not.
-unsigned recently_free_tcp_port() {
-  const int s = ::socket(AF_INET, SOCK_STREAM | SOCK_CLOEXEC, 0);
-  sockaddr_in a{};
-  a.sin_family = AF_INET;
-  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
-  socklen_t len = sizeof a;
-  unsigned port = 0;
-  if (::bind(s, reinterpret_cast<sockaddr*>(&a), sizeof a) == 0 &&
-      ::getsockname(s, reinterpret_cast<sockaddr*>(&a), &len) == 0) {
-    port = ntohs(a.sin_port);
-  }
-  ::close(s);
-  return port;
 }
 
 struct GpsdSource : testing::Test {
@@ -96,7 +76,7 @@ struct GpsdSource : testing::Test {
   void start_gpsfake() {
     const bool pick_port = port == 0;
     for (int attempt = 0; attempt < 5; ++attempt) {
-      if (pick_port) port = recently_free_tcp_port();
+      if (pick_port) port = test::recently_free_tcp_port();
       // -n: gpsd reads the pty at once; -c: a sentence every 50 ms; the log loops.
       const char* path = std::getenv("PATH");
       auto c = sim::ChildProcess::spawn(

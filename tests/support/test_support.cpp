@@ -85,6 +85,11 @@ RefusingPort::~RefusingPort() {
   if (fd_ >= 0) ::close(fd_);
 }
 
+unsigned recently_free_tcp_port() {
+  RefusingPort held;
+  return held.port();
+}
+
 std::string read_file(const std::filesystem::path& p) {
   std::ifstream in(p, std::ios::binary);
   std::ostringstream s;

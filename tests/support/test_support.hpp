@@ -62,6 +62,11 @@ class RefusingPort {
   unsigned port_ = 0;
 };
 
+// A port the kernel just gave out and took back, for programs (gpsd) that cannot be told to
+// take any free port and say which, as cavemapd can. Another process may take it meanwhile:
+// the caller checks that the program answers there and tries again if not.
+[[nodiscard]] unsigned recently_free_tcp_port();
+
 // Reads a whole file; empty if missing.
 [[nodiscard]] std::string read_file(const std::filesystem::path& p);
 
