@@ -15,6 +15,7 @@
 #include "cavemap/daemon/map_worker.hpp"
 #include "cavemap/daemon/nmea_output.hpp"
 #include "cavemap/daemon/pose_component.hpp"
+#include "cavemap/daemon/ray_road.hpp"
 #include "cavemap/daemon/usb_hotplug.hpp"
 #include "cavemap/daemon/viewer_component.hpp"
 #include "cavemap/drivers/clock.hpp"
@@ -100,29 +101,6 @@ int App::run() {
 
 namespace {
 
-// A ray's log times: its ping's UTC receive time, and the monotonic time it was placed.
-protocol::RxTime ray_log_time(const mapping::PlacedRay& ray) {
-  return {drivers::now().steady_ns, ray.time_ns};
-}
-
-// Every placed ray to the map worker, and to the acquisition log on its way (/map/rays), so
-// `cavemap map` rebuilds this very map offline; the frame's origin likewise (/map/anchor).
-void connect_pose_to_map(PoseComponent& pose, MapWorker& map, AcquisitionLog& log) {
-  pose.add_ray_sink([&map, &log](const mapping::PlacedRay& ray) {
-    log.log_derived(protocol::acqlog::kPlacedRaysTopic, protocol::acqlog::kPlacedRayFormat,
-                    ray_log_time(ray), mapping::encode_placed_ray(ray));
-    map.submit(ray);
-  });
-  pose.add_anchor_listener([&map, &log](const mapping::pose::GeoAnchor& a) {
-    const nlohmann::json j = {
-        {"lat_deg", a.lat_deg}, {"lon_deg", a.lon_deg}, {"height_m", a.height_m}};
-    const std::string text = j.dump();
-    log.log_derived(protocol::acqlog::kAnchorTopic, protocol::acqlog::kAnchorFormat, drivers::now(),
-                    protocol::ByteVector(text.begin(), text.end()));
-    map.set_anchor(mapping::GeoAnchor{a.lat_deg, a.lon_deg, a.height_m});
-  });
-}
-
 // The viewer's hook on the ray path: each placed ray and the pose it was placed with, for the
 // ROV marker, its track and the beam (the page, Foxglove clients, the log's Foxglove channels).
 void connect_pose_to_viewer(PoseComponent& pose, ViewerComponent& viewer) {
@@ -144,16 +122,10 @@ void App::make_components() {
   MapWorker* map = nullptr;
   FillService* fill = nullptr;
   if (config_.map.enabled) {
-    std::unique_ptr<MapWorker> worker;
-    if (config_.pose.enabled) {
-      continue_map_frame();
-      // The pose estimator places the rays; the map worker only integrates them.
-      worker = std::make_unique<MapWorker>(*context_, config_.map, nullptr);
-    } else {
-      // No pose estimator: every ping is placed at map.fixed_pose (a tripod, a bench test).
-      worker = std::make_unique<MapWorker>(*context_);
-    }
+    // The map's single writer: it only integrates what the ray road hands it.
+    auto worker = std::make_unique<MapWorker>(*context_);
     map = worker.get();
+    if (config_.pose.enabled) continue_map_frame(*map);
     components_.push_back(std::move(worker));
     // The API's fill request, on the map worker's snapshots (docs/fill.md).
     auto fill_service =
@@ -168,9 +140,20 @@ void App::make_components() {
       *context_, map, fill, [this] { return status_json(); }, *acquisition_log);
   ViewerComponent* live_viewer = viewer.get();
   components_.push_back(std::move(viewer));
+  // The ray road (ray_road.hpp): every placed ray is read, logged and integrated there. Without
+  // the pose estimator it places every ping at map.fixed_pose itself (a tripod, a bench test).
+  auto road = std::make_unique<RayRoad>(
+      *context_, map, *acquisition_log,
+      config_.pose.enabled ? nullptr
+                           : std::make_unique<mapping::FixedPoseRaySource>(config_.map.fixed_pose));
+  RayRoad* rays = road.get();
+  components_.push_back(std::move(road));
   if (config_.pose.enabled) {
     auto pose = std::make_unique<PoseComponent>(*context_);
-    if (map != nullptr) connect_pose_to_map(*pose, *map, *acquisition_log);
+    pose->add_ray_sink([rays](const mapping::PlacedRay& ray) { rays->on_ray(ray); });
+    pose->add_anchor_listener([rays](const mapping::pose::GeoAnchor& a) {
+      rays->on_anchor(mapping::GeoAnchor{a.lat_deg, a.lon_deg, a.height_m});
+    });
     connect_pose_to_viewer(*pose, *live_viewer);
     log_pose_track(*pose, *acquisition_log);
     // The ROV's position for chart plotters (docs/georeferencing.md); after the pose estimator
@@ -183,29 +166,21 @@ void App::make_components() {
   }
 }
 
-void App::continue_map_frame() {
+void App::continue_map_frame(const MapWorker& map) {
   // A map continued from its save is in the frame of the dive that began it: the pose
   // estimator must use that origin, not the first fix of this run, or the new rays would land
   // metres off. A configured pose.anchor wins (the map worker warns if they differ).
   if (config_.pose.anchor) return;
-  const std::filesystem::path file = config_.state_dir / config_.map.file;
-  for (const auto& candidate : {file, std::filesystem::path(file.string() + ".prev")}) {
-    std::error_code ec;
-    if (!std::filesystem::exists(candidate, ec)) continue;
-    const auto header = mapping::read_map_header(candidate);
-    if (!header) continue;  // the map worker says why and moves it aside
-    if (const auto& a = header->params.anchor) {
-      mapping::pose::GeoAnchor anchor;
-      anchor.lat_deg = a->lat_deg;
-      anchor.lon_deg = a->lon_deg;
-      anchor.height_m = a->height_m;
-      anchor.source = "map " + candidate.filename().string();
-      config_.pose.anchor = anchor;
-      log_->info("pose: continuing the frame of {} ({:.7f}, {:.7f})", candidate.string(),
-                 a->lat_deg, a->lon_deg);
-    }
-    return;
-  }
+  const auto& a = map.anchor();
+  if (!a || map.stats().loaded_from.empty()) return;
+  mapping::pose::GeoAnchor anchor;
+  anchor.lat_deg = a->lat_deg;
+  anchor.lon_deg = a->lon_deg;
+  anchor.height_m = a->height_m;
+  anchor.source = "map " + std::filesystem::path(map.stats().loaded_from).filename().string();
+  config_.pose.anchor = anchor;
+  log_->info("pose: continuing the frame of {} ({:.7f}, {:.7f})", map.stats().loaded_from,
+             a->lat_deg, a->lon_deg);
 }
 
 void App::keep_environment() {

@@ -26,18 +26,15 @@ std::string utc_stamp(std::chrono::system_clock::time_point t) {
 
 }  // namespace
 
-MapWorker::MapWorker(AppContext& context)
-    : MapWorker(context, context.config.map,
-                std::make_unique<mapping::FixedPoseRaySource>(context.config.map.fixed_pose)) {}
+MapWorker::MapWorker(AppContext& context) : MapWorker(context, context.config.map) {}
 
-MapWorker::MapWorker(AppContext& context, mapping::MapConfig config,
-                     std::unique_ptr<mapping::RaySource> source)
+MapWorker::MapWorker(AppContext& context, mapping::MapConfig config)
     : context_(context),
       config_(std::move(config)),
-      source_(std::move(source)),
       log_(log::get("map")),
       file_(context.config.state_dir / config_.file) {
   stats_.queue_capacity = config_.queue_rays;
+  load();
 }
 
 MapWorker::~MapWorker() {
@@ -46,33 +43,15 @@ MapWorker::~MapWorker() {
 
 void MapWorker::start() {
   if (thread_.joinable()) return;
-  if (source_) {
-    subscription_ =
-        context_.bus.subscribe([this](std::string_view device, const protocol::Record& record) {
-          source_->on_record(device, record,
-                             [this](mapping::PlacedRay&& ray) { submit(std::move(ray)); });
-          const std::uint64_t rejected = source_->rejected();
-          std::lock_guard lock(mutex_);
-          if (rejected != stats_.rays_rejected) {
-            if (stats_.rays_rejected == 0) {
-              log_->warn("a sonar ping could not be placed (no bins or no bin length); counting");
-            }
-            stats_.rays_rejected = rejected;
-          }
-        });
-  }
-  {
-    std::lock_guard lock(mutex_);
-    stats_.state = "loading";
-  }
   thread_ = std::thread([this] { run(); });
 }
 
+void MapWorker::set_rejected(std::uint64_t rejected) {
+  std::lock_guard lock(mutex_);
+  stats_.rays_rejected = rejected;
+}
+
 void MapWorker::stop() {
-  if (subscription_ != 0) {
-    context_.bus.unsubscribe(subscription_);
-    subscription_ = 0;
-  }
   if (!thread_.joinable()) return;
   {
     std::lock_guard lock(mutex_);
@@ -114,9 +93,10 @@ void MapWorker::set_anchor(const mapping::GeoAnchor& anchor) {
 }
 
 void MapWorker::adopt_anchor(const mapping::GeoAnchor& anchor) {
-  const auto& current = map_->params().anchor;
+  mapping::OctreeMap& map = builder_->map();
+  const auto& current = map.params().anchor;
   if (!current) {
-    map_->set_anchor(anchor);
+    map.set_anchor(anchor);
     log_->info("map anchored at {:.7f}, {:.7f}, {:.2f} m", anchor.lat_deg, anchor.lon_deg,
                anchor.height_m);
   } else if (!(*current == anchor)) {
@@ -128,8 +108,6 @@ void MapWorker::adopt_anchor(const mapping::GeoAnchor& anchor) {
 }
 
 void MapWorker::run() {
-  load();
-  model_.emplace(config_.beam, map_->scale(), map_->resolution());
   publish(/*count_cells=*/true);
   {
     std::lock_guard lock(mutex_);
@@ -138,7 +116,7 @@ void MapWorker::run() {
   log_->info(
       "map {} ({} bricks, version {}), {} m cells, writing {}",
       stats().loaded_from.empty() ? "started empty" : "continues from " + stats().loaded_from,
-      stats().map.bricks, map_->version(), map_->resolution(), file_.string());
+      stats().map.bricks, builder_->map().version(), builder_->map().resolution(), file_.string());
 
   using clock = std::chrono::steady_clock;
   auto next_save = clock::now() + config_.save_interval;
@@ -187,13 +165,14 @@ void MapWorker::run() {
     std::lock_guard lock(mutex_);
     stats_.state = "stopped";
   }
-  log_->info("map stopped at version {}, {} rays integrated, {} dropped", map_->version(),
+  log_->info("map stopped at version {}, {} rays integrated, {} dropped", builder_->map().version(),
              stats().rays_integrated, stats().rays_dropped);
 }
 
 void MapWorker::load() {
   const mapping::MapParams wanted = config_.map_params();
-  map_.emplace(wanted);
+  builder_.emplace(config_, mapping::OctreeMap(wanted));
+  loaded_anchor_ = wanted.anchor;
   for (const auto& candidate : {file_, with_suffix(file_, ".prev")}) {
     std::error_code ec;
     if (!std::filesystem::exists(candidate, ec)) continue;
@@ -217,7 +196,8 @@ void MapWorker::load() {
     }
     if (!loaded->params().anchor && wanted.anchor) loaded->set_anchor(wanted.anchor);
     saved_version_ = loaded->version() - 1;
-    map_.emplace(std::move(*loaded));
+    loaded_anchor_ = loaded->params().anchor;
+    builder_.emplace(config_, std::move(*loaded));
     std::lock_guard lock(mutex_);
     stats_.loaded_from = candidate.string();
     return;
@@ -225,26 +205,21 @@ void MapWorker::load() {
 }
 
 void MapWorker::integrate(std::deque<mapping::PlacedRay>& batch) {
-  std::uint64_t integrated = 0, refused = 0, updates = 0;
-  for (const mapping::PlacedRay& ray : batch) {
-    if (!model_->accepts(ray)) {
-      ++refused;
-      continue;
-    }
-    updates += model_->integrate_into(ray, *map_);
-    ++integrated;
-  }
+  const mapping::MapBuilderStats before = builder_->stats();
+  for (const mapping::PlacedRay& ray : batch) builder_->add(ray);
+  const mapping::MapBuilderStats& after = builder_->stats();
+  const std::uint64_t refused = after.rays_refused - before.rays_refused;
   std::lock_guard lock(mutex_);
   if (refused > 0 && stats_.rays_refused == 0) {
-    log_->warn("a ray with impossible geometry was refused by the beam model; counting");
+    log_->warn("a ray with impossible geometry was refused by the sensor model; counting");
   }
-  stats_.rays_integrated += integrated;
+  stats_.rays_integrated += (after.rays - before.rays) - refused;
   stats_.rays_refused += refused;
-  stats_.cell_updates += updates;
+  stats_.cell_updates += after.cell_updates - before.cell_updates;
 }
 
 void MapWorker::publish(bool count_cells) {
-  mapping::MapSnapshot snap = map_->snapshot();
+  mapping::MapSnapshot snap = builder_->map().snapshot();
   mapping::MapStats st = snap.stats(count_cells);
   if (count_cells) last_cell_count_ = std::chrono::steady_clock::now();
   slot_.publish(std::move(snap));

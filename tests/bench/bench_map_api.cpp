@@ -126,9 +126,12 @@ struct Core : test::DaemonCore {
     config.api.max_clients = 64;
     config.map.publish_interval = 10ms;
     config.map.save_interval = 3600s;
+    // The slice model marks walls from the first ping (the fan model learns the background for
+    // 64 pings first); what is measured here is the API, whatever made the cells.
+    config.map.beam.shape = mapping::BeamShape::slice;
     make_context();
     watch->add_stream("ping", 20, 5, "pings");
-    worker = std::make_unique<daemon::MapWorker>(*context, config.map, nullptr);
+    worker = std::make_unique<daemon::MapWorker>(*context, config.map);
     map_api = std::make_unique<daemon::MapApi>(*context, worker.get());
     map_api->start();
     worker->start();

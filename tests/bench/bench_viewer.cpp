@@ -161,8 +161,11 @@ struct Core : test::DaemonCore {
     config.api.port = 0;
     config.api.http.port = 0;
     config.map.save_interval = 3600s;
+    // The slice model marks walls from the first ping (the fan model learns the background for
+    // 64 pings first); what is measured here is the API, whatever made the cells.
+    config.map.beam.shape = mapping::BeamShape::slice;
     make_context();
-    worker = std::make_unique<daemon::MapWorker>(*context, config.map, nullptr);
+    worker = std::make_unique<daemon::MapWorker>(*context, config.map);
     viewer::ViewerSources sources;
     sources.map = [w = worker.get()] { return w->snapshot(); };
     server = std::make_unique<viewer::ViewerServer>(io, config.api.http, std::move(sources), live);

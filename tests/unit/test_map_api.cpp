@@ -58,8 +58,11 @@ struct MapApiTest : testing::Test, test::DaemonCore {
     config.api.max_queue_bytes = queue_bytes;
     config.map.publish_interval = 20ms;
     config.map.save_interval = 3600s;
+    // The slice model marks walls from the first ping (the fan model learns the background for
+    // 64 pings first); what is measured here is the API, whatever made the cells.
+    config.map.beam.shape = mapping::BeamShape::slice;
     make_context();
-    if (with_worker) worker = std::make_unique<daemon::MapWorker>(*context, config.map, nullptr);
+    if (with_worker) worker = std::make_unique<daemon::MapWorker>(*context, config.map);
     map_api = std::make_unique<daemon::MapApi>(*context, worker.get());
     map_api->start();
     if (worker && start_worker) worker->start();

@@ -1,19 +1,25 @@
-// cavemapd's map worker: pings from the bus placed with the fixed pose and integrated on the
-// writer thread, the bounded queue and its drop count, snapshots for readers, saving, and
-// continuing after a restart (including from a damaged file).
+// cavemapd's map worker and the ray road into it: rays integrated on the writer thread through
+// the same builder `cavemap map` uses, the bounded queue and its drop count, snapshots for
+// readers, saving, continuing after a restart (including from a damaged file), and the road
+// placing pings from the bus at the fixed pose.
 #include <filesystem>
 #include <fstream>
 
 #include <gtest/gtest.h>
 #include <boost/asio/io_context.hpp>
 
+#include "cavemap/daemon/acquisition_log.hpp"
 #include "cavemap/daemon/api_server.hpp"
 #include "cavemap/daemon/config.hpp"
 #include "cavemap/daemon/map_worker.hpp"
+#include "cavemap/daemon/ray_road.hpp"
 #include "cavemap/daemon/watch_hub.hpp"
 #include "cavemap/drivers/bus.hpp"
 #include "cavemap/drivers/raw_sink.hpp"
+#include "cavemap/mapping/echo_detector.hpp"
+#include "cavemap/mapping/map_builder.hpp"
 #include "cavemap/mapping/map_file.hpp"
+#include "cavemap/mapping/ray_source.hpp"
 #include "map_workload.hpp"
 #include "test_support.hpp"
 
@@ -45,7 +51,8 @@ std::vector<test::Sweep> small_survey() {
   test::SurveyOptions o;
   o.stations = 1;
   o.horizontal = false;
-  o.pings_per_sweep = 40;
+  // More pings than the echo detector's warm-up (64), so that the later ones carry evidence.
+  o.pings_per_sweep = 100;
   return test::make_survey(o);
 }
 
@@ -55,58 +62,126 @@ bool integrated(Harness& h, MapWorker& w, std::uint64_t n) {
       h.io,
       [&] {
         const auto s = w.stats();
-        return s.rays_integrated >= n && w.snapshot() && w.snapshot()->stats().bricks > 0 &&
+        return s.rays_integrated >= n && s.rays_published >= n && w.snapshot() &&
                s.queue_length == 0;
       },
       10s);
 }
 
-TEST(MapWorker, IntegratesPingsFromTheBusWithTheFixedPose) {
+// The rays of a survey as the ray road hands them over: each with the echo detector's reading,
+// in order, so that a map continued across a restart still reads every ping the same.
+std::vector<mapping::PlacedRay> read_rays(const std::vector<mapping::PlacedRay>& rays) {
+  mapping::EchoDetector detector;
+  std::vector<mapping::PlacedRay> read;
+  for (mapping::PlacedRay r : rays) {
+    r.reading = detector.read(r.intensities, r.bin_length_m);
+    read.push_back(std::move(r));
+  }
+  return read;
+}
+
+// The map `cavemap map` builds from the same rays (mapping::MapBuilder, the same sensor model).
+mapping::OctreeMap offline_map(const mapping::MapConfig& config,
+                               const std::vector<mapping::PlacedRay>& rays) {
+  mapping::MapBuilder builder(config);
+  for (const auto& ray : rays) builder.add(ray);
+  return std::move(builder.finish());
+}
+
+// Cells of `expected` that `got` (a map or a snapshot) holds differently.
+template <typename Map>
+std::uint64_t cells_that_differ(const mapping::OctreeMap& expected, const Map& got) {
+  std::uint64_t differ = 0;
+  expected.for_each_brick([&](const mapping::BrickView<mapping::kDefaultBrickLog2>& b) {
+    for (int i = 0; i < mapping::OctreeMap::kBrickCells; ++i) {
+      differ += got.get(mapping::OctreeMap::Geometry::cell_at(b.key, i)) != b.cells[i];
+    }
+  });
+  return differ;
+}
+
+TEST(MapWorker, IntegratesSubmittedRaysAsTheOfflineBuilderDoes) {
   test::TempDir dir;
   Harness h(dir.path());
-  const auto survey = small_survey();
-  h.config.map.fixed_pose = survey[0].pose;
+  const auto rays = read_rays(small_survey()[0].rays);
   MapWorker worker(*h.context);
   worker.start();
-  for (const auto& ping : survey[0].pings) h.bus.publish("sonar", ping);
-  ASSERT_TRUE(integrated(h, worker, survey[0].pings.size()));
-  // The same rays through the same beam model give the same map the worker built.
-  mapping::OctreeMap expected(h.config.map.map_params());
-  const mapping::BeamModel model(h.config.map.beam, expected.scale(), expected.resolution());
-  for (const auto& ray : survey[0].rays) model.integrate_into(ray, expected);
+  for (const auto& ray : rays) worker.submit(ray);
+  ASSERT_TRUE(integrated(h, worker, rays.size()));
+  const mapping::OctreeMap expected = offline_map(h.config.map, rays);
   ASSERT_TRUE(test::run_until(
       h.io,
       [&] {
         return worker.snapshot()->stats(true).known_cells == expected.stats(true).known_cells;
       },
       5s));
-  const auto snap = worker.snapshot();
-  expected.for_each_brick([&](const mapping::BrickView<mapping::kDefaultBrickLog2>& b) {
-    for (int i = 0; i < mapping::OctreeMap::kBrickCells; ++i) {
-      const auto k = mapping::OctreeMap::Geometry::cell_at(b.key, i);
-      ASSERT_EQ(snap->get(k), b.cells[i]);
-    }
-  });
+  ASSERT_GT(expected.stats(true).known_cells, 0u);
+  EXPECT_EQ(cells_that_differ(expected, *worker.snapshot()), 0u);
   const auto status = worker.status();
   ASSERT_TRUE(status);
   EXPECT_EQ((*status)["state"], "running");
-  EXPECT_EQ((*status)["rays"]["integrated"], survey[0].pings.size());
+  EXPECT_EQ((*status)["rays"]["integrated"], rays.size());
   EXPECT_EQ((*status)["rays"]["dropped"], 0);
   EXPECT_GT((*status)["bricks"].get<int>(), 0);
   EXPECT_GT((*status)["cell_updates"].get<int>(), 0);
-  // Other records on the bus are ignored; a ping with no bins is counted, not integrated.
-  protocol::SonarPing empty;
-  h.bus.publish("sonar", empty);
-  EXPECT_EQ(worker.stats().rays_rejected, 1u);
   worker.stop();
   EXPECT_EQ(worker.stats().state, "stopped");
+}
+
+TEST(RayRoad, PlacesPingsFromTheBusAtTheFixedPoseReadsThemAndCountsTheUnplaceable) {
+  test::TempDir dir;
+  Harness h(dir.path());
+  const auto survey = small_survey();
+  h.config.map.fixed_pose = survey[0].pose;
+  AcquisitionLogConfig log_config;
+  log_config.enabled = false;
+  AcquisitionLog log(*h.context, log_config, LogFileOptions{});
+  MapWorker worker(*h.context);
+  RayRoad road(*h.context, &worker, log,
+               std::make_unique<mapping::FixedPoseRaySource>(h.config.map.fixed_pose));
+  std::vector<mapping::PlacedRay> seen;
+  road.add_listener([&](const mapping::PlacedRay& r) { seen.push_back(r); });
+  worker.start();
+  road.start();
+  for (const auto& ping : survey[0].pings) h.bus.publish("sonar", ping);
+  ASSERT_TRUE(integrated(h, worker, survey[0].pings.size()));
+  // Every ping placed where the survey placed it, and read by the fan model's detector.
+  ASSERT_EQ(seen.size(), survey[0].rays.size());
+  const auto expected_rays = read_rays(survey[0].rays);
+  for (std::size_t i = 0; i < seen.size(); ++i) {
+    EXPECT_NEAR(seen[i].origin.x, expected_rays[i].origin.x, 1e-9) << i;
+    EXPECT_NEAR(seen[i].direction.y, expected_rays[i].direction.y, 1e-9) << i;
+    ASSERT_TRUE(seen[i].reading) << i;
+    EXPECT_EQ(*seen[i].reading, *expected_rays[i].reading) << i;
+  }
+  const mapping::OctreeMap expected = offline_map(h.config.map, expected_rays);
+  ASSERT_TRUE(test::run_until(
+      h.io,
+      [&] {
+        return worker.snapshot()->stats(true).known_cells == expected.stats(true).known_cells;
+      },
+      5s));
+  EXPECT_EQ(cells_that_differ(expected, *worker.snapshot()), 0u);
+  // A ping with no bins is counted, not integrated; other devices' records are ignored.
+  h.bus.publish("sonar", protocol::SonarPing{});
+  EXPECT_EQ(worker.stats().rays_rejected, 1u);
+  const auto status = road.status();
+  ASSERT_TRUE(status);
+  EXPECT_EQ((*status)["placement"], "fixed_pose");
+  EXPECT_EQ((*status)["rays"], survey[0].rays.size());
+  EXPECT_EQ((*status)["rejected"], 1);
+  EXPECT_EQ((*status)["reading"]["learning"].get<std::uint64_t>(),
+            std::min<std::uint64_t>(seen.size(), static_cast<std::uint64_t>(
+                                                     mapping::EchoDetectorParams{}.warmup_pings)));
+  road.stop();
+  worker.stop();
 }
 
 TEST(MapWorker, AFullQueueDropsAndCounts) {
   test::TempDir dir;
   Harness h(dir.path());
   h.config.map.queue_rays = 16;
-  MapWorker worker(*h.context, h.config.map, nullptr);
+  MapWorker worker(*h.context, h.config.map);
   // Not started: nothing drains the queue, so exactly the capacity is accepted.
   const auto survey = small_survey();
   int accepted = 0;
@@ -122,53 +197,44 @@ TEST(MapWorker, AFullQueueDropsAndCounts) {
 
 TEST(MapWorker, SavesOnStopAndARestartContinues) {
   test::TempDir dir;
-  const auto survey = small_survey();
+  const auto rays = read_rays(small_survey()[0].rays);
   std::uint64_t version = 0, cells = 0;
+  const std::size_t split = 80;  // past the detector's warm-up: both runs add evidence
   {
     Harness h(dir.path());
-    MapWorker worker(*h.context, h.config.map, nullptr);
+    MapWorker worker(*h.context, h.config.map);
     worker.start();
-    for (std::size_t i = 0; i < 20; ++i) worker.submit(survey[0].rays[i]);
-    ASSERT_TRUE(integrated(h, worker, 20));
+    for (std::size_t i = 0; i < split; ++i) worker.submit(rays[i]);
+    ASSERT_TRUE(integrated(h, worker, split));
     worker.stop();
     ASSERT_TRUE(std::filesystem::exists(worker.file()));
     EXPECT_EQ(worker.stats().saves, 1u);
     version = worker.snapshot()->version();
     cells = worker.snapshot()->stats(true).known_cells;
+    ASSERT_GT(cells, 0u);
     auto header = mapping::read_map_header(worker.file());
     ASSERT_TRUE(header) << header.error();
     EXPECT_EQ(header->version, version);
   }
   {
     Harness h(dir.path());
-    MapWorker worker(*h.context, h.config.map, nullptr);
+    MapWorker worker(*h.context, h.config.map);
     worker.start();
     ASSERT_TRUE(test::run_until(
         h.io, [&] { return worker.stats().state == "running"; }, 10s));
     EXPECT_EQ(worker.stats().loaded_from, worker.file().string());
     EXPECT_EQ(worker.snapshot()->stats(true).known_cells, cells);
     EXPECT_GT(worker.snapshot()->version(), version);  // versions go on, never back
-    for (std::size_t i = 20; i < survey[0].rays.size(); ++i) worker.submit(survey[0].rays[i]);
-    ASSERT_TRUE(integrated(h, worker, survey[0].rays.size() - 20));
+    for (std::size_t i = split; i < rays.size(); ++i) worker.submit(rays[i]);
+    ASSERT_TRUE(integrated(h, worker, rays.size() - split));
     worker.stop();
     // The earlier save is kept beside the new one.
     EXPECT_TRUE(std::filesystem::exists(worker.file().string() + ".prev"));
   }
   // The two runs together equal one uninterrupted run.
-  mapping::OctreeMap expected;
-  const mapping::BeamModel model(mapping::MapConfig{}.beam, expected.scale(),
-                                 expected.resolution());
-  for (const auto& ray : survey[0].rays) model.integrate_into(ray, expected);
   auto saved = mapping::load_map<mapping::kDefaultBrickLog2>(dir / "map.cvm");
   ASSERT_TRUE(saved) << saved.error();
-  EXPECT_EQ(mapping::encode_map(saved->snapshot()).size() > 0, true);
-  std::uint64_t differ = 0;
-  expected.for_each_brick([&](const mapping::BrickView<mapping::kDefaultBrickLog2>& b) {
-    for (int i = 0; i < mapping::OctreeMap::kBrickCells; ++i) {
-      differ += saved->get(mapping::OctreeMap::Geometry::cell_at(b.key, i)) != b.cells[i];
-    }
-  });
-  EXPECT_EQ(differ, 0u);
+  EXPECT_EQ(cells_that_differ(offline_map(mapping::MapConfig{}, rays), *saved), 0u);
 }
 
 TEST(MapWorker, ADamagedSaveIsMovedAsideAndThePreviousOneUsed) {
@@ -176,17 +242,18 @@ TEST(MapWorker, ADamagedSaveIsMovedAsideAndThePreviousOneUsed) {
   const auto survey = small_survey();
   {
     Harness h(dir.path());
-    MapWorker worker(*h.context, h.config.map, nullptr);
+    MapWorker worker(*h.context, h.config.map);
     worker.start();
-    worker.submit(survey[0].rays[0]);
+    worker.submit(read_rays(survey[0].rays).back());  // a ray with evidence
     ASSERT_TRUE(integrated(h, worker, 1));
+    ASSERT_GT(worker.snapshot()->stats().bricks, 0u);
     worker.stop();
   }
   // A good .prev, and a truncated newest file.
   std::filesystem::copy_file(dir / "map.cvm", dir / "map.cvm.prev");
   std::filesystem::resize_file(dir / "map.cvm", 50);
   Harness h(dir.path());
-  MapWorker worker(*h.context, h.config.map, nullptr);
+  MapWorker worker(*h.context, h.config.map);
   worker.start();
   ASSERT_TRUE(test::run_until(
       h.io, [&] { return worker.stats().state == "running"; }, 10s));
@@ -206,7 +273,7 @@ TEST(MapWorker, PeriodicSavesAndASaveErrorIsReported) {
   test::TempDir dir;
   Harness h(dir.path());
   h.config.map.save_interval = std::chrono::seconds(1);
-  MapWorker worker(*h.context, h.config.map, nullptr);
+  MapWorker worker(*h.context, h.config.map);
   worker.start();
   worker.submit(small_survey()[0].rays[0]);
   ASSERT_TRUE(test::run_until(
@@ -218,7 +285,7 @@ TEST(MapWorker, PeriodicSavesAndASaveErrorIsReported) {
   // A state directory that is a file: the save fails, is reported, and mapping goes on.
   std::ofstream(dir / "blocked") << "x";
   Harness b(dir / "blocked");
-  MapWorker blocked(*b.context, b.config.map, nullptr);
+  MapWorker blocked(*b.context, b.config.map);
   blocked.start();
   blocked.submit(small_survey()[0].rays[0]);
   ASSERT_TRUE(integrated(b, blocked, 1));

@@ -135,7 +135,8 @@ TEST(PosePipeline, EveryRayOfASweepHasItsOwnPose) {
     const double s = static_cast<double>(r.time_ns - kUtcEpochNs) * 1e-9;
     EXPECT_NEAR(r.origin.x, s, 1e-6) << i;
     // Ahead of a horizontal head, turned by the ROV's heading and the bearing.
-    const double b = 10.0 * s + bearing_from_ahead_deg(static_cast<std::uint16_t>(3200 + 32 * i));
+    const double b =
+        10.0 * s + 32.0 * static_cast<double>(i) * protocol::seanet::kDegreesPerBearingUnit;
     EXPECT_NEAR(r.direction.x, std::sin(deg_to_rad(b)), 1e-9) << i;
     EXPECT_NEAR(r.direction.y, std::cos(deg_to_rad(b)), 1e-9) << i;
     if (i > 0) {

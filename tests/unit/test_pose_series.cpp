@@ -3,6 +3,7 @@
 
 #include "cavemap/mapping/pose/angles.hpp"
 #include "cavemap/mapping/pose/sample_series.hpp"
+#include "cavemap/protocol/records/sonar.hpp"
 
 using namespace cavemap::mapping::pose;
 
@@ -33,16 +34,23 @@ TEST(PoseAngles, HeadingInterpolationNeverGoesTheLongWayRound) {
   EXPECT_NEAR(lerp_heading_deg(100.0, 200.0, 0.5), 150.0, 1e-12);
 }
 
+// The ping's bearing as degrees from the head's forward, the one conversion the map uses.
+double ahead_deg(std::uint16_t bearing) {
+  cavemap::protocol::SonarPing p;
+  p.bearing = bearing;
+  return rad_to_deg(p.head_angle_rad());
+}
+
 TEST(PoseAngles, SeanetBearingsFollowTheReference) {
-  // seanet.md §6: b = 4622 is +80.0° from ahead (rounded to 0.1°: 1422 · 0.05625 = 79.9875);
-  // 3200 ahead, 1600 left, 0 astern.
-  EXPECT_NEAR(bearing_from_ahead_deg(4622), 80.0, 0.05);
-  EXPECT_DOUBLE_EQ(bearing_from_ahead_deg(4622), 79.9875);
-  EXPECT_DOUBLE_EQ(bearing_from_ahead_deg(3200), 0.0);
-  EXPECT_DOUBLE_EQ(bearing_from_ahead_deg(4800), 90.0);
-  EXPECT_DOUBLE_EQ(bearing_from_ahead_deg(1600), -90.0);
-  EXPECT_DOUBLE_EQ(bearing_from_ahead_deg(0), -180.0);
-  EXPECT_NEAR(bearing_from_ahead_deg(6399), 179.94375, 1e-12);
+  // docs/protocols (SeaNet bearings): b = 4622 is +80.0° from ahead (rounded to 0.1°: 1422 ·
+  // 0.05625 = 79.9875); 3200 ahead, 1600 left, 0 astern.
+  EXPECT_NEAR(ahead_deg(4622), 80.0, 0.05);
+  EXPECT_DOUBLE_EQ(ahead_deg(4622), 79.9875);
+  EXPECT_DOUBLE_EQ(ahead_deg(3200), 0.0);
+  EXPECT_DOUBLE_EQ(ahead_deg(4800), 90.0);
+  EXPECT_DOUBLE_EQ(ahead_deg(1600), -90.0);
+  EXPECT_DOUBLE_EQ(ahead_deg(0), -180.0);
+  EXPECT_NEAR(ahead_deg(6399), 179.94375, 1e-12);
 }
 
 TEST(PoseSeries, InterpolationIsExactOnALinearSignal) {

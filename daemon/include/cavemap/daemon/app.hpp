@@ -30,6 +30,8 @@
 
 namespace cavemap::daemon {
 
+class MapWorker;
+
 class App {
  public:
   explicit App(DaemonConfig config);
@@ -49,7 +51,7 @@ class App {
   // Creates the components the configuration asks for (one line per component kind).
   void make_components();
   // Before the pose estimator is made: adopt the origin of the map being continued.
-  void continue_map_frame();
+  void continue_map_frame(const MapWorker& map);
   void start_devices();
   void keep_environment();
   // Device events, pings and navigation records to the API's watch streams.

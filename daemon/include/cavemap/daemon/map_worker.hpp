@@ -1,14 +1,16 @@
 #pragma once
 // cavemapd's map worker: the map's single writer, on its own thread (docs/map.md).
 //
-// - Rays come from a RaySource on the event loop (the pose estimator, or until it lands a fixed
-//   pose from config: map.fixed_pose), or from submit() on any thread, into a bounded queue; a
-//   full queue drops the ray and counts it, so a slow writer never stalls acquisition.
-// - The thread integrates them with the beam model, publishes a snapshot for readers every
-//   map.publish_interval_ms (snapshot()), and saves one to state_dir/map.file every
-//   map.save_interval_s and on stop; the file it replaces is kept as <file>.prev.
-// - At start it continues from the saved map (or from <file>.prev if the newest is damaged; a
-//   damaged file is renamed aside, never deleted).
+// - Rays come only through submit(), from the ray road (ray_road.hpp: placed, read, logged), on
+//   any thread, into a bounded queue; a full queue drops the ray and counts it, so a slow writer
+//   never stalls acquisition.
+// - The thread integrates them (mapping::MapBuilder: the sensor model `cavemap map` uses too),
+//   publishes a snapshot for readers every map.publish_interval_ms (snapshot()), and saves one to
+//   state_dir/map.file every map.save_interval_s and on stop; the file it replaces is kept as
+//   <file>.prev.
+// - It continues from the saved map (or from <file>.prev if the newest is damaged; a damaged
+//   file is renamed aside, never deleted), loaded when it is made, so the map's anchor is known
+//   before the pose estimator starts (anchor()).
 // - Readers (the API, exporters) take snapshot() and read it as long as they like, on any thread:
 //   the writer takes no lock to update cells and never waits for them.
 
@@ -27,10 +29,9 @@
 #include <spdlog/logger.h>
 
 #include "cavemap/daemon/component.hpp"
-#include "cavemap/mapping/sonar_model.hpp"
+#include "cavemap/mapping/map_builder.hpp"
 #include "cavemap/mapping/map_config.hpp"
 #include "cavemap/mapping/octree_map.hpp"
-#include "cavemap/mapping/ray_source.hpp"
 #include "cavemap/mapping/snapshot_slot.hpp"
 
 namespace cavemap::daemon {
@@ -40,7 +41,7 @@ struct MapWorkerStats {
   std::string state = "created";      // created, loading, running, stopped
   std::uint64_t rays_received = 0;    // accepted into the queue
   std::uint64_t rays_dropped = 0;     // queue full
-  std::uint64_t rays_rejected = 0;    // the ray source could not place the ping
+  std::uint64_t rays_rejected = 0;    // the ray road could not place the ping (set_rejected)
   std::uint64_t rays_integrated = 0;  // through the beam model
   std::uint64_t rays_refused = 0;     // the beam model refused the geometry
   std::uint64_t cell_updates = 0;
@@ -60,12 +61,10 @@ struct MapWorkerStats {
 
 class MapWorker final : public Component {
  public:
-  // Reads context.config.map; places rays with a FixedPoseRaySource.
+  // Reads context.config.map, and loads the saved map (state_dir/map.file) if there is one.
   explicit MapWorker(AppContext& context);
-  // Explicit settings and source (tests; the pose estimator's wiring). `source` may be null:
-  // then rays arrive only through submit().
-  MapWorker(AppContext& context, mapping::MapConfig config,
-            std::unique_ptr<mapping::RaySource> source);
+  // Explicit settings (tests).
+  MapWorker(AppContext& context, mapping::MapConfig config);
   ~MapWorker() override;
   MapWorker(const MapWorker&) = delete;
   MapWorker& operator=(const MapWorker&) = delete;
@@ -79,6 +78,10 @@ class MapWorker final : public Component {
 
   // A ray for the writer, from any thread. False (and counted) when the queue is full.
   bool submit(mapping::PlacedRay ray);
+  // How many pings the road could not place so far (STATUS shows it with the map's rays).
+  void set_rejected(std::uint64_t rejected);
+  // The loaded map's anchor, if it has one: the frame a continued map is in.
+  [[nodiscard]] const std::optional<mapping::GeoAnchor>& anchor() const { return loaded_anchor_; }
   // The local frame's geodetic origin, once the pose estimator knows it (any thread). A map
   // without an anchor takes it; a map that has one (continued from a save, or configured)
   // keeps its own, and a different one is logged: rays are then in the wrong frame.
@@ -101,10 +104,9 @@ class MapWorker final : public Component {
 
   AppContext& context_;
   mapping::MapConfig config_;
-  std::unique_ptr<mapping::RaySource> source_;
   std::shared_ptr<spdlog::logger> log_;
   std::filesystem::path file_;
-  std::uint64_t subscription_ = 0;
+  std::optional<mapping::GeoAnchor> loaded_anchor_;
 
   // The queue between the event loop and the writer.
   mutable std::mutex mutex_;
@@ -115,8 +117,7 @@ class MapWorker final : public Component {
   MapWorkerStats stats_;  // guarded by mutex_
 
   // The writer's own (only its thread touches them after start()).
-  std::optional<mapping::OctreeMap> map_;
-  std::optional<mapping::SonarModel> model_;
+  std::optional<mapping::MapBuilder> builder_;
   std::uint64_t saved_version_ = 0;  // the map version in the file on disk
   std::chrono::steady_clock::time_point last_cell_count_{};
 

@@ -23,8 +23,9 @@
 // the lower half's spread standing for the background's: for a Gaussian spread in dB (the
 // ring-down) median − q16 is one σ. Only the lower half is used because walls occupy a good part
 // of the pings at some ranges (a landed station scans the same walls at the same ranges for
-// minutes), and they lie in the upper half. Until `warmup_pings` pings of one geometry (bin count and length) have
-// been seen, or with `adaptive` off, the configured floor and near field are used alone.
+// minutes), and they lie in the upper half. Until `warmup_pings` pings of one geometry (bin count
+// and length) have been seen, or with `adaptive` off, the configured floor and near field are used
+// alone.
 //
 // Deterministic: the same pings in the same order give the same readings.
 
@@ -38,12 +39,12 @@ namespace cavemap::mapping {
 
 struct EchoDetectorParams {
   bool adaptive = true;
-  double min_threshold = 60.0;   // counts: no return is weaker than this
-  double sigma_factor = 3.5;     // how many spreads above the background's median
-  double min_spread = 6.0;       // counts: the spread is never taken as less than this
+  double min_threshold = 60.0;      // counts: no return is weaker than this
+  double sigma_factor = 3.5;        // how many spreads above the background's median
+  double min_spread = 6.0;          // counts: the spread is never taken as less than this
   double ring_down_counts = 160.0;  // a threshold above this marks the bin as near field
-  double min_range_m = 0.75;     // bins nearer than this are near field whatever the background
-  int min_run_bins = 2;          // bins in a row at or above the threshold to confirm a return
+  double min_range_m = 0.75;        // bins nearer than this are near field whatever the background
+  int min_run_bins = 2;             // bins in a row at or above the threshold to confirm a return
   int warmup_pings = 64;
   int memory_pings = 512;
   friend bool operator==(const EchoDetectorParams&, const EchoDetectorParams&) = default;
@@ -58,7 +59,7 @@ struct EchoReturn {
   // The run's centre of power (bins, fractional; 0.5 is the middle of bin 0): where the beam's
   // axis met the surface, less disturbed by speckle than the strongest bin.
   double centroid_bin = 0.0;
-  int last_bin = 0;   // the end of the run (inclusive)
+  int last_bin = 0;  // the end of the run (inclusive)
   std::uint8_t peak = 0;
   friend bool operator==(const EchoReturn&, const EchoReturn&) = default;
 };
@@ -85,8 +86,9 @@ class EchoDetector {
   // The threshold now applied at bin i of the current geometry (min_threshold before warm-up).
   [[nodiscard]] double threshold(std::size_t bin) const;
   [[nodiscard]] std::uint64_t pings_learnt() const { return learnt_; }
-  // Bins [0, near_field_bins()) are the near field now.
+  // Bins [0, near_field_bins()) are the near field now, of bin_length_m() each.
   [[nodiscard]] int near_field_bins() const { return near_field_bins_; }
+  [[nodiscard]] double bin_length_m() const { return bin_length_m_; }
 
  private:
   void reset(std::size_t bins, double bin_length_m);
@@ -104,8 +106,8 @@ class EchoDetector {
   std::vector<std::uint32_t> totals_;
   std::vector<float> threshold_;
   std::vector<double> median_, spread_;  // scratch of refresh_thresholds()
-  int fixed_near_bins_ = 0;  // nearer than min_range_m
-  int near_field_bins_ = 0;  // and the ring-down beyond it
+  int fixed_near_bins_ = 0;              // nearer than min_range_m
+  int near_field_bins_ = 0;              // and the ring-down beyond it
 };
 
 }  // namespace cavemap::mapping

@@ -8,10 +8,10 @@
 #include <memory>
 #include <string_view>
 
-#include "cavemap/mapping/sonar_model.hpp"
 #include "cavemap/mapping/map_config.hpp"
 #include "cavemap/mapping/octree_map.hpp"
 #include "cavemap/mapping/ray_source.hpp"
+#include "cavemap/mapping/sonar_model.hpp"
 
 namespace cavemap::mapping {
 
@@ -26,6 +26,8 @@ class MapBuilder {
  public:
   // `source` null: a FixedPoseRaySource at config.fixed_pose.
   explicit MapBuilder(const MapConfig& config, std::unique_ptr<RaySource> source = nullptr);
+  // Integrating into `map` (a map continued from its save): rays only, through add().
+  MapBuilder(const MapConfig& config, OctreeMap map);
 
   void on_record(std::string_view device, const protocol::Record& record);
   void add(const PlacedRay& ray);
