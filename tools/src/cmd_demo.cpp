@@ -8,13 +8,16 @@
 // the world's ground truth into the output folder. docs/accuracy.md describes the measure.
 
 #include <signal.h>
+#include <sys/resource.h>
 #include <unistd.h>
 
 #include <algorithm>
 #include <array>
+#include <atomic>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <future>
 #include <iterator>
 #include <memory>
 #include <optional>
@@ -30,6 +33,7 @@
 #include "cavemap/sim/daemon_port.hpp"
 #include "cavemap/sim/world/map_accuracy.hpp"
 #include "cavemap/sim/world/survey_run.hpp"
+#include "cavemap/sim/world/visibility.hpp"
 #include "densest_layer.hpp"
 #include "subcommands.hpp"
 
@@ -192,6 +196,76 @@ std::uint64_t read_fill_cells(const fs::path& json_file) {
   return j["cells_filled"].get<std::uint64_t>();
 }
 
+nlohmann::json accuracy_json(const sw::AccuracyReport& a) {
+  nlohmann::json precision_at = nlohmann::json::object();
+  for (std::size_t i = 0; i < sw::kPrecisionDistancesM.size(); ++i) {
+    precision_at[fmt::format("{}", sw::kPrecisionDistancesM[i])] = a.precision_at[i];
+  }
+  return {{"coverage", a.coverage},
+          {"coverage_in_plane", a.coverage_in_plane},
+          {"coverage_fan", a.coverage_fan},
+          {"precision", a.precision},
+          {"precision_at_m", precision_at},
+          {"false_positives",
+           {{"above_water", a.false_positives.above_water},
+            {"behind_wall", a.false_positives.behind_wall},
+            {"open_water", a.false_positives.open_water}}},
+          {"tolerance_m", a.tolerance_m},
+          {"wall_area_m2", a.wall_area_m2},
+          {"in_plane_area_m2", a.in_plane_area_m2},
+          {"fan_area_m2", a.fan_area_m2},
+          {"covered_area_m2", a.covered_area_m2},
+          {"occupied_cells", a.occupied_cells},
+          {"precise_cells", a.precise_cells}};
+}
+
+// The accuracy report's lines in the demo's summary (docs/accuracy.md explains each).
+void print_accuracy(const sw::AccuracyReport& a) {
+  std::printf("  coverage  %5.1f %% of %.0f m² of true wall", 100 * a.coverage, a.wall_area_m2);
+  if (a.in_plane_area_m2 > 0.0) {
+    std::printf(
+        "; %5.1f %% of the %.0f m² a scan plane could see, %5.1f %% of the %.0f m² the "
+        "fan could",
+        100 * a.coverage_in_plane, a.in_plane_area_m2, 100 * a.coverage_fan, a.fan_area_m2);
+  }
+  std::printf(
+      "\n  precision %5.1f %% of %zu occupied cells within %.2f m of a wall (%.1f %% "
+      "within %.1f m, %.1f %% within %.1f m)\n",
+      100 * a.precision_at[0], a.occupied_cells, sw::kPrecisionDistancesM[0],
+      100 * a.precision_at[1], sw::kPrecisionDistancesM[1], 100 * a.precision_at[2],
+      sw::kPrecisionDistancesM[2]);
+  const sw::FalsePositives& f = a.false_positives;
+  std::printf(
+      "  wrong cells: %zu above the water, %zu behind a wall or the floor, %zu in open "
+      "water\n",
+      f.above_water, f.behind_wall, f.open_water);
+}
+
+// What the survey could see (visibility.hpp), worked out on a thread of its own at the lowest
+// priority while the survey runs, so that it takes only what the simulator and the daemon leave.
+// Stopped (and waited for) when the demo ends early.
+class VisibilityWork {
+ public:
+  VisibilityWork(std::shared_ptr<const sw::World> world, std::shared_ptr<const sw::Survey> survey,
+                 const sw::TruthSurface& truth) {
+    result_ = std::async(std::launch::async, [this, world, survey, &truth] {
+      ::setpriority(PRIO_PROCESS, static_cast<id_t>(::gettid()), 19);  // this thread only
+      return sw::survey_visibility(world, survey, truth, {}, &cancel_);
+    });
+  }
+  ~VisibilityWork() {
+    cancel_ = true;
+    if (result_.valid()) result_.wait();
+  }
+  VisibilityWork(const VisibilityWork&) = delete;
+  VisibilityWork& operator=(const VisibilityWork&) = delete;
+  std::optional<std::vector<std::uint8_t>> get() { return result_.get(); }
+
+ private:
+  std::atomic<bool> cancel_{false};
+  std::future<std::optional<std::vector<std::uint8_t>>> result_;
+};
+
 int run_demo(DemoOptions o) {
   if (o.speed <= 0.0) o.speed = default_speed(o.world);
   const fs::path out = fs::absolute(o.out);
@@ -222,6 +296,12 @@ int run_demo(DemoOptions o) {
   if (!survey) throw CommandError(survey.error());
   const double duration = (*survey)->duration_s();
   const std::vector<sw::MountingSpan> spans = sw::mounting_spans(**survey);
+  // The ground truth at the map's cells (the generated configuration's resolution_m), and what
+  // the survey could see of it, for the accuracy report.
+  const double resolution_m =
+      sw::daemon_config(run, **world, spans[0].mounting)["map"].value("resolution_m", 0.1);
+  const sw::TruthSurface truth = sw::truth_of(**world, resolution_m);
+  VisibilityWork visibility(*world, *survey, truth);
 
   std::vector<fs::path> configs;
   for (std::size_t i = 0; i < spans.size(); ++i) {
@@ -336,8 +416,13 @@ int run_demo(DemoOptions o) {
   if (!map) throw CommandError(fmt::format("the daemon's map: {}", map.error()));
   const mapping::MapStats ms = map->stats(true);
   if (!o.quiet) std::printf("measuring the map against the ground truth ...\n");
-  const sw::TruthSurface truth = sw::truth_of(**world, map->resolution());
-  auto acc = sw::map_accuracy(truth, *map);
+  std::fflush(stdout);
+  if (map->resolution() != resolution_m) {
+    throw CommandError(fmt::format("the daemon's map has {} m cells, the configuration said {}",
+                                   map->resolution(), resolution_m));
+  }
+  const std::optional<std::vector<std::uint8_t>> visible = visibility.get();
+  auto acc = sw::map_accuracy(truth, *map, visible ? &*visible : nullptr);
   if (!acc) throw CommandError(fmt::format("accuracy: {}", acc.error()));
 
   std::vector<std::string> outputs;
@@ -374,7 +459,7 @@ int run_demo(DemoOptions o) {
     cells_filled = read_fill_cells(fill_json);
     auto merged = mapping::load_map<mapping::OctreeMap::kBrickLog2>(merged_file);
     if (!merged) throw CommandError(fmt::format("the filled map: {}", merged.error()));
-    auto a = sw::map_accuracy(truth, *merged);
+    auto a = sw::map_accuracy(truth, *merged, visible ? &*visible : nullptr);
     if (!a) throw CommandError(fmt::format("accuracy after filling: {}", a.error()));
     filled_acc = *a;
     const fs::path ply = out / "map-filled.ply";
@@ -426,23 +511,12 @@ int run_demo(DemoOptions o) {
                     {"resolution_m", map->resolution()}, {"bricks", ms.bricks},
                     {"known_cells", ms.known_cells},     {"occupied_cells", acc->occupied_cells},
                     {"memory_bytes", ms.bytes}};
-  summary["accuracy"] = {{"coverage", acc->coverage},
-                         {"precision", acc->precision},
-                         {"tolerance_m", acc->tolerance_m},
-                         {"wall_area_m2", acc->wall_area_m2},
-                         {"covered_area_m2", acc->covered_area_m2},
-                         {"occupied_cells", acc->occupied_cells},
-                         {"precise_cells", acc->precise_cells},
-                         {"wall_filling", false}};
+  summary["accuracy"] = accuracy_json(*acc);
+  summary["accuracy"]["wall_filling"] = false;
   if (filled_acc) {
-    summary["accuracy_filled"] = {{"coverage", filled_acc->coverage},
-                                  {"precision", filled_acc->precision},
-                                  {"tolerance_m", filled_acc->tolerance_m},
-                                  {"covered_area_m2", filled_acc->covered_area_m2},
-                                  {"occupied_cells", filled_acc->occupied_cells},
-                                  {"precise_cells", filled_acc->precise_cells},
-                                  {"cells_filled", cells_filled},
-                                  {"wall_filling", true}};
+    summary["accuracy_filled"] = accuracy_json(*filled_acc);
+    summary["accuracy_filled"]["cells_filled"] = cells_filled;
+    summary["accuracy_filled"]["wall_filling"] = true;
   }
   summary["logs"] = log_files;
   summary["exports"] = outputs;
@@ -474,19 +548,12 @@ int run_demo(DemoOptions o) {
       static_cast<unsigned long long>(acc->occupied_cells),
       static_cast<double>(ms.bytes) / (1 << 20),
       static_cast<double>(fs::file_size(map_file)) / 1024.0);
-  std::printf(
-      "Accuracy against the ground truth (within %.2f m, no wall filling):\n"
-      "  coverage  %5.1f %% of %.0f m² of true wall\n"
-      "  precision %5.1f %% of %zu occupied cells\n",
-      acc->tolerance_m, 100 * acc->coverage, acc->wall_area_m2, 100 * acc->precision,
-      acc->occupied_cells);
+  std::printf("Accuracy against the ground truth (no wall filling):\n");
+  print_accuracy(*acc);
   if (filled_acc) {
-    std::printf(
-        "After wall filling (cavemap fill, its defaults: %llu cells filled):\n"
-        "  coverage  %5.1f %%\n"
-        "  precision %5.1f %% of %zu occupied cells\n",
-        static_cast<unsigned long long>(cells_filled), 100 * filled_acc->coverage,
-        100 * filled_acc->precision, filled_acc->occupied_cells);
+    std::printf("After wall filling (cavemap fill, its defaults: %llu cells filled):\n",
+                static_cast<unsigned long long>(cells_filled));
+    print_accuracy(*filled_acc);
   }
   std::printf("Acquisition log: %zu file(s) in %s\n", log_files.size(), logs.c_str());
   std::printf("Exports (cavemap export, cavemap slice) in %s:\n", out.c_str());

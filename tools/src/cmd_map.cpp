@@ -8,6 +8,10 @@
 //   same code (docs/map.md "Reproducing the live map").
 // - A raw capture of the sonar's bytes, decoded with a registered wire format (--driver, as
 //   `cavemap decode`), every ping placed with map.fixed_pose and the --mounting given.
+//
+// --refine (logs, the fan model) integrates the same rays a second time into a fresh map, each
+// judged against the first pass's finished map: the fan's evidence then goes where the whole
+// survey, not only the pings before it, says the walls are (docs/map.md, "Refinement").
 
 #include <unistd.h>
 
@@ -46,6 +50,7 @@ struct MapOptions {
   std::string config;
   std::string mounting = "horizontal";
   bool force = false;
+  bool refine = false;
 };
 
 // An acquisition log begins with the MCAP magic (reference/mcap.md).
@@ -112,6 +117,7 @@ int run_map_logs(const MapOptions& o) {
   std::optional<mapping::MapConfig> config;
   if (!o.config.empty()) config = map_config(o);
   std::optional<mapping::MapBuilder> builder;
+  std::vector<mapping::PlacedRay> kept;  // for the second pass of --refine
   std::uint64_t bad = 0;
   std::string first_bad;
   for (const std::string& input : o.inputs) {
@@ -137,6 +143,7 @@ int run_map_logs(const MapOptions& o) {
         continue;
       }
       builder->add(*ray);
+      if (o.refine) kept.push_back(std::move(*ray));
     }
   }
   if (bad != 0) {
@@ -149,18 +156,28 @@ int run_map_logs(const MapOptions& o) {
         "estimator: give a raw sonar capture with --driver instead)",
         o.inputs.front(), protocol::acqlog::kPlacedRaysTopic));
   }
-  mapping::OctreeMap& map = builder->finish();
+  std::optional<mapping::MapBuilder> refined;
+  if (o.refine) {
+    refined.emplace(*config);
+    if (builder->map().params().anchor) refined->map().set_anchor(builder->map().params().anchor);
+    const mapping::OctreeMap& first_pass = builder->finish();
+    refined->judge_against(&first_pass);
+    for (const mapping::PlacedRay& ray : kept) refined->add(ray);
+  }
+  mapping::MapBuilder& done = refined ? *refined : *builder;
+  mapping::OctreeMap& map = done.finish();
   auto saved = mapping::save_map(map.snapshot(), o.output);
   if (!saved) throw CommandError(saved.error());
   const double seconds =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   const mapping::MapStats st = map.stats(true);
   std::printf(
-      "%s: %llu rays from %zu log file(s) (%llu refused), %llu cell updates, %llu known cells in "
-      "%llu bricks, %.1f s\n",
+      "%s: %llu rays from %zu log file(s)%s (%llu refused), %llu cell updates, %llu known cells "
+      "in %llu bricks, %.1f s\n",
       o.output.c_str(), static_cast<unsigned long long>(builder->stats().rays), o.inputs.size(),
+      o.refine ? ", two passes" : "",
       static_cast<unsigned long long>(builder->stats().rays_refused),
-      static_cast<unsigned long long>(builder->stats().cell_updates),
+      static_cast<unsigned long long>(done.stats().cell_updates),
       static_cast<unsigned long long>(st.known_cells), static_cast<unsigned long long>(st.bricks),
       seconds);
   return 0;
@@ -208,6 +225,11 @@ int run_map(const MapOptions& o) {
   for (const auto& input : o.inputs)
     if (is_log(input)) ++logs;
   if (logs == o.inputs.size()) return run_map_logs(o);
+  if (o.refine) {
+    throw CommandError(
+        "--refine works on acquisition logs (their logged rays), not on a raw "
+        "capture");
+  }
   if (logs != 0 || o.inputs.size() != 1) {
     throw CommandError("give acquisition logs (any number), or one raw sonar capture");
   }
@@ -304,6 +326,9 @@ void add_map(CLI::App& app, Action& action) {
   cmd->add_option("--mounting", o->mounting,
                   "the head's mounting: horizontal, vertical_athwartships, vertical_fore_aft");
   cmd->add_flag("--force", o->force, "replace the output file if it exists");
+  cmd->add_flag("--refine", o->refine,
+                "logs only: a second pass over the rays, judged against the first pass's map "
+                "(the fan model; sharper walls, less coverage: docs/map.md)");
   cmd->callback([&action, o] { action = [o] { return run_map(*o); }; });
 }
 

@@ -4,6 +4,9 @@
 #include <cmath>
 #include <numbers>
 
+#include "cavemap/protocol/seanet/message.hpp"
+#include "cavemap/sim/world/world_sonar.hpp"
+
 namespace cavemap::sim::world {
 namespace {
 
@@ -24,9 +27,8 @@ SurfaceVisibility::SurfaceVisibility(const World& world, const TruthSurface& tru
 
 std::uint64_t SurfaceVisibility::lattice_key(Vec3 p) const {
   const auto c = [&](double v) {
-    return static_cast<std::uint64_t>(
-        std::clamp<std::int64_t>(static_cast<std::int64_t>(std::floor(v / cell_)) + kBias, 0,
-                                 (kBias << 1) - 1));
+    return static_cast<std::uint64_t>(std::clamp<std::int64_t>(
+        static_cast<std::int64_t>(std::floor(v / cell_)) + kBias, 0, (kBias << 1) - 1));
   };
   return (c(p.x) << 42) | (c(p.y) << 21) | c(p.z);
 }
@@ -107,6 +109,26 @@ double SurfaceVisibility::area_m2(std::uint8_t flag) const {
     if ((flags_[i] & flag) != 0) a += truth_->samples[i].area_m2;
   }
   return a;
+}
+
+std::optional<std::vector<std::uint8_t>> survey_visibility(std::shared_ptr<const World> world,
+                                                           std::shared_ptr<const Survey> survey,
+                                                           const TruthSurface& truth,
+                                                           VisibilityOptions options,
+                                                           const std::atomic<bool>* cancel) {
+  const double duration = survey->duration_s();
+  // The echo model is not used: only the beams' geometry.
+  const WorldSonarView view(world, EchoModel(EchoOptions{}), survey_head_pose(survey, 0, 1.0));
+  SurfaceVisibility visible(*world, truth, options);
+  int bearing = protocol::seanet::kBearingAhead;
+  for (double t = 0.0; t < duration; t += 1.0 / kNominalPingsPerSecond) {
+    if (cancel != nullptr && cancel->load(std::memory_order_relaxed)) return std::nullopt;
+    const double angle = (bearing - protocol::seanet::kBearingAhead) *
+                         (2.0 * std::numbers::pi / protocol::seanet::kBearingUnitsPerTurn);
+    visible.add_ping(view.beam(angle, static_cast<std::int64_t>(t * 1e9)));
+    bearing = (bearing + kNominalStepUnits) % protocol::seanet::kBearingUnitsPerTurn;
+  }
+  return visible.flags();
 }
 
 }  // namespace cavemap::sim::world

@@ -16,12 +16,16 @@
 // are a lattice of spacing s: a radius of s covers every sample whose cube a ray enters). The
 // cost is one cast per ray: tens of casts a ping in-plane, a few hundred over the fan.
 
+#include <atomic>
 #include <cstdint>
+#include <memory>
+#include <optional>
 #include <unordered_map>
 #include <vector>
 
 #include "cavemap/sim/world/accuracy.hpp"
 #include "cavemap/sim/world/echo_model.hpp"
+#include "cavemap/sim/world/survey.hpp"
 #include "cavemap/sim/world/world.hpp"
 
 namespace cavemap::sim::world {
@@ -62,5 +66,20 @@ class SurfaceVisibility {
   double cell_ = 0.1;
   std::uint64_t casts_ = 0;
 };
+
+// The head's nominal ping schedule in a survey: continuous scanning in 1.8° steps at 12.8 pings
+// per survey second, as the generated cavemapd configuration sets the head up (survey_run.cpp).
+inline constexpr double kNominalPingsPerSecond = 12.8;
+inline constexpr int kNominalStepUnits = 32;  // 1.8° in 1/16 gradian
+
+// What a survey could see, from that schedule at the head's true pose: for a report when the
+// pings the head really sent are not at hand (`cavemap demo` measures the daemon's map). The
+// simulated head's own schedule differs a little (its motor, pings it lost), so the sets are
+// what the survey's geometry allows, not exactly what that run saw. Nullopt if `cancel` was set
+// before it finished.
+[[nodiscard]] std::optional<std::vector<std::uint8_t>> survey_visibility(
+    std::shared_ptr<const World> world, std::shared_ptr<const Survey> survey,
+    const TruthSurface& truth, VisibilityOptions options = {},
+    const std::atomic<bool>* cancel = nullptr);
 
 }  // namespace cavemap::sim::world
