@@ -42,6 +42,8 @@ FanParams parse_fan_params(protocol::ConfigNode& node) {
   f.arc_half_depth_m = node.get_double("arc_half_depth_m", f.arc_half_depth_m, 0.0, 5.0);
   f.free_margin_bins =
       static_cast<int>(node.get_int("free_margin_bins", f.free_margin_bins, 0, 16));
+  f.free_without_return_m =
+      node.get_double("free_without_return_m", f.free_without_return_m, 0.0, 1000.0);
   f.max_range_m = node.get_double("max_range_m", f.max_range_m, 0.0, 1000.0);
   f.surface_margin_m = node.get_double("surface_margin_m", f.surface_margin_m, 0.0, 10.0);
   f.mirror_surface = node.get_bool("mirror_surface", f.mirror_surface);

@@ -133,6 +133,9 @@ std::string validate(const FanParams& p) {
   if (p.free_margin_bins < 0 || p.free_margin_bins > 16) {
     return fmt::format("fan free_margin_bins {} is not in 0..16", p.free_margin_bins);
   }
+  if (!(p.free_without_return_m >= 0.0 && std::isfinite(p.free_without_return_m))) {
+    return fmt::format("fan free_without_return_m {} is not a distance", p.free_without_return_m);
+  }
   if (!(p.max_range_m >= 0.0 && std::isfinite(p.max_range_m))) {
     return fmt::format("fan max range {} m is not a distance", p.max_range_m);
   }
@@ -381,8 +384,8 @@ bool FanModel::plan(const PlacedRay& ray, const void* map, Reader read, FanPingS
       g.r_free_end = std::min(g.r_free_end, end);
     }
   } else {
-    g.r_free_end = end;
-    g.r_end = end;
+    g.r_free_end = std::min(end, params_.free_without_return_m);
+    g.r_end = g.r_free_end;
   }
   if (std::isfinite(ray.water_surface_z)) g.surface_z = ray.water_surface_z;
   if (!(g.r_end > g.r_near)) return false;

@@ -55,18 +55,19 @@ namespace {
 #endif
 #endif
 #ifdef CAVEMAP_E2E_SANITIZED
-// Under AddressSanitizer the simulated head renders about 60 % of its pings in time (the echo
-// model is the cost), so a survey scans less: measured 0.104 at 3x. Precision does not depend on
-// how many pings arrive (measured 0.161).
-constexpr double kMinCoverage = 0.08;
+// Under AddressSanitizer the simulated head renders fewer of its pings in time (the echo model is
+// the cost), so a survey scans less; precision does not depend on how many pings arrive.
+constexpr double kMinCoverage = 0.10;
+constexpr double kMinCoverageInPlane = 0.30;
 #else
-constexpr double kMinCoverage = 0.12;  // measured 0.155 (ideal pose: 0.163)
+constexpr double kMinCoverage = 0.18;         // measured 0.226 (ideal pose: 0.224)
+constexpr double kMinCoverageInPlane = 0.45;  // of what a scan plane could see (ideal pose: 0.663)
 #endif
-constexpr double kMinPrecision = 0.12;  // measured 0.155 (ideal pose: 0.160)
-// After wall filling (cavemap fill's defaults) the coverage rose by 1.35x and 1.37x (to 0.242
-// and 0.243), and precision was 0.173 and 0.184: what the fill invents lies near the walls.
-constexpr double kMinFillCoverageGain = 1.2;
-constexpr double kMinFilledPrecision = 0.12;
+constexpr double kMinPrecision = 0.64;  // measured 0.798 (ideal pose: 0.847)
+// Wall filling joins scan planes; the fan model's map already spreads each return over the fan,
+// so filling adds little (measured 1.03x the coverage, precision 0.79): it must not lose either.
+constexpr double kMinFillCoverageGain = 1.0;
+constexpr double kMinFilledPrecision = 0.64;
 
 // Under AddressSanitizer the survey runs at 3x: at 6x the sanitized simulator rendered so few
 // pings that coverage (0.083) sat just above its bound.
@@ -174,6 +175,12 @@ TEST_F(SurveyE2e, TheMapMeetsTheAccuracyThresholds) {
               acc->occupied_cells);
   EXPECT_GE(acc->coverage, kMinCoverage);
   EXPECT_GE(acc->precision, kMinPrecision);
+  // Of the surface the survey could see (the demo works it out from the survey's ping schedule).
+  const double in_plane = g_run->summary["accuracy"]["coverage_in_plane"].get<double>();
+  std::printf("coverage of the in-plane-visible surface %.4f, of the fan-visible %.4f\n", in_plane,
+              g_run->summary["accuracy"]["coverage_fan"].get<double>());
+  EXPECT_GE(in_plane, kMinCoverageInPlane);
+  EXPECT_GT(g_run->summary["accuracy"]["in_plane_area_m2"].get<double>(), 50.0);
   // The demo reports the same measure.
   EXPECT_NEAR(g_run->summary["accuracy"]["coverage"].get<double>(), acc->coverage, 1e-12);
   EXPECT_NEAR(g_run->summary["accuracy"]["precision"].get<double>(), acc->precision, 1e-12);
