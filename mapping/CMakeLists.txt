@@ -8,6 +8,11 @@ add_library(cavemap_mapping
   src/pose/pose_config.cpp
   src/pose/pose_estimator.cpp
   src/pose/pose_pipeline.cpp
+  # Localisation against the map (docs/localisation.md).
+  src/localise/localise_config.cpp
+  src/localise/localiser.cpp
+  src/localise/ping_likelihood.cpp
+  src/localise/pose_offset.cpp
   # The map core (issue 8): octree, array baseline, beam model, map files, ray placement.
   src/beam_model.cpp
   src/head_geometry.cpp

@@ -28,6 +28,12 @@ target_include_directories(cavemap_fill_worlds PUBLIC ${CMAKE_CURRENT_SOURCE_DIR
 target_link_libraries(cavemap_fill_worlds PUBLIC cavemap::mapping)
 cavemap_target_defaults(cavemap_fill_worlds)
 
+# The localisation filter on a simulated survey, for its benchmark and tests.
+add_library(cavemap_localise_run STATIC support/localise_run.cpp)
+target_include_directories(cavemap_localise_run PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/support)
+target_link_libraries(cavemap_localise_run PUBLIC cavemap::sim)
+cavemap_target_defaults(cavemap_localise_run)
+
 # Reading an acquisition log back and checking it (three test executables; compiled once).
 add_library(cavemap_mcap_check STATIC acqlog_support/mcap_check.cpp)
 target_include_directories(cavemap_mcap_check PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/acqlog_support)

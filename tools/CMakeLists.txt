@@ -31,6 +31,7 @@ target_sources(cavemap_sim PRIVATE
   sim/src/world/pool_world.cpp
   sim/src/world/survey.cpp
   sim/src/world/survey_devices.cpp
+  sim/src/world/survey_feed.cpp
   sim/src/world/survey_run.cpp
   sim/src/world/map_accuracy.cpp
   sim/src/world/surveys.cpp

@@ -24,12 +24,15 @@ add_executable(cavemap-bench
   # The map's API (issue 10).
   bench_map_api.cpp
   bench_survey_accuracy.cpp
+  # Localisation against the map (issue 19).
+  bench_localise.cpp
 )
 target_link_libraries(cavemap-bench PRIVATE cavemap_test_support CLI11::CLI11
   cavemap::mapping PkgConfig::GEOGRAPHICLIB)
 target_link_libraries(cavemap-bench PRIVATE cavemap::daemon)
 target_link_libraries(cavemap-bench PRIVATE cavemap_map_workload octomap)
 target_link_libraries(cavemap-bench PRIVATE cavemap_fill_worlds)
+target_link_libraries(cavemap-bench PRIVATE cavemap_localise_run)
 cavemap_target_defaults(cavemap-bench)
 add_test(NAME bench.tiny COMMAND cavemap-bench --tiny --json)
 set_tests_properties(bench.tiny PROPERTIES LABELS bench TIMEOUT 300)

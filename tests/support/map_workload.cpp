@@ -48,7 +48,7 @@ std::vector<Sweep> make_survey(const SurveyOptions& o) {
   std::mt19937 rng(o.seed);
   std::uniform_real_distribution<double> unit(0.0, 1.0);
   std::vector<Sweep> sweeps;
-  const int step = protocol::SonarPing::kBearingUnitsPerTurn / o.pings_per_sweep;
+  const int step = protocol::seanet::kBearingUnitsPerTurn / o.pings_per_sweep;
   for (int s = 0; s < o.stations; ++s) {
     const double y = 5.0 + s * o.station_spacing_m;
     Vec3 at = centre(y);
@@ -68,7 +68,7 @@ std::vector<Sweep> make_survey(const SurveyOptions& o) {
                            80'000'000;  // 12.5 pings/s
         ping.time.steady_ns = ping.time.utc_ns;
         ping.bearing =
-            static_cast<std::uint16_t>((p * step) % protocol::SonarPing::kBearingUnitsPerTurn);
+            static_cast<std::uint16_t>((p * step) % protocol::seanet::kBearingUnitsPerTurn);
         ping.bin_length_m = o.bin_length_m;
         ping.range_m = o.bin_length_m * o.bins;
         ping.mounting.orientation = sw.orientation;

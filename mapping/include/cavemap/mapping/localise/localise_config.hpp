@@ -1,0 +1,67 @@
+#pragma once
+// The `localise` section of cavemapd.json (docs/config.md, docs/localisation.md): the particle
+// filter that corrects the pose estimator's ROV pose against the map.
+//
+// Units are in the key names (_m metres, _s seconds, _deg degrees). Every default is documented
+// in docs/config.md; docs/localisation.md says what each one does to the filter.
+
+#include <cstddef>
+#include <cstdint>
+
+#include "cavemap/mapping/localise/ping_likelihood.hpp"
+
+namespace cavemap::protocol {
+class ConfigNode;
+}
+
+namespace cavemap::mapping::localise {
+
+// Which pings weigh the particles (all of them still build the particles' maps).
+enum class MatchScans : std::uint8_t {
+  all,
+  horizontal,  // pings of a horizontal scan plane (a horizontal head)
+  vertical,    // pings of a vertical scan plane (cross-sections, fore-aft profiles)
+  none,        // none: the filter only predicts (its corrected pose is the prior's)
+};
+
+struct LocaliseConfig {
+  bool enabled = true;
+  std::uint32_t particles = 100;
+  std::uint32_t min_particles = 10;  // degrading halves the count down to this, then stops
+  double resample_threshold = 0.5;   // resample when N_eff falls below this share of N
+  std::uint64_t seed = 1;
+  // The correction's prior: each axis a first-order Gauss–Markov process whose stationary
+  // sigma is the pose estimator's own (times sigma_scale, at least the floor) and whose
+  // correlation time is this. A long time trusts the map to hold a correction; a short one
+  // follows fast estimator errors (a tether's) but lets the particles spread faster.
+  double horizontal_tau_s = 20.0;
+  double vertical_tau_s = 20.0;
+  double heading_tau_s = 60.0;
+  // The ROV's motion between pings is the pose estimator's, smoothed over about this long
+  // (Brown's double exponential smoothing, which follows a steady motion without lag): a
+  // tether's fast errors are not the ROV moving. 0: the raw motion.
+  double motion_smoothing_s = 0.0;
+  double sigma_scale = 1.0;
+  double min_horizontal_sigma_m = 0.05;
+  double min_vertical_sigma_m = 0.02;
+  double min_heading_sigma_deg = 0.2;
+  // Each ping's log-likelihood is multiplied by this before it weighs the particles: pings are
+  // not independent (their errors are the map's, shared by neighbouring pings), and a weight of
+  // 1 would make the filter overconfident.
+  double likelihood_weight = 0.5;
+  MatchScans match = MatchScans::all;
+  PingLikelihoodParams likelihood;
+  // Keeping up (the daemon): pings waiting beyond this are placed with the prediction alone ...
+  std::size_t queue_pings = 256;
+  // ... and a filter busier than this share of the sonar's real time for `degrade_after_s`
+  // halves its particles (down to min_particles; then it predicts only, and says so).
+  double max_load = 0.8;
+  double degrade_after_s = 10.0;
+  friend bool operator==(const LocaliseConfig&, const LocaliseConfig&) = default;
+};
+
+// Reads the section (node.finish() included). Throws protocol::ConfigError naming the key, e.g.
+// "localise.particles: 0 is out of range (1..100000)".
+[[nodiscard]] LocaliseConfig parse_localise_config(protocol::ConfigNode& node);
+
+}  // namespace cavemap::mapping::localise

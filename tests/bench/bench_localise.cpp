@@ -1,0 +1,153 @@
+// localise: the particle filter against the map on the simulated surveys (docs/localisation.md).
+// Each world's short survey (echo noise 1, the worlds' position error model) is played through
+// the pose estimator without devices (sim/world/survey_feed.hpp); its raw rays go through the
+// filter at 10, 100 (and 1000) particles. Reported per world and particle count, beside the
+// uncorrected estimate's figures measured in the same run (the baseline):
+//   - the corrected track's horizontal error against the truth: RMS and 95th percentile;
+//   - the time per ping (thread CPU time in the filter) and the ratio to the sonar's period;
+//   - the peak memory of every map alive (the octree's live counters);
+//   - the map accuracy (coverage, precision) of the served map (corrected rays), the best
+//     particle's map, the raw map and the ideal-pose map.
+//
+//   cavemap-bench --quick --only localise   (10 and 100 particles)
+//   cavemap-bench --only localise           (10, 100 and 1000)
+//
+// CAVEMAP_LOCALISE_CACHE=DIR keeps the placed rays of each survey (rendering the echoes is the
+// slow part) for the next run; CAVEMAP_LOCALISE_JSON='{"particles": ...}' overrides the filter's
+// settings (the `localise` config section); CAVEMAP_LOCALISE_WORLDS=cave picks worlds.
+
+#include <cstdio>
+#include <cstdlib>
+#include <optional>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+
+#include "bench.hpp"
+#include "cavemap/mapping/localise/localise_config.hpp"
+#include "cavemap/protocol/common/config_reader.hpp"
+#include "cavemap/sim/world/map_accuracy.hpp"
+#include "localise_run.hpp"
+
+namespace cavemap::bench {
+namespace {
+
+namespace sw = sim::world;
+
+mapping::localise::LocaliseConfig filter_config(std::uint32_t particles) {
+  nlohmann::json j = nlohmann::json::object();
+  if (const char* text = std::getenv("CAVEMAP_LOCALISE_JSON")) j = nlohmann::json::parse(text);
+  if (!j.contains("particles")) j["particles"] = particles;
+  if (!j.contains("min_particles")) j["min_particles"] = std::min<std::uint32_t>(particles, 10);
+  protocol::ConfigNode node(j, "localise");
+  return mapping::localise::parse_localise_config(node);
+}
+
+std::vector<std::string> worlds(const Context& ctx) {
+  if (const char* w = std::getenv("CAVEMAP_LOCALISE_WORLDS")) {
+    std::vector<std::string> out;
+    std::stringstream s(w);
+    for (std::string item; std::getline(s, item, ',');) out.push_back(item);
+    return out;
+  }
+  return ctx.size() == Size::tiny ? std::vector<std::string>{"pool"}
+                                  : std::vector<std::string>{"pool", "cave"};
+}
+
+}  // namespace
+
+CAVEMAP_BENCH(localise) {
+  std::optional<std::filesystem::path> cache;
+  if (const char* c = std::getenv("CAVEMAP_LOCALISE_CACHE")) cache = c;
+  std::vector<std::uint32_t> counts =
+      ctx.pick(std::vector<std::uint32_t>{10}, std::vector<std::uint32_t>{10, 100},
+               std::vector<std::uint32_t>{10, 100, 1000});
+  if (const char* c = std::getenv("CAVEMAP_LOCALISE_COUNTS")) {
+    counts.clear();
+    std::stringstream s(c);
+    for (std::string item; std::getline(s, item, ',');) {
+      counts.push_back(static_cast<std::uint32_t>(std::stoul(item)));
+    }
+  }
+  for (const std::string& name : worlds(ctx)) {
+    sw::SurveyRunOptions run;
+    run.world = name;
+    run.survey = "short";
+    sw::SurveyFeedOptions fo;
+    if (ctx.size() == Size::tiny) fo.end_s = 60.0;
+    auto feed = sw::SurveyFeed::create(run, fo).value();
+    const auto pose = test::survey_pose_config(*feed);
+    const auto map_config = test::survey_map_config(*feed);
+    test::PlacedSurvey placed;
+    const double place_s = seconds([&] { placed = test::place_survey(*feed, pose, cache); });
+    const double sonar_period_s = placed.survey_s / std::max(1.0, static_cast<double>(placed.pings.size()));
+    ctx.note(fmt::format("{} short: {} pings placed ({} unknown) over {:.0f} s of survey in {:.1f} s",
+                         name, placed.pings.size(), placed.unknown, placed.survey_s, place_s));
+    const sw::TruthSurface truth = sw::truth_of(feed->world(), 0.1);
+    const auto accuracy = [&](const mapping::OctreeMap& m) {
+      return sw::map_accuracy(truth, m).value_or(sw::AccuracyReport{});
+    };
+    const sw::AccuracyReport ideal = accuracy(*test::map_of_truth(placed, map_config));
+    const sw::AccuracyReport raw = accuracy(*test::map_of_raw(placed, map_config));
+    const std::string w = name + " short";
+    ctx.row(w + ", ideal pose: coverage / precision", 100 * ideal.coverage, "%",
+            fmt::format("precision {:.1f} %", 100 * ideal.precision));
+    ctx.row(w + ", uncorrected: coverage / precision", 100 * raw.coverage, "%",
+            fmt::format("precision {:.1f} %", 100 * raw.precision));
+    for (const std::uint32_t n : counts) {
+      const auto config = filter_config(n);
+      const test::LocaliseOutcome o =
+          test::run_localiser(placed, config, map_config, std::getenv("CAVEMAP_LOCALISE_PROGRESS"));
+      const std::string what = fmt::format("{}, {} particles", w, config.particles);
+      if (const char* dump = std::getenv("CAVEMAP_LOCALISE_TRACK")) {
+        // One line per ping: time, span, truth, raw and corrected x y heading, spread, N_eff.
+        std::FILE* f = std::fopen(fmt::format("{}-{}-{}.csv", dump, name, n).c_str(), "w");
+        for (std::size_t i = 0; f != nullptr && i < o.estimates.size(); ++i) {
+          const auto& p = placed.pings[i];
+          const auto& e = o.estimates[i];
+          std::fprintf(f, "%.2f,%d,%.3f,%.3f,%.2f,%.3f,%.3f,%.2f,%.3f,%.3f,%.2f,%.3f,%.1f,%d\n",
+                       feed->survey_s(p.state.t_ns), p.span, p.truth.position.x,
+                       p.truth.position.y, p.truth.heading_deg, p.state.position.x,
+                       p.state.position.y, p.state.heading_deg, e.corrected.position.x,
+                       e.corrected.position.y, e.corrected.heading_deg, e.spread_horizontal_m,
+                       e.effective_particles, e.weighed ? 1 : 0);
+        }
+        if (f != nullptr) std::fclose(f);
+      }
+      ctx.row(what + ": position error RMS", o.corrected.rms_m, "m",
+              fmt::format("uncorrected {:.2f} m (ratio {:.2f}); 95th percentile {:.2f} m, "
+                          "uncorrected {:.2f} m; heading RMS {:.2f}° (uncorrected {:.2f}°)",
+                          o.raw.rms_m, o.raw.rms_m > 0 ? o.corrected.rms_m / o.raw.rms_m : 0.0,
+                          o.corrected.p95_m, o.raw.p95_m, o.corrected.heading_rms_deg,
+                          o.raw.heading_rms_deg));
+      ctx.row(what + ": time per ping", 1e3 * o.seconds_per_ping, "ms",
+              fmt::format("{:.3f} of the sonar's period ({:.1f} ms); {} weighed, {} resamplings",
+                          o.seconds_per_ping / sonar_period_s, 1e3 * sonar_period_s, o.weighed,
+                          o.resamplings));
+      ctx.row(what + ": peak map memory", static_cast<double>(o.peak_map_bytes) / (1 << 20), "MiB",
+              "every map alive: the particles' and the served map");
+      const sw::AccuracyReport served = accuracy(*o.corrected_map);
+      ctx.row(what + ": served map coverage / precision", 100 * served.coverage, "%",
+              fmt::format("precision {:.1f} % (uncorrected {:.1f} / {:.1f} %, ideal {:.1f} / "
+                          "{:.1f} %)",
+                          100 * served.precision, 100 * raw.coverage, 100 * raw.precision,
+                          100 * ideal.coverage, 100 * ideal.precision));
+      if (o.best_map) {
+        const sw::AccuracyReport best = accuracy(*o.best_map);
+        ctx.row(what + ": best particle's map coverage / precision", 100 * best.coverage, "%",
+                fmt::format("precision {:.1f} %", 100 * best.precision));
+      }
+      const std::string key = fmt::format("{}_{}", name, config.particles);
+      ctx.metric(key + "_rms_m", o.corrected.rms_m);
+      ctx.metric(key + "_raw_rms_m", o.raw.rms_m);
+      ctx.metric(key + "_ms_per_ping", 1e3 * o.seconds_per_ping);
+      ctx.metric(key + "_coverage", served.coverage);
+      ctx.metric(key + "_precision", served.precision);
+    }
+  }
+}
+
+}  // namespace cavemap::bench

@@ -1,0 +1,294 @@
+#include "localise_run.hpp"
+
+#include <time.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <fstream>
+#include <unordered_map>
+
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+
+#include "cavemap/mapping/beam_model.hpp"
+#include "cavemap/mapping/head_geometry.hpp"
+#include "cavemap/mapping/octree_node.hpp"
+#include "cavemap/mapping/placed_ray_codec.hpp"
+#include "cavemap/mapping/pose/pose_pipeline.hpp"
+#include "cavemap/protocol/common/config_reader.hpp"
+
+namespace cavemap::test {
+namespace {
+
+namespace sw = sim::world;
+using mapping::PlacedRay;
+
+double thread_cpu_s() {
+  timespec ts{};
+  ::clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) + static_cast<double>(ts.tv_nsec) * 1e-9;
+}
+
+nlohmann::json generated_config(const sw::SurveyFeed& feed) {
+  sw::SurveyRunOptions run = feed.run();
+  run.speed = 1.0;
+  return sw::daemon_config(run, feed.world(), feed.survey().at(0.0).mounting);
+}
+
+// The cache: every placed ping of a run, as the codec's bytes plus the state and the truth.
+constexpr std::uint32_t kCacheMagic = 0x4C4F4331;  // "LOC1"
+
+template <class T>
+void put(std::ofstream& out, const T& v) {
+  out.write(reinterpret_cast<const char*>(&v), sizeof v);
+}
+template <class T>
+bool get(std::ifstream& in, T& v) {
+  return static_cast<bool>(in.read(reinterpret_cast<char*>(&v), sizeof v));
+}
+
+std::filesystem::path cache_file(const std::filesystem::path& dir, const sw::SurveyFeed& feed) {
+  const auto& r = feed.run();
+  const auto& o = feed.options();
+  return dir / fmt::format("placed-{}-{}-s{}-e{}-p{}-{}-{:.0f}-{:.0f}.bin", r.world, r.survey,
+                           r.seed, r.echo_noise, r.position_noise,
+                           r.tether == sw::TetherMode::relative ? "rel" : "abs", o.start_s,
+                           std::min(o.end_s, 1e9));
+}
+
+void save_cache(const std::filesystem::path& file, const PlacedSurvey& s) {
+  std::ofstream out(file, std::ios::binary | std::ios::trunc);
+  put(out, kCacheMagic);
+  put(out, static_cast<std::uint64_t>(s.pings.size()));
+  put(out, s.unknown);
+  put(out, s.survey_s);
+  for (const PlacedPing& p : s.pings) {
+    for (const PlacedRay* r : {&p.ray, &p.truth_ray}) {
+      const auto bytes = mapping::encode_placed_ray(*r);
+      put(out, static_cast<std::uint32_t>(bytes.size()));
+      out.write(reinterpret_cast<const char*>(bytes.data()),
+                static_cast<std::streamsize>(bytes.size()));
+      put(out, r->water_surface_z);
+    }
+    put(out, p.state);
+    put(out, p.truth);
+    put(out, p.span);
+  }
+}
+
+std::optional<PlacedSurvey> load_cache(const std::filesystem::path& file) {
+  std::ifstream in(file, std::ios::binary);
+  if (!in) return std::nullopt;
+  std::uint32_t magic = 0;
+  std::uint64_t n = 0;
+  PlacedSurvey s;
+  if (!get(in, magic) || magic != kCacheMagic || !get(in, n) || !get(in, s.unknown) ||
+      !get(in, s.survey_s)) {
+    return std::nullopt;
+  }
+  s.pings.resize(n);
+  std::vector<std::uint8_t> bytes;
+  for (PlacedPing& p : s.pings) {
+    for (PlacedRay* r : {&p.ray, &p.truth_ray}) {
+      std::uint32_t size = 0;
+      if (!get(in, size) || size > (1u << 20)) return std::nullopt;
+      bytes.resize(size);
+      if (!in.read(reinterpret_cast<char*>(bytes.data()), size)) return std::nullopt;
+      auto ray = mapping::decode_placed_ray(bytes);
+      if (!ray) return std::nullopt;
+      *r = std::move(*ray);
+      if (!get(in, r->water_surface_z)) return std::nullopt;
+    }
+    if (!get(in, p.state) || !get(in, p.truth) || !get(in, p.span)) return std::nullopt;
+  }
+  return s;
+}
+
+int span_at(const std::vector<sw::MountingSpan>& spans, double t) {
+  for (std::size_t i = 0; i < spans.size(); ++i) {
+    if (t < spans[i].end_s) return static_cast<int>(i);
+  }
+  return static_cast<int>(spans.size()) - 1;
+}
+
+mapping::BodyPose pose_of(const mapping::pose::RovState& s) {
+  return {s.position, s.heading_deg, s.pitch_deg, s.roll_deg};
+}
+
+}  // namespace
+
+mapping::pose::PoseConfig survey_pose_config(const sw::SurveyFeed& feed) {
+  const nlohmann::json j = generated_config(feed)["pose"];
+  protocol::ConfigNode node(j, "pose");
+  return mapping::pose::parse_pose_config(node);
+}
+
+mapping::MapConfig survey_map_config(const sw::SurveyFeed& feed) {
+  const nlohmann::json j = generated_config(feed)["map"];
+  protocol::ConfigNode node(j, "map");
+  return mapping::parse_map_config(node);
+}
+
+PlacedSurvey place_survey(const sw::SurveyFeed& feed, const mapping::pose::PoseConfig& pose,
+                          const std::optional<std::filesystem::path>& cache_dir) {
+  if (cache_dir) {
+    if (auto cached = load_cache(cache_file(*cache_dir, feed))) return std::move(*cached);
+  }
+  PlacedSurvey out;
+  mapping::pose::PosePipeline pipeline(pose);
+  const auto spans = sw::mounting_spans(feed.survey());
+  std::unordered_map<std::int64_t, double> angle_of;  // ping UTC time -> head angle
+  pipeline.add_ray_sink([&](const PlacedRay& ray) {
+    PlacedPing p;
+    p.ray = ray;
+    p.state = *pipeline.last_placed_state();
+    const double t = feed.survey_s(p.state.t_ns);
+    const sw::SurveyState truth = feed.survey().at(t);
+    p.truth = truth.rov;
+    p.span = span_at(spans, t);
+    const auto a = angle_of.find(ray.time_ns);
+    const double angle = a != angle_of.end() ? a->second : 0.0;
+    if (a != angle_of.end()) angle_of.erase(a);
+    const mapping::Beam b = mapping::beam_at(feed.survey().head_at(t), angle);
+    p.truth_ray = ray;
+    p.truth_ray.origin = b.origin;
+    p.truth_ray.direction = b.direction;
+    p.truth_ray.plane_normal = b.plane_normal;
+    out.pings.push_back(std::move(p));
+  });
+  feed.play([&](std::string_view device, const protocol::Record& record) {
+    if (const auto* ping = std::get_if<protocol::SonarPing>(&record)) {
+      angle_of[ping->time.utc_ns] = ping->head_angle_rad();
+    }
+    pipeline.ingest(device, record);
+  });
+  pipeline.flush();
+  out.unknown = pipeline.rays().unknown_total();
+  out.survey_s = feed.end_s() - feed.options().start_s;
+  if (cache_dir) {
+    std::error_code ec;
+    std::filesystem::create_directories(*cache_dir, ec);
+    save_cache(cache_file(*cache_dir, feed), out);
+  }
+  return out;
+}
+
+TrackError track_error(const std::vector<mapping::BodyPose>& track,
+                       const std::vector<mapping::BodyPose>& truth) {
+  TrackError e;
+  const std::size_t n = std::min(track.size(), truth.size());
+  if (n == 0) return e;
+  std::vector<double> horizontal(n);
+  double sh = 0, sv = 0, sa = 0;
+  for (std::size_t i = 0; i < n; ++i) {
+    const double dx = track[i].position.x - truth[i].position.x;
+    const double dy = track[i].position.y - truth[i].position.y;
+    const double dz = track[i].position.z - truth[i].position.z;
+    double da = std::fmod(track[i].heading_deg - truth[i].heading_deg + 540.0, 360.0) - 180.0;
+    horizontal[i] = std::hypot(dx, dy);
+    sh += dx * dx + dy * dy;
+    sv += dz * dz;
+    sa += da * da;
+    e.max_m = std::max(e.max_m, horizontal[i]);
+  }
+  e.rms_m = std::sqrt(sh / static_cast<double>(n));
+  e.vertical_rms_m = std::sqrt(sv / static_cast<double>(n));
+  e.heading_rms_deg = std::sqrt(sa / static_cast<double>(n));
+  std::sort(horizontal.begin(), horizontal.end());
+  e.p95_m = horizontal[std::min(n - 1, static_cast<std::size_t>(0.95 * static_cast<double>(n)))];
+  return e;
+}
+
+namespace {
+
+std::unique_ptr<mapping::OctreeMap> map_of(const PlacedSurvey& placed,
+                                           const mapping::MapConfig& config, bool truth) {
+  auto map = std::make_unique<mapping::OctreeMap>(config.map_params());
+  const mapping::BeamModel model(config.beam, map->scale(), map->resolution());
+  for (const PlacedPing& p : placed.pings) {
+    const PlacedRay& r = truth ? p.truth_ray : p.ray;
+    if (model.accepts(r)) model.integrate_into(r, *map);
+  }
+  return map;
+}
+
+}  // namespace
+
+std::unique_ptr<mapping::OctreeMap> map_of_raw(const PlacedSurvey& placed,
+                                               const mapping::MapConfig& map) {
+  return map_of(placed, map, false);
+}
+
+std::unique_ptr<mapping::OctreeMap> map_of_truth(const PlacedSurvey& placed,
+                                                 const mapping::MapConfig& map) {
+  return map_of(placed, map, true);
+}
+
+LocaliseOutcome run_localiser(const PlacedSurvey& placed,
+                              const mapping::localise::LocaliseConfig& config,
+                              const mapping::MapConfig& map_config, bool progress) {
+  LocaliseOutcome o;
+  o.corrected_map = std::make_unique<mapping::OctreeMap>(map_config.map_params());
+  const mapping::BeamModel model(map_config.beam, o.corrected_map->scale(),
+                                 o.corrected_map->resolution());
+  const mapping::localise::MapIntegrator integrate = [&model](const PlacedRay& ray,
+                                                              mapping::OctreeMap& map) {
+    return model.accepts(ray) ? model.integrate_into(ray, map) : std::uint64_t{0};
+  };
+  std::unique_ptr<mapping::localise::Localiser> filter;
+  int span = -1;
+  std::vector<mapping::BodyPose> raw_track, truth_track;
+  PlacedRay corrected;
+  const auto& live = mapping::octree_detail::live_counters();
+  const auto finish_filter = [&] {
+    if (!filter) return;
+    o.pings += filter->stats().pings;
+    o.weighed += filter->stats().weighed;
+    o.resamplings += filter->stats().resamplings;
+  };
+  for (std::size_t i = 0; i < placed.pings.size(); ++i) {
+    const PlacedPing& p = placed.pings[i];
+    if (p.span != span) {
+      finish_filter();
+      filter.reset();
+      filter = std::make_unique<mapping::localise::Localiser>(config, integrate,
+                                                              map_config.map_params());
+      // A restarted daemon continues the saved map: the new filter localises against it.
+      filter->start_from(o.corrected_map->snapshot());
+      span = p.span;
+    }
+    const double t0 = thread_cpu_s();
+    const auto e = filter->on_ray(p.ray, p.state, &corrected);
+    o.filter_seconds += thread_cpu_s() - t0;
+    if (model.accepts(corrected)) model.integrate_into(corrected, *o.corrected_map);
+    o.corrected_track.push_back(pose_of(e.corrected));
+    raw_track.push_back(pose_of(p.state));
+    truth_track.push_back(p.truth);
+    o.estimates.push_back(e);
+    if (i % 500 == 0) o.peak_map_bytes = std::max<std::int64_t>(o.peak_map_bytes, live.bytes.load());
+    if (progress && i % 2000 == 0) {
+      std::fprintf(stderr, "  ping %zu/%zu: raw %.2f m, corrected %.2f m, spread %.2f m, %zu particles, %.2f ms/ping\n", i,
+                   placed.pings.size(),
+                   std::hypot(p.state.position.x - p.truth.position.x,
+                              p.state.position.y - p.truth.position.y),
+                   std::hypot(e.corrected.position.x - p.truth.position.x,
+                              e.corrected.position.y - p.truth.position.y),
+                   e.spread_horizontal_m, e.particles, 1e3 * o.filter_seconds / static_cast<double>(i + 1));
+    }
+  }
+  finish_filter();
+  if (filter) {
+    if (const auto* best = filter->best()) {
+      o.best_map = std::make_unique<mapping::OctreeMap>(best->map);
+    }
+  }
+  o.raw = track_error(raw_track, truth_track);
+  o.corrected = track_error(o.corrected_track, truth_track);
+  o.seconds_per_ping =
+      placed.pings.empty() ? 0.0 : o.filter_seconds / static_cast<double>(placed.pings.size());
+  return o;
+}
+
+}  // namespace cavemap::test
