@@ -8,16 +8,24 @@ add_library(cavemap_daemon
   src/fill_service.cpp
   src/map_api.cpp
   src/map_worker.cpp
+  src/ray_road.cpp
   src/watch_hub.cpp
   src/notify.cpp
   src/usb_hotplug.cpp
   src/pose_component.cpp
+  src/pose_track_log.cpp
+  # The ROV's position as NMEA 0183 (docs/georeferencing.md).
+  src/nmea_line_output.cpp
+  src/nmea_output.cpp
+  src/nmea_output_config.cpp
+  src/nmea_server.cpp
+  src/viewer_component.cpp
 )
 add_library(cavemap::daemon ALIAS cavemap_daemon)
 target_include_directories(cavemap_daemon PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
 target_link_libraries(cavemap_daemon
-  PUBLIC cavemap::drivers cavemap::mapping PkgConfig::SYSTEMD)
+  PUBLIC cavemap::drivers cavemap::mapping cavemap::viewer PkgConfig::SYSTEMD)
 target_compile_definitions(cavemap_daemon PRIVATE CAVEMAP_VERSION="${PROJECT_VERSION}")
 cavemap_target_defaults(cavemap_daemon)
 

@@ -15,6 +15,7 @@ add_library(cavemap_mapping
   src/localise/pose_offset.cpp
   # The map core (issue 8): octree, array baseline, beam model, map files, ray placement.
   src/beam_model.cpp
+  src/sonar_model.cpp
   src/head_geometry.cpp
   src/echo_detector.cpp
   src/fan_model.cpp
@@ -24,10 +25,15 @@ add_library(cavemap_mapping
   src/map_file.cpp
   # Slices and exports (issue 10).
   src/map_export.cpp
+  # Georeferenced exports (docs/georeferencing.md).
+  src/geo/plan_view.cpp
+  src/geo/projected_frame.cpp
+  src/geo/projected_raster.cpp
   src/map_slice.cpp
   src/octree_map.cpp
   src/ray_source.cpp
   # Wall filling (issue 9).
+  src/fan_config.cpp
   src/fill_config.cpp
   src/fill_layer.cpp
   src/tunnel_direction.cpp

@@ -4,6 +4,7 @@
 #include <csignal>
 #include <filesystem>
 #include <system_error>
+#include <vector>
 
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
@@ -12,21 +13,37 @@
 #include "cavemap/daemon/fill_service.hpp"
 #include "cavemap/daemon/map_api.hpp"
 #include "cavemap/daemon/map_worker.hpp"
+#include "cavemap/daemon/nmea_output.hpp"
 #include "cavemap/daemon/pose_component.hpp"
+#include "cavemap/daemon/ray_road.hpp"
 #include "cavemap/daemon/usb_hotplug.hpp"
+#include "cavemap/daemon/viewer_component.hpp"
 #include "cavemap/drivers/clock.hpp"
 #include "cavemap/mapping/map_file.hpp"
 #include "cavemap/mapping/placed_ray_codec.hpp"
 #include "cavemap/protocol/acqlog/channel_layout.hpp"
+#include "cavemap/protocol/api/port_file.hpp"
 #include "cavemap/protocol/api/version.hpp"
 #include "cavemap/protocol/common/log.hpp"
 #include "cavemap/protocol/record_json.hpp"
+#include "pose_track_log.hpp"
 
 #ifndef CAVEMAP_VERSION
 #define CAVEMAP_VERSION "0.0.0"
 #endif
 
 namespace cavemap::daemon {
+namespace {
+
+// docs/api.md, "Which port": the port the API got, for the clients of a daemon on api.port 0.
+void write_port_file(const std::filesystem::path& state_dir, unsigned port, spdlog::logger& log) {
+  const std::string text = protocol::api::format_port_file(port);
+  const std::vector<std::uint8_t> bytes(text.begin(), text.end());
+  const auto w = mapping::write_file_atomically(state_dir / protocol::api::kPortFileName, bytes);
+  if (!w) log.warn("cannot tell the API's port in the state directory: {}", w.error());
+}
+
+}  // namespace
 
 App::App(DaemonConfig config)
     : config_(std::move(config)),
@@ -54,6 +71,7 @@ int App::run() {
                                    {"proto_major", protocol::api::kProtoMajor},
                                    {"proto_minor", protocol::api::kProtoMinor}};
   api_ = std::make_unique<ApiServer>(io_, config_.api, greeting);
+  api_->on_listening([this](unsigned port) { write_port_file(config_.state_dir, port, *log_); });
   watch_ = std::make_unique<WatchHub>(*api_);
   context_ = std::make_unique<AppContext>(
       AppContext{io_, config_, bus_, raw_sink_, *api_, *watch_, [this](std::string_view device) {
@@ -83,26 +101,11 @@ int App::run() {
 
 namespace {
 
-// A ray's log times: its ping's UTC receive time, and the monotonic time it was placed.
-protocol::RxTime ray_log_time(const mapping::PlacedRay& ray) {
-  return {drivers::now().steady_ns, ray.time_ns};
-}
-
-// Every placed ray to the map worker, and to the acquisition log on its way (/map/rays), so
-// `cavemap map` rebuilds this very map offline; the frame's origin likewise (/map/anchor).
-void connect_pose_to_map(PoseComponent& pose, MapWorker& map, AcquisitionLog& log) {
-  pose.add_ray_sink([&map, &log](const mapping::PlacedRay& ray) {
-    log.log_derived(protocol::acqlog::kPlacedRaysTopic, protocol::acqlog::kPlacedRayFormat,
-                    ray_log_time(ray), mapping::encode_placed_ray(ray));
-    map.submit(ray);
-  });
-  pose.add_anchor_listener([&map, &log](const mapping::pose::GeoAnchor& a) {
-    const nlohmann::json j = {
-        {"lat_deg", a.lat_deg}, {"lon_deg", a.lon_deg}, {"height_m", a.height_m}};
-    const std::string text = j.dump();
-    log.log_derived(protocol::acqlog::kAnchorTopic, protocol::acqlog::kAnchorFormat, drivers::now(),
-                    protocol::ByteVector(text.begin(), text.end()));
-    map.set_anchor(mapping::GeoAnchor{a.lat_deg, a.lon_deg, a.height_m});
+// The viewer's hook on the ray path: each placed ray and the pose it was placed with, for the
+// ROV marker, its track and the beam (the page, Foxglove clients, the log's Foxglove channels).
+void connect_pose_to_viewer(PoseComponent& pose, ViewerComponent& viewer) {
+  pose.add_ray_sink([&pose, &viewer](const mapping::PlacedRay& ray) {
+    viewer.on_placed_ray(ray, pose.pipeline());
   });
 }
 
@@ -117,54 +120,67 @@ void App::make_components() {
   components_.push_back(std::move(log));
   components_.push_back(std::make_unique<UsbHotplug>(*context_));
   MapWorker* map = nullptr;
+  FillService* fill = nullptr;
   if (config_.map.enabled) {
-    std::unique_ptr<MapWorker> worker;
-    if (config_.pose.enabled) {
-      continue_map_frame();
-      // The pose estimator places the rays; the map worker only integrates them.
-      worker = std::make_unique<MapWorker>(*context_, config_.map, nullptr);
-    } else {
-      // No pose estimator: every ping is placed at map.fixed_pose (a tripod, a bench test).
-      worker = std::make_unique<MapWorker>(*context_);
-    }
+    // The map's single writer: it only integrates what the ray road hands it.
+    auto worker = std::make_unique<MapWorker>(*context_);
     map = worker.get();
+    if (config_.pose.enabled) continue_map_frame(*map);
     components_.push_back(std::move(worker));
     // The API's fill request, on the map worker's snapshots (docs/fill.md).
-    components_.push_back(
-        std::make_unique<FillService>(*context_, config_.map, [map] { return map->snapshot(); }));
+    auto fill_service =
+        std::make_unique<FillService>(*context_, config_.map, [map] { return map->snapshot(); });
+    fill = fill_service.get();
+    components_.push_back(std::move(fill_service));
   }
   // The map's API requests (map_info, slice, changes, snapshot); without a map they say so.
   components_.push_back(std::make_unique<MapApi>(*context_, map));
+  // The live viewer (docs/viewer.md): the page, Foxglove clients, the log's Foxglove channels.
+  auto viewer = std::make_unique<ViewerComponent>(
+      *context_, map, fill, [this] { return status_json(); }, *acquisition_log);
+  ViewerComponent* live_viewer = viewer.get();
+  components_.push_back(std::move(viewer));
+  // The ray road (ray_road.hpp): every placed ray is read, logged and integrated there. Without
+  // the pose estimator it places every ping at map.fixed_pose itself (a tripod, a bench test).
+  auto road = std::make_unique<RayRoad>(
+      *context_, map, *acquisition_log,
+      config_.pose.enabled ? nullptr
+                           : std::make_unique<mapping::FixedPoseRaySource>(config_.map.fixed_pose));
+  RayRoad* rays = road.get();
+  components_.push_back(std::move(road));
   if (config_.pose.enabled) {
     auto pose = std::make_unique<PoseComponent>(*context_);
-    if (map != nullptr) connect_pose_to_map(*pose, *map, *acquisition_log);
+    pose->add_ray_sink([rays](const mapping::PlacedRay& ray) { rays->on_ray(ray); });
+    pose->add_anchor_listener([rays](const mapping::pose::GeoAnchor& a) {
+      rays->on_anchor(mapping::GeoAnchor{a.lat_deg, a.lon_deg, a.height_m});
+    });
+    connect_pose_to_viewer(*pose, *live_viewer);
+    log_pose_track(*pose, *acquisition_log);
+    // The ROV's position for chart plotters (docs/georeferencing.md); after the pose estimator
+    // in start order, so it stops first.
+    PositionSource position = estimated_position_of(*pose);
     components_.push_back(std::move(pose));
+    if (config_.nmea.enabled) {
+      components_.push_back(std::make_unique<NmeaOutput>(*context_, std::move(position)));
+    }
   }
 }
 
-void App::continue_map_frame() {
+void App::continue_map_frame(const MapWorker& map) {
   // A map continued from its save is in the frame of the dive that began it: the pose
   // estimator must use that origin, not the first fix of this run, or the new rays would land
   // metres off. A configured pose.anchor wins (the map worker warns if they differ).
   if (config_.pose.anchor) return;
-  const std::filesystem::path file = config_.state_dir / config_.map.file;
-  for (const auto& candidate : {file, std::filesystem::path(file.string() + ".prev")}) {
-    std::error_code ec;
-    if (!std::filesystem::exists(candidate, ec)) continue;
-    const auto header = mapping::read_map_header(candidate);
-    if (!header) continue;  // the map worker says why and moves it aside
-    if (const auto& a = header->params.anchor) {
-      mapping::pose::GeoAnchor anchor;
-      anchor.lat_deg = a->lat_deg;
-      anchor.lon_deg = a->lon_deg;
-      anchor.height_m = a->height_m;
-      anchor.source = "map " + candidate.filename().string();
-      config_.pose.anchor = anchor;
-      log_->info("pose: continuing the frame of {} ({:.7f}, {:.7f})", candidate.string(),
-                 a->lat_deg, a->lon_deg);
-    }
-    return;
-  }
+  const auto& a = map.anchor();
+  if (!a || map.stats().loaded_from.empty()) return;
+  mapping::pose::GeoAnchor anchor;
+  anchor.lat_deg = a->lat_deg;
+  anchor.lon_deg = a->lon_deg;
+  anchor.height_m = a->height_m;
+  anchor.source = "map " + std::filesystem::path(map.stats().loaded_from).filename().string();
+  config_.pose.anchor = anchor;
+  log_->info("pose: continuing the frame of {} ({:.7f}, {:.7f})", map.stats().loaded_from,
+             a->lat_deg, a->lon_deg);
 }
 
 void App::keep_environment() {
@@ -295,6 +311,8 @@ void App::request_stop(std::string_view why) {
   boost::system::error_code ignored;
   signals_.cancel(ignored);
   if (api_) api_->stop();
+  std::error_code ec;
+  std::filesystem::remove(config_.state_dir / protocol::api::kPortFileName, ec);
   for (auto& s : sessions_) s->stop();
   // Reverse order: the log, started first, stops last and records the devices' last words.
   for (auto it = components_.rbegin(); it != components_.rend(); ++it) (*it)->stop();

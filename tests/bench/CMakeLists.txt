@@ -24,7 +24,11 @@ add_executable(cavemap-bench
   # The map's API (issue 10).
   bench_map_api.cpp
   bench_survey_accuracy.cpp
-  # Localisation against the map (issue 19).
+  # Georeferenced exports (docs/georeferencing.md).
+  bench_georef.cpp
+  # The live viewer (issue 20).
+  bench_viewer.cpp
+  # Localisation against the map (docs/localisation.md).
   bench_localise.cpp
 )
 target_link_libraries(cavemap-bench PRIVATE cavemap_test_support CLI11::CLI11
@@ -34,5 +38,8 @@ target_link_libraries(cavemap-bench PRIVATE cavemap_map_workload octomap)
 target_link_libraries(cavemap-bench PRIVATE cavemap_fill_worlds)
 target_link_libraries(cavemap-bench PRIVATE cavemap_localise_run)
 cavemap_target_defaults(cavemap-bench)
+# Its Beast client uses the implementation compiled once in cavemap::viewer.
+set_source_files_properties(bench_viewer.cpp PROPERTIES COMPILE_DEFINITIONS
+  BOOST_BEAST_SEPARATE_COMPILATION)
 add_test(NAME bench.tiny COMMAND cavemap-bench --tiny --json)
 set_tests_properties(bench.tiny PROPERTIES LABELS bench TIMEOUT 300)

@@ -10,6 +10,9 @@
 #include <filesystem>
 #include <fstream>
 
+#include <unistd.h>
+
+#include "api_test_client.hpp"
 #include "cavemap/protocol/nmea/encoder.hpp"
 #include "cavemap/protocol/nmea/gpsd_json.hpp"
 #include "cavemap/sim/child_process.hpp"
@@ -28,7 +31,8 @@ constexpr double kLat = 20.5;
 constexpr double kLon = -87.2;
 
 // Today's UTC date: gpsd "corrects" dates it finds implausible (its WKRO check), so the log
-// must not be from years ago.
+// must not be from years ago. Read once, when the log is written: the fixes carry the log's
+// date, whatever the clock says by the time they are checked (a run across midnight UTC).
 protocol::UtcDate today() {
   const std::time_t now = std::time(nullptr);
   std::tm tm{};
@@ -40,14 +44,14 @@ struct GpsdSource : testing::Test {
   test::TempDir dir;
   test::DeviceHarness h;
   unsigned port = 0;
+  protocol::UtcDate log_date;  // the date in the log's RMC sentences
   std::optional<sim::ChildProcess> gpsfake;
 
   void SetUp() override {
-    if (!std::filesystem::exists(kGpsfake) || !std::filesystem::exists(kGpsd)) {
-      GTEST_SKIP() << "gpsd or gpsfake is not installed (Debian packages gpsd, gpsd-clients)";
-    }
+    CAVEMAP_REQUIRE_SETUP(std::filesystem::exists(kGpsfake) && std::filesystem::exists(kGpsd),
+                          "gpsd or gpsfake is not installed (Debian packages gpsd, gpsd-clients; "
+                          "./setup.sh test installs them)");
     write_log();
-    port = test::free_tcp_port();
   }
   void TearDown() override { stop_gpsfake(); }
 
@@ -56,7 +60,8 @@ struct GpsdSource : testing::Test {
     sim::GpsReceiverOptions o;
     o.model = sim::GpsModel::sirf;
     o.magvar_deg = 20.5;
-    o.start_date = today();
+    log_date = today();
+    o.start_date = log_date;
     o.start_tod_ms = 0;  // 00:00:00 so that 30 s never crosses midnight
     sim::GpsSentenceGenerator g(o, sim::anchored_boat(kLat, kLon, 30.0));
     std::ofstream out(dir / "sim.log", std::ios::binary);
@@ -66,16 +71,39 @@ struct GpsdSource : testing::Test {
       out << protocol::nmea::encode_hdt(protocol::GnssHeading{{}, "GP", 274.07});
     }
   }
+  // The first start picks the port; a restart (gpsd comes back) keeps it, as the driver's
+  // configuration names it.
   void start_gpsfake() {
-    // -n: gpsd reads the pty at once; -c: a sentence every 50 ms; the log loops.
-    const char* path = std::getenv("PATH");
-    auto c = sim::ChildProcess::spawn(
-        {kGpsfake, "-q", "-n", "-c", "0.05", "-P", std::to_string(port),
-         (dir / "sim.log").string()},
-        {std::string("PATH=") + (path ? path : "/usr/bin:/bin") + ":/usr/sbin:/sbin"},
-        dir / "gpsfake.out");
-    ASSERT_TRUE(c) << c.error();
-    gpsfake.emplace(std::move(*c));
+    const bool pick_port = port == 0;
+    for (int attempt = 0; attempt < 5; ++attempt) {
+      if (pick_port) port = test::recently_free_tcp_port();
+      // -n: gpsd reads the pty at once; -c: a sentence every 50 ms; the log loops.
+      const char* path = std::getenv("PATH");
+      auto c = sim::ChildProcess::spawn(
+          {kGpsfake, "-q", "-n", "-c", "0.05", "-P", std::to_string(port),
+           (dir / "sim.log").string()},
+          {std::string("PATH=") + (path ? path : "/usr/bin:/bin") + ":/usr/sbin:/sbin"},
+          dir / "gpsfake.out");
+      ASSERT_TRUE(c) << c.error();
+      gpsfake.emplace(std::move(*c));
+      if (gpsd_answers(20s)) return;
+      stop_gpsfake();
+      if (!pick_port) break;
+    }
+    FAIL() << "gpsd did not answer on port " << port << "; gpsfake output:\n"
+           << test::read_file(dir / "gpsfake.out");
+  }
+  // Our gpsd listens on `port`: it greets a client with its VERSION. False if gpsfake exits
+  // first (its gpsd could not bind the port) or the deadline passes.
+  bool gpsd_answers(std::chrono::milliseconds timeout) {
+    const auto deadline = std::chrono::steady_clock::now() + timeout;
+    while (std::chrono::steady_clock::now() < deadline && gpsfake->running()) {
+      if (auto c = test::ApiTestClient::connect(port, 200ms)) {
+        const auto greeting = c->read_json(2s);
+        return greeting && greeting->value("class", "") == "VERSION";
+      }
+    }
+    return false;
   }
   void stop_gpsfake() {
     if (!gpsfake) return;
@@ -124,7 +152,7 @@ TEST_F(GpsdSource, TpvAndAttFromARealGpsdAndARestart) {
     EXPECT_TRUE(f.alt_msl_m);
     // gpsd gives time only once RMC has supplied the date.
     if (f.date) {
-      EXPECT_EQ(*f.date, today());
+      EXPECT_EQ(*f.date, log_date);
     }
     dated |= f.date.has_value();
   }

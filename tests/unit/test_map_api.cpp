@@ -58,8 +58,11 @@ struct MapApiTest : testing::Test, test::DaemonCore {
     config.api.max_queue_bytes = queue_bytes;
     config.map.publish_interval = 20ms;
     config.map.save_interval = 3600s;
+    // The slice model marks walls from the first ping (the fan model learns the background for
+    // 64 pings first); what is measured here is the API, whatever made the cells.
+    config.map.beam.shape = mapping::BeamShape::slice;
     make_context();
-    if (with_worker) worker = std::make_unique<daemon::MapWorker>(*context, config.map, nullptr);
+    if (with_worker) worker = std::make_unique<daemon::MapWorker>(*context, config.map);
     map_api = std::make_unique<daemon::MapApi>(*context, worker.get());
     map_api->start();
     if (worker && start_worker) worker->start();
@@ -90,21 +93,12 @@ struct MapApiTest : testing::Test, test::DaemonCore {
     }
     const auto deadline = std::chrono::steady_clock::now() + 20s;
     while (std::chrono::steady_clock::now() < deadline) {
-      const auto s = worker->stats();
-      if (s.rays_integrated >= n && s.queue_length == 0) {
-        // Integrated; the publication that follows (within publish_interval, 20 ms) holds it.
-        // If it already happened nothing is dirty and no other comes: bounded wait, then go on.
-        const auto published = s.publications;
-        const auto until = std::chrono::steady_clock::now() + 200ms;
-        while (worker->stats().publications == published &&
-               std::chrono::steady_clock::now() < until) {
-          std::this_thread::sleep_for(2ms);
-        }
-        return;
-      }
+      // Integrated and in the snapshot readers get (the worker publishes within
+      // publish_interval of integrating).
+      if (worker->stats().rays_published >= n) return;
       std::this_thread::sleep_for(5ms);  // polling a worker thread; nothing here is timing
     }
-    FAIL() << "rays not integrated in time";
+    FAIL() << "rays not integrated and published in time";
   }
   // The connection is still usable after an ERROR.
   static void still_open(test::ApiTestClient& c) {
@@ -606,7 +600,7 @@ TEST_F(MapApiTest, CliSlicesAndExportsTheLiveMapAndMapFiles) {
   r = cavemap_cli("export " + from_file + " -o " + (d / "m.obj").string());
   EXPECT_EQ(r.status, 1) << r.out;
   EXPECT_NE(r.out.find("cannot tell the format"), std::string::npos) << r.out;
-  r = cavemap_cli(
-      fmt::format("export --port {} -o {}", test::free_tcp_port(), (d / "x.ply").string()));
+  const test::RefusingPort nobody;
+  r = cavemap_cli(fmt::format("export --port {} -o {}", nobody.port(), (d / "x.ply").string()));
   EXPECT_EQ(r.status, 1) << r.out;
 }

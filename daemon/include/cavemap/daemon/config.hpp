@@ -18,9 +18,11 @@
 #include <tl/expected.hpp>
 
 #include "cavemap/daemon/acquisition_log_config.hpp"
+#include "cavemap/daemon/nmea_output_config.hpp"
 #include "cavemap/drivers/device_config.hpp"
 #include "cavemap/mapping/map_config.hpp"
 #include "cavemap/mapping/pose/pose_config.hpp"
+#include "cavemap/viewer/http_config.hpp"
 
 namespace cavemap::daemon {
 
@@ -32,6 +34,7 @@ struct ApiConfig {
   std::size_t max_line_bytes = 64 * 1024;         // a longer request is refused
   std::size_t max_queue_bytes = 8 * 1024 * 1024;  // a client this far behind is dropped
   std::chrono::seconds idle_timeout{300};         // clients with no request and no watch
+  viewer::HttpConfig http;                        // the live viewer (docs/viewer.md)
 };
 
 struct DaemonConfig {
@@ -43,6 +46,7 @@ struct DaemonConfig {
   std::chrono::milliseconds status_interval{5000};  // STATUS= to systemd, status log line
   mapping::pose::PoseConfig pose;                   // the pose estimator (docs/pose.md)
   AcquisitionLogConfig acquisition_log;
+  NmeaOutputConfig nmea;  // the ROV's position for chart plotters (docs/georeferencing.md)
   nlohmann::json source;  // the file as parsed, for the acquisition log's "config at start"
 };
 

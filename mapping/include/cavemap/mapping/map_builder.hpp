@@ -8,10 +8,10 @@
 #include <memory>
 #include <string_view>
 
-#include "cavemap/mapping/beam_model.hpp"
 #include "cavemap/mapping/map_config.hpp"
 #include "cavemap/mapping/octree_map.hpp"
 #include "cavemap/mapping/ray_source.hpp"
+#include "cavemap/mapping/sonar_model.hpp"
 
 namespace cavemap::mapping {
 
@@ -26,9 +26,15 @@ class MapBuilder {
  public:
   // `source` null: a FixedPoseRaySource at config.fixed_pose.
   explicit MapBuilder(const MapConfig& config, std::unique_ptr<RaySource> source = nullptr);
+  // Integrating into `map` (a map continued from its save): rays only, through add().
+  MapBuilder(const MapConfig& config, OctreeMap map);
 
   void on_record(std::string_view device, const protocol::Record& record);
   void add(const PlacedRay& ray);
+  // Judge every ray from now on against `prior` (kept by reference, it must outlive the
+  // builder) instead of the map being built: a refinement pass over a survey, judged against the
+  // first pass's finished map (`cavemap map --refine`, docs/map.md).
+  void judge_against(const OctreeMap* prior) { prior_ = prior; }
   // Flushes the source (rays it still held) and returns the map.
   OctreeMap& finish();
 
@@ -38,7 +44,8 @@ class MapBuilder {
 
  private:
   OctreeMap map_;
-  BeamModel model_;
+  SonarModel model_;
+  const OctreeMap* prior_ = nullptr;
   std::unique_ptr<RaySource> source_;
   MapBuilderStats stats_;
 };
