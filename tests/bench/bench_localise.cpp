@@ -83,9 +83,11 @@ CAVEMAP_BENCH(localise) {
     const auto map_config = test::survey_map_config(*feed);
     test::PlacedSurvey placed;
     const double place_s = seconds([&] { placed = test::place_survey(*feed, pose, cache); });
-    const double sonar_period_s = placed.survey_s / std::max(1.0, static_cast<double>(placed.pings.size()));
-    ctx.note(fmt::format("{} short: {} pings placed ({} unknown) over {:.0f} s of survey in {:.1f} s",
-                         name, placed.pings.size(), placed.unknown, placed.survey_s, place_s));
+    const double sonar_period_s =
+        placed.survey_s / std::max(1.0, static_cast<double>(placed.pings.size()));
+    ctx.note(
+        fmt::format("{} short: {} pings placed ({} unknown) over {:.0f} s of survey in {:.1f} s",
+                    name, placed.pings.size(), placed.unknown, placed.survey_s, place_s));
     const sw::TruthSurface truth = sw::truth_of(feed->world(), 0.1);
     const auto accuracy = [&](const mapping::OctreeMap& m) {
       return sw::map_accuracy(truth, m).value_or(sw::AccuracyReport{});
@@ -109,11 +111,11 @@ CAVEMAP_BENCH(localise) {
           const auto& p = placed.pings[i];
           const auto& e = o.estimates[i];
           std::fprintf(f, "%.2f,%d,%.3f,%.3f,%.2f,%.3f,%.3f,%.2f,%.3f,%.3f,%.2f,%.3f,%.1f,%d\n",
-                       feed->survey_s(p.state.t_ns), p.span, p.truth.position.x,
-                       p.truth.position.y, p.truth.heading_deg, p.state.position.x,
-                       p.state.position.y, p.state.heading_deg, e.corrected.position.x,
-                       e.corrected.position.y, e.corrected.heading_deg, e.spread_horizontal_m,
-                       e.effective_particles, e.weighed ? 1 : 0);
+                       feed->survey_s(p.state.t_ns), p.span, p.truth.position.x, p.truth.position.y,
+                       p.truth.heading_deg, p.state.position.x, p.state.position.y,
+                       p.state.heading_deg, e.corrected.position.x, e.corrected.position.y,
+                       e.corrected.heading_deg, e.spread_horizontal_m, e.effective_particles,
+                       e.weighed ? 1 : 0);
         }
         if (f != nullptr) std::fclose(f);
       }

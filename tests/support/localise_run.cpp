@@ -12,11 +12,11 @@
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
-#include "cavemap/mapping/beam_model.hpp"
 #include "cavemap/mapping/head_geometry.hpp"
 #include "cavemap/mapping/octree_node.hpp"
 #include "cavemap/mapping/placed_ray_codec.hpp"
 #include "cavemap/mapping/pose/pose_pipeline.hpp"
+#include "cavemap/mapping/sonar_model.hpp"
 #include "cavemap/protocol/common/config_reader.hpp"
 
 namespace cavemap::test {
@@ -206,7 +206,7 @@ namespace {
 std::unique_ptr<mapping::OctreeMap> map_of(const PlacedSurvey& placed,
                                            const mapping::MapConfig& config, bool truth) {
   auto map = std::make_unique<mapping::OctreeMap>(config.map_params());
-  const mapping::BeamModel model(config.beam, map->scale(), map->resolution());
+  mapping::SonarModel model(config.beam, map->scale(), map->resolution());
   for (const PlacedPing& p : placed.pings) {
     const PlacedRay& r = truth ? p.truth_ray : p.ray;
     if (model.accepts(r)) model.integrate_into(r, *map);
@@ -231,11 +231,14 @@ LocaliseOutcome run_localiser(const PlacedSurvey& placed,
                               const mapping::MapConfig& map_config, bool progress) {
   LocaliseOutcome o;
   o.corrected_map = std::make_unique<mapping::OctreeMap>(map_config.map_params());
-  const mapping::BeamModel model(map_config.beam, o.corrected_map->scale(),
-                                 o.corrected_map->resolution());
-  const mapping::localise::MapIntegrator integrate = [&model](const PlacedRay& ray,
-                                                              mapping::OctreeMap& map) {
-    return model.accepts(ray) ? model.integrate_into(ray, map) : std::uint64_t{0};
+  // The served map and the particles' maps, each through the map's own sensor model.
+  mapping::SonarModel model(map_config.beam, o.corrected_map->scale(),
+                            o.corrected_map->resolution());
+  mapping::SonarModel particle_model(map_config.beam, o.corrected_map->scale(),
+                                     o.corrected_map->resolution());
+  const mapping::localise::MapIntegrator integrate = [&particle_model](const PlacedRay& ray,
+                                                                       mapping::OctreeMap& map) {
+    return particle_model.accepts(ray) ? particle_model.integrate_into(ray, map) : std::uint64_t{0};
   };
   std::unique_ptr<mapping::localise::Localiser> filter;
   int span = -1;
@@ -267,15 +270,19 @@ LocaliseOutcome run_localiser(const PlacedSurvey& placed,
     raw_track.push_back(pose_of(p.state));
     truth_track.push_back(p.truth);
     o.estimates.push_back(e);
-    if (i % 500 == 0) o.peak_map_bytes = std::max<std::int64_t>(o.peak_map_bytes, live.bytes.load());
+    if (i % 500 == 0)
+      o.peak_map_bytes = std::max<std::int64_t>(o.peak_map_bytes, live.bytes.load());
     if (progress && i % 2000 == 0) {
-      std::fprintf(stderr, "  ping %zu/%zu: raw %.2f m, corrected %.2f m, spread %.2f m, %zu particles, %.2f ms/ping\n", i,
-                   placed.pings.size(),
+      std::fprintf(stderr,
+                   "  ping %zu/%zu: raw %.2f m, corrected %.2f m, spread %.2f m, %zu particles, "
+                   "%.2f ms/ping\n",
+                   i, placed.pings.size(),
                    std::hypot(p.state.position.x - p.truth.position.x,
                               p.state.position.y - p.truth.position.y),
                    std::hypot(e.corrected.position.x - p.truth.position.x,
                               e.corrected.position.y - p.truth.position.y),
-                   e.spread_horizontal_m, e.particles, 1e3 * o.filter_seconds / static_cast<double>(i + 1));
+                   e.spread_horizontal_m, e.particles,
+                   1e3 * o.filter_seconds / static_cast<double>(i + 1));
     }
   }
   finish_filter();

@@ -26,9 +26,9 @@ namespace cavemap::test {
 struct PlacedPing {
   mapping::PlacedRay ray;
   mapping::pose::RovState state;
-  mapping::BodyPose truth;        // the ROV's true pose at the ping's time
-  mapping::PlacedRay truth_ray;   // the beam at the head's true pose (ideal-pose mapping)
-  int span = 0;                   // the mounting span (one daemon run)
+  mapping::BodyPose truth;       // the ROV's true pose at the ping's time
+  mapping::PlacedRay truth_ray;  // the beam at the head's true pose (ideal-pose mapping)
+  int span = 0;                  // the mounting span (one daemon run)
 };
 
 struct PlacedSurvey {
@@ -63,7 +63,7 @@ struct LocaliseOutcome {
   std::vector<mapping::localise::LocaliserEstimate> estimates;
   std::unique_ptr<mapping::OctreeMap> corrected_map;  // the served map: corrected rays
   std::unique_ptr<mapping::OctreeMap> best_map;       // the last filter's best particle's
-  double filter_seconds = 0.0;     // thread CPU time in the filter
+  double filter_seconds = 0.0;                        // thread CPU time in the filter
   double seconds_per_ping = 0.0;
   std::int64_t peak_map_bytes = 0;  // every map node alive at once (octree live counters)
   std::uint64_t pings = 0, weighed = 0, resamplings = 0;

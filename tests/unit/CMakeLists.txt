@@ -57,3 +57,5 @@ cavemap_add_gtest(test_map_api LABEL "unit;tsan"
 add_dependencies(test_map_api cavemap)  # the CLI tests run the built cavemap
 # The live viewer's frames, Foxglove messages, file table, live model and configuration.
 cavemap_add_gtest(test_viewer LABEL unit SOURCES test_viewer.cpp LIBS cavemap::daemon)
+# Localisation against the map (docs/localisation.md).
+cavemap_add_gtest(test_localise LABEL unit SOURCES test_localise.cpp LIBS cavemap::mapping)

@@ -17,26 +17,10 @@ PingLikelihoodParams parse_likelihood(protocol::ConfigNode& node) {
   p.in_plane_rays = static_cast<int>(node.get_int("in_plane_rays", p.in_plane_rays, 1, 8));
   p.out_of_plane_rays =
       static_cast<int>(node.get_int("out_of_plane_rays", p.out_of_plane_rays, 1, 8));
-  p.in_plane_width_deg =
-      node.get_double("in_plane_width_deg", p.in_plane_width_deg, 0.0, 89.0);
+  p.in_plane_width_deg = node.get_double("in_plane_width_deg", p.in_plane_width_deg, 0.0, 89.0);
   p.out_of_plane_width_deg =
       node.get_double("out_of_plane_width_deg", p.out_of_plane_width_deg, 0.0, 119.0);
   p.min_range_m = node.get_double("min_range_m", p.min_range_m, 0.0, 1000.0);
-  {
-    protocol::ConfigNode d = node.child("detection");
-    EchoDetectorParams& e = p.detection;
-    e.adaptive = d.get_bool("adaptive", e.adaptive);
-    e.min_threshold = d.get_double("min_threshold", e.min_threshold, 0.0, 255.0);
-    e.sigma_factor = d.get_double("sigma_factor", e.sigma_factor, 0.0, 20.0);
-    e.min_spread = d.get_double("min_spread", e.min_spread, 0.0, 255.0);
-    e.ring_down_counts = d.get_double("ring_down_counts", e.ring_down_counts, 0.0, 256.0);
-    e.min_range_m = d.get_double("min_range_m", e.min_range_m, 0.0, 100.0);
-    e.min_run_bins = static_cast<int>(d.get_int("min_run_bins", e.min_run_bins, 1, 64));
-    e.warmup_pings = static_cast<int>(d.get_int("warmup_pings", e.warmup_pings, 0, 100000));
-    e.memory_pings = static_cast<int>(d.get_int("memory_pings", e.memory_pings, 1, 1000000));
-    if (const std::string why = validate(e); !why.empty()) d.fail("min_threshold", why);
-    d.finish();
-  }
   if (const std::string why = validate(p); !why.empty()) node.fail("range_sigma_m", why);
   node.finish();
   return p;

@@ -130,8 +130,7 @@ bool Localiser::matches(const PlacedRay& ray) const {
   return false;
 }
 
-bool Localiser::weigh(const PingMeasurement& m, const PlacedRay& raw_ray,
-                      const pose::RovState& s) {
+bool Localiser::weigh(const PingMeasurement& m, const PlacedRay& raw_ray, const pose::RovState& s) {
   log_likelihoods_.resize(particles_.size());
   double lo = std::numeric_limits<double>::infinity(), hi = -lo;
   for (std::size_t i = 0; i < particles_.size(); ++i) {
@@ -259,6 +258,8 @@ LocaliserEstimate Localiser::on_ray(const PlacedRay& raw_ray, const pose::RovSta
   }
   // Read every ping, matched or not: the detector learns the head's background from all.
   const PingMeasurement m = likelihood_.read(raw_ray);
+  // The particles' maps (and the corrected ray) read the ping as the filter did: once.
+  scratch_.reading = m.reading;
   bool weighed = false, resampled = false;
   if (!particles_.empty()) {
     if (!matches(raw_ray)) {
@@ -278,14 +279,15 @@ LocaliserEstimate Localiser::on_ray(const PlacedRay& raw_ray, const pose::RovSta
     }
   }
   LocaliserEstimate e = estimate(raw_ray, raw_state, corrected);
+  if (corrected != nullptr) corrected->reading = m.reading;
   e.weighed = weighed;
   e.resampled = resampled;
   integrate(raw_ray, raw_state);
   return e;
 }
 
-LocaliserEstimate Localiser::predict_only(const PlacedRay& raw_ray,
-                                          const pose::RovState& raw_state, PlacedRay* corrected) {
+LocaliserEstimate Localiser::predict_only(const PlacedRay& raw_ray, const pose::RovState& raw_state,
+                                          PlacedRay* corrected) {
   ++stats_.pings;
   ++stats_.predicted_only;
   if (!started_) {
@@ -301,8 +303,6 @@ LocaliserEstimate Localiser::predict_only(const PlacedRay& raw_ray,
 void Localiser::set_particle_count(std::size_t n) {
   if (n == particles_.size()) return;
   if (n == 0) {
-    pose::RovState none;
-    PlacedRay ray;
     fallback_ = mean_offset();
     particles_.clear();
     return;

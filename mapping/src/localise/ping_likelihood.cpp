@@ -52,8 +52,7 @@ void spread(int n, double width_deg, double* sines, double* cosines) {
 
 }  // namespace
 
-PingLikelihood::PingLikelihood(PingLikelihoodParams params, LogOddsScale scale,
-                               double resolution_m)
+PingLikelihood::PingLikelihood(PingLikelihoodParams params, LogOddsScale scale, double resolution_m)
     : params_(std::move(params)),
       resolution_(resolution_m),
       occupied_value_(scale.value_for(params_.occupied_p)),
@@ -75,13 +74,17 @@ PingMeasurement PingLikelihood::read(const PlacedRay& ray) {
   if (ray.intensities.empty() || !(ray.bin_length_m > 0.0 && std::isfinite(ray.bin_length_m))) {
     return m;
   }
-  const PingReading r = detector_.read(ray.intensities, ray.bin_length_m);
+  const PingReading r =
+      ray.reading ? *ray.reading : detector_.read(ray.intensities, ray.bin_length_m);
+  m.reading = r;
   m.end_m = ray.bin_length_m * static_cast<double>(ray.intensities.size());
   m.near_m = std::min(m.end_m, r.near_field_bins * ray.bin_length_m);
   if (r.learning || r.blocked_in_near_field) return m;
   m.usable = true;
   if (r.first) {
-    const double at = (r.first->first_bin + 0.5) * ray.bin_length_m;
+    // The return's centre of power: where the fan model puts the wall it saw (fan_model.hpp),
+    // so a pose that agrees with the map agrees with it at the range the map was made with.
+    const double at = r.first->centroid_bin * ray.bin_length_m;
     // A return nearer than what is compared hides everything behind it: no evidence.
     if (at < params_.min_range_m) {
       m.usable = false;

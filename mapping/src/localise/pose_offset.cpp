@@ -29,6 +29,7 @@ PlacedRay corrected_ray(const PlacedRay& raw_ray, const pose::RovState& raw_stat
   PlacedRay out;
   correct_geometry(raw_ray, raw_state, offset, out);
   out.intensities = raw_ray.intensities;
+  out.reading = raw_ray.reading;
   return out;
 }
 

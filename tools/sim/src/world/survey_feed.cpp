@@ -108,8 +108,8 @@ void SurveyFeed::play(
   const auto decode = [&](protocol::StreamDecoder& d, std::string_view device,
                           const std::string& text, double t) {
     Collect out;
-    d.feed(protocol::Bytes(reinterpret_cast<const std::uint8_t*>(text.data()), text.size()),
-           rx(t), out);
+    d.feed(protocol::Bytes(reinterpret_cast<const std::uint8_t*>(text.data()), text.size()), rx(t),
+           out);
     for (const protocol::Record& r : out.records) f(device, r);
   };
 
@@ -117,8 +117,8 @@ void SurveyFeed::play(
   const double end = end_s();
   // The next time of each source; the earliest goes first (ties in this order).
   double next[4] = {start, start, start, start};
-  const double period[4] = {options_.gps_period_s, options_.tether_period_s,
-                            options_.rov_period_s, 1.0 / options_.pings_per_s};
+  const double period[4] = {options_.gps_period_s, options_.tether_period_s, options_.rov_period_s,
+                            1.0 / options_.pings_per_s};
   int bearing = protocol::seanet::kBearingAhead;
   std::uint64_t ping_index = 0;
   while (true) {

@@ -34,9 +34,9 @@ struct LocaliseConfig {
   // sigma is the pose estimator's own (times sigma_scale, at least the floor) and whose
   // correlation time is this. A long time trusts the map to hold a correction; a short one
   // follows fast estimator errors (a tether's) but lets the particles spread faster.
-  double horizontal_tau_s = 20.0;
-  double vertical_tau_s = 20.0;
-  double heading_tau_s = 60.0;
+  double horizontal_tau_s = 60.0;
+  double vertical_tau_s = 60.0;
+  double heading_tau_s = 120.0;
   // The ROV's motion between pings is the pose estimator's, smoothed over about this long
   // (Brown's double exponential smoothing, which follows a steady motion without lag): a
   // tether's fast errors are not the ROV moving. 0: the raw motion.

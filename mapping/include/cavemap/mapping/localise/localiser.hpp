@@ -141,7 +141,7 @@ class Localiser {
   std::vector<Particle> particles_;
   std::vector<double> weights_;  // scratch: normalised weights
   std::vector<double> log_likelihoods_;
-  PlacedRay scratch_;  // a particle's ray, bins copied once per ping
+  PlacedRay scratch_;    // a particle's ray, bins copied once per ping
   PoseOffset fallback_;  // the correction while there are no particles
   // The smoothed raw track (motion_smoothing_s) and its shift from the raw position now.
   Vec3 smooth1_, smooth2_, motion_shift_;

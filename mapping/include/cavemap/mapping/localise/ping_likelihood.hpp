@@ -3,14 +3,17 @@
 // the measurement likelihood p(ping | pose, map), up to a constant shared by every pose.
 //
 // The ping is read once (read()): the echo detector (echo_detector.hpp) gives its near field and
-// its first confirmed return, the range of the nearest surface the beam met. Each pose hypothesis
-// then places the beam in its own map and looks for the surface the map expects: the beam is
-// marched cell by cell (the central ray, or a few sub-rays across the beam's widths), from the end
-// of the near field, until the first cell the map holds as occupied. The nearest such surface
-// over the sub-rays is the expected first return, r_e, and the ping's return r_m is compared with
-// it as a range finder's beam model does (Thrun, Burgard and Fox, "Probabilistic Robotics", §6.3):
-// a Gaussian of range_sigma_m around r_e mixed with a floor (outliers: speckle, a target the map
-// has not seen, a ghost), so one bad ping cannot kill a good hypothesis:
+// its first confirmed return, whose centre of power is where the fan model puts the wall it saw. A
+// ray that carries its reading already (the daemon's ray road reads every ping once, before the map
+// and the filter) is taken as read, so the filter and the fan model that builds the maps see the
+// same return. Each pose hypothesis then places the beam in its own map and looks for the surface
+// the map expects: the beam is marched cell by cell (the central ray, or a few sub-rays across the
+// beam's widths), from the end of the near field, until the first cell the map holds as occupied.
+// The nearest such surface over the sub-rays is the expected first return, r_e, and the ping's
+// return r_m is compared with it as a range finder's beam model does (Thrun, Burgard and Fox,
+// "Probabilistic Robotics", §6.3): a Gaussian of range_sigma_m around r_e mixed with a floor
+// (outliers: speckle, a target the map has not seen, a ghost), so one bad ping cannot kill a good
+// hypothesis:
 //
 //   ll = log(ε + (1 − ε) · exp(−(r_m − r_e)² / 2σ²))
 //
@@ -44,16 +47,18 @@
 namespace cavemap::mapping::localise {
 
 struct PingLikelihoodParams {
-  double range_sigma_m = 0.3;   // a return's spread about the map's surface (σ)
-  double outlier_weight = 0.05; // ε, the floor of the mixture
-  double unexplained_sigmas = 2.0;
+  double range_sigma_m = 0.3;    // a return's spread about the map's surface (σ)
+  double outlier_weight = 0.05;  // ε, the floor of the mixture
+  double unexplained_sigmas = 1.0;
   double occupied_p = 0.6;  // a cell at least this likely occupied is a surface
   double free_p = 0.45;     // a cell at most this likely occupied is known water
-  int in_plane_rays = 3;    // sub-rays across the in-plane width (1: the axis only)
+  int in_plane_rays = 1;    // sub-rays across the in-plane width (1: the axis only)
   int out_of_plane_rays = 1;
   double in_plane_width_deg = 3.0;
   double out_of_plane_width_deg = 35.0;
   double min_range_m = 0.0;  // nothing nearer than this is compared (beyond the near field)
+  // The echo detector's, for rays that do not carry their reading: the map's fan model's
+  // (map.beam.fan.detection), set by whoever builds the filter, not a setting of its own.
   EchoDetectorParams detection;
   friend bool operator==(const PingLikelihoodParams&, const PingLikelihoodParams&) = default;
 };
@@ -66,7 +71,10 @@ struct PingMeasurement {
   bool usable = false;  // false: the detector is still learning, or a wall in the near field
   double near_m = 0.0;  // the near field ends here
   double end_m = 0.0;   // the ping's last bin ends here
-  std::optional<double> return_m;  // the leading edge of the first confirmed return
+  std::optional<double> return_m;  // the first confirmed return's centre of power
+  // The detector's reading, handed on with the ray to the maps' sensor model (none: the ray had
+  // no bins to read).
+  std::optional<PingReading> reading;
 };
 
 class PingLikelihood {
@@ -75,8 +83,8 @@ class PingLikelihood {
   PingLikelihood(PingLikelihoodParams params, LogOddsScale scale, double resolution_m);
 
   [[nodiscard]] const PingLikelihoodParams& params() const { return params_; }
-  // Reads a ping and learns its background from it: once per ping, whatever the number of
-  // hypotheses it is then weighed for.
+  // Reads a ping (its own reading if it carries one; otherwise the detector reads it and learns
+  // its background from it): once per ping, whatever the number of hypotheses it is weighed for.
   PingMeasurement read(const PlacedRay& ray);
 
   // The log-likelihood of the reading for the beam placed as `beam` (its origin, direction and
@@ -86,9 +94,8 @@ class PingLikelihood {
                                       const Map& map) const;
   // The expected first surface along the beam, up to `limit_m`; nullopt when the map has none.
   template <class Map>
-  [[nodiscard]] std::optional<double> first_surface(const PingMeasurement& m,
-                                                    const PlacedRay& beam, const Map& map,
-                                                    double limit_m) const;
+  [[nodiscard]] std::optional<double> first_surface(const PingMeasurement& m, const PlacedRay& beam,
+                                                    const Map& map, double limit_m) const;
 
  private:
   [[nodiscard]] double score(double sigmas) const;
@@ -140,8 +147,8 @@ double PingLikelihood::march(const Map& map, Vec3 o, Vec3 d, double r0, double r
   const int max_steps = static_cast<int>((r1 - r0) * inv * 3.0) + 4;
   for (int n = 0; n < max_steps && t_in < r1; ++n) {
     if (map.get(CellKey{cell[0], cell[1], cell[2]}) >= occupied_value_) return t_in;
-    const int axis = t_max[0] < t_max[1] ? (t_max[0] < t_max[2] ? 0 : 2)
-                                         : (t_max[1] < t_max[2] ? 1 : 2);
+    const int axis =
+        t_max[0] < t_max[1] ? (t_max[0] < t_max[2] ? 0 : 2) : (t_max[1] < t_max[2] ? 1 : 2);
     t_in = t_max[axis];
     cell[axis] += step[axis];
     t_max[axis] += t_delta[axis];
@@ -150,9 +157,8 @@ double PingLikelihood::march(const Map& map, Vec3 o, Vec3 d, double r0, double r
 }
 
 template <class Map>
-std::optional<double> PingLikelihood::first_surface(const PingMeasurement& m,
-                                                    const PlacedRay& beam, const Map& map,
-                                                    double limit_m) const {
+std::optional<double> PingLikelihood::first_surface(const PingMeasurement& m, const PlacedRay& beam,
+                                                    const Map& map, double limit_m) const {
   const Vec3 d = normalized(beam.direction);
   const Vec3 n = normalized(beam.plane_normal);
   const Vec3 u = normalized(cross(n, d));

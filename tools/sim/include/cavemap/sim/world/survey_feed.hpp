@@ -38,7 +38,7 @@ struct SurveyFeedOptions {
   double gps_period_s = 1.0;
   double tether_period_s = 0.2;
   double rov_period_s = 0.05;
-  std::int64_t steady_origin_ns = 1'000'000'000'000;        // survey time 0 on the steady clock
+  std::int64_t steady_origin_ns = 1'000'000'000'000;       // survey time 0 on the steady clock
   std::int64_t utc_origin_ns = 1'710'165'600'000'000'000;  // 2024-03-11 14:00 UTC
 };
 

@@ -1,0 +1,410 @@
+// The localisation filter (mapping/localise, docs/localisation.md) on small synthetic scenes: a
+// walled room and a straight tunnel of vertical walls, pinged by a horizontal head whose echoes
+// are computed from the walls. The maps are built by the fan model, as the daemon builds them.
+
+#include <cmath>
+#include <cstdint>
+#include <limits>
+#include <vector>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "cavemap/mapping/head_geometry.hpp"
+#include "cavemap/mapping/localise/localise_config.hpp"
+#include "cavemap/mapping/localise/localiser.hpp"
+#include "cavemap/mapping/localise/pose_offset.hpp"
+#include "cavemap/mapping/map_config.hpp"
+#include "cavemap/mapping/octree_map.hpp"
+#include "cavemap/mapping/sonar_model.hpp"
+#include "cavemap/protocol/common/config_reader.hpp"
+#include "cavemap/protocol/seanet/message.hpp"
+
+namespace cavemap::mapping::localise {
+namespace {
+
+constexpr double kBinM = 0.1;
+constexpr std::size_t kBins = 120;            // 12 m
+constexpr int kStepUnits = 32;                // 1.8° a ping: 200 pings a turn
+constexpr std::int64_t kPingNs = 78'125'000;  // 12.8 pings/s
+constexpr int kPingsPerScan = protocol::seanet::kBearingUnitsPerTurn / kStepUnits;
+
+// Vertical walls: x = x_min and x = x_max always, y = y_min and y = y_max when `closed`.
+struct Walls {
+  double x_min = -5.0, x_max = 6.0, y_min = -4.0, y_max = 7.0;
+  bool closed = true;
+  // A pillar: a vertical square column [px ± half] × [py ± half], so that the room is not
+  // symmetric.
+  double px = 2.0, py = 3.0, half = 0.6;
+  bool pillar = true;
+
+  // The range along the horizontal part of d from o to the first wall (infinity: none).
+  [[nodiscard]] double range(Vec3 o, Vec3 d) const {
+    const double h = std::hypot(d.x, d.y);
+    if (h < 1e-9) return std::numeric_limits<double>::infinity();
+    const double dx = d.x / h, dy = d.y / h;
+    double best = std::numeric_limits<double>::infinity();
+    const auto plane = [&](double p, double v, double dv) {
+      if (std::abs(dv) < 1e-12) return;
+      const double t = (p - v) / dv;
+      if (t > 1e-9) best = std::min(best, t);
+    };
+    plane(x_min, o.x, dx);
+    plane(x_max, o.x, dx);
+    if (closed) {
+      plane(y_min, o.y, dy);
+      plane(y_max, o.y, dy);
+    }
+    if (pillar) {
+      // Slab intersection with the column's square.
+      double t0 = 0.0, t1 = std::numeric_limits<double>::infinity();
+      const double lo[2] = {px - half, py - half}, hi[2] = {px + half, py + half};
+      const double p[2] = {o.x, o.y}, v[2] = {dx, dy};
+      bool hit = true;
+      for (int a = 0; a < 2 && hit; ++a) {
+        if (std::abs(v[a]) < 1e-12) {
+          hit = p[a] >= lo[a] && p[a] <= hi[a];
+        } else {
+          double ta = (lo[a] - p[a]) / v[a], tb = (hi[a] - p[a]) / v[a];
+          if (ta > tb) std::swap(ta, tb);
+          t0 = std::max(t0, ta);
+          t1 = std::min(t1, tb);
+          hit = t0 <= t1;
+        }
+      }
+      if (hit && t0 > 1e-9) best = std::min(best, t0);
+    }
+    return best;
+  }
+};
+
+// The scene's echoes for the beam at the ROV's true pose: a faint background, a strong return
+// of three bins at the wall, then the wall's shadow.
+std::vector<std::uint8_t> echoes(const Walls& walls, const Beam& beam) {
+  std::vector<std::uint8_t> bins(kBins, 8);
+  const double r = walls.range(beam.origin, beam.direction);
+  if (!std::isfinite(r)) return bins;
+  const auto first = static_cast<std::size_t>(r / kBinM);
+  for (std::size_t i = first; i < bins.size(); ++i) bins[i] = i < first + 3 ? 200 : 2;
+  return bins;
+}
+
+MapConfig scene_map_config() {
+  MapConfig c;
+  // No background to learn: the scene's is flat and known.
+  c.beam.fan.detection.adaptive = false;
+  return c;
+}
+
+protocol::SonarMounting horizontal_head() {
+  return {};
+}
+
+// A ping the pose estimator placed at `placed`, its echoes from `truth`.
+struct Ping {
+  PlacedRay ray;
+  pose::RovState state;
+};
+
+Ping ping(const Walls& walls, const BodyPose& truth, const BodyPose& placed, int index,
+          double sigma_h_m, double sigma_heading_deg) {
+  const auto bearing =
+      static_cast<std::uint16_t>((protocol::seanet::kBearingAhead + index * kStepUnits) %
+                                 protocol::seanet::kBearingUnitsPerTurn);
+  const Beam true_beam = beam_of(truth, horizontal_head(), bearing);
+  const Beam placed_beam = beam_of(placed, horizontal_head(), bearing);
+  Ping p;
+  p.ray.time_ns = 1'700'000'000'000'000'000 + index * kPingNs;
+  p.ray.origin = placed_beam.origin;
+  p.ray.direction = placed_beam.direction;
+  p.ray.plane_normal = placed_beam.plane_normal;
+  p.ray.bin_length_m = kBinM;
+  p.ray.intensities = echoes(walls, true_beam);
+  p.ray.water_surface_z = 0.0;
+  p.state.t_ns = 5'000'000'000 + index * kPingNs;
+  p.state.position = placed.position;
+  p.state.heading_deg = placed.heading_deg;
+  p.state.sigma_horizontal_m = sigma_h_m;
+  p.state.sigma_vertical_m = 0.1;
+  p.state.sigma_heading_deg = sigma_heading_deg;
+  return p;
+}
+
+// A map of `scans` full turns from each of `stations`, every ping placed at the true pose.
+OctreeMap survey_map(const Walls& walls, const std::vector<BodyPose>& stations, int scans) {
+  const MapConfig config = scene_map_config();
+  OctreeMap map(config.map_params());
+  SonarModel model(config.beam, map.scale(), map.resolution());
+  int index = 0;
+  for (const BodyPose& at : stations) {
+    for (int i = 0; i < scans * kPingsPerScan; ++i) {
+      model.integrate_into(ping(walls, at, at, index++, 0.0, 0.0).ray, map);
+    }
+  }
+  return map;
+}
+
+LocaliseConfig filter_config(std::uint32_t particles, std::uint64_t seed = 7) {
+  LocaliseConfig c;
+  c.particles = particles;
+  c.min_particles = std::min<std::uint32_t>(particles, c.min_particles);
+  c.seed = seed;
+  c.likelihood.detection = scene_map_config().beam.fan.detection;
+  return c;
+}
+
+// The filter with its particles' maps built by the scene's fan model.
+struct Filter {
+  explicit Filter(const LocaliseConfig& config)
+      : map_config(scene_map_config()),
+        model(map_config.beam, map_config.map_params().scale, map_config.resolution_m),
+        localiser(
+            config,
+            [this](const PlacedRay& ray, OctreeMap& map) { return model.integrate_into(ray, map); },
+            map_config.map_params()) {}
+  MapConfig map_config;
+  SonarModel model;
+  Localiser localiser;
+};
+
+double heading_error(double a, double b) {
+  return std::abs(std::fmod(a - b + 540.0, 360.0) - 180.0);
+}
+
+const std::vector<BodyPose> kRoomStations = {{{0.0, 0.0, -2.0}, 0.0, 0.0, 0.0},
+                                             {{-2.0, 4.0, -2.0}, 40.0, 0.0, 0.0}};
+
+// The ROV landed at a new place in a room already mapped, its estimated pose 1 m and 5° off
+// (the GPS and the compass of a new dive): the filter pulls the pose back onto the map.
+TEST(Localiser, PullsAnOffsetStartBackOntoTheMap) {
+  const Walls room;
+  OctreeMap map = survey_map(room, kRoomStations, 2);
+  Filter f(filter_config(100));
+  f.localiser.start_from(map.snapshot());
+
+  const BodyPose truth{{1.0, 1.0, -2.0}, 20.0, 0.0, 0.0};
+  const BodyPose placed{{1.0 + 0.6, 1.0 - 0.8, -2.0}, 25.0, 0.0, 0.0};  // 1 m and 5° off
+  LocaliserEstimate last;
+  constexpr int kScans = 3;
+  double worst_last_scan = 0.0;
+  for (int i = 0; i < kScans * kPingsPerScan; ++i) {
+    const Ping p = ping(room, truth, placed, i, 1.0, 5.0);
+    last = f.localiser.on_ray(p.ray, p.state);
+    if (i >= (kScans - 1) * kPingsPerScan) {
+      worst_last_scan =
+          std::max(worst_last_scan, std::hypot(last.corrected.position.x - truth.position.x,
+                                               last.corrected.position.y - truth.position.y));
+    }
+  }
+  const double error = std::hypot(last.corrected.position.x - truth.position.x,
+                                  last.corrected.position.y - truth.position.y);
+  // Per ping the estimate jitters by a few tenths (each ping weighs one direction only).
+  EXPECT_LT(error, 0.3) << "offset " << last.offset.shift.x << ", " << last.offset.shift.y;
+  EXPECT_LT(worst_last_scan, 0.5);
+  EXPECT_LT(heading_error(last.corrected.heading_deg, truth.heading_deg), 1.5);
+  EXPECT_LT(last.spread_horizontal_m, 0.3);
+  EXPECT_GT(f.localiser.stats().weighed, 0U);
+  EXPECT_GT(f.localiser.stats().resamplings, 0U);
+}
+
+// The same start, but with the correction's prior too narrow to reach the truth: a sanity check
+// that the pull comes from the map, not from the prior.
+TEST(Localiser, WithoutMapMatchingTheOffsetStays) {
+  const Walls room;
+  OctreeMap map = survey_map(room, kRoomStations, 2);
+  LocaliseConfig c = filter_config(30);
+  c.match = MatchScans::none;
+  Filter f(c);
+  f.localiser.start_from(map.snapshot());
+  const BodyPose truth{{1.0, 1.0, -2.0}, 20.0, 0.0, 0.0};
+  const BodyPose placed{{1.6, 0.2, -2.0}, 25.0, 0.0, 0.0};
+  LocaliserEstimate last;
+  for (int i = 0; i < kPingsPerScan; ++i) {
+    const Ping p = ping(room, truth, placed, i, 1.0, 5.0);
+    last = f.localiser.on_ray(p.ray, p.state);
+  }
+  EXPECT_GT(std::hypot(last.corrected.position.x - truth.position.x,
+                       last.corrected.position.y - truth.position.y),
+            0.6);
+  EXPECT_EQ(f.localiser.stats().weighed, 0U);
+}
+
+// A straight tunnel seen from inside: its walls fix the ROV across the tunnel, nothing fixes it
+// along. There the correction must stay at its prior (zero mean, the prior's spread), neither
+// drifting nor collapsing onto a guess, while the cross-tunnel error is corrected.
+TEST(Localiser, StaysAtThePriorAlongAFeaturelessTunnel) {
+  Walls tunnel;
+  tunnel.closed = false;
+  tunnel.pillar = false;
+  tunnel.x_min = -3.0;
+  tunnel.x_max = 3.0;
+  // Mapped along its length, so that no stretch of it is better known than another.
+  std::vector<BodyPose> stations;
+  for (double y = -12.0; y <= 16.0; y += 4.0) stations.push_back({{0.0, y, -2.0}, 0.0, 0.0, 0.0});
+  OctreeMap map = survey_map(tunnel, stations, 1);
+  Filter f(filter_config(100));
+  f.localiser.start_from(map.snapshot());
+  const BodyPose truth{{0.0, 2.0, -2.0}, 0.0, 0.0, 0.0};
+  const BodyPose placed{{0.5, 2.0, -2.0}, 0.0, 0.0, 0.0};  // 0.5 m off across the tunnel
+  constexpr double kPriorSigmaM = 1.0;
+  double worst_along = 0.0, min_spread = 1e9;
+  LocaliserEstimate last;
+  for (int i = 0; i < 2 * kPingsPerScan; ++i) {
+    const Ping p = ping(tunnel, truth, placed, i, kPriorSigmaM, 2.0);
+    last = f.localiser.on_ray(p.ray, p.state);
+    worst_along = std::max(worst_along, std::abs(last.corrected.position.y - truth.position.y));
+    if (i > kPingsPerScan) min_spread = std::min(min_spread, last.spread_horizontal_m);
+  }
+  EXPECT_LT(std::abs(last.corrected.position.x - truth.position.x), 0.25);
+  // Along the tunnel the mean wanders as the particles are resampled for what they say across
+  // it, but within the prior: it never runs away.
+  EXPECT_LT(worst_along, 1.5 * kPriorSigmaM) << "the along-tunnel correction diverged";
+  // The spread stays the along-tunnel prior's (the cross-tunnel part has collapsed): the
+  // filter does not pretend to know where along the tunnel it is.
+  EXPECT_GT(min_spread, 0.5 * kPriorSigmaM);
+  EXPECT_LT(last.spread_horizontal_m, 2.0 * kPriorSigmaM);
+}
+
+// Open water: no wall in range, nothing to weigh. The correction stays at zero and the
+// particles are never resampled.
+TEST(Localiser, OpenWaterLeavesThePriorAlone) {
+  Walls none;
+  none.closed = false;
+  none.pillar = false;
+  none.x_min = -100.0;
+  none.x_max = 100.0;
+  OctreeMap map = survey_map(none, {{{0.0, 0.0, -2.0}, 0.0, 0.0, 0.0}}, 1);
+  Filter f(filter_config(20));
+  f.localiser.start_from(map.snapshot());
+  const BodyPose at{{0.0, 0.0, -2.0}, 0.0, 0.0, 0.0};
+  LocaliserEstimate last;
+  for (int i = 0; i < kPingsPerScan / 2; ++i) {
+    const Ping p = ping(none, at, at, i, 1.0, 3.0);
+    last = f.localiser.on_ray(p.ray, p.state);
+  }
+  EXPECT_EQ(f.localiser.stats().weighed, 0U);
+  EXPECT_EQ(f.localiser.stats().resamplings, 0U);
+  EXPECT_LT(std::hypot(last.offset.shift.x, last.offset.shift.y), 0.4);
+  EXPECT_GT(last.spread_horizontal_m, 0.7);
+}
+
+// The first dive in a place: no map to localise against, so the first scans make the frame and
+// the correction starts at zero.
+TEST(Localiser, AnEmptyMapStartsAtZeroAndBuildsTheParticlesMaps) {
+  const Walls room;
+  Filter f(filter_config(20));
+  const BodyPose at{{0.0, 0.0, -2.0}, 0.0, 0.0, 0.0};
+  PlacedRay corrected;
+  const Ping p0 = ping(room, at, at, 0, 1.0, 3.0);
+  const LocaliserEstimate e = f.localiser.on_ray(p0.ray, p0.state, &corrected);
+  EXPECT_EQ(e.offset, PoseOffset{});
+  EXPECT_EQ(corrected.origin.x, p0.ray.origin.x);
+  ASSERT_TRUE(corrected.reading.has_value());
+  for (int i = 1; i < kPingsPerScan; ++i) {
+    const Ping p = ping(room, at, at, i, 1.0, 3.0);
+    (void)f.localiser.on_ray(p.ray, p.state);
+  }
+  ASSERT_NE(f.localiser.best(), nullptr);
+  EXPECT_FALSE(f.localiser.best()->map.empty());
+  EXPECT_GT(f.localiser.stats().cell_updates, 0U);
+}
+
+std::vector<LocaliserEstimate> run_room(std::uint64_t seed) {
+  const Walls room;
+  OctreeMap map = survey_map(room, {kRoomStations.front()}, 1);
+  Filter f(filter_config(30, seed));
+  f.localiser.start_from(map.snapshot());
+  const BodyPose truth{{1.0, 1.0, -2.0}, 20.0, 0.0, 0.0};
+  const BodyPose placed{{1.4, 0.8, -2.0}, 22.0, 0.0, 0.0};
+  std::vector<LocaliserEstimate> out;
+  for (int i = 0; i < kPingsPerScan; ++i) {
+    const Ping p = ping(room, truth, placed, i, 1.0, 3.0);
+    out.push_back(f.localiser.on_ray(p.ray, p.state));
+  }
+  return out;
+}
+
+TEST(Localiser, IsDeterministicForASeed) {
+  const auto a = run_room(11), b = run_room(11), c = run_room(12);
+  ASSERT_EQ(a.size(), b.size());
+  bool differs = false;
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    EXPECT_EQ(a[i].offset, b[i].offset) << "ping " << i;
+    EXPECT_EQ(a[i].effective_particles, b[i].effective_particles) << "ping " << i;
+    differs = differs || !(a[i].offset == c[i].offset);
+  }
+  EXPECT_TRUE(differs) << "another seed gave the same run";
+}
+
+// Degrading: fewer particles keep the estimate; none switches the filter to its prior.
+TEST(Localiser, DegradesToFewerParticlesThenOff) {
+  const Walls room;
+  OctreeMap map = survey_map(room, {kRoomStations.front()}, 1);
+  Filter f(filter_config(40));
+  f.localiser.start_from(map.snapshot());
+  const BodyPose at{{0.5, 0.5, -2.0}, 10.0, 0.0, 0.0};
+  LocaliserEstimate e;
+  for (int i = 0; i < kPingsPerScan / 2; ++i) {
+    const Ping p = ping(room, at, at, i, 0.5, 2.0);
+    e = f.localiser.on_ray(p.ray, p.state);
+  }
+  f.localiser.set_particle_count(10);
+  EXPECT_EQ(f.localiser.particle_count(), 10U);
+  const Ping p = ping(room, at, at, kPingsPerScan / 2, 0.5, 2.0);
+  e = f.localiser.on_ray(p.ray, p.state);
+  EXPECT_EQ(e.particles, 10U);
+  f.localiser.set_particle_count(0);
+  EXPECT_EQ(f.localiser.best(), nullptr);
+  const Ping q = ping(room, at, at, kPingsPerScan / 2 + 1, 0.5, 2.0);
+  PlacedRay corrected;
+  e = f.localiser.on_ray(q.ray, q.state, &corrected);
+  EXPECT_EQ(e.particles, 0U);
+  EXPECT_TRUE(std::isfinite(corrected.origin.x));
+  // Off stays off.
+  f.localiser.set_particle_count(10);
+  EXPECT_EQ(f.localiser.particle_count(), 0U);
+}
+
+TEST(PoseOffset, TurnsTheHeadAboutTheVehicle) {
+  pose::RovState s;
+  s.position = {10.0, 20.0, -3.0};
+  s.heading_deg = 350.0;
+  PlacedRay ray;
+  ray.origin = {10.0, 21.0, -3.0};  // 1 m north of the reference point
+  ray.direction = {0.0, 1.0, 0.0};
+  ray.plane_normal = {0.0, 0.0, -1.0};
+  ray.intensities = {1, 2, 3};
+  const PlacedRay out = corrected_ray(ray, s, {{0.5, 0.0, 0.1}, 90.0});
+  // Turning 90° clockwise takes north to east.
+  EXPECT_NEAR(out.origin.x, 11.5, 1e-9);
+  EXPECT_NEAR(out.origin.y, 20.0, 1e-9);
+  EXPECT_NEAR(out.origin.z, -2.9, 1e-9);
+  EXPECT_NEAR(out.direction.x, 1.0, 1e-9);
+  EXPECT_EQ(out.intensities, ray.intensities);
+  EXPECT_NEAR(corrected_state(s, {{}, 20.0}).heading_deg, 10.0, 1e-9);
+}
+
+TEST(LocaliseConfig, DefaultsAndErrorsNameTheKey) {
+  nlohmann::json empty = nlohmann::json::object();
+  protocol::ConfigNode node(empty, "localise");
+  EXPECT_EQ(parse_localise_config(node), LocaliseConfig{});
+
+  const auto error = [](nlohmann::json j) -> std::string {
+    try {
+      protocol::ConfigNode n(j, "localise");
+      (void)parse_localise_config(n);
+    } catch (const protocol::ConfigError& e) {
+      return e.what();
+    }
+    return "";
+  };
+  EXPECT_NE(error({{"particles", 0}}).find("localise.particles"), std::string::npos);
+  EXPECT_NE(error({{"min_particles", 200}}).find("localise.min_particles"), std::string::npos);
+  EXPECT_NE(error({{"match", "sideways"}}).find("localise.match"), std::string::npos);
+  EXPECT_NE(error({{"likelihood", {{"free_p", 0.7}}}}).find("localise.likelihood.free_p"),
+            std::string::npos);
+  EXPECT_NE(error({{"typo", 1}}).find("typo"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace cavemap::mapping::localise
