@@ -9,8 +9,8 @@
 
 #include <cmath>
 #include <cstdint>
-#include <functional>
 #include <limits>
+#include <functional>
 #include <optional>
 #include <string_view>
 
