@@ -24,8 +24,9 @@ SurfaceVisibility::SurfaceVisibility(const World& world, const TruthSurface& tru
 
 std::uint64_t SurfaceVisibility::lattice_key(Vec3 p) const {
   const auto c = [&](double v) {
-    return static_cast<std::uint64_t>(std::clamp<std::int64_t>(
-        static_cast<std::int64_t>(std::floor(v / cell_)) + kBias, 0, (kBias << 1) - 1));
+    return static_cast<std::uint64_t>(
+        std::clamp<std::int64_t>(static_cast<std::int64_t>(std::floor(v / cell_)) + kBias, 0,
+                                 (kBias << 1) - 1));
   };
   return (c(p.x) << 42) | (c(p.y) << 21) | c(p.z);
 }

@@ -43,12 +43,12 @@ namespace cavemap::sim::world {
 // Where the transducer is and how it points: the map's own beam geometry
 // (mapping/head_geometry.hpp), so the simulator renders each ping exactly where the pose
 // estimator places it.
+using mapping::BodyPose;
+using mapping::HeadFrame;
 using mapping::Beam;
 using mapping::beam_at;
 using mapping::body_to_local;
-using mapping::BodyPose;
 using mapping::head_frame;
-using mapping::HeadFrame;
 [[nodiscard]] Beam beam_of(const mapping::PlacedRay& ray);
 
 // How a material returns sound. Backscatter (linear, relative to rock seen square on) at
@@ -119,8 +119,8 @@ class EchoModel {
               std::span<std::uint8_t> out, EchoStats* stats = nullptr) const;
 
   // The same, as the PlacedRay the pose estimator would hand the map for this ping.
-  [[nodiscard]] mapping::PlacedRay ping(const World& world, const Beam& beam, const PingSpec& spec,
-                                        std::int64_t time_ns = 0) const;
+  [[nodiscard]] mapping::PlacedRay ping(const World& world, const Beam& beam,
+                                        const PingSpec& spec, std::int64_t time_ns = 0) const;
 
   [[nodiscard]] const EchoOptions& options() const { return options_; }
   // The parts of the model, for tests and docs.

@@ -23,8 +23,8 @@
 #include <string_view>
 #include <vector>
 
-#include "cavemap/mapping/head_geometry.hpp"
 #include "cavemap/protocol/records/sonar.hpp"
+#include "cavemap/mapping/head_geometry.hpp"
 #include "cavemap/sim/world/world.hpp"
 
 namespace cavemap::sim::world {
@@ -67,8 +67,8 @@ struct TimeWindow {
 struct SurveyState {
   double t_s = 0.0;
   mapping::BodyPose rov;  // position (reference point), heading, pitch and roll (level: 0)
-  double depth_m = 0.0;   // below the surface (= -rov.position.z)
-  Vec3 velocity;          // m/s, local frame
+  double depth_m = 0.0;  // below the surface (= -rov.position.z)
+  Vec3 velocity;         // m/s, local frame
   protocol::SonarMounting mounting;
   SurveyPhase phase = SurveyPhase::surface;
   int station = -1;  // the station being scanned, approached or left; -1 none
