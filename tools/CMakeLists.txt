@@ -63,6 +63,9 @@ add_executable(cavemap
   src/cmd_demo.cpp
   src/cmd_import_v4log.cpp
   src/cmd_map.cpp
+  # Localisation against the map, offline (docs/localisation.md).
+  src/log_records.cpp
+  src/map_localise.cpp
   src/cmd_fill.cpp
   src/cmd_status.cpp
   src/cmd_log.cpp
@@ -87,6 +90,8 @@ add_executable(cavemap
 )
 target_link_libraries(cavemap PRIVATE cavemap::sim cavemap::geo cavemap::viewer CLI11::CLI11
   PNG::PNG)
+# The recorded config is read as cavemapd reads it (`cavemap map --localise`).
+target_link_libraries(cavemap PRIVATE cavemap::daemon)
 target_compile_definitions(cavemap PRIVATE
   CAVEMAP_VERSION="${PROJECT_VERSION}"
   CAVEMAP_SAMPLE_CONFIG_SOURCE="${PROJECT_SOURCE_DIR}/systemd/cavemapd.sample.json"

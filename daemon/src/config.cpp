@@ -1,5 +1,7 @@
 #include "cavemap/daemon/config.hpp"
 
+#include "cavemap/mapping/localise/localise_config.hpp"
+
 #include <array>
 #include <cerrno>
 #include <cstring>
@@ -151,6 +153,12 @@ DaemonConfig parse_root(ConfigNode& root) {
   {
     ConfigNode map = root.child("map");
     c.map = mapping::parse_map_config(map);
+  }
+  {
+    // Checked, so that a mistake is found by --check-config; the filter runs offline only
+    // (`cavemap map --localise` reads the section the log recorded, docs/localisation.md).
+    ConfigNode localise = root.child("localise");
+    (void)mapping::localise::parse_localise_config(localise);
   }
   root.finish();
   return c;

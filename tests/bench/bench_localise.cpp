@@ -41,7 +41,6 @@ mapping::localise::LocaliseConfig filter_config(std::uint32_t particles) {
   nlohmann::json j = nlohmann::json::object();
   if (const char* text = std::getenv("CAVEMAP_LOCALISE_JSON")) j = nlohmann::json::parse(text);
   if (!j.contains("particles")) j["particles"] = particles;
-  if (!j.contains("min_particles")) j["min_particles"] = std::min<std::uint32_t>(particles, 10);
   protocol::ConfigNode node(j, "localise");
   return mapping::localise::parse_localise_config(node);
 }

@@ -230,6 +230,9 @@ LocaliseOutcome run_localiser(const PlacedSurvey& placed,
                               const mapping::localise::LocaliseConfig& config,
                               const mapping::MapConfig& map_config, bool progress) {
   LocaliseOutcome o;
+  // Rays that do not carry their reading are read as the map's fan model reads them.
+  mapping::localise::LocaliseConfig filter_config = config;
+  filter_config.likelihood.detection = map_config.beam.fan.detection;
   o.corrected_map = std::make_unique<mapping::OctreeMap>(map_config.map_params());
   // The served map and the particles' maps, each through the map's own sensor model.
   mapping::SonarModel model(map_config.beam, o.corrected_map->scale(),
@@ -256,7 +259,7 @@ LocaliseOutcome run_localiser(const PlacedSurvey& placed,
     if (p.span != span) {
       finish_filter();
       filter.reset();
-      filter = std::make_unique<mapping::localise::Localiser>(config, integrate,
+      filter = std::make_unique<mapping::localise::Localiser>(filter_config, integrate,
                                                               map_config.map_params());
       // A restarted daemon continues the saved map: the new filter localises against it.
       filter->start_from(o.corrected_map->snapshot());

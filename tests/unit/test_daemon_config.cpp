@@ -1,6 +1,8 @@
 #include <gtest/gtest.h>
 
 #include "cavemap/daemon/config.hpp"
+#include "cavemap/mapping/localise/localise_config.hpp"
+#include "cavemap/protocol/common/config_reader.hpp"
 #include "test_support.hpp"
 
 using namespace cavemap;
@@ -22,6 +24,22 @@ TEST(DaemonConfig, SampleConfigParsesAsIs) {
   EXPECT_EQ(c->devices[0].name, "sonar");
   EXPECT_EQ(c->devices[3].name, "gps");
   EXPECT_TRUE(c->source.is_object());
+  // The sample shows the localisation's every key at its default.
+  const nlohmann::json& shown = c->source.at("localise");
+  protocol::ConfigNode node(shown, "localise");
+  EXPECT_EQ(mapping::localise::parse_localise_config(node), mapping::localise::LocaliseConfig{});
+  for (const char* key :
+       {"particles", "resample_threshold", "seed", "horizontal_tau_s", "vertical_tau_s",
+        "heading_tau_s", "motion_smoothing_s", "sigma_scale", "min_horizontal_sigma_m",
+        "min_vertical_sigma_m", "min_heading_sigma_deg", "likelihood_weight", "match"}) {
+    EXPECT_TRUE(shown.contains(key)) << "localise." << key << " is not in the sample";
+  }
+  for (const char* key : {"range_sigma_m", "outlier_weight", "unexplained_sigmas", "occupied_p",
+                          "free_p", "in_plane_rays", "out_of_plane_rays", "in_plane_width_deg",
+                          "out_of_plane_width_deg", "min_range_m"}) {
+    EXPECT_TRUE(shown.at("likelihood").contains(key))
+        << "localise.likelihood." << key << " is not in the sample";
+  }
 }
 
 TEST(DaemonConfig, EmptyObjectGivesDefaults) {

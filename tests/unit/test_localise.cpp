@@ -147,7 +147,6 @@ OctreeMap survey_map(const Walls& walls, const std::vector<BodyPose>& stations, 
 LocaliseConfig filter_config(std::uint32_t particles, std::uint64_t seed = 7) {
   LocaliseConfig c;
   c.particles = particles;
-  c.min_particles = std::min<std::uint32_t>(particles, c.min_particles);
   c.seed = seed;
   c.likelihood.detection = scene_map_config().beam.fan.detection;
   return c;
@@ -399,7 +398,6 @@ TEST(LocaliseConfig, DefaultsAndErrorsNameTheKey) {
     return "";
   };
   EXPECT_NE(error({{"particles", 0}}).find("localise.particles"), std::string::npos);
-  EXPECT_NE(error({{"min_particles", 200}}).find("localise.min_particles"), std::string::npos);
   EXPECT_NE(error({{"match", "sideways"}}).find("localise.match"), std::string::npos);
   EXPECT_NE(error({{"likelihood", {{"free_p", 0.7}}}}).find("localise.likelihood.free_p"),
             std::string::npos);

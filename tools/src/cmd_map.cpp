@@ -5,7 +5,8 @@
 // - Acquisition logs (one or more files of a run, in order): the rays the live daemon's pose
 //   estimator placed, as logged on /map/rays, integrated with the map settings of the log's
 //   config event (or --config). This reproduces the live map exactly: same rays, same order,
-//   same code (docs/map.md "Reproducing the live map").
+//   same code (docs/map.md "Reproducing the live map"). With --localise, the logs' device bytes
+//   instead: the pose estimator and the localisation filter re-run (map_localise.hpp).
 // - A raw capture of the sonar's bytes, decoded with a registered wire format (--driver, as
 //   `cavemap decode`), every ping placed with map.fixed_pose and the --mounting given.
 
@@ -32,6 +33,7 @@
 #include "cavemap/protocol/acqlog/channel_layout.hpp"
 #include "cavemap/protocol/acqlog/mcap_reader.hpp"
 #include "cavemap/protocol/wire_formats.hpp"
+#include "map_localise.hpp"
 #include "mapped_file.hpp"
 #include "subcommands.hpp"
 
@@ -46,6 +48,10 @@ struct MapOptions {
   std::string config;
   std::string mounting = "horizontal";
   bool force = false;
+  bool localise = false;
+  std::optional<std::uint64_t> seed;
+  std::optional<std::uint32_t> particles;
+  std::string track;
 };
 
 // An acquisition log begins with the MCAP magic (reference/mcap.md).
@@ -207,6 +213,14 @@ int run_map(const MapOptions& o) {
   std::size_t logs = 0;
   for (const auto& input : o.inputs)
     if (is_log(input)) ++logs;
+  if (o.localise) {
+    if (logs != o.inputs.size()) throw CommandError("--localise reads acquisition logs only");
+    return run_map_localise(
+        MapLocaliseOptions{o.inputs, o.output, o.config, o.seed, o.particles, o.track});
+  }
+  if (o.seed || o.particles || !o.track.empty()) {
+    throw CommandError("--seed, --particles and --track apply with --localise only");
+  }
   if (logs == o.inputs.size()) return run_map_logs(o);
   if (logs != 0 || o.inputs.size() != 1) {
     throw CommandError("give acquisition logs (any number), or one raw sonar capture");
@@ -304,6 +318,14 @@ void add_map(CLI::App& app, Action& action) {
   cmd->add_option("--mounting", o->mounting,
                   "the head's mounting: horizontal, vertical_athwartships, vertical_fore_aft");
   cmd->add_flag("--force", o->force, "replace the output file if it exists");
+  cmd->add_flag("--localise", o->localise,
+                "re-run the pose estimator and the localisation filter from the logs' device "
+                "bytes (docs/localisation.md)");
+  cmd->add_option("--seed", o->seed, "with --localise: the filter's seed (localise.seed)");
+  cmd->add_option("--particles", o->particles,
+                  "with --localise: the particle count (localise.particles)");
+  cmd->add_option("--track", o->track,
+                  "with --localise: write the raw and corrected pose at every ray to this CSV");
   cmd->callback([&action, o] { action = [o] { return run_map(*o); }; });
 }
 

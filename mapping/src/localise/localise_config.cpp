@@ -1,6 +1,5 @@
 #include "cavemap/mapping/localise/localise_config.hpp"
 
-#include <fmt/format.h>
 
 #include "cavemap/protocol/common/config_reader.hpp"
 
@@ -30,14 +29,7 @@ PingLikelihoodParams parse_likelihood(protocol::ConfigNode& node) {
 
 LocaliseConfig parse_localise_config(protocol::ConfigNode& node) {
   LocaliseConfig c;
-  c.enabled = node.get_bool("enabled", c.enabled);
   c.particles = static_cast<std::uint32_t>(node.get_int("particles", c.particles, 1, 100000));
-  c.min_particles =
-      static_cast<std::uint32_t>(node.get_int("min_particles", c.min_particles, 1, 100000));
-  if (c.min_particles > c.particles) {
-    node.fail("min_particles",
-              fmt::format("{} is more than particles ({})", c.min_particles, c.particles));
-  }
   c.resample_threshold = node.get_double("resample_threshold", c.resample_threshold, 0.0, 1.0);
   c.seed = static_cast<std::uint64_t>(
       node.get_int("seed", static_cast<std::int64_t>(c.seed), 0, std::int64_t{1} << 62));
@@ -59,10 +51,6 @@ LocaliseConfig parse_localise_config(protocol::ConfigNode& node) {
             : match == "horizontal" ? MatchScans::horizontal
             : match == "vertical"   ? MatchScans::vertical
                                     : MatchScans::none;
-  c.queue_pings = static_cast<std::size_t>(
-      node.get_int("queue_pings", static_cast<std::int64_t>(c.queue_pings), 1, 1 << 20));
-  c.max_load = node.get_double("max_load", c.max_load, 0.05, 10.0);
-  c.degrade_after_s = node.get_double("degrade_after_s", c.degrade_after_s, 0.1, 3600.0);
   {
     protocol::ConfigNode l = node.child("likelihood");
     c.likelihood = parse_likelihood(l);

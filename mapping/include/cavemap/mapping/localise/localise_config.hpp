@@ -1,6 +1,6 @@
 #pragma once
 // The `localise` section of cavemapd.json (docs/config.md, docs/localisation.md): the particle
-// filter that corrects the pose estimator's ROV pose against the map.
+// filter that corrects the pose estimator's ROV pose against the map (`cavemap map --localise`).
 //
 // Units are in the key names (_m metres, _s seconds, _deg degrees). Every default is documented
 // in docs/config.md; docs/localisation.md says what each one does to the filter.
@@ -25,9 +25,7 @@ enum class MatchScans : std::uint8_t {
 };
 
 struct LocaliseConfig {
-  bool enabled = true;
   std::uint32_t particles = 100;
-  std::uint32_t min_particles = 10;  // degrading halves the count down to this, then stops
   double resample_threshold = 0.5;   // resample when N_eff falls below this share of N
   std::uint64_t seed = 1;
   // The correction's prior: each axis a first-order Gauss–Markov process whose stationary
@@ -51,12 +49,6 @@ struct LocaliseConfig {
   double likelihood_weight = 0.5;
   MatchScans match = MatchScans::all;
   PingLikelihoodParams likelihood;
-  // Keeping up (the daemon): pings waiting beyond this are placed with the prediction alone ...
-  std::size_t queue_pings = 256;
-  // ... and a filter busier than this share of the sonar's real time for `degrade_after_s`
-  // halves its particles (down to min_particles; then it predicts only, and says so).
-  double max_load = 0.8;
-  double degrade_after_s = 10.0;
   friend bool operator==(const LocaliseConfig&, const LocaliseConfig&) = default;
 };
 
