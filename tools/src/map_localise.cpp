@@ -28,7 +28,8 @@ nlohmann::json read_json_file(const std::string& path) {
   std::ifstream in(path);
   if (!in) throw CommandError(fmt::format("{}: cannot open", path));
   const nlohmann::json j = nlohmann::json::parse(in, nullptr, false, /*ignore_comments=*/true);
-  if (j.is_discarded() || !j.is_object()) throw CommandError(fmt::format("{}: not valid JSON", path));
+  if (j.is_discarded() || !j.is_object())
+    throw CommandError(fmt::format("{}: not valid JSON", path));
   return j;
 }
 
@@ -131,8 +132,8 @@ int run_map_localise(const MapLocaliseOptions& o) {
       previous_config = config_json;
       run.pose = std::make_unique<mapping::pose::PosePipeline>(config->pose);
       const mapping::MapParams params = builder->map().params();
-      run.particle_model = std::make_unique<mapping::SonarModel>(
-          config->map.beam, params.scale, params.resolution_m);
+      run.particle_model = std::make_unique<mapping::SonarModel>(config->map.beam, params.scale,
+                                                                 params.resolution_m);
       mapping::SonarModel* model = run.particle_model.get();
       run.filter = std::make_unique<loc::Localiser>(
           localise,
@@ -151,19 +152,18 @@ int run_map_localise(const MapLocaliseOptions& o) {
         spread_sum += e.spread_horizontal_m;
         offset_sum += std::hypot(e.offset.shift.x, e.offset.shift.y);
         if (track) {
-          *track << fmt::format("{},{:.3f},{:.3f},{:.3f},{:.2f},{:.3f},{:.3f},{:.3f},{:.2f},{:.3f},"
-                                "{:.2f},{:.1f}\n",
-                                ray.time_ns, state.position.x, state.position.y, state.position.z,
-                                state.heading_deg, e.corrected.position.x, e.corrected.position.y,
-                                e.corrected.position.z, e.corrected.heading_deg,
-                                e.spread_horizontal_m, e.spread_heading_deg,
-                                e.effective_particles);
+          *track << fmt::format(
+              "{},{:.3f},{:.3f},{:.3f},{:.2f},{:.3f},{:.3f},{:.3f},{:.2f},{:.3f},"
+              "{:.2f},{:.1f}\n",
+              ray.time_ns, state.position.x, state.position.y, state.position.z, state.heading_deg,
+              e.corrected.position.x, e.corrected.position.y, e.corrected.position.z,
+              e.corrected.heading_deg, e.spread_horizontal_m, e.spread_heading_deg,
+              e.effective_particles);
         }
       });
     }
     auto replayed = replay_log_records(
-        file->bytes(), config_json,
-        [&](std::string_view device, const protocol::Record& record) {
+        file->bytes(), config_json, [&](std::string_view device, const protocol::Record& record) {
           run.pose->ingest(device, record);
         });
     if (!replayed) throw CommandError(fmt::format("{}: {}", input, replayed.error()));
@@ -171,9 +171,9 @@ int run_map_localise(const MapLocaliseOptions& o) {
   }
   finish_run();
   if (rays == 0) {
-    throw CommandError(fmt::format(
-        "{}: no sonar ping could be placed (no sonar bytes, or no position fix)",
-        o.inputs.front()));
+    throw CommandError(
+        fmt::format("{}: no sonar ping could be placed (no sonar bytes, or no position fix)",
+                    o.inputs.front()));
   }
   mapping::OctreeMap& map = builder->finish();
   auto saved = mapping::save_map(map.snapshot(), o.output);

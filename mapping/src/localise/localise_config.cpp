@@ -1,6 +1,5 @@
 #include "cavemap/mapping/localise/localise_config.hpp"
 
-
 #include "cavemap/protocol/common/config_reader.hpp"
 
 namespace cavemap::mapping::localise {

@@ -26,7 +26,7 @@ enum class MatchScans : std::uint8_t {
 
 struct LocaliseConfig {
   std::uint32_t particles = 100;
-  double resample_threshold = 0.5;   // resample when N_eff falls below this share of N
+  double resample_threshold = 0.5;  // resample when N_eff falls below this share of N
   std::uint64_t seed = 1;
   // The correction's prior: each axis a first-order Gauss–Markov process whose stationary
   // sigma is the pose estimator's own (times sigma_scale, at least the floor) and whose
