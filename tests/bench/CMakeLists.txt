@@ -28,12 +28,15 @@ add_executable(cavemap-bench
   bench_georef.cpp
   # The live viewer (issue 20).
   bench_viewer.cpp
+  # Localisation against the map (docs/localisation.md).
+  bench_localise.cpp
 )
 target_link_libraries(cavemap-bench PRIVATE cavemap_test_support CLI11::CLI11
   cavemap::mapping PkgConfig::GEOGRAPHICLIB)
 target_link_libraries(cavemap-bench PRIVATE cavemap::daemon)
 target_link_libraries(cavemap-bench PRIVATE cavemap_map_workload octomap)
 target_link_libraries(cavemap-bench PRIVATE cavemap_fill_worlds)
+target_link_libraries(cavemap-bench PRIVATE cavemap_localise_run)
 cavemap_target_defaults(cavemap-bench)
 # Its Beast client uses the implementation compiled once in cavemap::viewer.
 set_source_files_properties(bench_viewer.cpp PROPERTIES COMPILE_DEFINITIONS

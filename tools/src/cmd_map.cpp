@@ -5,7 +5,8 @@
 // - Acquisition logs (one or more files of a run, in order): the rays the live daemon's pose
 //   estimator placed, as logged on /map/rays, integrated with the map settings of the log's
 //   config event (or --config). This reproduces the live map exactly: same rays, same order,
-//   same code (docs/map.md "Reproducing the live map").
+//   same code (docs/map.md "Reproducing the live map"). With --localise, the logs' device bytes
+//   instead: the pose estimator and the localisation filter re-run (map_localise.hpp).
 // - A raw capture of the sonar's bytes, decoded with a registered wire format (--driver, as
 //   `cavemap decode`), every ping placed with map.fixed_pose and the --mounting given.
 //
@@ -36,6 +37,7 @@
 #include "cavemap/protocol/acqlog/channel_layout.hpp"
 #include "cavemap/protocol/acqlog/mcap_reader.hpp"
 #include "cavemap/protocol/wire_formats.hpp"
+#include "map_localise.hpp"
 #include "mapped_file.hpp"
 #include "subcommands.hpp"
 
@@ -51,6 +53,10 @@ struct MapOptions {
   std::string mounting = "horizontal";
   bool force = false;
   bool refine = false;
+  bool localise = false;
+  std::optional<std::uint64_t> seed;
+  std::optional<std::uint32_t> particles;
+  std::string track;
 };
 
 // An acquisition log begins with the MCAP magic (reference/mcap.md).
@@ -224,6 +230,15 @@ int run_map(const MapOptions& o) {
   std::size_t logs = 0;
   for (const auto& input : o.inputs)
     if (is_log(input)) ++logs;
+  if (o.localise) {
+    if (logs != o.inputs.size()) throw CommandError("--localise reads acquisition logs only");
+    if (o.refine) throw CommandError("--refine and --localise do not go together yet");
+    return run_map_localise(
+        MapLocaliseOptions{o.inputs, o.output, o.config, o.seed, o.particles, o.track});
+  }
+  if (o.seed || o.particles || !o.track.empty()) {
+    throw CommandError("--seed, --particles and --track apply with --localise only");
+  }
   if (logs == o.inputs.size()) return run_map_logs(o);
   if (o.refine) {
     throw CommandError(
@@ -329,6 +344,14 @@ void add_map(CLI::App& app, Action& action) {
   cmd->add_flag("--refine", o->refine,
                 "logs only: a second pass over the rays, judged against the first pass's map "
                 "(the fan model; sharper walls, less coverage: docs/map.md)");
+  cmd->add_flag("--localise", o->localise,
+                "re-run the pose estimator and the localisation filter from the logs' device "
+                "bytes (docs/localisation.md)");
+  cmd->add_option("--seed", o->seed, "with --localise: the filter's seed (localise.seed)");
+  cmd->add_option("--particles", o->particles,
+                  "with --localise: the particle count (localise.particles)");
+  cmd->add_option("--track", o->track,
+                  "with --localise: write the raw and corrected pose at every ray to this CSV");
   cmd->callback([&action, o] { action = [o] { return run_map(*o); }; });
 }
 
