@@ -38,9 +38,10 @@ std::string validate(const EchoDetectorParams& p) {
     return fmt::format("detection min_run_bins {} is not in 1..16", p.min_run_bins);
   }
   if (p.warmup_pings < 1 || p.memory_pings < p.warmup_pings) {
-    return fmt::format("detection warmup_pings {} and memory_pings {} must satisfy 1 <= warmup <= "
-                       "memory",
-                       p.warmup_pings, p.memory_pings);
+    return fmt::format(
+        "detection warmup_pings {} and memory_pings {} must satisfy 1 <= warmup <= "
+        "memory",
+        p.warmup_pings, p.memory_pings);
   }
   return {};
 }
@@ -57,8 +58,14 @@ void EchoDetector::reset(std::size_t bins, double bin_length_m) {
   histogram_.assign(bins * kLevels, 0);
   totals_.assign(bins, 0);
   threshold_.assign(bins, static_cast<float>(params_.min_threshold));
-  const auto fixed = static_cast<int>(std::ceil(params_.min_range_m / bin_length_m - 0.5));
-  fixed_near_bins_ = std::clamp(fixed, 0, static_cast<int>(bins));
+  // Bins whose centre is nearer than min_range_m. A bin length that is not a length places
+  // nothing: the whole ping is near field.
+  const double all = static_cast<double>(bins);
+  const double fixed =
+      bin_length_m > 0.0 && std::isfinite(bin_length_m)
+          ? std::clamp(std::ceil(params_.min_range_m / bin_length_m - 0.5), 0.0, all)
+          : all;
+  fixed_near_bins_ = static_cast<int>(fixed);
   near_field_bins_ = fixed_near_bins_;
 }
 
@@ -107,9 +114,8 @@ void EchoDetector::refresh_thresholds() {
     spread[i] = std::max(median[i] - q16, params_.min_spread);
   }
   for (std::size_t i = 0; i < bins_; ++i) {
-    threshold_[i] = static_cast<float>(
-        std::min(std::max(params_.min_threshold, median[i] + params_.sigma_factor * spread[i]),
-                 256.0));
+    threshold_[i] = static_cast<float>(std::min(
+        std::max(params_.min_threshold, median[i] + params_.sigma_factor * spread[i]), 256.0));
   }
   // The ring-down's tail: where its median sinks into the noise floor its bin-to-bin spread does
   // not, and the floor's lower half no longer shows it. So the ring-down is fitted where it
@@ -141,13 +147,15 @@ void EchoDetector::refresh_thresholds() {
       }
     }
   }
-  int last_ring_down = -1;
-  for (std::size_t i = 0; i < bins_; ++i) {
-    if (static_cast<double>(threshold_[i]) > params_.ring_down_counts) {
-      last_ring_down = static_cast<int>(i);
-    }
-  }
-  near_field_bins_ = std::max(fixed_near_bins_, last_ring_down + 1);
+  // The near field is the ring-down, which starts at the head: the bins from min_range_m on
+  // whose threshold stays above ring_down_counts. A loud bin farther out (a wall in most of the
+  // pings at that range) has a high threshold, but the bins before it are not near field.
+  const auto ring_down = [&](std::size_t i) {
+    return static_cast<double>(threshold_[i]) > params_.ring_down_counts;
+  };
+  std::size_t near_end = first;
+  while (near_end < bins_ && ring_down(near_end)) ++near_end;
+  near_field_bins_ = static_cast<int>(near_end);
 }
 
 double EchoDetector::threshold(std::size_t bin) const {
@@ -191,14 +199,16 @@ PingReading EchoDetector::read(std::span<const std::uint8_t> intensities, double
     r.last_bin = last;
     r.peak_bin = first;
     for (int k = first; k <= last; ++k) {
-      if (intensities[static_cast<std::size_t>(k)] > intensities[static_cast<std::size_t>(r.peak_bin)])
+      if (intensities[static_cast<std::size_t>(k)] >
+          intensities[static_cast<std::size_t>(r.peak_bin)])
         r.peak_bin = k;
     }
     r.peak = intensities[static_cast<std::size_t>(r.peak_bin)];
     // Counts are dB-like (255 = 80 dB): power ∝ 10^(counts / (255/8)).
     double power_sum = 0.0, moment = 0.0;
     for (int k = first; k <= last; ++k) {
-      const double w = std::exp2((intensities[static_cast<std::size_t>(k)] - r.peak) * kLog2PerCount);
+      const double w =
+          std::exp2((intensities[static_cast<std::size_t>(k)] - r.peak) * kLog2PerCount);
       power_sum += w;
       moment += w * (k + 0.5);
     }
