@@ -65,8 +65,8 @@ bool walk_cells(Vec3 start, Vec3 dir, double t0, double t1, double resolution, V
   // Three axes: at most three cell boundaries per cell length along the path, and a margin.
   const int max_steps = static_cast<int>((t1 - t0) * inv * 3.0) + 4;
   for (int s = 0; s < max_steps && t_in < t1; ++s) {
-    const int axis = t_max[0] < t_max[1] ? (t_max[0] < t_max[2] ? 0 : 2)
-                                         : (t_max[1] < t_max[2] ? 1 : 2);
+    const int axis =
+        t_max[0] < t_max[1] ? (t_max[0] < t_max[2] ? 0 : 2) : (t_max[1] < t_max[2] ? 1 : 2);
     const double t_out = std::min(t_max[axis], t1);
     if (!visit(CellKey{cell[0], cell[1], cell[2]}, t_in, t_out)) return false;
     cell[axis] += step[axis];
@@ -147,8 +147,8 @@ FanModel::FanModel(FanParams params, LogOddsScale scale, double resolution_m)
   }
   const double free_steps = logit(params_.free_p) / scale_.step;
   for (int w = 0; w <= kPatternLevels; ++w) {
-    free_delta_[w] = static_cast<int>(
-        std::clamp(std::round(free_steps * w / kPatternLevels), -127.0, 127.0));
+    free_delta_[w] =
+        static_cast<int>(std::clamp(std::round(free_steps * w / kPatternLevels), -127.0, 127.0));
   }
   // The smallest cell value whose probability reaches confident_p.
   for (int v = 0; v <= 255; ++v) {
@@ -263,25 +263,45 @@ std::uint32_t FanModel::trace(const Geometry& g, const void* map, Reader read) {
   // the beam). Directions outside the free band only look for known walls, at a quarter of the
   // angular resolution.
   const double reach = std::min(g.r_end, g.r_arc0);
-  std::vector<double> bounds{std::min(resolution_, 0.5 * reach)};
-  while (bounds.back() * 2.0 < reach) bounds.push_back(bounds.back() * 2.0);
-  bounds.push_back(reach);
+  // Octaves counted back from the far end, [reach/2, reach), [reach/4, reach/2), ...: an octave
+  // traced every 2^k-th direction ends at reach/2^k, where those directions are as far apart as
+  // the finest ones at the reach (0.9 cells), so no cell falls between two of them.
+  const double start = std::min(resolution_, 0.5 * reach);
+  std::vector<double> bounds{reach};
+  while (bounds.back() * 0.5 > start) bounds.push_back(bounds.back() * 0.5);
+  bounds.push_back(start);
+  std::reverse(bounds.begin(), bounds.end());
   const int octaves = static_cast<int>(bounds.size()) - 1;
   constexpr int kLookStride = 4;
+  const auto is_free_row = [&](int row) { return std::abs(psi_of(row)) <= free_half; };
   for (int j = 0; j < octaves; ++j) {
     const double r0 = bounds[static_cast<std::size_t>(j)];
     const double r1 = bounds[static_cast<std::size_t>(j) + 1];
     const int octave_stride = 1 << std::min(octaves - 1 - j, 20);
     for (const bool free_rows : {true, false}) {
       const int stride = free_rows ? octave_stride : std::max(octave_stride, kLookStride);
-      for (int kb = stride / 2; kb < nb + stride / 2; kb += stride) {
-        const int cb = std::min(kb, nb - 1);
+      // A coarse ray stands for a block of stride × stride fine directions (clipped to the
+      // beam): it runs through the block's middle, or, for a block the free band's edge cuts,
+      // through the row of its own kind nearest the middle, so that every fine direction is
+      // stood for by a ray of its kind.
+      for (int lo_b = 0; lo_b < nb; lo_b += stride) {
+        const int hi_b = std::min(nb, lo_b + stride);
+        const int mid_b = (lo_b + hi_b - 1) / 2;
+        int cb = -1;
+        for (int off = 0; off < stride && cb < 0; ++off) {
+          if (mid_b - off >= lo_b && is_free_row(mid_b - off) == free_rows) {
+            cb = mid_b - off;
+          } else if (mid_b + off < hi_b && is_free_row(mid_b + off) == free_rows) {
+            cb = mid_b + off;
+          }
+        }
+        if (cb < 0) continue;
         const double psi = psi_of(cb);
-        const bool free_here = std::abs(psi) <= free_half;
-        if (free_here != free_rows) continue;
+        const bool free_here = free_rows;
         const double pattern_b = two_way(psi, wb);
-        for (int ka = stride / 2; ka < na + stride / 2; ka += stride) {
-          const int ca = std::min(ka, na - 1);
+        for (int lo_a = 0; lo_a < na; lo_a += stride) {
+          const int hi_a = std::min(na, lo_a + stride);
+          const int ca = (lo_a + hi_a - 1) / 2;
           double& blocked = blocked_at(cb, ca);
           if (blocked <= r0) continue;
           const double theta = theta_of(ca);
@@ -301,13 +321,10 @@ std::uint32_t FanModel::trace(const Geometry& g, const void* map, Reader read) {
             return true;
           });
           if (blocked < kInf && stride > 1) {
-            // The coarse ray stands for a block of fine directions of its own kind: they are all
-            // blocked there.
-            for (int y = std::max(0, kb - stride / 2); y < std::min(nb, kb - stride / 2 + stride);
-                 ++y) {
-              if ((std::abs(psi_of(y)) <= free_half) != free_rows) continue;
-              for (int x = std::max(0, ka - stride / 2);
-                   x < std::min(na, ka - stride / 2 + stride); ++x) {
+            // The fine directions of its kind that the ray stands for are all blocked there.
+            for (int y = lo_b; y < hi_b; ++y) {
+              if (is_free_row(y) != free_rows) continue;
+              for (int x = lo_a; x < hi_a; ++x) {
                 blocked_at(y, x) = std::min(blocked_at(y, x), blocked);
               }
             }
@@ -364,8 +381,8 @@ bool FanModel::plan(const PlacedRay& ray, const void* map, Reader read, FanPingS
   g.n = normalized(n);
   g.u = cross(g.n, g.d);
   const double bin = ray.bin_length_m;
-  const double end = params_.max_range_m > 0.0 ? std::min(max_range, params_.max_range_m)
-                                                : max_range;
+  const double end =
+      params_.max_range_m > 0.0 ? std::min(max_range, params_.max_range_m) : max_range;
   g.r_near = reading.near_field_bins * bin;
   if (reading.first) {
     const EchoReturn& r = *reading.first;
@@ -391,7 +408,8 @@ bool FanModel::plan(const PlacedRay& ray, const void* map, Reader read, FanPingS
 
   if (!arc_.empty()) {
     // Merge the arc's samples per cell, then share one reflector among the cells.
-    std::sort(arc_.begin(), arc_.end(), [](const ArcCell& a, const ArcCell& b) { return a.key < b.key; });
+    std::sort(arc_.begin(), arc_.end(),
+              [](const ArcCell& a, const ArcCell& b) { return a.key < b.key; });
     std::size_t out = 0;
     for (std::size_t i = 0; i < arc_.size(); ++i) {
       if (out > 0 && arc_[out - 1].key == arc_[i].key) {
