@@ -14,7 +14,10 @@ EchoDetectorParams parse_detection(protocol::ConfigNode& node) {
   d.min_run_bins = static_cast<int>(node.get_int("min_run_bins", d.min_run_bins, 1, 16));
   d.warmup_pings = static_cast<int>(node.get_int("warmup_pings", d.warmup_pings, 1, 100000));
   d.memory_pings = static_cast<int>(node.get_int("memory_pings", d.memory_pings, 1, 1000000));
-  if (const std::string why = validate(d); !why.empty()) node.fail("memory_pings", why);
+  // The ties between keys, each in range alone: the error names the key that breaks the tie.
+  if (const std::string why = validate(d); !why.empty()) {
+    node.fail(d.ring_down_counts < d.min_threshold ? "ring_down_counts" : "memory_pings", why);
+  }
   node.finish();
   return d;
 }
@@ -26,8 +29,7 @@ FanParams parse_fan_params(protocol::ConfigNode& node) {
   f.in_plane_width_deg = node.get_double("in_plane_width_deg", f.in_plane_width_deg, 0.1, 89.0);
   f.out_of_plane_width_deg =
       node.get_double("out_of_plane_width_deg", f.out_of_plane_width_deg, 0.1, 119.0);
-  f.free_half_width_deg =
-      node.get_double("free_half_width_deg", f.free_half_width_deg, 0.0, 60.0);
+  f.free_half_width_deg = node.get_double("free_half_width_deg", f.free_half_width_deg, 0.0, 60.0);
   f.occupied_in_plane_half_deg =
       node.get_double("occupied_in_plane_half_deg", f.occupied_in_plane_half_deg, 0.01, 45.0);
   f.free_p = node.get_double("free_p", f.free_p, 0.01, 0.5);
@@ -35,8 +37,7 @@ FanParams parse_fan_params(protocol::ConfigNode& node) {
   f.strong_return_p = node.get_double("strong_return_p", f.strong_return_p, 0.5, 0.99);
   f.strong_return_counts =
       node.get_double("strong_return_counts", f.strong_return_counts, 1.0, 255.0);
-  f.first_observation_p =
-      node.get_double("first_observation_p", f.first_observation_p, 0.01, 0.99);
+  f.first_observation_p = node.get_double("first_observation_p", f.first_observation_p, 0.01, 0.99);
   f.confident_p = node.get_double("confident_p", f.confident_p, 0.51, 1.0);
   f.prior_exponent = node.get_double("prior_exponent", f.prior_exponent, 0.0, 16.0);
   f.arc_half_depth_m = node.get_double("arc_half_depth_m", f.arc_half_depth_m, 0.0, 5.0);
@@ -49,8 +50,15 @@ FanParams parse_fan_params(protocol::ConfigNode& node) {
     protocol::ConfigNode d = node.child("detection");
     f.detection = parse_detection(d);
   }
-  // The checks that tie keys together (half widths within the widths, strong above weak).
-  if (const std::string why = validate(f); !why.empty()) node.fail("return_p", why);
+  // The checks that tie keys together (half widths within the widths, strong above weak), in
+  // validate()'s order: the error names the key that breaks the tie.
+  if (const std::string why = validate(f); !why.empty()) {
+    const char* key = f.free_half_width_deg > 0.5 * f.out_of_plane_width_deg ? "free_half_width_deg"
+                      : f.occupied_in_plane_half_deg > 0.5 * f.in_plane_width_deg
+                          ? "occupied_in_plane_half_deg"
+                          : "strong_return_p";
+    node.fail(key, why);
+  }
   node.finish();
   return f;
 }
