@@ -42,7 +42,7 @@ cavemap_add_gtest(test_map_worker LABEL "unit;tsan"
   SOURCES test_map_worker.cpp LIBS cavemap::daemon cavemap_map_workload TIMEOUT 120)
 cavemap_add_gtest(test_world LABEL unit TIMEOUT 120
   SOURCES test_world_geometry.cpp test_world_echo.cpp test_world_accuracy.cpp
-          test_world_survey.cpp test_world_sonar.cpp)
+          test_world_survey.cpp test_world_sonar.cpp test_visibility.cpp)
 cavemap_add_gtest(test_wall_fill LABEL unit
   SOURCES test_wall_fill.cpp LIBS cavemap::mapping cavemap_fill_worlds TIMEOUT 120)
 cavemap_add_gtest(test_fill_service LABEL "unit;tsan"

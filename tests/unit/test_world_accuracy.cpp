@@ -141,6 +141,72 @@ TEST(Accuracy, BadInputIsRefusedWithAReason) {
   EXPECT_FALSE(AccuracyMeter::create(no_distance, 0.1));
 }
 
+TEST(Accuracy, PrecisionAtEachDistanceAndTheFalsePositivesByCause) {
+  // The patch is a floor (rock below z = 0) under 5 m of water. Six cells above its middle:
+  //   z = 0.05 (on it), 0.35 and 0.75 (in the water), −0.5 (in the rock), 5.1 (in the water,
+  //   within the tolerance of the surface) and 5.5 (in the air).
+  TruthSurface t = patch();
+  t.signed_distance = [](Vec3 p) { return p.z; };
+  t.water_surface_z = 5.0;
+  const std::vector<Vec3> cells = {{5, 5, 0.05}, {5, 5, 0.35}, {5, 5, 0.75},
+                                   {5, 5, -0.5}, {5, 5, 5.1},  {5, 5, 5.5}};
+  const auto r = measure_accuracy(t, cells, 0.1);
+  ASSERT_TRUE(r);
+  EXPECT_EQ(r->precise_cells, 1u);
+  EXPECT_DOUBLE_EQ(r->precision, 1.0 / 6.0);
+  // Within 0.2 m: the first; 0.5 m: and 0.35, −0.5; 1 m: and 0.75.
+  EXPECT_DOUBLE_EQ(r->precision_at[0], 1.0 / 6.0);
+  EXPECT_DOUBLE_EQ(r->precision_at[1], 3.0 / 6.0);
+  EXPECT_DOUBLE_EQ(r->precision_at[2], 4.0 / 6.0);
+  EXPECT_EQ(r->false_positives.above_water, 1u);
+  EXPECT_EQ(r->false_positives.behind_wall, 1u);
+  EXPECT_EQ(r->false_positives.open_water, 3u);
+  // Without a signed distance nothing is known to be behind a wall.
+  t.signed_distance = nullptr;
+  const auto u = measure_accuracy(t, cells, 0.1);
+  ASSERT_TRUE(u);
+  EXPECT_EQ(u->false_positives.behind_wall, 0u);
+  EXPECT_EQ(u->false_positives.open_water, 4u);
+  // An empty map: nothing within any distance.
+  const auto e = measure_accuracy(t, {}, 0.1);
+  ASSERT_TRUE(e);
+  EXPECT_EQ(e->precision_at[2], 0.0);
+}
+
+TEST(Accuracy, CoverageOfTheVisibleSets) {
+  // The patch's samples with x < 5 fan visible, those with x < 2.5 in-plane visible as well;
+  // the map is the perfect one's cells with x < 3.
+  const TruthSurface t = patch();
+  std::vector<std::uint8_t> flags(t.samples.size(), 0);
+  for (std::size_t i = 0; i < t.samples.size(); ++i) {
+    const double x = t.samples[i].point.x;
+    if (x < 5.0) flags[i] |= kVisibleInFan;
+    if (x < 2.5) flags[i] |= kVisibleInPlane;
+  }
+  std::vector<Vec3> cells = patch_map({});
+  std::erase_if(cells, [](Vec3 c) { return c.x > 3.0; });
+  auto meter = AccuracyMeter::create(t, 0.1);
+  ASSERT_TRUE(meter);
+  for (const Vec3& c : cells) ASSERT_TRUE(meter->add(c));
+  meter->set_visibility(&flags);
+  const AccuracyReport r = meter->report();
+  EXPECT_NEAR(r.in_plane_area_m2, 25.0, 1e-9);
+  EXPECT_NEAR(r.fan_area_m2, 50.0, 1e-9);
+  EXPECT_DOUBLE_EQ(r.coverage_in_plane, 1.0);
+  // The last cells are centred at x = 2.95: samples up to 2.95 + 0.198 are covered, x up to
+  // 3.125, 63 of the 100 fan-visible columns and 63 of all 200.
+  EXPECT_NEAR(r.coverage_fan, 63.0 / 100.0, 1e-12);
+  EXPECT_NEAR(r.coverage, 63.0 / 200.0, 1e-12);
+  // Flags of another truth (a different length) are not used.
+  std::vector<std::uint8_t> wrong(10, kVisibleInFan | kVisibleInPlane);
+  meter->set_visibility(&wrong);
+  const AccuracyReport w = meter->report();
+  EXPECT_EQ(w.fan_area_m2, 0.0);
+  EXPECT_EQ(w.coverage_fan, 0.0);
+  EXPECT_EQ(w.coverage_in_plane, 0.0);
+  EXPECT_NEAR(w.coverage, 63.0 / 200.0, 1e-12);
+}
+
 // The pool, mapped perfectly at 0.25 m (every cell that holds a piece of the true wall), then
 // shifted 0.75 m east: the long side walls drop out of both figures.
 TEST(Accuracy, ThePoolsPerfectMapAndItsShiftedCopy) {
