@@ -31,7 +31,7 @@ cavemap_add_gtest(test_videoray_unit LABEL unit
   LIBS cavemap::daemon)
 cavemap_add_gtest(test_map LABEL unit
   SOURCES test_map_log_odds.cpp test_map_octree.cpp test_map_sharing.cpp test_map_beam.cpp
-          test_map_file.cpp test_placed_ray_codec.cpp
+          test_map_file.cpp test_placed_ray_codec.cpp test_echo_detector.cpp test_fan_model.cpp
   LIBS cavemap::mapping ZLIB::ZLIB)
 find_package(octomap REQUIRED)  # a test-only baseline (Debian liboctomap-dev)
 cavemap_add_gtest(test_map_octomap_parity LABEL unit
@@ -42,7 +42,7 @@ cavemap_add_gtest(test_map_worker LABEL "unit;tsan"
   SOURCES test_map_worker.cpp LIBS cavemap::daemon cavemap_map_workload TIMEOUT 120)
 cavemap_add_gtest(test_world LABEL unit TIMEOUT 120
   SOURCES test_world_geometry.cpp test_world_echo.cpp test_world_accuracy.cpp
-          test_world_survey.cpp test_world_sonar.cpp)
+          test_world_survey.cpp test_world_sonar.cpp test_visibility.cpp)
 cavemap_add_gtest(test_wall_fill LABEL unit
   SOURCES test_wall_fill.cpp LIBS cavemap::mapping cavemap_fill_worlds TIMEOUT 120)
 cavemap_add_gtest(test_fill_service LABEL "unit;tsan"
