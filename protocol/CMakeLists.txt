@@ -7,6 +7,7 @@ add_library(cavemap_protocol
   src/acqlog/mcap_writer.cpp
   src/acqlog/record_schemas.cpp
   src/api_request.cpp
+  src/api_slice_request.cpp
   src/base64.cpp
   src/bytes.cpp
   src/config_reader.cpp

@@ -16,6 +16,7 @@
 #include "cavemap/mapping/map_file.hpp"
 #include "cavemap/protocol/api/base64.hpp"
 #include "cavemap/protocol/api/request.hpp"
+#include "cavemap/protocol/api/slice_request.hpp"
 #include "cavemap/protocol/common/log.hpp"
 
 namespace cavemap::daemon {
@@ -104,6 +105,7 @@ void MapApi::start() {
     std::lock_guard lock(mutex_);
     stopping_ = false;
   }
+  cancel_.store(false);
   thread_ = std::thread([this] { run_queries(); });
   poll_for_map_events();
 }
@@ -115,6 +117,8 @@ void MapApi::stop() {
     std::lock_guard lock(mutex_);
     stopping_ = true;
   }
+  // Shutdown never waits on a query: the one running stops at its next row of cells.
+  cancel_.store(true);
   wake_.notify_all();
   thread_.join();
 }
@@ -250,50 +254,34 @@ void MapApi::on_map_info(const nlohmann::json&, ApiClient& client) {
 // --- slice -------------------------------------------------------------------------------------
 
 void MapApi::on_slice(const nlohmann::json& body, ApiClient& client) {
-  using protocol::api::number_arg;
-  using protocol::api::string_arg;
+  namespace api = protocol::api;
   const auto fail = [&](const std::string& m) { client.send(ApiServer::error("slice: " + m)); };
+  const auto args = api::parse_slice_request(body);
+  if (!args) return fail(args.error());
   mapping::SliceRequest req;
-  const auto axis_name = string_arg(body, "axis", "");
-  if (!axis_name) return fail(axis_name.error());
-  const auto axis = mapping::parse_slice_axis(*axis_name);
-  if (!axis) {
-    return fail(axis_name->empty()
-                    ? "\"axis\" is required: \"x\", \"y\" or \"z\""
-                    : fmt::format("axis \"{}\" is not \"x\", \"y\" or \"z\"", *axis_name));
+  switch (args->axis) {
+    case api::SliceAxisArg::x:
+      req.axis = mapping::SliceAxis::x;
+      break;
+    case api::SliceAxisArg::y:
+      req.axis = mapping::SliceAxis::y;
+      break;
+    case api::SliceAxisArg::z:
+      req.axis = mapping::SliceAxis::z;
+      break;
   }
-  req.axis = *axis;
-  // The position: "position", or the axis's own name ({"axis":"z","z":-2.5}).
-  const std::string axis_key(mapping::to_string(*axis));
-  const bool has_pos = body.contains("position"), has_axis_key = body.contains(axis_key);
-  if (has_pos && has_axis_key) {
-    return fail(fmt::format("give the position once: \"position\" or \"{}\"", axis_key));
-  }
-  if (!has_pos && !has_axis_key) {
-    return fail(fmt::format("\"position\" (metres along {}) is required", axis_key));
-  }
-  constexpr double kFar = 1e12;  // anything beyond is refused by the map's extent check anyway
-  const auto pos = number_arg(body, has_pos ? "position" : axis_key, 0, -kFar, kFar);
-  if (!pos) return fail(pos.error());
-  req.position_m = *pos;
-  if (const auto b = body.find("bounds"); b != body.end()) {
-    if (!b->is_array() || b->size() != 4 ||
-        !std::all_of(b->begin(), b->end(), [](const auto& v) { return v.is_number(); })) {
-      return fail("\"bounds\" must be four numbers [u_min, v_min, u_max, v_max] in metres");
-    }
-    req.bounds = std::array<double, 4>{(*b)[0].get<double>(), (*b)[1].get<double>(),
-                                       (*b)[2].get<double>(), (*b)[3].get<double>()};
-  }
-  const auto factor = integer_arg(body, "factor", 1, 1, 1024);
-  if (!factor) return fail(factor.error());
-  req.factor = static_cast<int>(*factor);
-  const auto reduce_name = string_arg(body, "reduce", "max");
-  if (!reduce_name) return fail(reduce_name.error());
-  const auto reduce = mapping::parse_slice_reduce(*reduce_name);
-  if (!reduce) return fail(fmt::format("reduce \"{}\" is not \"max\" or \"mean\"", *reduce_name));
-  req.reduce = *reduce;
+  req.position_m = args->position_m;
+  req.bounds = args->bounds;
+  req.factor = args->factor;
+  req.reduce = args->reduce == api::SliceReduceArg::max ? mapping::SliceReduce::max
+                                                        : mapping::SliceReduce::mean;
   // Base64 takes 4 bytes per 3 cells: the reply must fit the client's queue.
   req.max_pixels = std::min<std::uint64_t>(kMaxSlicePixels, reply_budget() / 4 * 3);
+  // The work is bounded too: only the part of the bounds that holds known cells is read, and
+  // at most kMaxSliceCells of it; shutdown cancels a slice between two rows of cells.
+  req.clip_to_known = true;
+  req.max_cells = kMaxSliceCells;
+  req.cancel = &cancel_;
 
   auto snap = latest();
   if (!snap) return fail(snap.error());

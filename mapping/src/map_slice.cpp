@@ -155,6 +155,32 @@ tl::expected<Slice, std::string> extract_slice(const MapSnapshot& map, const Sli
     v1 = *bv1;
   }
   const std::int64_t f = req.factor;
+  if (req.clip_to_known && req.bounds) {
+    // Whole pixels of the requested grid, from the first that holds a known cell to the last.
+    const std::int64_t ku0 = component(known->lo, ua), ku1 = component(known->hi, ua) + 1LL;
+    const std::int64_t kv0 = component(known->lo, va), kv1 = component(known->hi, va) + 1LL;
+    if (ku1 <= u0 || ku0 >= u1 || kv1 <= v0 || kv0 >= v1) {
+      return tl::unexpected(fmt::format(
+          "the bounds hold no known cell: the map spans {} {} to {} m and {} {} to {} m",
+          axis_name(ua), static_cast<double>(ku0) * res, static_cast<double>(ku1) * res,
+          axis_name(va), static_cast<double>(kv0) * res, static_cast<double>(kv1) * res));
+    }
+    const auto clip = [f](std::int64_t& lo, std::int64_t& hi, std::int64_t klo, std::int64_t khi) {
+      if (klo > lo) lo += (klo - lo) / f * f;
+      if (khi < hi) hi = std::min(hi, lo + (khi - lo + f - 1) / f * f);
+    };
+    clip(u0, u1, ku0, ku1);
+    clip(v0, v1, kv0, kv1);
+  }
+  // The work: every cell of the plane under the bounds is read, whatever the factor.
+  if (const auto cells_u = static_cast<std::uint64_t>(u1 - u0),
+      cells_v = static_cast<std::uint64_t>(v1 - v0);
+      cells_u > req.max_cells || (cells_u > 0 && cells_v > req.max_cells / cells_u)) {
+    return tl::unexpected(fmt::format(
+        "slice too costly: it would read {} × {} cells, the limit is {} cells whatever the "
+        "factor; give smaller bounds",
+        cells_u, cells_v, req.max_cells));
+  }
   const std::int64_t width = (u1 - u0 + f - 1) / f, height = (v1 - v0 + f - 1) / f;
   // Either side alone over the limit is refused before the product, which could overflow.
   const bool huge = static_cast<std::uint64_t>(width) > req.max_pixels ||
@@ -199,6 +225,9 @@ tl::expected<Slice, std::string> extract_slice(const MapSnapshot& map, const Sli
     std::fill(best.begin(), best.end(), std::uint8_t{0});
     const std::int64_t rv0 = v0 + r * f, rv1 = std::min(v1, rv0 + f);
     for (std::int64_t v = rv0; v < rv1; ++v) {
+      if (req.cancel != nullptr && req.cancel->load(std::memory_order_relaxed)) {
+        return tl::unexpected(std::string("cancelled"));
+      }
       component(k, va) = static_cast<std::int32_t>(v);
       for (std::int64_t u = u0; u < u1; ++u) {
         component(k, ua) = static_cast<std::int32_t>(u);

@@ -19,3 +19,8 @@ add_dependencies(test_cli_fill cavemap cavemapd)
 # WHOLE: its three cases share one survey run; one process runs it once, not three times.
 cavemap_add_gtest(test_survey_e2e LABEL e2e SOURCES test_survey_e2e.cpp TIMEOUT 420 WHOLE)
 add_dependencies(test_survey_e2e cavemapd cavemap)
+# A hostile local user: unbounded requests, shutdown during them, every connection slot held,
+# broken configuration files, two devices on one port, two daemons on one set of devices.
+cavemap_add_gtest(test_daemon_limits_e2e LABEL e2e SOURCES test_daemon_limits.cpp
+  LIBS cavemap_mcap_check cavemap::mapping)
+add_dependencies(test_daemon_limits_e2e cavemapd cavemap)

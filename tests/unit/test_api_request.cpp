@@ -1,6 +1,9 @@
 #include <gtest/gtest.h>
 
+#include <limits>
+
 #include "cavemap/protocol/api/request.hpp"
+#include "cavemap/protocol/api/slice_request.hpp"
 
 using namespace cavemap::protocol::api;
 
@@ -41,4 +44,58 @@ TEST(ApiRequest, TypedArguments) {
   EXPECT_EQ(bool_arg(b, "axis", false).error(), "\"axis\" must be true or false");
   EXPECT_EQ(*string_arg(b, "axis", "z"), "x");
   EXPECT_EQ(string_arg(b, "z", "").error(), "\"z\" must be a string");
+}
+
+// The slice request's arguments, as cavemapd and the fuzzer parse them.
+TEST(SliceRequestArgs, ParsesEveryArgument) {
+  auto a = parse_slice_request(nlohmann::json::parse(
+      R"({"cmd":"slice","axis":"y","y":-2.5,"bounds":[-1,0,3,4.5],"factor":4,"reduce":"mean"})"));
+  ASSERT_TRUE(a) << a.error();
+  EXPECT_EQ(a->axis, SliceAxisArg::y);
+  EXPECT_DOUBLE_EQ(a->position_m, -2.5);
+  ASSERT_TRUE(a->bounds);
+  EXPECT_EQ(*a->bounds, (std::array<double, 4>{-1, 0, 3, 4.5}));
+  EXPECT_EQ(a->factor, 4);
+  EXPECT_EQ(a->reduce, SliceReduceArg::mean);
+  a = parse_slice_request(nlohmann::json::parse(R"({"axis":"x","position":1})"));
+  ASSERT_TRUE(a) << a.error();
+  EXPECT_EQ(a->axis, SliceAxisArg::x);
+  EXPECT_FALSE(a->bounds);
+  EXPECT_EQ(a->factor, 1);
+  EXPECT_EQ(a->reduce, SliceReduceArg::max);
+}
+
+TEST(SliceRequestArgs, EveryBadArgumentIsNamed) {
+  const std::vector<std::pair<const char*, const char*>> cases = {
+      {R"({"position":0})", "\"axis\" is required"},
+      {R"({"axis":"w","position":0})", "axis \"w\" is not \"x\", \"y\" or \"z\""},
+      {R"({"axis":3,"position":0})", "\"axis\" must be a string"},
+      {R"({"axis":"z"})", "\"position\" (metres along z) is required"},
+      {R"({"axis":"z","position":0,"z":0})", "give the position once"},
+      {R"({"axis":"z","position":"deep"})", "\"position\" must be a number"},
+      {R"({"axis":"z","position":1e13})", "\"position\": 10000000000000 is out of range"},
+      {R"({"axis":"z","position":0,"bounds":[1,2,3]})", "four numbers"},
+      {R"({"axis":"z","position":0,"bounds":[1,2,3,"4"]})", "four numbers"},
+      {R"({"axis":"z","position":0,"bounds":{"u":1}})", "four numbers"},
+      {R"({"axis":"x","position":0,"bounds":[3,0,1,1]})",
+       "bounds [3, 0, 1, 1] are not a box: want [y_min, z_min, y_max, z_max]"},
+      {R"({"axis":"z","position":0,"bounds":[0,1,1,1]})", "not a box"},
+      {R"({"axis":"z","position":0,"factor":0})", "\"factor\": 0 is out of range (1..1024)"},
+      {R"({"axis":"z","position":0,"factor":-5})", "\"factor\": -5 is out of range"},
+      {R"({"axis":"z","position":0,"factor":1025})", "\"factor\": 1025 is out of range"},
+      {R"({"axis":"z","position":0,"factor":18446744073709551615})", "is out of range"},
+      {R"({"axis":"z","position":0,"factor":1.5})", "\"factor\" must be an integer"},
+      {R"({"axis":"z","position":0,"reduce":"median"})", "reduce \"median\" is not"},
+      {R"({"axis":"z","position":0,"reduce":1})", "\"reduce\" must be a string"},
+      {R"([1,2])", "must be a JSON object"},
+  };
+  for (const auto& [text, want] : cases) {
+    const auto a = parse_slice_request(nlohmann::json::parse(text));
+    ASSERT_FALSE(a) << text;
+    EXPECT_NE(a.error().find(want), std::string::npos) << text << " -> " << a.error();
+  }
+  // JSON text cannot say infinity, but a body built in code can.
+  nlohmann::json body = {{"axis", "z"}, {"position", 0}};
+  body["bounds"] = {0.0, 0.0, std::numeric_limits<double>::infinity(), 1.0};
+  EXPECT_EQ(parse_slice_request(body).error(), "\"bounds\" must be finite numbers");
 }

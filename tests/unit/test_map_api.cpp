@@ -311,8 +311,8 @@ TEST_F(MapApiTest, BadArgumentsAreErrorsAndTheConnectionStaysOpen) {
       {{{"cmd", "slice"}, {"axis", "z"}, {"position", 500}}, "is outside the map (z from"},
       {{{"cmd", "slice"}, {"axis", "z"}, {"position", 0}, {"bounds", {1, 2, 3}}}, "four numbers"},
       {{{"cmd", "slice"}, {"axis", "z"}, {"position", 0}, {"bounds", {3, 0, 1, 1}}}, "not a box"},
-      {{{"cmd", "slice"}, {"axis", "z"}, {"position", 0}, {"bounds", {-900, -900, 900, 900}}},
-       "slice too big: 18000 × 18000"},
+      {{{"cmd", "slice"}, {"axis", "z"}, {"position", 0}, {"bounds", {500, 500, 600, 600}}},
+       "the bounds hold no known cell: the map spans x"},
       {{{"cmd", "slice"}, {"axis", "z"}, {"position", 0}, {"factor", 0}},
        "\"factor\": 0 is out of range"},
       {{{"cmd", "slice"}, {"axis", "z"}, {"position", 0}, {"factor", 1.5}}, "must be an integer"},
@@ -331,6 +331,49 @@ TEST_F(MapApiTest, BadArgumentsAreErrorsAndTheConnectionStaysOpen) {
     EXPECT_NE(m.find(want), std::string::npos) << req.dump() << " -> " << m;
   }
   still_open(c);
+}
+
+// Bounds far beyond the map cost only the map: they are clipped to its extent, on their own
+// pixel grid, so this request (4·10^12 cells as asked) is answered at once, and the map's other
+// requests are not held up.
+TEST_F(MapApiTest, AHugeSliceIsClippedToTheMapAndAnsweredAtOnce) {
+  start();
+  feed(0, 1);
+  auto c = client();
+  const auto snap = worker->snapshot();
+  const auto box = mapping::known_cell_box(*snap);
+  ASSERT_TRUE(box);
+  const auto t0 = std::chrono::steady_clock::now();
+  auto s = c.request({{"cmd", "slice"},
+                      {"axis", "z"},
+                      {"position", (box->lo.z + box->hi.z) / 2 * 0.1 + 0.05},
+                      {"bounds", {-5000, -5000, 5000, 5000}},
+                      {"factor", 1024}},
+                     "SLICE");
+  const double took = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  ASSERT_TRUE(s);
+  EXPECT_LT(took, 2.0);
+  // Pixels of 1024 cells (102.4 m) on the grid the bounds start: those that hold the map.
+  const auto first = [](std::int32_t lo) { return (lo + 50000) / 1024; };
+  const auto end = [](std::int32_t hi) { return (hi + 1 + 50000 + 1023) / 1024; };
+  EXPECT_EQ((*s)["width"], end(box->hi.x) - first(box->lo.x));
+  EXPECT_EQ((*s)["height"], end(box->hi.y) - first(box->lo.y));
+  EXPECT_NEAR((*s)["origin"][0].get<double>(), -5000 + first(box->lo.x) * 102.4, 1e-6);
+  EXPECT_NEAR((*s)["origin"][1].get<double>(), -5000 + first(box->lo.y) * 102.4, 1e-6);
+  // Factor 1: the clipped slice is exactly the known extent, and equals the slice without bounds.
+  auto clipped = c.request({{"cmd", "slice"},
+                            {"axis", "z"},
+                            {"position", box->lo.z * 0.1 + 0.05},
+                            {"bounds", {-5000, -5000, 5000, 5000}}},
+                           "SLICE");
+  auto plain =
+      c.request({{"cmd", "slice"}, {"axis", "z"}, {"position", box->lo.z * 0.1 + 0.05}}, "SLICE");
+  ASSERT_TRUE(clipped && plain);
+  for (const char* k : {"width", "height", "origin", "cells"}) {
+    EXPECT_EQ((*clipped)[k], (*plain)[k]) << k;
+  }
+  EXPECT_EQ((*clipped)["width"], box->hi.x - box->lo.x + 1);
+  EXPECT_TRUE(c.request({{"cmd", "map_info"}}, "MAP_INFO"));
 }
 
 TEST_F(MapApiTest, NoMapYetAndNoMapAtAllAreErrors) {

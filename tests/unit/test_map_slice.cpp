@@ -1,6 +1,9 @@
 // Map slices (mapping/map_slice.hpp): every pixel against the cells it covers, the three axes,
 // bounds, factors with max and mean, and every error path; base64 both ways.
 
+#include <atomic>
+#include <cmath>
+#include <limits>
 #include <random>
 
 #include <gtest/gtest.h>
@@ -158,6 +161,91 @@ TEST(MapSlice, ErrorsNameWhatIsWrong) {
   e = extract_slice(snap, req);
   ASSERT_FALSE(e);
   EXPECT_NE(e.error().find("factor 0"), std::string::npos) << e.error();
+}
+
+// Clipped bounds are a window of the unclipped slice: the same pixels, on the same grid, only
+// those that can hold a known cell.
+TEST(MapSlice, ClippedBoundsKeepThePixelGridAndEveryKnownPixel) {
+  OctreeMap m = random_map(3);
+  const MapSnapshot snap = m.snapshot();
+  for (const int f : {1, 3, 7}) {
+    for (const SliceReduce reduce : {SliceReduce::max, SliceReduce::mean}) {
+      SliceRequest req;
+      req.position_m = 0.05;
+      req.factor = f;
+      req.reduce = reduce;
+      req.bounds = std::array<double, 4>{-7.05, -4.0, 6.3, 9.1};
+      const auto whole = extract_slice(snap, req);
+      req.clip_to_known = true;
+      const auto clipped = extract_slice(snap, req);
+      ASSERT_TRUE(whole && clipped) << f;
+      EXPECT_LT(clipped->width, whole->width);
+      EXPECT_LT(clipped->height, whole->height);
+      const double dc = (clipped->origin_u - whole->origin_u) / whole->pixel_m;
+      const double dr = (clipped->origin_v - whole->origin_v) / whole->pixel_m;
+      ASSERT_NEAR(dc, std::round(dc), 1e-9);
+      ASSERT_NEAR(dr, std::round(dr), 1e-9);
+      const int c0 = static_cast<int>(std::lround(dc)), r0 = static_cast<int>(std::lround(dr));
+      for (int r = 0; r < whole->height; ++r) {
+        for (int c = 0; c < whole->width; ++c) {
+          const bool inside =
+              c >= c0 && c < c0 + clipped->width && r >= r0 && r < r0 + clipped->height;
+          if (inside) {
+            ASSERT_EQ(clipped->at(c - c0, r - r0), whole->at(c, r)) << c << "," << r;
+          } else {
+            ASSERT_EQ(whole->at(c, r), kUnknownCell) << "a known pixel was clipped off";
+          }
+        }
+      }
+    }
+  }
+  SliceRequest far;
+  far.clip_to_known = true;
+  far.bounds = std::array<double, 4>{100, 100, 200, 200};
+  const auto e = extract_slice(snap, far);
+  ASSERT_FALSE(e);
+  EXPECT_NE(e.error().find("the bounds hold no known cell: the map spans x -3 to 3 m"),
+            std::string::npos)
+      << e.error();
+}
+
+// The work bound counts the cells read, not the pixels written: a large factor does not help.
+TEST(MapSlice, TheCellBudgetIsCheckedBeforeAnyCellIsRead) {
+  OctreeMap m;
+  m.set({-200, -200, 0}, 200);
+  m.set({200, 200, 0}, 200);
+  const MapSnapshot snap = m.snapshot();
+  SliceRequest req;
+  req.factor = 1024;
+  req.max_cells = 401 * 401 - 1;
+  auto e = extract_slice(snap, req);
+  ASSERT_FALSE(e);
+  EXPECT_NE(e.error().find("it would read 401 × 401 cells, the limit is 160800 cells"),
+            std::string::npos)
+      << e.error();
+  req.max_cells = 401 * 401;
+  EXPECT_TRUE(extract_slice(snap, req));
+  // The whole 32-bit plane: a product that would overflow 64 bits is refused, not wrapped.
+  req.bounds = std::array<double, 4>{-214748364.8, -214748364.8, 214748364.8, 214748364.8};
+  req.max_cells = std::numeric_limits<std::uint64_t>::max() - 1;
+  req.max_pixels = std::numeric_limits<std::uint64_t>::max();
+  e = extract_slice(snap, req);
+  ASSERT_FALSE(e);
+  EXPECT_NE(e.error().find("it would read 4294967296 × 4294967296 cells"), std::string::npos)
+      << e.error();
+}
+
+TEST(MapSlice, ACancelledSliceStopsWithAnError) {
+  OctreeMap m = random_map(4);
+  const MapSnapshot snap = m.snapshot();
+  std::atomic<bool> cancel{true};
+  SliceRequest req;
+  req.cancel = &cancel;
+  auto e = extract_slice(snap, req);
+  ASSERT_FALSE(e);
+  EXPECT_EQ(e.error(), "cancelled");
+  cancel = false;
+  EXPECT_TRUE(extract_slice(snap, req));
 }
 
 TEST(MapSlice, NamesParseBothWays) {

@@ -61,6 +61,7 @@ int run_slice(const SliceOptions& o) {
     req.reduce = *reduce;
     if (!o.bounds.empty())
       req.bounds = std::array<double, 4>{o.bounds[0], o.bounds[1], o.bounds[2], o.bounds[3]};
+    req.clip_to_known = true;  // as the daemon's slice does: the same picture either way
     auto slice = mapping::extract_slice(snap, req);
     if (!slice) throw CommandError(slice.error());
     view.slice = std::move(*slice);

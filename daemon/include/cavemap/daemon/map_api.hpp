@@ -4,15 +4,18 @@
 //
 // - Every request reads the map worker's latest copy-on-write snapshot, so nothing here ever
 //   blocks the map's writer, and the writer never waits for a reader.
-// - Arguments are checked on the event loop (a bad one is an ERROR at once); the work itself
-//   (slicing, encoding bricks, counting the known extent, writing a map file) runs on this
-//   component's own query thread, and the reply is handed back to the loop, so a big slice
-//   never delays acquisition or another client's reply. The query queue is bounded: past it a
-//   request gets a "busy" ERROR instead of waiting.
+// - Arguments are checked on the event loop (a bad one is an ERROR at once; a slice's by
+//   protocol::api::parse_slice_request); the work itself (slicing, encoding bricks, counting
+//   the known extent, writing a map file) runs on this component's own query thread, and the
+//   reply is handed back to the loop, so a big slice never delays acquisition or another
+//   client's reply. The query queue is bounded: past it a request gets a "busy" ERROR instead
+//   of waiting. A slice's work is bounded too (clipped to the map, kMaxSliceCells), and stop()
+//   cancels the running one: shutdown never waits on a query.
 // - Replies are bounded by the client's queue (api.max_queue_bytes): a slice or a page of
 //   changes that could not be queued is refused with an ERROR that says how to ask for less.
 // - The `map` stream: a MAP event when a new snapshot is published, at the client's rate.
 
+#include <atomic>
 #include <condition_variable>
 #include <cstdint>
 #include <deque>
@@ -38,6 +41,9 @@ class MapWorker;
 
 // Limits on what one reply may carry (docs/api.md); the client's queue bound lowers them.
 inline constexpr std::uint64_t kMaxSlicePixels = std::uint64_t{1} << 22;  // 2048 × 2048
+// Cells one slice may read, whatever its factor (about a second of work on the build machine,
+// docs/api.md): 5,800 × 5,800 cells, a 580 m square at 0.1 m.
+inline constexpr std::uint64_t kMaxSliceCells = std::uint64_t{1} << 25;
 inline constexpr std::size_t kDefaultChangesBricks = 1024;
 inline constexpr std::size_t kMaxChangesBricks = 4096;
 inline constexpr std::size_t kMaxQueuedQueries = 32;
@@ -104,6 +110,7 @@ class MapApi final : public Component {
   std::condition_variable wake_;
   std::deque<Query> queries_;
   bool stopping_ = false;
+  std::atomic<bool> cancel_{false};  // stops the running query (shutdown)
   std::thread thread_;
   // Counters, guarded by mutex_.
   std::uint64_t served_ = 0;

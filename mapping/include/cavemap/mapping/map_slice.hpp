@@ -10,7 +10,9 @@
 // the lowest v, and pixel (c, r) has its lower corner at origin + (c, r) · pixel_m.
 
 #include <array>
+#include <atomic>
 #include <cstdint>
+#include <limits>
 #include <optional>
 #include <string>
 #include <string_view>
@@ -48,6 +50,14 @@ struct SliceRequest {
   int factor = 1;  // output pixel = factor × factor cells
   SliceReduce reduce = SliceReduce::max;
   std::uint64_t max_pixels = std::uint64_t{1} << 22;  // refuse larger outputs (clear error)
+  // The work bound: cells the slice reads (the plane's cells under the bounds, whatever the
+  // factor). A larger request is refused before any is read.
+  std::uint64_t max_cells = std::numeric_limits<std::uint64_t>::max();
+  // Narrow the bounds to the known cells' extent, on the bounds' own pixel grid: the reply
+  // covers only the part of the map that holds something (origin, width, height say where).
+  bool clip_to_known = false;
+  // Checked once per row of cells: when set, the slice stops with an error ("cancelled").
+  const std::atomic<bool>* cancel = nullptr;
 };
 
 struct Slice {
