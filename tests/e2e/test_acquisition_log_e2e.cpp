@@ -16,7 +16,9 @@
 
 #include <algorithm>
 #include <fstream>
+#include <map>
 #include <random>
+#include <set>
 
 #include <fmt/format.h>
 
@@ -307,6 +309,130 @@ TEST(AcquisitionLogE2E, KillNineDuringHeavyWritingLosesAtMostTheFlushInterval) {
   const std::string again =
       test::run_cavemap({"log", "recover", files[0].string()}, dir / "again.out");
   EXPECT_NE(again.find("complete already"), std::string::npos) << again;
+}
+
+// A complete log the daemon wrote, with a block of zeros written into its middle (a bad sector,
+// a torn copy): `log info` says where the damage is and what it cost, and `log recover` keeps
+// every message outside the chunks the zeros touched, keeps the original beside it, and
+// writes a file both readers, ours and @mcap/core, read in full.
+TEST(AcquisitionLogE2E, RecoverSkipsADamagedRegionAndKeepsEverythingAfterIt) {
+  test::TempDir dir;
+  boost::asio::io_context io;
+  auto sonar = sim::PtyEndpoint::create(io, {dir / "sonar", 0, 16 << 20});
+  auto gps = sim::PtyEndpoint::create(io, {dir / "gps", 0, 1 << 20});
+  ASSERT_TRUE(sonar && gps);
+  test::DaemonProcess d;
+  ASSERT_TRUE(d.start(
+      {{"acquisition_log", {{"flush_interval_ms", 100}}},
+       {"devices", {{"sonar", raw_device(dir / "sonar")}, {"gps", raw_device(dir / "gps")}}}}))
+      << d.error();
+  auto api = d.connect();
+  ASSERT_TRUE(api) << d.output();
+  ASSERT_TRUE(wait_status(io, *api, all_devices_open, 10s));
+  // About 1 MB/s of sonar bytes and a sentence a tenth of a second, for three seconds.
+  std::mt19937 rng(11);
+  const auto end = Clock::now() + 3s;
+  for (int i = 0; Clock::now() < end; ++i) {
+    (*sonar)->write(random_bytes(rng, 2048));
+    if (i % 50 == 0) (*gps)->write(protocol::as_bytes("$GPGGA,031919.00,,,,,0,00,,,M,,,,*4B\r\n"));
+    test::run_for(io, 2ms);
+  }
+  ASSERT_TRUE(test::run_until(
+      io, [&] { return (*sonar)->backlog() == 0 && (*gps)->backlog() == 0; }, 5s));
+  test::run_for(io, 300ms);
+  EXPECT_EQ(d.stop(), std::optional<int>(0));
+  const auto files = test::log_files(d.state_dir() / "logs");
+  ASSERT_EQ(files.size(), 1u);
+  const fs::path log = files[0];
+
+  // Where every message of the intact file sits: its chunk, by the summary's index.
+  struct Where final : protocol::mcap::McapVisitor {
+    void on_message(const protocol::mcap::MessageView& m, const protocol::mcap::Channel& c,
+                    const protocol::mcap::MessagePosition& p) override {
+      messages.push_back({c.topic, m.sequence, p.chunk_offset});
+    }
+    struct M {
+      std::string topic;
+      std::uint32_t sequence;
+      std::uint64_t chunk;
+    };
+    std::vector<M> messages;
+  } where;
+  std::string bytes = test::read_file(log);
+  ASSERT_TRUE(protocol::mcap::scan(protocol::as_bytes(bytes), where));
+  const auto summary = protocol::mcap::read_summary(protocol::as_bytes(bytes));
+  ASSERT_TRUE(summary);
+  ASSERT_GE(summary->chunk_indexes.size(), 10u);
+  // 26,788 zero bytes two thirds of the way in, as the report found them.
+  const std::uint64_t zero_at = bytes.size() * 2 / 3, zero_len = 26788;
+  // A chunk is lost when the zeros change any of its bytes but its two time fields (which its
+  // CRC does not cover and a reader does not need).
+  const auto changes = [&](std::uint64_t from, std::uint64_t to) {
+    for (std::uint64_t i = std::max(from, zero_at); i < std::min(to, zero_at + zero_len); ++i) {
+      const bool times = i >= from + 9 && i < from + 25;
+      if (!times && bytes[static_cast<std::size_t>(i)] != '\0') return true;
+    }
+    return false;
+  };
+  std::map<std::string, std::set<std::uint32_t>> lost;
+  std::size_t lost_count = 0;
+  for (const auto& m : where.messages) {
+    for (const auto& ci : summary->chunk_indexes) {
+      if (ci.chunk_start_offset == m.chunk && changes(m.chunk, m.chunk + ci.chunk_length)) {
+        lost[m.topic].insert(m.sequence);
+        ++lost_count;
+      }
+    }
+  }
+  ASSERT_GT(lost_count, 0u);
+  const test::LogContents intact = test::read_log(log);
+  std::fill_n(bytes.begin() + static_cast<std::ptrdiff_t>(zero_at), zero_len, '\0');
+  std::ofstream(log, std::ios::binary | std::ios::trunc) << bytes;
+
+  const auto info = nlohmann::json::parse(
+      test::run_cavemap({"log", "info", log.string(), "--json"}, dir / "info.json"));
+  EXPECT_EQ(info["complete"], true) << info.dump();
+  EXPECT_GE(info["damaged_regions"].get<int>(), 1) << info.dump();
+  EXPECT_EQ(info["summary_messages"].get<std::size_t>(), where.messages.size());
+  EXPECT_EQ(info["messages"].get<std::size_t>(), where.messages.size() - lost_count);
+  const std::string text = test::run_cavemap({"log", "info", log.string()}, dir / "info.txt");
+  EXPECT_NE(text.find("DAMAGED:"), std::string::npos) << text;
+  EXPECT_EQ(text.find("UNFINISHED"), std::string::npos) << text;
+
+  const std::string out = test::run_cavemap({"log", "recover", log.string()}, dir / "rec.out");
+  EXPECT_NE(out.find("skipped"), std::string::npos) << out;
+  EXPECT_NE(out.find("the original is kept as " + log.string() + ".orig"), std::string::npos)
+      << out;
+  EXPECT_EQ(test::read_file(log.string() + ".orig"), bytes);  // the damaged original, untouched
+  const test::LogContents r = test::read_log(log);
+  EXPECT_TRUE(r.scan.complete);
+  EXPECT_EQ(r.scan.damaged_count, 0u);
+  EXPECT_TRUE(r.scan.issues.empty()) << r.scan.issues.front().message;
+  std::size_t kept = 0;
+  for (const auto& [topic, pieces] : intact.topics) {
+    std::vector<test::LoggedPiece> want;
+    for (const auto& p : pieces) {
+      if (!lost[topic].count(p.sequence)) want.push_back(p);
+    }
+    const auto got = r.topics.count(topic) ? r.topics.at(topic) : std::vector<test::LoggedPiece>{};
+    ASSERT_EQ(got.size(), want.size()) << topic;
+    for (std::size_t i = 0; i < got.size(); ++i) {
+      EXPECT_EQ(got[i].sequence, want[i].sequence) << topic;
+      EXPECT_EQ(got[i].utc_ns, want[i].utc_ns) << topic;
+      EXPECT_EQ(got[i].bytes, want[i].bytes) << topic << " " << i;
+    }
+    kept += got.size();
+  }
+  EXPECT_EQ(kept, where.messages.size() - lost_count);
+  std::printf("%zu messages in the log; %zu in the chunks the zeros touched; %zu recovered\n",
+              where.messages.size(), lost_count, kept);
+  test::expect_mcap_core_agrees(log);
+  // `log info` on the recovered file: the gap shows as missing sequence numbers.
+  const auto again = nlohmann::json::parse(
+      test::run_cavemap({"log", "info", log.string(), "--json"}, dir / "again.json"));
+  std::uint64_t missing = 0;
+  for (const auto& c : again["channels"]) missing += c["missing_sequence"].get<std::uint64_t>();
+  EXPECT_GE(missing, lost_count - lost.size());
 }
 
 // The disk-full test needs a small filesystem of its own: it runs itself again inside a

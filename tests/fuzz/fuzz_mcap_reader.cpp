@@ -31,13 +31,13 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   if (!scanned) return 0;
   auto plan = mcap::plan_recovery(file, "fuzz");
   if (!plan || plan->already_complete) return 0;
-  ByteVector fixed(file.begin(), file.begin() + static_cast<std::ptrdiff_t>(plan->keep_bytes));
-  fixed.insert(fixed.end(), plan->tail.begin(), plan->tail.end());
+  const ByteVector fixed = plan->apply(file);
+  if (fixed.size() != plan->output_bytes) __builtin_trap();
   Count again;
   auto rescanned = mcap::scan(fixed, again);
-  if (!rescanned || !rescanned->complete) __builtin_trap();
-  // The repaired file holds what the damaged one held, minus damaged chunks that the scan
-  // already skipped: never more, never different.
+  if (!rescanned || !rescanned->complete || rescanned->damaged_count != 0) __builtin_trap();
+  // The repaired file holds what the damaged one held, minus what the scan already skipped:
+  // never more, never different.
   if (again.messages != count.messages || again.sum != count.sum) __builtin_trap();
   if (!mcap::read_summary(fixed)) __builtin_trap();
   return 0;

@@ -5,6 +5,9 @@
 
 #include <fstream>
 #include <iterator>
+#include <random>
+
+#include <fmt/format.h>
 
 #include "cavemap/protocol/acqlog/mcap_reader.hpp"
 #include "cavemap/protocol/acqlog/mcap_recover.hpp"
@@ -306,8 +309,8 @@ TEST(McapRead, EveryTruncationReadsAsAPrefixAndRecovers) {
       EXPECT_EQ(n, full.size());
       continue;
     }
-    ByteVector fixed(cut.begin(), cut.begin() + static_cast<std::ptrdiff_t>(plan->keep_bytes));
-    fixed.insert(fixed.end(), plan->tail.begin(), plan->tail.end());
+    const ByteVector fixed = plan->apply(cut);
+    EXPECT_EQ(fixed.size(), plan->output_bytes) << n;
     ScanResult fr;
     const auto recovered = read_all(fixed, &fr);
     EXPECT_TRUE(fr.complete) << n;
@@ -422,8 +425,153 @@ TEST(McapRead, StopsQuietlyAtZeroFilledSpace) {
   EXPECT_EQ(r.good_end, keep);
   auto plan = plan_recovery(f, "t");
   ASSERT_TRUE(plan);
-  EXPECT_EQ(plan->keep_bytes, keep);
+  EXPECT_EQ(plan->kept_bytes, keep);
+  EXPECT_EQ(plan->torn_tail_bytes, 4096u);
   EXPECT_EQ(plan->dropped_bytes, 4096u);
+  EXPECT_TRUE(plan->damaged.empty());
+}
+
+// A log whose channels appear as it goes (as the daemon's do): a second device's channel is
+// defined after several chunks, so damage there takes its definition.
+ByteVector growing_file() {
+  McapWriter w(WriterOptions{"", "cavemap-test", 1 << 20});
+  const auto raw = w.add_channel(0, "/sonar/rx", "application/octet-stream", {{"device", "sonar"}});
+  w.add_metadata("cavemap.session", {{"file_index", "0"}});
+  std::uint16_t gps = 0;
+  for (std::uint32_t i = 0; i < 120; ++i) {
+    w.write_message(raw, i, kT + i * 1000, 7000 + i, ByteVector(i % 29 + 1, 0x5A));
+    if (i == 40) {
+      const auto schema = w.add_schema("cavemap.fix", "jsonschema", bytes(R"({"type":"object"})"));
+      gps = w.add_channel(schema, "/gps/fix", "json", {});
+    }
+    if (gps != 0 && i % 2 == 0) {
+      w.write_message(gps, i / 2, kT + i * 1000 + 1, 7001 + i, as_bytes(R"({"type":"fix"})"));
+    }
+    if (i % 6 == 5) w.close_chunk();
+  }
+  w.finish();
+  return w.take_output();
+}
+
+// The messages of `file` whose chunk is untouched by the bytes at `changed`: a chunk is lost
+// to any changed byte but those of its two time fields, which its CRC does not cover and the
+// reader does not need.
+std::vector<Msg> outside(const ByteVector& file, const std::vector<std::uint64_t>& changed) {
+  const auto summary = read_summary(file);
+  EXPECT_TRUE(summary);
+  struct InChunk final : McapVisitor {
+    void on_message(const MessageView& m, const Channel& c, const MessagePosition& p) override {
+      at.push_back(p.chunk_offset);
+      all.push_back({c.topic, m.sequence, m.log_time, m.publish_time,
+                     ByteVector(m.data.begin(), m.data.end())});
+    }
+    std::vector<std::uint64_t> at;
+    std::vector<Msg> all;
+  } v;
+  EXPECT_TRUE(scan(file, v));
+  std::vector<Msg> out;
+  for (std::size_t i = 0; i < v.all.size(); ++i) {
+    std::uint64_t length = 0;
+    for (const ChunkIndex& ci : summary->chunk_indexes) {
+      if (ci.chunk_start_offset == v.at[i]) length = ci.chunk_length;
+    }
+    const std::uint64_t from = v.at[i], times = from + kPrefixSize, to = from + length;
+    const bool hit = std::any_of(changed.begin(), changed.end(), [&](std::uint64_t c) {
+      return c >= from && c < to && !(c >= times && c < times + 16);
+    });
+    if (!hit) out.push_back(v.all[i]);
+  }
+  return out;
+}
+
+// A block of zeros (a bad sector, a torn copy) anywhere in the data section of a complete file:
+// the scan resynchronises after it and reads every message outside the chunks it touched; the
+// recovery keeps exactly those, restores the Channel it took, and reads back clean.
+TEST(McapRead, DamageInTheMiddleCostsOnlyTheChunksItTouches) {
+  const ByteVector full = growing_file();
+  const auto summary = read_summary(full);
+  ASSERT_TRUE(summary);
+  const std::uint64_t data_end = summary->footer.summary_start - kDataEndRecordSize;
+  std::mt19937 rng(5);
+  int restored_cases = 0;
+  for (const bool garbage : {false, true}) {
+    for (const std::uint64_t length : {1u, 9u, 40u, 333u, 1500u}) {
+      for (std::uint64_t at = 200; at + length < data_end; at += 97) {
+        ByteVector f = full;
+        std::vector<std::uint64_t> changed;
+        for (std::uint64_t i = at; i < at + length; ++i) {
+          auto& b = f[static_cast<std::size_t>(i)];
+          const std::uint8_t was = b;
+          b = garbage ? static_cast<std::uint8_t>(b ^ (1 + rng() % 255)) : 0;
+          if (b != was) changed.push_back(i);
+        }
+        if (changed.empty()) continue;
+        const std::string where =
+            fmt::format("{} {} bytes at {}", garbage ? "garbage" : "zeros", length, at);
+        ScanResult r;
+        const auto got = read_all(f, &r);
+        EXPECT_TRUE(r.complete) << where;
+        const auto want = outside(full, changed);
+        ASSERT_EQ(got.size(), want.size()) << where;
+        ASSERT_EQ(got, want) << where;
+        if (r.restored_channels > 0) ++restored_cases;
+
+        auto plan = plan_recovery(f, "t");
+        ASSERT_TRUE(plan) << where;
+        if (plan->already_complete) {
+          EXPECT_EQ(got.size(), read_all(full).size()) << where;
+          continue;
+        }
+        const ByteVector fixed = plan->apply(f);
+        ScanResult fr;
+        const auto recovered = read_all(fixed, &fr);
+        EXPECT_TRUE(fr.complete) << where;
+        EXPECT_TRUE(fr.issues.empty()) << where << ": " << fr.issues.front().message;
+        EXPECT_EQ(recovered, want) << where;
+        const auto s = read_summary(fixed);
+        ASSERT_TRUE(s) << where;
+        EXPECT_TRUE(s->crc_ok);
+        EXPECT_EQ(s->statistics->message_count, want.size()) << where;
+        // Every chunk of the recovered file is indexed, whole.
+        std::uint64_t indexed = 0;
+        for (const ChunkIndex& ci : s->chunk_indexes) {
+          for (const auto& [ch, off] : ci.message_index_offsets) {
+            const LexResult idx = next_record(fixed, off);
+            ASSERT_EQ(idx.status, LexStatus::record) << where;
+            std::uint16_t channel = 0;
+            const auto entries = parse_message_index(idx.record.body, channel);
+            ASSERT_TRUE(entries) << where;
+            EXPECT_EQ(channel, ch);
+            indexed += entries.value->size();
+          }
+        }
+        EXPECT_EQ(indexed, want.size()) << where;
+      }
+    }
+  }
+  EXPECT_GT(restored_cases, 0) << "no case took the late Channel's definition";
+}
+
+TEST(McapRead, ARecoveredFileLeavesOutABadChunkAndReadsClean) {
+  ByteVector f = sample_file(21, 7);
+  auto s = read_summary(f);
+  ASSERT_TRUE(s);
+  const ChunkIndex& second = s->chunk_indexes.at(1);
+  f[static_cast<std::size_t>(second.chunk_start_offset + second.chunk_length - 3)] ^= 0xFF;
+  ScanResult r;
+  const auto got = read_all(f, &r);
+  ASSERT_EQ(r.damaged.size(), 1u);
+  EXPECT_EQ(r.damaged[0].offset, second.chunk_start_offset);
+  EXPECT_EQ(r.damaged[0].length, second.chunk_length + second.message_index_length);
+  auto plan = plan_recovery(f, "t");
+  ASSERT_TRUE(plan);
+  EXPECT_FALSE(plan->already_complete);
+  EXPECT_EQ(plan->summary_messages, 28u);
+  EXPECT_EQ(plan->messages, 19u);
+  ScanResult fr;
+  EXPECT_EQ(read_all(plan->apply(f), &fr), got);
+  EXPECT_TRUE(fr.complete);
+  EXPECT_TRUE(fr.issues.empty());
 }
 
 TEST(McapRead, RejectsWhatIsNotMcap) {

@@ -1,5 +1,6 @@
-// cavemap log info LOG: channels, message counts, time span, gaps, and whether the file is
-// complete; cavemap log recover FILE: finish a file a crash left without its summary.
+// cavemap log info LOG: channels, message counts, time span, gaps, damage, and whether the file
+// is complete; cavemap log recover FILE: a complete copy of a file a crash left without its
+// summary or that damage made unreadable as a whole, the original kept.
 
 #include <fcntl.h>
 #include <unistd.h>
@@ -101,6 +102,10 @@ int run_info(const InfoOptions& o) {
     }
   }
 
+  json damaged = json::array();
+  for (const auto& d : s.damaged) {
+    damaged.push_back({{"offset", d.offset}, {"length", d.length}, {"why", d.why}});
+  }
   json out = {{"file", o.file},
               {"bytes", s.file_size},
               {"library", s.header ? s.header->library : ""},
@@ -109,6 +114,11 @@ int run_info(const InfoOptions& o) {
               {"messages", v.messages},
               {"chunks", s.chunks},
               {"bad_chunks", s.bad_chunks},
+              {"damaged_regions", s.damaged_count},
+              {"damaged_bytes", s.damaged_bytes},
+              {"damaged", std::move(damaged)},
+              {"restored_channels", s.restored_channels},
+              {"summary_messages", s.summary_messages ? json(*s.summary_messages) : json()},
               {"issues", s.issue_count}};
   if (v.messages > 0) {
     out["start"] = format_utc(v.start);
@@ -169,6 +179,20 @@ int run_info(const InfoOptions& o) {
         "%llu; `cavemap log recover %s` completes it\n",
         static_cast<unsigned long long>(s.good_end), o.file.c_str());
   }
+  if (s.damaged_count > 0) {
+    std::printf("DAMAGED:   %llu region%s unreadable (%llu bytes, the first at offset %llu: %s)",
+                static_cast<unsigned long long>(s.damaged_count), s.damaged_count == 1 ? "" : "s",
+                static_cast<unsigned long long>(s.damaged_bytes),
+                static_cast<unsigned long long>(s.damaged.front().offset),
+                s.damaged.front().why.c_str());
+    if (s.summary_messages && *s.summary_messages > v.messages) {
+      std::printf("; %llu of the %llu messages the summary counts are in them",
+                  static_cast<unsigned long long>(*s.summary_messages - v.messages),
+                  static_cast<unsigned long long>(*s.summary_messages));
+    }
+    std::printf("; everything else reads; `cavemap log recover %s` writes a copy without them\n",
+                o.file.c_str());
+  }
   if (v.messages > 0) {
     std::printf("time span: %s .. %s (%.3f s)\n", format_utc(v.start).c_str(),
                 format_utc(v.end).c_str(), static_cast<double>(v.end - v.start) / 1e9);
@@ -202,15 +226,76 @@ int run_info(const InfoOptions& o) {
   return 0;
 }
 
-void write_file(int fd, protocol::Bytes data, std::uint64_t offset, const std::string& name) {
+void write_all(int fd, protocol::Bytes data, const std::string& name) {
   std::uint64_t done = 0;
   while (done < data.size()) {
-    const ssize_t n =
-        ::pwrite(fd, data.data() + done, data.size() - done, static_cast<off_t>(offset + done));
+    const ssize_t n = ::write(fd, data.data() + done, data.size() - done);
     if (n < 0 && errno == EINTR) continue;
     if (n <= 0) throw CommandError(fmt::format("{}: write failed: {}", name, std::strerror(errno)));
     done += static_cast<std::uint64_t>(n);
   }
+}
+
+void fsync_directory_of(const std::filesystem::path& file) {
+  const std::filesystem::path dir = file.has_parent_path() ? file.parent_path() : ".";
+  const int fd = ::open(dir.c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+  if (fd < 0) return;
+  ::fsync(fd);
+  ::close(fd);
+}
+
+// Writes the plan's pieces into a new file (never over an existing one) and syncs it.
+void write_recovered(const std::string& path, protocol::Bytes input,
+                     const mcap::RecoveryPlan& plan) {
+  const int fd = ::open(path.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0640);
+  if (fd < 0) throw CommandError(fmt::format("{}: cannot create: {}", path, std::strerror(errno)));
+  try {
+    for (const mcap::RecoveryPiece& p : plan.pieces) {
+      write_all(fd,
+                p.bytes.empty() ? input.subspan(static_cast<std::size_t>(p.offset),
+                                                static_cast<std::size_t>(p.length))
+                                : protocol::Bytes(p.bytes),
+                path);
+    }
+    if (::fsync(fd) != 0) throw CommandError(fmt::format("{}: fsync failed", path));
+  } catch (...) {
+    ::close(fd);
+    ::unlink(path.c_str());
+    throw;
+  }
+  ::close(fd);
+}
+
+// Reads the written file back: complete, undamaged, every planned message in it.
+void verify_recovered(const std::string& path, const mcap::RecoveryPlan& plan) {
+  auto file = MappedFile::open(path);
+  if (!file) throw CommandError(file.error());
+  const auto s = mcap::scan(file->bytes());
+  std::string wrong;
+  if (!s) {
+    wrong = s.error().message;
+  } else if (!s->complete || s->damaged_count != 0 || s->messages != plan.messages) {
+    wrong = fmt::format("it reads back {}, {} damaged regions, {} messages of {}",
+                        s->complete ? "complete" : "unfinished", s->damaged_count, s->messages,
+                        plan.messages);
+  }
+  if (!wrong.empty()) {
+    ::unlink(path.c_str());
+    throw CommandError(
+        fmt::format("{}: the recovered file failed its check ({}); nothing was "
+                    "changed",
+                    path, wrong));
+  }
+}
+
+// The name the original keeps beside the recovered file: FILE.orig, or FILE.orig-2, ...
+std::string free_name(const std::string& base) {
+  for (int n = 1; n < 1000; ++n) {
+    std::string name = n == 1 ? base : fmt::format("{}-{}", base, n);
+    std::error_code ec;
+    if (!std::filesystem::exists(std::filesystem::symlink_status(name, ec))) return name;
+  }
+  throw CommandError(fmt::format("{}: too many earlier copies", base));
 }
 
 int run_recover(const RecoverOptions& o) {
@@ -226,48 +311,64 @@ int run_recover(const RecoverOptions& o) {
     std::printf("%s is complete already; nothing to do\n", o.file.c_str());
     return 0;
   }
-  std::string target = o.file;
-  if (!o.output.empty()) {
-    // A new file: never overwrite anything.
-    const int fd = ::open(o.output.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0644);
-    if (fd < 0) {
-      throw CommandError(fmt::format("{}: cannot create: {}", o.output, std::strerror(errno)));
+  // Never in place: the recovered file is written and checked beside the original, which is
+  // then kept (as FILE.orig, unless -o names a new file for the result).
+  const bool in_place = o.output.empty();
+  const std::string written = in_place ? free_name(o.file + ".recovering") : o.output;
+  write_recovered(written, file->bytes(), *plan);
+  verify_recovered(written, *plan);
+  std::string kept_as;
+  if (in_place) {
+    kept_as = free_name(o.file + ".orig");
+    // A second name for the original first, so that no moment leaves it without one.
+    if (::link(o.file.c_str(), kept_as.c_str()) != 0 &&
+        ::rename(o.file.c_str(), kept_as.c_str()) != 0) {
+      const std::string why = std::strerror(errno);
+      ::unlink(written.c_str());
+      throw CommandError(fmt::format("{}: cannot keep the original as {}: {}; nothing was changed",
+                                     o.file, kept_as, why));
     }
-    write_file(fd, file->bytes().first(static_cast<std::size_t>(plan->keep_bytes)), 0, o.output);
-    write_file(fd, plan->tail, plan->keep_bytes, o.output);
-    const bool synced = ::fsync(fd) == 0;
-    ::close(fd);
-    if (!synced) throw CommandError(fmt::format("{}: fsync failed", o.output));
-    target = o.output;
-  } else {
-    file->close();
-    // In place: only the torn tail (an incomplete record nobody can read) is cut.
-    const int fd = ::open(o.file.c_str(), O_WRONLY | O_CLOEXEC);
-    if (fd < 0) {
+    if (::rename(written.c_str(), o.file.c_str()) != 0) {
       throw CommandError(
-          fmt::format("{}: cannot open for writing: {}", o.file, std::strerror(errno)));
+          fmt::format("{}: cannot put the recovered file in place: {} (it is {}, "
+                      "the original {})",
+                      o.file, std::strerror(errno), written, kept_as));
     }
-    if (::ftruncate(fd, static_cast<off_t>(plan->keep_bytes)) != 0) {
-      ::close(fd);
-      throw CommandError(fmt::format("{}: cannot truncate: {}", o.file, std::strerror(errno)));
-    }
-    write_file(fd, plan->tail, plan->keep_bytes, o.file);
-    const bool synced = ::fsync(fd) == 0;
-    ::close(fd);
-    if (!synced) throw CommandError(fmt::format("{}: fsync failed", o.file));
+    fsync_directory_of(o.file);
+  } else {
+    fsync_directory_of(o.output);
   }
-  std::printf(
-      "%s: recovered %llu messages in %llu chunks; dropped a torn tail of %llu bytes; rebuilt "
-      "%llu message indexes%s\n",
-      target.c_str(), static_cast<unsigned long long>(plan->messages),
-      static_cast<unsigned long long>(plan->chunks),
-      static_cast<unsigned long long>(plan->dropped_bytes),
-      static_cast<unsigned long long>(plan->rebuilt_message_indexes),
-      plan->bad_chunks > 0
-          ? fmt::format("; {} damaged chunks kept as they were, left out of the index",
-                        plan->bad_chunks)
-                .c_str()
-          : "");
+  const std::string target = in_place ? o.file : o.output;
+  std::printf("%s: recovered %llu messages in %llu chunks", target.c_str(),
+              static_cast<unsigned long long>(plan->messages),
+              static_cast<unsigned long long>(plan->chunks));
+  if (plan->torn_tail_bytes > 0) {
+    std::printf("; dropped a torn tail of %llu bytes",
+                static_cast<unsigned long long>(plan->torn_tail_bytes));
+  }
+  std::printf("; rebuilt %llu message indexes",
+              static_cast<unsigned long long>(plan->rebuilt_message_indexes));
+  if (!plan->damaged.empty()) {
+    std::printf("; skipped %zu damaged region%s (%llu bytes)", plan->damaged.size(),
+                plan->damaged.size() == 1 ? "" : "s",
+                static_cast<unsigned long long>(plan->damaged_bytes));
+  }
+  if (plan->restored_channels > 0) {
+    std::printf("; restored %llu channel definitions from the summary",
+                static_cast<unsigned long long>(plan->restored_channels));
+  }
+  std::printf("\n");
+  for (const auto& d : plan->damaged) {
+    std::printf("  skipped %llu bytes at offset %llu: %s\n",
+                static_cast<unsigned long long>(d.length),
+                static_cast<unsigned long long>(d.offset), d.why.c_str());
+  }
+  if (plan->summary_messages && *plan->summary_messages > plan->messages) {
+    std::printf("  the file's summary counts %llu messages: %llu were in the damaged regions\n",
+                static_cast<unsigned long long>(*plan->summary_messages),
+                static_cast<unsigned long long>(*plan->summary_messages - plan->messages));
+  }
+  if (in_place) std::printf("  the original is kept as %s\n", kept_as.c_str());
   return 0;
 }
 
@@ -287,11 +388,15 @@ void add_log(CLI::App& app, Action& action) {
   info->callback([&action, io] { action = [io] { return run_info(*io); }; });
 
   auto* recover = log->add_subcommand(
-      "recover", "finish a log a crash left without its summary (in place, or into -o OUT)");
+      "recover",
+      "complete a log a crash left unfinished or damage broke: the result replaces FILE and the "
+      "original is kept as FILE.orig (or the result goes to -o OUT)");
   auto ro = std::make_shared<RecoverOptions>();
-  recover->add_option("file", ro->file, "unfinished acquisition log (.mcap)")->required();
+  recover->add_option("file", ro->file, "unfinished or damaged acquisition log (.mcap)")
+      ->required();
   recover->add_option("-o,--output", ro->output,
-                      "write the complete file here instead (must not exist)");
+                      "write the complete file here instead and leave FILE as it is (must not "
+                      "exist)");
   recover->callback([&action, ro] { action = [ro] { return run_recover(*ro); }; });
 }
 

@@ -1,12 +1,19 @@
 #pragma once
 // Reading MCAP files: a linear scan that works on complete and on unfinished files alike, and
-// the summary of a complete file (reference/mcap.md §7.3-7.5).
+// the summary of a complete file (docs/acquisition-log.md, "Limits the reader enforces").
 //
 // The input is the whole file as one byte view (the tools map it into memory); everything
 // handed to a visitor is a view into it, so no length field ever sizes an allocation. A file
 // cut short (crash, power loss) scans up to its last complete record and says it was
 // truncated; damage inside the file (a bad chunk CRC, a malformed record, a message on an
 // unknown channel) is reported as an issue with its offset and skipped, and the scan goes on.
+//
+// Damage that breaks the chain of length-prefixed records (a block of zeros or garbage where
+// records should be: a bad sector, a torn copy) does not end the scan: it resynchronises on
+// the next Chunk whose CRC matches (or the Data End a Footer points at), walking back from it
+// to the earliest record from which whole records lead there, and reports the skipped bytes
+// as a DamagedRegion. After damage, a message whose Channel record was in the damaged bytes
+// gets that Channel (and its Schema) from the summary, when the file has a readable one.
 
 #include <cstdint>
 #include <map>
@@ -44,6 +51,15 @@ struct ChunkInfo {
   ChunkHeader header;
 };
 
+// Bytes of the data section that could not be read: what broke the record chain (zeros,
+// garbage, a record running past the end), or a chunk whose CRC or size does not match, with
+// the Message Indexes that belonged to it.
+struct DamagedRegion {
+  std::uint64_t offset = 0;
+  std::uint64_t length = 0;
+  std::string why;
+};
+
 class McapVisitor {
  public:
   virtual void on_header(const Header&) {}
@@ -58,14 +74,24 @@ class McapVisitor {
   // Any other top-level record of the data section (before Data End).
   virtual void on_record(const RecordView&) {}
   virtual void on_issue(const ReadIssue&) {}
+  // Every top-level record of the data section that was read and kept (not skipped, not part
+  // of a damaged region), after its own callback; Data End is not one of them.
+  virtual void on_top_level(const RecordView&) {}
+  // Bytes skipped as damaged, before the records after them.
+  virtual void on_damage(const DamagedRegion&) {}
+  // A Schema or Channel whose record was lost to damage, taken from the summary, before the
+  // first message that needs it (on_schema / on_channel follow as for any other).
+  virtual void on_restored_schema(const Schema&) {}
+  virtual void on_restored_channel(const Channel&) {}
 
  protected:
   ~McapVisitor() = default;
 };
 
 struct ScanOptions {
-  bool verify_crcs = true;       // chunk CRCs (and the data section CRC when non-zero)
-  std::size_t max_issues = 100;  // kept in the result; later ones are only counted
+  bool verify_crcs = true;         // chunk CRCs (and the data section CRC when non-zero)
+  std::size_t max_issues = 100;    // kept in the result; later ones are only counted
+  std::size_t max_damaged = 1000;  // regions kept in the result; later ones are only counted
 };
 
 struct ScanResult {
@@ -87,6 +113,14 @@ struct ScanResult {
   std::vector<ReadIssue> issues;
   std::map<std::uint16_t, Schema> schemas;
   std::map<std::uint16_t, Channel> channels;
+  std::vector<DamagedRegion> damaged;  // in file order, bad chunks included (the first few)
+  std::uint64_t damaged_count = 0;     // every region, including those not kept
+  std::uint64_t damaged_bytes = 0;
+  std::uint64_t restored_channels = 0;  // defined from the summary after damage
+  // What a readable summary's Statistics count (a complete file): compared with `messages`,
+  // the messages damage took.
+  std::optional<std::uint64_t> summary_messages;
+  std::map<std::uint16_t, std::uint64_t> summary_channel_messages;
 };
 
 // Reads the data section in file order. Fails only when the input is not MCAP (no leading
