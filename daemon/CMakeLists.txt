@@ -12,6 +12,7 @@ add_library(cavemap_daemon
   src/notify.cpp
   src/usb_hotplug.cpp
   src/pose_component.cpp
+  src/storage_guard.cpp
 )
 add_library(cavemap::daemon ALIAS cavemap_daemon)
 target_include_directories(cavemap_daemon PUBLIC

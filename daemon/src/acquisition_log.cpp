@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 
 #include "cavemap/daemon/config.hpp"
+#include "cavemap/daemon/storage_guard.hpp"
 #include "cavemap/drivers/clock.hpp"
 #include "cavemap/protocol/common/log.hpp"
 #include "cavemap/protocol/record_json.hpp"
@@ -118,11 +119,11 @@ void AcquisitionLog::push(LogItem item) {
   {
     std::lock_guard lock(mutex_);
     if (queued_bytes_ + cost > config_.queue_bytes) {
-      // The writer is behind (a disk that stalls): lose this, count it, never wait.
+      // The writer is behind (a disk that stalls): lose this, count it, never wait. Its topic's
+      // sequence numbers will skip it, so the gap shows in the file.
       dropped_queue_.fetch_add(1, std::memory_order_relaxed);
-      if (const auto* raw = std::get_if<RawItem>(&item)) {
-        dropped_queue_bytes_.fetch_add(raw->bytes.size(), std::memory_order_relaxed);
-      }
+      dropped_queue_bytes_.fetch_add(item_bytes(item), std::memory_order_relaxed);
+      ++dropped_topics_[item_topic(item)];
       return;
     }
     queued_bytes_ += cost;
@@ -145,6 +146,7 @@ void AcquisitionLog::run_writer() {
   auto next_sync = now + config_.fsync_interval;
   std::uint64_t dropped_reported = 0;
   std::deque<LogItem> batch;
+  std::map<std::string, std::uint64_t> dropped_topics;
   while (true) {
     bool stop = false;
     bool rotate = false;
@@ -154,12 +156,15 @@ void AcquisitionLog::run_writer() {
         return stop_requested_ || rotate_requested_ || queued_bytes_ > config_.queue_bytes / 2;
       });
       batch.swap(queue_);
+      dropped_topics.swap(dropped_topics_);
       queued_bytes_ = 0;
       stop = stop_requested_;
       rotate = std::exchange(rotate_requested_, false);
     }
     for (const LogItem& item : batch) file.add(item);
     batch.clear();
+    for (const auto& [topic, n] : dropped_topics) file.skip_sequence(topic, n);
+    dropped_topics.clear();
     if (const std::uint64_t dropped = dropped_queue_.load(); dropped != dropped_reported) {
       file.add(EventItem{drivers::now(),
                          {{"type", "log_dropped"},
@@ -191,6 +196,10 @@ void AcquisitionLog::run_writer() {
 }
 
 void AcquisitionLog::publish_snapshot(const LogFileSnapshot& s) {
+  if (context_.storage != nullptr) {
+    context_.storage->set_log_out_of_space(s.out_of_space ? std::optional<std::string>(s.fault)
+                                                          : std::nullopt);
+  }
   std::lock_guard lock(snapshot_mutex_);
   snapshot_ = s;
 }

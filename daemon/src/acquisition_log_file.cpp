@@ -85,6 +85,37 @@ std::size_t item_cost(const LogItem& item) {
       item);
 }
 
+std::string item_topic(const LogItem& item) {
+  return std::visit(
+      [](const auto& v) -> std::string {
+        using T = std::decay_t<decltype(v)>;
+        if constexpr (std::is_same_v<T, RawItem>) {
+          return acqlog::raw_topic(v.device, v.direction == drivers::Direction::rx
+                                                 ? acqlog::RawDirection::rx
+                                                 : acqlog::RawDirection::tx);
+        } else if constexpr (std::is_same_v<T, RecordItem>) {
+          return acqlog::record_topic(v.device, protocol::record_type_name(v.record));
+        } else if constexpr (std::is_same_v<T, DerivedItem>) {
+          return v.topic;
+        } else {
+          return std::string(acqlog::kEventsTopic);
+        }
+      },
+      item);
+}
+
+std::uint64_t item_bytes(const LogItem& item) {
+  return std::visit(
+      [](const auto& v) -> std::uint64_t {
+        using T = std::decay_t<decltype(v)>;
+        if constexpr (std::is_same_v<T, RawItem> || std::is_same_v<T, DerivedItem>) {
+          return v.bytes.size();
+        }
+        return 0;
+      },
+      item);
+}
+
 std::string_view to_string(LogState s) {
   switch (s) {
     case LogState::starting:
@@ -102,7 +133,7 @@ std::string_view to_string(LogState s) {
 }
 
 LogFileWriter::LogFileWriter(LogFileOptions options, std::shared_ptr<spdlog::logger> log)
-    : options_(std::move(options)), log_(std::move(log)) {
+    : options_(std::move(options)), log_(std::move(log)), retry_delay_(options_.retry_interval) {
   daemon_start_utc_ = utc_stamp(drivers::now().utc_ns, false);
 }
 
@@ -141,6 +172,7 @@ bool LogFileWriter::open_file(const std::string& reason, Clock::time_point now) 
   }
   fd_ = fd;
   durable_size_ = 0;
+  durable_at_open_ = 0;
   opened_at_ = now;
   channels_.clear();
   schemas_.clear();
@@ -179,11 +211,24 @@ bool LogFileWriter::open_file(const std::string& reason, Clock::time_point now) 
   write_event({{"type", "config"}, {"config", options_.config}});
   snap_.state = LogState::recording;
   snap_.fault.clear();
+  snap_.out_of_space = false;
+  if (outage_) {
+    const std::uint64_t lost = snap_.dropped_messages - outage_->dropped_at_start;
+    write_event(
+        {{"type", "log_resumed"},
+         {"message", fmt::format("logging resumed after {:.0f} s; {} messages were lost "
+                                 "({})",
+                                 std::chrono::duration<double>(now - outage_->since).count(), lost,
+                                 outage_->first)},
+         {"dropped_messages", lost},
+         {"outage_s", std::chrono::duration<double>(now - outage_->since).count()}});
+  }
   flush();
   if (fd_ < 0) return false;  // the very first write failed
+  durable_at_open_ = durable_size_;
   sync();
   fsync_directory(options_.directory);
-  log_->info("acquisition log: writing {} ({})", snap_.file, reason);
+  if (!outage_) log_->info("acquisition log: writing {} ({})", snap_.file, reason);
   return true;
 }
 
@@ -231,10 +276,22 @@ std::uint16_t LogFileWriter::record_channel(const std::string& device, const std
 }
 
 void LogFileWriter::write(std::uint16_t channel, protocol::RxTime time, protocol::Bytes data) {
-  // The per-topic sequence runs across the daemon's files, so a gap shows a loss.
+  // The per-topic sequence runs across the daemon's files and counts lost messages too, so a
+  // gap shows a loss.
   std::uint32_t& seq = sequences_[writer_->channels()[channel - 1u].topic];
   writer_->write_message(channel, seq++, utc_u64(time.utc_ns), utc_u64(time.steady_ns), data);
   ++snap_.messages;
+  ++pending_messages_;
+}
+
+void LogFileWriter::skip_sequence(const std::string& topic, std::uint64_t n) {
+  sequences_[topic] += static_cast<std::uint32_t>(n);
+}
+
+void LogFileWriter::drop(const LogItem& item) {
+  ++snap_.dropped_messages;
+  snap_.dropped_bytes += item_bytes(item);
+  ++sequences_[item_topic(item)];
 }
 
 void LogFileWriter::write_event(json event) {
@@ -245,18 +302,10 @@ void LogFileWriter::write_event(json event) {
 
 void LogFileWriter::add(const LogItem& item) {
   if (!writer_) {
-    ++snap_.dropped_messages;
-    snap_.dropped_bytes += std::visit(
-        [](const auto& v) -> std::uint64_t {
-          using T = std::decay_t<decltype(v)>;
-          if constexpr (std::is_same_v<T, RawItem> || std::is_same_v<T, DerivedItem>) {
-            return v.bytes.size();
-          }
-          return 0;
-        },
-        item);
+    drop(item);
     return;
   }
+  pending_bytes_ += item_bytes(item);
   std::visit(
       [this](const auto& v) {
         using T = std::decay_t<decltype(v)>;
@@ -289,13 +338,20 @@ bool LogFileWriter::write_pending() {
   durable_size_ += out.size();
   snap_.bytes_written += out.size();
   snap_.file_bytes = durable_size_;
+  pending_messages_ = 0;
+  pending_bytes_ = 0;
   return true;
 }
 
 void LogFileWriter::flush() {
   if (!writer_) return;
   writer_->close_chunk();
-  if (write_pending()) snap_.last_flush_utc_ns = drivers::now().utc_ns;
+  if (!write_pending()) return;
+  snap_.last_flush_utc_ns = drivers::now().utc_ns;
+  // Data past the opening records is on its way to the disk: the outage is over.
+  if (outage_ && durable_size_ > durable_at_open_ && durable_at_open_ > 0) {
+    end_outage(Clock::now());
+  }
 }
 
 void LogFileWriter::sync() {
@@ -308,6 +364,8 @@ void LogFileWriter::sync() {
 }
 
 void LogFileWriter::enter_fault(int error, const std::string& what, Clock::time_point now) {
+  // The outage began before what this fault cuts off: that is lost in it too.
+  begin_outage(fmt::format("{}: {}", what, std::strerror(error)), now);
   if (fd_ >= 0) {
     // Cut a half-written batch back to the last record boundary: the file stays readable and
     // `cavemap log recover` can finish it.
@@ -316,24 +374,85 @@ void LogFileWriter::enter_fault(int error, const std::string& what, Clock::time_
     }
     ::close(fd_);
     fd_ = -1;
-    if (durable_size_ == 0) {
-      // Nothing of it reached the disk (a retry on a full disk): leave no empty file behind.
+    if (durable_size_ <= durable_at_open_) {
+      // No data of it reached the disk (a retry that failed at once): leave no file behind
+      // that holds only its opening records.
       ::unlink(snap_.file.c_str());
     } else {
       previous_file_ = snap_.file;
     }
   }
+  // What was handed to the writer but never reached the disk is lost, and counted so.
+  snap_.messages -= pending_messages_;
+  snap_.dropped_messages += pending_messages_;
+  snap_.dropped_bytes += pending_bytes_;
+  pending_messages_ = 0;
+  pending_bytes_ = 0;
   writer_.reset();
   snap_.file.clear();
-  if (snap_.state != LogState::fault) {
-    ++snap_.faults;
-    dropped_at_fault_ = snap_.dropped_messages;
-  }
   snap_.state = LogState::fault;
-  snap_.fault = fmt::format("LOGGING STOPPED: {}: {}; retrying every {} ms", what,
-                            std::strerror(error), options_.retry_interval.count());
-  next_retry_ = now + options_.retry_interval;
-  log_->error("acquisition log: {}", snap_.fault);
+  stop_what_ = what;
+  stop_errno_ = error;
+  snap_.out_of_space = error == ENOSPC || error == EDQUOT;
+  if (snap_.out_of_space) {
+    // Free space is watched every retry interval; a file is tried once there is room.
+    next_retry_ = now + options_.retry_interval;
+  } else {
+    // A new file after a write error: less and less often while the error stays.
+    next_retry_ = now + retry_delay_;
+    retry_delay_ = std::min(retry_delay_ * 2, options_.retry_max);
+  }
+  describe_stop(now);
+}
+
+void LogFileWriter::begin_outage(const std::string& what, Clock::time_point now) {
+  if (outage_) {
+    log_->debug("acquisition log: still stopped: {}", what);
+    return;
+  }
+  outage_ = Outage{now, snap_.dropped_messages, what, now};
+  ++snap_.faults;
+  log_->error(
+      "acquisition log: LOGGING STOPPED: {}; everything is counted as lost until it "
+      "resumes",
+      what);
+}
+
+void LogFileWriter::end_outage(Clock::time_point now) {
+  if (!outage_) return;
+  const std::uint64_t lost = snap_.dropped_messages - outage_->dropped_at_start;
+  log_->warn("acquisition log: resumed after {:.0f} s; {} messages were lost ({})",
+             std::chrono::duration<double>(now - outage_->since).count(), lost, outage_->first);
+  outage_.reset();
+  retry_delay_ = options_.retry_interval;
+}
+
+void LogFileWriter::remind(Clock::time_point now) {
+  if (!outage_ || now - outage_->reminded < options_.outage_reminder) return;
+  outage_->reminded = now;
+  log_->warn("acquisition log: still stopped after {:.0f} s; {} messages lost so far ({})",
+             std::chrono::duration<double>(now - outage_->since).count(),
+             snap_.dropped_messages - outage_->dropped_at_start, snap_.fault);
+}
+
+void LogFileWriter::describe_stop(Clock::time_point now) {
+  const std::string free =
+      snap_.free_bytes ? fmt::format("{} free", mib(*snap_.free_bytes)) : "free space unknown";
+  const auto wait = std::chrono::duration_cast<std::chrono::milliseconds>(
+      std::max(next_retry_ - now, Clock::duration::zero()));
+  if (snap_.state == LogState::fault) {
+    snap_.fault =
+        snap_.out_of_space
+            ? fmt::format("LOGGING STOPPED: {}: {}; {}; resumes when {} are free", stop_what_,
+                          std::strerror(stop_errno_), free, mib(resume_free_bytes()))
+            : fmt::format("LOGGING STOPPED: {}: {}; {}; next try in {} ms", stop_what_,
+                          std::strerror(stop_errno_), free, wait.count());
+  } else if (snap_.state == LogState::paused) {
+    snap_.fault = fmt::format(
+        "LOGGING PAUSED: only {} for {} (min_free_mb is {}); resumes when {} "
+        "are free",
+        free, options_.directory.string(), mib(options_.min_free_bytes), mib(resume_free_bytes()));
+  }
 }
 
 bool LogFileWriter::close_file(const std::string& reason) {
@@ -375,7 +494,8 @@ std::optional<std::uint64_t> LogFileWriter::free_space() const {
 }
 
 std::uint64_t LogFileWriter::resume_free_bytes() const {
-  // Hysteresis, so a disk hovering at the limit does not open a file every second.
+  // Hysteresis, so a disk hovering at the limit does not open a file every second; never less
+  // than a megabyte, so a full disk is not retried on the few kilobytes a cut file gave back.
   return options_.min_free_bytes + std::max<std::uint64_t>(1 << 20, options_.min_free_bytes / 4);
 }
 
@@ -385,9 +505,11 @@ void LogFileWriter::check_space(Clock::time_point now) {
   if (!snap_.free_bytes) return;
   const std::uint64_t free = *snap_.free_bytes;
   if (free < options_.low_space_warn_bytes) {
-    if (snap_.warning.empty()) {
-      snap_.warning = fmt::format("low disk space: {} free for {} (warning below {})", mib(free),
-                                  options_.directory.string(), mib(options_.low_space_warn_bytes));
+    // The figure stays current; the journal and the log hear of it once.
+    const bool first = snap_.warning.empty();
+    snap_.warning = fmt::format("low disk space: {} free for {} (warning below {})", mib(free),
+                                options_.directory.string(), mib(options_.low_space_warn_bytes));
+    if (first) {
       log_->warn("acquisition log: {}", snap_.warning);
       write_event({{"type", "log_low_space"}, {"message", snap_.warning}, {"free_bytes", free}});
     }
@@ -401,14 +523,13 @@ void LogFileWriter::check_space(Clock::time_point now) {
     const std::string why = fmt::format("only {} free for {} (min_free_mb is {})", mib(free),
                                         options_.directory.string(), mib(options_.min_free_bytes));
     if (close_file("paused: " + why) || snap_.state != LogState::fault) {
+      begin_outage("paused: " + why, now);
       snap_.state = LogState::paused;
-      ++snap_.faults;
-      dropped_at_fault_ = snap_.dropped_messages;
-      snap_.fault = "LOGGING PAUSED: " + why + "; resumes when space returns";
-      log_->error("acquisition log: {}", snap_.fault);
+      snap_.out_of_space = true;
     }
     next_retry_ = now + options_.retry_interval;
   }
+  if (snap_.state == LogState::paused || snap_.state == LogState::fault) describe_stop(now);
 }
 
 void LogFileWriter::tick(Clock::time_point now) {
@@ -422,22 +543,13 @@ void LogFileWriter::tick(Clock::time_point now) {
     }
     return;
   }
-  if ((snap_.state == LogState::fault || snap_.state == LogState::paused) && now >= next_retry_) {
-    next_retry_ = now + options_.retry_interval;
-    const auto free = free_space();
-    const std::uint64_t need =
-        snap_.state == LogState::paused ? resume_free_bytes() : options_.min_free_bytes;
-    if (free && *free < need) return;
-    const std::uint64_t lost = snap_.dropped_messages - dropped_at_fault_;
-    const std::string fault = snap_.fault;
-    if (open_file("resumed after a fault", now)) {
-      write_event(
-          {{"type", "log_resumed"},
-           {"message", fmt::format("logging resumed; {} messages were lost ({})", lost, fault)},
-           {"dropped_messages", lost}});
-      log_->warn("acquisition log: resumed; {} messages were lost while stopped", lost);
-    }
-  }
+  if (snap_.state != LogState::fault && snap_.state != LogState::paused) return;
+  remind(now);
+  // Free space is looked at every retry interval; a file is tried only when there is room.
+  const auto free = snap_.free_bytes;
+  if (snap_.out_of_space && free && *free < resume_free_bytes()) return;
+  if (now < next_retry_) return;
+  open_file(outage_ ? "resumed after: " + outage_->first : "resumed", now);
 }
 
 }  // namespace cavemap::daemon

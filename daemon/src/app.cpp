@@ -13,6 +13,7 @@
 #include "cavemap/daemon/map_api.hpp"
 #include "cavemap/daemon/map_worker.hpp"
 #include "cavemap/daemon/pose_component.hpp"
+#include "cavemap/daemon/storage_guard.hpp"
 #include "cavemap/daemon/usb_hotplug.hpp"
 #include "cavemap/drivers/clock.hpp"
 #include "cavemap/mapping/map_file.hpp"
@@ -55,12 +56,17 @@ int App::run() {
                                    {"proto_minor", protocol::api::kProtoMinor}};
   api_ = std::make_unique<ApiServer>(io_, config_.api, greeting);
   watch_ = std::make_unique<WatchHub>(*api_);
-  context_ = std::make_unique<AppContext>(
-      AppContext{io_, config_, bus_, raw_sink_, *api_, *watch_, [this](std::string_view device) {
-                   for (auto& s : sessions_) {
-                     if (s->name() == device) s->kick();
-                   }
-                 }});
+  const auto& log_dir = config_.acquisition_log.directory;
+  storage_ = std::make_unique<StorageGuard>(
+      config_.state_dir, log_dir.is_absolute() ? log_dir : config_.state_dir / log_dir,
+      config_.acquisition_log.enabled ? config_.acquisition_log.min_free_bytes : 0);
+  context_ = std::make_unique<AppContext>(AppContext{io_, config_, bus_, raw_sink_, *api_, *watch_,
+                                                     [this](std::string_view device) {
+                                                       for (auto& s : sessions_) {
+                                                         if (s->name() == device) s->kick();
+                                                       }
+                                                     },
+                                                     storage_.get()});
   keep_environment();
   feed_watch_streams();
   register_commands();

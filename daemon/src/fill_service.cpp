@@ -13,6 +13,7 @@
 
 #include "cavemap/daemon/api_server.hpp"
 #include "cavemap/daemon/config.hpp"
+#include "cavemap/daemon/storage_guard.hpp"
 #include "cavemap/mapping/fill_config.hpp"
 #include "cavemap/mapping/map_file.hpp"
 #include "cavemap/mapping/wall_fill.hpp"
@@ -104,6 +105,12 @@ void FillService::handle(const nlohmann::json& request, ApiClient& client) {
     client.send(ApiServer::error("fill: a fill is already running; ask again when it is done"));
     return;
   }
+  if (context_.storage != nullptr) {
+    if (auto no = context_.storage->refuse(0)) {
+      client.send(ApiServer::error("fill: " + *no));
+      return;
+    }
+  }
   std::shared_ptr<const mapping::MapSnapshot> snapshot = source_ ? source_() : nullptr;
   if (!snapshot) {
     client.send(ApiServer::error("fill: no map yet (the map worker has not published one)"));
@@ -145,7 +152,11 @@ FillService::Outcome FillService::run(const mapping::MapSnapshot& snapshot,
     mapping::FillResult r = mapping::fill_walls(snapshot, p, options);
     const std::filesystem::path path = fresh_name(snapshot.version());
     const std::vector<std::uint8_t> bytes = mapping::encode_map(r.fill.snapshot());
-    if (auto w = mapping::write_file_atomically(path, bytes); !w) {
+    const auto no =
+        context_.storage != nullptr ? context_.storage->refuse(bytes.size()) : std::nullopt;
+    if (no) {
+      o.error = *no;
+    } else if (auto w = mapping::write_file_atomically(path, bytes); !w) {
       o.error = w.error();
     } else {
       o.file = path.filename().string();

@@ -12,6 +12,7 @@
 #include "cavemap/daemon/api_server.hpp"
 #include "cavemap/daemon/config.hpp"
 #include "cavemap/daemon/map_worker.hpp"
+#include "cavemap/daemon/storage_guard.hpp"
 #include "cavemap/daemon/watch_hub.hpp"
 #include "cavemap/mapping/map_file.hpp"
 #include "cavemap/protocol/api/base64.hpp"
@@ -407,6 +408,10 @@ void MapApi::on_snapshot(const nlohmann::json& body, ApiClient& client) {
   }
   auto snap = latest();
   if (!snap) return client.send(ApiServer::error("snapshot: " + snap.error()));
+  if (context_.storage != nullptr) {
+    if (auto no = context_.storage->refuse(0))
+      return client.send(ApiServer::error("snapshot: " + *no));
+  }
   enqueue(client, "snapshot", [this, snap = *snap] {
     const std::filesystem::path dir = context_.config.state_dir / "snapshots";
     std::error_code ec;
@@ -419,6 +424,11 @@ void MapApi::on_snapshot(const nlohmann::json& body, ApiClient& client) {
     const std::string name = fmt::format("map-{}-v{}.cvm", utc_stamp(), snap->version());
     const auto t0 = Clock::now();
     const std::vector<std::uint8_t> bytes = mapping::encode_map(*snap);
+    if (context_.storage != nullptr) {
+      if (auto no = context_.storage->refuse(bytes.size())) {
+        return MapReply{ApiServer::error("snapshot: " + *no), {}};
+      }
+    }
     if (auto w = mapping::write_file_atomically(dir / name, bytes); !w) {
       return MapReply{ApiServer::error("snapshot: " + w.error()), {}};
     }

@@ -455,8 +455,11 @@ TEST(AcquisitionLogE2E, DiskFullWhileStreamingCostsTheLogNotTheDaemon) {
     return;
   }
 
+  // The whole state directory on a small disk of its own: the log, and what the API would
+  // write (snapshots, fills), compete for its space.
   test::TempDir dir;
-  const fs::path disk = dir / "disk";
+  test::DaemonProcess d;
+  const fs::path disk = d.state_dir();
   fs::create_directories(disk);
   ASSERT_EQ(::mount("tmpfs", disk.c_str(), "tmpfs", 0, "size=4m"), 0) << std::strerror(errno);
   {
@@ -468,10 +471,8 @@ TEST(AcquisitionLogE2E, DiskFullWhileStreamingCostsTheLogNotTheDaemon) {
   boost::asio::io_context io;
   auto sonar = sim::PtyEndpoint::create(io, {dir / "sonar", 0, 16 << 20});
   ASSERT_TRUE(sonar);
-  test::DaemonProcess d;
   ASSERT_TRUE(d.start({{"acquisition_log",
-                        {{"directory", (disk / "logs").string()},
-                         {"flush_interval_ms", 100},
+                        {{"flush_interval_ms", 100},
                          {"fsync_interval_ms", 500},
                          {"low_space_warn_mb", 1},
                          {"min_free_mb", 0}}},
@@ -510,18 +511,39 @@ TEST(AcquisitionLogE2E, DiskFullWhileStreamingCostsTheLogNotTheDaemon) {
   const std::string fault = (*full)["log"]["fault"].get<std::string>();
   EXPECT_NE(fault.find("LOGGING STOPPED"), std::string::npos) << fault;
   EXPECT_NE(fault.find("No space left on device"), std::string::npos) << fault;
+  const std::size_t journal_at_fault = d.output().size();
 
-  // Acquisition goes on: the device keeps being read, the API keeps answering.
+  // Acquisition goes on: the device keeps being read, the API keeps answering. For three
+  // seconds of the outage it stays one fault, in one file, its figures current.
   const auto in_at_fault = (*full)["devices"][0]["bytes_in"].get<std::uint64_t>();
-  auto still = wait_status(
-      io, *api,
-      [&](const nlohmann::json& s) {
-        return s["devices"][0]["bytes_in"].get<std::uint64_t>() > in_at_fault + 20000 &&
-               s["log"]["dropped_while_stopped"].get<std::uint64_t>() > 0;
-      },
-      10s);
-  ASSERT_TRUE(still);
-  EXPECT_EQ((*still)["log"]["state"], "fault");
+  const auto outage_end = Clock::now() + 3s;
+  std::optional<nlohmann::json> still;
+  while (Clock::now() < outage_end) {
+    still = api->request({{"cmd", "status"}}, "STATUS");
+    ASSERT_TRUE(still);
+    const auto& log = (*still)["log"];
+    ASSERT_EQ(log["state"], "fault") << still->dump();
+    ASSERT_EQ(log["faults"], 1) << still->dump();
+    ASSERT_EQ(log["files"], 1) << still->dump();
+    ASSERT_LT(log["free_bytes"].get<std::uint64_t>(), 1u << 20) << still->dump();
+    test::run_for(io, 100ms);
+  }
+  EXPECT_GT((*still)["devices"][0]["bytes_in"].get<std::uint64_t>(), in_at_fault + 20000);
+  EXPECT_GT((*still)["log"]["dropped_while_stopped"].get<std::uint64_t>(), 0u);
+  // The warning's free-space figure is today's, not the first one's.
+  EXPECT_NE((*still)["log"]["warning"], (*warned)["log"]["warning"]) << still->dump();
+  // Nothing the API writes goes into the state directory meanwhile.
+  for (const char* cmd : {"snapshot", "fill"}) {
+    const auto refused = api->request({{"cmd", cmd}}, "ERROR");
+    ASSERT_TRUE(refused) << cmd;
+    EXPECT_NE((*refused)["message"].get<std::string>().find("stopped for want of space"),
+              std::string::npos)
+        << refused->dump();
+  }
+  EXPECT_FALSE(fs::exists(disk / "snapshots"));
+  // One line in the journal for the outage, not one a second.
+  const std::string during = d.output().substr(journal_at_fault);
+  EXPECT_EQ(during.find("acquisition log:"), std::string::npos) << during;
 
   // Space returns: logging resumes into a new file.
   fs::remove(disk / "filler");
@@ -535,6 +557,11 @@ TEST(AcquisitionLogE2E, DiskFullWhileStreamingCostsTheLogNotTheDaemon) {
   ASSERT_TRUE(test::run_until(
       io, [&] { return (*sonar)->backlog() == 0; }, 5s));
   test::run_for(io, 300ms);
+  const auto last = api->request({{"cmd", "status"}}, "STATUS");
+  ASSERT_TRUE(last);
+  EXPECT_EQ((*last)["log"]["faults"], 1) << last->dump();
+  const auto lost_total = (*last)["log"]["dropped_while_stopped"].get<std::uint64_t>();
+  EXPECT_EQ((*last)["log"]["dropped_queue_full"], 0);
   EXPECT_EQ(d.stop(), std::optional<int>(0));
   const std::string out = d.output();
   EXPECT_NE(out.find("LOGGING STOPPED"), std::string::npos);
@@ -553,14 +580,34 @@ TEST(AcquisitionLogE2E, DiskFullWhileStreamingCostsTheLogNotTheDaemon) {
   ASSERT_FALSE(b.empty());
   EXPECT_TRUE(std::equal(a.begin(), a.end(), sent.begin())) << "the first file is a prefix";
   EXPECT_TRUE(std::equal(b.rbegin(), b.rend(), sent.rbegin())) << "the second file is the tail";
-  bool resumed_event = false;
+  std::uint64_t resumed_lost = 0;
+  int resumed_events = 0;
   for (const auto& e : second.json("/cavemap/events")) {
     if (e["type"] == "log_resumed") {
-      resumed_event = true;
-      EXPECT_GT(e["dropped_messages"].get<std::uint64_t>(), 0u);
+      ++resumed_events;
+      resumed_lost = e["dropped_messages"].get<std::uint64_t>();
     }
   }
-  EXPECT_TRUE(resumed_event);
+  EXPECT_EQ(resumed_events, 1);
+  // Every message lost is counted once, the same everywhere: in the resumed event, in STATUS,
+  // and as the gap in each topic's sequence numbers between the two files.
+  EXPECT_GT(resumed_lost, 0u);
+  EXPECT_EQ(resumed_lost, lost_total);
+  std::uint64_t gaps = 0;
+  for (const auto& [topic, pieces] : second.topics) {
+    if (!first.topics.count(topic)) continue;
+    const std::uint32_t last_seq = first.topics.at(topic).back().sequence;
+    gaps += pieces.front().sequence - last_seq - 1;
+  }
+  EXPECT_EQ(gaps, resumed_lost);
+  const std::uint64_t sonar_gap = second.topics.at("/sonar/rx").front().sequence -
+                                  first.topics.at("/sonar/rx").back().sequence - 1;
+  EXPECT_GT(sonar_gap, 0u);
+  std::printf(
+      "outage: %llu messages lost (%llu of them sonar reads); %zu + %zu sonar bytes logged "
+      "of %zu\n",
+      static_cast<unsigned long long>(resumed_lost), static_cast<unsigned long long>(sonar_gap),
+      a.size(), b.size(), sent.size());
 
   test::expect_mcap_core_agrees(files[0]);
   test::expect_mcap_core_agrees(files[1]);

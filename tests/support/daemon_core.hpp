@@ -46,8 +46,8 @@ struct DaemonCore {
   void make_context() {
     api = std::make_unique<daemon::ApiServer>(io, config.api, nlohmann::json{{"class", "VERSION"}});
     watch = std::make_unique<daemon::WatchHub>(*api);
-    context = std::make_unique<daemon::AppContext>(
-        daemon::AppContext{io, config, bus, raw_sink, *api, *watch, [](std::string_view) {}});
+    context = std::make_unique<daemon::AppContext>(daemon::AppContext{
+        io, config, bus, raw_sink, *api, *watch, [](std::string_view) {}, nullptr});
   }
   void run_loop() {
     api->start();

@@ -30,7 +30,7 @@ struct Harness {
     api = std::make_unique<ApiServer>(io, config.api, nlohmann::json::object());
     watch = std::make_unique<WatchHub>(*api);
     context = std::make_unique<AppContext>(
-        AppContext{io, config, bus, raw_sink, *api, *watch, [](std::string_view) {}});
+        AppContext{io, config, bus, raw_sink, *api, *watch, [](std::string_view) {}, nullptr});
   }
   boost::asio::io_context io;
   DaemonConfig config;

@@ -11,6 +11,7 @@
 #include <atomic>
 #include <condition_variable>
 #include <deque>
+#include <map>
 #include <memory>
 #include <mutex>
 #include <thread>
@@ -73,6 +74,7 @@ class AcquisitionLog final : public Component, public drivers::RawSink {
   std::condition_variable wake_;
   std::deque<LogItem> queue_;
   std::size_t queued_bytes_ = 0;
+  std::map<std::string, std::uint64_t> dropped_topics_;  // queue-full losses not yet numbered
   bool stop_requested_ = false;
   bool rotate_requested_ = false;
   std::atomic<std::uint64_t> accepted_{0};

@@ -51,6 +51,10 @@ struct DerivedItem {
 using LogItem = std::variant<RawItem, RecordItem, EventItem, DerivedItem>;
 // About what an item holds in memory, for the queue's bound.
 [[nodiscard]] std::size_t item_cost(const LogItem& item);
+// The topic an item is logged on (docs/acquisition-log.md, "Channels").
+[[nodiscard]] std::string item_topic(const LogItem& item);
+// The device bytes an item carries (raw and derived items), for the loss counts.
+[[nodiscard]] std::uint64_t item_bytes(const LogItem& item);
 
 // A device known from the configuration: its channels exist from the start of every file.
 struct LogDevice {
@@ -68,8 +72,12 @@ struct LogFileOptions {
   std::string library;    // MCAP Header.library, "cavemapd 0.1.0"
   nlohmann::json config;  // logged at the start of every file
   std::vector<LogDevice> devices;
-  // How often a paused or faulted log checks the disk again.
+  // How often a paused or faulted log checks the disk again (free space: every time; a new
+  // file after a write error: this, doubling to retry_max while the error stays).
   std::chrono::milliseconds retry_interval{1000};
+  std::chrono::milliseconds retry_max{30000};
+  // While logging stays stopped, the journal hears about it again this often, not more.
+  std::chrono::seconds outage_reminder{60};
 };
 
 enum class LogState { starting, recording, paused, fault, stopped };
@@ -80,16 +88,17 @@ struct LogFileSnapshot {
   std::string file;  // the file being written, empty when none
   std::uint64_t file_bytes = 0;
   std::uint64_t files_opened = 0;
-  std::uint64_t messages = 0;          // written into files since start
+  std::uint64_t messages = 0;          // in files since start (what a fault cut is not)
   std::uint64_t bytes_written = 0;     // to disk since start
-  std::uint64_t dropped_messages = 0;  // lost while paused or faulted
-  std::uint64_t dropped_bytes = 0;
-  std::string fault;    // why nothing is being written, loudly
-  std::string warning;  // low space, before it becomes a fault
+  std::uint64_t dropped_messages = 0;  // lost while paused or faulted, or cut by a fault
+  std::uint64_t dropped_bytes = 0;     // device bytes of those
+  bool out_of_space = false;           // paused for low space, or stopped by a full disk
+  std::string fault;                   // why nothing is being written, loudly
+  std::string warning;                 // low space, before it becomes a fault
   std::optional<std::uint64_t> free_bytes;
   std::optional<std::int64_t> last_flush_utc_ns;
   std::optional<std::int64_t> last_sync_utc_ns;
-  std::uint64_t faults = 0;
+  std::uint64_t faults = 0;  // outages: each pause or stop until logging resumes counts once
 };
 
 class LogFileWriter {
@@ -116,6 +125,9 @@ class LogFileWriter {
   void rotate(const std::string& reason, Clock::time_point now);
   // Finishes the current file; nothing is written after this.
   void stop(const std::string& reason);
+  // `n` messages on `topic` were lost before they reached the writer (its queue was full):
+  // their sequence numbers are skipped, so the gap shows in the file.
+  void skip_sequence(const std::string& topic, std::uint64_t n);
 
   [[nodiscard]] const LogFileSnapshot& snapshot() const { return snap_; }
 
@@ -129,11 +141,26 @@ class LogFileWriter {
     }
   };
 
+  // One stretch of time in which nothing is logged, from the first pause or fault until a
+  // new file holds data again: one fault, one count of what was lost, one journal error.
+  struct Outage {
+    Clock::time_point since;
+    std::uint64_t dropped_at_start = 0;
+    std::string first;  // what stopped logging
+    Clock::time_point reminded;
+  };
+
   bool open_file(const std::string& reason, Clock::time_point now);
   // Writes the footer and closes; false if the disk refused (the file is left unfinished).
   bool close_file(const std::string& reason);
   bool write_pending();
   void enter_fault(int error, const std::string& what, Clock::time_point now);
+  void begin_outage(const std::string& what, Clock::time_point now);
+  void end_outage(Clock::time_point now);
+  void remind(Clock::time_point now);
+  void drop(const LogItem& item);
+  // The fault or pause message with the current free space.
+  void describe_stop(Clock::time_point now);
   void write_event(nlohmann::json event);
   std::uint16_t channel_for(const ChannelKey& key, const std::string& driver,
                             const std::string& link);
@@ -163,7 +190,15 @@ class LogFileWriter {
 
   Clock::time_point next_retry_{};
   Clock::time_point next_space_check_{};
-  std::uint64_t dropped_at_fault_ = 0;  // dropped_messages when the fault began
+  std::chrono::milliseconds retry_delay_{};
+  std::optional<Outage> outage_;
+  std::string stop_what_;  // what stopped logging now ("cannot write FILE"), for the message
+  int stop_errno_ = 0;
+  // Messages (and device bytes) handed to the writer since the last write reached the disk: a
+  // fault cuts them, and they are lost.
+  std::uint64_t pending_messages_ = 0;
+  std::uint64_t pending_bytes_ = 0;
+  std::uint64_t durable_at_open_ = 0;  // the file's size once its opening records were written
 };
 
 }  // namespace cavemap::daemon

@@ -22,6 +22,7 @@
 #include "cavemap/daemon/component.hpp"
 #include "cavemap/daemon/config.hpp"
 #include "cavemap/daemon/notify.hpp"
+#include "cavemap/daemon/storage_guard.hpp"
 #include "cavemap/daemon/watch_hub.hpp"
 #include "cavemap/drivers/bus.hpp"
 #include "cavemap/drivers/device_session.hpp"
@@ -70,6 +71,7 @@ class App {
   std::vector<std::unique_ptr<drivers::DeviceSession>> sessions_;
   std::unique_ptr<ApiServer> api_;
   std::unique_ptr<WatchHub> watch_;
+  std::unique_ptr<StorageGuard> storage_;
   std::unique_ptr<AppContext> context_;
   std::vector<std::unique_ptr<Component>> components_;
   boost::asio::signal_set signals_;

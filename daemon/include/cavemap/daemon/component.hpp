@@ -22,6 +22,7 @@ class FanoutRawSink;
 namespace cavemap::daemon {
 
 class ApiServer;
+class StorageGuard;
 class WatchHub;
 struct DaemonConfig;
 
@@ -35,6 +36,8 @@ struct AppContext {
   WatchHub& watch;                   // add_stream() / publish() for live events
   // Try to open a device now instead of after its backoff (USB hotplug: it just appeared).
   std::function<void(std::string_view device)> kick_device;
+  // Whether files may be written into the state directory (null: always).
+  StorageGuard* storage = nullptr;
 };
 
 class Component {
