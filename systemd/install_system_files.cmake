@@ -21,6 +21,8 @@ if(EXISTS "${config}")
   message(STATUS "Keeping: ${config}")
 else()
   message(STATUS "Installing: ${config}")
-  file(COPY "${CAVEMAP_SOURCE_DIR}/systemd/cavemapd.sample.json" DESTINATION "$ENV{DESTDIR}${etc}/cavemap")
+  # Owner and the service's group only: it may hold the API token (postinst sets the group).
+  file(COPY "${CAVEMAP_SOURCE_DIR}/systemd/cavemapd.sample.json" DESTINATION "$ENV{DESTDIR}${etc}/cavemap"
+       FILE_PERMISSIONS OWNER_READ OWNER_WRITE GROUP_READ)
   file(RENAME "$ENV{DESTDIR}${etc}/cavemap/cavemapd.sample.json" "${config}")
 endif()

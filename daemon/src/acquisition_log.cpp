@@ -24,7 +24,7 @@ LogFileOptions options_from(const DaemonConfig& config) {
   o.low_space_warn_bytes = a.low_space_warn_bytes;
   o.min_free_bytes = a.min_free_bytes;
   o.library = "cavemapd " CAVEMAP_VERSION;
-  o.config = config.source;
+  o.config = redacted(config.source);  // every file is copied about: no secrets in it
   for (const drivers::DeviceConfig& d : config.devices) {
     o.devices.push_back({d.name, d.driver, d.describe_link()});
   }

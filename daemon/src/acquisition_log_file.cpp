@@ -163,7 +163,8 @@ bool LogFileWriter::open_file(const std::string& reason, Clock::time_point now) 
   for (int n = 1; n < 1000 && fd < 0; ++n) {
     path = options_.directory / (n == 1 ? fmt::format("cavemap-{}.mcap", stamp)
                                         : fmt::format("cavemap-{}-{}.mcap", stamp, n));
-    fd = ::open(path.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0644);
+    // Owner and group only: a log holds every byte of a survey (docs/install.md).
+    fd = ::open(path.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0640);
     if (fd < 0 && errno != EEXIST) break;
   }
   if (fd < 0) {

@@ -1,6 +1,10 @@
 #include "cavemap/daemon/config.hpp"
 
+#include <sys/stat.h>
+
 #include <array>
+#include <cctype>
+#include <functional>
 #include <cerrno>
 #include <cstring>
 #include <fstream>
@@ -123,6 +127,32 @@ std::span<const DeviceRole> device_roles() {
   return kRoles;
 }
 
+nlohmann::json redacted(const nlohmann::json& source) {
+  nlohmann::json out = source;
+  const auto secret = [](std::string key) {
+    for (char& c : key) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+    for (const char* word : {"token", "password", "secret"}) {
+      if (key.find(word) != std::string::npos) return true;
+    }
+    return false;
+  };
+  const std::function<void(nlohmann::json&)> walk = [&](nlohmann::json& j) {
+    if (j.is_object()) {
+      for (auto& [key, value] : j.items()) {
+        if (secret(key) && !value.is_object() && !value.is_array()) {
+          value = "<redacted>";
+        } else {
+          walk(value);
+        }
+      }
+    } else if (j.is_array()) {
+      for (auto& v : j) walk(v);
+    }
+  };
+  walk(out);
+  return out;
+}
+
 tl::expected<DaemonConfig, std::string> parse_config(std::string_view text) {
   nlohmann::json j;
   try {
@@ -153,6 +183,17 @@ tl::expected<DaemonConfig, std::string> load_config(const std::filesystem::path&
   auto c = parse_config(text.str());
   if (!c) return tl::unexpected(fmt::format("{}: {}", file.string(), c.error()));
   return c;
+}
+
+std::optional<std::string> exposed_secret_warning(const std::filesystem::path& file,
+                                                  const DaemonConfig& config) {
+  if (config.api.token.empty()) return std::nullopt;
+  struct stat st {};
+  if (::stat(file.c_str(), &st) != 0 || (st.st_mode & S_IROTH) == 0) return std::nullopt;
+  return fmt::format(
+      "{} holds api.token and every user of this machine may read it (mode {:04o}): "
+      "chmod 0640 {} (owner root, group cavemap)",
+      file.string(), st.st_mode & 07777, file.string());
 }
 
 }  // namespace cavemap::daemon

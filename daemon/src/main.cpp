@@ -47,6 +47,9 @@ int main(int argc, char** argv) {
       std::fprintf(stderr, "cavemapd: %s\n", config.error().c_str());
       return 2;
     }
+    if (const auto w = daemon::exposed_secret_warning(check_file, *config)) {
+      std::fprintf(stderr, "cavemapd: warning: %s\n", w->c_str());
+    }
     std::printf("%s: configuration is valid (%zu devices enabled)\n", check_file.c_str(),
                 config->devices.size());
     return 0;
@@ -65,6 +68,9 @@ int main(int argc, char** argv) {
     return 2;
   }
   log::configure(config->log_level, log::style_from_environment());
+  if (const auto w = daemon::exposed_secret_warning(config_file, *config)) {
+    log::get("core")->warn("{}", *w);
+  }
 
   try {
     daemon::App app(std::move(*config));

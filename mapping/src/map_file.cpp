@@ -418,7 +418,7 @@ tl::expected<void, std::string> write_file_atomically(const std::filesystem::pat
     ::unlink(tmp.c_str());
     return tl::unexpected(message);
   };
-  const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
+  const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0640);
   if (fd < 0) return fail("cannot create");
   std::size_t done = 0;
   while (done < bytes.size()) {

@@ -123,3 +123,69 @@ TEST(DaemonLimits, SigtermStopsWithinOneSecondWhateverTheMapApiIsDoing) {
   ASSERT_EQ(logs.size(), 1u);
   EXPECT_TRUE(test::read_log(logs[0]).scan.complete);
 }
+
+// The API token is a secret: not in the acquisition log (which is copied about), not in `ps`
+// for the CLI, and the daemon says when its configuration lets every user read it.
+TEST(DaemonSecrets, TheTokenStaysOutOfLogsAndOffTheCommandLine) {
+  test::DaemonProcess d;
+  const std::string token = "k7Qx-not-for-the-log-3f9a";
+  const fs::path config = d.dir() / "cavemapd.json";
+  std::ofstream(config) << nlohmann::json{{"api", {{"token", token}}}}.dump();
+  fs::permissions(config, fs::perms::owner_read | fs::perms::owner_write | fs::perms::group_read |
+                              fs::perms::others_read);
+  ASSERT_TRUE(d.start_file(config)) << d.error();
+  ASSERT_TRUE(
+      eventually([&] { return test::ApiTestClient::connect(d.port(), 100ms).has_value(); }, 10s));
+
+  // The CLI: from the environment or a file; without either, the daemon's refusal.
+  const std::vector<std::string> status = {"status", "--json", "--port", std::to_string(d.port())};
+  int runs = 0;
+  const auto run = [&](std::vector<std::string> args, const std::vector<std::string>& env, int rc) {
+    std::vector<std::string> argv = {(test::bin_dir() / "cavemap").string()};
+    argv.insert(argv.end(), args.begin(), args.end());
+    const fs::path out = d.dir() / ("cli" + std::to_string(++runs) + ".out");
+    auto c = sim::ChildProcess::spawn(argv, env, out);
+    EXPECT_TRUE(c);
+    EXPECT_EQ(c->wait_for(20s), std::optional<int>(rc)) << test::read_file(out);
+    return test::read_file(out);
+  };
+  EXPECT_NE(run(status, {}, 1).find("a valid \"token\" is required"), std::string::npos);
+  EXPECT_NE(run(status, {"CAVEMAP_TOKEN=" + token}, 0).find("\"class\": \"STATUS\""),
+            std::string::npos);
+  const fs::path token_file = d.dir() / "token";
+  std::ofstream(token_file) << token << "\n";
+  auto with_file = status;
+  with_file.insert(with_file.end(), {"--token-file", token_file.string()});
+  EXPECT_NE(run(with_file, {}, 0).find("\"class\": \"STATUS\""), std::string::npos);
+  auto missing = status;
+  missing.insert(missing.end(), {"--token-file", (d.dir() / "none").string()});
+  EXPECT_NE(run(missing, {}, 1).find("cannot read a token"), std::string::npos);
+
+  EXPECT_EQ(d.stop(), std::optional<int>(0));
+  const std::string out = d.output();
+  EXPECT_NE(out.find("holds api.token and every user of this machine may read it (mode 0644)"),
+            std::string::npos)
+      << out;
+  EXPECT_EQ(out.find(token), std::string::npos) << "the journal shows the token";
+  const auto logs = test::log_files(d.state_dir() / "logs");
+  ASSERT_EQ(logs.size(), 1u);
+  EXPECT_EQ(test::read_file(logs[0]).find(token), std::string::npos) << "the log holds the token";
+  bool redacted = false;
+  for (const auto& e : test::read_log(logs[0]).json("/cavemap/events")) {
+    if (e["type"] == "config") redacted = e["config"]["api"]["token"] == "<redacted>";
+  }
+  EXPECT_TRUE(redacted);
+  EXPECT_EQ(fs::status(logs[0]).permissions() & fs::perms::all,
+            fs::perms::owner_read | fs::perms::owner_write | fs::perms::group_read);
+
+  // Readable by its owner and group only: no warning.
+  fs::permissions(config, fs::perms::owner_read | fs::perms::owner_write | fs::perms::group_read);
+  test::TempDir out_dir;
+  auto check = sim::ChildProcess::spawn(
+      {(test::bin_dir() / "cavemapd").string(), "--check-config", config.string()}, {},
+      out_dir / "check.out");
+  ASSERT_TRUE(check);
+  EXPECT_EQ(check->wait_for(10s), std::optional<int>(0));
+  EXPECT_EQ(test::read_file(out_dir / "check.out").find("warning"), std::string::npos)
+      << test::read_file(out_dir / "check.out");
+}

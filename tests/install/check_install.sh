@@ -22,6 +22,9 @@ for f in usr/sbin/cavemapd usr/bin/cavemap usr/lib/systemd/system/cavemapd.servi
   [ -e "$work/stage/$f" ] || fail "missing /$f after install"
 done
 [ -x "$work/stage/usr/sbin/cavemapd" ] || fail "cavemapd is not executable"
+# The configuration may hold the API token: not readable by every user.
+mode=$(stat -c %a "$work/stage/etc/cavemap/cavemapd.json")
+[ "$mode" = 640 ] || fail "the configuration is installed mode $mode, not 640"
 unit="$work/stage/usr/lib/systemd/system/cavemapd.service"
 grep -qx 'ExecStart=/usr/sbin/cavemapd --config /etc/cavemap/cavemapd.json' "$unit" ||
   fail "unexpected ExecStart: $(grep ExecStart "$unit")"
@@ -72,4 +75,8 @@ dpkg-deb --ctrl-tarfile "$deb" | tar -xO ./conffiles | grep -qx /etc/cavemap/cav
   fail "the configuration is not a conffile"
 dpkg-deb --ctrl-tarfile "$deb" | tar -xO ./postinst | grep -q systemd-sysusers ||
   fail "postinst does not create the user"
+grep -q -- '-rw-r----- .* \./etc/cavemap/cavemapd.json$' "$work/contents" ||
+  fail "the package's configuration is not mode 0640: $(grep cavemapd.json "$work/contents")"
+dpkg-deb --ctrl-tarfile "$deb" | tar -xO ./postinst | grep -q 'chgrp cavemap /etc/cavemap/cavemapd.json' ||
+  fail "postinst does not give the configuration to the service's group"
 echo "check_install: $(basename "$deb") OK ($(wc -l < "$work/contents") entries)"

@@ -1,5 +1,7 @@
 #include <gtest/gtest.h>
 
+#include <nlohmann/json.hpp>
+
 #include "cavemap/daemon/config.hpp"
 #include "test_support.hpp"
 
@@ -83,4 +85,22 @@ TEST(DaemonConfig, MissingFileIsAnError) {
   auto c = daemon::load_config("/nonexistent/cavemapd.json");
   ASSERT_FALSE(c);
   EXPECT_NE(c.error().find("/nonexistent/cavemapd.json: cannot open"), std::string::npos);
+}
+
+TEST(DaemonConfig, RedactedHidesEverySecretAndKeepsTheRest) {
+  const auto j = nlohmann::json::parse(R"({
+    "api": {"bind": "0.0.0.0", "token": "s3cret", "port": 4730},
+    "devices": {"gps": {"link": "tcp", "gpsd_password": "pw", "path": "/dev/x"}},
+    "extra": [{"client_secret": "x"}, {"api_token": 5}],
+    "map": {"resolution_m": 0.1}
+  })");
+  const auto r = daemon::redacted(j);
+  EXPECT_EQ(r["api"]["token"], "<redacted>");
+  EXPECT_EQ(r["devices"]["gps"]["gpsd_password"], "<redacted>");
+  EXPECT_EQ(r["extra"][0]["client_secret"], "<redacted>");
+  EXPECT_EQ(r["extra"][1]["api_token"], "<redacted>");
+  EXPECT_EQ(r["api"]["port"], 4730);
+  EXPECT_EQ(r["devices"]["gps"]["path"], "/dev/x");
+  EXPECT_EQ(r["map"], j["map"]);
+  EXPECT_EQ(r.dump().find("s3cret"), std::string::npos);
 }

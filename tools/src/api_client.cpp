@@ -1,5 +1,10 @@
 #include "api_client.hpp"
 
+#include <cctype>
+#include <cerrno>
+#include <cstdlib>
+#include <cstring>
+#include <fstream>
 #include <istream>
 
 #include <fmt/format.h>
@@ -11,8 +16,40 @@
 
 namespace cavemap::tools {
 
+void add_endpoint_options(CLI::App& cmd, ApiEndpoint& endpoint) {
+  cmd.add_option("--host", endpoint.host, "daemon address")->capture_default_str();
+  cmd.add_option("--port", endpoint.port, "API port")->capture_default_str();
+  cmd.add_option("--token", endpoint.token,
+                 "API token (when the daemon requires one; other users see it in ps: prefer "
+                 "--token-file or CAVEMAP_TOKEN)");
+  cmd.add_option("--token-file", endpoint.token_file,
+                 "read the API token from the first line of this file");
+}
+
+std::string resolve_token(const ApiEndpoint& endpoint) {
+  if (!endpoint.token.empty()) return endpoint.token;
+  if (!endpoint.token_file.empty()) {
+    std::ifstream in(endpoint.token_file);
+    std::string line;
+    if (!in || !std::getline(in, line)) {
+      throw CommandError(fmt::format("--token-file {}: cannot read a token from it: {}",
+                                     endpoint.token_file,
+                                     in ? "the file is empty" : std::strerror(errno)));
+    }
+    while (!line.empty() && std::isspace(static_cast<unsigned char>(line.back()))) line.pop_back();
+    if (line.empty()) {
+      throw CommandError(
+          fmt::format("--token-file {}: its first line is empty", endpoint.token_file));
+    }
+    return line;
+  }
+  const char* env = std::getenv("CAVEMAP_TOKEN");
+  return env != nullptr ? env : "";
+}
+
 ApiClient::ApiClient(const ApiEndpoint& endpoint, std::chrono::milliseconds timeout)
     : socket_(io_), endpoint_(endpoint), timeout_(timeout) {
+  endpoint_.token = resolve_token(endpoint);
   boost::system::error_code ec;
   boost::asio::ip::tcp::resolver resolver(io_);
   const auto results = resolver.resolve(endpoint.host, std::to_string(endpoint.port), ec);

@@ -4,6 +4,7 @@
 #include <chrono>
 #include <string>
 
+#include <CLI/CLI.hpp>
 #include <boost/asio/io_context.hpp>
 #include <boost/asio/ip/tcp.hpp>
 #include <boost/asio/streambuf.hpp>
@@ -14,8 +15,17 @@ namespace cavemap::tools {
 struct ApiEndpoint {
   std::string host = "127.0.0.1";
   unsigned port = 4730;
+  // The API token: --token, else the first line of --token-file, else $CAVEMAP_TOKEN (a
+  // token on the command line is visible to every user in `ps`).
   std::string token;
+  std::string token_file;
 };
+
+// --host, --port, --token, --token-file on a subcommand that talks to the daemon.
+void add_endpoint_options(CLI::App& cmd, ApiEndpoint& endpoint);
+// The token the endpoint's options and the environment give; CommandError if the file given
+// cannot be read.
+[[nodiscard]] std::string resolve_token(const ApiEndpoint& endpoint);
 
 class ApiClient {
  public:

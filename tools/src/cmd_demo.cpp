@@ -118,7 +118,7 @@ class Daemon {
             fmt::format("cavemapd exited with code {} (see {})", *rc, output_.string()));
       }
       try {
-        client_ = std::make_unique<ApiClient>(ApiEndpoint{"127.0.0.1", port_, ""});
+        client_ = std::make_unique<ApiClient>(ApiEndpoint{"127.0.0.1", port_, "", ""});
       } catch (const CommandError&) {
         if (Clock::now() > deadline) throw;
         std::this_thread::sleep_for(100ms);

@@ -64,9 +64,7 @@ void add_status(CLI::App& app, Action& action) {
   auto* cmd = app.add_subcommand("status", "live status from a running cavemapd");
   auto endpoint = std::make_shared<ApiEndpoint>();
   auto json = std::make_shared<bool>(false);
-  cmd->add_option("--host", endpoint->host, "daemon address")->capture_default_str();
-  cmd->add_option("--port", endpoint->port, "API port")->capture_default_str();
-  cmd->add_option("--token", endpoint->token, "API token (when the daemon requires one)");
+  add_endpoint_options(*cmd, *endpoint);
   cmd->add_flag("--json", *json, "print the STATUS object as JSON");
   cmd->callback([&action, endpoint, json] {
     action = [endpoint, json] {

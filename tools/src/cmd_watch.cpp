@@ -114,9 +114,7 @@ int run_watch(const WatchOptions& o) {
 void add_watch(CLI::App& app, Action& action) {
   auto* cmd = app.add_subcommand("watch", "stream live events from a running cavemapd");
   auto o = std::make_shared<WatchOptions>();
-  cmd->add_option("--host", o->endpoint.host, "daemon address")->capture_default_str();
-  cmd->add_option("--port", o->endpoint.port, "API port")->capture_default_str();
-  cmd->add_option("--token", o->endpoint.token, "API token (when the daemon requires one)");
+  add_endpoint_options(*cmd, o->endpoint);
   cmd->add_option("--streams", o->streams,
                   "streams to watch, e.g. device,ping,telemetry,position,pose,map (default: all)")
       ->delimiter(',');

@@ -20,9 +20,7 @@ constexpr auto kMapRequestTimeout = std::chrono::seconds(30);
 void add_map_source_options(CLI::App& cmd, MapSourceOptions& o) {
   cmd.add_option("--map", o.file, "read a map file (.cvm) instead of asking the daemon")
       ->check(CLI::ExistingFile);
-  cmd.add_option("--host", o.endpoint.host, "daemon address")->capture_default_str();
-  cmd.add_option("--port", o.endpoint.port, "API port")->capture_default_str();
-  cmd.add_option("--token", o.endpoint.token, "API token (when the daemon requires one)");
+  add_endpoint_options(cmd, o.endpoint);
 }
 
 mapping::MapParams map_params_from_json(const nlohmann::json& p) {

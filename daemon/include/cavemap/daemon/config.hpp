@@ -8,6 +8,7 @@
 #include <chrono>
 #include <cstddef>
 #include <filesystem>
+#include <optional>
 #include <span>
 #include <string>
 #include <string_view>
@@ -53,9 +54,18 @@ struct DeviceRole {
 };
 [[nodiscard]] std::span<const DeviceRole> device_roles();
 
+// The configuration as it may be written down (the acquisition log's `config` event): every
+// secret (api.token, and any "token", "password" or "secret" key at any depth) replaced by
+// "<redacted>".
+[[nodiscard]] nlohmann::json redacted(const nlohmann::json& source);
+
 // Errors are one line naming the key: "devices.sonar.baud: 115201 is not a supported baud rate".
 [[nodiscard]] tl::expected<DaemonConfig, std::string> parse_config(std::string_view text);
 [[nodiscard]] tl::expected<DaemonConfig, std::string> load_config(
     const std::filesystem::path& file);
+
+// A warning when `file` holds a secret (api.token) and every user of the machine may read it.
+[[nodiscard]] std::optional<std::string> exposed_secret_warning(const std::filesystem::path& file,
+                                                                const DaemonConfig& config);
 
 }  // namespace cavemap::daemon
