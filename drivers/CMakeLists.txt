@@ -5,6 +5,7 @@ add_library(cavemap_drivers
   src/device_config.cpp
   src/device_session.cpp
   src/driver_registry.cpp
+  src/port_holders.cpp
   src/raw_driver.cpp
   src/serial_transport.cpp
   src/tcp_transport.cpp

@@ -9,12 +9,6 @@
 #include "cavemap/protocol/common/log.hpp"
 
 namespace cavemap::daemon {
-namespace {
-
-constexpr auto kListenRetry = std::chrono::seconds(3);
-
-}  // namespace
-
 // ApiClient -----------------------------------------------------------------------------------
 
 ApiClient::ApiClient(ApiServer& server, boost::asio::ip::tcp::socket socket, std::uint64_t id)
@@ -154,8 +148,7 @@ ApiServer::ApiServer(boost::asio::io_context& io, ApiConfig config, nlohmann::js
     : config_(std::move(config)),
       greeting_(std::move(greeting)),
       log_(log::get("api")),
-      acceptor_(io),
-      retry_timer_(io) {}
+      acceptor_(io) {}
 
 ApiServer::~ApiServer() {
   stop();
@@ -169,13 +162,8 @@ void ApiServer::add_command(std::string name, Command command) {
   commands_[std::move(name)] = std::move(command);
 }
 
-void ApiServer::start() {
-  running_ = true;
-  try_listen();
-}
-
-void ApiServer::try_listen() {
-  if (!running_) return;
+tl::expected<void, std::string> ApiServer::listen() {
+  if (acceptor_.is_open()) return {};
   boost::system::error_code ec;
   const boost::asio::ip::tcp::endpoint ep(boost::asio::ip::make_address(config_.bind, ec),
                                           static_cast<std::uint16_t>(config_.port));
@@ -186,19 +174,24 @@ void ApiServer::try_listen() {
   if (ec) {
     boost::system::error_code ignored;
     acceptor_.close(ignored);
-    const std::string msg =
-        fmt::format("cannot listen on {}:{}: {}", config_.bind, config_.port, ec.message());
-    if (msg != last_listen_error_)
-      log_->error("{}; retrying every {} s", msg, kListenRetry.count());
-    last_listen_error_ = msg;
-    retry_timer_.expires_after(kListenRetry);
-    retry_timer_.async_wait([this](boost::system::error_code e) {
-      if (!e) try_listen();
-    });
-    return;
+    return tl::unexpected(
+        fmt::format("cannot listen on {}:{}: {}{}", config_.bind, config_.port, ec.message(),
+                    ec == boost::asio::error::address_in_use
+                        ? " (another cavemapd on this port? one daemon per set of devices)"
+                        : ""));
   }
   bound_port_ = acceptor_.local_endpoint().port();
   log_->info("listening on {}:{}", config_.bind, bound_port_);
+  return {};
+}
+
+void ApiServer::start() {
+  if (running_) return;
+  if (auto l = listen(); !l) {
+    log_->error("{}", l.error());
+    return;
+  }
+  running_ = true;
   accept_next();
 }
 
@@ -270,7 +263,6 @@ void ApiServer::for_each_client(const std::function<void(ApiClient&)>& fn) {
 void ApiServer::stop() {
   if (!running_) return;
   running_ = false;
-  retry_timer_.cancel();
   boost::system::error_code ignored;
   acceptor_.close(ignored);
   auto clients = std::move(clients_);

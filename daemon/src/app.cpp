@@ -55,6 +55,12 @@ int App::run() {
                                    {"proto_major", protocol::api::kProtoMajor},
                                    {"proto_minor", protocol::api::kProtoMinor}};
   api_ = std::make_unique<ApiServer>(io_, config_.api, greeting);
+  // The API's port first: a daemon nobody can reach must not open the devices (and take the
+  // bytes of the one that can). systemd restarts it after RestartSec.
+  if (auto listening = api_->listen(); !listening) {
+    log_->critical("{}; not starting", listening.error());
+    return 1;
+  }
   watch_ = std::make_unique<WatchHub>(*api_);
   const auto& log_dir = config_.acquisition_log.directory;
   storage_ = std::make_unique<StorageGuard>(

@@ -5,6 +5,7 @@
 #include <array>
 #include <cctype>
 #include <functional>
+#include <map>
 #include <cerrno>
 #include <cstring>
 #include <fstream>
@@ -106,6 +107,23 @@ DaemonConfig parse_root(ConfigNode& root) {
       drivers::DeviceConfig d =
           drivers::parse_device_config(node, std::string(role.name), role.default_driver);
       if (d.enabled) c.devices.push_back(std::move(d));
+    }
+    // One port, one device: two on one path (a symlink to another's tty included) would
+    // split its bytes between them.
+    std::map<std::string, std::string> ports;  // resolved path -> role
+    for (const drivers::DeviceConfig& d : c.devices) {
+      if (d.link != drivers::DeviceConfig::Link::serial) continue;
+      std::error_code ec;
+      const std::filesystem::path resolved = std::filesystem::weakly_canonical(d.serial.path, ec);
+      const std::string port = ec ? d.serial.path : resolved.string();
+      const auto [it, added] = ports.emplace(port, d.name);
+      if (!added) {
+        devices.fail(d.name + ".path",
+                     fmt::format("{} is devices.{}'s port too{}: two devices cannot share a "
+                                 "serial port",
+                                 d.serial.path, it->second,
+                                 port != d.serial.path ? " (both are " + port + ")" : ""));
+      }
     }
     devices.finish();
   }

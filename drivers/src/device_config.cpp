@@ -1,9 +1,12 @@
 #include "cavemap/drivers/device_config.hpp"
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 #include <nlohmann/json.hpp>
 
 #include "cavemap/drivers/driver_registry.hpp"
+#include "cavemap/drivers/port_holders.hpp"
+#include "cavemap/protocol/common/log.hpp"
 
 namespace cavemap::drivers {
 
@@ -34,10 +37,27 @@ TransportFactory DeviceConfig::transport_factory() const {
       return std::shared_ptr<Transport>(std::move(*t));
     };
   }
-  return [settings = serial](boost::asio::io_context& io)
+  return [settings = serial, name = name,
+          said = std::make_shared<std::string>()](boost::asio::io_context& io)
              -> tl::expected<std::shared_ptr<Transport>, std::error_code> {
     auto t = SerialTransport::open(io, settings);
-    if (!t) return tl::unexpected(t.error());
+    if (!t) {
+      if (t.error() == std::errc::device_or_resource_busy) {
+        // Name who has it, once per change: the session retries every second.
+        const auto holders = port_holders(settings.path);
+        const std::string who = holders.empty() ? "a process this one may not see"
+                                                : fmt::format("{}", fmt::join(holders, ", "));
+        if (who != *said) {
+          log::get(name)->error(
+              "{} is in use by {}: another cavemapd on the same "
+              "devices, or a terminal program? (docs/install.md)",
+              settings.path, who);
+          *said = who;
+        }
+      }
+      return tl::unexpected(t.error());
+    }
+    said->clear();
     return std::shared_ptr<Transport>(std::move(*t));
   };
 }

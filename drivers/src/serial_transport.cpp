@@ -1,6 +1,10 @@
 #include "cavemap/drivers/serial_transport.hpp"
 
 #include <fcntl.h>
+#include <sys/file.h>
+#include <sys/ioctl.h>
+#include <sys/stat.h>
+#include <sys/sysmacros.h>
 #include <termios.h>
 #include <unistd.h>
 
@@ -37,6 +41,11 @@ std::optional<speed_t> baud_code(unsigned baud) {
 
 std::error_code errno_code() {
   return {errno, std::generic_category()};
+}
+
+// Unix98 pty slaves (/dev/pts/N): majors 136-143 (Linux devices.txt).
+bool is_pty_slave(dev_t rdev) {
+  return ::major(rdev) >= 136 && ::major(rdev) <= 143;
 }
 
 // Raw 8-bit mode with the configured framing.
@@ -102,7 +111,22 @@ tl::expected<std::shared_ptr<SerialTransport>, std::error_code> SerialTransport:
     boost::asio::io_context& io, const SerialSettings& settings) {
   const int fd = ::open(settings.path.c_str(), O_RDWR | O_NOCTTY | O_NONBLOCK | O_CLOEXEC);
   if (fd < 0) return tl::unexpected(errno_code());
+  // One reader per port: a second cavemapd (or anything else that locks it) finds it busy
+  // instead of taking half its bytes. The lock goes with the descriptor, and with a crash.
+  if (::flock(fd, LOCK_EX | LOCK_NB) != 0) {
+    const int e = errno == EWOULDBLOCK ? EBUSY : errno;
+    ::close(fd);
+    return tl::unexpected(std::error_code(e, std::generic_category()));
+  }
   if (::isatty(fd) != 0) {
+    // Programs that do not lock (a terminal program) are kept out too, on a real port. Not on a
+    // pseudo-terminal: its other end stays open, and the flag with it, after a crash of ours.
+    struct stat st {};
+    if (::fstat(fd, &st) == 0 && !is_pty_slave(st.st_rdev) && ::ioctl(fd, TIOCEXCL) != 0) {
+      const std::error_code ec = errno_code();
+      ::close(fd);
+      return tl::unexpected(ec);
+    }
     if (auto ec = configure_tty(fd, settings)) {
       ::close(fd);
       return tl::unexpected(ec);
@@ -205,6 +229,10 @@ void SerialTransport::close() {
   if (closed_) return;
   closed_ = true;
   callbacks_ = {};
+  // Let the next opener in (the exclusive flag can outlive this descriptor on a shared tty).
+  if (port_.is_open() && ::isatty(port_.native_handle()) != 0) {
+    ::ioctl(port_.native_handle(), TIOCNXCL);
+  }
   boost::system::error_code ignored;
   port_.cancel(ignored);
   port_.close(ignored);

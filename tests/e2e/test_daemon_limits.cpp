@@ -189,3 +189,91 @@ TEST(DaemonSecrets, TheTokenStaysOutOfLogsAndOffTheCommandLine) {
   EXPECT_EQ(test::read_file(out_dir / "check.out").find("warning"), std::string::npos)
       << test::read_file(out_dir / "check.out");
 }
+
+// Two devices on one port are refused by the config check, a symlink to the other's port
+// included; a second daemon on the same devices neither binds the API nor takes any bytes.
+TEST(DaemonDevices, OnePortOneDeviceOneDaemon) {
+  test::TempDir dir;
+  boost::asio::io_context io;
+  auto sonar = sim::PtyEndpoint::create(io, {dir / "sonar", 0, 1 << 20});
+  ASSERT_TRUE(sonar);
+  fs::create_symlink(dir / "sonar", dir / "also-sonar");
+  const auto raw = [](const fs::path& p) {
+    return nlohmann::json{{"driver", "raw"}, {"path", p.string()}, {"reopen_max_ms", 100}};
+  };
+  const auto check = [&](const nlohmann::json& config) {
+    const fs::path file = dir / "check.json";
+    std::ofstream(file) << config.dump();
+    const fs::path out = dir / "check.out";
+    fs::remove(out);
+    auto c = sim::ChildProcess::spawn(
+        {(test::bin_dir() / "cavemapd").string(), "--check-config", file.string()}, {}, out);
+    EXPECT_TRUE(c);
+    EXPECT_EQ(c->wait_for(10s), std::optional<int>(2)) << test::read_file(out);
+    return test::read_file(out);
+  };
+  std::string e =
+      check({{"devices", {{"sonar", raw(dir / "sonar")}, {"rov", raw(dir / "sonar")}}}});
+  EXPECT_NE(
+      e.find("devices.rov.path: " + (dir / "sonar").string() + " is devices.sonar's port too"),
+      std::string::npos)
+      << e;
+  e = check({{"devices", {{"sonar", raw(dir / "sonar")}, {"gps", raw(dir / "also-sonar")}}}});
+  EXPECT_NE(e.find("devices.gps.path"), std::string::npos) << e;
+  EXPECT_NE(e.find("(both are "), std::string::npos) << e;
+
+  // The first daemon has the sonar; a second with the same config cannot bind the same port.
+  test::DaemonProcess a;
+  const nlohmann::json config = {{"devices", {{"sonar", raw(dir / "sonar")}}}};
+  ASSERT_TRUE(a.start(config)) << a.error();
+  auto api = a.connect();
+  ASSERT_TRUE(api) << a.output();
+  ASSERT_TRUE(eventually(
+      [&] {
+        const auto s = api->request({{"cmd", "status"}}, "STATUS");
+        return s && (*s)["devices"][0]["state"] != "absent";
+      },
+      10s));
+  {
+    const fs::path a_config = a.dir() / "cavemapd.json";
+    test::TempDir b_state;
+    const fs::path out = dir / "b.out";
+    auto b = sim::ChildProcess::spawn(
+        {(test::bin_dir() / "cavemapd").string(), "--config", a_config.string(), "--state-dir",
+         b_state.path().string(), "--api-port", std::to_string(a.port())},
+        {}, out);
+    ASSERT_TRUE(b);
+    const auto rc = b->wait_for(10s);
+    ASSERT_TRUE(rc) << "a daemon that cannot bind its API port ran on: " << test::read_file(out);
+    EXPECT_NE(*rc, 0);
+    EXPECT_NE(test::read_file(out).find("cannot listen on 127.0.0.1:" + std::to_string(a.port())),
+              std::string::npos)
+        << test::read_file(out);
+    EXPECT_EQ(test::read_file(out).find("opened"), std::string::npos) << test::read_file(out);
+  }
+  // A second one on another API port finds the sonar busy, and says who has it.
+  test::DaemonProcess b;
+  ASSERT_TRUE(b.start(config)) << b.error();
+  auto b_api = b.connect();
+  ASSERT_TRUE(b_api) << b.output();
+  const std::string holder = "pid " + std::to_string(a.process().pid()) + " (cavemapd)";
+  ASSERT_TRUE(eventually([&] { return b.output().find(holder) != std::string::npos; }, 10s))
+      << b.output();
+  const protocol::ByteVector bytes(4000, 0x5A);
+  (*sonar)->write(bytes);
+  ASSERT_TRUE(test::run_until(
+      io, [&] { return (*sonar)->backlog() == 0; }, 5s));
+  ASSERT_TRUE(eventually(
+      [&] {
+        const auto s = api->request({{"cmd", "status"}}, "STATUS");
+        return s && (*s)["devices"][0]["bytes_in"] == bytes.size();
+      },
+      10s));
+  const auto s = b_api->request({{"cmd", "status"}}, "STATUS");
+  ASSERT_TRUE(s);
+  EXPECT_EQ((*s)["devices"][0]["bytes_in"], 0) << s->dump();
+  EXPECT_NE((*s)["devices"][0]["message"].get<std::string>().find("busy"), std::string::npos)
+      << s->dump();
+  EXPECT_EQ(b.stop(), std::optional<int>(0));
+  EXPECT_EQ(a.stop(), std::optional<int>(0));
+}

@@ -19,6 +19,7 @@
 #include <boost/asio/ip/tcp.hpp>
 #include <boost/asio/steady_timer.hpp>
 #include <nlohmann/json.hpp>
+#include <tl/expected.hpp>
 
 #include "cavemap/daemon/config.hpp"
 
@@ -81,7 +82,10 @@ class ApiServer {
   ~ApiServer();
 
   void add_command(std::string name, Command command);
-  // Binds and listens; if the port is taken, logs and retries every few seconds.
+  // Binds and listens, once: an error (the port taken, an address not this machine's) names
+  // what failed. cavemapd exits on it rather than run unreachable (docs/api.md).
+  [[nodiscard]] tl::expected<void, std::string> listen();
+  // Accepts clients (listening first if listen() was not called; a failure is logged).
   void start();
   void stop();
 
@@ -94,7 +98,6 @@ class ApiServer {
 
  private:
   friend class ApiClient;
-  void try_listen();
   void accept_next();
   void dispatch(ApiClient& client, std::string_view line);
   void forget(std::uint64_t id);
@@ -103,14 +106,12 @@ class ApiServer {
   nlohmann::json greeting_;
   std::shared_ptr<spdlog::logger> log_;
   boost::asio::ip::tcp::acceptor acceptor_;
-  boost::asio::steady_timer retry_timer_;
   std::map<std::string, Command, std::less<>> commands_;
   std::map<std::uint64_t, std::shared_ptr<ApiClient>> clients_;
   std::uint64_t next_id_ = 1;
   std::uint16_t bound_port_ = 0;
   std::uint64_t dropped_clients_ = 0;
   bool running_ = false;
-  std::string last_listen_error_;
 };
 
 }  // namespace cavemap::daemon
