@@ -13,23 +13,23 @@ namespace cavemap::drivers {
 namespace {
 
 const std::array kDrivers = {
-    DriverEntry{"raw", "record the bytes only, decode nothing", 115200, &configure_raw_driver},
-    DriverEntry{"nmea-gps", "NMEA 0183 GPS receiver (baud rate hunted)", 4800,
+    DriverEntry{"raw", "record the bytes only, decode nothing", 115200, "", &configure_raw_driver},
+    DriverEntry{"nmea-gps", "NMEA 0183 GPS receiver (baud rate hunted)", 4800, "nmea",
                 &gps::configure_nmea_gps},
-    DriverEntry{"gpsd", "gpsd's JSON socket as the GPS source (link tcp)", 4800,
+    DriverEntry{"gpsd", "gpsd's JSON socket as the GPS source (link tcp)", 4800, "gpsd-json",
                 &gps::configure_gpsd},
     DriverEntry{"kcf-tether", "KCF Smart Tether: KCF's GGA (absolute) or $PKCFR (relative)", 4800,
-                &tether::configure_kcf_tether},
+                "nmea", &tether::configure_kcf_tether},
     // seanet.md §12: 115200 8N1 on nearly every head.
     DriverEntry{"seanet", "Tritech SeaNet scanning sonar (Micron, Micron DST, SeaKing, MiniKing)",
-                115200, &sonar::configure_seanet_driver},
+                115200, "seanet", &sonar::configure_seanet_driver},
     // VideoRay ROVs (docs/rov.md): 9600 baud RS-232 tap; 115200 baud RS-485.
     DriverEntry{"videoray-pro3", "VideoRay Pro III telemetry, passive (never transmits)", 9600,
-                &rov::configure_videoray_pro3},
+                "videoray-pro3", &rov::configure_videoray_pro3},
     DriverEntry{"videoray-pro4", "VideoRay Pro 4, read-only CSR polling or passive listening",
-                115200, &rov::configure_videoray_pro4},
+                115200, "videoray-pro4", &rov::configure_videoray_pro4},
     DriverEntry{"videoray-cockpit", "VideoRay Cockpit's NMEA data export (never transmits)", 4800,
-                &rov::configure_videoray_cockpit},
+                "nmea", &rov::configure_videoray_cockpit},
 };
 
 }  // namespace

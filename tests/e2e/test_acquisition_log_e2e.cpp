@@ -670,7 +670,7 @@ TEST(AcquisitionLogE2E, LogInfoAndDecodeReadALogsChannels) {
   EXPECT_NE(out.find("does not say which driver gps used; give --driver"), std::string::npos)
       << out;
   out = test::run_cavemap({"decode", log.string(), "--device", "sonar"}, dir / "d4.out", 1);
-  EXPECT_NE(out.find("unknown driver \"raw\""), std::string::npos) << out;  // not a wire format
+  EXPECT_NE(out.find("driver \"raw\" decodes nothing"), std::string::npos) << out;
   out = test::run_cavemap(
       {"decode", "--device", "sonar", (dir / "info.out").string(), "--driver", "x"}, dir / "d5.out",
       1);

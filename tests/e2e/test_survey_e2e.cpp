@@ -7,6 +7,7 @@
 //    derives from measured runs; the demo's own summary agrees with that measurement.
 //  - Outputs: the demo wrote its exports, the acquisition logs and a summary that names all four
 //    devices streaming.
+//  - Decoding: every device of the daemon's log decodes with `cavemap decode --device D` alone.
 //  - Reproducibility: `cavemap map <the daemon's logs> -o offline.cvm` rebuilds the map the
 //    daemon saved: the same map parameters (resolution, log-odds scale, anchor) and brick size,
 //    the same bricks in the same order, every cell byte for byte. The header's version counter
@@ -216,6 +217,24 @@ TEST_F(SurveyE2e, EveryDeviceStreamedAndTheOutputsAreWritten) {
                         "fill.cvm", "map-filled.cvm", "map-filled.ply"}) {
     ASSERT_TRUE(fs::exists(out() / f)) << f;
     EXPECT_GT(fs::file_size(out() / f), 100u) << f;
+  }
+}
+
+// Every device of a log the daemon wrote decodes with `cavemap decode LOG --device D` and no
+// other flag: the driver the log names (nmea-gps, kcf-tether, ...) decodes as its wire format.
+TEST_F(SurveyE2e, EveryDeviceOfTheDaemonsLogDecodesWithNoExtraFlags) {
+  const std::vector<fs::path> logs = log_files(out() / "logs");
+  ASSERT_FALSE(logs.empty());
+  for (const char* device : {"sonar", "rov", "tether", "gps"}) {
+    const std::string text = test::run_cavemap({"decode", logs[0].string(), "--device", device},
+                                               g_run->dir / (std::string(device) + ".decode"));
+    ASSERT_FALSE(text.empty()) << device;
+    const auto last = text.rfind('{');
+    const auto summary = nlohmann::json::parse(text.substr(last), nullptr, false);
+    ASSERT_TRUE(summary.is_object()) << device << ": " << text.substr(last);
+    EXPECT_EQ(summary["type"], "summary") << device;
+    EXPECT_GT(summary["records"].get<std::uint64_t>(), 10u) << device << ": " << summary.dump();
+    EXPECT_GT(summary["bytes"].get<std::uint64_t>(), 0u) << device;
   }
 }
 

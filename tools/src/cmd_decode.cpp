@@ -15,6 +15,7 @@
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
+#include "cavemap/drivers/driver_registry.hpp"
 #include "cavemap/protocol/acqlog/channel_layout.hpp"
 #include "cavemap/protocol/acqlog/mcap_reader.hpp"
 #include "cavemap/protocol/record_json.hpp"
@@ -68,9 +69,24 @@ std::string known_formats() {
   return s.empty() ? "none yet" : s;
 }
 
+// A wire format by its own name, or by a device driver's (the name a log records: the daemon's
+// "nmea-gps" decodes as "nmea").
+const protocol::WireFormat* find_format(const std::string& name) {
+  if (const protocol::WireFormat* f = protocol::find_wire_format(name)) return f;
+  const drivers::DriverEntry* d = drivers::find_driver(name);
+  if (d == nullptr) return nullptr;
+  if (d->wire_format.empty()) {
+    throw CommandError(
+        fmt::format("driver \"{}\" decodes nothing (it records the bytes only); "
+                    "give --driver with a wire format (known: {})",
+                    name, known_formats()));
+  }
+  return protocol::find_wire_format(d->wire_format);
+}
+
 std::unique_ptr<protocol::StreamDecoder> make_decoder(const DecodeOptions& o,
                                                       const std::string& driver) {
-  const protocol::WireFormat* format = protocol::find_wire_format(driver);
+  const protocol::WireFormat* format = find_format(driver);
   if (format == nullptr) {
     throw CommandError(fmt::format("unknown driver \"{}\" (known: {})", driver, known_formats()));
   }

@@ -13,6 +13,9 @@ struct DriverEntry {
   std::string_view name;
   std::string_view description;
   unsigned default_baud;
+  // The wire format its bytes decode with (protocol/wire_formats.hpp), so that `cavemap
+  // decode` reads a log by the driver it names; empty: the driver decodes nothing (raw).
+  std::string_view wire_format;
   // Reads the driver's keys from the device's config object and returns a factory for
   // instances with those settings. Throws protocol::ConfigError naming the key.
   DriverFactory (*configure)(protocol::ConfigNode& device_node);
