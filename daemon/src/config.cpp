@@ -1,15 +1,15 @@
 #include "cavemap/daemon/config.hpp"
 
+#include <fcntl.h>
 #include <sys/stat.h>
+#include <unistd.h>
 
 #include <array>
 #include <cctype>
-#include <functional>
-#include <map>
 #include <cerrno>
 #include <cstring>
-#include <fstream>
-#include <sstream>
+#include <functional>
+#include <map>
 
 #include <fmt/format.h>
 #include <boost/asio/ip/address.hpp>
@@ -77,6 +77,26 @@ AcquisitionLogConfig parse_acquisition_log(ConfigNode& node) {
   a.decoded = node.get_bool("decoded", a.decoded);
   node.finish();
   return a;
+}
+
+// nlohmann's message ends with what it read last ("last read: '/* ..."): for an unterminated
+// comment or string that is the rest of the file, commented-out secrets and all. Keep the
+// start of one line of it.
+std::string shorten_parse_error(std::string message) {
+  constexpr std::string_view kLastRead = "last read: '";
+  constexpr std::size_t kExcerpt = 24;
+  const auto at = message.find(kLastRead);
+  if (at == std::string::npos) return message;
+  const std::size_t from = at + kLastRead.size();
+  std::string excerpt = message.substr(from);
+  if (!excerpt.empty() && excerpt.back() == '\'') excerpt.pop_back();
+  // nlohmann writes control characters as <U+000A>: the end of the line quoted, too.
+  const auto newline = std::min(excerpt.find_first_of("\n\r"), excerpt.find("<U+"));
+  const bool cut = newline != std::string::npos || excerpt.size() > kExcerpt;
+  excerpt = excerpt.substr(0, std::min(newline, kExcerpt));
+  message.resize(from);
+  message += excerpt + (cut ? "...'" : "'");
+  return message;
 }
 
 DaemonConfig parse_root(ConfigNode& root) {
@@ -178,7 +198,7 @@ tl::expected<DaemonConfig, std::string> parse_config(std::string_view text) {
   } catch (const nlohmann::json::exception& e) {
     // parse_error names the line and column ("parse error at line 3, column 12: ..."); a
     // number too large for a double is an out_of_range error ("number overflow parsing ...").
-    return tl::unexpected(fmt::format("not valid JSON: {}", e.what()));
+    return tl::unexpected(fmt::format("not valid JSON: {}", shorten_parse_error(e.what())));
   }
   try {
     ConfigNode root(j, "");
@@ -191,15 +211,55 @@ tl::expected<DaemonConfig, std::string> parse_config(std::string_view text) {
 }
 
 tl::expected<DaemonConfig, std::string> load_config(const std::filesystem::path& file) {
-  std::ifstream in(file, std::ios::binary);
-  if (!in) {
-    return tl::unexpected(fmt::format("{}: cannot open: {}", file.string(), std::strerror(errno)));
+  const auto fail = [&](const std::string& why) {
+    return tl::unexpected(fmt::format("{}: {}", file.string(), why));
+  };
+  // O_NONBLOCK: opening a FIFO must not wait for a writer; the type is checked right after.
+  const int fd = ::open(file.c_str(), O_RDONLY | O_NONBLOCK | O_CLOEXEC | O_NOCTTY);
+  if (fd < 0) return fail(fmt::format("cannot open: {}", std::strerror(errno)));
+  struct stat st {};
+  const bool stated = ::fstat(fd, &st) == 0;
+  const auto kind = [&]() -> std::string {
+    if (!stated) return fmt::format("cannot stat: {}", std::strerror(errno));
+    if (S_ISDIR(st.st_mode)) return "is a directory, not a configuration file";
+    if (S_ISFIFO(st.st_mode)) return "is a FIFO (named pipe), not a regular file";
+    if (S_ISCHR(st.st_mode)) return "is a character device, not a regular file";
+    if (S_ISBLK(st.st_mode)) return "is a block device, not a regular file";
+    if (S_ISSOCK(st.st_mode)) return "is a socket, not a regular file";
+    if (!S_ISREG(st.st_mode)) return "is not a regular file";
+    if (static_cast<std::uint64_t>(st.st_size) > kMaxConfigBytes) {
+      return fmt::format("is {} bytes; a configuration file is at most {} bytes",
+                         static_cast<std::uint64_t>(st.st_size), kMaxConfigBytes);
+    }
+    return {};
+  }();
+  if (!kind.empty()) {
+    ::close(fd);
+    return fail(kind);
   }
-  std::ostringstream text;
-  text << in.rdbuf();
-  if (in.bad()) return tl::unexpected(fmt::format("{}: read error", file.string()));
-  auto c = parse_config(text.str());
-  if (!c) return tl::unexpected(fmt::format("{}: {}", file.string(), c.error()));
+  // Read at most one byte past the limit: a file that grew since fstat is refused too.
+  std::string text;
+  text.resize(kMaxConfigBytes + 1);
+  std::size_t got = 0;
+  while (got < text.size()) {
+    const ssize_t n = ::read(fd, text.data() + got, text.size() - got);
+    if (n < 0 && errno == EINTR) continue;
+    if (n < 0) {
+      const std::string why = std::strerror(errno);
+      ::close(fd);
+      return fail("read error: " + why);
+    }
+    if (n == 0) break;
+    got += static_cast<std::size_t>(n);
+  }
+  ::close(fd);
+  if (got > kMaxConfigBytes) {
+    return fail(
+        fmt::format("is over {} bytes, the most a configuration file may be", kMaxConfigBytes));
+  }
+  text.resize(got);
+  auto c = parse_config(text);
+  if (!c) return fail(c.error());
   return c;
 }
 

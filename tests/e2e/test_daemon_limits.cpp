@@ -277,3 +277,27 @@ TEST(DaemonDevices, OnePortOneDeviceOneDaemon) {
   EXPECT_EQ(b.stop(), std::optional<int>(0));
   EXPECT_EQ(a.stop(), std::optional<int>(0));
 }
+
+// Reading the configuration has limits: /dev/zero, a FIFO and a directory are refused at
+// once, naming what they are.
+TEST(DaemonConfigFile, WhatIsNotASmallRegularFileIsRefusedAtOnce) {
+  test::TempDir dir;
+  ASSERT_EQ(::mkfifo((dir / "fifo").c_str(), 0600), 0);
+  for (const auto& [path, says] : std::vector<std::pair<fs::path, std::string>>{
+           {"/dev/zero", "is a character device, not a regular file"},
+           {dir / "fifo", "is a FIFO (named pipe), not a regular file"},
+           {dir.path(), "is a directory, not a configuration file"}}) {
+    for (const char* how : {"--check-config", "--config"}) {
+      const fs::path out = dir / "out.txt";
+      fs::remove(out);
+      auto c = sim::ChildProcess::spawn(
+          {(test::bin_dir() / "cavemapd").string(), how, path.string()}, {}, out);
+      ASSERT_TRUE(c);
+      const auto t0 = Clock::now();
+      EXPECT_EQ(c->wait_for(10s), std::optional<int>(2)) << path << " " << how;
+      EXPECT_LT(Clock::now() - t0, 5s) << path;
+      EXPECT_NE(test::read_file(out).find(path.string() + ": " + says), std::string::npos)
+          << test::read_file(out);
+    }
+  }
+}

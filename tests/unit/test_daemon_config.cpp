@@ -1,5 +1,10 @@
 #include <gtest/gtest.h>
 
+#include <sys/stat.h>
+
+#include <filesystem>
+#include <fstream>
+
 #include <nlohmann/json.hpp>
 
 #include "cavemap/daemon/config.hpp"
@@ -103,4 +108,49 @@ TEST(DaemonConfig, RedactedHidesEverySecretAndKeepsTheRest) {
   EXPECT_EQ(r["devices"]["gps"]["path"], "/dev/x");
   EXPECT_EQ(r["map"], j["map"]);
   EXPECT_EQ(r.dump().find("s3cret"), std::string::npos);
+}
+
+// Only a regular file of at most 1 MiB is read; anything else is refused before reading, saying
+// what it is. None of these may hang or grow without bound.
+TEST(DaemonConfig, OnlyASmallRegularFileIsRead) {
+  test::TempDir dir;
+  const auto error = [](const std::filesystem::path& p) {
+    const auto c = daemon::load_config(p);
+    return c ? std::string() : c.error();
+  };
+  EXPECT_NE(error("/dev/zero").find("/dev/zero: is a character device, not a regular file"),
+            std::string::npos)
+      << error("/dev/zero");
+  EXPECT_NE(error(dir.path()).find("is a directory, not a configuration file"), std::string::npos);
+  const auto fifo = dir / "fifo";
+  ASSERT_EQ(::mkfifo(fifo.c_str(), 0600), 0);
+  EXPECT_NE(error(fifo).find("is a FIFO (named pipe), not a regular file"), std::string::npos);
+  const auto big = dir / "big.json";
+  {
+    std::ofstream out(big);
+    out << "{\"log_level\": \"info\"" << std::string(daemon::kMaxConfigBytes, ' ') << "}";
+  }
+  EXPECT_NE(error(big).find("a configuration file is at most 1048576 bytes"), std::string::npos)
+      << error(big);
+  const auto ok = dir / "ok.json";
+  std::ofstream(ok) << "{\"log_level\": \"debug\"}";
+  EXPECT_TRUE(daemon::load_config(ok));
+  // Through a symlink to a regular file: fine.
+  std::filesystem::create_symlink(ok, dir / "link.json");
+  EXPECT_TRUE(daemon::load_config(dir / "link.json"));
+}
+
+// A syntax error quotes a few characters, never the rest of the file.
+TEST(DaemonConfig, ParseErrorsQuoteOnlyAShortExcerpt) {
+  const std::string secret = "hunter2-the-old-token";
+  const std::string text = "{ \"log_level\": \"info\",\n  /* \"api\": {\"token\": \"" + secret +
+                           "\"}\n" + std::string(2000, 'x') + "\n}";
+  const std::string e = error_of(text);
+  EXPECT_NE(e.find("not valid JSON"), std::string::npos) << e;
+  EXPECT_EQ(e.find(secret), std::string::npos) << e;
+  EXPECT_LT(e.size(), 200u) << e;
+  EXPECT_NE(e.find("...'"), std::string::npos) << e;
+  // An unterminated string: the same.
+  const std::string s = error_of("{\"state_dir\": \"/var/lib/" + std::string(5000, 'a'));
+  EXPECT_LT(s.size(), 200u) << s;
 }

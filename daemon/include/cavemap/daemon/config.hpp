@@ -59,7 +59,13 @@ struct DeviceRole {
 // "<redacted>".
 [[nodiscard]] nlohmann::json redacted(const nlohmann::json& source);
 
+// The largest configuration file read: the sample is 8 kB; anything near this is not one.
+inline constexpr std::size_t kMaxConfigBytes = std::size_t{1} << 20;
+
 // Errors are one line naming the key: "devices.sonar.baud: 115201 is not a supported baud rate".
+// A file must be a regular file of at most kMaxConfigBytes; what is not (a directory, a FIFO,
+// /dev/zero) is refused before anything is read, saying what it is. A JSON syntax error quotes
+// at most a few characters of the text (it could be a commented-out secret).
 [[nodiscard]] tl::expected<DaemonConfig, std::string> parse_config(std::string_view text);
 [[nodiscard]] tl::expected<DaemonConfig, std::string> load_config(
     const std::filesystem::path& file);
