@@ -19,6 +19,7 @@ ApiClient::ApiClient(ApiServer& server, boost::asio::ip::tcp::socket socket, std
 }
 
 void ApiClient::start() {
+  last_request_ = std::chrono::steady_clock::now();
   arm_idle_timer();
   read_more();
 }
@@ -66,6 +67,7 @@ void ApiClient::handle_bytes(std::size_t n) {
 void ApiClient::handle_line(std::string_view line) {
   if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
   if (line.find_first_not_of(" \t") == std::string_view::npos) return;  // blank line
+  last_request_ = std::chrono::steady_clock::now();
   arm_idle_timer();
   server_.dispatch(*this, line);
 }
@@ -206,11 +208,13 @@ void ApiServer::accept_next() {
       return;
     }
     auto client = std::make_shared<ApiClient>(*this, std::move(socket), next_id_++);
-    if (clients_.size() >= config_.max_clients) {
-      log_->warn("refusing client {}: {} clients already connected", client->peer(),
-                 clients_.size());
+    if (open_clients() >= config_.max_clients && !make_room()) {
+      log_->warn("refusing client {}: {} clients connected, every one watching", client->peer(),
+                 open_clients());
       clients_[client->id()] = client;
-      client->send(error(fmt::format("too many clients (limit {})", config_.max_clients)));
+      client->send(error(fmt::format(
+          "too many clients (limit {}, api.max_clients), and every one is watching a stream",
+          config_.max_clients)));
       client->close_when_flushed("refused: too many clients");
       accept_next();
       return;
@@ -221,6 +225,37 @@ void ApiServer::accept_next() {
     client->start();
     accept_next();
   });
+}
+
+std::size_t ApiServer::open_clients() const {
+  // Clients being closed (an ERROR still flushing) hold no slot.
+  return static_cast<std::size_t>(std::count_if(
+      clients_.begin(), clients_.end(),
+      [](const auto& c) { return c.second->is_open() && c.second->close_reason_.empty(); }));
+}
+
+bool ApiServer::make_room() {
+  // A full server never locks a new client out: the connection idle longest without a watch
+  // (a forgotten terminal, a tab left open) gives up its slot. Watching clients are listening
+  // and are not idle.
+  std::shared_ptr<ApiClient> oldest;
+  for (const auto& [id, c] : clients_) {
+    if (!c->is_open() || c->watching() || !c->close_reason_.empty()) continue;
+    if (!oldest || c->last_request_ < oldest->last_request_) oldest = c;
+  }
+  if (!oldest) return false;
+  const double idle_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - oldest->last_request_)
+          .count();
+  log_->info("closing client {} ({}), idle {:.0f} s, to make room for a new one", oldest->id(),
+             oldest->peer(), idle_s);
+  ++evicted_clients_;
+  oldest->send(error(fmt::format(
+      "closed to make room for a new client: the server holds {} connections (api.max_clients) "
+      "and this one had been idle longest ({:.0f} s)",
+      config_.max_clients, idle_s)));
+  oldest->close_when_flushed("evicted: idle longest while the server was full");
+  return true;
 }
 
 void ApiServer::dispatch(ApiClient& client, std::string_view line) {

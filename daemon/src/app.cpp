@@ -264,7 +264,8 @@ nlohmann::json App::status_json() const {
                       {"devices", devices_json()["devices"]},
                       {"api",
                        {{"clients", api_ ? api_->client_count() : 0},
-                        {"dropped_clients", api_ ? api_->dropped_clients() : 0}}}};
+                        {"dropped_clients", api_ ? api_->dropped_clients() : 0},
+                        {"evicted_clients", api_ ? api_->evicted_clients() : 0}}}};
   for (const auto& c : components_) {
     if (auto section = c->status()) j[std::string(c->name())] = std::move(*section);
   }

@@ -41,7 +41,7 @@ ApiConfig parse_api(ConfigNode& node) {
     node.fail("token",
               fmt::format("required when api.bind ({}) is not a loopback address", a.bind));
   }
-  a.max_clients = static_cast<std::size_t>(node.get_int("max_clients", 16, 1, 1024));
+  a.max_clients = static_cast<std::size_t>(node.get_int("max_clients", 64, 1, 1024));
   a.max_line_bytes =
       static_cast<std::size_t>(node.get_int("max_line_bytes", 64 * 1024, 256, 16 << 20));
   a.max_queue_bytes =

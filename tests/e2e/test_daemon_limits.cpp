@@ -190,6 +190,52 @@ TEST(DaemonSecrets, TheTokenStaysOutOfLogsAndOffTheCommandLine) {
       << test::read_file(out_dir / "check.out");
 }
 
+// Every connection slot held by idle clients (a stuck script, forgotten terminals): a fresh
+// client still gets in, the longest-idle one making room; watching clients are never evicted.
+TEST(DaemonConnections, IdleClientsInEverySlotDoNotLockOutAFreshOne) {
+  test::DaemonProcess d;
+  ASSERT_TRUE(d.start(nlohmann::json::object())) << d.error();
+  auto first = d.connect();
+  ASSERT_TRUE(first) << d.output();
+  ASSERT_TRUE(first->request({{"cmd", "watch"}, {"streams", {"device"}}}, "WATCH"));
+  std::vector<test::ApiTestClient> idle;
+  idle.push_back(std::move(*first));
+  // The default limit fits a boat network with a browser viewer in several tabs.
+  for (int i = 1; i < 64; ++i) {
+    auto c = d.connect();
+    ASSERT_TRUE(c) << "connection " << i << " refused below the default limit: " << d.output();
+    idle.push_back(std::move(*c));
+  }
+  const std::vector<std::string> status = {(test::bin_dir() / "cavemap").string(), "status",
+                                           "--json", "--port", std::to_string(d.port())};
+  for (int round = 0; round < 3; ++round) {
+    if (round > 0) {
+      // Every slot held again (the one evicted last is gone), by the newest connection.
+      auto c = d.connect();
+      ASSERT_TRUE(c);
+      idle.push_back(std::move(*c));
+    }
+    const fs::path out = d.dir() / ("status" + std::to_string(round) + ".out");
+    auto cli = sim::ChildProcess::spawn(status, {}, out);
+    ASSERT_TRUE(cli);
+    ASSERT_EQ(cli->wait_for(20s), std::optional<int>(0)) << test::read_file(out);
+    EXPECT_NE(test::read_file(out).find("\"evicted_clients\": " + std::to_string(round + 1)),
+              std::string::npos)
+        << test::read_file(out);
+  }
+  // The evicted were told why, in order: the longest idle first, never the watching one.
+  for (int i = 1; i <= 3; ++i) {
+    const auto why = idle[static_cast<std::size_t>(i)].read_json(2s);
+    ASSERT_TRUE(why) << i;
+    EXPECT_NE(why->value("message", "").find("closed to make room for a new client"),
+              std::string::npos)
+        << why->dump();
+    EXPECT_TRUE(idle[static_cast<std::size_t>(i)].wait_closed(2s));
+  }
+  EXPECT_TRUE(idle[0].request({{"cmd", "version"}}, "VERSION"));
+  EXPECT_EQ(d.stop(), std::optional<int>(0));
+}
+
 // Two devices on one port are refused by the config check, a symlink to the other's port
 // included; a second daemon on the same devices neither binds the API nor takes any bytes.
 TEST(DaemonDevices, OnePortOneDeviceOneDaemon) {

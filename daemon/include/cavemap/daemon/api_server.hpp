@@ -7,6 +7,7 @@
 // bounded, idle clients time out, and a malformed or unknown request gets an ERROR object while
 // the connection stays open.
 
+#include <chrono>
 #include <cstdint>
 #include <deque>
 #include <functional>
@@ -67,7 +68,8 @@ class ApiClient : public std::enable_shared_from_this<ApiClient> {
   bool watching_ = false;
   bool discarding_ = false;  // inside an over-long line: skip to its newline
   std::string line_;
-  std::string close_reason_;  // set by close_when_flushed()
+  std::string close_reason_;                              // set by close_when_flushed()
+  std::chrono::steady_clock::time_point last_request_{};  // or the connection, before any
   std::deque<std::string> queue_;
   std::size_t queued_bytes_ = 0;
   std::array<char, 4096> buffer_{};
@@ -92,6 +94,7 @@ class ApiServer {
   [[nodiscard]] std::size_t client_count() const { return clients_.size(); }
   [[nodiscard]] std::uint16_t bound_port() const { return bound_port_; }
   [[nodiscard]] std::uint64_t dropped_clients() const { return dropped_clients_; }
+  [[nodiscard]] std::uint64_t evicted_clients() const { return evicted_clients_; }
   void for_each_client(const std::function<void(ApiClient&)>& fn);
 
   [[nodiscard]] static nlohmann::json error(std::string_view message);
@@ -99,6 +102,9 @@ class ApiServer {
  private:
   friend class ApiClient;
   void accept_next();
+  [[nodiscard]] std::size_t open_clients() const;
+  // Closes the longest-idle client that is not watching, for a new one; false if none is.
+  bool make_room();
   void dispatch(ApiClient& client, std::string_view line);
   void forget(std::uint64_t id);
 
@@ -111,6 +117,7 @@ class ApiServer {
   std::uint64_t next_id_ = 1;
   std::uint16_t bound_port_ = 0;
   std::uint64_t dropped_clients_ = 0;
+  std::uint64_t evicted_clients_ = 0;
   bool running_ = false;
 };
 

@@ -29,7 +29,9 @@ struct ApiConfig {
   std::string bind = "127.0.0.1";
   unsigned port = 4730;
   std::string token;  // required (non-empty) when bind is not a loopback address
-  std::size_t max_clients = 16;
+  // Enough for a laptop's tools and a browser viewer in several tabs (each holds a watch and
+  // a request connection); at the limit the longest-idle client without a watch makes room.
+  std::size_t max_clients = 64;
   std::size_t max_line_bytes = 64 * 1024;         // a longer request is refused
   std::size_t max_queue_bytes = 8 * 1024 * 1024;  // a client this far behind is dropped
   std::chrono::seconds idle_timeout{300};         // clients with no request and no watch

@@ -6,10 +6,13 @@
 //        ping, telemetry, position), "pose"; STATUS component sections ("pose"); ERROR objects.
 //   1.1  "fill" (wall filling into a fill-layer file in the state directory; FILL reply).
 //   1.2  The map: "map_info", "slice", "changes", "snapshot"; the "map" watch stream.
+//   1.3  "slice" bounds clipped to the map and its work bounded; a full server closes its
+//        longest-idle client for a new one (STATUS api.evicted_clients); "snapshot" and
+//        "fill" refuse while the acquisition log is out of space.
 
 namespace cavemap::protocol::api {
 
 inline constexpr int kProtoMajor = 1;
-inline constexpr int kProtoMinor = 2;
+inline constexpr int kProtoMinor = 3;
 
 }  // namespace cavemap::protocol::api
