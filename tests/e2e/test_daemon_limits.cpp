@@ -347,3 +347,29 @@ TEST(DaemonConfigFile, WhatIsNotASmallRegularFileIsRefusedAtOnce) {
     }
   }
 }
+
+// `cavemap sim` leaves no links behind, whichever signal stops it.
+TEST(SimCleanup, SigtermAndSigintRemoveThePtyLinks) {
+  for (const int signo : {SIGTERM, SIGINT}) {
+    test::TempDir dir;
+    const fs::path ptys = dir / "ptys";
+    auto sim = sim::ChildProcess::spawn({(test::bin_dir() / "cavemap").string(), "sim", "--survey",
+                                         "short", "--pty-dir", ptys.string()},
+                                        {}, dir / "sim.out");
+    ASSERT_TRUE(sim);
+    const auto all = [&] {
+      for (const char* role : {"sonar", "rov", "tether", "gps"}) {
+        std::error_code ec;
+        if (!fs::is_symlink(ptys / role, ec)) return false;
+      }
+      return true;
+    };
+    ASSERT_TRUE(eventually(all, 20s)) << test::read_file(dir / "sim.out");
+    ASSERT_TRUE(sim->signal(signo));
+    EXPECT_EQ(sim->wait_for(10s), std::optional<int>(0)) << test::read_file(dir / "sim.out");
+    for (const char* role : {"sonar", "rov", "tether", "gps"}) {
+      std::error_code ec;
+      EXPECT_FALSE(fs::exists(fs::symlink_status(ptys / role, ec))) << role << " " << signo;
+    }
+  }
+}

@@ -53,6 +53,15 @@ int run_sim(SimOptions o) {
   o.run.tether = o.tether == "relative" ? sw::TetherMode::relative : sw::TetherMode::absolute;
   o.run.pty_dir = fs::absolute(o.run.pty_dir);
   boost::asio::io_context io;
+  // Before the first link exists: SIGTERM or SIGINT at any moment ends the loop, and the
+  // devices' destructors remove their links.
+  bool stopping = false;
+  boost::asio::signal_set signals(io, SIGINT, SIGTERM);
+  signals.async_wait([&](boost::system::error_code ec, int) {
+    if (ec) return;
+    stopping = true;
+    io.stop();
+  });
   auto created = sw::SurveyRun::create(io, o.run);
   if (!created) throw CommandError(created.error());
   sw::SurveyRun& run = **created;
@@ -80,13 +89,6 @@ int run_sim(SimOptions o) {
   if (!o.truth.empty()) write_json(o.truth, run.truth_json());
 
   const bool tty = ::isatty(STDOUT_FILENO) != 0;
-  bool stopping = false;
-  boost::asio::signal_set signals(io, SIGINT, SIGTERM);
-  signals.async_wait([&](boost::system::error_code ec, int) {
-    if (ec) return;
-    stopping = true;
-    io.stop();
-  });
 
   boost::asio::steady_timer tick(io);
   std::string last_phase;

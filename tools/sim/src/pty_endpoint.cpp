@@ -32,6 +32,13 @@ PtyEndpoint::PtyEndpoint(boost::asio::io_context& io, Options options)
 
 PtyEndpoint::~PtyEndpoint() {
   *alive_ = false;
+  // The link goes with the device, unless another endpoint has taken its name since.
+  if (!options_.link.empty() && !slave_name_.empty()) {
+    std::error_code ec;
+    if (std::filesystem::read_symlink(options_.link, ec) == slave_name_ && !ec) {
+      std::filesystem::remove(options_.link, ec);
+    }
+  }
   close_pty();
 }
 
