@@ -2,8 +2,11 @@
 // the ping rejection paths.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
+#include <optional>
+#include <string>
 #include <vector>
 
 #include "cavemap/mapping/pose/angles.hpp"
@@ -197,6 +200,75 @@ TEST(PosePipeline, RelativeModeWaitsForTheBoatGps) {
   EXPECT_EQ(p.rays().waited_out, 0u);
 }
 
+// The rays do not depend on when the caller's clock ticks: a ray whose wait runs out is placed
+// with the records received before its deadline, whether a tick or the next record notices it.
+// Here the boat GPS falls silent for four seconds while the boat drifts east at 1 m/s; the rays
+// of that gap wait for it, the later ones are interpolated across it, the earlier ones wait out
+// and hold the last fix. Three callers: ticks every 250 ms at two phases, and none at all.
+TEST(PosePipeline, RaysDoNotDependOnWhenTheClockTicks) {
+  struct Event {
+    std::int64_t t;
+    std::string device;
+    protocol::Record record;
+  };
+  std::vector<Event> events;
+  for (std::int64_t ms = 0; ms <= 8000; ms += 100) {
+    const std::int64_t t = ms * kMs;
+    if (ms % 1000 == 0 && (ms <= 1000 || ms >= 6000)) {
+      const Geo g = offset_geo(kLat0, kLon0, kGeoid, static_cast<double>(ms) / 1000.0, 0.0);
+      events.push_back({t, "gps", fix(t, g.lat, g.lon, kGeoid)});
+    }
+    events.push_back({t + 3 * kMs, "tether", offset(t + 3 * kMs, 10, 0, 5)});
+    events.push_back({t + 7 * kMs, "rov", rov(t + 7 * kMs, 5.0, 90.0)});
+    if (ms >= 1100) {
+      events.push_back({t + 50 * kMs, "sonar",
+                        ping(t + 50 * kMs, static_cast<std::uint16_t>(3200 + ms % 1600))});
+    }
+  }
+  // The fix that ends the outage, at 5.23 s; and a ping whose wait runs out at 5.22 s, between
+  // two records: whether a tick falls in that gap must not matter.
+  const Geo back = offset_geo(kLat0, kLon0, kGeoid, 5.23, 0.0);
+  events.push_back({5230 * kMs, "gps", fix(5230 * kMs, back.lat, back.lon, kGeoid)});
+  events.push_back({3720 * kMs, "sonar", ping(3720 * kMs, 3333)});
+  std::stable_sort(events.begin(), events.end(),
+                   [](const Event& a, const Event& b) { return a.t < b.t; });
+
+  const auto run = [&](std::optional<std::int64_t> tick_phase) {
+    PosePipeline p{PoseConfig{}};
+    Collector c;
+    p.add_ray_sink(c.sink());
+    std::int64_t next_tick = tick_phase.value_or(0);
+    for (const Event& e : events) {
+      while (tick_phase && next_tick < e.t) {
+        p.advance(next_tick);
+        next_tick += 250 * kMs;
+      }
+      p.ingest(e.device, e.record);
+    }
+    p.flush();
+    return std::make_pair(std::move(c.rays), p.rays());
+  };
+  const auto [a, a_counts] = run(0);
+  const auto [b, b_counts] = run(220 * kMs);
+  const auto [c, c_counts] = run(std::nullopt);
+  ASSERT_GT(a_counts.waited_out, 5u);  // the rays of the outage's start waited out
+  ASSERT_EQ(a.size(), b.size());
+  ASSERT_EQ(a.size(), c.size());
+  EXPECT_EQ(a_counts.waited_out, b_counts.waited_out);
+  EXPECT_EQ(a_counts.waited_out, c_counts.waited_out);
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    for (const auto* other : {&b, &c}) {
+      const mapping::PlacedRay& x = a[i];
+      const mapping::PlacedRay& y = (*other)[i];
+      ASSERT_EQ(x.time_ns, y.time_ns) << i;
+      ASSERT_EQ(x.origin.x, y.origin.x) << "ray " << i << " at " << x.time_ns - kUtcEpochNs;
+      ASSERT_EQ(x.origin.y, y.origin.y) << i;
+      ASSERT_EQ(x.direction.x, y.direction.x) << i;
+      ASSERT_EQ(x.sigma_m, y.sigma_m) << i;
+    }
+  }
+}
+
 TEST(PosePipeline, SonarLatencyMovesThePingBack) {
   PoseConfig config = absolute_config();
   config.latency.sonar_ms = 100.0;
@@ -228,6 +300,24 @@ TEST(PosePipeline, MemoryStaysBoundedOnALongDive) {
   }
 }
 
+// Two frames in one read share its receive time: when the laptop reads late (a loaded machine,
+// a replay), both pings are rays, none is lost as a "duplicate".
+TEST(PosePipeline, TwoPingsOfOneReadAreBothPlaced) {
+  PosePipeline p(absolute_config());
+  Collector c;
+  p.add_ray_sink(c.sink());
+  p.ingest("tether", rov_fix(0, 0.0, 0.0));
+  p.ingest("rov", rov(0, 10.0, 90.0));
+  EXPECT_EQ(p.ingest("sonar", ping(500 * kMs, 3200)).kind, Kind::accepted);
+  EXPECT_EQ(p.ingest("sonar", ping(500 * kMs, 3232)).kind, Kind::accepted);
+  p.ingest("tether", rov_fix(kSecond, 1.0, 0.0));
+  p.ingest("rov", rov(kSecond, 11.0, 90.0));
+  ASSERT_EQ(c.rays.size(), 2u);
+  EXPECT_EQ(c.rays[0].origin.x, c.rays[1].origin.x);
+  EXPECT_NE(c.rays[0].direction.y, c.rays[1].direction.y);  // two bearings
+  EXPECT_EQ(p.sonar_counters().rejected_total(), 0u);
+}
+
 // ---- ping rejections: counted, logged, never placed ----
 
 class PingRejections : public ::testing::Test {
@@ -253,7 +343,6 @@ class PingRejections : public ::testing::Test {
 
 TEST_F(PingRejections, EachIsCountedAndNoneIsPlaced) {
   const std::int64_t t = 2 * kSecond;
-  expect_rejected(ping(kSecond, 3200), Rejection::duplicate);
   expect_rejected(ping(kSecond - 1, 3200), Rejection::out_of_order);
   expect_rejected(ping(-1, 3200), Rejection::bad_time);
   expect_rejected(ping(t, 6400), Rejection::out_of_range);

@@ -47,8 +47,12 @@ tl::expected<RovState, UnknownReason> PosePipeline::state_now() const {
 
 IngestOutcome PosePipeline::ingest(std::string_view device, const protocol::Record& record) {
   const protocol::RxTime rx = protocol::record_time(record);
-  if (rx.steady_ns >= 0 && rx.steady_ns <= PoseEstimator::kMaxTimeNs) {
-    now_ = std::max(now_, rx.steady_ns);
+  if (rx.steady_ns >= 0 && rx.steady_ns <= PoseEstimator::kMaxTimeNs && rx.steady_ns > now_) {
+    // Time moved on: the rays whose wait ran out by now leave first, with what arrived before
+    // this record, exactly as a timer tick at this time would have placed them. So a waited-out
+    // ray sees the records received before its deadline, whenever the caller's clock ticks.
+    now_ = rx.steady_ns;
+    drain(false);
   }
   IngestOutcome outcome;
   if (device == to_string(Source::sonar)) {
@@ -95,9 +99,8 @@ IngestOutcome PosePipeline::on_ping(const protocol::SonarPing& ping) {
                        fmt::format("ping {:.3f} s older than the previous one",
                                    static_cast<double>(last_ping_t_ - *t) * 1e-9));
   }
-  if (*t == last_ping_t_) {
-    return reject_ping(Rejection::duplicate, "ping at the same receive time as the previous one");
-  }
+  // A ping at the previous one's receive time is the next frame of the same read (the laptop
+  // read two at once): a ping of its own, placed with the state at that time, never dropped.
   if ((ping.head_status & protocol::SonarPing::kStatusMotErr) != 0) {
     return reject_ping(Rejection::head_fault,
                        "the head reports a motor error (MotErr): the bearing is not to be trusted");
