@@ -166,11 +166,15 @@ TEST(Daemon, BadRequestsGetErrorsAndTheConnectionStaysOpen) {
     EXPECT_FALSE((*reply)["message"].get<std::string>().empty());
   }
   EXPECT_TRUE(client->request({{"cmd", "status"}}, "STATUS"));
-  // The client limit: the 4th connection gets an ERROR and is closed.
+  // The client limit: with every slot held by a watching client (none idle to make room,
+  // test_daemon_limits_e2e), the 4th connection gets an ERROR and is closed.
   auto c2 = test::ApiTestClient::connect(d.port(), 2s);
   auto c3 = test::ApiTestClient::connect(d.port(), 2s);
   ASSERT_TRUE(c2 && c3);
   ASSERT_TRUE(c2->read_json() && c3->read_json());
+  for (auto* c : {&*client, &*c2, &*c3}) {
+    ASSERT_TRUE(c->request({{"cmd", "watch"}, {"streams", {"device"}}}, "WATCH"));
+  }
   auto c4 = test::ApiTestClient::connect(d.port(), 2s);
   ASSERT_TRUE(c4);
   auto refused = c4->read_json();
