@@ -404,11 +404,16 @@ TEST(McapRead, NamesWhatIsWrongWithAMalformedRecord) {
   ASSERT_TRUE(r);
   EXPECT_TRUE(c.messages.empty());
   ASSERT_EQ(c.issues.size(), 3u);
+  // A definition that does not parse is damage (a recovery leaves it out); a message on a
+  // channel never defined is only skipped.
   EXPECT_EQ(c.issues[0],
-            "Channel: topic length 4000000 runs past the 8-byte record (record skipped)");
+            "17 bytes unreadable from offset 26 (Channel: topic length 4000000 runs past the "
+            "8-byte record); skipped");
   EXPECT_EQ(c.issues[1], "Message on channel 1, not defined before it (record skipped)");
-  EXPECT_EQ(c.issues[2], "Schema: id 0 is reserved (record skipped)");
-  EXPECT_EQ(r->skipped_records, 3u);
+  EXPECT_NE(c.issues[2].find("(Schema: id 0 is reserved); skipped"), std::string::npos)
+      << c.issues[2];
+  EXPECT_EQ(r->skipped_records, 1u);
+  EXPECT_EQ(r->damaged_count, 2u);
 }
 
 TEST(McapRead, StopsQuietlyAtZeroFilledSpace) {

@@ -144,13 +144,25 @@ class Scanner {
   }
   void skipped(std::uint64_t offset, const std::string& why) {
     ++r_.skipped_records;
-    damaged_seen_ = true;  // what it defined may be missed later: the summary may have it
     issue(offset, why + " (record skipped)");
   }
-  void damage(std::uint64_t offset, std::uint64_t length, std::string why) {
+  // A top-level Schema or Channel that does not parse: damage (what it defined may be needed
+  // later, and the summary may have it), left out of a recovered file.
+  void damaged_definition(const RecordView& rec, std::uint64_t file_offset,
+                          const std::string& why) {
+    if (rec.offset != file_offset) return skipped(file_offset, why);  // inside a good chunk
+    dropped_ = true;
+    damage(file_offset, rec.end() - rec.offset, why, /*chain_broken=*/false);
+  }
+  // `chain_broken`: the bytes were not records at all (zeros, garbage, a bad chunk): until the
+  // next good chunk, what looks like a record is suspect.
+  void damage(std::uint64_t offset, std::uint64_t length, std::string why,
+              bool chain_broken = true) {
     damaged_seen_ = true;
-    suspect_ = true;
-    orphans_ = true;  // Message Indexes right after belonged to what was lost
+    if (chain_broken) {
+      suspect_ = true;
+      orphans_ = true;  // Message Indexes right after belonged to what was lost
+    }
     DamagedRegion d{offset, length, std::move(why)};
     ++r_.damaged_count;
     r_.damaged_bytes += length;
@@ -312,9 +324,10 @@ class Scanner {
       default: {
         const std::uint64_t skipped_before = r_.skipped_records;
         replaced_ = false;
+        dropped_ = false;
         if (inner(rec, MessagePosition{false, 0, rec.offset}, rec.offset)) {
           // A definition the summary corrected was handed on as restored: not this one.
-          return kept(r_.skipped_records == skipped_before && !replaced_);
+          return kept(r_.skipped_records == skipped_before && !replaced_ && !dropped_);
         }
         v_.on_record(rec);
         return Kept::yes;
@@ -355,18 +368,19 @@ class Scanner {
       case Opcode::schema: {
         auto s = parse_schema(rec.body);
         if (!s) {
-          skipped(file_offset, s.error);
+          damaged_definition(rec, file_offset, s.error);
           return true;
         }
         if (const auto copy = summary_schemas_.find(s.value->id);
-            copy != summary_schemas_.end() && !(copy->second == *s.value)) {
+            copy != summary_schemas_.end() && !(copy->second == *s.value) &&
+            r_.schemas.count(s.value->id) == 0) {
           issue(file_offset, fmt::format("Schema {} differs from the summary's copy: damaged; "
                                          "the summary's is used",
                                          s.value->id));
           damaged_seen_ = true;
           replaced_ = true;
           s.value = copy->second;
-          if (r_.schemas.count(s.value->id) == 0) v_.on_restored_schema(copy->second);
+          v_.on_restored_schema(copy->second);
         }
         auto [it, added] = r_.schemas.emplace(s.value->id, *s.value);
         if (added) {
@@ -380,18 +394,19 @@ class Scanner {
       case Opcode::channel: {
         auto c = parse_channel(rec.body);
         if (!c) {
-          skipped(file_offset, c.error);
+          damaged_definition(rec, file_offset, c.error);
           return true;
         }
         if (const auto copy = summary_channels_.find(c.value->id);
-            copy != summary_channels_.end() && !(copy->second == *c.value)) {
+            copy != summary_channels_.end() && !(copy->second == *c.value) &&
+            r_.channels.count(c.value->id) == 0) {
           issue(file_offset, fmt::format("Channel {} differs from the summary's copy: damaged; "
                                          "the summary's ({}) is used",
                                          c.value->id, copy->second.topic));
           damaged_seen_ = true;
           replaced_ = true;
           c.value = copy->second;
-          if (r_.channels.count(c.value->id) == 0) v_.on_restored_channel(copy->second);
+          v_.on_restored_channel(copy->second);
         }
         if (c.value->schema_id != 0 && r_.schemas.count(c.value->schema_id) == 0 &&
             !restore_schema(c.value->schema_id)) {
@@ -505,6 +520,7 @@ class Scanner {
   bool damaged_seen_ = false;
   bool suspect_ = false;   // since the last damage, no chunk verified yet
   bool replaced_ = false;  // the record just read was replaced by the summary's copy
+  bool dropped_ = false;   // the record just read was damaged
   bool orphans_ = false;
   std::optional<std::uint64_t> data_end_at_;
   std::map<std::uint16_t, Schema> summary_schemas_;
