@@ -194,6 +194,7 @@ void ApiServer::start() {
     return;
   }
   running_ = true;
+  if (on_listening_) on_listening_(bound_port_);
   accept_next();
 }
 

@@ -4,6 +4,7 @@
 #include <csignal>
 #include <filesystem>
 #include <system_error>
+#include <vector>
 
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
@@ -12,6 +13,7 @@
 #include "cavemap/daemon/fill_service.hpp"
 #include "cavemap/daemon/map_api.hpp"
 #include "cavemap/daemon/map_worker.hpp"
+#include "cavemap/daemon/nmea_output.hpp"
 #include "cavemap/daemon/pose_component.hpp"
 #include "cavemap/daemon/storage_guard.hpp"
 #include "cavemap/daemon/usb_hotplug.hpp"
@@ -20,15 +22,28 @@
 #include "cavemap/mapping/map_file.hpp"
 #include "cavemap/mapping/placed_ray_codec.hpp"
 #include "cavemap/protocol/acqlog/channel_layout.hpp"
+#include "cavemap/protocol/api/port_file.hpp"
 #include "cavemap/protocol/api/version.hpp"
 #include "cavemap/protocol/common/log.hpp"
 #include "cavemap/protocol/record_json.hpp"
+#include "pose_track_log.hpp"
 
 #ifndef CAVEMAP_VERSION
 #define CAVEMAP_VERSION "0.0.0"
 #endif
 
 namespace cavemap::daemon {
+namespace {
+
+// docs/api.md, "Which port": the port the API got, for the clients of a daemon on api.port 0.
+void write_port_file(const std::filesystem::path& state_dir, unsigned port, spdlog::logger& log) {
+  const std::string text = protocol::api::format_port_file(port);
+  const std::vector<std::uint8_t> bytes(text.begin(), text.end());
+  const auto w = mapping::write_file_atomically(state_dir / protocol::api::kPortFileName, bytes);
+  if (!w) log.warn("cannot tell the API's port in the state directory: {}", w.error());
+}
+
+}  // namespace
 
 App::App(DaemonConfig config)
     : config_(std::move(config)),
@@ -56,6 +71,7 @@ int App::run() {
                                    {"proto_major", protocol::api::kProtoMajor},
                                    {"proto_minor", protocol::api::kProtoMinor}};
   api_ = std::make_unique<ApiServer>(io_, config_.api, greeting);
+  api_->on_listening([this](unsigned port) { write_port_file(config_.state_dir, port, *log_); });
   // The API's port first: a daemon nobody can reach must not open the devices (and take the
   // bytes of the one that can). systemd restarts it after RestartSec.
   if (auto listening = api_->listen(); !listening) {
@@ -168,7 +184,14 @@ void App::make_components() {
     auto pose = std::make_unique<PoseComponent>(*context_);
     if (map != nullptr) connect_pose_to_map(*pose, *map, *acquisition_log);
     connect_pose_to_viewer(*pose, *live_viewer);
+    log_pose_track(*pose, *acquisition_log);
+    // The ROV's position for chart plotters (docs/georeferencing.md); after the pose estimator
+    // in start order, so it stops first.
+    PositionSource position = estimated_position_of(*pose);
     components_.push_back(std::move(pose));
+    if (config_.nmea.enabled) {
+      components_.push_back(std::make_unique<NmeaOutput>(*context_, std::move(position)));
+    }
   }
 }
 
@@ -326,6 +349,8 @@ void App::request_stop(std::string_view why) {
   boost::system::error_code ignored;
   signals_.cancel(ignored);
   if (api_) api_->stop();
+  std::error_code ec;
+  std::filesystem::remove(config_.state_dir / protocol::api::kPortFileName, ec);
   for (auto& s : sessions_) s->stop();
   // Reverse order: the log, started first, stops last and records the devices' last words.
   for (auto it = components_.rbegin(); it != components_.rend(); ++it) (*it)->stop();

@@ -24,6 +24,8 @@ add_executable(cavemap-bench
   # The map's API (issue 10).
   bench_map_api.cpp
   bench_survey_accuracy.cpp
+  # Georeferenced exports (docs/georeferencing.md).
+  bench_georef.cpp
   # The live viewer (issue 20).
   bench_viewer.cpp
 )

@@ -6,7 +6,21 @@ add_dependencies(test_acqlog_e2e cavemapd cavemap)
 cavemap_add_gtest(test_gps_e2e LABEL e2e SOURCES test_gps_e2e.cpp TIMEOUT 60)
 add_dependencies(test_gps_e2e cavemapd)
 cavemap_add_gtest(test_pose_e2e LABEL e2e SOURCES test_pose_e2e.cpp)
+# The NMEA output read by gpsd and gpspipe (docs/georeferencing.md).
+cavemap_add_gtest(test_nmea_e2e LABEL e2e SOURCES test_nmea_e2e.cpp TIMEOUT 90)
+add_dependencies(test_nmea_e2e cavemapd)
+# The GIS exports read back by GDAL/OGR and CloudCompare (docs/georeferencing.md).
+cavemap_add_gtest(test_georef_export LABEL e2e SOURCES test_georef_export.cpp TIMEOUT 120
+  LIBS PkgConfig::GEOGRAPHICLIB)
+add_dependencies(test_georef_export cavemap)
 add_dependencies(test_pose_e2e cavemapd)
+# The daemon's pose against the simulator's true track (two pool stations at 8x, about 20 s).
+# Its bounds for moving phases allow for scheduling delays; like the survey, it takes both of
+# CI's cores so that ctest runs nothing beside it.
+cavemap_add_gtest(test_pose_track_e2e LABEL e2e SOURCES test_pose_track_e2e.cpp TIMEOUT 180
+  WHOLE)
+add_dependencies(test_pose_track_e2e cavemapd)
+set_tests_properties(test_pose_track_e2e PROPERTIES PROCESSORS 2)
 cavemap_add_gtest(test_videoray_e2e LABEL e2e SOURCES test_videoray_daemon.cpp TIMEOUT 120)
 add_dependencies(test_videoray_e2e cavemapd)
 cavemap_add_gtest(test_import_v4log LABEL e2e TIMEOUT 120
@@ -17,8 +31,13 @@ cavemap_add_gtest(test_cli_fill LABEL e2e SOURCES test_cli_fill.cpp LIBS cavemap
 add_dependencies(test_cli_fill cavemap cavemapd)
 # The short pool survey through cavemapd (cavemap demo), its accuracy and its reproducibility.
 # WHOLE: its three cases share one survey run; one process runs it once, not three times.
-cavemap_add_gtest(test_survey_e2e LABEL e2e SOURCES test_survey_e2e.cpp TIMEOUT 420 WHOLE)
+cavemap_add_gtest(test_survey_e2e LABEL e2e SOURCES test_survey_e2e.cpp TIMEOUT 420 WHOLE
+  LIBS PkgConfig::GEOGRAPHICLIB)
 add_dependencies(test_survey_e2e cavemapd cavemap)
+# Its simulated head renders pings on a thread of its own and drops what it cannot render in
+# time, so the map it measures depends on the CPU it gets: it takes both of CI's cores, and
+# ctest starts nothing else beside it (docs/testing.md).
+set_tests_properties(test_survey_e2e PROPERTIES PROCESSORS 2)
 # A hostile local user: unbounded requests, shutdown during them, every connection slot held,
 # broken configuration files, two devices on one port, two daemons on one set of devices.
 cavemap_add_gtest(test_daemon_limits_e2e LABEL e2e SOURCES test_daemon_limits.cpp

@@ -11,6 +11,7 @@
 #include <optional>
 #include <random>
 #include <sstream>
+#include <string_view>
 
 #include <boost/asio/executor_work_guard.hpp>
 
@@ -55,6 +56,11 @@ TempDir::~TempDir() {
   std::filesystem::remove_all(path_, ec);
 }
 
+bool in_ci() {
+  const char* ci = std::getenv("CI");
+  return ci != nullptr && *ci != '\0' && std::string_view(ci) != "false";
+}
+
 std::filesystem::path bin_dir() {
   return CAVEMAP_TEST_BIN_DIR;
 }
@@ -62,19 +68,26 @@ std::filesystem::path source_dir() {
   return CAVEMAP_TEST_SOURCE_DIR;
 }
 
-unsigned free_tcp_port() {
-  const int s = ::socket(AF_INET, SOCK_STREAM, 0);
+RefusingPort::RefusingPort() {
+  fd_ = ::socket(AF_INET, SOCK_STREAM | SOCK_CLOEXEC, 0);
   sockaddr_in a{};
   a.sin_family = AF_INET;
   a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
   socklen_t len = sizeof a;
-  unsigned port = 0;
-  if (::bind(s, reinterpret_cast<sockaddr*>(&a), sizeof a) == 0 &&
-      ::getsockname(s, reinterpret_cast<sockaddr*>(&a), &len) == 0) {
-    port = ntohs(a.sin_port);
+  if (fd_ >= 0 && ::bind(fd_, reinterpret_cast<sockaddr*>(&a), sizeof a) == 0 &&
+      ::getsockname(fd_, reinterpret_cast<sockaddr*>(&a), &len) == 0) {
+    port_ = ntohs(a.sin_port);
   }
-  ::close(s);
-  return port;
+  EXPECT_NE(port_, 0u) << "cannot bind a socket on 127.0.0.1";
+}
+
+RefusingPort::~RefusingPort() {
+  if (fd_ >= 0) ::close(fd_);
+}
+
+unsigned recently_free_tcp_port() {
+  RefusingPort held;
+  return held.port();
 }
 
 std::string read_file(const std::filesystem::path& p) {

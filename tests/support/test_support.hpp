@@ -3,6 +3,7 @@
 // directories, paths of built binaries and of the source tree.
 
 #include <chrono>
+#include <cstdlib>
 #include <filesystem>
 #include <functional>
 #include <string>
@@ -35,13 +36,36 @@ class TempDir {
   std::filesystem::path path_;
 };
 
+// Whether this is a CI run: CI set to anything but "" or "false" (.ci/run sets CI=true). There
+// a test that cannot run because the machine lacks something set-up should have installed
+// fails instead of skipping, so that a green CI run never hides a missing package.
+[[nodiscard]] bool in_ci();
+
 // Directory of the built executables (cavemapd, cavemap), from CMake.
 [[nodiscard]] std::filesystem::path bin_dir();
 // The project's source tree, from CMake (for reference files and the sample config).
 [[nodiscard]] std::filesystem::path source_dir();
 
-// A TCP port that was free a moment ago on 127.0.0.1.
-[[nodiscard]] unsigned free_tcp_port();
+// A port on 127.0.0.1 that refuses connections for as long as this object lives: bound by
+// this process and never listened on, so no other process can take it meanwhile (for testing
+// "no daemon there" without guessing a free port).
+class RefusingPort {
+ public:
+  RefusingPort();
+  ~RefusingPort();
+  RefusingPort(const RefusingPort&) = delete;
+  RefusingPort& operator=(const RefusingPort&) = delete;
+  [[nodiscard]] unsigned port() const { return port_; }
+
+ private:
+  int fd_ = -1;
+  unsigned port_ = 0;
+};
+
+// A port the kernel just gave out and took back, for programs (gpsd) that cannot be told to
+// take any free port and say which, as cavemapd can. Another process may take it meanwhile:
+// the caller checks that the program answers there and tries again if not.
+[[nodiscard]] unsigned recently_free_tcp_port();
 
 // Reads a whole file; empty if missing.
 [[nodiscard]] std::string read_file(const std::filesystem::path& p);
@@ -52,3 +76,16 @@ std::string run_cavemap(const std::vector<std::string>& args, const std::filesys
                         int expect_rc = 0);
 
 }  // namespace cavemap::test
+
+// In a test body or SetUp: when `ready` is false, skip with `why` (which must name what is
+// missing and where it comes from), or, in CI, fail with it (docs/testing.md, "Skips").
+#define CAVEMAP_REQUIRE_SETUP(ready, why)                                                   \
+  do {                                                                                      \
+    if (!(ready)) {                                                                         \
+      if (::cavemap::test::in_ci()) {                                                       \
+        FAIL() << "CI=" << std::getenv("CI") << ": a missing set-up is a failure: " << why; \
+      } else {                                                                              \
+        GTEST_SKIP() << why;                                                                \
+      }                                                                                     \
+    }                                                                                       \
+  } while (false)

@@ -90,21 +90,12 @@ struct MapApiTest : testing::Test, test::DaemonCore {
     }
     const auto deadline = std::chrono::steady_clock::now() + 20s;
     while (std::chrono::steady_clock::now() < deadline) {
-      const auto s = worker->stats();
-      if (s.rays_integrated >= n && s.queue_length == 0) {
-        // Integrated; the publication that follows (within publish_interval, 20 ms) holds it.
-        // If it already happened nothing is dirty and no other comes: bounded wait, then go on.
-        const auto published = s.publications;
-        const auto until = std::chrono::steady_clock::now() + 200ms;
-        while (worker->stats().publications == published &&
-               std::chrono::steady_clock::now() < until) {
-          std::this_thread::sleep_for(2ms);
-        }
-        return;
-      }
+      // Integrated and in the snapshot readers get (the worker publishes within
+      // publish_interval of integrating).
+      if (worker->stats().rays_published >= n) return;
       std::this_thread::sleep_for(5ms);  // polling a worker thread; nothing here is timing
     }
-    FAIL() << "rays not integrated in time";
+    FAIL() << "rays not integrated and published in time";
   }
   // The connection is still usable after an ERROR.
   static void still_open(test::ApiTestClient& c) {
@@ -412,8 +403,8 @@ TEST_F(MapApiTest, AClientThatNeverReadsIsDroppedWhileTheMapAndOthersCarryOn) {
   feed(0, 1);
   auto sleeper = client();
   auto reader = client();
-  // Slices of 360 × 360 cells (173 kB of base64, under the 192 kB a reply may take with this
-  // queue bound); the sleeper never reads its replies.
+  // Slices of 36 m × 36 m, clipped to the map's 330 × 292 cells there (128 kB of base64, under
+  // the 192 kB a reply may take with this queue bound); the sleeper never reads its replies.
   const json big = {
       {"cmd", "slice"}, {"axis", "x"}, {"position", 0.05}, {"bounds", {-18, -18, 18, 18}}};
   const std::uint64_t dropped0 = on_loop([this] { return api->dropped_clients(); });
@@ -444,6 +435,8 @@ TEST_F(MapApiTest, AClientThatNeverReadsIsDroppedWhileTheMapAndOthersCarryOn) {
     }
     dropped = on_loop([this] { return api->dropped_clients(); }) > dropped0;
   }
+  // A send that failed ended the loop: the server closed the sleeper after counting the drop.
+  dropped = on_loop([this] { return api->dropped_clients(); }) > dropped0;
   EXPECT_TRUE(dropped) << "the sleeper's queue is bounded: it must be dropped";
   EXPECT_GT(on_loop([this] { return map_api->status()->at("refused_busy").get<std::uint64_t>(); }),
             0U)
@@ -649,7 +642,7 @@ TEST_F(MapApiTest, CliSlicesAndExportsTheLiveMapAndMapFiles) {
   r = cavemap_cli("export " + from_file + " -o " + (d / "m.obj").string());
   EXPECT_EQ(r.status, 1) << r.out;
   EXPECT_NE(r.out.find("cannot tell the format"), std::string::npos) << r.out;
-  r = cavemap_cli(
-      fmt::format("export --port {} -o {}", test::free_tcp_port(), (d / "x.ply").string()));
+  const test::RefusingPort nobody;
+  r = cavemap_cli(fmt::format("export --port {} -o {}", nobody.port(), (d / "x.ply").string()));
   EXPECT_EQ(r.status, 1) << r.out;
 }

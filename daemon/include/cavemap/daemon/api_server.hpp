@@ -84,6 +84,11 @@ class ApiServer {
   ~ApiServer();
 
   void add_command(std::string name, Command command);
+  // Called on the loop when start() begins accepting clients, with the port it got: the
+  // configured one, or the kernel's choice when api.port is 0.
+  void on_listening(std::function<void(unsigned port)> handler) {
+    on_listening_ = std::move(handler);
+  }
   // Binds and listens, once: an error (the port taken, an address not this machine's) names
   // what failed. cavemapd exits on it rather than run unreachable (docs/api.md).
   [[nodiscard]] tl::expected<void, std::string> listen();
@@ -119,6 +124,7 @@ class ApiServer {
   std::uint64_t dropped_clients_ = 0;
   std::uint64_t evicted_clients_ = 0;
   bool running_ = false;
+  std::function<void(unsigned)> on_listening_;
 };
 
 }  // namespace cavemap::daemon
