@@ -1,6 +1,7 @@
 #include "cavemap/daemon/viewer_component.hpp"
 
 #include <algorithm>
+#include <atomic>
 
 #include <boost/asio/post.hpp>
 #include <boost/asio/steady_timer.hpp>
@@ -32,6 +33,10 @@ constexpr auto kTrackInterval = std::chrono::seconds(15);
 constexpr std::size_t kSceneBeams = 16;
 constexpr std::size_t kMaxLogCloudPoints = 250'000;
 constexpr int kMaxGridSide = 1024;
+// The plan slice logged at stop is read on the loop while the daemon stops: an eighth of the
+// served bound (2,048 × 2,048 cells, a 205 m square at 0.1 m; about 0.1 s), so SIGTERM still
+// stops within a second. A wider map's last periodic slice stands.
+constexpr std::uint64_t kMaxStopGridCells = std::uint64_t{1} << 22;
 constexpr double kGpsSigmaPerHdop = 3.0;  // metres of 1-sigma per unit of HDOP
 
 // A derived message's log times: its own UTC time, and the monotonic time it was logged.
@@ -45,8 +50,11 @@ struct MapMessages {
   int factor = 1;
 };
 
+// The slice reads at most `max_cells` cells (none when the plane holds more) and stops when
+// `cancel` is raised.
 MapMessages build_map_messages(const mapping::MapSnapshot& snap, std::int64_t utc_ns,
-                               std::optional<double> depth, std::size_t max_points) {
+                               std::optional<double> depth, std::size_t max_points,
+                               std::uint64_t max_cells, const std::atomic<bool>* cancel) {
   MapMessages out;
   fox::CloudOptions options;
   options.max_points = max_points;
@@ -56,6 +64,8 @@ MapMessages build_map_messages(const mapping::MapSnapshot& snap, std::int64_t ut
   out.factor = cloud.factor;
   if (const auto box = mapping::known_cell_box(snap)) {
     mapping::SliceRequest req;
+    req.max_cells = max_cells;
+    req.cancel = cancel;
     const double res = snap.resolution();
     const double lo = box->lo.z * res, hi = (box->hi.z + 1) * res;
     req.position_m = std::clamp(depth.value_or(0.5 * (lo + hi)), lo, hi - 0.5 * res);
@@ -130,7 +140,8 @@ void ViewerComponent::stop() {
       const std::int64_t t = drivers::now().utc_ns;
       std::optional<double> depth;
       if (live_.pose()) depth = live_.pose()->state.position.z;
-      const MapMessages m = build_map_messages(*snap, t, depth, kMaxLogCloudPoints);
+      const MapMessages m =
+          build_map_messages(*snap, t, depth, kMaxLogCloudPoints, kMaxStopGridCells, nullptr);
       log_.log_json(fox::kMapPoints.topic, fox::kPointCloud, fox::schema(fox::kPointCloud),
                     log_time(t), m.cloud);
       if (!m.grid.empty()) {
@@ -233,7 +244,8 @@ void ViewerComponent::log_map() {
   boost::asio::io_context& io = context_.io;
   const bool queued = log_work_.submit([this, alive = alive_, snap, depth, max_points, &io] {
     const std::int64_t t = drivers::now().utc_ns;
-    auto m = std::make_shared<MapMessages>(build_map_messages(*snap, t, depth, max_points));
+    auto m = std::make_shared<MapMessages>(build_map_messages(
+        *snap, t, depth, max_points, mapping::kMaxServedSliceCells, log_work_.cancel_flag()));
     boost::asio::post(io,
                       [this, alive, m, t, version = snap->version(), lineage = snap->lineage()] {
                         if (!*alive) return;

@@ -39,6 +39,13 @@ void write_wide_map(const fs::path& file) {
   ASSERT_TRUE(mapping::write_file_atomically(file, mapping::encode_map(m.snapshot())));
 }
 
+// A test daemon's configuration: its NMEA output on any free port, since the default 10110 is
+// one for the whole machine and tests run daemons side by side.
+nlohmann::json config_of(nlohmann::json config) {
+  config["nmea"]["port"] = 0;
+  return config;
+}
+
 // Polls `done` (a request to the daemon) until it holds or `timeout` passes.
 bool eventually(const std::function<bool()>& done, std::chrono::milliseconds timeout) {
   const auto deadline = Clock::now() + timeout;
@@ -57,7 +64,7 @@ bool eventually(const std::function<bool()>& done, std::chrono::milliseconds tim
 TEST(DaemonLimits, SigtermStopsWithinOneSecondWhateverTheMapApiIsDoing) {
   test::DaemonProcess d;
   write_wide_map(d.state_dir() / "map.cvm");
-  ASSERT_TRUE(d.start(nlohmann::json::object())) << d.error();
+  ASSERT_TRUE(d.start(config_of(nlohmann::json::object()))) << d.error();
   auto api = d.connect();
   ASSERT_TRUE(api) << d.output();
   // The worker has loaded the map: its known extent is the wide one.
@@ -130,7 +137,7 @@ TEST(DaemonSecrets, TheTokenStaysOutOfLogsAndOffTheCommandLine) {
   test::DaemonProcess d;
   const std::string token = "k7Qx-not-for-the-log-3f9a";
   const fs::path config = d.dir() / "cavemapd.json";
-  std::ofstream(config) << nlohmann::json{{"api", {{"token", token}}}}.dump();
+  std::ofstream(config) << config_of({{"api", {{"token", token}}}}).dump();
   fs::permissions(config, fs::perms::owner_read | fs::perms::owner_write | fs::perms::group_read |
                               fs::perms::others_read);
   ASSERT_TRUE(d.start_file(config)) << d.error();
@@ -194,7 +201,7 @@ TEST(DaemonSecrets, TheTokenStaysOutOfLogsAndOffTheCommandLine) {
 // client still gets in, the longest-idle one making room; watching clients are never evicted.
 TEST(DaemonConnections, IdleClientsInEverySlotDoNotLockOutAFreshOne) {
   test::DaemonProcess d;
-  ASSERT_TRUE(d.start(nlohmann::json::object())) << d.error();
+  ASSERT_TRUE(d.start(config_of(nlohmann::json::object()))) << d.error();
   auto first = d.connect();
   ASSERT_TRUE(first) << d.output();
   ASSERT_TRUE(first->request({{"cmd", "watch"}, {"streams", {"device"}}}, "WATCH"));
@@ -270,7 +277,7 @@ TEST(DaemonDevices, OnePortOneDeviceOneDaemon) {
 
   // The first daemon has the sonar; a second with the same config cannot bind the same port.
   test::DaemonProcess a;
-  const nlohmann::json config = {{"devices", {{"sonar", raw(dir / "sonar")}}}};
+  const nlohmann::json config = config_of({{"devices", {{"sonar", raw(dir / "sonar")}}}});
   ASSERT_TRUE(a.start(config)) << a.error();
   auto api = a.connect();
   ASSERT_TRUE(api) << a.output();

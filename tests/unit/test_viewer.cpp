@@ -1,12 +1,16 @@
 // The live viewer's parts without a network: the page's binary frames, Foxglove's messages and
 // schemas, the file table, the token check, the live model, and the api.http configuration.
 
+#include <atomic>
 #include <bit>
+#include <chrono>
 #include <cmath>
 #include <cstring>
 #include <fstream>
+#include <future>
 #include <map>
 #include <set>
+#include <thread>
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
@@ -18,6 +22,7 @@
 #include "cavemap/viewer/page_frames.hpp"
 #include "cavemap/viewer/viewer_server.hpp"
 #include "cavemap/viewer/web_files.hpp"
+#include "cavemap/viewer/work_thread.hpp"
 #include "test_support.hpp"
 
 using namespace cavemap;
@@ -355,4 +360,37 @@ TEST(ViewerConfig, HttpDefaultsAndTheTokenRule) {
             "api.http.update_interval_ms: 10 is out of range (50..60000)");
   auto off = daemon::parse_config(R"({"api":{"http":{"enabled":false,"bind":"0.0.0.0"}}})");
   EXPECT_TRUE(off) << "a disabled viewer needs no token";
+}
+
+// stop() never waits out a slice: it raises the flag a running job's slice checks, then joins.
+// The job waits (a bounded time) for the flag before slicing, so the slice sees it from its
+// first row: without the flag it would read its 31 million cells and succeed.
+TEST(ViewerWorkThread, StopCancelsTheRunningSlice) {
+  mapping::OctreeMap map;
+  map.set(CellKey{-2800, -2800, 0}, 200);
+  map.set(CellKey{2800, 2800, 0}, 200);
+  const mapping::MapSnapshot snap = map.snapshot();
+  viewer::WorkThread work;
+  work.start();
+  std::promise<void> started;
+  std::promise<std::string> outcome;
+  const std::atomic<bool>* cancel = work.cancel_flag();
+  ASSERT_TRUE(work.submit([&, cancel] {
+    started.set_value();
+    const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(10);
+    while (!cancel->load() && std::chrono::steady_clock::now() < until) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(1));  // waiting for stop()'s flag
+    }
+    mapping::SliceRequest req;
+    req.position_m = 0.05;
+    req.factor = 8;
+    req.max_cells = mapping::kMaxServedSliceCells;
+    req.cancel = cancel;
+    const auto s = mapping::extract_slice(snap, req);
+    outcome.set_value(s ? std::string("a slice of ") + std::to_string(s->width) + " pixels"
+                        : s.error());
+  }));
+  started.get_future().wait();
+  work.stop();
+  EXPECT_EQ(outcome.get_future().get(), "cancelled");
 }

@@ -253,8 +253,9 @@ void FoxgloveSession::pump_map() {
   last_map_ = now;
   boost::asio::io_context& io = state_.io;
   SliceCache& cache = state_.slice_cache;
-  const bool queued =
-      state_.work.submit([weak = weak_from_this(), snap, do_points, do_slice, depth, &io, &cache] {
+  const std::atomic<bool>* cancel = state_.work.cancel_flag();
+  const bool queued = state_.work.submit(
+      [weak = weak_from_this(), snap, do_points, do_slice, depth, &io, &cache, cancel] {
         const std::int64_t t = utc_now_ns();
         std::string cloud, grid;
         if (do_points) {
@@ -267,6 +268,8 @@ void FoxgloveSession::pump_map() {
           if (box) {
             mapping::SliceRequest req;
             req.axis = mapping::SliceAxis::z;
+            req.max_cells = mapping::kMaxServedSliceCells;  // bounded work; stop() cancels
+            req.cancel = cancel;
             const double res = snap->resolution();
             const double lo = box->lo.z * res, hi = (box->hi.z + 1) * res;
             req.position_m = std::clamp(depth.value_or(0.5 * (lo + hi)), lo, hi - 0.5 * res);

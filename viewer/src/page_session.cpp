@@ -231,12 +231,16 @@ void PageSession::pump_slice() {
   slice_busy_ = true;
   boost::asio::io_context& io = state_.io;
   SliceCache& cache = state_.slice_cache;
-  const bool queued = state_.work.submit([weak = weak_from_this(), snap, ask, &io, &cache] {
+  const std::atomic<bool>* cancel = state_.work.cancel_flag();
+  const bool queued = state_.work.submit([weak = weak_from_this(), snap, ask, &io, &cache, cancel] {
     const std::optional<mapping::KeyBox>& box = cache.get(*snap);
     mapping::SliceRequest req;
     req.axis = ask.axis;
     req.position_m = ask.position_m;
     req.reduce = mapping::SliceReduce::max;
+    // Bounded work, as the API's slices: a plane too wide is an error, and stop() cancels.
+    req.max_cells = mapping::kMaxServedSliceCells;
+    req.cancel = cancel;
     if (box) {
       const auto axes = mapping::plane_axes(ask.axis);
       const auto extent = [&](int a) {

@@ -17,6 +17,7 @@ void WorkThread::start() {
   std::lock_guard lock(mutex_);
   if (running_) return;
   running_ = true;
+  cancel_.store(false);
   thread_ = std::thread([this] { run(); });
 }
 
@@ -27,6 +28,7 @@ void WorkThread::stop() {
     running_ = false;
     jobs_.clear();
   }
+  cancel_.store(true);
   wake_.notify_all();
   if (thread_.joinable()) thread_.join();
 }

@@ -41,9 +41,8 @@ class MapWorker;
 
 // Limits on what one reply may carry (docs/api.md); the client's queue bound lowers them.
 inline constexpr std::uint64_t kMaxSlicePixels = std::uint64_t{1} << 22;  // 2048 × 2048
-// Cells one slice may read, whatever its factor (about a second of work on the build machine,
-// docs/api.md): 5,800 × 5,800 cells, a 580 m square at 0.1 m.
-inline constexpr std::uint64_t kMaxSliceCells = std::uint64_t{1} << 25;
+// Cells one slice may read, whatever its factor.
+inline constexpr std::uint64_t kMaxSliceCells = mapping::kMaxServedSliceCells;
 inline constexpr std::size_t kDefaultChangesBricks = 1024;
 inline constexpr std::size_t kMaxChangesBricks = 4096;
 inline constexpr std::size_t kMaxQueuedQueries = 32;

@@ -42,6 +42,11 @@ struct KeyBox {
 };
 [[nodiscard]] std::optional<KeyBox> known_cell_box(const MapSnapshot& map);
 
+// The cells one slice the daemon serves may read (the map API's and the viewer's), whatever its
+// factor: about a second of work on the build machine (docs/api.md), 5,800 × 5,800 cells, a
+// 580 m square at 0.1 m.
+inline constexpr std::uint64_t kMaxServedSliceCells = std::uint64_t{1} << 25;
+
 struct SliceRequest {
   SliceAxis axis = SliceAxis::z;
   double position_m = 0;

@@ -3,9 +3,11 @@
 // loop never traverses the map: the same pattern as the map API's query thread. Jobs read
 // copy-on-write snapshots only and post their results back to the loop themselves. The queue is
 // bounded: a job refused when it is full is simply asked for again on the next tick. Each job's
-// work is bounded by its caller (a page of bricks, a capped cloud, a capped slice), so stop()
-// joins quickly: it never waits on a client.
+// work is bounded by its caller (a page of bricks, a capped cloud, a slice of at most
+// mapping::kMaxServedSliceCells), and a slice stops at stop()'s cancel flag (cancel_flag()), so
+// stop() joins quickly: it never waits on a client.
 
+#include <atomic>
 #include <condition_variable>
 #include <cstdint>
 #include <deque>
@@ -23,8 +25,10 @@ class WorkThread {
   WorkThread& operator=(const WorkThread&) = delete;
 
   void start();
-  // Drops what has not started; waits for the job that has.
+  // Drops what has not started, raises the cancel flag, and waits for the job that has.
   void stop();
+  // Raised by stop(): a long job checks it (mapping::SliceRequest::cancel) and gives up.
+  [[nodiscard]] const std::atomic<bool>* cancel_flag() const { return &cancel_; }
   // False (nothing queued) when the queue is full or the thread is stopped.
   bool submit(std::function<void()> job);
 
@@ -40,6 +44,7 @@ class WorkThread {
   std::condition_variable wake_;
   std::deque<std::function<void()>> jobs_;
   bool running_ = false;
+  std::atomic<bool> cancel_{false};
   std::uint64_t done_ = 0, refused_ = 0;
   double busy_s_ = 0;
   std::thread thread_;
