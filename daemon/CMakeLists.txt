@@ -13,6 +13,7 @@ add_library(cavemap_daemon
   src/notify.cpp
   src/usb_hotplug.cpp
   src/pose_component.cpp
+  src/storage_guard.cpp
   src/pose_track_log.cpp
   # The ROV's position as NMEA 0183 (docs/georeferencing.md).
   src/nmea_line_output.cpp

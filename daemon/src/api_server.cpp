@@ -9,12 +9,6 @@
 #include "cavemap/protocol/common/log.hpp"
 
 namespace cavemap::daemon {
-namespace {
-
-constexpr auto kListenRetry = std::chrono::seconds(3);
-
-}  // namespace
-
 // ApiClient -----------------------------------------------------------------------------------
 
 ApiClient::ApiClient(ApiServer& server, boost::asio::ip::tcp::socket socket, std::uint64_t id)
@@ -25,6 +19,7 @@ ApiClient::ApiClient(ApiServer& server, boost::asio::ip::tcp::socket socket, std
 }
 
 void ApiClient::start() {
+  last_request_ = std::chrono::steady_clock::now();
   arm_idle_timer();
   read_more();
 }
@@ -72,6 +67,7 @@ void ApiClient::handle_bytes(std::size_t n) {
 void ApiClient::handle_line(std::string_view line) {
   if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
   if (line.find_first_not_of(" \t") == std::string_view::npos) return;  // blank line
+  last_request_ = std::chrono::steady_clock::now();
   arm_idle_timer();
   server_.dispatch(*this, line);
 }
@@ -154,8 +150,7 @@ ApiServer::ApiServer(boost::asio::io_context& io, ApiConfig config, nlohmann::js
     : config_(std::move(config)),
       greeting_(std::move(greeting)),
       log_(log::get("api")),
-      acceptor_(io),
-      retry_timer_(io) {}
+      acceptor_(io) {}
 
 ApiServer::~ApiServer() {
   stop();
@@ -169,13 +164,8 @@ void ApiServer::add_command(std::string name, Command command) {
   commands_[std::move(name)] = std::move(command);
 }
 
-void ApiServer::start() {
-  running_ = true;
-  try_listen();
-}
-
-void ApiServer::try_listen() {
-  if (!running_) return;
+tl::expected<void, std::string> ApiServer::listen() {
+  if (acceptor_.is_open()) return {};
   boost::system::error_code ec;
   const boost::asio::ip::tcp::endpoint ep(boost::asio::ip::make_address(config_.bind, ec),
                                           static_cast<std::uint16_t>(config_.port));
@@ -186,19 +176,24 @@ void ApiServer::try_listen() {
   if (ec) {
     boost::system::error_code ignored;
     acceptor_.close(ignored);
-    const std::string msg =
-        fmt::format("cannot listen on {}:{}: {}", config_.bind, config_.port, ec.message());
-    if (msg != last_listen_error_)
-      log_->error("{}; retrying every {} s", msg, kListenRetry.count());
-    last_listen_error_ = msg;
-    retry_timer_.expires_after(kListenRetry);
-    retry_timer_.async_wait([this](boost::system::error_code e) {
-      if (!e) try_listen();
-    });
-    return;
+    return tl::unexpected(
+        fmt::format("cannot listen on {}:{}: {}{}", config_.bind, config_.port, ec.message(),
+                    ec == boost::asio::error::address_in_use
+                        ? " (another cavemapd on this port? one daemon per set of devices)"
+                        : ""));
   }
   bound_port_ = acceptor_.local_endpoint().port();
   log_->info("listening on {}:{}", config_.bind, bound_port_);
+  return {};
+}
+
+void ApiServer::start() {
+  if (running_) return;
+  if (auto l = listen(); !l) {
+    log_->error("{}", l.error());
+    return;
+  }
+  running_ = true;
   if (on_listening_) on_listening_(bound_port_);
   accept_next();
 }
@@ -214,11 +209,13 @@ void ApiServer::accept_next() {
       return;
     }
     auto client = std::make_shared<ApiClient>(*this, std::move(socket), next_id_++);
-    if (clients_.size() >= config_.max_clients) {
-      log_->warn("refusing client {}: {} clients already connected", client->peer(),
-                 clients_.size());
+    if (open_clients() >= config_.max_clients && !make_room()) {
+      log_->warn("refusing client {}: {} clients connected, every one watching", client->peer(),
+                 open_clients());
       clients_[client->id()] = client;
-      client->send(error(fmt::format("too many clients (limit {})", config_.max_clients)));
+      client->send(error(fmt::format(
+          "too many clients (limit {}, api.max_clients), and every one is watching a stream",
+          config_.max_clients)));
       client->close_when_flushed("refused: too many clients");
       accept_next();
       return;
@@ -229,6 +226,37 @@ void ApiServer::accept_next() {
     client->start();
     accept_next();
   });
+}
+
+std::size_t ApiServer::open_clients() const {
+  // Clients being closed (an ERROR still flushing) hold no slot.
+  return static_cast<std::size_t>(std::count_if(
+      clients_.begin(), clients_.end(),
+      [](const auto& c) { return c.second->is_open() && c.second->close_reason_.empty(); }));
+}
+
+bool ApiServer::make_room() {
+  // A full server never locks a new client out: the connection idle longest without a watch
+  // (a forgotten terminal, a tab left open) gives up its slot. Watching clients are listening
+  // and are not idle.
+  std::shared_ptr<ApiClient> oldest;
+  for (const auto& [id, c] : clients_) {
+    if (!c->is_open() || c->watching() || !c->close_reason_.empty()) continue;
+    if (!oldest || c->last_request_ < oldest->last_request_) oldest = c;
+  }
+  if (!oldest) return false;
+  const double idle_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - oldest->last_request_)
+          .count();
+  log_->info("closing client {} ({}), idle {:.0f} s, to make room for a new one", oldest->id(),
+             oldest->peer(), idle_s);
+  ++evicted_clients_;
+  oldest->send(error(fmt::format(
+      "closed to make room for a new client: the server holds {} connections (api.max_clients) "
+      "and this one had been idle longest ({:.0f} s)",
+      config_.max_clients, idle_s)));
+  oldest->close_when_flushed("evicted: idle longest while the server was full");
+  return true;
 }
 
 void ApiServer::dispatch(ApiClient& client, std::string_view line) {
@@ -271,7 +299,6 @@ void ApiServer::for_each_client(const std::function<void(ApiClient&)>& fn) {
 void ApiServer::stop() {
   if (!running_) return;
   running_ = false;
-  retry_timer_.cancel();
   boost::system::error_code ignored;
   acceptor_.close(ignored);
   auto clients = std::move(clients_);

@@ -16,6 +16,7 @@
 #include "cavemap/daemon/nmea_output.hpp"
 #include "cavemap/daemon/pose_component.hpp"
 #include "cavemap/daemon/ray_road.hpp"
+#include "cavemap/daemon/storage_guard.hpp"
 #include "cavemap/daemon/usb_hotplug.hpp"
 #include "cavemap/daemon/viewer_component.hpp"
 #include "cavemap/drivers/clock.hpp"
@@ -72,13 +73,24 @@ int App::run() {
                                    {"proto_minor", protocol::api::kProtoMinor}};
   api_ = std::make_unique<ApiServer>(io_, config_.api, greeting);
   api_->on_listening([this](unsigned port) { write_port_file(config_.state_dir, port, *log_); });
+  // The API's port first: a daemon nobody can reach must not open the devices (and take the
+  // bytes of the one that can). systemd restarts it after RestartSec.
+  if (auto listening = api_->listen(); !listening) {
+    log_->critical("{}; not starting", listening.error());
+    return 1;
+  }
   watch_ = std::make_unique<WatchHub>(*api_);
-  context_ = std::make_unique<AppContext>(
-      AppContext{io_, config_, bus_, raw_sink_, *api_, *watch_, [this](std::string_view device) {
-                   for (auto& s : sessions_) {
-                     if (s->name() == device) s->kick();
-                   }
-                 }});
+  const auto& log_dir = config_.acquisition_log.directory;
+  storage_ = std::make_unique<StorageGuard>(
+      config_.state_dir, log_dir.is_absolute() ? log_dir : config_.state_dir / log_dir,
+      config_.acquisition_log.enabled ? config_.acquisition_log.min_free_bytes : 0);
+  context_ = std::make_unique<AppContext>(AppContext{io_, config_, bus_, raw_sink_, *api_, *watch_,
+                                                     [this](std::string_view device) {
+                                                       for (auto& s : sessions_) {
+                                                         if (s->name() == device) s->kick();
+                                                       }
+                                                     },
+                                                     storage_.get()});
   keep_environment();
   feed_watch_streams();
   register_commands();
@@ -268,7 +280,8 @@ nlohmann::json App::status_json() const {
                       {"devices", devices_json()["devices"]},
                       {"api",
                        {{"clients", api_ ? api_->client_count() : 0},
-                        {"dropped_clients", api_ ? api_->dropped_clients() : 0}}}};
+                        {"dropped_clients", api_ ? api_->dropped_clients() : 0},
+                        {"evicted_clients", api_ ? api_->evicted_clients() : 0}}}};
   for (const auto& c : components_) {
     if (auto section = c->status()) j[std::string(c->name())] = std::move(*section);
   }

@@ -1,16 +1,20 @@
 #include "cavemap/daemon/config.hpp"
 
-#include "cavemap/mapping/localise/localise_config.hpp"
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
 
 #include <array>
+#include <cctype>
 #include <cerrno>
 #include <cstring>
-#include <fstream>
-#include <sstream>
+#include <functional>
+#include <map>
 
 #include <fmt/format.h>
 #include <boost/asio/ip/address.hpp>
 
+#include "cavemap/mapping/localise/localise_config.hpp"
 #include "cavemap/protocol/common/log.hpp"
 
 namespace cavemap::daemon {
@@ -65,7 +69,7 @@ ApiConfig parse_api(ConfigNode& node) {
     node.fail("token",
               fmt::format("required when api.bind ({}) is not a loopback address", a.bind));
   }
-  a.max_clients = static_cast<std::size_t>(node.get_int("max_clients", 16, 1, 1024));
+  a.max_clients = static_cast<std::size_t>(node.get_int("max_clients", 64, 1, 1024));
   a.max_line_bytes =
       static_cast<std::size_t>(node.get_int("max_line_bytes", 64 * 1024, 256, 16 << 20));
   a.max_queue_bytes =
@@ -110,6 +114,26 @@ AcquisitionLogConfig parse_acquisition_log(ConfigNode& node) {
   return a;
 }
 
+// nlohmann's message ends with what it read last ("last read: '/* ..."): for an unterminated
+// comment or string that is the rest of the file, commented-out secrets and all. Keep the
+// start of one line of it.
+std::string shorten_parse_error(std::string message) {
+  constexpr std::string_view kLastRead = "last read: '";
+  constexpr std::size_t kExcerpt = 24;
+  const auto at = message.find(kLastRead);
+  if (at == std::string::npos) return message;
+  const std::size_t from = at + kLastRead.size();
+  std::string excerpt = message.substr(from);
+  if (!excerpt.empty() && excerpt.back() == '\'') excerpt.pop_back();
+  // nlohmann writes control characters as <U+000A>: the end of the line quoted, too.
+  const auto newline = std::min(excerpt.find_first_of("\n\r"), excerpt.find("<U+"));
+  const bool cut = newline != std::string::npos || excerpt.size() > kExcerpt;
+  excerpt = excerpt.substr(0, std::min(newline, kExcerpt));
+  message.resize(from);
+  message += excerpt + (cut ? "...'" : "'");
+  return message;
+}
+
 DaemonConfig parse_root(ConfigNode& root) {
   DaemonConfig c;
   const std::string level = root.get_string("log_level", "info");
@@ -139,6 +163,23 @@ DaemonConfig parse_root(ConfigNode& root) {
       configured.push_back(
           drivers::parse_device_config(node, std::string(role.name), role.default_driver));
       if (configured.back().enabled) c.devices.push_back(configured.back());
+    }
+    // One port, one device: two on one path (a symlink to another's tty included) would
+    // split its bytes between them.
+    std::map<std::string, std::string> ports;  // resolved path -> role
+    for (const drivers::DeviceConfig& d : c.devices) {
+      if (d.link != drivers::DeviceConfig::Link::serial) continue;
+      std::error_code ec;
+      const std::filesystem::path resolved = std::filesystem::weakly_canonical(d.serial.path, ec);
+      const std::string port = ec ? d.serial.path : resolved.string();
+      const auto [it, added] = ports.emplace(port, d.name);
+      if (!added) {
+        devices.fail(d.name + ".path",
+                     fmt::format("{} is devices.{}'s port too{}: two devices cannot share a "
+                                 "serial port",
+                                 d.serial.path, it->second,
+                                 port != d.serial.path ? " (both are " + port + ")" : ""));
+      }
     }
     devices.finish();
   }
@@ -170,6 +211,32 @@ std::span<const DeviceRole> device_roles() {
   return kRoles;
 }
 
+nlohmann::json redacted(const nlohmann::json& source) {
+  nlohmann::json out = source;
+  const auto secret = [](std::string key) {
+    for (char& c : key) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+    for (const char* word : {"token", "password", "secret"}) {
+      if (key.find(word) != std::string::npos) return true;
+    }
+    return false;
+  };
+  const std::function<void(nlohmann::json&)> walk = [&](nlohmann::json& j) {
+    if (j.is_object()) {
+      for (auto& [key, value] : j.items()) {
+        if (secret(key) && !value.is_object() && !value.is_array()) {
+          value = "<redacted>";
+        } else {
+          walk(value);
+        }
+      }
+    } else if (j.is_array()) {
+      for (auto& v : j) walk(v);
+    }
+  };
+  walk(out);
+  return out;
+}
+
 tl::expected<DaemonConfig, std::string> parse_config(std::string_view text) {
   nlohmann::json j;
   try {
@@ -177,7 +244,7 @@ tl::expected<DaemonConfig, std::string> parse_config(std::string_view text) {
   } catch (const nlohmann::json::exception& e) {
     // parse_error names the line and column ("parse error at line 3, column 12: ..."); a
     // number too large for a double is an out_of_range error ("number overflow parsing ...").
-    return tl::unexpected(fmt::format("not valid JSON: {}", e.what()));
+    return tl::unexpected(fmt::format("not valid JSON: {}", shorten_parse_error(e.what())));
   }
   try {
     ConfigNode root(j, "");
@@ -190,16 +257,67 @@ tl::expected<DaemonConfig, std::string> parse_config(std::string_view text) {
 }
 
 tl::expected<DaemonConfig, std::string> load_config(const std::filesystem::path& file) {
-  std::ifstream in(file, std::ios::binary);
-  if (!in) {
-    return tl::unexpected(fmt::format("{}: cannot open: {}", file.string(), std::strerror(errno)));
+  const auto fail = [&](const std::string& why) {
+    return tl::unexpected(fmt::format("{}: {}", file.string(), why));
+  };
+  // O_NONBLOCK: opening a FIFO must not wait for a writer; the type is checked right after.
+  const int fd = ::open(file.c_str(), O_RDONLY | O_NONBLOCK | O_CLOEXEC | O_NOCTTY);
+  if (fd < 0) return fail(fmt::format("cannot open: {}", std::strerror(errno)));
+  struct stat st {};
+  const bool stated = ::fstat(fd, &st) == 0;
+  const auto kind = [&]() -> std::string {
+    if (!stated) return fmt::format("cannot stat: {}", std::strerror(errno));
+    if (S_ISDIR(st.st_mode)) return "is a directory, not a configuration file";
+    if (S_ISFIFO(st.st_mode)) return "is a FIFO (named pipe), not a regular file";
+    if (S_ISCHR(st.st_mode)) return "is a character device, not a regular file";
+    if (S_ISBLK(st.st_mode)) return "is a block device, not a regular file";
+    if (S_ISSOCK(st.st_mode)) return "is a socket, not a regular file";
+    if (!S_ISREG(st.st_mode)) return "is not a regular file";
+    if (static_cast<std::uint64_t>(st.st_size) > kMaxConfigBytes) {
+      return fmt::format("is {} bytes; a configuration file is at most {} bytes",
+                         static_cast<std::uint64_t>(st.st_size), kMaxConfigBytes);
+    }
+    return {};
+  }();
+  if (!kind.empty()) {
+    ::close(fd);
+    return fail(kind);
   }
-  std::ostringstream text;
-  text << in.rdbuf();
-  if (in.bad()) return tl::unexpected(fmt::format("{}: read error", file.string()));
-  auto c = parse_config(text.str());
-  if (!c) return tl::unexpected(fmt::format("{}: {}", file.string(), c.error()));
+  // Read at most one byte past the limit: a file that grew since fstat is refused too.
+  std::string text;
+  text.resize(kMaxConfigBytes + 1);
+  std::size_t got = 0;
+  while (got < text.size()) {
+    const ssize_t n = ::read(fd, text.data() + got, text.size() - got);
+    if (n < 0 && errno == EINTR) continue;
+    if (n < 0) {
+      const std::string why = std::strerror(errno);
+      ::close(fd);
+      return fail("read error: " + why);
+    }
+    if (n == 0) break;
+    got += static_cast<std::size_t>(n);
+  }
+  ::close(fd);
+  if (got > kMaxConfigBytes) {
+    return fail(
+        fmt::format("is over {} bytes, the most a configuration file may be", kMaxConfigBytes));
+  }
+  text.resize(got);
+  auto c = parse_config(text);
+  if (!c) return fail(c.error());
   return c;
+}
+
+std::optional<std::string> exposed_secret_warning(const std::filesystem::path& file,
+                                                  const DaemonConfig& config) {
+  if (config.api.token.empty()) return std::nullopt;
+  struct stat st {};
+  if (::stat(file.c_str(), &st) != 0 || (st.st_mode & S_IROTH) == 0) return std::nullopt;
+  return fmt::format(
+      "{} holds api.token and every user of this machine may read it (mode {:04o}): "
+      "chmod 0640 {} (owner root, group cavemap)",
+      file.string(), st.st_mode & 07777, file.string());
 }
 
 }  // namespace cavemap::daemon

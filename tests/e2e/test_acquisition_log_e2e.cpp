@@ -18,7 +18,9 @@
 
 #include <algorithm>
 #include <fstream>
+#include <map>
 #include <random>
+#include <set>
 
 #include <fmt/format.h>
 #include <fmt/ranges.h>
@@ -408,6 +410,130 @@ TEST(AcquisitionLogE2E, KillNineDuringHeavyWritingLosesAtMostTheFlushInterval) {
   EXPECT_NE(again.find("complete already"), std::string::npos) << again;
 }
 
+// A complete log the daemon wrote, with a block of zeros written into its middle (a bad sector,
+// a torn copy): `log info` says where the damage is and what it cost, and `log recover` keeps
+// every message outside the chunks the zeros touched, keeps the original beside it, and
+// writes a file both readers, ours and @mcap/core, read in full.
+TEST(AcquisitionLogE2E, RecoverSkipsADamagedRegionAndKeepsEverythingAfterIt) {
+  test::TempDir dir;
+  boost::asio::io_context io;
+  auto sonar = sim::PtyEndpoint::create(io, {dir / "sonar", 0, 16 << 20});
+  auto gps = sim::PtyEndpoint::create(io, {dir / "gps", 0, 1 << 20});
+  ASSERT_TRUE(sonar && gps);
+  test::DaemonProcess d;
+  ASSERT_TRUE(d.start(
+      {{"acquisition_log", {{"flush_interval_ms", 100}}},
+       {"devices", {{"sonar", raw_device(dir / "sonar")}, {"gps", raw_device(dir / "gps")}}}}))
+      << d.error();
+  auto api = d.connect();
+  ASSERT_TRUE(api) << d.output();
+  ASSERT_TRUE(wait_status(io, *api, all_devices_open, 10s));
+  // About 1 MB/s of sonar bytes and a sentence a tenth of a second, for three seconds.
+  std::mt19937 rng(11);
+  const auto end = Clock::now() + 3s;
+  for (int i = 0; Clock::now() < end; ++i) {
+    (*sonar)->write(random_bytes(rng, 2048));
+    if (i % 50 == 0) (*gps)->write(protocol::as_bytes("$GPGGA,031919.00,,,,,0,00,,,M,,,,*4B\r\n"));
+    test::run_for(io, 2ms);
+  }
+  ASSERT_TRUE(test::run_until(
+      io, [&] { return (*sonar)->backlog() == 0 && (*gps)->backlog() == 0; }, 5s));
+  test::run_for(io, 300ms);
+  EXPECT_EQ(d.stop(), std::optional<int>(0));
+  const auto files = test::log_files(d.state_dir() / "logs");
+  ASSERT_EQ(files.size(), 1u);
+  const fs::path log = files[0];
+
+  // Where every message of the intact file sits: its chunk, by the summary's index.
+  struct Where final : protocol::mcap::McapVisitor {
+    void on_message(const protocol::mcap::MessageView& m, const protocol::mcap::Channel& c,
+                    const protocol::mcap::MessagePosition& p) override {
+      messages.push_back({c.topic, m.sequence, p.chunk_offset});
+    }
+    struct M {
+      std::string topic;
+      std::uint32_t sequence;
+      std::uint64_t chunk;
+    };
+    std::vector<M> messages;
+  } where;
+  std::string bytes = test::read_file(log);
+  ASSERT_TRUE(protocol::mcap::scan(protocol::as_bytes(bytes), where));
+  const auto summary = protocol::mcap::read_summary(protocol::as_bytes(bytes));
+  ASSERT_TRUE(summary);
+  ASSERT_GE(summary->chunk_indexes.size(), 10u);
+  // 26,788 zero bytes two thirds of the way in, as the report found them.
+  const std::uint64_t zero_at = bytes.size() * 2 / 3, zero_len = 26788;
+  // A chunk is lost when the zeros change any of its bytes but its two time fields (which its
+  // CRC does not cover and a reader does not need).
+  const auto changes = [&](std::uint64_t from, std::uint64_t to) {
+    for (std::uint64_t i = std::max(from, zero_at); i < std::min(to, zero_at + zero_len); ++i) {
+      const bool times = i >= from + 9 && i < from + 25;
+      if (!times && bytes[static_cast<std::size_t>(i)] != '\0') return true;
+    }
+    return false;
+  };
+  std::map<std::string, std::set<std::uint32_t>> lost;
+  std::size_t lost_count = 0;
+  for (const auto& m : where.messages) {
+    for (const auto& ci : summary->chunk_indexes) {
+      if (ci.chunk_start_offset == m.chunk && changes(m.chunk, m.chunk + ci.chunk_length)) {
+        lost[m.topic].insert(m.sequence);
+        ++lost_count;
+      }
+    }
+  }
+  ASSERT_GT(lost_count, 0u);
+  const test::LogContents intact = test::read_log(log);
+  std::fill_n(bytes.begin() + static_cast<std::ptrdiff_t>(zero_at), zero_len, '\0');
+  std::ofstream(log, std::ios::binary | std::ios::trunc) << bytes;
+
+  const auto info = nlohmann::json::parse(
+      test::run_cavemap({"log", "info", log.string(), "--json"}, dir / "info.json"));
+  EXPECT_EQ(info["complete"], true) << info.dump();
+  EXPECT_GE(info["damaged_regions"].get<int>(), 1) << info.dump();
+  EXPECT_EQ(info["summary_messages"].get<std::size_t>(), where.messages.size());
+  EXPECT_EQ(info["messages"].get<std::size_t>(), where.messages.size() - lost_count);
+  const std::string text = test::run_cavemap({"log", "info", log.string()}, dir / "info.txt");
+  EXPECT_NE(text.find("DAMAGED:"), std::string::npos) << text;
+  EXPECT_EQ(text.find("UNFINISHED"), std::string::npos) << text;
+
+  const std::string out = test::run_cavemap({"log", "recover", log.string()}, dir / "rec.out");
+  EXPECT_NE(out.find("skipped"), std::string::npos) << out;
+  EXPECT_NE(out.find("the original is kept as " + log.string() + ".orig"), std::string::npos)
+      << out;
+  EXPECT_EQ(test::read_file(log.string() + ".orig"), bytes);  // the damaged original, untouched
+  const test::LogContents r = test::read_log(log);
+  EXPECT_TRUE(r.scan.complete);
+  EXPECT_EQ(r.scan.damaged_count, 0u);
+  EXPECT_TRUE(r.scan.issues.empty()) << r.scan.issues.front().message;
+  std::size_t kept = 0;
+  for (const auto& [topic, pieces] : intact.topics) {
+    std::vector<test::LoggedPiece> want;
+    for (const auto& p : pieces) {
+      if (!lost[topic].count(p.sequence)) want.push_back(p);
+    }
+    const auto got = r.topics.count(topic) ? r.topics.at(topic) : std::vector<test::LoggedPiece>{};
+    ASSERT_EQ(got.size(), want.size()) << topic;
+    for (std::size_t i = 0; i < got.size(); ++i) {
+      EXPECT_EQ(got[i].sequence, want[i].sequence) << topic;
+      EXPECT_EQ(got[i].utc_ns, want[i].utc_ns) << topic;
+      EXPECT_EQ(got[i].bytes, want[i].bytes) << topic << " " << i;
+    }
+    kept += got.size();
+  }
+  EXPECT_EQ(kept, where.messages.size() - lost_count);
+  std::printf("%zu messages in the log; %zu in the chunks the zeros touched; %zu recovered\n",
+              where.messages.size(), lost_count, kept);
+  test::expect_mcap_core_agrees(log);
+  // `log info` on the recovered file: the gap shows as missing sequence numbers.
+  const auto again = nlohmann::json::parse(
+      test::run_cavemap({"log", "info", log.string(), "--json"}, dir / "again.json"));
+  std::uint64_t missing = 0;
+  for (const auto& c : again["channels"]) missing += c["missing_sequence"].get<std::uint64_t>();
+  EXPECT_GE(missing, lost_count - lost.size());
+}
+
 namespace {
 
 // How this machine lets the test mount a small tmpfs of its own without touching the
@@ -468,8 +594,11 @@ TEST(AcquisitionLogE2E, DiskFullWhileStreamingCostsTheLogNotTheDaemon) {
     return;
   }
 
+  // The whole state directory on a small disk of its own: the log, and what the API would
+  // write (snapshots, fills), compete for its space.
   test::TempDir dir;
-  const fs::path disk = dir / "disk";
+  test::DaemonProcess d;
+  const fs::path disk = d.state_dir();
   fs::create_directories(disk);
   ASSERT_EQ(::mount("tmpfs", disk.c_str(), "tmpfs", 0, "size=4m"), 0) << std::strerror(errno);
   {
@@ -481,10 +610,8 @@ TEST(AcquisitionLogE2E, DiskFullWhileStreamingCostsTheLogNotTheDaemon) {
   boost::asio::io_context io;
   auto sonar = sim::PtyEndpoint::create(io, {dir / "sonar", 0, 16 << 20});
   ASSERT_TRUE(sonar);
-  test::DaemonProcess d;
   ASSERT_TRUE(d.start({{"acquisition_log",
-                        {{"directory", (disk / "logs").string()},
-                         {"flush_interval_ms", 100},
+                        {{"flush_interval_ms", 100},
                          {"fsync_interval_ms", 500},
                          {"low_space_warn_mb", 1},
                          {"min_free_mb", 0}}},
@@ -523,18 +650,39 @@ TEST(AcquisitionLogE2E, DiskFullWhileStreamingCostsTheLogNotTheDaemon) {
   const std::string fault = (*full)["log"]["fault"].get<std::string>();
   EXPECT_NE(fault.find("LOGGING STOPPED"), std::string::npos) << fault;
   EXPECT_NE(fault.find("No space left on device"), std::string::npos) << fault;
+  const std::size_t journal_at_fault = d.output().size();
 
-  // Acquisition goes on: the device keeps being read, the API keeps answering.
+  // Acquisition goes on: the device keeps being read, the API keeps answering. For three
+  // seconds of the outage it stays one fault, in one file, its figures current.
   const auto in_at_fault = (*full)["devices"][0]["bytes_in"].get<std::uint64_t>();
-  auto still = wait_status(
-      io, *api,
-      [&](const nlohmann::json& s) {
-        return s["devices"][0]["bytes_in"].get<std::uint64_t>() > in_at_fault + 20000 &&
-               s["log"]["dropped_while_stopped"].get<std::uint64_t>() > 0;
-      },
-      10s);
-  ASSERT_TRUE(still);
-  EXPECT_EQ((*still)["log"]["state"], "fault");
+  const auto outage_end = Clock::now() + 3s;
+  std::optional<nlohmann::json> still;
+  while (Clock::now() < outage_end) {
+    still = api->request({{"cmd", "status"}}, "STATUS");
+    ASSERT_TRUE(still);
+    const auto& log = (*still)["log"];
+    ASSERT_EQ(log["state"], "fault") << still->dump();
+    ASSERT_EQ(log["faults"], 1) << still->dump();
+    ASSERT_EQ(log["files"], 1) << still->dump();
+    ASSERT_LT(log["free_bytes"].get<std::uint64_t>(), 1u << 20) << still->dump();
+    test::run_for(io, 100ms);
+  }
+  EXPECT_GT((*still)["devices"][0]["bytes_in"].get<std::uint64_t>(), in_at_fault + 20000);
+  EXPECT_GT((*still)["log"]["dropped_while_stopped"].get<std::uint64_t>(), 0u);
+  // The warning's free-space figure is today's, not the first one's.
+  EXPECT_NE((*still)["log"]["warning"], (*warned)["log"]["warning"]) << still->dump();
+  // Nothing the API writes goes into the state directory meanwhile.
+  for (const char* cmd : {"snapshot", "fill"}) {
+    const auto refused = api->request({{"cmd", cmd}}, "ERROR");
+    ASSERT_TRUE(refused) << cmd;
+    EXPECT_NE((*refused)["message"].get<std::string>().find("stopped for want of space"),
+              std::string::npos)
+        << refused->dump();
+  }
+  EXPECT_FALSE(fs::exists(disk / "snapshots"));
+  // One line in the journal for the outage, not one a second.
+  const std::string during = d.output().substr(journal_at_fault);
+  EXPECT_EQ(during.find("acquisition log:"), std::string::npos) << during;
 
   // Space returns: logging resumes into a new file.
   fs::remove(disk / "filler");
@@ -559,6 +707,11 @@ TEST(AcquisitionLogE2E, DiskFullWhileStreamingCostsTheLogNotTheDaemon) {
         return s["devices"][0]["bytes_in"].get<std::uint64_t>() == sent.size();
       },
       10s));
+  const auto last = api->request({{"cmd", "status"}}, "STATUS");
+  ASSERT_TRUE(last);
+  EXPECT_EQ((*last)["log"]["faults"], 1) << last->dump();
+  const auto lost_total = (*last)["log"]["dropped_while_stopped"].get<std::uint64_t>();
+  EXPECT_EQ((*last)["log"]["dropped_queue_full"], 0);
   EXPECT_EQ(d.stop(), std::optional<int>(0));
   const std::string out = d.output();
   EXPECT_NE(out.find("LOGGING STOPPED"), std::string::npos);
@@ -577,14 +730,34 @@ TEST(AcquisitionLogE2E, DiskFullWhileStreamingCostsTheLogNotTheDaemon) {
   ASSERT_FALSE(b.empty());
   EXPECT_TRUE(std::equal(a.begin(), a.end(), sent.begin())) << "the first file is a prefix";
   EXPECT_TRUE(std::equal(b.rbegin(), b.rend(), sent.rbegin())) << "the second file is the tail";
-  bool resumed_event = false;
+  std::uint64_t resumed_lost = 0;
+  int resumed_events = 0;
   for (const auto& e : second.json("/cavemap/events")) {
     if (e["type"] == "log_resumed") {
-      resumed_event = true;
-      EXPECT_GT(e["dropped_messages"].get<std::uint64_t>(), 0u);
+      ++resumed_events;
+      resumed_lost = e["dropped_messages"].get<std::uint64_t>();
     }
   }
-  EXPECT_TRUE(resumed_event);
+  EXPECT_EQ(resumed_events, 1);
+  // Every message lost is counted once, the same everywhere: in the resumed event, in STATUS,
+  // and as the gap in each topic's sequence numbers between the two files.
+  EXPECT_GT(resumed_lost, 0u);
+  EXPECT_EQ(resumed_lost, lost_total);
+  std::uint64_t gaps = 0;
+  for (const auto& [topic, pieces] : second.topics) {
+    if (!first.topics.count(topic)) continue;
+    const std::uint32_t last_seq = first.topics.at(topic).back().sequence;
+    gaps += pieces.front().sequence - last_seq - 1;
+  }
+  EXPECT_EQ(gaps, resumed_lost);
+  const std::uint64_t sonar_gap = second.topics.at("/sonar/rx").front().sequence -
+                                  first.topics.at("/sonar/rx").back().sequence - 1;
+  EXPECT_GT(sonar_gap, 0u);
+  std::printf(
+      "outage: %llu messages lost (%llu of them sonar reads); %zu + %zu sonar bytes logged "
+      "of %zu\n",
+      static_cast<unsigned long long>(resumed_lost), static_cast<unsigned long long>(sonar_gap),
+      a.size(), b.size(), sent.size());
 
   test::expect_mcap_core_agrees(files[0]);
   test::expect_mcap_core_agrees(files[1]);
@@ -647,7 +820,7 @@ TEST(AcquisitionLogE2E, LogInfoAndDecodeReadALogsChannels) {
   EXPECT_NE(out.find("does not say which driver gps used; give --driver"), std::string::npos)
       << out;
   out = test::run_cavemap({"decode", log.string(), "--device", "sonar"}, dir / "d4.out", 1);
-  EXPECT_NE(out.find("unknown driver \"raw\""), std::string::npos) << out;  // not a wire format
+  EXPECT_NE(out.find("driver \"raw\" decodes nothing"), std::string::npos) << out;
   out = test::run_cavemap(
       {"decode", "--device", "sonar", (dir / "info.out").string(), "--driver", "x"}, dir / "d5.out",
       1);

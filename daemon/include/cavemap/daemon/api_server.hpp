@@ -7,6 +7,7 @@
 // bounded, idle clients time out, and a malformed or unknown request gets an ERROR object while
 // the connection stays open.
 
+#include <chrono>
 #include <cstdint>
 #include <deque>
 #include <functional>
@@ -19,6 +20,7 @@
 #include <boost/asio/ip/tcp.hpp>
 #include <boost/asio/steady_timer.hpp>
 #include <nlohmann/json.hpp>
+#include <tl/expected.hpp>
 
 #include "cavemap/daemon/config.hpp"
 
@@ -66,7 +68,8 @@ class ApiClient : public std::enable_shared_from_this<ApiClient> {
   bool watching_ = false;
   bool discarding_ = false;  // inside an over-long line: skip to its newline
   std::string line_;
-  std::string close_reason_;  // set by close_when_flushed()
+  std::string close_reason_;                              // set by close_when_flushed()
+  std::chrono::steady_clock::time_point last_request_{};  // or the connection, before any
   std::deque<std::string> queue_;
   std::size_t queued_bytes_ = 0;
   std::array<char, 4096> buffer_{};
@@ -81,26 +84,32 @@ class ApiServer {
   ~ApiServer();
 
   void add_command(std::string name, Command command);
-  // Called on the loop whenever the socket starts listening, with the port it got: the
+  // Called on the loop when start() begins accepting clients, with the port it got: the
   // configured one, or the kernel's choice when api.port is 0.
   void on_listening(std::function<void(unsigned port)> handler) {
     on_listening_ = std::move(handler);
   }
-  // Binds and listens; if the port is taken, logs and retries every few seconds.
+  // Binds and listens, once: an error (the port taken, an address not this machine's) names
+  // what failed. cavemapd exits on it rather than run unreachable (docs/api.md).
+  [[nodiscard]] tl::expected<void, std::string> listen();
+  // Accepts clients (listening first if listen() was not called; a failure is logged).
   void start();
   void stop();
 
   [[nodiscard]] std::size_t client_count() const { return clients_.size(); }
   [[nodiscard]] std::uint16_t bound_port() const { return bound_port_; }
   [[nodiscard]] std::uint64_t dropped_clients() const { return dropped_clients_; }
+  [[nodiscard]] std::uint64_t evicted_clients() const { return evicted_clients_; }
   void for_each_client(const std::function<void(ApiClient&)>& fn);
 
   [[nodiscard]] static nlohmann::json error(std::string_view message);
 
  private:
   friend class ApiClient;
-  void try_listen();
   void accept_next();
+  [[nodiscard]] std::size_t open_clients() const;
+  // Closes the longest-idle client that is not watching, for a new one; false if none is.
+  bool make_room();
   void dispatch(ApiClient& client, std::string_view line);
   void forget(std::uint64_t id);
 
@@ -108,14 +117,13 @@ class ApiServer {
   nlohmann::json greeting_;
   std::shared_ptr<spdlog::logger> log_;
   boost::asio::ip::tcp::acceptor acceptor_;
-  boost::asio::steady_timer retry_timer_;
   std::map<std::string, Command, std::less<>> commands_;
   std::map<std::uint64_t, std::shared_ptr<ApiClient>> clients_;
   std::uint64_t next_id_ = 1;
   std::uint16_t bound_port_ = 0;
   std::uint64_t dropped_clients_ = 0;
+  std::uint64_t evicted_clients_ = 0;
   bool running_ = false;
-  std::string last_listen_error_;
   std::function<void(unsigned)> on_listening_;
 };
 

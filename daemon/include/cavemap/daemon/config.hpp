@@ -8,6 +8,7 @@
 #include <chrono>
 #include <cstddef>
 #include <filesystem>
+#include <optional>
 #include <span>
 #include <string>
 #include <string_view>
@@ -30,7 +31,9 @@ struct ApiConfig {
   std::string bind = "127.0.0.1";
   unsigned port = 4730;
   std::string token;  // required (non-empty) when bind is not a loopback address
-  std::size_t max_clients = 16;
+  // Enough for a laptop's tools and a browser viewer in several tabs (each holds a watch and
+  // a request connection); at the limit the longest-idle client without a watch makes room.
+  std::size_t max_clients = 64;
   std::size_t max_line_bytes = 64 * 1024;         // a longer request is refused
   std::size_t max_queue_bytes = 8 * 1024 * 1024;  // a client this far behind is dropped
   std::chrono::seconds idle_timeout{300};         // clients with no request and no watch
@@ -57,9 +60,24 @@ struct DeviceRole {
 };
 [[nodiscard]] std::span<const DeviceRole> device_roles();
 
+// The configuration as it may be written down (the acquisition log's `config` event): every
+// secret (api.token, and any "token", "password" or "secret" key at any depth) replaced by
+// "<redacted>".
+[[nodiscard]] nlohmann::json redacted(const nlohmann::json& source);
+
+// The largest configuration file read: the sample is 8 kB; anything near this is not one.
+inline constexpr std::size_t kMaxConfigBytes = std::size_t{1} << 20;
+
 // Errors are one line naming the key: "devices.sonar.baud: 115201 is not a supported baud rate".
+// A file must be a regular file of at most kMaxConfigBytes; what is not (a directory, a FIFO,
+// /dev/zero) is refused before anything is read, saying what it is. A JSON syntax error quotes
+// at most a few characters of the text (it could be a commented-out secret).
 [[nodiscard]] tl::expected<DaemonConfig, std::string> parse_config(std::string_view text);
 [[nodiscard]] tl::expected<DaemonConfig, std::string> load_config(
     const std::filesystem::path& file);
+
+// A warning when `file` holds a secret (api.token) and every user of the machine may read it.
+[[nodiscard]] std::optional<std::string> exposed_secret_warning(const std::filesystem::path& file,
+                                                                const DaemonConfig& config);
 
 }  // namespace cavemap::daemon

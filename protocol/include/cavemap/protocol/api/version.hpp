@@ -7,10 +7,13 @@
 //   1.1  "fill" (wall filling into a fill-layer file in the state directory; FILL reply).
 //   1.2  The map: "map_info", "slice", "changes", "snapshot"; the "map" watch stream.
 //   1.3  STATUS section "viewer" (the live viewer's HTTP and WebSocket port, docs/viewer.md).
+//   1.4  "slice" bounds clipped to the map and its work bounded; a full server closes its
+//        longest-idle client for a new one (STATUS api.evicted_clients); "snapshot" and
+//        "fill" refuse while the acquisition log is out of space.
 
 namespace cavemap::protocol::api {
 
 inline constexpr int kProtoMajor = 1;
-inline constexpr int kProtoMinor = 3;
+inline constexpr int kProtoMinor = 4;
 
 }  // namespace cavemap::protocol::api
