@@ -57,7 +57,7 @@ npm_deps() {
 
 jobs=$(nproc 2>/dev/null || echo 2)
 
-configure_build() {  # dir, extra cmake args...
+configure() {  # dir, cmake args for a new build directory...
   local dir=$1
   shift
   local launcher=()
@@ -65,7 +65,11 @@ configure_build() {  # dir, extra cmake args...
   if [ ! -f "$dir/CMakeCache.txt" ]; then
     cmake -S . -B "$dir" -G Ninja "${launcher[@]}" "$@"
   fi
-  cmake --build "$dir" -j "$jobs"
+}
+
+configure_build() {  # dir, extra cmake args...
+  configure "$@"
+  cmake --build "$1" -j "$jobs"
 }
 
 case "$job" in
@@ -79,13 +83,23 @@ case "$job" in
     ;;
   demo)
     install_missing "${build_pkgs[@]}"
-    configure_build build -DCMAKE_BUILD_TYPE=RelWithDebInfo
+    # Only what the demo runs: the two programs (the tests, their fuzz targets and benchmarks are
+    # most of a full build). A build directory made by `test` is reused as it is; one made here
+    # is completed by `./setup.sh test`, which switches the tests on and builds only the rest.
+    configure build -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCAVEMAP_BUILD_TESTS=OFF
+    cmake --build build -j "$jobs" --target cavemap cavemapd
     exec build/bin/cavemap demo "$@"
     ;;
   test)
     install_missing "${build_pkgs[@]}" "${test_pkgs[@]}"
     npm_deps
-    configure_build build -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCAVEMAP_BUILD_TESTS=ON
+    configure build -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCAVEMAP_BUILD_TESTS=ON
+    # A directory configured by `demo` or `build` has the tests off: on, and nothing else changes
+    # (the same compiler flags), so the objects already built are kept.
+    if grep -q '^CAVEMAP_BUILD_TESTS:BOOL=OFF' build/CMakeCache.txt; then
+      cmake -S . -B build -DCAVEMAP_BUILD_TESTS=ON
+    fi
+    cmake --build build -j "$jobs"
     cd build && exec ctest --output-on-failure --no-tests=error -j "$jobs" "$@"
     ;;
   sanitize)
