@@ -1,18 +1,24 @@
 #include "cavemap/mapping/map_slice.hpp"
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
+#include <cstring>
 #include <limits>
+#include <utility>
 
 #include <fmt/format.h>
 
 namespace cavemap::mapping {
 namespace {
 
-std::int32_t& component(CellKey& k, int axis) {
+std::int32_t component(const CellKey& k, int axis) {
   return axis == 0 ? k.x : axis == 1 ? k.y : k.z;
 }
-std::int32_t component(const CellKey& k, int axis) {
+std::int32_t& component(BrickKey& k, int axis) {
+  return axis == 0 ? k.x : axis == 1 ? k.y : k.z;
+}
+std::int32_t component(const BrickKey& k, int axis) {
   return axis == 0 ? k.x : axis == 1 ? k.y : k.z;
 }
 
@@ -24,6 +30,29 @@ std::optional<std::int64_t> cell_index(double metres, double resolution) {
     return std::nullopt;
   }
   return static_cast<std::int64_t>(f);
+}
+
+// The first and last x of a brick row whose cell is known (first > last: none).
+std::pair<int, int> known_span(const std::uint8_t* row) {
+  constexpr int kSide = MapSnapshot::Geometry::kSide;
+  if constexpr (kSide == 8 && std::endian::native == std::endian::little) {
+    // Eight cells at once: a byte of `known` has its high bit set where the cell is not 128.
+    std::uint64_t cells;
+    std::memcpy(&cells, row, sizeof cells);
+    const std::uint64_t d = cells ^ 0x8080808080808080ULL;
+    const std::uint64_t known =
+        (((d & 0x7F7F7F7F7F7F7F7FULL) + 0x7F7F7F7F7F7F7F7FULL) | d) & 0x8080808080808080ULL;
+    if (known == 0) return {kSide, -1};
+    return {std::countr_zero(known) / 8, (63 - std::countl_zero(known)) / 8};
+  } else {
+    int first = kSide, last = -1;
+    for (int x = 0; x < kSide; ++x) {
+      if (row[x] == kUnknownCell) continue;
+      first = std::min(first, x);
+      last = x;
+    }
+    return {first, last};
+  }
 }
 
 }  // namespace
@@ -75,18 +104,43 @@ char axis_name(int index) {
 
 std::optional<KeyBox> known_cell_box(const MapSnapshot& map) {
   using G = MapSnapshot::Geometry;
+  constexpr int kSide = G::kSide;
   std::optional<KeyBox> box;
-  map.for_each_brick([&](const BrickView<MapSnapshot::kBrickLog2>& b) {
-    for (int i = 0; i < G::kCells; ++i) {
-      if (b.cells[i] == kUnknownCell) continue;
-      const CellKey k = G::cell_at(b.key, i);
-      if (!box) {
-        box = KeyBox{k, k};
-        continue;
+  // A part of the tree wholly inside the box found so far cannot grow it: it is not entered, so
+  // only the bricks near the box's faces are read, not the whole map (a new snapshot of a busy
+  // map needs its box afresh).
+  const auto may_grow = [&](std::int64_t x, std::int64_t y, std::int64_t z, std::int64_t side) {
+    if (!box) return true;
+    const std::int64_t cells = side * kSide;
+    return x * kSide < box->lo.x || y * kSide < box->lo.y || z * kSide < box->lo.z ||
+           x * kSide + cells - 1 > box->hi.x || y * kSide + cells - 1 > box->hi.y ||
+           z * kSide + cells - 1 > box->hi.z;
+  };
+  map.for_each_brick_if(may_grow, [&](const BrickView<MapSnapshot::kBrickLog2>& b) {
+    const CellKey o = b.origin();
+    // The brick's own extent, a row of x at a time.
+    int xlo = kSide, xhi = -1, ylo = kSide, yhi = -1, zlo = kSide, zhi = -1;
+    for (int z = 0; z < kSide; ++z) {
+      for (int y = 0; y < kSide; ++y) {
+        const std::uint8_t* row = b.cells + (z * kSide + y) * kSide;
+        const auto [first, last] = known_span(row);
+        if (first > last) continue;
+        xlo = std::min(xlo, first);
+        xhi = std::max(xhi, last);
+        ylo = std::min(ylo, y);
+        yhi = std::max(yhi, y);
+        zlo = std::min(zlo, z);
+        zhi = z;
       }
-      box->lo = {std::min(box->lo.x, k.x), std::min(box->lo.y, k.y), std::min(box->lo.z, k.z)};
-      box->hi = {std::max(box->hi.x, k.x), std::max(box->hi.y, k.y), std::max(box->hi.z, k.z)};
     }
+    if (xhi < 0) return;
+    const CellKey lo{o.x + xlo, o.y + ylo, o.z + zlo}, hi{o.x + xhi, o.y + yhi, o.z + zhi};
+    if (!box) {
+      box = KeyBox{lo, hi};
+      return;
+    }
+    box->lo = {std::min(box->lo.x, lo.x), std::min(box->lo.y, lo.y), std::min(box->lo.z, lo.z)};
+    box->hi = {std::max(box->hi.x, hi.x), std::max(box->hi.y, hi.y), std::max(box->hi.z, hi.z)};
   });
   return box;
 }
@@ -188,37 +242,90 @@ tl::expected<Slice, std::string> extract_slice(const MapSnapshot& map, const Sli
   s.map_version = map.version();
   s.cells.assign(pixels, kUnknownCell);
 
-  // Row by row of cells: along u consecutive cells share a brick (the accessor's fast path).
-  auto acc = map.accessor();
-  std::vector<std::uint32_t> sum(static_cast<std::size_t>(width));
-  std::vector<std::uint8_t> best(static_cast<std::size_t>(width));
-  CellKey k;
-  component(k, na) = s.layer;
-  for (std::int64_t r = 0; r < height; ++r) {
-    std::fill(sum.begin(), sum.end(), 0U);
-    std::fill(best.begin(), best.end(), std::uint8_t{0});
-    const std::int64_t rv0 = v0 + r * f, rv1 = std::min(v1, rv0 + f);
-    for (std::int64_t v = rv0; v < rv1; ++v) {
-      component(k, va) = static_cast<std::int32_t>(v);
-      for (std::int64_t u = u0; u < u1; ++u) {
-        component(k, ua) = static_cast<std::int32_t>(u);
-        const std::uint8_t c = acc.get(k);
-        const auto col = static_cast<std::size_t>((u - u0) / f);
-        sum[col] += c;
-        best[col] = std::max(best[col], c);
+  // Only the allocated bricks the plane crosses are read (the tree is not entered elsewhere):
+  // the work is the output's pixels plus those bricks' cells, however large the bounds. Every
+  // cell outside them is unknown (128).
+  using G = MapSnapshot::Geometry;
+  constexpr int kLog2 = G::kLog2;
+  constexpr std::int64_t kMask = G::kMask;
+  BrickKey blo, bhi;
+  component(blo, ua) = static_cast<std::int32_t>(u0 >> kLog2);
+  component(bhi, ua) = static_cast<std::int32_t>((u1 - 1) >> kLog2);
+  component(blo, va) = static_cast<std::int32_t>(v0 >> kLog2);
+  component(bhi, va) = static_cast<std::int32_t>((v1 - 1) >> kLog2);
+  component(blo, na) = component(bhi, na) = s.layer >> kLog2;
+  // A cell's offset in its brick: x fastest, then y, then z.
+  const int shift_u = kLog2 * ua, shift_v = kLog2 * va;
+  const std::int64_t layer_offset = (std::int64_t{s.layer} & kMask) << (kLog2 * na);
+  const std::size_t w = static_cast<std::size_t>(width);
+
+  // The part of a brick inside the plane's range, as cell ranges [lo, hi) along u and v.
+  struct Span {
+    std::int64_t u_lo, u_hi, v_lo, v_hi;
+  };
+  const auto span_of = [&](const BrickKey& key) {
+    const std::int64_t bu = std::int64_t{component(key, ua)} << kLog2;
+    const std::int64_t bv = std::int64_t{component(key, va)} << kLog2;
+    return Span{std::max(u0, bu), std::min(u1, bu + G::kSide), std::max(v0, bv),
+                std::min(v1, bv + G::kSide)};
+  };
+  const auto cell_of = [&](const std::uint8_t* cells, std::int64_t u, std::int64_t v) {
+    return cells[layer_offset + ((u & kMask) << shift_u) + ((v & kMask) << shift_v)];
+  };
+
+  if (f == 1) {
+    // One cell per pixel: the bricks' cells are copied in, the rest stays unknown.
+    map.for_each_brick_in(blo, bhi, [&](const BrickView<MapSnapshot::kBrickLog2>& b) {
+      const Span sp = span_of(b.key);
+      for (std::int64_t v = sp.v_lo; v < sp.v_hi; ++v) {
+        std::uint8_t* out = s.cells.data() + static_cast<std::size_t>(v - v0) * w;
+        for (std::int64_t u = sp.u_lo; u < sp.u_hi; ++u) {
+          out[static_cast<std::size_t>(u - u0)] = cell_of(b.cells, u, v);
+        }
+      }
+    });
+    return s;
+  }
+
+  // factor × factor cells per pixel: each pixel collects its known cells' count, sum and
+  // maximum; its unknown cells (factor² less the known ones, fewer at the far edges) add 128
+  // each to the mean and make the maximum at least 128.
+  std::vector<std::uint32_t> known_cells(pixels, 0U), sum;
+  if (req.reduce == SliceReduce::mean) sum.assign(pixels, 0U);
+  std::fill(s.cells.begin(), s.cells.end(), std::uint8_t{0});
+  std::array<std::size_t, G::kSide> column{}, row{};
+  map.for_each_brick_in(blo, bhi, [&](const BrickView<MapSnapshot::kBrickLog2>& b) {
+    const Span sp = span_of(b.key);
+    for (std::int64_t u = sp.u_lo; u < sp.u_hi; ++u) {
+      column[static_cast<std::size_t>(u - sp.u_lo)] = static_cast<std::size_t>((u - u0) / f);
+    }
+    for (std::int64_t v = sp.v_lo; v < sp.v_hi; ++v) {
+      row[static_cast<std::size_t>(v - sp.v_lo)] = static_cast<std::size_t>((v - v0) / f) * w;
+    }
+    for (std::int64_t v = sp.v_lo; v < sp.v_hi; ++v) {
+      const std::size_t r = row[static_cast<std::size_t>(v - sp.v_lo)];
+      for (std::int64_t u = sp.u_lo; u < sp.u_hi; ++u) {
+        const std::size_t i = r + column[static_cast<std::size_t>(u - sp.u_lo)];
+        const std::uint8_t c = cell_of(b.cells, u, v);
+        ++known_cells[i];
+        s.cells[i] = std::max(s.cells[i], c);
+        if (!sum.empty()) sum[i] += c;
       }
     }
-    std::uint8_t* out = s.cells.data() + static_cast<std::size_t>(r * width);
+  });
+  for (std::int64_t r = 0; r < height; ++r) {
+    const std::int64_t rv0 = v0 + r * f, rows = std::min(v1, rv0 + f) - rv0;
     for (std::int64_t c = 0; c < width; ++c) {
-      const auto ci = static_cast<std::size_t>(c);
+      const std::int64_t cu0 = u0 + c * f, cols = std::min(u1, cu0 + f) - cu0;
+      const auto n = static_cast<std::uint32_t>(cols * rows);
+      const auto i = static_cast<std::size_t>(r) * w + static_cast<std::size_t>(c);
+      const std::uint32_t unknown = n - known_cells[i];
       if (req.reduce == SliceReduce::max) {
-        out[ci] = best[ci];
+        if (unknown > 0) s.cells[i] = std::max(s.cells[i], kUnknownCell);
         continue;
       }
-      // Pixels at the far edges may cover fewer cells.
-      const std::int64_t cu0 = u0 + c * f, cu1 = std::min(u1, cu0 + f);
-      const auto n = static_cast<std::uint32_t>((cu1 - cu0) * (rv1 - rv0));
-      out[ci] = static_cast<std::uint8_t>((sum[ci] + n / 2) / n);
+      s.cells[i] =
+          static_cast<std::uint8_t>((sum[i] + std::uint32_t{kUnknownCell} * unknown + n / 2) / n);
     }
   }
   return s;

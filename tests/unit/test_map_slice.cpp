@@ -1,6 +1,9 @@
 // Map slices (mapping/map_slice.hpp): every pixel against the cells it covers, the three axes,
 // bounds, factors with max and mean, and every error path; base64 both ways.
 
+#include <algorithm>
+#include <cmath>
+#include <optional>
 #include <random>
 
 #include <gtest/gtest.h>
@@ -73,6 +76,95 @@ TEST(MapSlice, EveryPixelIsTheReductionOfItsCells) {
         }
       }
     }
+  }
+}
+
+// The reference: every pixel from its cells, one snapshot.get() each.
+std::vector<std::uint8_t> reference_slice(const MapSnapshot& snap, const Slice& s, std::int64_t u1,
+                                          std::int64_t v1) {
+  const auto [ua, va, na] = plane_axes(s.axis);
+  const double res = snap.resolution();
+  const auto u0 = static_cast<std::int64_t>(std::llround(s.origin_u / res));
+  const auto v0 = static_cast<std::int64_t>(std::llround(s.origin_v / res));
+  std::vector<std::uint8_t> out;
+  for (int r = 0; r < s.height; ++r) {
+    for (int c = 0; c < s.width; ++c) {
+      int best = 0, sum = 0, n = 0;
+      for (std::int64_t v = v0 + r * s.factor; v < std::min(v1, v0 + (r + 1) * s.factor); ++v) {
+        for (std::int64_t u = u0 + c * s.factor; u < std::min(u1, u0 + (c + 1) * s.factor); ++u) {
+          CellKey k;
+          (ua == 0 ? k.x : ua == 1 ? k.y : k.z) = static_cast<std::int32_t>(u);
+          (va == 0 ? k.x : va == 1 ? k.y : k.z) = static_cast<std::int32_t>(v);
+          (na == 0 ? k.x : na == 1 ? k.y : k.z) = s.layer;
+          const int val = snap.get(k);
+          best = std::max(best, val);
+          sum += val;
+          ++n;
+        }
+      }
+      out.push_back(
+          static_cast<std::uint8_t>(s.reduce == SliceReduce::max ? best : (sum + n / 2) / n));
+    }
+  }
+  return out;
+}
+
+TEST(MapSlice, BrickWiseExtractionEqualsCellByCellReading) {
+  // Cells across negative and positive bricks, a brick holding only unknown cells, free cells
+  // (below 128, which the maximum must not hide behind unknown ones), and bounds that reach
+  // past the map on every side and cut bricks anywhere.
+  OctreeMap m;
+  std::mt19937 rng(7);
+  std::uniform_int_distribution<int> coord(-45, 44), value(0, 255);
+  for (int i = 0; i < 20000; ++i) {
+    m.set({coord(rng), coord(rng), coord(rng) / 4}, static_cast<std::uint8_t>(value(rng)));
+  }
+  for (int x = 0; x < 8; ++x) m.set({x + 64, 3, 1}, 20);  // free cells in a row
+  m.set({-100, -100, 2}, 200);
+  m.set({-100, -100, 2}, kUnknownCell);  // allocated, all unknown
+  const MapSnapshot snap = m.snapshot();
+  for (const SliceAxis axis : {SliceAxis::x, SliceAxis::y, SliceAxis::z}) {
+    for (const int factor : {1, 2, 7, 8, 9, 16}) {
+      for (const SliceReduce reduce : {SliceReduce::max, SliceReduce::mean}) {
+        for (const double pos : {-0.35, 0.05, 0.15}) {
+          SCOPED_TRACE(testing::Message() << to_string(axis) << " factor " << factor << " "
+                                          << to_string(reduce) << " at " << pos);
+          SliceRequest req;
+          req.axis = axis;
+          req.position_m = pos;
+          req.factor = factor;
+          req.reduce = reduce;
+          req.bounds = std::array<double, 4>{-6.03, -5.51, 7.77, 6.2};
+          auto s = extract_slice(snap, req);
+          ASSERT_TRUE(s) << s.error();
+          // u in [-61, 78), v in [-56, 62): the bounds' cells (the max edges are exclusive).
+          EXPECT_EQ(reference_slice(snap, *s, 78, 62), s->cells);
+        }
+      }
+    }
+  }
+}
+
+TEST(MapSlice, KnownCellBoxIsTheExtentOfTheKnownCells) {
+  for (const unsigned seed : {1U, 2U, 3U}) {
+    OctreeMap m;
+    std::mt19937 rng(seed);
+    std::uniform_int_distribution<int> coord(-70, 69), n(1, 400);
+    const int cells = n(rng);
+    std::optional<KeyBox> want;
+    for (int i = 0; i < cells; ++i) {
+      const CellKey k{coord(rng), coord(rng), coord(rng)};
+      m.set(k, 7);
+      if (!want) want = KeyBox{k, k};
+      want->lo = {std::min(want->lo.x, k.x), std::min(want->lo.y, k.y), std::min(want->lo.z, k.z)};
+      want->hi = {std::max(want->hi.x, k.x), std::max(want->hi.y, k.y), std::max(want->hi.z, k.z)};
+    }
+    m.set({500, 500, 500}, 9);
+    m.set({500, 500, 500}, kUnknownCell);  // an allocated brick adds nothing while unknown
+    const auto box = known_cell_box(m.snapshot());
+    ASSERT_TRUE(box);
+    EXPECT_EQ(box->lo, want->lo) << seed;
+    EXPECT_EQ(box->hi, want->hi) << seed;
   }
 }
 
