@@ -37,10 +37,12 @@ inline constexpr double kDefaultLogOddsStep = 1.0 / 32.0;
 // otherwise", since t lies on the side of v the delta points to.
 [[nodiscard]] constexpr std::uint8_t apply_delta(std::uint8_t v, int delta, std::uint8_t clamp_lo,
                                                  std::uint8_t clamp_hi) {
+  // As min and max (lo <= v <= hi, so this is the clamp of t to [lo, hi]): g++ 12 made the
+  // nested conditional a compare and a branch, the min/max pair is two conditional moves.
   const int t = v + delta;
   const int lo = std::min<int>(v, clamp_lo);
   const int hi = std::max<int>(v, clamp_hi);
-  return static_cast<std::uint8_t>(t < lo ? lo : t > hi ? hi : t);
+  return static_cast<std::uint8_t>(std::min(std::max(t, lo), hi));
 }
 
 // The scale of a map's cells: the log-odds step and the clamps, in cell units. Stored in the map

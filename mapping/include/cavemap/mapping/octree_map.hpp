@@ -159,7 +159,7 @@ void visit_bricks(const Node* n, std::int64_t ox, std::int64_t oy, std::int64_t 
     const auto* b = static_cast<const Brick<Log2B>*>(n);
     f(BrickView<Log2B>{BrickKey{static_cast<std::int32_t>(ox), static_cast<std::int32_t>(oy),
                                 static_cast<std::int32_t>(oz)},
-                       b->cells, b->version});
+                       b->bytes(), b->version});
     return;
   }
   const std::int64_t half = std::int64_t{1} << (n->level - 1);
@@ -184,6 +184,42 @@ void visit_root(const Node* root, std::uint64_t since, F& f) {
   }
 }
 
+// Depth-first over the bricks of the subtrees `enter` accepts, in the same order as
+// visit_bricks: enter(lo, side) is asked for every node, with its cube of side³ brick keys from
+// lo, and a node it refuses is not entered (the work is the nodes asked, not the whole map).
+template <int Log2B, class Enter, class F>
+void visit_bricks_if(const Node* n, std::int64_t ox, std::int64_t oy, std::int64_t oz, Enter& enter,
+                     F& f) {
+  const std::int64_t side = std::int64_t{1} << n->level;
+  if (!enter(ox, oy, oz, side)) return;
+  if (n->level == 0) {
+    const auto* b = static_cast<const Brick<Log2B>*>(n);
+    f(BrickView<Log2B>{BrickKey{static_cast<std::int32_t>(ox), static_cast<std::int32_t>(oy),
+                                static_cast<std::int32_t>(oz)},
+                       b->bytes(), b->version});
+    return;
+  }
+  const std::int64_t half = side / 2;
+  const auto* in = static_cast<const Inner*>(n);
+  for (int i = 0; i < 8; ++i) {
+    if (in->child[i] == nullptr) continue;
+    visit_bricks_if<Log2B>(in->child[i], ox + (i & 1) * half, oy + ((i >> 1) & 1) * half,
+                           oz + ((i >> 2) & 1) * half, enter, f);
+  }
+}
+
+template <int Log2B, class Enter, class F>
+void visit_root_if(const Node* root, Enter& enter, F& f) {
+  if (root == nullptr) return;
+  const std::int64_t half = std::int64_t{1} << (root->level - 1);
+  const auto* in = static_cast<const Inner*>(root);
+  for (int i = 0; i < 8; ++i) {
+    if (in->child[i] == nullptr) continue;
+    visit_bricks_if<Log2B>(in->child[i], (i & 1) ? -half : 0, ((i >> 1) & 1) ? -half : 0,
+                           ((i >> 2) & 1) ? -half : 0, enter, f);
+  }
+}
+
 template <int Log2B>
 void count_nodes(const Node* n, MapStats& s, bool count_cells) {
   if (n->level == 0) {
@@ -191,7 +227,7 @@ void count_nodes(const Node* n, MapStats& s, bool count_cells) {
     if (count_cells) {
       const auto* b = static_cast<const Brick<Log2B>*>(n);
       std::uint64_t known = 0;
-      for (const std::uint8_t c : b->cells) known += (c != kUnknownCell);
+      for (const Cell c : b->cells) known += (c != Cell{kUnknownCell});
       s.known_cells += known;
     }
     return;
@@ -260,7 +296,7 @@ class BasicMapSnapshot {
 
   [[nodiscard]] std::uint8_t get(CellKey k) const {
     const auto* b = octree_detail::find_brick<Log2B>(root_, Geometry::brick_of(k));
-    return b != nullptr ? b->cells[Geometry::index_of(k)] : kUnknownCell;
+    return b != nullptr ? b->bytes()[Geometry::index_of(k)] : kUnknownCell;
   }
   [[nodiscard]] double probability(CellKey k) const { return params_.scale.probability(get(k)); }
 
@@ -273,6 +309,23 @@ class BasicMapSnapshot {
   template <class F>
   void for_each_brick_changed_since(std::uint64_t since, F&& f) const {
     octree_detail::visit_root<Log2B>(root_, since, f);
+  }
+  // Only the bricks of the subtrees enter(x, y, z, side) accepts (in the same order): it is
+  // asked about every node before it is entered, with the node's cube of side³ brick keys from
+  // (x, y, z) (std::int64_t), so a reader that wants part of the map visits only that part.
+  template <class Enter, class F>
+  void for_each_brick_if(Enter&& enter, F&& f) const {
+    octree_detail::visit_root_if<Log2B>(root_, enter, f);
+  }
+  // Only the bricks inside the inclusive box of brick keys [lo, hi].
+  template <class F>
+  void for_each_brick_in(BrickKey lo, BrickKey hi, F&& f) const {
+    for_each_brick_if(
+        [&](std::int64_t x, std::int64_t y, std::int64_t z, std::int64_t side) {
+          return x <= hi.x && y <= hi.y && z <= hi.z && x + side > lo.x && y + side > lo.y &&
+                 z + side > lo.z;
+        },
+        f);
   }
   [[nodiscard]] MapStats stats(bool count_cells = false) const {
     return octree_detail::tree_stats<Log2B>(root_, version_, count_cells);
@@ -291,12 +344,12 @@ class BasicMapSnapshot {
     [[nodiscard]] std::uint8_t get(CellKey k) {
       const BrickKey b = Geometry::brick_of(k);
       if (valid_ && b == key_) {
-        return brick_ != nullptr ? brick_->cells[Geometry::index_of(k)] : kUnknownCell;
+        return brick_ != nullptr ? brick_->bytes()[Geometry::index_of(k)] : kUnknownCell;
       }
       brick_ = find(b);
       key_ = b;
       valid_ = true;
-      return brick_ != nullptr ? brick_->cells[Geometry::index_of(k)] : kUnknownCell;
+      return brick_ != nullptr ? brick_->bytes()[Geometry::index_of(k)] : kUnknownCell;
     }
     [[nodiscard]] const BasicMapSnapshot& snapshot() const { return snap_; }
 
@@ -411,22 +464,29 @@ class BasicOctreeMap {
   [[nodiscard]] std::uint8_t get(CellKey k) const {
     const BrickKey b = Geometry::brick_of(k);
     if (const CacheEntry& e = cache_[slot(b)]; e.key == b) [[likely]] {
-      return e.brick->cells[Geometry::index_of(k)];
+      return e.brick->bytes()[Geometry::index_of(k)];
     }
     if (read_epoch_ != epoch_ || !(b == read_key_)) {
       read_brick_ = octree_detail::find_brick<Log2B>(root_, b);
       read_key_ = b;
       read_epoch_ = epoch_;
     }
-    return read_brick_ != nullptr ? read_brick_->cells[Geometry::index_of(k)] : kUnknownCell;
+    return read_brick_ != nullptr ? read_brick_->bytes()[Geometry::index_of(k)] : kUnknownCell;
   }
   [[nodiscard]] double probability(CellKey k) const { return params_.scale.probability(get(k)); }
 
   // The log-odds update of one cell by `delta` steps, with the map's clamps. 0 does nothing.
-  void update(CellKey k, int delta) {
-    if (delta == 0) return;
-    std::uint8_t* c = cell_for_write(k);
-    *c = apply_delta(*c, delta, params_.scale.clamp_lo, params_.scale.clamp_hi);
+  void update(const CellKey& k, int delta) {
+    const BrickKey b = Geometry::brick_of(k);
+    const CacheEntry& e = cache_[slot(b)];
+    octree_detail::Brick<Log2B>* brick = e.brick;
+    if (!(e.key == b)) [[unlikely]] {
+      if (delta == 0) return;  // allocates nothing (in a cached brick, 0 leaves the cell as it is)
+      brick = write_slow_cell(k);
+    }
+    octree_detail::Cell& c = brick->cells[Geometry::index_of(k)];
+    c = octree_detail::Cell{apply_delta(static_cast<std::uint8_t>(c), delta, params_.scale.clamp_lo,
+                                        params_.scale.clamp_hi)};
   }
   // Sets a cell outright (wall filling, loading). Setting unknown where nothing is allocated
   // allocates nothing.
@@ -437,16 +497,12 @@ class BasicOctreeMap {
   // The cell's byte, private to this map, allocating its brick if need be. Valid until the next
   // call of any non-const member.
   [[nodiscard]] std::uint8_t* cell_for_write(CellKey k) {
-    const BrickKey b = Geometry::brick_of(k);
-    if (const CacheEntry& e = cache_[slot(b)]; e.key == b) [[likely]] {
-      return e.brick->cells + Geometry::index_of(k);
-    }
-    return write_slow(b)->cells + Geometry::index_of(k);
+    return writable_brick(k)->bytes() + Geometry::index_of(k);
   }
   // A whole brick's cells for writing (loaders, bulk writers): kBrickCells bytes.
   [[nodiscard]] std::uint8_t* brick_for_write(BrickKey b) {
-    if (const CacheEntry& e = cache_[slot(b)]; e.key == b) return e.brick->cells;
-    return write_slow(b)->cells;
+    if (const CacheEntry& e = cache_[slot(b)]; e.key == b) return e.brick->bytes();
+    return write_slow(b)->bytes();
   }
 
   // An immutable view of the map as it is now, O(1). Later writes carry a newer version and copy
@@ -482,18 +538,35 @@ class BasicOctreeMap {
   }
 
  private:
-  // The cache slot of a brick: the low two bits of each coordinate, so any 4×4×4 block of
-  // bricks (a slice's chords and their neighbours) maps without conflicts.
+  struct CacheEntry {
+    BrickKey key;
+    octree_detail::Brick<Log2B>* brick;
+  };
+  // The cache slot of a brick: the low three bits of each coordinate, so any 8×8×8 block of
+  // bricks maps without conflicts. Measured on the benchmark's survey (docs/map.md): 512 slots
+  // miss on 1.8 % of updates, 64 slots (4×4×4) on 3.3 %; a miss costs a descent from the lowest
+  // common ancestor, nearly all of it waiting for the nodes' memory.
+  static constexpr int kCacheBits = 3;  // per axis
+  static constexpr std::int32_t kCacheMask = (1 << kCacheBits) - 1;
   [[nodiscard]] static std::size_t slot(BrickKey b) {
-    return static_cast<std::size_t>((b.x & 3) | ((b.y & 3) << 2) | ((b.z & 3) << 4));
+    return static_cast<std::size_t>((b.x & kCacheMask) | ((b.y & kCacheMask) << kCacheBits) |
+                                    ((b.z & kCacheMask) << (2 * kCacheBits)));
+  }
+  // A key whose low bits differ from the slot's can never match there.
+  [[nodiscard]] static constexpr CacheEntry empty_entry(std::size_t i) {
+    return CacheEntry{BrickKey{static_cast<std::int32_t>((i + 1) & kCacheMask), 0, 0}, nullptr};
+  }
+  // The brick of cell k, private to this map: the fast path of every update is one compare.
+  [[nodiscard]] octree_detail::Brick<Log2B>* writable_brick(CellKey k) {
+    const BrickKey b = Geometry::brick_of(k);
+    if (const CacheEntry& e = cache_[slot(b)]; e.key == b) [[likely]]
+      return e.brick;
+    return write_slow_cell(k);
   }
   // Everything cached may be shared or replaced from now on.
   void new_epoch() const {
     ++epoch_;
-    for (std::size_t i = 0; i < kCacheSlots; ++i) {
-      // A key whose low bits differ from the slot's can never match there.
-      cache_[i] = CacheEntry{BrickKey{static_cast<std::int32_t>((i + 1) & 3), 0, 0}, nullptr};
-    }
+    for (std::size_t i = 0; i < kCacheSlots; ++i) cache_[i] = empty_entry(i);
   }
 
   // Makes the root private and large enough for b.
@@ -531,6 +604,10 @@ class BasicOctreeMap {
     root_ = top;
   }
 
+  // Out of line, and from the cell key: the fast path then keeps nothing for the call.
+  [[gnu::noinline]] octree_detail::Brick<Log2B>* write_slow_cell(const CellKey& k) {
+    return write_slow(Geometry::brick_of(k));
+  }
   // Descends to b's brick, copying shared nodes and allocating missing ones, and stamps the path
   // with the current version. Starts from the cached path where it is still this map's own.
   octree_detail::Brick<Log2B>* write_slow(BrickKey b) {
@@ -581,18 +658,12 @@ class BasicOctreeMap {
   // The bricks written last, one per slot: every one private to this map until the next epoch
   // (each was reached through private nodes, and nothing shares a node without a new epoch,
   // which empties the cache). A slice's chords straddle brick boundaries and alternate between
-  // neighbouring bricks; with a slot per brick of a 4×4×4 block that costs no descent. The
+  // neighbouring bricks; with a slot per brick of an 8×8×8 block that costs no descent. The
   // fast path of every get and update is this one compare.
-  struct CacheEntry {
-    BrickKey key;
-    octree_detail::Brick<Log2B>* brick;
-  };
-  static constexpr std::size_t kCacheSlots = 64;
+  static constexpr std::size_t kCacheSlots = std::size_t{1} << (3 * kCacheBits);
   mutable std::array<CacheEntry, kCacheSlots> cache_ = [] {
     std::array<CacheEntry, kCacheSlots> c{};
-    for (std::size_t i = 0; i < kCacheSlots; ++i) {
-      c[i] = CacheEntry{BrickKey{static_cast<std::int32_t>((i + 1) & 3), 0, 0}, nullptr};
-    }
+    for (std::size_t i = 0; i < kCacheSlots; ++i) c[i] = empty_entry(i);
     return c;
   }();
   // The read cache: the brick last read (possibly shared, possibly absent = nullptr).

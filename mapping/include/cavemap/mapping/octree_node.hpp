@@ -41,11 +41,22 @@ struct Inner : Node {
   Node* child[8] = {};
 };
 
+// A cell as the writer stores it. Not a character type: a store through it cannot alias the
+// writer's own state (its cache, the caller's loop variables), which a store through
+// std::uint8_t may, so the compiler need not reload all of that after every cell update
+// (measured: the update loop kept its iterator and the clamps in memory). Readers see the cells
+// as bytes (bytes()), which may read any object.
+enum class Cell : std::uint8_t {};
+
 template <int Log2B>
 struct Brick : Node {
   static constexpr int kSide = 1 << Log2B;
   static constexpr int kCells = kSide * kSide * kSide;
-  std::uint8_t cells[static_cast<std::size_t>(kCells)];
+  Cell cells[static_cast<std::size_t>(kCells)];
+  [[nodiscard]] std::uint8_t* bytes() { return reinterpret_cast<std::uint8_t*>(cells); }
+  [[nodiscard]] const std::uint8_t* bytes() const {
+    return reinterpret_cast<const std::uint8_t*>(cells);
+  }
 };
 
 // Fixed-size blocks for nodes and bricks, carved from 2 MiB slabs that the kernel may back with
@@ -104,7 +115,7 @@ inline Inner* new_inner(std::uint8_t level) {
 template <int Log2B>
 Brick<Log2B>* new_brick() {
   auto* b = new (pool_of<Brick<Log2B>>().allocate()) Brick<Log2B>;
-  std::memset(b->cells, 128, sizeof b->cells);  // unknown: p = 0.5
+  std::memset(b->bytes(), 128, sizeof b->cells);  // unknown: p = 0.5
   auto& c = live_counters();
   c.bytes.fetch_add(static_cast<std::int64_t>(sizeof(Brick<Log2B>)), std::memory_order_relaxed);
   c.bricks.fetch_add(1, std::memory_order_relaxed);
@@ -141,7 +152,7 @@ template <int Log2B>
 Node* clone(const Node* n) {
   if (n->level == 0) {
     auto* b = new_brick<Log2B>();
-    std::memcpy(b->cells, static_cast<const Brick<Log2B>*>(n)->cells, sizeof b->cells);
+    std::memcpy(b->bytes(), static_cast<const Brick<Log2B>*>(n)->bytes(), sizeof b->cells);
     b->version = n->version;
     return b;
   }
