@@ -58,6 +58,8 @@ constexpr double kMinPrecision = 0.12;  // measured 0.155 (ideal pose: 0.160)
 // After wall filling (cavemap fill's defaults) the coverage rose by 1.35x and 1.37x (to 0.242
 // and 0.243), and precision was 0.173 and 0.184: what the fill invents lies near the walls.
 constexpr double kMinFillCoverageGain = 1.2;
+// The share of the commanded pings the simulated head may lose by rendering late.
+constexpr double kMaxLostPings = 0.05;
 constexpr double kMinFilledPrecision = 0.12;
 
 // Under AddressSanitizer the survey runs at 3x: at 6x the sanitized simulator rendered so few
@@ -217,6 +219,23 @@ TEST_F(SurveyE2e, EveryDeviceStreamedAndTheOutputsAreWritten) {
     ASSERT_TRUE(fs::exists(out() / f)) << f;
     EXPECT_GT(fs::file_size(out() / f), 100u) << f;
   }
+}
+
+TEST_F(SurveyE2e, TheSimulatedHeadKeptUpWithTheSurvey) {
+  // A head whose echo model falls behind the speed sends fewer pings than the survey commanded,
+  // and the map then depends on the machine's load rather than on the survey.
+  const nlohmann::json& sonar = g_run->summary["simulator"]["sonar"];
+  ASSERT_TRUE(sonar.is_object()) << g_run->summary.dump();
+  const double lost = sonar["lost_fraction"].get<double>();
+  EXPECT_GT(sonar["pings_sent"].get<std::uint64_t>(), 1000u);
+  EXPECT_LE(lost, kMaxLostPings) << "the simulated head lost "
+                                 << sonar["pings_lost"].get<std::int64_t>() << " of "
+                                 << sonar["pings_commanded"].get<std::int64_t>()
+                                 << " pings commanded (" << 100 * lost
+                                 << " %): its echo model (render "
+                                 << sonar["render_mean_ms"].get<double>()
+                                 << " ms a ping) cannot keep up with speed " << speed()
+                                 << " on this machine; " << sonar.dump();
 }
 
 TEST_F(SurveyE2e, CavemapMapRebuildsTheDaemonsMapFromItsLogs) {

@@ -212,8 +212,8 @@ int run_demo(DemoOptions o) {
   const fs::path state = out / "state", logs = out / "logs", ptys = out / "pty";
   // A previous demo's results in the same folder are replaced, never mixed with this one's.
   for (const fs::path& p : {state, logs, ptys}) fs::remove_all(p);
-  for (const char* f : {"cavemapd.log", "sim.log", "summary.json", "truth.json", "fill.cvm",
-                        "map-filled.cvm", "map-filled.ply", "fill.json"}) {
+  for (const char* f : {"cavemapd.log", "sim.log", "sim-stats.json", "summary.json", "truth.json",
+                        "fill.cvm", "map-filled.cvm", "map-filled.ply", "fill.json"}) {
     fs::remove(out / f);
   }
   fs::create_directories(state);
@@ -265,6 +265,7 @@ int run_demo(DemoOptions o) {
                                        "--position-noise", fmt::format("{}", o.position_noise),
                                        "--tether",         o.tether,
                                        "--truth",          (out / "truth.json").string(),
+                                       "--stats",          (out / "sim-stats.json").string(),
                                        "--linger",         "3"},
                                       {}, out / "sim.log");
   if (!sim) throw CommandError(sim.error());
@@ -426,6 +427,16 @@ int run_demo(DemoOptions o) {
     }
   }
   summary["devices"] = devices;
+  // The simulator's own figures, written when it ended: did the head keep up with the speed?
+  {
+    std::ifstream in(out / "sim-stats.json");
+    const nlohmann::json st = nlohmann::json::parse(in, nullptr, false);
+    if (st.is_discarded() || !st.contains("sonar")) {
+      throw CommandError(
+          fmt::format("cavemap sim wrote no figures (see {})", (out / "sim.log").string()));
+    }
+    summary["simulator"] = st;
+  }
   // Each daemon run counts from zero: the totals add up every run's last STATUS.
   const auto total = [&](std::initializer_list<const char*> path) {
     std::uint64_t n = 0;
@@ -473,6 +484,13 @@ int run_demo(DemoOptions o) {
                 d["state"].get<std::string>().c_str(), d["frames"].get<unsigned long long>(),
                 d["decode_errors"].get<unsigned long long>());
   }
+  const nlohmann::json& sonar = summary["simulator"]["sonar"];
+  std::printf(
+      "Simulated head: %lld pings commanded, %lld sent, %lld lost (%.1f %%: its echo model fell "
+      "behind the %gx speed; render %.2f ms a ping on average)\n",
+      sonar.value("pings_commanded", 0LL), sonar.value("pings_sent", 0LL),
+      sonar.value("pings_lost", 0LL), 100.0 * sonar.value("lost_fraction", 0.0), o.speed,
+      sonar.value("render_mean_ms", 0.0));
   std::printf(
       "Rays: %llu placed by the pose estimator (%llu unknown), %llu in the map (%llu "
       "dropped)\n",

@@ -28,10 +28,11 @@ struct SimOptions {
   std::string tether = "relative";
   std::string truth;
   std::string config_out;
+  std::string stats;
   double linger_s = 2.0;
 };
 
-void write_json(const fs::path& path, const nlohmann::json& j) {
+void write_json_file(const fs::path& path, const nlohmann::json& j) {
   std::ofstream out(path);
   out << j.dump(2) << '\n';
   if (!out) throw CommandError(fmt::format("{}: cannot write", path.string()));
@@ -61,7 +62,7 @@ int run_sim(SimOptions o) {
     const auto spans = sw::mounting_spans(run.survey());
     for (std::size_t i = 0; i < spans.size(); ++i) {
       const fs::path p = span_config_path(o.config_out, i);
-      write_json(p, sw::daemon_config(o.run, run.world(), spans[i].mounting));
+      write_json_file(p, sw::daemon_config(o.run, run.world(), spans[i].mounting));
       std::printf("cavemapd config for survey time %.1f-%.1f s: %s\n", spans[i].start_s,
                   spans[i].end_s, p.c_str());
     }
@@ -77,7 +78,7 @@ int run_sim(SimOptions o) {
   std::fflush(stdout);
 
   run.start();
-  if (!o.truth.empty()) write_json(o.truth, run.truth_json());
+  if (!o.truth.empty()) write_json_file(o.truth, run.truth_json());
 
   const bool tty = ::isatty(STDOUT_FILENO) != 0;
   bool stopping = false;
@@ -130,6 +131,17 @@ int run_sim(SimOptions o) {
       static_cast<unsigned long long>(st.tether_sentences),
       static_cast<unsigned long long>(st.gps_epochs),
       static_cast<unsigned long long>(st.gps_dropouts));
+  // Whether the simulated head kept its own time (SeanetHeadStats): a head that renders its
+  // pings too slowly for the speed sends fewer than the survey commanded.
+  const nlohmann::json sonar = sw::stats_json(st)["sonar"];
+  std::printf(
+      "sonar: %lld pings commanded, %llu sent, %llu late (%.1f s behind), %lld lost (%.1f %%); "
+      "render %.2f ms a ping on average, %.1f ms at most\n",
+      sonar["pings_commanded"].get<long long>(), static_cast<unsigned long long>(st.pings),
+      static_cast<unsigned long long>(st.pings_late), st.late_s,
+      sonar["pings_lost"].get<long long>(), 100.0 * sonar["lost_fraction"].get<double>(),
+      st.render_mean_ms, st.render_max_ms);
+  if (!o.stats.empty()) write_json_file(o.stats, sw::stats_json(st));
   return 0;
 }
 
@@ -165,6 +177,9 @@ void add_sim(CLI::App& app, Action& action) {
   cmd->add_option("--truth", o->truth, "write the ground truth (JSON) here");
   cmd->add_option("--config-out", o->config_out,
                   "write a cavemapd config for the ptys (one per sonar mounting: FILE, FILE-2...)");
+  cmd->add_option("--stats", o->stats,
+                  "write the devices' figures (JSON) here at the end: pings commanded, sent, "
+                  "late and lost");
   cmd->add_option("--linger", o->linger_s, "seconds to keep the devices up after the survey")
       ->check(CLI::Range(0.0, 3600.0))
       ->capture_default_str();

@@ -1,5 +1,6 @@
 #include "cavemap/sim/seanet_head.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 
@@ -20,6 +21,9 @@ constexpr std::uint8_t kWillSend = 0x80;
 constexpr auto kScanningQuiet = std::chrono::seconds(2);
 constexpr std::size_t kCommandLogMax = 1000;
 constexpr std::size_t kFpgaPayloadBytes = 8;  // layout not public (§2): opaque bytes
+// A ping sent within this of its due time is on time: the event loop's own timer latency, far
+// below a serial line's jitter.
+constexpr auto kOnTime = std::chrono::microseconds(500);
 
 // The version replies of the reference's vectors (§2): the test program's for the DST, the
 // 2005 SeaNet Pro log's for the older head.
@@ -315,9 +319,43 @@ void SeanetHead::start_request() {
   ping_after_delay();
 }
 
+void SeanetHead::render_into(Rendered& r, const MotorStep& step,
+                             std::chrono::steady_clock::time_point at) {
+  const seanet::HeadCommand& c = *params_;
+  SceneRequest request;
+  request.bearing = step.bearing;
+  request.angle_rad = (step.bearing - seanet::kBearingAhead) *
+                      (2.0 * std::numbers::pi / seanet::kBearingUnitsPerTurn);
+  request.bins = c.nbins;
+  request.bin_length_m = seanet::bin_length_for(c.ad_interval, options_.speed_of_sound_mps);
+  request.time_ns =
+      std::chrono::duration_cast<std::chrono::nanoseconds>(at.time_since_epoch()).count();
+  request.ping_index = ping_index_;
+  r.intensities.resize(c.nbins);
+  const auto t0 = std::chrono::steady_clock::now();
+  options_.scene->render(request, r.intensities);
+  const double took = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  stats_.render_s += took;
+  stats_.render_max_s = std::max(stats_.render_max_s, took);
+  r.bearing = step.bearing;
+  r.ping_index = ping_index_;
+  r.valid = true;
+}
+
 void SeanetHead::ping_after_delay() {
+  // A real head listens for the echo and steps its motor during the ping's duration: the
+  // simulated one renders the echo in that time, at the pose of the moment the ping is due, so
+  // a render shorter than the duration costs no time at all.
+  const auto now = std::chrono::steady_clock::now();
+  due_after_ = ping_duration();
+  due_ = now + due_after_;
+  next_.valid = false;
+  if (params_ && power_ == Power::ready) {
+    SeanetMotor ahead = motor_;  // the motor moves when the ping is sent
+    render_into(next_, ahead.next(), due_);
+  }
   std::weak_ptr<bool> alive = alive_;
-  ping_timer_.expires_after(ping_duration());
+  ping_timer_.expires_at(due_);
   ping_timer_.async_wait([this, alive](boost::system::error_code ec) {
     if (ec || alive.expired()) return;
     ping();
@@ -358,18 +396,23 @@ void SeanetHead::ping() {
                                  seanet::kBearingUnitsPerTurn);
   p.adc8 = adc8;
 
-  SceneRequest request;
-  request.bearing = step.bearing;
-  request.angle_rad = (step.bearing - seanet::kBearingAhead) *
-                      (2.0 * std::numbers::pi / seanet::kBearingUnitsPerTurn);
-  request.bins = c.nbins;
-  request.bin_length_m = seanet::bin_length_for(c.ad_interval, options_.speed_of_sound_mps);
-  request.time_ns = std::chrono::duration_cast<std::chrono::nanoseconds>(
-                        std::chrono::steady_clock::now().time_since_epoch())
-                        .count();
-  request.ping_index = ping_index_++;
-  p.intensities.resize(c.nbins);
-  options_.scene->render(request, p.intensities);
+  // What was rendered ahead is this ping's unless something turned the motor meanwhile (a
+  // scan reversal): then it is rendered now.
+  if (!next_.valid || next_.bearing != step.bearing || next_.ping_index != ping_index_ ||
+      next_.intensities.size() != c.nbins) {
+    render_into(next_, step, std::chrono::steady_clock::now());
+  }
+  p.intensities = std::move(next_.intensities);
+  next_.valid = false;
+  ++ping_index_;
+  const auto late = std::chrono::steady_clock::now() - due_;
+  if (late > kOnTime) {
+    ++stats_.pings_late;
+    stats_.late_s += std::chrono::duration<double>(late).count();
+    if (due_after_ > std::chrono::steady_clock::duration::zero()) {
+      stats_.pings_lost += std::chrono::duration<double>(late) / due_after_;
+    }
+  }
 
   pinging_ = true;
   ++stats_.pings;

@@ -363,12 +363,37 @@ double SurveyRun::survey_time_s() const {
 
 SurveyRunStats SurveyRun::stats() const {
   SurveyRunStats s;
-  s.pings = head_thread_.joinable() ? 0 : head_->stats().pings;
+  if (!head_thread_.joinable()) {
+    const SeanetHeadStats& h = head_->stats();
+    s.pings = h.pings;
+    s.pings_late = h.pings_late;
+    s.late_s = h.late_s;
+    s.pings_lost = h.pings_lost;
+    s.render_mean_ms = h.pings > 0 ? 1e3 * h.render_s / static_cast<double>(h.pings) : 0.0;
+    s.render_max_ms = 1e3 * h.render_max_s;
+  }
   s.rov_replies = rov_->replies_sent();
   s.tether_sentences = tether_->sentences();
   s.gps_epochs = gps_->epochs();
   s.gps_dropouts = gps_dropouts_;
   return s;
+}
+
+nlohmann::json stats_json(const SurveyRunStats& s) {
+  const double commanded = static_cast<double>(s.pings) + s.pings_lost;
+  return {{"sonar",
+           {{"pings_commanded", std::llround(commanded)},
+            {"pings_sent", s.pings},
+            {"pings_late", s.pings_late},
+            {"pings_lost", std::llround(s.pings_lost)},
+            {"lost_fraction", commanded > 0.0 ? s.pings_lost / commanded : 0.0},
+            {"late_s", s.late_s},
+            {"render_mean_ms", s.render_mean_ms},
+            {"render_max_ms", s.render_max_ms}}},
+          {"rov_replies", s.rov_replies},
+          {"tether_sentences", s.tether_sentences},
+          {"gps_epochs", s.gps_epochs},
+          {"gps_dropouts", s.gps_dropouts}};
 }
 
 nlohmann::json SurveyRun::truth_json() const {

@@ -75,6 +75,16 @@ struct SeanetHeadStats {
   std::uint64_t ignored_requests = 0;      // mtSendData with no parameters, or while booting
   std::uint64_t overlapping_requests = 0;  // mtSendData while the last was still being served
   std::uint64_t pings = 0;
+  // Keeping time. Each ping is due ping_duration (echo and motor time, over the time scale)
+  // after its request; the head renders it while that time runs. A ping sent later than that
+  // (its render, or the machine, fell behind) is late, and the time it lost is time in which a
+  // head that kept up would have sent more: pings_lost adds up each ping's lateness over its
+  // duration, so pings + pings_lost is what the host's requests commanded.
+  std::uint64_t pings_late = 0;
+  double late_s = 0.0;
+  double pings_lost = 0.0;
+  double render_s = 0.0;      // time spent rendering (the scene's render calls)
+  double render_max_s = 0.0;  // the slowest single render
   std::uint64_t alives = 0;
   std::uint64_t reboots = 0;
   std::uint64_t bytes_out = 0;
@@ -124,6 +134,14 @@ class SeanetHead {
   void start_request();
   void ping_after_delay();
   void ping();
+  // The next ping's intensities, rendered ahead of its due time at that time's pose.
+  struct Rendered {
+    bool valid = false;
+    std::uint16_t bearing = 0;
+    std::uint64_t ping_index = 0;
+    std::vector<std::uint8_t> intensities;
+  };
+  void render_into(Rendered& r, const MotorStep& step, std::chrono::steady_clock::time_point at);
   void send_alive();
   void arm_alive_timer();
   void emit(protocol::ByteVector packet);
@@ -154,7 +172,10 @@ class SeanetHead {
   bool request_pending_ = false;  // one more request arrived while busy
   int replies_left_ = 0;
   std::uint64_t ping_index_ = 0;
-  bool pinging_ = false;  // InScan
+  Rendered next_;                                    // rendered for the ping now due
+  std::chrono::steady_clock::time_point due_{};      // when it is due
+  std::chrono::steady_clock::duration due_after_{};  // its ping duration
+  bool pinging_ = false;                             // InScan
   std::chrono::steady_clock::time_point last_request_{};
 
   // Faults.

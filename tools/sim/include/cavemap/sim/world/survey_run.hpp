@@ -93,11 +93,22 @@ struct MountingSpan {
 
 struct SurveyRunStats {
   std::uint64_t pings = 0;
+  // Whether the head kept up (SeanetHeadStats): pings sent late, the time they lost and the
+  // pings a head on time would have sent in it. pings + pings_lost is what was commanded.
+  std::uint64_t pings_late = 0;
+  double late_s = 0.0;
+  double pings_lost = 0.0;
+  double render_mean_ms = 0.0;
+  double render_max_ms = 0.0;
   std::uint64_t rov_replies = 0;
   std::uint64_t tether_sentences = 0;
   std::uint64_t gps_epochs = 0;
   std::uint64_t gps_dropouts = 0;  // times the fix was lost
 };
+
+// The figures as JSON (`cavemap sim --stats FILE`, the demo's summary): the pings commanded
+// (sent + lost), sent, late, lost and their share of the commanded, and the render times.
+[[nodiscard]] nlohmann::json stats_json(const SurveyRunStats& stats);
 
 class SurveyRun {
  public:
