@@ -5,11 +5,13 @@
 #include <algorithm>
 #include <cmath>
 #include <numbers>
+#include <ostream>
 #include <vector>
 
 #include "cavemap/sim/world/cave_world.hpp"
 #include "cavemap/sim/world/echo_model.hpp"
 #include "cavemap/sim/world/pool_world.hpp"
+#include "cavemap/sim/world/survey.hpp"
 
 namespace {
 
@@ -240,3 +242,87 @@ TEST(EchoModel, AHeadInsideTheWallHearsOnlyNoise) {
 }
 
 }  // namespace
+
+namespace {
+
+// Per-bin differences between two renders of the same pings (counts), and the spread of the
+// pings' energy ratio.
+struct BinDifferences {
+  std::size_t bins = 0;      // compared
+  std::size_t differ = 0;    // by one count or more
+  std::size_t beyond_2 = 0;  // by more than 2 counts
+  int max_difference = 0;
+  double energy_ratio_min = 1e9, energy_ratio_max = 0;
+
+  void add(const std::vector<std::uint8_t>& a, const std::vector<std::uint8_t>& b) {
+    double ea = 0, eb = 0;
+    for (std::size_t i = 0; i < a.size(); ++i) {
+      const int diff = std::abs(int{a[i]} - int{b[i]});
+      ++bins;
+      differ += diff > 0;
+      beyond_2 += diff > 2;
+      max_difference = std::max(max_difference, diff);
+      ea += std::pow(10.0, a[i] / (255.0 / 80.0) / 10.0);  // counts to power (0..80 dB)
+      eb += std::pow(10.0, b[i] / (255.0 / 80.0) / 10.0);
+    }
+    energy_ratio_min = std::min(energy_ratio_min, eb / ea);
+    energy_ratio_max = std::max(energy_ratio_max, eb / ea);
+  }
+};
+
+std::ostream& operator<<(std::ostream& os, const BinDifferences& d) {
+  return os << d.bins << " bins, " << d.differ << " differ, " << d.beyond_2
+            << " by more than 2 counts, at most " << d.max_difference << "; ping energy ratio "
+            << d.energy_ratio_min << " .. " << d.energy_ratio_max;
+}
+
+}  // namespace
+
+// The bundled tracer is an optimisation, not a model: against the reference (every sub-ray traced
+// on its own from the transducer, plain sphere tracing) it renders the same bins, clean (noise 0:
+// nothing masks a difference), in both worlds, from every station of their surveys across a
+// turn of the head (300 bins of 0.1 m, the demo's head). A sub-ray's hit may move within the
+// tracer's hit tolerance (1 mm), and one that grazes an edge within it may hit in one and miss in
+// the other: so the yardstick is the reference itself with the head moved by 1 mm along its
+// axis. The bundled tracer differs from the reference by less than that (measured: 740 against
+// 1273 differing bins of 130,500 in the pool, 1539 against 3784 of 365,400 in the cave, every
+// 7th bearing), and by little in any case.
+TEST(EchoModel, BundledTracingRendersTheSameBinsAsTheReference) {
+  const PoolWorld pool;
+  const CaveWorld cave;
+  EchoOptions o;
+  o.noise_level = 0.0;
+  o.bundled_tracing = false;
+  const EchoModel reference(o);
+  o.bundled_tracing = true;
+  const EchoModel bundled(o);
+  for (const World* world : {static_cast<const World*>(&pool), static_cast<const World*>(&cave)}) {
+    const Survey survey = world == &pool ? pool_survey(pool) : cave_survey(cave);
+    BinDifferences fast, moved;
+    std::uint64_t id = 0;
+    for (const Station& st : survey.stations()) {
+      const HeadFrame head = survey.head_at(st.scan_start_s + 1.0);
+      for (int p = 0; p < 200; p += 13, ++id) {  // a turn in 1.8 degree steps, every 13th
+        const BeamPose beam = beam_at(head, p * 2.0 * std::numbers::pi / 200.0);
+        BeamPose nudged = beam;
+        nudged.origin = beam.origin + cavemap::mapping::normalized(beam.direction) * 0.001;
+        std::vector<std::uint8_t> a(300), b(300), c(300);
+        reference.render(*world, beam, {300, 0.1, id}, a);
+        bundled.render(*world, beam, {300, 0.1, id}, b);
+        reference.render(*world, nudged, {300, 0.1, id}, c);
+        fast.add(a, b);
+        moved.add(a, c);
+      }
+    }
+    SCOPED_TRACE(testing::Message() << world->name() << ": bundled against the reference: " << fast
+                                    << "; the reference moved 1 mm: " << moved);
+    ASSERT_GT(fast.bins, 50'000u);
+    EXPECT_LE(fast.differ, moved.differ);
+    EXPECT_LE(fast.beyond_2, moved.beyond_2);
+    EXPECT_LE(fast.differ, fast.bins / 100);     // at most 1 % of the bins differ at all
+    EXPECT_LE(fast.beyond_2, fast.bins / 2000);  // 0.05 % by more than 2 counts
+    EXPECT_LE(fast.max_difference, 16);
+    EXPECT_GT(fast.energy_ratio_min, 0.92);
+    EXPECT_LT(fast.energy_ratio_max, 1.08);
+  }
+}

@@ -229,6 +229,24 @@ TEST(CaveWorld, TheCaveBendsGently) {
     EXPECT_NEAR(back.s_m, s, 1e-6);
     EXPECT_NEAR(back.u_m, 1.5, 1e-6);
   }
+  // along(), the distance functions' trigonometry-free form, agrees with locate() everywhere:
+  // out at sea, on the straights, on the bend and beyond its ends, left and right, for bends
+  // either way.
+  for (const double bend : {25.0, -40.0}) {
+    CaveOptions ob;
+    ob.bend_deg = bend;
+    const CaveWorld c(ob);
+    const Aabb b = c.truth_bounds();
+    for (int i = 0; i < 20000; ++i) {
+      const auto u = static_cast<std::uint64_t>(i);
+      const Vec3 p{b.lo.x - 20.0 + (b.hi.x - b.lo.x + 40.0) * unit01(mix64(3 * u)),
+                   b.lo.y - 20.0 + (b.hi.y - b.lo.y + 40.0) * unit01(mix64(3 * u + 1)), -5.0};
+      const CaveStation st = c.locate(p);
+      const CaveWorld::Along a = c.along(p);
+      ASSERT_NEAR(a.s, st.s_m, 1e-9) << p.x << " " << p.y;
+      ASSERT_NEAR(a.u, st.u_m, 1e-9) << p.x << " " << p.y;
+    }
+  }
 }
 
 TEST(CaveWorld, RubbleLiesOnTheFloor) {

@@ -6,14 +6,14 @@
 #include <limits>
 #include <numbers>
 
+#include "angles.hpp"
 #include "cavemap/sim/world/random.hpp"
 #include "sdf_shapes.hpp"
 
 namespace cavemap::sim::world {
 namespace {
 
-constexpr double kPi = std::numbers::pi;
-constexpr double kOpenTop = 30.0;   // the cliff's top: far above anything the sonar sees
+constexpr double kCliffTop = 30.0;  // the cliff's top: far above anything the sonar sees
 constexpr double kSeaFar = 1000.0;  // the sea polygon's far edge
 constexpr double kFloorVee = 0.3;   // the floor's centre is this much below its edges
 // Roughness octaves: wavelengths (m) and weights (they add up to 1, so |displacement| <= a).
@@ -39,7 +39,10 @@ double wrap_pi(double a) {
 
 }  // namespace
 
-CaveWorld::CaveWorld(CaveOptions options) : options_(options) {
+CaveWorld::CaveWorld(CaveOptions options)
+    : options_(options),
+      rough1_(stream_key(options.seed, Stream::roughness)),
+      rough2_(hash_combine(stream_key(options.seed, Stream::roughness), 2)) {
   const CaveOptions& o = options_;
   const double h0 = o.mouth_heading_deg * kPi / 180.0;
   bend_rad_ = std::abs(o.bend_deg) * kPi / 180.0;
@@ -48,6 +51,10 @@ CaveWorld::CaveWorld(CaveOptions options) : options_(options) {
   arc_start_ = dir_of(h0) * o.straight_m;
   arc_centre_ = arc_start_ + right_of(h0) * (sign_ * radius_m_);
   arc_end_ = arc_centre_ - right_of(h0 + sign_ * bend_rad_) * (sign_ * radius_m_);
+  mouth_dir_ = dir_of(h0);
+  mouth_right_ = right_of(h0);
+  end_dir_ = dir_of(h0 + sign_ * bend_rad_);
+  end_right_ = right_of(h0 + sign_ * bend_rad_);
 
   // The roughness's slope bound: each octave's value noise changes by at most kMaxSlope per
   // wavelength along an axis, so the gradient is at most sqrt(3) times the sum.
@@ -124,6 +131,46 @@ CaveStation CaveWorld::locate(Vec3 p) const {
   return best;
 }
 
+// locate()'s s and u without its trigonometry (the distance functions' hot path): the same
+// three candidates, with the directions of the straights computed once and the bend's from the
+// point's own radius vector. On the bend (unclamped) the centre-line point is the arc's point on
+// that radius, and its heading is the radius's; the arc parameter is the clockwise angle from the
+// bend's first radius to it.
+CaveWorld::Along CaveWorld::along(Vec3 p) const {
+  const CaveOptions& o = options_;
+  const Vec3 flat{p.x, p.y, 0.0};
+  Along best{0.0, 0.0};
+  double best_d2 = std::numeric_limits<double>::infinity();
+  const auto consider = [&](double s, Vec3 c, Vec3 right) {
+    const Vec3 v = flat - c;
+    const double d2 = dot2(v, v);
+    if (d2 < best_d2) {
+      best_d2 = d2;
+      best = {s, dot2(v, right)};
+    }
+  };
+  const double s1 = std::min(dot2(flat, mouth_dir_), o.straight_m);
+  consider(s1, mouth_dir_ * s1, mouth_right_);
+  if (bend_rad_ > 1e-9) {
+    const Vec3 v = flat - arc_centre_;
+    const double r = std::sqrt(dot2(v, v));
+    const Vec3 w0 = (arc_start_ - arc_centre_) * (1.0 / radius_m_);
+    const double angle = std::atan2(-(w0.x * v.y - w0.y * v.x), dot2(w0, v));
+    const double tau = std::clamp(sign_ * angle * radius_m_, 0.0, o.bend_length_m);
+    if (tau <= 0.0) {
+      consider(o.straight_m, arc_start_, mouth_right_);
+    } else if (tau >= o.bend_length_m) {
+      consider(o.straight_m + o.bend_length_m, arc_end_, end_right_);
+    } else if (r > 0.0) {
+      const Vec3 radial = v * (1.0 / r);
+      consider(o.straight_m + tau, arc_centre_ + radial * radius_m_, radial * -sign_);
+    }
+  }
+  const double s3 = std::max(dot2(flat - arc_end_, end_dir_), 0.0);
+  consider(o.straight_m + o.bend_length_m + s3, arc_end_ + end_dir_ * s3, end_right_);
+  return best;
+}
+
 double CaveWorld::floor_z(double s, double u) const {
   const CaveOptions& o = options_;
   const double f = std::clamp(s / o.length_m, 0.0, 1.0);
@@ -166,8 +213,8 @@ double CaveWorld::section_distance(double s, double u, double z) const {
       {r * o.half_width_lower_top_m, z_lower},
       {r * o.half_width_shoulder_m, z_ledge},
       {r * o.half_width_surface_m, 0.0},
-      {r * (o.half_width_surface_m + top_out), kOpenTop},
-      {-l * (o.half_width_surface_m + top_out), kOpenTop},
+      {r * (o.half_width_surface_m + top_out), kCliffTop},
+      {-l * (o.half_width_surface_m + top_out), kCliffTop},
       {-l * o.half_width_surface_m, 0.0},
       {-l * o.half_width_shoulder_m, z_ledge},
       {-l * o.half_width_lower_top_m, z_lower},
@@ -178,26 +225,23 @@ double CaveWorld::section_distance(double s, double u, double z) const {
 }
 
 double CaveWorld::roughness(Vec3 p) const {
-  const ValueNoise n1(stream_key(options_.seed, Stream::roughness));
-  const ValueNoise n2(hash_combine(stream_key(options_.seed, Stream::roughness), 2));
   return options_.roughness_m *
-         (kRoughWeight1 * n1(p.x / kRoughWave1, p.y / kRoughWave1, p.z / kRoughWave1) +
-          kRoughWeight2 * n2(p.x / kRoughWave2, p.y / kRoughWave2, p.z / kRoughWave2));
+         (kRoughWeight1 * rough1_(p.x / kRoughWave1, p.y / kRoughWave1, p.z / kRoughWave1) +
+          kRoughWeight2 * rough2_(p.x / kRoughWave2, p.y / kRoughWave2, p.z / kRoughWave2));
 }
 
 CaveWorld::Parts CaveWorld::parts(Vec3 p, bool with_rocks) const {
   const CaveOptions& o = options_;
-  const CaveStation st = locate(p);
+  const Along st = along(p);
   Parts out{};
-  out.canyon_smooth = -sdf::product(section_distance(st.s_m, st.u_m, p.z), st.s_m - o.length_m);
+  out.canyon_smooth = -sdf::product(section_distance(st.s, st.u, p.z), st.s - o.length_m);
   out.canyon = out.canyon_smooth + (o.roughness_m > 0.0 ? roughness(p) : 0.0);
   // The sea: out from the cliff line (o >= 0) and above the seabed.
-  const double h0 = o.mouth_heading_deg * kPi / 180.0;
-  const double out_m = -dot2(p, dir_of(h0));
-  const std::array<sdf::Vec2, 4> sea{{{0.0, kOpenTop},
+  const double out_m = -dot2(p, mouth_dir_);
+  const std::array<sdf::Vec2, 4> sea{{{0.0, kCliffTop},
                                       {0.0, -o.seabed_depth_m},
                                       {kSeaFar, -o.seabed_depth_m - o.seabed_slope * kSeaFar},
-                                      {kSeaFar, kOpenTop}}};
+                                      {kSeaFar, kCliffTop}}};
   out.sea = -sdf::polygon({out_m, p.z}, sea);
   const double walls = std::max(out.canyon, out.sea);
   out.rocks = with_rocks ? rock_distance(p, walls) : std::numeric_limits<double>::infinity();
@@ -211,18 +255,17 @@ double CaveWorld::wall_signed_distance(Vec3 p) const {
 
 double CaveWorld::trace_distance(Vec3 p) const {
   const CaveOptions& o = options_;
-  const CaveStation st = locate(p);
-  const double smooth = -sdf::product(section_distance(st.s_m, st.u_m, p.z), st.s_m - o.length_m);
+  const Along st = along(p);
+  const double smooth = -sdf::product(section_distance(st.s, st.u, p.z), st.s - o.length_m);
   // Far from the walls the roughness cannot reach: step by the smooth distance less its
   // amplitude. Near them, by the rough distance over the rough surface's slope bound.
   const double canyon = smooth > 2.0 * o.roughness_m ? (smooth - o.roughness_m) / smooth_lipschitz_
                                                      : (smooth + roughness(p)) / lipschitz_;
-  const double h0 = o.mouth_heading_deg * kPi / 180.0;
-  const std::array<sdf::Vec2, 4> sea{{{0.0, kOpenTop},
+  const std::array<sdf::Vec2, 4> sea{{{0.0, kCliffTop},
                                       {0.0, -o.seabed_depth_m},
                                       {kSeaFar, -o.seabed_depth_m - o.seabed_slope * kSeaFar},
-                                      {kSeaFar, kOpenTop}}};
-  const double sea_d = -sdf::polygon({-dot2(p, dir_of(h0)), p.z}, sea);
+                                      {kSeaFar, kCliffTop}}};
+  const double sea_d = -sdf::polygon({-dot2(p, mouth_dir_), p.z}, sea);
   const double walls = std::max(canyon, sea_d);
   return std::min({walls, rock_distance(p, walls), -p.z});
 }
@@ -233,7 +276,7 @@ Material CaveWorld::wall_material_at(Vec3 p) const {
   if (q.canyon >= q.sea) return Material::rock;
   // Outside the mouth: the seabed or the cliff face, whichever is nearer.
   const CaveOptions& o = options_;
-  const double out_m = -dot2(p, dir_of(o.mouth_heading_deg * kPi / 180.0));
+  const double out_m = -dot2(p, mouth_dir_);
   const double bed = (p.z + o.seabed_depth_m + o.seabed_slope * out_m) /
                      std::sqrt(1.0 + o.seabed_slope * o.seabed_slope);
   return bed < out_m ? Material::sand : Material::rock;
@@ -241,10 +284,10 @@ Material CaveWorld::wall_material_at(Vec3 p) const {
 
 bool CaveWorld::in_truth_region(Vec3 p) const {
   if (!bounds_.contains(p)) return false;
-  const CaveStation st = locate(p);
+  const Along st = along(p);
   const CaveOptions& o = options_;
-  if (st.s_m < -o.sea_margin_m || st.s_m > o.length_m + 1.0) return false;
-  return std::abs(st.u_m) <= o.half_width_surface_m * (1.0 + o.asymmetry) + 3.0;
+  if (st.s < -o.sea_margin_m || st.s > o.length_m + 1.0) return false;
+  return std::abs(st.u) <= o.half_width_surface_m * (1.0 + o.asymmetry) + 3.0;
 }
 
 void CaveWorld::place_rubble() {

@@ -4,21 +4,26 @@
 #include <cmath>
 #include <numbers>
 
+#include "angles.hpp"
 #include "cavemap/sim/world/random.hpp"
 
 namespace cavemap::sim::world {
 namespace {
 
-constexpr double kPi = std::numbers::pi;
-constexpr double kDeg = kPi / 180.0;
 constexpr double kCountsPerDb = 255.0 / 80.0;  // 8-bit data: 0..255 = 0..80 dB (seanet.md §8)
 // A sub-ray's range spread is capped: past ~84 degrees of incidence tan() runs away, and a
 // return smeared over metres is already lost in the noise.
 constexpr double kMaxTanIncidence = 10.0;
 constexpr double kMaxSpreadM = 3.0;
+// The fast tracer's over-relaxation (CastOptions::relaxation): of 1.15, 1.3, 1.5 and 1.7, 1.3
+// took the fewest distance evaluations in both worlds (docs/worlds.md); above it, more steps
+// overshoot and are taken back.
+constexpr double kRelaxation = 1.3;
 
 double db_to_power(double db) {
-  return std::pow(10.0, db / 10.0);
+  // 10^(db/10), as an exponential: libm's pow was a tenth of a cave ping's time.
+  constexpr double kLn10Over10 = 0.23025850929940458;
+  return std::exp(db * kLn10Over10);
 }
 
 // One-way power pattern of a Gaussian beam, -3 dB at +-full_width/2.
@@ -30,6 +35,41 @@ double one_way(double angle, double full_width) {
 double smoothstep01(double x) {
   x = std::clamp(x, 0.0, 1.0);
   return x * x * (3.0 - 2.0 * x);
+}
+
+// Steps bundles of nearly parallel rays from a common origin together (the sub-rays of one
+// out-of-plane angle lie within a few degrees of each other). At parameter t every ray of a
+// bundle is within t * spread of its axis point a(t), and the ball of radius r =
+// trace_distance(a(t)) holds no surface, so each ray may step r - t * spread and still stay in
+// that ball: one distance evaluation moves them all. A bundle stops when that step falls below
+// half of r (near a wall the rays part ways), and each ray goes on alone from where it is.
+// Writes each ray's start; returns the distance evaluations made.
+int bundle_starts(const World& world, Vec3 origin, const std::vector<Vec3>& dirs, double max_range,
+                  std::vector<double>& start, std::size_t bundle) {
+  int steps = 0;
+  // The transducer's own clearance is every ray's first step.
+  const double r0 = std::max(world.trace_distance(origin), 0.0);
+  ++steps;
+  for (std::size_t first = 0; first < dirs.size(); first += bundle) {
+    const std::size_t end = std::min(dirs.size(), first + bundle);
+    Vec3 axis{0.0, 0.0, 0.0};
+    for (std::size_t k = first; k < end; ++k) axis = axis + dirs[k];
+    axis = mapping::normalized(axis);
+    double spread = 0.0;  // the largest |dir - axis|: rays part from the axis by t times it
+    for (std::size_t k = first; k < end; ++k) {
+      spread = std::max(spread, mapping::norm(dirs[k] - axis));
+    }
+    double t = r0;
+    while (t <= max_range) {
+      const double r = world.trace_distance(origin + axis * t);
+      ++steps;
+      const double step = r - t * spread;
+      if (!(step >= 0.5 * r) || r <= 0.0) break;
+      t += step;
+    }
+    for (std::size_t k = first; k < end; ++k) start[k] = t;
+  }
+  return steps;
 }
 
 }  // namespace
@@ -149,14 +189,39 @@ void EchoModel::render(const World& world, const BeamPose& beam, const PingSpec&
   }
 
   EchoStats st;
+  std::vector<Vec3> dirs(rays.size());
   for (std::size_t k = 0; k < rays.size(); ++k) {
-    const double w = weight[k] / total;
     const double ca = std::cos(rays[k].a), sa = std::sin(rays[k].a);
     const double cb = std::cos(rays[k].b), sb = std::sin(rays[k].b);
-    const Vec3 dir = (d0 * ca + lat0 * sa) * cb + n0 * sb;
+    dirs[k] = mapping::normalized((d0 * ca + lat0 * sa) * cb + n0 * sb);
+  }
+  // The fast tracer also over-relaxes its steps (the same hits, fewer distance evaluations).
+  CastOptions trace;
+  trace.relaxation = kRelaxation;
+  // Where each sub-ray's own trace starts: 0 from the transducer, or how far its bundle took it.
+  std::vector<double> start(rays.size(), 0.0);
+  bool in_water = true;
+  if (o.bundled_tracing) {
+    in_water = world.water_distance(beam.origin) > 0.0;  // cast()'s own check, once
+    // A bundle: the in-plane sub-rays of one out-of-plane angle (consecutive in grid_).
+    const auto bundle = static_cast<std::size_t>(std::max(o.in_plane_rays, 1));
+    if (in_water) {
+      st.trace_steps += bundle_starts(world, beam.origin, dirs, max_range, start, bundle);
+    }
+  }
+
+  for (std::size_t k = 0; k < rays.size(); ++k) {
+    const double w = weight[k] / total;
+    const Vec3 dir = dirs[k];
     ++st.rays;
-    const std::optional<Hit> hit = world.cast(beam.origin, dir, max_range);
-    st.trace_steps += World::last_cast_steps();
+    std::optional<Hit> hit;
+    if (!o.bundled_tracing) {
+      hit = world.cast(beam.origin, dir, max_range);
+      st.trace_steps += World::last_cast_steps();
+    } else if (in_water && start[k] <= max_range) {
+      hit = world.cast_from(beam.origin, dir, start[k], max_range, trace);
+      st.trace_steps += World::last_cast_steps();
+    }
     if (!hit) continue;
     ++st.hits;
     const double cos_i = std::clamp(-mapping::dot(dir, hit->normal), 0.0, 1.0);
@@ -171,7 +236,8 @@ void EchoModel::render(const World& world, const BeamPose& beam, const PingSpec&
     if (left <= 0.0) continue;
     ++st.ghost_rays;
     // Start just off the mirror, or the tracer would find it again at once.
-    const std::optional<Hit> far = world.cast(hit->point + hit->normal * 0.01, bounce, left);
+    const std::optional<Hit> far = world.cast(hit->point + hit->normal * 0.01, bounce, left,
+                                              o.bundled_tracing ? trace : CastOptions{});
     st.trace_steps += World::last_cast_steps();
     if (!far) continue;
     ++st.ghosts;

@@ -1,14 +1,10 @@
 #include "cavemap/sim/world/head_pose.hpp"
 
 #include <cmath>
-#include <numbers>
+
+#include "angles.hpp"
 
 namespace cavemap::sim::world {
-namespace {
-
-constexpr double kDeg = std::numbers::pi / 180.0;
-
-}  // namespace
 
 Vec3 body_to_local(Vec3 v, double heading_deg, double pitch_deg, double roll_deg) {
   const double cy = std::cos(heading_deg * kDeg), sy = std::sin(heading_deg * kDeg);

@@ -9,7 +9,7 @@ namespace cavemap::sim::world {
 namespace {
 
 // The polygon's top edge: far enough above the deck that nothing near the water sees it.
-constexpr double kOpenTop = 100.0;
+constexpr double kPolygonTop = 100.0;
 
 }  // namespace
 
@@ -26,12 +26,12 @@ double PoolWorld::floor_z(double y) const {
 double PoolWorld::wall_signed_distance(Vec3 p) const {
   const PoolOptions& o = options_;
   // The pool's cross-section along its length (y, z), open at the top: inside is water or air.
-  const std::array<sdf::Vec2, 6> section{{{0.0, kOpenTop},
+  const std::array<sdf::Vec2, 6> section{{{0.0, kPolygonTop},
                                           {0.0, -o.shallow_depth_m},
                                           {o.shallow_end_m, -o.shallow_depth_m},
                                           {o.deep_start_m, -o.deep_depth_m},
                                           {o.length_m, -o.deep_depth_m},
-                                          {o.length_m, kOpenTop}}};
+                                          {o.length_m, kPolygonTop}}};
   const double in_section = sdf::polygon({p.y, p.z}, section);
   const double in_width = std::abs(p.x - o.width_m / 2.0) - o.width_m / 2.0;
   return -sdf::product(in_section, in_width);

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <numbers>
 
+#include "angles.hpp"
 #include "cavemap/sim/world/random.hpp"
 #include "survey_builder.hpp"
 
@@ -12,7 +13,6 @@ namespace cavemap::sim::world {
 namespace {
 
 constexpr double kTwoPi = 2.0 * std::numbers::pi;
-constexpr double kDeg = std::numbers::pi / 180.0;
 
 // Minimum-jerk profile (Flash & Hogan 1985): 0 -> 1 with zero velocity and acceleration at
 // both ends; the peak rate is 1.875 times the mean.

@@ -86,19 +86,59 @@ int World::last_cast_steps() {
 std::optional<Hit> World::cast(Vec3 origin, Vec3 direction, double max_range,
                                const CastOptions& options) const {
   g_last_cast_steps = 0;
-  const Vec3 d = mapping::normalized(direction);
-  if (mapping::norm(d) == 0.0 || !(max_range > 0.0)) return std::nullopt;
   if (water_distance(origin) <= 0.0) return std::nullopt;  // the origin is not in water
-  double t = 0.0;
+  return cast_from(origin, direction, 0.0, max_range, options);
+}
+
+std::optional<Hit> World::cast_from(Vec3 origin, Vec3 direction, double t0, double max_range,
+                                    const CastOptions& options) const {
+  g_last_cast_steps = 0;
+  const Vec3 d = mapping::normalized(direction);
+  if (mapping::norm(d) == 0.0 || !(max_range > 0.0) || !(t0 <= max_range)) return std::nullopt;
+  double t = t0;
+  if (!(options.relaxation > 1.0)) {
+    for (int step = 0; step < options.max_steps; ++step) {
+      const Vec3 p = origin + d * t;
+      const double dist = trace_distance(p);
+      ++g_last_cast_steps;
+      if (dist < options.hit_epsilon_m) {
+        return Hit{t, p, water_normal_at(p), material_at(p)};
+      }
+      t += dist;
+      if (t > max_range) return std::nullopt;
+    }
+    return std::nullopt;
+  }
+  // Over-relaxed. Invariant: the ray is open water up to `from`, where the safe distance is
+  // `safe_from`; t = from + step. A step longer than safe_from is kept when the safe ball at t
+  // reaches back over it (safe_from + dist >= step), else it is taken back and made plainly.
+  double from = t, safe_from = 0.0, step_len = 0.0;
   for (int step = 0; step < options.max_steps; ++step) {
     const Vec3 p = origin + d * t;
     const double dist = trace_distance(p);
     ++g_last_cast_steps;
+    if (step_len > safe_from && safe_from + dist < step_len) {
+      t = from + safe_from;  // a plain step from `from`: inside its own safe ball
+      step_len = safe_from;
+      if (t > max_range) return std::nullopt;
+      continue;
+    }
     if (dist < options.hit_epsilon_m) {
       return Hit{t, p, water_normal_at(p), material_at(p)};
     }
-    t += dist;
-    if (t > max_range) return std::nullopt;
+    from = t;
+    safe_from = dist;
+    step_len = options.relaxation * dist;
+    t = from + step_len;
+    if (t > max_range) {
+      // Open water up to the range only if the ball at the range reaches back to `from`.
+      if (max_range - from <= safe_from) return std::nullopt;
+      const double at_range = trace_distance(origin + d * max_range);
+      ++g_last_cast_steps;
+      if (safe_from + at_range >= max_range - from) return std::nullopt;
+      t = from + safe_from;
+      step_len = safe_from;
+    }
   }
   return std::nullopt;
 }

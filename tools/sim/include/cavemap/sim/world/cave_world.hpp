@@ -33,6 +33,7 @@
 #include <cstdint>
 #include <vector>
 
+#include "cavemap/sim/world/random.hpp"
 #include "cavemap/sim/world/world.hpp"
 
 namespace cavemap::sim::world {
@@ -106,6 +107,11 @@ class CaveWorld final : public World {
   [[nodiscard]] const std::vector<RubbleBlock>& rubble() const { return rubble_; }
   // The centre line: where p is along and across the cave.
   [[nodiscard]] CaveStation locate(Vec3 p) const;
+  // locate()'s s and u alone, without its trigonometry: what the distance functions use.
+  struct Along {
+    double s, u;  // as CaveStation's s_m and u_m
+  };
+  [[nodiscard]] Along along(Vec3 p) const;
   // The centre line's point (z = 0) and direction at distance s from the mouth.
   [[nodiscard]] CaveStation at(double s_m) const;
   // The floor of the smooth section (no roughness, no rubble) at (s, u).
@@ -131,6 +137,8 @@ class CaveWorld final : public World {
   double radius_m_ = 0.0;  // of the bend
   double sign_ = 1.0;      // of the bend
   Vec3 arc_start_, arc_centre_, arc_end_;
+  Vec3 mouth_dir_, mouth_right_, end_dir_, end_right_;  // of the two straights
+  ValueNoise rough1_, rough2_;                          // the roughness's octaves
   double lipschitz_ = 1.0;
   double smooth_lipschitz_ = 1.0;
   Aabb bounds_;

@@ -84,6 +84,12 @@ struct EchoOptions {
   double near_field_decay_m = 0.3;     // ... falling 14.5 dB per metre: gone by ~4 m ...
   double near_field_spread_db = 12.0;  // ... and wild from bin to bin (log-normal, this sigma):
                                        // Figure 20's "extremely large peak near 0"
+  // How the sub-rays are traced; the physics is the same either way (a test holds the two to
+  // the same bins). True: the in-plane sub-rays of each out-of-plane angle (5 rays within a few
+  // degrees) are stepped together while one distance evaluation keeps all of them safe, then
+  // each goes on alone. False: every sub-ray is traced on its own from the transducer, the
+  // reference.
+  bool bundled_tracing = true;
   // Multipath.
   bool multipath = true;
   double ghost_min_weight = 1e-4;  // skip mirror paths weaker than this (sub-ray weight x R^2)
@@ -103,7 +109,7 @@ struct EchoStats {
   int hits = 0;         // of which hit within range
   int ghost_rays = 0;   // mirror rays cast
   int ghosts = 0;       // of which returned within range
-  int trace_steps = 0;  // distance evaluations of all casts
+  int trace_steps = 0;  // distance evaluations of all casts (a bundle's shared ones once)
 };
 
 class EchoModel {

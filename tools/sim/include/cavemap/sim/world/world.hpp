@@ -72,6 +72,11 @@ struct SurfaceSample {
 struct CastOptions {
   double hit_epsilon_m = 1e-3;  // a ray "hits" when the surface is this close
   int max_steps = 2000;         // grazing rays take many small steps; past this, no hit
+  // Over-relaxed sphere tracing (Keinert et al. 2014): steps of relaxation x the safe distance,
+  // each kept only when the safe balls at both ends overlap (then the segment between is open
+  // water), else taken back and made plainly. 1 is plain sphere tracing. The hit is the same
+  // surface, found within the same tolerance, in fewer steps when rays graze a wall.
+  double relaxation = 1.0;
 };
 
 class World {
@@ -115,6 +120,12 @@ class World {
   // not be unit). nullopt: nothing within max_range, or the origin is not in water.
   [[nodiscard]] std::optional<Hit> cast(Vec3 origin, Vec3 direction, double max_range,
                                         const CastOptions& options = {}) const;
+  // The same cast continued from origin + t0 * direction, for a caller that knows the segment
+  // before t0 is open water (a bundle of nearly parallel rays stepped together, EchoModel): the
+  // hit is the one cast() finds, its range measured from the origin. The origin is not checked.
+  [[nodiscard]] std::optional<Hit> cast_from(Vec3 origin, Vec3 direction, double t0,
+                                             double max_range,
+                                             const CastOptions& options = {}) const;
   // The number of distance evaluations the last cast on this thread took (for benchmarks).
   [[nodiscard]] static int last_cast_steps();
 
