@@ -19,7 +19,9 @@ LiveCounters& live_counters() {
   return counters;
 }
 
-namespace {
+// Named (not anonymous): BlockPool::Impl holds these, and a type with internal linkage inside
+// one with external linkage is an error wherever this file is not the main file (unity builds).
+namespace slab_detail {
 
 constexpr std::size_t kSlabBytes = std::size_t{2} << 20;  // one x86-64 huge page
 // Blocks are 16-byte aligned: a brick's cells start 16 bytes in, so every row of 8 or more
@@ -64,41 +66,43 @@ Slab* map_slab() {
   return s;
 }
 
-}  // namespace
+}  // namespace slab_detail
 
 struct BlockPool::Impl {
   std::size_t block;
   std::mutex mutex;
-  Slab* current = nullptr;  // where blocks come from
-  Slab* room = nullptr;     // other slabs with free blocks (doubly linked)
-  Slab* spare = nullptr;    // one empty slab kept, so a map that breathes does not thrash mmap
+  slab_detail::Slab* current = nullptr;  // where blocks come from
+  slab_detail::Slab* room = nullptr;     // other slabs with free blocks (doubly linked)
+  // One empty slab kept, so a map that breathes does not thrash mmap.
+  slab_detail::Slab* spare = nullptr;
   std::size_t slabs = 0;
 
-  [[nodiscard]] bool full(const Slab* s) const {
+  [[nodiscard]] bool full(const slab_detail::Slab* s) const {
     return s->free == nullptr && static_cast<std::size_t>(s->end - s->bump) < block;
   }
-  void link(Slab* s) {
+  void link(slab_detail::Slab* s) {
     s->prev = nullptr;
     s->next = room;
     if (room != nullptr) room->prev = s;
     room = s;
     s->listed = true;
   }
-  void unlink(Slab* s) {
+  void unlink(slab_detail::Slab* s) {
     if (s->prev != nullptr) s->prev->next = s->next;
     if (s->next != nullptr) s->next->prev = s->prev;
     if (room == s) room = s->next;
     s->prev = s->next = nullptr;
     s->listed = false;
   }
-  void release(Slab* s) {
+  void release(slab_detail::Slab* s) {
     --slabs;
-    ::munmap(s, kSlabBytes);
+    ::munmap(s, slab_detail::kSlabBytes);
   }
 };
 
 BlockPool::BlockPool(std::size_t block_size) : impl_(new Impl) {
-  impl_->block = (block_size + kBlockAlign - 1) / kBlockAlign * kBlockAlign;
+  impl_->block = (block_size + slab_detail::kBlockAlign - 1) / slab_detail::kBlockAlign *
+                 slab_detail::kBlockAlign;
 }
 
 BlockPool::~BlockPool() {
@@ -115,11 +119,11 @@ void* BlockPool::allocate() {
     } else if (m.spare != nullptr) {
       m.current = std::exchange(m.spare, nullptr);
     } else {
-      m.current = map_slab();
+      m.current = slab_detail::map_slab();
       ++m.slabs;
     }
   }
-  Slab* s = m.current;
+  slab_detail::Slab* s = m.current;
   void* p;
   if (s->free != nullptr) {
     p = s->free;
@@ -135,7 +139,7 @@ void* BlockPool::allocate() {
 void BlockPool::deallocate(void* p) noexcept {
   std::lock_guard lock(impl_->mutex);
   Impl& m = *impl_;
-  Slab* s = slab_of(p);
+  slab_detail::Slab* s = slab_detail::slab_of(p);
   *static_cast<void**>(p) = s->free;
   s->free = p;
   --s->live;
@@ -145,7 +149,7 @@ void BlockPool::deallocate(void* p) noexcept {
     if (s->listed) m.unlink(s);
     if (m.spare == nullptr) {
       s->free = nullptr;
-      s->bump = reinterpret_cast<char*>(s) + kSlabHeader;
+      s->bump = reinterpret_cast<char*>(s) + slab_detail::kSlabHeader;
       m.spare = s;
     } else {
       m.release(s);
@@ -157,7 +161,7 @@ void BlockPool::deallocate(void* p) noexcept {
 
 std::size_t BlockPool::reserved_bytes() const {
   std::lock_guard lock(impl_->mutex);
-  return impl_->slabs * kSlabBytes;
+  return impl_->slabs * slab_detail::kSlabBytes;
 }
 
 std::size_t BlockPool::block_size() const {
@@ -195,6 +199,13 @@ void trim_block_pools() {
   for (auto& [size, pool] : pools()) pool->trim();
 }
 
+}  // namespace octree_detail
+
+namespace octree_detail {
+std::uint64_t new_write_epoch() {
+  static std::atomic<std::uint64_t> next{1};
+  return next.fetch_add(1, std::memory_order_relaxed);
+}
 }  // namespace octree_detail
 
 std::uint64_t new_map_lineage() {

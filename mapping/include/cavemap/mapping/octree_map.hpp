@@ -67,6 +67,11 @@ struct BrickKey {
 // new map gets a new one. Clients mirroring a map by versions resynchronise when it changes.
 std::uint64_t new_map_lineage();
 
+namespace octree_detail {
+// A number never handed out before in this process (from 1): each writable map's cache epoch.
+std::uint64_t new_write_epoch();
+}  // namespace octree_detail
+
 template <int Log2B>
 struct BrickGeometry {
   static_assert(Log2B >= 1 && Log2B <= 6, "bricks of 2³ to 64³ cells");
@@ -463,7 +468,7 @@ class BasicOctreeMap {
   // The cell's value; unallocated cells are unknown (128).
   [[nodiscard]] std::uint8_t get(CellKey k) const {
     const BrickKey b = Geometry::brick_of(k);
-    if (const CacheEntry& e = cache_[slot(b)]; e.key == b) [[likely]] {
+    if (const CacheEntry& e = cache_[slot(b)]; is(e, b)) [[likely]] {
       return e.brick->bytes()[Geometry::index_of(k)];
     }
     if (read_epoch_ != epoch_ || !(b == read_key_)) {
@@ -480,9 +485,9 @@ class BasicOctreeMap {
     const BrickKey b = Geometry::brick_of(k);
     const CacheEntry& e = cache_[slot(b)];
     octree_detail::Brick<Log2B>* brick = e.brick;
-    if (!(e.key == b)) [[unlikely]] {
+    if (!is(e, b)) [[unlikely]] {
       if (delta == 0) return;  // allocates nothing (in a cached brick, 0 leaves the cell as it is)
-      brick = write_slow_cell(k);
+      brick = write_miss(k);
     }
     octree_detail::Cell& c = brick->cells[Geometry::index_of(k)];
     c = octree_detail::Cell{apply_delta(static_cast<std::uint8_t>(c), delta, params_.scale.clamp_lo,
@@ -501,7 +506,7 @@ class BasicOctreeMap {
   }
   // A whole brick's cells for writing (loaders, bulk writers): kBrickCells bytes.
   [[nodiscard]] std::uint8_t* brick_for_write(BrickKey b) {
-    if (const CacheEntry& e = cache_[slot(b)]; e.key == b) return e.brick->bytes();
+    if (const CacheEntry& e = cache_[slot(b)]; is(e, b)) return e.brick->bytes();
     return write_slow(b)->bytes();
   }
 
@@ -538,36 +543,34 @@ class BasicOctreeMap {
   }
 
  private:
+  // The brick cache (see cache_ below).
   struct CacheEntry {
+    std::uint64_t epoch;  // the writing map's epoch_: 0 (never a map's) or another map's is empty
     BrickKey key;
     octree_detail::Brick<Log2B>* brick;
   };
   // The cache slot of a brick: the low three bits of each coordinate, so any 8×8×8 block of
   // bricks maps without conflicts. Measured on the benchmark's survey (docs/map.md): 512 slots
-  // miss on 1.8 % of updates, 64 slots (4×4×4) on 3.3 %; a miss costs a descent from the lowest
-  // common ancestor, nearly all of it waiting for the nodes' memory.
-  static constexpr int kCacheBits = 3;  // per axis
-  static constexpr std::int32_t kCacheMask = (1 << kCacheBits) - 1;
+  // miss on 1.8 % of updates, the 64 (4×4×4) before them on 3.3 %; a miss costs a descent from
+  // the lowest common ancestor, nearly all of it waiting for the nodes' memory. (Two ways of 256
+  // sets missed on 1.5 %, but their second compare cost more than the misses saved.)
+  static constexpr std::size_t kCacheSlots = 512;
   [[nodiscard]] static std::size_t slot(BrickKey b) {
-    return static_cast<std::size_t>((b.x & kCacheMask) | ((b.y & kCacheMask) << kCacheBits) |
-                                    ((b.z & kCacheMask) << (2 * kCacheBits)));
+    return static_cast<std::size_t>((b.x & 7) | ((b.y & 7) << 3) | ((b.z & 7) << 6));
   }
-  // A key whose low bits differ from the slot's can never match there.
-  [[nodiscard]] static constexpr CacheEntry empty_entry(std::size_t i) {
-    return CacheEntry{BrickKey{static_cast<std::int32_t>((i + 1) & kCacheMask), 0, 0}, nullptr};
+  [[nodiscard]] bool is(const CacheEntry& e, BrickKey b) const {
+    return ((e.epoch ^ epoch_) | static_cast<std::uint32_t>((e.key.x ^ b.x) | (e.key.y ^ b.y) |
+                                                             (e.key.z ^ b.z))) == 0;
   }
   // The brick of cell k, private to this map: the fast path of every update is one compare.
   [[nodiscard]] octree_detail::Brick<Log2B>* writable_brick(CellKey k) {
     const BrickKey b = Geometry::brick_of(k);
-    if (const CacheEntry& e = cache_[slot(b)]; e.key == b) [[likely]]
+    if (const CacheEntry& e = cache_[slot(b)]; is(e, b)) [[likely]]
       return e.brick;
-    return write_slow_cell(k);
+    return write_miss(k);
   }
-  // Everything cached may be shared or replaced from now on.
-  void new_epoch() const {
-    ++epoch_;
-    for (std::size_t i = 0; i < kCacheSlots; ++i) cache_[i] = empty_entry(i);
-  }
+  // Everything cached may be shared or replaced from now on: a new epoch matches no entry.
+  void new_epoch() const { epoch_ = octree_detail::new_write_epoch(); }
 
   // Makes the root private and large enough for b.
   void prepare_root(BrickKey b) {
@@ -604,8 +607,9 @@ class BasicOctreeMap {
     root_ = top;
   }
 
-  // Out of line, and from the cell key: the fast path then keeps nothing for the call.
-  [[gnu::noinline]] octree_detail::Brick<Log2B>* write_slow_cell(const CellKey& k) {
+  // A cache miss. Out of line, and from the cell key: the fast path then keeps nothing for the
+  // call.
+  [[gnu::noinline]] octree_detail::Brick<Log2B>* write_miss(const CellKey& k) {
     return write_slow(Geometry::brick_of(k));
   }
   // Descends to b's brick, copying shared nodes and allocating missing ones, and stamps the path
@@ -639,7 +643,7 @@ class BasicOctreeMap {
     path_epoch_ = epoch_;
     if (b == read_key_) read_epoch_ = 0;  // the read cache may hold the brick just replaced
     auto* brick = static_cast<octree_detail::Brick<Log2B>*>(path_[0]);
-    cache_[slot(b)] = CacheEntry{b, brick};
+    cache_[slot(b)] = CacheEntry{epoch_, b, brick};
     return brick;
   }
 
@@ -650,22 +654,19 @@ class BasicOctreeMap {
 
   // The write path: path_[l] is the node at level l on the way to brick path_key_, every one of
   // them private to this map, while path_epoch_ == epoch_. Anything that may share or replace
-  // nodes (copies, snapshots, new versions, clearing) bumps epoch_.
-  mutable std::uint64_t epoch_ = 1;
+  // nodes (copies, snapshots, new versions, clearing) gives the map a new epoch.
+  mutable std::uint64_t epoch_ = octree_detail::new_write_epoch();
   std::array<octree_detail::Node*, Geometry::kMaxLevel + 1> path_{};
   BrickKey path_key_;
   std::uint64_t path_epoch_ = 0;
-  // The bricks written last, one per slot: every one private to this map until the next epoch
-  // (each was reached through private nodes, and nothing shares a node without a new epoch,
-  // which empties the cache). A slice's chords straddle brick boundaries and alternate between
-  // neighbouring bricks; with a slot per brick of an 8×8×8 block that costs no descent. The
-  // fast path of every get and update is this one compare.
-  static constexpr std::size_t kCacheSlots = std::size_t{1} << (3 * kCacheBits);
-  mutable std::array<CacheEntry, kCacheSlots> cache_ = [] {
-    std::array<CacheEntry, kCacheSlots> c{};
-    for (std::size_t i = 0; i < kCacheSlots; ++i) c[i] = empty_entry(i);
-    return c;
-  }();
+  // The bricks written last, each under its map's epoch: every one private to that map while the
+  // epoch lasts (each was reached through private nodes, and nothing shares a node without a new
+  // epoch, which no entry matches). A slice's chords straddle brick boundaries and alternate
+  // between neighbouring bricks; with a slot per brick of an 8×8×8 block that costs no descent.
+  // The fast path of every get and update is one compare. One cache per thread, shared by the
+  // maps written on it (entries carry their map's epoch): a copy costs no cache of its own, in
+  // time or memory (a thousand particle maps), and a new epoch needs no clearing.
+  static inline thread_local std::array<CacheEntry, kCacheSlots> cache_{};
   // The read cache: the brick last read (possibly shared, possibly absent = nullptr).
   mutable const octree_detail::Brick<Log2B>* read_brick_ = nullptr;
   mutable BrickKey read_key_;
