@@ -8,6 +8,9 @@ set(cavemap_warning_flags
   -Wnon-virtual-dtor -Woverloaded-virtual -Wdouble-promotion
   -Wformat=2 -Wimplicit-fallthrough -Wcast-qual)
 
+# The libraries tests/fuzz's targets link (cavemap_add_fuzzer LIBS, and what those link).
+set(CAVEMAP_FUZZED_LIBRARIES cavemap_protocol cavemap_drivers cavemap_mapping cavemap_daemon)
+
 function(cavemap_sanitize target)
   if(CAVEMAP_SANITIZE)
     target_compile_options(${target} PRIVATE -fsanitize=${CAVEMAP_SANITIZE}
@@ -19,9 +22,10 @@ function(cavemap_sanitize target)
       target_compile_options(${target} PRIVATE -Wno-tsan)
     endif()
   endif()
-  if(CAVEMAP_BUILD_FUZZERS)
-    # Coverage instrumentation for every library the fuzz targets link; the targets
-    # themselves add -fsanitize=fuzzer (cavemap_add_fuzzer).
+  if(CAVEMAP_BUILD_FUZZERS AND target IN_LIST CAVEMAP_FUZZED_LIBRARIES)
+    # Coverage instrumentation for the libraries the fuzz targets link, and nothing else: the
+    # targets themselves add -fsanitize=fuzzer (cavemap_add_fuzzer); the tests, the simulators
+    # and the tools gain nothing from it but a slower build.
     target_compile_options(${target} PRIVATE -fsanitize=fuzzer-no-link)
   endif()
 endfunction()

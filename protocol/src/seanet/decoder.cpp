@@ -29,21 +29,16 @@ constexpr std::size_t kHdBearing = 40;
 constexpr std::size_t kHdDbytes = 42;
 constexpr std::size_t kHdBins = 44;  // §5 / §15.7: the first bin is at 44 (PeRL's 45 is a slip)
 constexpr std::size_t kHdMinBytes = kHdBins + 1;
-// §2 mtBBUserData facts.
-constexpr std::size_t kBBUserDstByte = 19;
 constexpr std::uint8_t kBBUserDstValue = 0x0F;
-constexpr std::size_t kBBUserDuplexByte = 146;
 // §2 mtAuxData.
 constexpr std::size_t kAuxSize = 13;
 constexpr std::size_t kAuxData = 15;
-// §8: 4-bit values 0..15 scaled x17 put 15 at 255, one scale with 8-bit data.
-constexpr std::uint8_t kNibbleScale = 17;
-
 tl::unexpected<DecodeError> error(std::string message) {
   return tl::unexpected(DecodeError{std::move(message)});
 }
 
-tl::unexpected<DecodeError> wrong_length(std::string_view name, std::size_t got, std::size_t want) {
+tl::unexpected<DecodeError> wrong_payload_length(std::string_view name, std::size_t got,
+                                                 std::size_t want) {
   return error(fmt::format("{} must be {} bytes, got {}", name, want, got));
 }
 
@@ -64,7 +59,7 @@ bool is_host_command_type(std::uint8_t type) {
 }  // namespace
 
 tl::expected<SonarAlive, DecodeError> decode_alive(Bytes p) {
-  if (p.size() != kAliveBytes) return wrong_length("mtAlive", p.size(), kAliveBytes);
+  if (p.size() != kAliveBytes) return wrong_payload_length("mtAlive", p.size(), kAliveBytes);
   SonarAlive a;
   a.will_send = p[13];
   a.head_time_ms = read_u32le(p, 14);
@@ -74,7 +69,8 @@ tl::expected<SonarAlive, DecodeError> decode_alive(Bytes p) {
 }
 
 tl::expected<SonarVersion, DecodeError> decode_version(Bytes p) {
-  if (p.size() != kVersionBytes) return wrong_length("mtVersionData", p.size(), kVersionBytes);
+  if (p.size() != kVersionBytes)
+    return wrong_payload_length("mtVersionData", p.size(), kVersionBytes);
   SonarVersion v;
   v.software_version = p[13];
   v.info_bits = p[14];

@@ -16,10 +16,6 @@ PacketFields reply_fields(MessageType type, ReplyNodes n) {
   return f;
 }
 
-constexpr std::size_t kBBUserDstByte = 19;
-constexpr std::size_t kBBUserDuplexByte = 146;
-constexpr std::uint8_t kNibbleScale = 17;  // §8
-
 std::uint8_t to_nibble(std::uint8_t v) {
   return static_cast<std::uint8_t>((v + kNibbleScale / 2) / kNibbleScale);  // nearest, 0..15
 }

@@ -11,7 +11,7 @@ namespace {
 
 constexpr std::uint8_t kLowestReadable = reg::kLastControl + 1;  // 0x0E
 
-tl::unexpected<DecodeError> error(std::string message) {
+tl::unexpected<DecodeError> codec_error(std::string message) {
   return tl::unexpected(DecodeError{"PRO4: " + std::move(message)});
 }
 
@@ -25,7 +25,7 @@ std::uint8_t xor_of(Bytes bytes) {
 
 tl::expected<Packet, DecodeError> parse_packet(Bytes f) {
   if (f.size() < kHeaderSize + 1) {
-    return error(fmt::format("{} bytes is shorter than a header and checksum", f.size()));
+    return codec_error(fmt::format("{} bytes is shorter than a header and checksum", f.size()));
   }
   Packet p;
   if (f[0] == kRequestSync1 && f[1] == kRequestSync2) {
@@ -33,11 +33,11 @@ tl::expected<Packet, DecodeError> parse_packet(Bytes f) {
   } else if (f[0] == kResponseSync1 && f[1] == kResponseSync2) {
     p.header.response = true;
   } else {
-    return error(fmt::format("sync {} is neither FA AF nor FD DF", hex_dump(f.first(2))));
+    return codec_error(fmt::format("sync {} is neither FA AF nor FD DF", hex_dump(f.first(2))));
   }
   if (xor_of(f.first(kHeaderSize - 1)) != f[kHeaderSize - 1]) {
-    return error(fmt::format("header checksum {:02X}, expected {:02X}", f[kHeaderSize - 1],
-                             xor_of(f.first(kHeaderSize - 1))));
+    return codec_error(fmt::format("header checksum {:02X}, expected {:02X}", f[kHeaderSize - 1],
+                                   xor_of(f.first(kHeaderSize - 1))));
   }
   p.header.node = f[2];
   p.header.flags = f[3];
@@ -47,25 +47,25 @@ tl::expected<Packet, DecodeError> parse_packet(Bytes f) {
   if (f[5] == kLengthExtended) {
     payload_start += kExtendedLengthSize;
     if (f.size() < payload_start + 1) {
-      return error("extended length announced, but the packet ends in its length field");
+      return codec_error("extended length announced, but the packet ends in its length field");
     }
     if ((f[7] ^ f[8]) != f[9]) {
-      return error(
+      return codec_error(
           fmt::format("extended length checksum {:02X}, expected {:02X}", f[9], f[7] ^ f[8]));
     }
     p.header.length = read_u16le(f, 7);
   }
   if (p.header.length > kMaxPayload) {
-    return error(
+    return codec_error(
         fmt::format("payload length {} is beyond the bound of {}", p.header.length, kMaxPayload));
   }
   if (f.size() != payload_start + p.header.length + 1) {
-    return error(fmt::format("{} bytes, but the header announces {}", f.size(),
-                             payload_start + p.header.length + 1));
+    return codec_error(fmt::format("{} bytes, but the header announces {}", f.size(),
+                                   payload_start + p.header.length + 1));
   }
   const std::uint8_t total = xor_of(f.first(f.size() - 1));
   if (total != f.back()) {
-    return error(fmt::format("packet checksum {:02X}, expected {:02X}", f.back(), total));
+    return codec_error(fmt::format("packet checksum {:02X}, expected {:02X}", f.back(), total));
   }
   p.payload = f.subspan(payload_start, p.header.length);
   return p;

@@ -11,9 +11,6 @@ namespace cavemap::sim {
 namespace {
 
 namespace nmea = protocol::nmea;
-constexpr double kPi = std::numbers::pi;
-constexpr double kMetresPerDegreeLat = 111'320.0;
-constexpr std::int64_t kDayMs = 86'400'000;
 
 nmea::Style style_of(GpsModel m) {
   if (m == GpsModel::sirf) return nmea::Style{3, 4, 1, 2};
@@ -104,8 +101,8 @@ std::vector<std::string> GpsSentenceGenerator::epoch(double t) {
   protocol::GnssDop glo_dop = gps_dop;
   if (has_fix_) {
     fix.lat_deg = truth.lat_deg + drift_n_ / kMetresPerDegreeLat;
-    fix.lon_deg =
-        truth.lon_deg + drift_e_ / (kMetresPerDegreeLat * std::cos(truth.lat_deg * kPi / 180.0));
+    fix.lon_deg = truth.lon_deg + drift_e_ / (kMetresPerDegreeLat *
+                                              std::cos(truth.lat_deg * std::numbers::pi / 180.0));
     fix.quality = 1;
     fix.satellites = ublox ? 14 : 8;
     fix.hdop = ublox ? 0.87 : 1.1;

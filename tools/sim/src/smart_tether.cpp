@@ -11,7 +11,6 @@ namespace cavemap::sim {
 namespace {
 
 constexpr double kDegToRad = std::numbers::pi / 180.0;
-constexpr std::int64_t kDayMs = 86'400'000;
 
 }  // namespace
 

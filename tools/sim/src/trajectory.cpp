@@ -7,9 +7,6 @@
 namespace cavemap::sim {
 namespace {
 
-constexpr double kPi = std::numbers::pi;
-constexpr double kMetresPerDegreeLat = 111'320.0;  // flat-earth scale, ample for a survey site
-
 double wrap_360(double deg) {
   const double w = std::fmod(deg, 360.0);
   return w < 0.0 ? w + 360.0 : w;
@@ -21,12 +18,12 @@ BoatTrajectory anchored_boat(double lat_deg, double lon_deg, double heading_deg)
   return [=](double t) {
     BoatState b;
     // Swinging at anchor: +-20 degrees over ten minutes, a metre of drift around the anchor.
-    const double swing = 20.0 * std::sin(2.0 * kPi * t / 600.0);
+    const double swing = 20.0 * std::sin(2.0 * std::numbers::pi * t / 600.0);
     b.heading_deg = wrap_360(heading_deg + swing);
-    b.lat_deg = lat_deg + std::cos(2.0 * kPi * t / 600.0) / kMetresPerDegreeLat;
+    b.lat_deg = lat_deg + std::cos(2.0 * std::numbers::pi * t / 600.0) / kMetresPerDegreeLat;
     b.lon_deg = lon_deg;
     b.geoid_sep_m = 23.7;
-    b.speed_mps = 2.0 * kPi / 600.0;
+    b.speed_mps = 2.0 * std::numbers::pi / 600.0;
     b.course_deg = wrap_360(b.heading_deg + 90.0);
     return b;
   };
@@ -35,10 +32,11 @@ BoatTrajectory anchored_boat(double lat_deg, double lon_deg, double heading_deg)
 BoatTrajectory steaming_boat(double lat_deg, double lon_deg, double course_deg, double speed_mps) {
   return [=](double t) {
     BoatState b;
-    const double c = course_deg * kPi / 180.0;
+    const double c = course_deg * std::numbers::pi / 180.0;
     const double d = speed_mps * t;
     b.lat_deg = lat_deg + d * std::cos(c) / kMetresPerDegreeLat;
-    b.lon_deg = lon_deg + d * std::sin(c) / (kMetresPerDegreeLat * std::cos(lat_deg * kPi / 180.0));
+    b.lon_deg = lon_deg + d * std::sin(c) /
+                              (kMetresPerDegreeLat * std::cos(lat_deg * std::numbers::pi / 180.0));
     b.heading_deg = course_deg;
     b.course_deg = course_deg;
     b.speed_mps = speed_mps;
@@ -49,7 +47,7 @@ BoatTrajectory steaming_boat(double lat_deg, double lon_deg, double course_deg, 
 
 RovTrajectory circling_rov(double distance_m, double radius_m, double depth_m, double period_s) {
   return [=](double t) {
-    const double a = 2.0 * kPi * t / period_s;
+    const double a = 2.0 * std::numbers::pi * t / period_s;
     // Descends at 0.5 m/s (a small ROV's vertical speed) to the survey depth.
     return RovOffset{distance_m + radius_m * std::cos(a), radius_m * std::sin(a),
                      std::min(depth_m, 0.5 * t)};

@@ -63,6 +63,11 @@ inline constexpr std::size_t kAliveBytes = 22;
 inline constexpr std::size_t kVersionBytes = 25;
 inline constexpr std::size_t kBBUserShortBytes = 175;
 inline constexpr std::size_t kBBUserLongBytes = 264;
+// §2 mtBBUserData facts: the byte that tells a DST (value 0x0F) and the full-duplex byte.
+inline constexpr std::size_t kBBUserDstByte = 19;
+inline constexpr std::size_t kBBUserDuplexByte = 146;
+// §8: 4-bit values 0..15 scaled x17 put 15 at 255, one scale with 8-bit data.
+inline constexpr std::uint8_t kNibbleScale = 17;
 
 // §4 the "V3B params" byte that selects the mtHeadCommand form.
 namespace v3b {

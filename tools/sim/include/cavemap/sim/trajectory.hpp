@@ -2,9 +2,15 @@
 // Where the simulated boat and ROV are, as functions of time (seconds since the simulation
 // started). Simulated worlds come later; a function of time is enough for the GPS and tether.
 
+#include <cstdint>
 #include <functional>
 
 namespace cavemap::sim {
+
+// Flat-earth scale of a degree of latitude, ample for a survey site; and a day, for the
+// devices' times of day.
+inline constexpr double kMetresPerDegreeLat = 111'320.0;
+inline constexpr std::int64_t kDayMs = 86'400'000;
 
 // The boat: its GPS antenna (which the simulators also take as the tether's topside reference
 // point; the lever arm between the two is configuration, never on the wire).
