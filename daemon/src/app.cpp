@@ -4,6 +4,7 @@
 #include <csignal>
 #include <filesystem>
 #include <system_error>
+#include <vector>
 
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
@@ -12,21 +13,36 @@
 #include "cavemap/daemon/fill_service.hpp"
 #include "cavemap/daemon/map_api.hpp"
 #include "cavemap/daemon/map_worker.hpp"
+#include "cavemap/daemon/nmea_output.hpp"
 #include "cavemap/daemon/pose_component.hpp"
 #include "cavemap/daemon/usb_hotplug.hpp"
+#include "cavemap/daemon/viewer_component.hpp"
 #include "cavemap/drivers/clock.hpp"
 #include "cavemap/mapping/map_file.hpp"
 #include "cavemap/mapping/placed_ray_codec.hpp"
 #include "cavemap/protocol/acqlog/channel_layout.hpp"
+#include "cavemap/protocol/api/port_file.hpp"
 #include "cavemap/protocol/api/version.hpp"
 #include "cavemap/protocol/common/log.hpp"
 #include "cavemap/protocol/record_json.hpp"
+#include "pose_track_log.hpp"
 
 #ifndef CAVEMAP_VERSION
 #define CAVEMAP_VERSION "0.0.0"
 #endif
 
 namespace cavemap::daemon {
+namespace {
+
+// docs/api.md, "Which port": the port the API got, for the clients of a daemon on api.port 0.
+void write_port_file(const std::filesystem::path& state_dir, unsigned port, spdlog::logger& log) {
+  const std::string text = protocol::api::format_port_file(port);
+  const std::vector<std::uint8_t> bytes(text.begin(), text.end());
+  const auto w = mapping::write_file_atomically(state_dir / protocol::api::kPortFileName, bytes);
+  if (!w) log.warn("cannot tell the API's port in the state directory: {}", w.error());
+}
+
+}  // namespace
 
 App::App(DaemonConfig config)
     : config_(std::move(config)),
@@ -54,6 +70,7 @@ int App::run() {
                                    {"proto_major", protocol::api::kProtoMajor},
                                    {"proto_minor", protocol::api::kProtoMinor}};
   api_ = std::make_unique<ApiServer>(io_, config_.api, greeting);
+  api_->on_listening([this](unsigned port) { write_port_file(config_.state_dir, port, *log_); });
   watch_ = std::make_unique<WatchHub>(*api_);
   context_ = std::make_unique<AppContext>(
       AppContext{io_, config_, bus_, raw_sink_, *api_, *watch_, [this](std::string_view device) {
@@ -106,6 +123,14 @@ void connect_pose_to_map(PoseComponent& pose, MapWorker& map, AcquisitionLog& lo
   });
 }
 
+// The viewer's hook on the ray path: each placed ray and the pose it was placed with, for the
+// ROV marker, its track and the beam (the page, Foxglove clients, the log's Foxglove channels).
+void connect_pose_to_viewer(PoseComponent& pose, ViewerComponent& viewer) {
+  pose.add_ray_sink([&pose, &viewer](const mapping::PlacedRay& ray) {
+    viewer.on_placed_ray(ray, pose.pipeline());
+  });
+}
+
 }  // namespace
 
 void App::make_components() {
@@ -117,6 +142,7 @@ void App::make_components() {
   components_.push_back(std::move(log));
   components_.push_back(std::make_unique<UsbHotplug>(*context_));
   MapWorker* map = nullptr;
+  FillService* fill = nullptr;
   if (config_.map.enabled) {
     std::unique_ptr<MapWorker> worker;
     if (config_.pose.enabled) {
@@ -130,15 +156,30 @@ void App::make_components() {
     map = worker.get();
     components_.push_back(std::move(worker));
     // The API's fill request, on the map worker's snapshots (docs/fill.md).
-    components_.push_back(
-        std::make_unique<FillService>(*context_, config_.map, [map] { return map->snapshot(); }));
+    auto fill_service =
+        std::make_unique<FillService>(*context_, config_.map, [map] { return map->snapshot(); });
+    fill = fill_service.get();
+    components_.push_back(std::move(fill_service));
   }
   // The map's API requests (map_info, slice, changes, snapshot); without a map they say so.
   components_.push_back(std::make_unique<MapApi>(*context_, map));
+  // The live viewer (docs/viewer.md): the page, Foxglove clients, the log's Foxglove channels.
+  auto viewer = std::make_unique<ViewerComponent>(
+      *context_, map, fill, [this] { return status_json(); }, *acquisition_log);
+  ViewerComponent* live_viewer = viewer.get();
+  components_.push_back(std::move(viewer));
   if (config_.pose.enabled) {
     auto pose = std::make_unique<PoseComponent>(*context_);
     if (map != nullptr) connect_pose_to_map(*pose, *map, *acquisition_log);
+    connect_pose_to_viewer(*pose, *live_viewer);
+    log_pose_track(*pose, *acquisition_log);
+    // The ROV's position for chart plotters (docs/georeferencing.md); after the pose estimator
+    // in start order, so it stops first.
+    PositionSource position = estimated_position_of(*pose);
     components_.push_back(std::move(pose));
+    if (config_.nmea.enabled) {
+      components_.push_back(std::make_unique<NmeaOutput>(*context_, std::move(position)));
+    }
   }
 }
 
@@ -295,6 +336,8 @@ void App::request_stop(std::string_view why) {
   boost::system::error_code ignored;
   signals_.cancel(ignored);
   if (api_) api_->stop();
+  std::error_code ec;
+  std::filesystem::remove(config_.state_dir / protocol::api::kPortFileName, ec);
   for (auto& s : sessions_) s->stop();
   // Reverse order: the log, started first, stops last and records the devices' last words.
   for (auto it = components_.rbegin(); it != components_.rend(); ++it) (*it)->stop();

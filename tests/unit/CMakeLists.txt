@@ -8,7 +8,10 @@ cavemap_add_gtest(test_daemon_config LABEL unit
 cavemap_add_gtest(test_acqlog_unit LABEL unit
   SOURCES test_mcap.cpp test_record_schemas.cpp test_acqlog_config.cpp LIBS cavemap::daemon)
 cavemap_add_gtest(test_nmea LABEL unit
-  SOURCES test_nmea_framer.cpp test_nmea_decoder.cpp test_gpsd_json.cpp)
+  SOURCES test_nmea_framer.cpp test_nmea_decoder.cpp test_gpsd_json.cpp
+          test_nmea_position_report.cpp)
+# The ROV's position as NMEA 0183 (docs/georeferencing.md): config, TCP, pty and serial outputs.
+cavemap_add_gtest(test_nmea_output LABEL unit SOURCES test_nmea_output.cpp LIBS cavemap::daemon)
 cavemap_add_gtest(test_usb_discovery LABEL unit SOURCES test_usb_discovery.cpp LIBS cavemap::daemon)
 cavemap_add_gtest(test_seanet LABEL unit
   SOURCES test_seanet_framer.cpp test_seanet_commands.cpp test_seanet_decoder.cpp
@@ -47,6 +50,10 @@ cavemap_add_gtest(test_fill_service LABEL "unit;tsan"
 # Slices and exports (issue 10); the OctoMap files are loaded back with liboctomap-dev.
 cavemap_add_gtest(test_map_slice_export LABEL unit
   SOURCES test_map_slice.cpp test_map_export.cpp LIBS cavemap::mapping octomap)
+# The map in UTM (docs/georeferencing.md): frame, rasters, plan view, PLY/XYZ.
+cavemap_add_gtest(test_georef LABEL unit SOURCES test_georef.cpp LIBS cavemap::mapping)
 cavemap_add_gtest(test_map_api LABEL "unit;tsan"
   SOURCES test_map_api.cpp LIBS cavemap::daemon cavemap_map_workload octomap PNG::PNG TIMEOUT 180)
 add_dependencies(test_map_api cavemap)  # the CLI tests run the built cavemap
+# The live viewer's frames, Foxglove messages, file table, live model and configuration.
+cavemap_add_gtest(test_viewer LABEL unit SOURCES test_viewer.cpp LIBS cavemap::daemon)
