@@ -9,7 +9,8 @@ set(cavemap_warning_flags
   -Wformat=2 -Wimplicit-fallthrough -Wcast-qual)
 
 # The libraries tests/fuzz's targets link (cavemap_add_fuzzer LIBS, and what those link).
-set(CAVEMAP_FUZZED_LIBRARIES cavemap_protocol cavemap_drivers cavemap_mapping cavemap_daemon)
+set(CAVEMAP_FUZZED_LIBRARIES cavemap_protocol cavemap_drivers cavemap_mapping cavemap_daemon
+  cavemap_viewer)
 
 function(cavemap_sanitize target)
   if(CAVEMAP_SANITIZE)

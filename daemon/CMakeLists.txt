@@ -8,6 +8,7 @@ add_library(cavemap_daemon
   src/fill_service.cpp
   src/map_api.cpp
   src/map_worker.cpp
+  src/publish_policy.cpp
   src/watch_hub.cpp
   src/notify.cpp
   src/usb_hotplug.cpp

@@ -1,6 +1,7 @@
 # cavemap::mapping — pose estimation, beam model, occupancy map, wall filling, map I/O and
 # exports. No Asio, no drivers.
 add_library(cavemap_mapping
+  src/delay_window.cpp
   src/placed_ray.cpp
   src/placed_ray_codec.cpp
   # pose estimation (docs/pose.md)

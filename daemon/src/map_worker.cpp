@@ -7,6 +7,7 @@
 
 #include "cavemap/daemon/config.hpp"
 #include "cavemap/drivers/bus.hpp"
+#include "cavemap/mapping/delay_window.hpp"
 #include "cavemap/mapping/map_file.hpp"
 #include "cavemap/protocol/common/log.hpp"
 
@@ -142,15 +143,14 @@ void MapWorker::run() {
 
   using clock = std::chrono::steady_clock;
   auto next_save = clock::now() + config_.save_interval;
-  auto next_publish = clock::now();
-  bool dirty = false;  // integrated since the last publication
   std::deque<mapping::PlacedRay> batch;
   std::optional<mapping::GeoAnchor> anchor;
   while (true) {
     bool stopping;
     {
       std::unique_lock lock(mutex_);
-      const auto deadline = dirty ? std::min(next_publish, next_save) : next_save;
+      const auto deadline =
+          publishing_.changed() ? std::min(publishing_.next_allowed(), next_save) : next_save;
       wake_.wait_until(lock, deadline,
                        [&] { return stopping_ || !queue_.empty() || pending_anchor_.has_value(); });
       anchor.swap(pending_anchor_);
@@ -161,18 +161,15 @@ void MapWorker::run() {
     if (anchor) {
       adopt_anchor(*anchor);
       anchor.reset();
-      dirty = true;
+      publishing_.mark_changed();
     }
     if (!batch.empty()) {
       integrate(batch);
       batch.clear();
-      dirty = true;
     }
     const auto now = clock::now();
-    if (dirty && (now >= next_publish || stopping)) {
+    if (publishing_.due(now) || (stopping && publishing_.changed())) {
       publish(now - last_cell_count_ >= kCellCountInterval);
-      next_publish = now + config_.publish_interval;
-      dirty = false;
     }
     if (now >= next_save || stopping) {
       save();
@@ -232,6 +229,7 @@ void MapWorker::integrate(std::deque<mapping::PlacedRay>& batch) {
       continue;
     }
     updates += model_->integrate_into(ray, *map_);
+    publishing_.integrated(ray.time_ns);
     ++integrated;
   }
   std::lock_guard lock(mutex_);
@@ -244,15 +242,32 @@ void MapWorker::integrate(std::deque<mapping::PlacedRay>& batch) {
 }
 
 void MapWorker::publish(bool count_cells) {
+  const auto start = std::chrono::steady_clock::now();
+  const auto cpu0 = PublishPolicy::thread_cpu_time();
   mapping::MapSnapshot snap = map_->snapshot();
-  mapping::MapStats st = snap.stats(count_cells);
-  if (count_cells) last_cell_count_ = std::chrono::steady_clock::now();
+  std::optional<mapping::MapSnapshot> to_count;  // O(1) copy: the same version
+  if (count_cells) to_count = snap;
+  const mapping::MapStats st = snap.stats(false);
   slot_.publish(std::move(snap));
-  std::lock_guard lock(mutex_);
-  if (!count_cells) st.known_cells = stats_.map.known_cells;  // as last counted
-  stats_.map = st;
-  ++stats_.publications;
-  stats_.rays_published = stats_.rays_integrated;  // this thread integrated them all into `snap`
+  publishing_.published(start, PublishPolicy::thread_cpu_time() - cpu0);
+  {
+    std::lock_guard lock(mutex_);
+    publishing_.count_delays(std::chrono::system_clock::now(), ping_to_visible_);
+    stats_.publish_interval = publishing_.interval();
+    const std::uint64_t known = stats_.map.known_cells;  // as last counted
+    stats_.map = st;
+    stats_.map.known_cells = known;
+    ++stats_.publications;
+    stats_.rays_published = stats_.rays_integrated;  // this thread integrated them all into `snap`
+  }
+  // Counting every cell is a pass over the map every few seconds: after the publication, so
+  // that it delays no ray's visibility, and not counted as the publication's cost.
+  if (to_count) {
+    last_cell_count_ = start;
+    const std::uint64_t known = to_count->stats(true).known_cells;
+    std::lock_guard lock(mutex_);
+    stats_.map.known_cells = known;
+  }
 }
 
 void MapWorker::save() {
@@ -292,6 +307,11 @@ MapWorkerStats MapWorker::stats() const {
 
 std::optional<nlohmann::json> MapWorker::status() const {
   const MapWorkerStats s = stats();
+  mapping::DelayFigures ping_to_visible;
+  {
+    std::lock_guard lock(mutex_);
+    ping_to_visible = ping_to_visible_.figures();
+  }
   nlohmann::json last_save = nullptr;
   if (s.last_save) {
     last_save = {
@@ -315,6 +335,10 @@ std::optional<nlohmann::json> MapWorker::status() const {
         {"rejected", s.rays_rejected},
         {"refused", s.rays_refused}}},
       {"cell_updates", s.cell_updates},
+      {"publications", s.publications},
+      {"publish_interval_ms",
+       std::chrono::duration<double, std::milli>(s.publish_interval).count()},
+      {"delay_ms", {{"ping_to_visible", mapping::to_json(ping_to_visible)}}},
       {"queue", {{"length", s.queue_length}, {"capacity", s.queue_capacity}}},
       {"file", file_.string()},
       {"saves", s.saves},

@@ -79,6 +79,15 @@ nlohmann::json counters_json(const pose::SourceCounters& c) {
           {"rejected_by_reason", std::move(rejected)}};
 }
 
+// Rays placed holding a source's latest sample (within pose.hold_tolerance), by source.
+nlohmann::json held_json(const pose::RayCounters& rays) {
+  nlohmann::json j = nlohmann::json::object();
+  for (pose::Source s : {pose::Source::gps, pose::Source::tether, pose::Source::rov}) {
+    j[pose::to_string(s)] = rays.held[static_cast<std::size_t>(s)];
+  }
+  return j;
+}
+
 std::string_view mode_name(pose::TetherMode m) {
   switch (m) {
     case pose::TetherMode::detect:
@@ -130,6 +139,8 @@ nlohmann::json pose_status_json(const pose::PosePipeline& pipeline) {
             {"pending", pipeline.pending()},
             {"waited_out", rays.waited_out},
             {"forced", rays.forced},
+            {"held_by_source", held_json(rays)},
+            {"wait_ms", mapping::to_json(pipeline.wait_figures())},
             {"last_sigma_m", pipeline.last_placed_state()
                                  ? nlohmann::json(pipeline.last_placed_state()->sigma_m())
                                  : nlohmann::json(nullptr)}}},

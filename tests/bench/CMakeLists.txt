@@ -23,6 +23,7 @@ add_executable(cavemap-bench
   bench_fill.cpp
   # The map's API (issue 10).
   bench_map_api.cpp
+  bench_live_delay.cpp
   bench_survey_accuracy.cpp
   # Georeferenced exports (docs/georeferencing.md).
   bench_georef.cpp

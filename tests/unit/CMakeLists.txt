@@ -39,7 +39,8 @@ cavemap_add_gtest(test_map_octomap_parity LABEL unit
 cavemap_add_gtest(test_map_concurrency LABEL "unit;tsan"
   SOURCES test_map_concurrency.cpp LIBS cavemap::mapping cavemap_map_workload TIMEOUT 300)
 cavemap_add_gtest(test_map_worker LABEL "unit;tsan"
-  SOURCES test_map_worker.cpp LIBS cavemap::daemon cavemap_map_workload TIMEOUT 120)
+  SOURCES test_map_worker.cpp test_publish_policy.cpp LIBS cavemap::daemon cavemap_map_workload
+  TIMEOUT 120)
 cavemap_add_gtest(test_world LABEL unit TIMEOUT 120
   SOURCES test_world_geometry.cpp test_world_echo.cpp test_world_accuracy.cpp
           test_world_survey.cpp test_world_sonar.cpp)

@@ -49,9 +49,11 @@ struct Harness {
   daemon::PoseComponent pose;
 };
 
+// These tests are about the wait and its bound: every source is waited for, none held.
 daemon::DaemonConfig relative_config() {
   daemon::DaemonConfig c;
   c.pose.max_wait_ms = 200.0;
+  c.pose.hold_tolerance = 0.0;
   c.api.port = 0;  // any free port, for the tests that connect
   return c;
 }

@@ -21,6 +21,7 @@ TEST(PoseConfig, DefaultsWhenAbsent) {
   EXPECT_TRUE(p.enabled);
   EXPECT_FALSE(p.anchor);
   EXPECT_DOUBLE_EQ(p.max_wait_ms, 1500.0);
+  EXPECT_DOUBLE_EQ(p.hold_tolerance, 0.1);
   EXPECT_EQ(p.tether.mode, TetherMode::detect);
   EXPECT_EQ(p.boat.position, BoatPositionSource::gps);
   EXPECT_FALSE(p.declination_deg);
@@ -42,6 +43,7 @@ TEST(PoseConfig, SampleFileCarriesTheDefaults) {
   EXPECT_EQ(s.enabled, p.enabled);
   EXPECT_EQ(s.anchor.has_value(), p.anchor.has_value());
   EXPECT_EQ(s.max_wait_ms, p.max_wait_ms);
+  EXPECT_EQ(s.hold_tolerance, p.hold_tolerance);
   EXPECT_EQ(s.max_pending_pings, p.max_pending_pings);
   EXPECT_EQ(s.declination_sigma_deg, p.declination_sigma_deg);
   EXPECT_EQ(s.declination_unknown_sigma_deg, p.declination_unknown_sigma_deg);
@@ -87,7 +89,7 @@ TEST(PoseConfig, EveryKeyIsRead) {
   auto c = daemon::parse_config(R"({"pose": {
     "enabled": true,
     "anchor": {"lat_deg": 36.0455, "lon_deg": 14.1945, "height_m": 38.4},
-    "max_wait_ms": 800, "max_pending_pings": 100,
+    "max_wait_ms": 800, "hold_tolerance": 0.25, "max_pending_pings": 100,
     "latency": {"gps_ms": 150, "tether_ms": 50, "rov_ms": 20, "sonar_ms": 10},
     "declination_deg": 2.5, "declination_sigma_deg": 0.5, "declination_unknown_sigma_deg": 20,
     "boat": {"position": "fixed", "gps_sigma_m": 1.0, "max_hdop": 5, "drift_mps": 0.1,
@@ -109,6 +111,7 @@ TEST(PoseConfig, EveryKeyIsRead) {
   EXPECT_TRUE(p.anchor->geoid_known);
   EXPECT_EQ(p.anchor->source, "config");
   EXPECT_DOUBLE_EQ(p.max_wait_ms, 800.0);
+  EXPECT_DOUBLE_EQ(p.hold_tolerance, 0.25);
   EXPECT_EQ(p.max_pending_pings, 100u);
   EXPECT_DOUBLE_EQ(p.latency.gps_ms, 150.0);
   EXPECT_DOUBLE_EQ(p.latency.sonar_ms, 10.0);

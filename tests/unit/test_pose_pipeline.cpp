@@ -148,6 +148,7 @@ TEST(PosePipeline, EveryRayOfASweepHasItsOwnPose) {
 TEST(PosePipeline, AFullQueuePlacesTheOldestAtOnceAndFlushPlacesTheRest) {
   PoseConfig config = absolute_config();
   config.max_pending_pings = 3;
+  config.hold_tolerance = 0.0;  // pings 10 ms after the telemetry would be placed holding it
   PosePipeline p(config);
   Collector c;
   p.add_ray_sink(c.sink());
@@ -178,8 +179,9 @@ TEST(PosePipeline, EverySinkSeesEveryRay) {
   EXPECT_EQ(a.rays[0].intensities, b.rays[0].intensities);
 }
 
-TEST(PosePipeline, RelativeModeWaitsForTheBoatGps) {
+TEST(PosePipeline, WithoutAHoldToleranceRelativeModeWaitsForTheBoatGps) {
   PoseConfig config;
+  config.hold_tolerance = 0.0;
   PosePipeline p(config);
   Collector c;
   p.add_ray_sink(c.sink());
@@ -195,6 +197,57 @@ TEST(PosePipeline, RelativeModeWaitsForTheBoatGps) {
   p.ingest("gps", fix(kSecond, kLat0, kLon0, kGeoid));
   EXPECT_EQ(c.rays.size(), 1u);
   EXPECT_EQ(p.rays().waited_out, 0u);
+}
+
+TEST(PosePipeline, ABoatFixIsHeldWhenItsDriftCostsLessThanTheTolerance) {
+  // The boat drifts 0.2 m/s: the fix 0.5 s before the ping is at most 0.1 m off, against a
+  // ray error of metres. The telemetry and the tether are still waited for.
+  PosePipeline p(PoseConfig{});
+  Collector c;
+  p.add_ray_sink(c.sink());
+  p.ingest("gps", fix(0, kLat0, kLon0, kGeoid));
+  p.ingest("tether", offset(0, 5, 0, 5));
+  p.ingest("rov", rov(0, 5.0, 0.0));
+  p.ingest("sonar", ping(500 * kMs, 3200));
+  p.ingest("tether", offset(kSecond, 5, 0, 5));
+  EXPECT_EQ(p.pending(), 1u);  // the ROV's heading may have swung the far end by metres
+  p.ingest("rov", rov(kSecond, 5.0, 0.0));
+  ASSERT_EQ(c.rays.size(), 1u);
+  EXPECT_EQ(p.rays().held[static_cast<std::size_t>(Source::gps)], 1u);
+  EXPECT_EQ(p.rays().held[static_cast<std::size_t>(Source::tether)], 0u);
+  EXPECT_EQ(p.rays().held[static_cast<std::size_t>(Source::rov)], 0u);
+  EXPECT_EQ(p.rays().waited_out, 0u);
+  const mapping::DelayFigures waits = p.wait_figures();
+  EXPECT_EQ(waits.count, 1u);
+  EXPECT_DOUBLE_EQ(waits.max_ms, 500.0);  // placed on the telemetry of t = 1 s
+}
+
+TEST(PosePipeline, TheHoldErrorIsTheGrowthRateTimesTheAgeOfTheLatestSample) {
+  PoseEstimator e(absolute_config());
+  EXPECT_EQ(e.hold_error_m(Source::tether, kSecond, 50.0), kInf);  // nothing to hold
+  e.ingest("tether", rov_fix(0, 0.0, 0.0));
+  e.ingest("rov", rov(0, 10.0, 90.0));
+  EXPECT_NEAR(e.hold_error_m(Source::tether, 200 * kMs, 50.0), 1.5 * 0.2, 1e-12);
+  EXPECT_NEAR(e.hold_error_m(Source::rov, 200 * kMs, 50.0),
+              std::hypot(1.0 * 0.2, deg_to_rad(30.0 * 0.2) * 50.0), 1e-12);
+  EXPECT_EQ(e.hold_error_m(Source::rov, 0, 50.0), 0.0);  // a sample at the ping's own time
+}
+
+TEST(PosePipeline, TheHeldTetherIsCountedAndTheRayLeavesOnTheTelemetry) {
+  // Tether fixes every second: a ping 300 ms after a fix holds it (at most 0.45 m at 1.5 m/s,
+  // against a ray error of metres) instead of waiting 700 ms; but a heading 300 ms old may
+  // have swung the far end of the ping by 8 m, so the telemetry is waited for.
+  PosePipeline p(absolute_config());
+  Collector c;
+  p.add_ray_sink(c.sink());
+  p.ingest("tether", rov_fix(0, 0.0, 0.0));
+  p.ingest("rov", rov(0, 10.0, 90.0));
+  p.ingest("sonar", ping(300 * kMs, 3200));
+  EXPECT_EQ(p.pending(), 1u);
+  p.ingest("rov", rov(350 * kMs, 10.0, 90.0));
+  ASSERT_EQ(c.rays.size(), 1u);
+  EXPECT_EQ(p.rays().held[static_cast<std::size_t>(Source::tether)], 1u);
+  EXPECT_NEAR(c.rays[0].origin.x, 0.0, 1e-9);  // the held fix
 }
 
 TEST(PosePipeline, SonarLatencyMovesThePingBack) {

@@ -107,6 +107,7 @@ PoseConfig parse_pose_config(ConfigNode& node) {
   c.enabled = node.get_bool("enabled", c.enabled);
   c.anchor = parse_anchor(node);
   c.max_wait_ms = node.get_double("max_wait_ms", c.max_wait_ms, 0.0, 60'000.0);
+  c.hold_tolerance = node.get_double("hold_tolerance", c.hold_tolerance, 0.0, 10.0);
   c.max_pending_pings = static_cast<std::uint32_t>(
       node.get_int("max_pending_pings", c.max_pending_pings, 1, 1'000'000));
   c.declination_deg = node.get_optional_double("declination_deg", -180.0, 180.0);

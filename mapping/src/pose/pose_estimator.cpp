@@ -1,6 +1,8 @@
 #include "cavemap/mapping/pose/pose_estimator.hpp"
 
+#include <algorithm>
 #include <cmath>
+#include <limits>
 #include <tuple>
 #include <utility>
 
@@ -242,6 +244,38 @@ bool PoseEstimator::ray_needs(Source s) const {
       break;
   }
   return false;
+}
+
+double PoseEstimator::hold_error_m(Source s, std::int64_t t_ns, double range_m) const {
+  const auto age_s = [t_ns](const auto& series) {
+    const auto* last = series.latest();
+    if (last == nullptr) return std::numeric_limits<double>::infinity();
+    return std::max(0.0, static_cast<double>(t_ns - last->t_ns) * 1e-9);
+  };
+  switch (s) {
+    case Source::gps:
+      return config_.boat.drift_mps * age_s(boat_position_);
+    case Source::tether:
+      if (tether_mode_ == TetherMode::relative) {
+        return config_.tether.rov_speed_mps * age_s(tether_offset_);
+      }
+      if (tether_mode_ == TetherMode::absolute) {
+        return config_.tether.rov_speed_mps * age_s(tether_absolute_);
+      }
+      return std::numeric_limits<double>::infinity();
+    case Source::rov: {
+      // The heading series rov_heading_at() reads first.
+      const bool true_first = !config_.declination_deg && !rov_heading_true_.empty();
+      const double heading_age =
+          true_first ? age_s(rov_heading_true_) : age_s(rov_heading_magnetic_);
+      return std::hypot(config_.rov.vertical_speed_mps * age_s(depth_),
+                        deg_to_rad(config_.rov.turn_rate_dps * heading_age) * range_m);
+    }
+    case Source::sonar:
+    case Source::count_:
+      break;
+  }
+  return 0.0;
 }
 
 IngestOutcome PoseEstimator::ingest(std::string_view device, const protocol::Record& record) {

@@ -33,6 +33,7 @@ PosePipeline::PosePipeline(PoseConfig config)
     : estimator_(std::move(config)),
       log_(log::get("pose")),
       max_wait_ns_(ms_to_ns(estimator_.config().max_wait_ms)),
+      hold_tolerance_(estimator_.config().hold_tolerance),
       sonar_latency_ns_(ms_to_ns(estimator_.config().latency.sonar_ms)) {}
 
 PosePipeline::~PosePipeline() = default;
@@ -135,22 +136,42 @@ IngestOutcome PosePipeline::on_ping(const protocol::SonarPing& ping) {
   last_ping_t_ = *t;
   ++sonar_.accepted;
   ++rays_.pings;
-  pending_.push_back({*t, ping});
+  pending_.push_back({*t, static_cast<double>(ping.intensities.size()) * ping.bin_length_m, ping});
   return {IngestOutcome::Kind::accepted, Rejection::bad_time, {}};
 }
 
-bool PosePipeline::ready(std::int64_t t) const {
+// How far holding may move the ray's far end: the motion during a hold is independent of the
+// measurements' errors, so it adds in quadrature to the ray's error E there (position sigma,
+// and the heading's sigma across the range); growing E by at most the fraction f allows
+// E * sqrt((1 + f)^2 - 1). An unknown state allows none.
+double PosePipeline::hold_budget_m(const Pending& p) const {
+  const auto state = estimator_.state_at(p.t_ns);
+  if (!state) return 0.0;
+  const double error =
+      std::hypot(state->sigma_m(), deg_to_rad(state->sigma_heading_deg) * p.range_m);
+  return error * std::sqrt((1.0 + hold_tolerance_) * (1.0 + hold_tolerance_) - 1.0);
+}
+
+bool PosePipeline::ready(const Pending& p, std::array<bool, kSourceCount>& held) const {
+  std::optional<double> budget;  // only computed when a source has not caught up
+  held.fill(false);
   for (std::size_t i = 0; i < kSourceCount; ++i) {
     const auto s = static_cast<Source>(i);
-    if (estimator_.ray_needs(s) && estimator_.seen_until(s) < t) return false;
+    if (!estimator_.ray_needs(s) || estimator_.seen_until(s) >= p.t_ns) continue;
+    if (hold_tolerance_ <= 0.0) return false;
+    if (!budget) budget = hold_budget_m(p);
+    // Also false for a NaN (a zero rate times no sample at all): then the ray waits.
+    if (!(estimator_.hold_error_m(s, p.t_ns, p.range_m) <= *budget)) return false;
+    held[i] = true;
   }
   return true;
 }
 
 void PosePipeline::drain(bool force_all) {
+  std::array<bool, kSourceCount> held{};
   while (!pending_.empty()) {
     Pending& p = pending_.front();
-    const bool is_ready = ready(p.t_ns);
+    const bool is_ready = ready(p, held);
     const bool waited_out = now_ - p.t_ns >= max_wait_ns_;
     const bool overflow = pending_.size() > estimator_.config().max_pending_pings;
     if (!is_ready && !waited_out && !overflow && !force_all) break;
@@ -160,7 +181,10 @@ void PosePipeline::drain(bool force_all) {
       } else {
         ++rays_.forced;
       }
+    } else {
+      for (std::size_t i = 0; i < kSourceCount; ++i) rays_.held[i] += held[i] ? 1U : 0U;
     }
+    waits_.add(static_cast<double>(now_ - p.t_ns) * 1e-6);
     place(p);
     pending_.pop_front();
   }

@@ -4,9 +4,10 @@
 // - Rays come from a RaySource on the event loop (the pose estimator, or until it lands a fixed
 //   pose from config: map.fixed_pose), or from submit() on any thread, into a bounded queue; a
 //   full queue drops the ray and counts it, so a slow writer never stalls acquisition.
-// - The thread integrates them with the beam model, publishes a snapshot for readers every
-//   map.publish_interval_ms (snapshot()), and saves one to state_dir/map.file every
-//   map.save_interval_s and on stop; the file it replaces is kept as <file>.prev.
+// - The thread integrates them with the beam model, publishes a snapshot for readers as soon as
+//   the map changed, at most every map.publish_interval_ms (PublishPolicy), and saves one to
+//   state_dir/map.file every map.save_interval_s and on stop; the file it replaces is kept as
+//   <file>.prev.
 // - At start it continues from the saved map (or from <file>.prev if the newest is damaged; a
 //   damaged file is renamed aside, never deleted).
 // - Readers (the API, exporters) take snapshot() and read it as long as they like, on any thread:
@@ -27,6 +28,7 @@
 #include <spdlog/logger.h>
 
 #include "cavemap/daemon/component.hpp"
+#include "cavemap/daemon/publish_policy.hpp"
 #include "cavemap/mapping/beam_model.hpp"
 #include "cavemap/mapping/map_config.hpp"
 #include "cavemap/mapping/octree_map.hpp"
@@ -49,6 +51,9 @@ struct MapWorkerStats {
   mapping::MapStats map;  // as of the last publication (known_cells refreshed every few s)
   std::uint64_t publications = 0;
   std::uint64_t rays_published = 0;  // integrated into the latest published snapshot
+  // The gap the publish policy keeps between publications now (map.publish_interval_ms, more
+  // when publishing a large map costs more).
+  std::chrono::steady_clock::duration publish_interval{};
   std::uint64_t saves = 0;
   std::optional<std::chrono::system_clock::time_point> last_save;
   double last_save_ms = 0;
@@ -112,13 +117,15 @@ class MapWorker final : public Component {
   std::deque<mapping::PlacedRay> queue_;
   std::optional<mapping::GeoAnchor> pending_anchor_;
   bool stopping_ = false;
-  MapWorkerStats stats_;  // guarded by mutex_
+  MapWorkerStats stats_;                  // guarded by mutex_
+  mapping::DelayWindow ping_to_visible_;  // guarded by mutex_
 
   // The writer's own (only its thread touches them after start()).
   std::optional<mapping::OctreeMap> map_;
   std::optional<mapping::BeamModel> model_;
   std::uint64_t saved_version_ = 0;  // the map version in the file on disk
   std::chrono::steady_clock::time_point last_cell_count_{};
+  PublishPolicy publishing_{config_.publish_interval};
 
   mapping::SnapshotSlot<mapping::MapSnapshot> slot_;
   std::thread thread_;

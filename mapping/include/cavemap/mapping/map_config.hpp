@@ -29,8 +29,9 @@ struct MapConfig {
   // cavemapd's map worker.
   std::string file = "map.cvm";  // in the state directory
   std::chrono::seconds save_interval{60};
-  std::chrono::milliseconds publish_interval{250};  // how fresh readers' snapshots are
-  std::size_t queue_rays = 4096;                    // rays waiting for the writer; more are dropped
+  // A snapshot is published as soon as rays are integrated, at most once this often.
+  std::chrono::milliseconds publish_interval{10};
+  std::size_t queue_rays = 4096;  // rays waiting for the writer; more are dropped
 
   // Wall filling (map.fill, docs/fill.md): the API's `fill` request runs with these.
   FillParams fill;

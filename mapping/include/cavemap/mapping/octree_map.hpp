@@ -559,8 +559,8 @@ class BasicOctreeMap {
     return static_cast<std::size_t>((b.x & 7) | ((b.y & 7) << 3) | ((b.z & 7) << 6));
   }
   [[nodiscard]] bool is(const CacheEntry& e, BrickKey b) const {
-    return ((e.epoch ^ epoch_) | static_cast<std::uint32_t>((e.key.x ^ b.x) | (e.key.y ^ b.y) |
-                                                             (e.key.z ^ b.z))) == 0;
+    return ((e.epoch ^ epoch_) |
+            static_cast<std::uint32_t>((e.key.x ^ b.x) | (e.key.y ^ b.y) | (e.key.z ^ b.z))) == 0;
   }
   // The brick of cell k, private to this map: the fast path of every update is one compare.
   [[nodiscard]] octree_detail::Brick<Log2B>* writable_brick(CellKey k) {

@@ -80,8 +80,11 @@ struct LatencyConfig {  // subtracted from each source's receive time (docs/pose
 
 struct PoseConfig {
   bool enabled = true;
-  std::optional<GeoAnchor> anchor;         // a fixed site origin; none = the first good fix
-  double max_wait_ms = 1500.0;             // a ray waits at most this for the measurements after it
+  std::optional<GeoAnchor> anchor;  // a fixed site origin; none = the first good fix
+  double max_wait_ms = 1500.0;      // a ray waits at most this for the measurements after it
+  // A ray waits for a source's next sample only while holding its latest one could grow the
+  // ray's error at its far end by more than this fraction (0: wait for every source).
+  double hold_tolerance = 0.1;
   std::uint32_t max_pending_pings = 4096;  // beyond: the oldest is placed at once
   LatencyConfig latency;
   // Magnetic declination, east positive: for the ROV compass (when its driver did not give a

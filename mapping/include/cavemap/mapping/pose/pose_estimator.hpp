@@ -108,6 +108,11 @@ class PoseEstimator {
   [[nodiscard]] std::int64_t seen_until(Source s) const { return seen_until_[index(s)]; }
   // Whether a ray must wait for this source before it can be placed (depends on the modes).
   [[nodiscard]] bool ray_needs(Source s) const;
+  // The most that holding the source's latest sample until t (instead of interpolating towards
+  // its next one) can move a ray `range_m` long at its far end, by the channels' configured
+  // growth rates: boat drift, ROV speed, vertical speed and turn rate. Infinite when there is
+  // no sample to hold.
+  [[nodiscard]] double hold_error_m(Source s, std::int64_t t_ns, double range_m) const;
   [[nodiscard]] TetherMode tether_mode() const { return tether_mode_; }
 
   [[nodiscard]] const SourceCounters& counters(Source s) const { return counters_[index(s)]; }
