@@ -165,6 +165,7 @@ void MapWorker::run() {
     }
     if (!batch.empty()) {
       integrate(batch);
+      for (const mapping::PlacedRay& ray : batch) publishing_.integrated(ray.time_ns);
       batch.clear();
     }
     const auto now = clock::now();
@@ -229,7 +230,6 @@ void MapWorker::integrate(std::deque<mapping::PlacedRay>& batch) {
       continue;
     }
     updates += model_->integrate_into(ray, *map_);
-    publishing_.integrated(ray.time_ns);
     ++integrated;
   }
   std::lock_guard lock(mutex_);
