@@ -9,6 +9,7 @@ add_library(cavemap_daemon
   src/map_api.cpp
   src/map_worker.cpp
   src/ray_road.cpp
+  src/publish_policy.cpp
   src/watch_hub.cpp
   src/notify.cpp
   src/usb_hotplug.cpp

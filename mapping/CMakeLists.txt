@@ -1,6 +1,7 @@
 # cavemap::mapping — pose estimation, beam model, occupancy map, wall filling, map I/O and
 # exports. No Asio, no drivers.
 add_library(cavemap_mapping
+  src/delay_window.cpp
   src/placed_ray.cpp
   src/placed_ray_codec.cpp
   # pose estimation (docs/pose.md)
@@ -45,3 +46,5 @@ target_include_directories(cavemap_mapping PUBLIC
 target_link_libraries(cavemap_mapping PUBLIC cavemap::protocol PRIVATE PkgConfig::GEOGRAPHICLIB)
 target_link_libraries(cavemap_mapping PRIVATE ZLIB::ZLIB)  # map file checksums and deflate
 cavemap_target_defaults(cavemap_mapping)
+# Its log-rate constants repeat the estimator's names: compiled on its own in a unity build.
+set_source_files_properties(src/pose/pose_pipeline.cpp PROPERTIES SKIP_UNITY_BUILD_INCLUSION ON)

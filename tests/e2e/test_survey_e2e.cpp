@@ -69,6 +69,8 @@ constexpr double kMinPrecision = 0.64;  // measured 0.798 (ideal pose: 0.847)
 // so filling adds little (measured 1.03x the coverage, precision 0.79): it must not lose either.
 constexpr double kMinFillCoverageGain = 1.0;
 constexpr double kMinFilledPrecision = 0.64;
+// The share of the commanded pings the simulated head may lose by rendering late.
+constexpr double kMaxLostPings = 0.05;
 
 // Under AddressSanitizer the survey runs at 3x: at 6x the sanitized simulator rendered so few
 // pings that coverage (0.083) sat just above its bound.
@@ -251,6 +253,23 @@ TEST_F(SurveyE2e, EveryDeviceOfTheDaemonsLogDecodesWithNoExtraFlags) {
     EXPECT_GT(summary["records"].get<std::uint64_t>(), 10u) << device << ": " << summary.dump();
     EXPECT_GT(summary["bytes"].get<std::uint64_t>(), 0u) << device;
   }
+}
+
+TEST_F(SurveyE2e, TheSimulatedHeadKeptUpWithTheSurvey) {
+  // A head whose echo model falls behind the speed sends fewer pings than the survey commanded,
+  // and the map then depends on the machine's load rather than on the survey.
+  const nlohmann::json& sonar = g_run->summary["simulator"]["sonar"];
+  ASSERT_TRUE(sonar.is_object()) << g_run->summary.dump();
+  const double lost = sonar["lost_fraction"].get<double>();
+  EXPECT_GT(sonar["pings_sent"].get<std::uint64_t>(), 1000u);
+  EXPECT_LE(lost, kMaxLostPings) << "the simulated head lost "
+                                 << sonar["pings_lost"].get<std::int64_t>() << " of "
+                                 << sonar["pings_commanded"].get<std::int64_t>()
+                                 << " pings commanded (" << 100 * lost
+                                 << " %): its echo model (render "
+                                 << sonar["render_mean_ms"].get<double>()
+                                 << " ms a ping) cannot keep up with speed " << speed()
+                                 << " on this machine; " << sonar.dump();
 }
 
 TEST_F(SurveyE2e, CavemapMapRebuildsTheDaemonsMapFromItsLogs) {
