@@ -20,7 +20,7 @@ const std::array kDrivers = {
                 &gps::configure_gpsd},
     DriverEntry{"kcf-tether", "KCF Smart Tether: KCF's GGA (absolute) or $PKCFR (relative)", 4800,
                 &tether::configure_kcf_tether},
-    // seanet.md §12: 115200 8N1 on nearly every head.
+    // docs/protocols/seanet.md §12: 115200 8N1 on nearly every head.
     DriverEntry{"seanet", "Tritech SeaNet scanning sonar (Micron, Micron DST, SeaKing, MiniKing)",
                 115200, &sonar::configure_seanet_driver},
     // VideoRay ROVs (docs/rov.md): 9600 baud RS-232 tap; 115200 baud RS-485.

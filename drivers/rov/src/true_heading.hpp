@@ -1,7 +1,8 @@
 #pragma once
-// The compass heading is magnetic (videoray.md §5). A configured declination is applied by the
-// decoder; without one, the boat GPS's magnetic variation (RMC, via the Environment) is. A true
-// heading the source already gave (Cockpit's HDG with its variation) is left as it is.
+// The compass heading is magnetic (docs/protocols/videoray.md, "Ports and heading reference"). A
+// configured declination is applied by the decoder; without one, the boat GPS's magnetic variation
+// (RMC, via the Environment) is. A true heading the source already gave (Cockpit's HDG with its
+// variation) is left as it is.
 
 #include "cavemap/drivers/environment.hpp"
 #include "cavemap/protocol/records/rov.hpp"

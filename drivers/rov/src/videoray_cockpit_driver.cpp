@@ -1,6 +1,7 @@
-// videoray-cockpit: VideoRay Cockpit's "Data Export" (videoray.md §4), the Pro 4's depth,
-// heading, attitude and water temperature as NMEA-style sentences on a (virtual) COM port:
-// $VRDPT, $VRHDG, $VRMTW and $PVRND. Read-only by construction: the driver never transmits.
+// videoray-cockpit: VideoRay Cockpit's "Data Export" (docs/protocols/videoray.md, "Cockpit Data
+// Export"), the Pro 4's depth, heading, attitude and water temperature as NMEA-style sentences on a
+// (virtual) COM port: $VRDPT, $VRHDG, $VRMTW and $PVRND. Read-only by construction: the driver
+// never transmits.
 //
 // The NMEA framer and decoder are the GPS work's (protocol/nmea); this driver keeps only what
 // Cockpit says about the ROV (RovTelemetry, source "cockpit") and completes the heading: a

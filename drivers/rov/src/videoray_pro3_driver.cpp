@@ -1,6 +1,6 @@
-// videoray-pro3: a passive listener on the Pro III's control-box link (videoray.md §1, Safety).
-// Every PC -> ROV packet of this protocol is a complete command (thrusters, lights,
-// manipulator, camera), so this driver never transmits: may_send() refuses everything.
+// videoray-pro3: a passive listener on the Pro III's control-box link (docs/protocols/videoray.md,
+// "Pro III", "Safety"). Every PC -> ROV packet of this protocol is a complete command (thrusters,
+// lights, manipulator, camera), so this driver never transmits: may_send() refuses everything.
 
 #include <fmt/format.h>
 

@@ -1,6 +1,6 @@
-// videoray-pro4: read-only polling of the Pro 4 over PRO4 (videoray.md §2), or a passive
-// listener when another master (Cockpit) owns the half-duplex bus (videoray.md, "Pro 4 bus
-// sharing").
+// videoray-pro4: read-only polling of the Pro 4 over PRO4 (docs/protocols/videoray.md, "Pro 4"), or
+// a passive listener when another master (Cockpit) owns the half-duplex bus
+// (docs/protocols/videoray.md, "Pro 4 bus sharing").
 //
 // Polling is strictly one request at a time, as a half-duplex RS-485 link needs: a read of
 // depth, heading, pitch and roll (8 bytes from 0x66) every poll interval; after it, when due, a

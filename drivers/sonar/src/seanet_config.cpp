@@ -26,7 +26,7 @@ int read_replies_per_request(protocol::ConfigNode& node) {
   node.fail("replies_per_request", fmt::format("expected 1, 2 or \"auto\", got {}", v->dump()));
 }
 
-// §4: a step is a whole number of 1/16 gradians (0.05625 degrees).
+// docs/protocols/seanet.md §4: a step is a whole number of 1/16 gradians (0.05625 degrees).
 int read_step(protocol::ConfigNode& node) {
   const double deg = node.get_double("step_deg", 0.9, seanet::kDegreesPerBearingUnit,
                                      255 * seanet::kDegreesPerBearingUnit);

@@ -1,3 +1,4 @@
+// Section numbers (§) are those of docs/protocols/seanet.md.
 #include "cavemap/drivers/sonar/seanet_driver.hpp"
 
 #include <fmt/format.h>

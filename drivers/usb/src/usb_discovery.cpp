@@ -12,7 +12,7 @@ namespace {
 
 namespace fs = std::filesystem;
 
-// gps-tether.md §4, from gpsd's gpsd.rules.in.
+// docs/protocols/nmea-kcf.md, "USB GPS receivers", from gpsd's gpsd.rules.in.
 constexpr std::array<UsbId, 9> kGpsIds = {{
     {0x1546, 0x01a5},  // u-blox 5
     {0x1546, 0x01a6},  // u-blox 6

@@ -70,7 +70,8 @@ void McapWriter::write_message(std::uint16_t channel_id, std::uint32_t sequence,
   chunk_index_entries_[channel_id].push_back({log_time, chunk_.size()});
   RecordBuilder b(chunk_);
   encode_message(b, MessageView{channel_id, sequence, log_time, publish_time, data});
-  // Exact minimum and maximum, not first and last: the UTC clock can step back (mcap.md §9).
+  // Exact minimum and maximum, not first and last: the UTC clock can step back
+  // (docs/protocols/mcap.md, "Timestamps").
   if (!chunk_has_messages_) {
     chunk_start_time_ = chunk_end_time_ = log_time;
     chunk_has_messages_ = true;
@@ -91,7 +92,8 @@ void McapWriter::write_message(std::uint16_t channel_id, std::uint32_t sequence,
 }
 
 void McapWriter::close_chunk() {
-  if (!chunk_has_messages_) return;  // never a chunk without messages (mcap.md §7.2)
+  if (!chunk_has_messages_)
+    return;  // never a chunk without messages (docs/protocols/mcap.md, "Writing a chunk")
   ChunkIndex index;
   index.message_start_time = chunk_start_time_;
   index.message_end_time = chunk_end_time_;
@@ -154,7 +156,7 @@ void McapWriter::finish() {
     emit(scratch_);
   }
   // The summary CRC runs from the summary's first byte through the Footer's
-  // summary_offset_start (mcap.md §6).
+  // summary_offset_start (docs/protocols/mcap.md, "CRCs").
   const std::uint64_t summary_start = state_.position;
   state_.running_crc = 0;
 

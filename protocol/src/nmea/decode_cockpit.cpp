@@ -1,5 +1,6 @@
-// VideoRay Cockpit's "Data Export" sentences (videoray.md §4): the Pro 4's depth, heading,
-// attitude and water temperature, already decoded by Cockpit, as NMEA-style text.
+// VideoRay Cockpit's "Data Export" sentences (docs/protocols/videoray.md, "Cockpit Data Export"):
+// the Pro 4's depth, heading, attitude and water temperature, already decoded by Cockpit, as
+// NMEA-style text.
 #include <cmath>
 
 #include <fmt/format.h>

@@ -1,4 +1,5 @@
-// GNSS sentences (gps-tether.md §2; field lists after gpsd's NMEA.adoc and marnav).
+// GNSS sentences (docs/protocols/nmea-kcf.md, "Sentences"; field lists after gpsd's NMEA.adoc and
+// marnav).
 #include <fmt/format.h>
 
 #include "cavemap/protocol/nmea/decoder.hpp"
@@ -139,7 +140,8 @@ GnssVelocity decode_vtg(const Sentence& s, RxTime t) {
   GnssVelocity v;
   v.time = t;
   v.talker = std::string(s.talker);
-  // The pre-2.3 form has no unit letters: $--VTG,cog,cogm,sog,kmh (gps-tether.md §2).
+  // The pre-2.3 form has no unit letters: $--VTG,cog,cogm,sog,kmh (docs/protocols/nmea-kcf.md,
+  // "Sentences").
   const bool old_form = s.fields.size() == 4 && s.field(1) != "T";
   if (old_form) {
     v.course_true_deg = f.number(0, "course, true", 0.0, 360.0);
@@ -207,7 +209,8 @@ GnssErrorStats decode_gst(const Sentence& s, RxTime t) {
 }
 
 TetherOffset decode_pkcfr(const Sentence& s, RxTime t) {
-  // The sentence is cavemap's own (gps-tether.md §7): exactly five fields, strictly checked.
+  // The sentence is cavemap's own (docs/protocols/nmea-kcf.md, "$PKCFR"): exactly five fields,
+  // strictly checked.
   if (s.text.size() + 2 > kMaxPkcfrLength) {
     throw FieldError(fmt::format("PKCFR: {} characters with CR LF, more than {}", s.text.size() + 2,
                                  kMaxPkcfrLength));

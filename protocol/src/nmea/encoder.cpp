@@ -118,7 +118,8 @@ std::string encode_gsv(const GnssSatellites& g) {
 
 std::vector<std::string> gsv_set(std::string_view talker,
                                  const std::vector<GnssSatellite>& in_view) {
-  constexpr std::size_t kPerSentence = 4;  // gps-tether.md §2: 1..4 satellites per GSV
+  constexpr std::size_t kPerSentence =
+      4;  // docs/protocols/nmea-kcf.md, "Sentences": 1..4 satellites per GSV
   const std::size_t n =
       std::max<std::size_t>(1, (in_view.size() + kPerSentence - 1) / kPerSentence);
   std::vector<std::string> out;

@@ -16,7 +16,7 @@ class JsonError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
-// gpsd never sends null: an absent key means unknown (gps-tether.md §5).
+// gpsd never sends null: an absent key means unknown (docs/protocols/nmea-kcf.md, "gpsd JSON").
 std::optional<double> number(const json& o, const char* cls, const char* key, double min,
                              double max) {
   const auto it = o.find(key);

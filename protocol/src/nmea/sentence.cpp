@@ -141,7 +141,8 @@ std::optional<double> FieldReader::coordinate(std::size_t i, std::string_view wh
   if (value.empty()) return std::nullopt;  // a hemisphere letter alone still means "no data"
   const auto x = parse_decimal(value);
   if (!x || *x < 0.0) fail(i, what, fmt::format("\"{}\" is not ddmm.mmmm", value));
-  // deg = floor(x / 100) + (x - 100 floor(x / 100)) / 60 (gps-tether.md §1).
+  // deg = floor(x / 100) + (x - 100 floor(x / 100)) / 60 (docs/protocols/nmea-kcf.md, "NMEA 0183
+  // framing").
   const double degrees = std::floor(*x / 100.0);
   const double minutes = *x - 100.0 * degrees;
   if (minutes >= 60.0) fail(i, what, fmt::format("\"{}\" has 60 or more minutes", value));

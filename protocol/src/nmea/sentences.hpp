@@ -20,7 +20,7 @@ GnssDateTime decode_zda(const Sentence& s, RxTime t);
 GnssErrorStats decode_gst(const Sentence& s, RxTime t);
 TetherOffset decode_pkcfr(const Sentence& s, RxTime t);
 
-// VideoRay Cockpit's data export (videoray.md §4).
+// VideoRay Cockpit's data export (docs/protocols/videoray.md, "Cockpit Data Export").
 RovTelemetry decode_vrdpt(const Sentence& s, RxTime t);
 RovTelemetry decode_vrhdg(const Sentence& s, RxTime t);
 RovTelemetry decode_vrmtw(const Sentence& s, RxTime t);

@@ -10,8 +10,8 @@
 namespace cavemap::protocol::seanet {
 namespace {
 
-// §4: TxN = F * 2^32 / 32 MHz; the reference's vectors (0x02999999 = 325 kHz, 0x05666666 =
-// 675 kHz, 0x063D70A3 = 780 kHz) are the truncated values.
+// docs/protocols/seanet.md §4: TxN = F * 2^32 / 32 MHz; its vectors (0x02999999 = 325 kHz,
+// 0x05666666 = 675 kHz, 0x063D70A3 = 780 kHz) are the truncated values.
 constexpr double kFrequencyWordPerHz = 4294967296.0 / 32e6;
 constexpr double kReceiverOffsetHz = 455e3;  // §4 RxN: the receiver's IF offset
 

@@ -1,3 +1,4 @@
+// Section numbers (§) are those of docs/protocols/seanet.md.
 #include "cavemap/protocol/seanet/decoder.hpp"
 
 #include <fmt/format.h>

@@ -1,3 +1,4 @@
+// Section numbers (§) are those of docs/protocols/seanet.md.
 #include "cavemap/protocol/seanet/head_params.hpp"
 
 #include <algorithm>

@@ -1,3 +1,4 @@
+// Section numbers (§) are those of docs/protocols/seanet.md.
 #include "cavemap/protocol/seanet/packet.hpp"
 
 #include <algorithm>

@@ -1,3 +1,4 @@
+// Section numbers (§) are those of docs/protocols/seanet.md.
 #include "cavemap/protocol/seanet/replies.hpp"
 
 #include <algorithm>

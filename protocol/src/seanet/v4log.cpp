@@ -1,3 +1,4 @@
+// Section numbers (§) are those of docs/protocols/seanet.md.
 #include "cavemap/protocol/seanet/v4log.hpp"
 
 #include <algorithm>

@@ -8,7 +8,8 @@ namespace {
 
 // Declination anywhere on Earth stays within ±180°; a larger value is a typo.
 constexpr double kMaxDeclination = 180.0;
-// The node ID of one device: not 0, no multicast bit (0x80), no relay bit (0x40) (§2 Frame).
+// The node ID of one device: not 0, no multicast bit (0x80), no relay bit (0x40)
+// (docs/protocols/videoray.md, "Frame").
 constexpr std::int64_t kMaxSingleNode = 0x3F;
 
 }  // namespace

@@ -1,4 +1,4 @@
-// Pro III reply and control packet layouts (reference/videoray.md §1).
+// Pro III reply and control packet layouts (docs/protocols/videoray.md, "Pro III").
 
 #include <cmath>
 

@@ -1,5 +1,5 @@
 // Pro III replies into telemetry, with the plausibility check the missing checksum calls for
-// (reference/videoray.md §1, "Framing without a checksum", step 4).
+// (docs/protocols/videoray.md, "Pro III", "Framing without a checksum", step 4).
 
 #include <cmath>
 

@@ -1,6 +1,6 @@
-// Pro III framing (reference/videoray.md §1, "Framing without a checksum"): resynchronise on
-// `28 31 02`, and let the range checks (heading <= 359, depth <= 1023) stand in for the
-// checksum the protocol lacks. On a tap that merges both directions, the pilot's `23 31`
+// Pro III framing (docs/protocols/videoray.md, "Pro III", "Framing without a checksum"):
+// resynchronise on `28 31 02`, and let the range checks (heading <= 359, depth <= 1023) stand in
+// for the checksum the protocol lacks. On a tap that merges both directions, the pilot's `23 31`
 // control packets are framed too, so that the `28 31` a control packet may carry (thruster
 // currents 40 and 49) is not taken for a reply.
 

@@ -1,4 +1,5 @@
-// PRO4 packet layout, the read-request encoder and the reply encoder (reference/videoray.md §2).
+// PRO4 packet layout, the read-request encoder and the reply encoder (docs/protocols/videoray.md,
+// "Pro 4").
 
 #include <algorithm>
 

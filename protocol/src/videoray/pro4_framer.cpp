@@ -1,8 +1,8 @@
-// PRO4 framing (reference/videoray.md §2, "Parser notes"). Unlike VideoRay's reference parser,
-// which drops back to UNSYNC without looking at the byte that broke the sync, every rejection
-// here drops only the first byte, so the next one is tried as a sync start; both checksums are
-// verified (RobustFieldAutonomyLab's Packetizer stores them but never compares); the length is
-// bounded and nothing is allocated per packet.
+// PRO4 framing (docs/protocols/videoray.md, "Pro 4", "Parser notes"). Unlike VideoRay's reference
+// parser, which drops back to UNSYNC without looking at the byte that broke the sync, every
+// rejection here drops only the first byte, so the next one is tried as a sync start; both
+// checksums are verified (RobustFieldAutonomyLab's Packetizer stores them but never compares); the
+// length is bounded and nothing is allocated per packet.
 
 #include "cavemap/protocol/videoray/pro4.hpp"
 #include "scanning_framer.hpp"

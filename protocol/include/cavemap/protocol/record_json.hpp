@@ -1,6 +1,7 @@
 #pragma once
 // Records as JSON objects: the one rendering used by `cavemap decode`, the acquisition log's
-// decoded channels and the API, so that all three agree (DESIGN.md "cavemap decode output").
+// decoded channels and the API, so that all three agree (docs/architecture.md, "The `cavemap`
+// command-line contract").
 
 #include <nlohmann/json_fwd.hpp>
 

@@ -1,10 +1,11 @@
 #pragma once
 // MCAP version 0, the container of the acquisition log: opcodes, record types, and the byte
-// level encoding shared by the writer, the reader and the recovery (reference/mcap.md).
+// level encoding shared by the writer, the reader and the recovery (docs/protocols/mcap.md).
 //
 // Everything is little-endian and unaligned; records are `opcode:u8 length:u64 body`, and a
-// reader moves on by `9 + length`, never by adding up field sizes (mcap.md §3, the extension
-// rule). Nothing here allocates from a length field: parsing works on views of the input.
+// reader moves on by `9 + length`, never by adding up field sizes (docs/protocols/mcap.md,
+// "Records", the extension rule). Nothing here allocates from a length field: parsing works on
+// views of the input.
 
 #include <array>
 #include <cstdint>
@@ -18,12 +19,14 @@
 
 namespace cavemap::protocol::mcap {
 
-// "\x89MCAP0\r\n": the first and last 8 bytes of every complete file (mcap.md §1).
+// "\x89MCAP0\r\n": the first and last 8 bytes of every complete file (docs/protocols/mcap.md,
+// "Basics").
 inline constexpr std::array<std::uint8_t, 8> kMagic = {0x89, 'M', 'C', 'A', 'P', '0', '\r', '\n'};
 inline constexpr std::size_t kPrefixSize = 9;  // opcode u8 + length u64
 inline constexpr std::size_t kFooterBodySize = 20;
 inline constexpr std::size_t kFooterRecordSize = kPrefixSize + kFooterBodySize;  // 29
-// Footer record and trailing magic: the last 37 bytes of every complete file (mcap.md §4.2).
+// Footer record and trailing magic: the last 37 bytes of every complete file
+// (docs/protocols/mcap.md, "Record layouts").
 inline constexpr std::size_t kTrailerSize = kFooterRecordSize + kMagic.size();
 inline constexpr std::size_t kMessageHeaderSize = 22;  // channel, sequence, log, publish time
 inline constexpr std::size_t kDataEndRecordSize = kPrefixSize + 4;
@@ -143,8 +146,8 @@ struct Footer {
   std::uint32_t summary_crc = 0;
 };
 
-// CRC-32/ISO-HDLC as zlib computes it (mcap.md §6); `running` chains: crc(a+b) =
-// crc32(b, crc32(a)). Start with 0.
+// CRC-32/ISO-HDLC as zlib computes it (docs/protocols/mcap.md, "CRCs"); `running` chains: crc(a+b)
+// = crc32(b, crc32(a)). Start with 0.
 [[nodiscard]] std::uint32_t crc32(Bytes bytes, std::uint32_t running = 0);
 
 // ---- Encoding: appends whole records to a buffer -----------------------------------------
@@ -207,7 +210,8 @@ struct LexResult {
 [[nodiscard]] LexResult next_record(Bytes range, std::uint64_t offset);
 
 // Each parse_* returns the value or a one-line reason ("Channel: topic length 400 runs past
-// the 28-byte record"). Trailing bytes after the known fields are ignored (mcap.md §3).
+// the 28-byte record"). Trailing bytes after the known fields are ignored (docs/protocols/mcap.md,
+// "Records").
 template <class T>
 struct Parsed {
   std::optional<T> value;

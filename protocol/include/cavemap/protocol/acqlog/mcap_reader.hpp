@@ -1,6 +1,7 @@
 #pragma once
 // Reading MCAP files: a linear scan that works on complete and on unfinished files alike, and
-// the summary of a complete file (reference/mcap.md §7.3-7.5).
+// the summary of a complete file (docs/protocols/mcap.md, "Reading through the index", "Linear
+// scan", "Files cut short").
 //
 // The input is the whole file as one byte view (the tools map it into memory); everything
 // handed to a visitor is a view into it, so no length field ever sizes an allocation. A file
@@ -110,7 +111,8 @@ struct Summary {
 // is unfinished; a summary record that does not parse; offsets out of range).
 [[nodiscard]] tl::expected<Summary, ReadError> read_summary(Bytes file);
 
-// True when the last 37 bytes are a Footer and the magic (mcap.md §7.5).
+// True when the last 37 bytes are a Footer and the magic (docs/protocols/mcap.md, "Files cut
+// short").
 [[nodiscard]] bool has_trailer(Bytes file);
 
 }  // namespace cavemap::protocol::mcap

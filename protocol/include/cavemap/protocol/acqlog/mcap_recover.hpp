@@ -1,7 +1,7 @@
 #pragma once
-// Finishing an MCAP file that a crash left without its summary (reference/mcap.md §7.5,
-// "Repairing in place"): keep every complete record of the data section, drop the torn tail,
-// rebuild the Message Indexes of a last chunk whose index run was cut, and append Data End,
+// Finishing an MCAP file that a crash left without its summary (docs/protocols/mcap.md, "Files cut
+// short", "Repairing in place"): keep every complete record of the data section, drop the torn
+// tail, rebuild the Message Indexes of a last chunk whose index run was cut, and append Data End,
 // the summary, the Summary Offsets, the Footer and the magic exactly as a normal close would.
 
 #include <cstdint>

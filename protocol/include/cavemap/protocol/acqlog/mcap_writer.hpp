@@ -1,5 +1,6 @@
 #pragma once
-// An MCAP writer that produces bytes, not files (reference/mcap.md §7.2, §12).
+// An MCAP writer that produces bytes, not files (docs/protocols/mcap.md, "Writing a chunk", "What
+// cavemap writes").
 //
 // The writer appends whole records to an output buffer; the caller takes that buffer and
 // appends it to the file (take_output()), so every batch ends on a record boundary and a file
@@ -21,9 +22,10 @@
 namespace cavemap::protocol::mcap {
 
 struct WriterOptions {
-  std::string profile;                       // "" (cavemap follows no ROS profile)
-  std::string library = "cavemap";           // Header.library: name and version
-  std::size_t chunk_target_bytes = 1 << 20;  // close a chunk at this size (mcap.md §7.1)
+  std::string profile;              // "" (cavemap follows no ROS profile)
+  std::string library = "cavemap";  // Header.library: name and version
+  std::size_t chunk_target_bytes =
+      1 << 20;  // close a chunk at this size (docs/protocols/mcap.md, "Writing a chunk")
 };
 
 // Everything a writer must know to continue a file: how far it is, its running CRC, and what
@@ -45,8 +47,8 @@ class McapWriter {
   // Continues a file that already holds `state.position` bytes (recovery).
   McapWriter(WriterOptions options, WriterState state);
 
-  // Top level (outside chunks), so that each chunk can be decoded on its own (mcap.md §12).
-  // Ids are assigned in order from 1.
+  // Top level (outside chunks), so that each chunk can be decoded on its own
+  // (docs/protocols/mcap.md, "What cavemap writes"). Ids are assigned in order from 1.
   std::uint16_t add_schema(std::string name, std::string encoding, ByteVector data);
   std::uint16_t add_channel(std::uint16_t schema_id, std::string topic,
                             std::string message_encoding, StringMap metadata);

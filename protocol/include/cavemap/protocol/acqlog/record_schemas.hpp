@@ -1,7 +1,8 @@
 #pragma once
 // JSON Schemas of the log's decoded channels (MCAP schema encoding "jsonschema"), one per
 // record "type" of protocol::to_json, so that Foxglove lists every field for plotting
-// (depth_m, heading_deg, lat/lon, bearing_deg, ...) (reference/mcap.md §8.5).
+// (depth_m, heading_deg, lat/lon, bearing_deg, ...) (docs/protocols/mcap.md, "Decoded records as
+// JSON").
 //
 // Adding a record type: add its row in protocol/src/acqlog/record_schemas.cpp. A type without
 // a row is still logged, under a permissive schema, and the unit test names it.

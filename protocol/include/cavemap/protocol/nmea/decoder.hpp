@@ -1,5 +1,6 @@
 #pragma once
-// NMEA 0183 sentences into records (gps-tether.md §2, §7; videoray.md §4).
+// NMEA 0183 sentences into records (docs/protocols/nmea-kcf.md, "Sentences", "$PKCFR";
+// docs/protocols/videoray.md, "Cockpit Data Export").
 //
 // GGA, RMC, GLL -> GnssFix; GSA -> GnssDop; GSV -> GnssSatellites; VTG -> GnssVelocity;
 // HDT -> GnssHeading; ZDA -> GnssDateTime; GST -> GnssErrorStats; $PKCFR -> TetherOffset;
@@ -22,7 +23,8 @@ namespace cavemap::protocol::nmea {
 
 inline constexpr double kMetresPerSecondPerKnot = 1852.0 / 3600.0;
 inline constexpr double kMetresPerSecondPerKmh = 1000.0 / 3600.0;
-// $PKCFR is at most the standard's 82 characters, line ending included (gps-tether.md §7).
+// $PKCFR is at most the standard's 82 characters, line ending included (docs/protocols/nmea-kcf.md,
+// "$PKCFR").
 inline constexpr std::size_t kMaxPkcfrLength = 82;
 
 class NmeaDecoder final : public FrameDecoder {

@@ -1,5 +1,6 @@
 #pragma once
-// NMEA 0183 framing in the spirit of gpsd's packet sniffer (gps-tether.md §1, §3).
+// NMEA 0183 framing in the spirit of gpsd's packet sniffer (docs/protocols/nmea-kcf.md, "NMEA 0183
+// framing", "Receiver quirks").
 //
 // A sentence starts at `$` (or `!` for AIS) and ends at LF, CR LF, CR CR LF, or a bare CR
 // followed by anything else. Only printable ASCII may sit in between: a non-printable byte

@@ -1,8 +1,8 @@
 #pragma once
-// gpsd's JSON protocol as a GPS source (gps-tether.md §5): newline-delimited objects, each with
-// a "class". TPV becomes a GnssFix (sentence "TPV"), ATT's heading a GnssHeading; VERSION,
-// DEVICES, DEVICE, WATCH, SKY and classes added by later gpsd releases decode to nothing. An
-// ERROR object is reported as a decode error carrying gpsd's message.
+// gpsd's JSON protocol as a GPS source (docs/protocols/nmea-kcf.md, "gpsd JSON"): newline-delimited
+// objects, each with a "class". TPV becomes a GnssFix (sentence "TPV"), ATT's heading a
+// GnssHeading; VERSION, DEVICES, DEVICE, WATCH, SKY and classes added by later gpsd releases decode
+// to nothing. An ERROR object is reported as a decode error carrying gpsd's message.
 
 #include <cstddef>
 #include <memory>

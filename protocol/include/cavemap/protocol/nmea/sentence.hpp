@@ -2,10 +2,10 @@
 // One framed NMEA sentence split into its address and fields, and typed reads of those fields
 // that name the sentence, the field number and what was wrong when they fail.
 //
-// Tolerance (gps-tether.md §1, §3): empty fields are "no data" (nullopt), fields missing at the
-// end read as empty, every talker ID is accepted and kept as data. Malformed values (a letter in
-// a number, minutes of 60, hour 25) are errors: a receiver that sends them is broken, and a
-// made-up position is worse than none.
+// Tolerance (docs/protocols/nmea-kcf.md, "NMEA 0183 framing", "Receiver quirks"): empty fields are
+// "no data" (nullopt), fields missing at the end read as empty, every talker ID is accepted and
+// kept as data. Malformed values (a letter in a number, minutes of 60, hour 25) are errors: a
+// receiver that sends them is broken, and a made-up position is worse than none.
 
 #include <cstddef>
 #include <optional>

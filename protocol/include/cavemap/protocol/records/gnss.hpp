@@ -1,5 +1,5 @@
 #pragma once
-// Positions, headings and receiver status from NMEA 0183 (reference/gps-tether.md), from gpsd's
+// Positions, headings and receiver status from NMEA 0183 (docs/protocols/nmea-kcf.md), from gpsd's
 // JSON, and the Smart Tether's offsets. One record type per kind of fact, not per sentence:
 // GGA, RMC and GLL all give a GnssFix, and absent fields stay empty rather than zero.
 
@@ -98,7 +98,8 @@ struct GnssErrorStats {  // GST
   std::optional<double> sd_lat_m, sd_lon_m, sd_alt_m;
 };
 
-// $PKCFR (gps-tether.md §7): the ROV relative to the tether's topside reference point.
+// $PKCFR (docs/protocols/nmea-kcf.md, "$PKCFR"): the ROV relative to the tether's topside reference
+// point.
 struct TetherOffset {
   RxTime time;
   std::optional<UtcTimeOfDay> utc;

@@ -1,6 +1,6 @@
 #pragma once
-// ROV telemetry from the VideoRay link (reference/videoray.md): depth and heading, plus attitude
-// and water temperature where the protocol has them.
+// ROV telemetry from the VideoRay link (docs/protocols/videoray.md): depth and heading, plus
+// attitude and water temperature where the protocol has them.
 
 #include <cstdint>
 #include <optional>

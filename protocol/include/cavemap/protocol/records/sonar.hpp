@@ -1,5 +1,5 @@
 #pragma once
-// Decoded Tritech SeaNet messages (reference/seanet.md). Field names follow the reference.
+// Decoded Tritech SeaNet messages (docs/protocols/seanet.md). Field names follow that page.
 
 #include <cmath>
 #include <cstdint>
@@ -11,7 +11,7 @@
 
 namespace cavemap::protocol {
 
-// mtAlive (seanet.md §2): sent about once a second, carries the HeadInf state bits.
+// mtAlive (docs/protocols/seanet.md §2): sent about once a second, carries the HeadInf state bits.
 struct SonarAlive {
   RxTime time;
   std::uint8_t will_send = 0;
@@ -89,7 +89,7 @@ struct SonarMounting {
   friend bool operator==(const SonarMounting&, const SonarMounting&) = default;
 };
 
-// mtHeadData, imaging layout (seanet.md §5), with intensities on one 0..255 scale.
+// mtHeadData, imaging layout (docs/protocols/seanet.md §5), with intensities on one 0..255 scale.
 struct SonarPing {
   RxTime time;
   std::uint8_t head_type = 0;
@@ -122,8 +122,8 @@ struct SonarPing {
     return bearing * (2.0 * std::numbers::pi / seanet::kBearingUnitsPerTurn);
   }
   // The bearing as an angle in the head's own frame: radians from the head's forward (3200),
-  // positive to the head's right (starboard on an upright head), in [-pi, pi). seanet.md §6
-  // "degrees from ahead, clockwise" in radians.
+  // positive to the head's right (starboard on an upright head), in [-pi, pi).
+  // docs/protocols/seanet.md §6 "degrees from ahead, clockwise" in radians.
   [[nodiscard]] double head_angle_rad() const {
     constexpr int kTurn = seanet::kBearingUnitsPerTurn;
     constexpr double kRadPerUnit = 2.0 * std::numbers::pi / kTurn;

@@ -1,8 +1,9 @@
 #pragma once
-// Host -> head commands (seanet.md §1 canned packets, §4 mtHeadCommand): encoders for every
-// command cavemap may send, and the parser the simulated head and DeviceDriver::may_send use.
+// Host -> head commands (docs/protocols/seanet.md §1 canned packets, §4 mtHeadCommand): encoders
+// for every command cavemap may send, and the parser the simulated head and DeviceDriver::may_send
+// use.
 //
-// Encoders produce exactly the bytes of the reference (uppercase hex, Tx 0xFF, Rx 0x02,
+// Encoders produce exactly the bytes of docs/protocols/seanet.md (uppercase hex, Tx 0xFF, Rx 0x02,
 // count = binary length - 5, sequence 0x80, node 0x02). The parser is strict on framing and on
 // each command's length and lenient where real hosts are sloppy and heads tolerate it (§11):
 // the count byte, the node bytes and HdType.

@@ -1,5 +1,5 @@
 #pragma once
-// Head -> host messages decoded into records (seanet.md §2, §5, §7, §8, §11).
+// Head -> host messages decoded into records (docs/protocols/seanet.md §2, §5, §7, §8, §11).
 //
 // Strict on each type's length (alive 22, version 25, head data = 45 + Dbytes = total + 14,
 // aux = 16 + size): a frame that framed but does not fit its type is a decode error naming the

@@ -1,5 +1,5 @@
 #pragma once
-// The SeaNet framer (seanet.md §1 "Resynchronisation", §11).
+// The SeaNet framer (docs/protocols/seanet.md §1 "Resynchronisation", §11).
 //
 // Strict where framing is decided: a candidate starts at '@', its 4 hex digits (either case)
 // must equal the u16 LE binary length, the packet (binary length + 6) must fit the 4 KiB bound,

@@ -1,7 +1,7 @@
 #pragma once
-// Head parameters from physical settings (seanet.md §4 "Computing parameters from physical
-// settings", §7): what a survey team configures (range, resolution, gain, sector) turned into
-// the mtHeadCommand the head needs, with the bin length the head will really use.
+// Head parameters from physical settings (docs/protocols/seanet.md §4 "Computing parameters from
+// physical settings", §7): what a survey team configures (range, resolution, gain, sector) turned
+// into the mtHeadCommand the head needs, with the bin length the head will really use.
 
 #include <cstdint>
 #include <optional>

@@ -1,6 +1,6 @@
 #pragma once
 // Tritech SeaNet protocol constants: message types, node numbers, packet geometry and the bit
-// fields of HdCtrl, HeadInf and head status. Section numbers refer to reference/seanet.md.
+// fields of HdCtrl, HeadInf and head status. Section numbers refer to docs/protocols/seanet.md.
 
 #include <cstddef>
 #include <cstdint>

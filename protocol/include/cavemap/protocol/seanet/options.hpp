@@ -2,8 +2,8 @@
 // The decoder's settings read from configuration. The keys are those of the device's config
 // section (devices.sonar), so `cavemap decode --options` and cavemapd.json agree:
 //
-//   "nibble_order": "high_first" | "low_first"   4-bit data (seanet.md §8), default high_first
-//   "speed_of_sound_mps": 1500                     for bin_length_m (§7), 1300..1700
+//   "nibble_order": "high_first" | "low_first"   4-bit data (docs/protocols/seanet.md §8), default
+//   high_first "speed_of_sound_mps": 1500                     for bin_length_m (§7), 1300..1700
 //   "mounting": { "orientation": "horizontal" | "vertical_athwartships" | "vertical_fore_aft",
 //                 "inverted": false, "offset_forward_m": 0, "offset_starboard_m": 0,
 //                 "offset_down_m": 0, "bearing_offset_deg": 0 }

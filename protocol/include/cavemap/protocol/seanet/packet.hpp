@@ -1,6 +1,6 @@
 #pragma once
-// One SeaNet packet (seanet.md §1): '@', 4 ASCII-hex length digits, the same length as u16 LE,
-// Tx node, Rx node, byte count, type, sequence, node, payload, LF.
+// One SeaNet packet (docs/protocols/seanet.md §1): '@', 4 ASCII-hex length digits, the same length
+// as u16 LE, Tx node, Rx node, byte count, type, sequence, node, payload, LF.
 //
 // build_packet() is the one place that lays out a packet, used by every encoder (host commands,
 // the simulated head's replies, the V4LOG rebuild). check_framing() is the framer's acceptance

@@ -1,6 +1,6 @@
 #pragma once
-// Head -> host encoders: what a SeaNet head sends (seanet.md §2, §5). The simulated head emits
-// only what these produce, and every decoder test round-trips through them.
+// Head -> host encoders: what a SeaNet head sends (docs/protocols/seanet.md §2, §5). The simulated
+// head emits only what these produce, and every decoder test round-trips through them.
 
 #include <cstdint>
 

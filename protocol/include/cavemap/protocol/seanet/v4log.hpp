@@ -1,5 +1,5 @@
 #pragma once
-// SeaNet Pro `.V4LOG` recordings (seanet.md §13): a reusable reader, no I/O.
+// SeaNet Pro `.V4LOG` recordings (docs/protocols/seanet.md §13): a reusable reader, no I/O.
 //
 // A V4LOG file is an 80-byte header, a REGEDIT4 text dump of the Seanet settings, the scanline
 // records, a "config" region (one mtBBUserData and one mtVersionData record in the known file),

@@ -11,7 +11,8 @@
 
 namespace cavemap::protocol::videoray {
 
-// Pro III (videoray.md §1): a 10-bit pressure count and a whole-degree compass, no checksum.
+// Pro III (docs/protocols/videoray.md, "Pro III"): a 10-bit pressure count and a whole-degree
+// compass, no checksum.
 struct Pro3Options {
   // Linear calibration, raw count -> gauge pressure: (raw - zero_count) * mbar_per_count.
   // The default gives the thesis's 0.1 m steps in sea water (10.05 mbar ≈ 0.1 m at 1025 kg/m³).
@@ -25,7 +26,7 @@ struct Pro3Options {
   // East positive. Absent: the driver uses the GPS's magnetic variation when it has one.
   std::optional<double> declination_deg;
   // Plausibility: a reply further from the last accepted one than step + rate * dt is rejected
-  // and counted (videoray.md §1, "Framing without a checksum", step 4).
+  // and counted (docs/protocols/videoray.md, "Pro III", "Framing without a checksum", step 4).
   double max_depth_step_m = 1.0;
   double max_depth_rate_mps = 2.0;
   double max_heading_step_deg = 30.0;
@@ -37,7 +38,7 @@ enum class AngleScale : std::uint8_t {
   tenths,   // "deg10": degrees × 10 (PRO4_CSR_memory_map.xls, RobustFieldAutonomyLab)
 };
 
-// Pro 4 (videoray.md §2): CSR registers over the PRO4 protocol.
+// Pro 4 (docs/protocols/videoray.md, "Pro 4"): CSR registers over the PRO4 protocol.
 struct Pro4Options {
   std::uint8_t node = 1;                           // the ROV's network ID
   AngleScale attitude_scale = AngleScale::tenths;  // key "heading_scale"; heading, pitch, roll

@@ -1,5 +1,5 @@
 #pragma once
-// VideoRay Pro III telemetry (reference/videoray.md §1): the ROV's 7-byte reply
+// VideoRay Pro III telemetry (docs/protocols/videoray.md, "Pro III"): the ROV's 7-byte reply
 // `28 31 02 hh hh dd dd` to each 8-byte control packet `23 31 ...` from the pilot's control box.
 //
 // cavemap only listens. There is no read-only request in this protocol: every PC -> ROV packet

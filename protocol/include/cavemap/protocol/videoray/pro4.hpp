@@ -1,6 +1,6 @@
 #pragma once
-// The PRO4 protocol of the VideoRay Pro 4 (reference/videoray.md §2): addressed CSR register
-// packets with two XOR checksums.
+// The PRO4 protocol of the VideoRay Pro 4 (docs/protocols/videoray.md, "Pro 4"): addressed CSR
+// register packets with two XOR checksums.
 //
 //   SYNC1 SYNC2 NETWORK_ID FLAGS CSR_ADDR LENGTH HDR_XSUM [u16 LEN, XOR] PAYLOAD TOTAL_XSUM
 //
@@ -71,8 +71,8 @@ enum class DeviceSpecific : std::uint8_t {
   full_csr = 5,
 };
 
-// The registers no request may ever name (videoray.md, Safety): thrusters, lights, tilt,
-// focus, auto-depth and auto-heading; the custom command; node and group ID; utility/reboot.
+// The registers no request may ever name (docs/protocols/videoray.md, "Safety"): thrusters, lights,
+// tilt, focus, auto-depth and auto-heading; the custom command; node and group ID; utility/reboot.
 [[nodiscard]] constexpr bool is_forbidden_address(unsigned addr) {
   return addr <= reg::kLastControl || addr == reg::kCustomCommand || addr == reg::kNodeId ||
          addr == reg::kGroupId || addr >= reg::kUtility;

@@ -1,6 +1,6 @@
 #pragma once
 // Units shared by the VideoRay decoders: water density, pressure to depth, compass angles.
-// reference/videoray.md §1 ("Depth") and §2 ("Scaling caveats").
+// docs/protocols/videoray.md, "Depth" and "Scaling caveats".
 
 #include <cmath>
 #include <optional>
@@ -9,7 +9,8 @@ namespace cavemap::protocol::videoray {
 
 // Standard gravity (CGPM 1901), m/s².
 inline constexpr double kStandardGravity = 9.80665;
-// Fresh water gives 98.07 mbar per metre, sea water (1025 kg/m³) about 100.5 (videoray.md §2).
+// Fresh water gives 98.07 mbar per metre, sea water (1025 kg/m³) about 100.5
+// (docs/protocols/videoray.md, "Scaling caveats").
 inline constexpr double kFreshWaterDensity = 1000.0;
 inline constexpr double kSeaWaterDensity = 1025.0;
 // Accepted range for a configured density: warm fresh water to dense brine.
@@ -41,7 +42,7 @@ inline constexpr double kStandardAtmosphereMbar = 1013.25;
 }
 
 // Magnetic compass heading to true heading: declination is east positive (true = magnetic +
-// declination), as NMEA's magnetic variation and gps-tether.md §6.
+// declination), as NMEA's magnetic variation (docs/protocols/nmea-kcf.md, "The boat's heading").
 [[nodiscard]] inline double true_from_magnetic(double magnetic_deg, double declination_deg) {
   return wrap_360(magnetic_deg + declination_deg);
 }

@@ -1,10 +1,10 @@
 #pragma once
-// Baud-rate hunting for NMEA listeners (gps-tether.md §1: 4800 is the standard, many receivers
-// run at 9600, 38400 or 115200). Like gpsd: listen at one rate for a window; if no valid
-// sentence arrives, try the next. Two checksum-valid sentences at a rate lock it (one at the
-// end of a window also does: noise almost never passes an NMEA checksum). Silence or a reopen
-// starts the hunt again, from the last rate that worked. A USB-CDC receiver (ttyACM) ignores
-// the rate, so it locks at the first one tried.
+// Baud-rate hunting for NMEA listeners (docs/protocols/nmea-kcf.md, "NMEA 0183 framing": 4800 is
+// the standard, many receivers run at 9600, 38400 or 115200). Like gpsd: listen at one rate for a
+// window; if no valid sentence arrives, try the next. Two checksum-valid sentences at a rate lock
+// it (one at the end of a window also does: noise almost never passes an NMEA checksum). Silence or
+// a reopen starts the hunt again, from the last rate that worked. A USB-CDC receiver (ttyACM)
+// ignores the rate, so it locks at the first one tried.
 //
 // Used by the NMEA GPS and Smart Tether drivers: they wrap their framer with watch() and
 // forward their hooks.

@@ -1,7 +1,7 @@
 #pragma once
-// gpsd as the GPS source (gps-tether.md §5): on many boat laptops gpsd already owns the
-// receiver. Connects to gpsd's JSON socket (link "tcp", normally 127.0.0.1:2947), asks for
-// JSON reports with ?WATCH, and takes TPV (and ATT's heading). When gpsd restarts the
+// gpsd as the GPS source (docs/protocols/nmea-kcf.md, "gpsd JSON"): on many boat laptops gpsd
+// already owns the receiver. Connects to gpsd's JSON socket (link "tcp", normally 127.0.0.1:2947),
+// asks for JSON reports with ?WATCH, and takes TPV (and ATT's heading). When gpsd restarts the
 // connection drops; the session reconnects with its backoff and on_open sends ?WATCH again.
 //
 // may_send admits exactly one byte string: the ?WATCH request.

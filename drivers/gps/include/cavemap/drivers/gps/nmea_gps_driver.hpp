@@ -1,5 +1,6 @@
 #pragma once
-// The boat's GPS receiver over serial (USB or RS-232), NMEA 0183 (gps-tether.md §1-4).
+// The boat's GPS receiver over serial (USB or RS-232), NMEA 0183 (docs/protocols/nmea-kcf.md, "NMEA
+// 0183 framing", "Sentences", "Receiver quirks", "USB GPS receivers").
 //
 // A listener: it never writes (and so never switches a receiver's protocol, which freezes some,
 // gpscap.ini on the BU-353-S4). The baud rate is hunted unless told not to. Every decoded

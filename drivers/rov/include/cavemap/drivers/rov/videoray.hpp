@@ -1,6 +1,6 @@
 #pragma once
-// The VideoRay ROV drivers (reference/videoray.md; docs/rov.md). Safety first: none of them can
-// move the vehicle.
+// The VideoRay ROV drivers (docs/protocols/videoray.md; docs/rov.md). Safety first: none of them
+// can move the vehicle.
 //
 // - videoray-pro3: listens to a tap of the Pro III's control-box link and never transmits
 //   (the protocol has no read-only request).

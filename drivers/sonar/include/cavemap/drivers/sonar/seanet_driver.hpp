@@ -1,6 +1,7 @@
 #pragma once
 // The Tritech SeaNet sonar driver (registry name "seanet"): the boot handshake, the data loop
-// and recovery of seanet.md §3 and §10. docs/sonar.md describes the states and every choice.
+// and recovery of docs/protocols/seanet.md §3 and §10. docs/sonar.md describes the states and every
+// choice.
 //
 //   listening --alive--> rebooting --centred, still, no cfg--> version --mtVersionData-->
 //   bbuser --mtBBUserData, then alive with SentCfg--> configuring --alive with NoParams = 0-->
@@ -26,7 +27,7 @@ namespace cavemap::drivers::sonar {
 
 using std::chrono::milliseconds;
 
-// Every wait of the handshake and the data loop, with the reference's values (seanet.md §3).
+// Every wait of the handshake and the data loop, with the values of docs/protocols/seanet.md §3.
 struct SeanetTimeouts {
   milliseconds listen{3000};            // OPEN: "a few alive periods" (alive about once a second)
   milliseconds reboot_settle{1000};     // after mtReBoot: "then wait 1 s" before trusting alives
@@ -70,7 +71,8 @@ class SeanetDriver final : public DeviceDriver {
   void on_timer(int id, DriverContext& ctx) override;
   void on_silent(DriverContext& ctx) override;
   void on_close() override;
-  // Only well-formed SeaNet host commands (seanet.md §2 host -> head), one packet per send.
+  // Only well-formed SeaNet host commands (docs/protocols/seanet.md §2 host -> head), one packet
+  // per send.
   [[nodiscard]] bool may_send(protocol::Bytes bytes) const override;
   [[nodiscard]] milliseconds silence_timeout() const override { return options_.timeouts.silence; }
 

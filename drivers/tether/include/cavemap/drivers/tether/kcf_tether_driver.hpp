@@ -1,5 +1,6 @@
 #pragma once
-// The KCF Smart Tether over serial (gps-tether.md §6, §7), in one of two modes:
+// The KCF Smart Tether over serial (docs/protocols/nmea-kcf.md, "KCF Smart Tether", "$PKCFR"), in
+// one of two modes:
 //
 //   absolute: KCF's software outputs the ROV's own position as NMEA GGA (quality 1 or 6,
 //             recorded as sent); the offset is already resolved, no boat heading needed.

@@ -1,8 +1,8 @@
 #pragma once
-// USB arrivals and departures from libusb's hotplug API (gps-tether.md §4), on a small thread
-// of its own that runs libusb_handle_events; the owner posts each event to its event loop.
-// libusb may report an arrival twice, or a departure it never reported the arrival of: the
-// events are hints ("look again now"), so handling them twice must be harmless.
+// USB arrivals and departures from libusb's hotplug API (docs/protocols/nmea-kcf.md, "USB GPS
+// receivers"), on a small thread of its own that runs libusb_handle_events; the owner posts each
+// event to its event loop. libusb may report an arrival twice, or a departure it never reported the
+// arrival of: the events are hints ("look again now"), so handling them twice must be harmless.
 
 #include <atomic>
 #include <cstdint>

@@ -1,7 +1,7 @@
 #pragma once
-// Finding a USB serial device's tty (gps-tether.md §4): a table of USB IDs, and the sysfs walk
-// from a USB device to the ttyUSB/ttyACM node its kernel driver made. Nothing here claims or
-// opens a USB interface; the kernel's serial driver owns it.
+// Finding a USB serial device's tty (docs/protocols/nmea-kcf.md, "USB GPS receivers"): a table of
+// USB IDs, and the sysfs walk from a USB device to the ttyUSB/ttyACM node its kernel driver made.
+// Nothing here claims or opens a USB interface; the kernel's serial driver owns it.
 //
 // Device numbers follow plug order, not ports, and every USB-serial bridge looks alike (the
 // sonar and the ROV link often sit behind the same FTDI or Prolific chip). So discovery takes a
