@@ -38,9 +38,10 @@ std::string validate(const EchoDetectorParams& p) {
     return fmt::format("detection min_run_bins {} is not in 1..16", p.min_run_bins);
   }
   if (p.warmup_pings < 1 || p.memory_pings < p.warmup_pings) {
-    return fmt::format("detection warmup_pings {} and memory_pings {} must satisfy 1 <= warmup <= "
-                       "memory",
-                       p.warmup_pings, p.memory_pings);
+    return fmt::format(
+        "detection warmup_pings {} and memory_pings {} must satisfy 1 <= warmup <= "
+        "memory",
+        p.warmup_pings, p.memory_pings);
   }
   return {};
 }
@@ -107,9 +108,8 @@ void EchoDetector::refresh_thresholds() {
     spread[i] = std::max(median[i] - q16, params_.min_spread);
   }
   for (std::size_t i = 0; i < bins_; ++i) {
-    threshold_[i] = static_cast<float>(
-        std::min(std::max(params_.min_threshold, median[i] + params_.sigma_factor * spread[i]),
-                 256.0));
+    threshold_[i] = static_cast<float>(std::min(
+        std::max(params_.min_threshold, median[i] + params_.sigma_factor * spread[i]), 256.0));
   }
   // The ring-down's tail: where its median sinks into the noise floor its bin-to-bin spread does
   // not, and the floor's lower half no longer shows it. So the ring-down is fitted where it
@@ -191,14 +191,16 @@ PingReading EchoDetector::read(std::span<const std::uint8_t> intensities, double
     r.last_bin = last;
     r.peak_bin = first;
     for (int k = first; k <= last; ++k) {
-      if (intensities[static_cast<std::size_t>(k)] > intensities[static_cast<std::size_t>(r.peak_bin)])
+      if (intensities[static_cast<std::size_t>(k)] >
+          intensities[static_cast<std::size_t>(r.peak_bin)])
         r.peak_bin = k;
     }
     r.peak = intensities[static_cast<std::size_t>(r.peak_bin)];
     // Counts are dB-like (255 = 80 dB): power ∝ 10^(counts / (255/8)).
     double power_sum = 0.0, moment = 0.0;
     for (int k = first; k <= last; ++k) {
-      const double w = std::exp2((intensities[static_cast<std::size_t>(k)] - r.peak) * kLog2PerCount);
+      const double w =
+          std::exp2((intensities[static_cast<std::size_t>(k)] - r.peak) * kLog2PerCount);
       power_sum += w;
       moment += w * (k + 0.5);
     }

@@ -26,8 +26,7 @@ FanParams parse_fan_params(protocol::ConfigNode& node) {
   f.in_plane_width_deg = node.get_double("in_plane_width_deg", f.in_plane_width_deg, 0.1, 89.0);
   f.out_of_plane_width_deg =
       node.get_double("out_of_plane_width_deg", f.out_of_plane_width_deg, 0.1, 119.0);
-  f.free_half_width_deg =
-      node.get_double("free_half_width_deg", f.free_half_width_deg, 0.0, 60.0);
+  f.free_half_width_deg = node.get_double("free_half_width_deg", f.free_half_width_deg, 0.0, 60.0);
   f.occupied_in_plane_half_deg =
       node.get_double("occupied_in_plane_half_deg", f.occupied_in_plane_half_deg, 0.01, 45.0);
   f.free_p = node.get_double("free_p", f.free_p, 0.01, 0.5);
@@ -35,8 +34,7 @@ FanParams parse_fan_params(protocol::ConfigNode& node) {
   f.strong_return_p = node.get_double("strong_return_p", f.strong_return_p, 0.5, 0.99);
   f.strong_return_counts =
       node.get_double("strong_return_counts", f.strong_return_counts, 1.0, 255.0);
-  f.first_observation_p =
-      node.get_double("first_observation_p", f.first_observation_p, 0.01, 0.99);
+  f.first_observation_p = node.get_double("first_observation_p", f.first_observation_p, 0.01, 0.99);
   f.confident_p = node.get_double("confident_p", f.confident_p, 0.51, 1.0);
   f.prior_exponent = node.get_double("prior_exponent", f.prior_exponent, 0.0, 16.0);
   f.arc_half_depth_m = node.get_double("arc_half_depth_m", f.arc_half_depth_m, 0.0, 5.0);

@@ -65,8 +65,8 @@ bool walk_cells(Vec3 start, Vec3 dir, double t0, double t1, double resolution, V
   // Three axes: at most three cell boundaries per cell length along the path, and a margin.
   const int max_steps = static_cast<int>((t1 - t0) * inv * 3.0) + 4;
   for (int s = 0; s < max_steps && t_in < t1; ++s) {
-    const int axis = t_max[0] < t_max[1] ? (t_max[0] < t_max[2] ? 0 : 2)
-                                         : (t_max[1] < t_max[2] ? 1 : 2);
+    const int axis =
+        t_max[0] < t_max[1] ? (t_max[0] < t_max[2] ? 0 : 2) : (t_max[1] < t_max[2] ? 1 : 2);
     const double t_out = std::min(t_max[axis], t1);
     if (!visit(CellKey{cell[0], cell[1], cell[2]}, t_in, t_out)) return false;
     cell[axis] += step[axis];
@@ -147,8 +147,8 @@ FanModel::FanModel(FanParams params, LogOddsScale scale, double resolution_m)
   }
   const double free_steps = logit(params_.free_p) / scale_.step;
   for (int w = 0; w <= kPatternLevels; ++w) {
-    free_delta_[w] = static_cast<int>(
-        std::clamp(std::round(free_steps * w / kPatternLevels), -127.0, 127.0));
+    free_delta_[w] =
+        static_cast<int>(std::clamp(std::round(free_steps * w / kPatternLevels), -127.0, 127.0));
   }
   // The smallest cell value whose probability reaches confident_p.
   for (int v = 0; v <= 255; ++v) {
@@ -306,8 +306,8 @@ std::uint32_t FanModel::trace(const Geometry& g, const void* map, Reader read) {
             for (int y = std::max(0, kb - stride / 2); y < std::min(nb, kb - stride / 2 + stride);
                  ++y) {
               if ((std::abs(psi_of(y)) <= free_half) != free_rows) continue;
-              for (int x = std::max(0, ka - stride / 2);
-                   x < std::min(na, ka - stride / 2 + stride); ++x) {
+              for (int x = std::max(0, ka - stride / 2); x < std::min(na, ka - stride / 2 + stride);
+                   ++x) {
                 blocked_at(y, x) = std::min(blocked_at(y, x), blocked);
               }
             }
@@ -364,8 +364,8 @@ bool FanModel::plan(const PlacedRay& ray, const void* map, Reader read, FanPingS
   g.n = normalized(n);
   g.u = cross(g.n, g.d);
   const double bin = ray.bin_length_m;
-  const double end = params_.max_range_m > 0.0 ? std::min(max_range, params_.max_range_m)
-                                                : max_range;
+  const double end =
+      params_.max_range_m > 0.0 ? std::min(max_range, params_.max_range_m) : max_range;
   g.r_near = reading.near_field_bins * bin;
   if (reading.first) {
     const EchoReturn& r = *reading.first;
@@ -391,7 +391,8 @@ bool FanModel::plan(const PlacedRay& ray, const void* map, Reader read, FanPingS
 
   if (!arc_.empty()) {
     // Merge the arc's samples per cell, then share one reflector among the cells.
-    std::sort(arc_.begin(), arc_.end(), [](const ArcCell& a, const ArcCell& b) { return a.key < b.key; });
+    std::sort(arc_.begin(), arc_.end(),
+              [](const ArcCell& a, const ArcCell& b) { return a.key < b.key; });
     std::size_t out = 0;
     for (std::size_t i = 0; i < arc_.size(); ++i) {
       if (out > 0 && arc_[out - 1].key == arc_[i].key) {

@@ -298,7 +298,8 @@ std::uint8_t interpolate(const Cluster& first, const Cluster& second, Vec2 at, d
   const Vec2 d = second.centroid - first.centroid;
   const double len2 = dot(d, d);
   const double i = len2 > 0 ? std::clamp(dot(at - first.centroid, d) / len2, 0.0, 1.0) : 0.0;
-  // The thesis's linear formula without its "/2", which halved every value (method.md).
+  // The thesis's linear formula without its "/2", which halved every value (docs/method.md, "Slips
+  // in the thesis").
   const double p = first.mean_probability * (1 - i) + second.mean_probability * i;
   const std::uint8_t linear = scale.value_for(std::clamp(p, 1e-6, 1 - 1e-6));
   if (params.interpolation == FillInterpolation::linear) return linear;

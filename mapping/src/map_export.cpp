@@ -19,7 +19,8 @@ namespace {
 using G = MapSnapshot::Geometry;
 using View = BrickView<MapSnapshot::kBrickLog2>;
 
-// OctoMap's tree depth and key offset (mapping-anchors.md §6: key = floor(coord/res) + 32768).
+// OctoMap's tree depth and key offset (docs/method.md, "OctoMap's lattice and files": key =
+// floor(coord/res) + 32768).
 constexpr int kOctomapDepth = 16;
 constexpr std::int64_t kOctomapKeyOffset = 32768;
 

@@ -38,7 +38,7 @@ std::uint16_t get_u16(const std::uint8_t* p) {
 
 // Bytes 108..127 of a version 2 ray; n is its bin count.
 tl::expected<std::optional<PingReading>, std::string> decode_reading(const std::uint8_t* p,
-                                                                    std::size_t n) {
+                                                                     std::size_t n) {
   const std::uint8_t flags = p[108];
   if ((flags & ~0x0Fu) != 0 || ((flags & 1) == 0 && flags != 0)) {
     return tl::unexpected(fmt::format("ray: reading flags {:#x}", flags));
@@ -118,8 +118,8 @@ tl::expected<PlacedRay, std::string> decode_placed_ray(std::span<const std::uint
   }
   const std::size_t header = p[0] == 1 ? kPlacedRayV1HeaderBytes : kPlacedRayHeaderBytes;
   if (bytes.size() < header) {
-    return tl::unexpected(fmt::format("ray: {} bytes, shorter than the {}-byte header",
-                                      bytes.size(), header));
+    return tl::unexpected(
+        fmt::format("ray: {} bytes, shorter than the {}-byte header", bytes.size(), header));
   }
   if (p[1] != 0) return tl::unexpected(fmt::format("ray: reserved byte is {}, not 0", p[1]));
   const std::size_t n = static_cast<std::size_t>(p[2]) | static_cast<std::size_t>(p[3]) << 8;

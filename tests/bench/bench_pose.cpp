@@ -66,7 +66,7 @@ Dive make_dive(std::size_t pings) {
     p.bearing = bearing;
     bearing = static_cast<std::uint16_t>(bearing >= 4622 ? 1778 : bearing + 32);
     p.bin_length_m = 0.0638;
-    p.intensities.assign(794, 17);  // the Micron DST's 50 m range (seanet.md §7)
+    p.intensities.assign(794, 17);  // the Micron DST's 50 m range (docs/protocols/seanet.md §7)
     p.mounting.orientation = protocol::SonarOrientation::vertical_athwartships;
     d.records.emplace_back("sonar", std::move(p));
     ++d.pings;

@@ -1,10 +1,11 @@
 // seanet_decode: framing + decoding throughput of recorded-like SeaNet head data on one core,
 // against a plain memchr scan for '@' over the same bytes (the least any framer must do).
 //
-// The data imitates the 2017 Micron DST recording (seanet.md §12): 839-byte 8-bit scanlines of
-// 794 bins, a +/-80 degree sector at step 32, intensities from the simulated pool scene (so '@',
-// intensity 64, is as common as in real data), an mtAlive now and then. It is fed in 64 KiB
-// chunks (a file read by `cavemap decode`) and in the 104-byte chunks the real capture came in.
+// The data imitates the 2017 Micron DST recording (docs/protocols/seanet.md §12): 839-byte 8-bit
+// scanlines of 794 bins, a +/-80 degree sector at step 32, intensities from the simulated pool
+// scene (so '@', intensity 64, is as common as in real data), an mtAlive now and then. It is fed in
+// 64 KiB chunks (a file read by `cavemap decode`) and in the 104-byte chunks the real capture came
+// in.
 
 #include <cstring>
 

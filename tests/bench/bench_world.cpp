@@ -1,6 +1,6 @@
 // The simulated worlds' costs: ray casting, the echo model against the live head it must feed
-// (794 bins, 12.8 pings/s at 115200 baud, seanet.md §12), surface sampling, and the accuracy
-// measure. Baselines in the same run: one plain cast per ping (the "laser" model), and the
+// (794 bins, 12.8 pings/s at 115200 baud, docs/protocols/seanet.md §12), surface sampling, and the
+// accuracy measure. Baselines in the same run: one plain cast per ping (the "laser" model), and the
 // accuracy measure's brute-force O(N M) form on a problem small enough for it.
 #include <algorithm>
 #include <cstdint>

@@ -45,7 +45,7 @@ inline constexpr double kBenchResolution = 0.1;
 // OctoMap fed our deltas (as float log-odds) with our clamps: the same cell semantics.
 void configure_octomap(octomap::OcTree& tree);
 inline octomap::OcTreeKey octomap_key(mapping::CellKey k) {
-  // OctoMap's lattice is ours offset by 2^15 (mapping-anchors.md §6).
+  // OctoMap's lattice is ours offset by 2^15 (docs/method.md, "OctoMap's lattice and files").
   return {static_cast<octomap::key_type>(k.x + 32768), static_cast<octomap::key_type>(k.y + 32768),
           static_cast<octomap::key_type>(k.z + 32768)};
 }

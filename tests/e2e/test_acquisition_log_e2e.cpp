@@ -665,7 +665,8 @@ TEST(AcquisitionLogE2E, DecodeReadsADevicesBytesOutOfALog) {
   const auto tx =
       w.add_channel(0, "/gps/tx", "application/octet-stream",
                     acqlog::raw_channel_metadata({"gps", acqlog::RawDirection::tx, "nmea", "pty"}));
-  // The reference's GGA (DESIGN.md), split across reads at an awkward place.
+  // A GGA like the BU-353-S4's (docs/protocols/nmea-kcf.md, "Sentences"), split across reads at an
+  // awkward place.
   const std::string gga = "$GPGGA,030719.000,3747.0873,S,17518.8938,E,1,08,1.1,59.9,M,,,,*";
   const std::string sentence = gga + "28\r\n";
   const std::uint64_t t0 = 1'800'000'000'000'000'000ULL;

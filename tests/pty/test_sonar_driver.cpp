@@ -1,7 +1,8 @@
 // The real DeviceSession and SeanetDriver against the simulated SeaNet head on a pseudo-terminal:
 // the full handshake and data loop in every mode of the head, and every fault it can inject.
 // Most tests run the head and the driver on shortened timings (the same code paths, seconds
-// instead of tens of seconds); one runs both on the reference's timings at 115200 baud.
+// instead of tens of seconds); one runs both on the timings of docs/protocols/seanet.md §3 at
+// 115200 baud.
 
 #include <gtest/gtest.h>
 

@@ -1,6 +1,6 @@
 #pragma once
-// The byte strings of reference/seanet.md, verbatim, and the packets built from them, shared by
-// the SeaNet unit tests, the golden-data generator and the fuzz seeds.
+// The byte strings of docs/protocols/seanet.md, verbatim, and the packets built from them, shared
+// by the SeaNet unit tests, the golden-data generator and the fuzz seeds.
 
 #include <cstdint>
 #include <string_view>
@@ -47,12 +47,12 @@ inline constexpr std::string_view kHeadCommand66Prefix =
     "40 30 30 33 43 3C 00 FF 02 37 13 80 02 01";
 
 // §5 real headers. The 2017 Micron DST packet (839 bytes) up to and including its first eight
-// data bytes; the rest of its 794 bins are not in the reference.
+// data bytes; the rest of its 794 bins are not in docs/protocols/seanet.md.
 inline constexpr std::string_view kHeadDataDst2017Start =
     "40 30 33 34 31 41 03 02 FF 00 02 80 02 39 03 11 10 00 8D 23 F4 01 33 33 33 05 3A 73 00 "
     "87 22 00 00 85 00 F2 06 0E 12 20 2E 0C 1A 03 11 00 1B 39 3C 49 1F 2C";
 // The 2005 SeaKing-type V4LOG record from packet byte 7 (Tx node) on: Tx, Rx, type, sequence,
-// node, then the payload's first 31 bytes (its 642 bins are not in the reference).
+// node, then the payload's first 31 bytes (its 642 bins are not in the page).
 inline constexpr std::string_view kRecord2005Start =
     "02 FF 02 80 02 A1 02 02 10 00 0D 23 64 00 99 99 99 02 58 5A 00 95 0E 00 00 21 00 60 09 "
     "A0 0F 40 00 0D 82 02";
@@ -61,7 +61,7 @@ inline constexpr std::string_view kRecord2005Start =
   return protocol::parse_hex(hex);
 }
 
-// The 2017 DST packet completed: the reference's first bytes, then deterministic bins (values
+// The 2017 DST packet completed: the page's first bytes, then deterministic bins (values
 // 0..159 as on that head, §8) up to Dbytes 794, then LF. 839 bytes.
 [[nodiscard]] inline protocol::ByteVector head_data_dst_2017() {
   protocol::ByteVector p = bytes(kHeadDataDst2017Start);

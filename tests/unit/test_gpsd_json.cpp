@@ -1,5 +1,5 @@
-// gpsd's JSON (gps-tether.md §5): TPV into fixes, ATT into headings, the rest ignored, every
-// malformed object a named error, and the line framer's bounds.
+// gpsd's JSON (docs/protocols/nmea-kcf.md, "gpsd JSON"): TPV into fixes, ATT into headings, the
+// rest ignored, every malformed object a named error, and the line framer's bounds.
 
 #include <gtest/gtest.h>
 

@@ -63,7 +63,7 @@ TEST(HeadGeometry, HorizontalUprightFacingEast) {
   expect_beam(s, m, 4800, kSouth, kDown, "4800 right");
   expect_beam(s, m, 1600, kNorth, kDown, "1600 left");
   expect_beam(s, m, 0, kWest, kDown, "0 astern");
-  // seanet.md's example, 4622 = +79.9875°: cos along the bow, sin to starboard.
+  // docs/protocols/seanet.md's example, 4622 = +79.9875°: cos along the bow, sin to starboard.
   expect_beam(s, m, 4622, {std::cos(deg_to_rad(79.9875)), -std::sin(deg_to_rad(79.9875)), 0}, kDown,
               "4622");
   EXPECT_EQ(beam_of(s, m, 3200).origin, s.position);

@@ -114,7 +114,8 @@ TEST(OctomapExport, FullOtLoadsInOctomapWithEveryLogOdds) {
 }
 
 TEST(OctomapExport, TheAnchorsWorkedExampleByteForByte) {
-  // mapping-anchors.md §6: one occupied voxel at key (32768, 32768, 32768) = cavemap cell 0.
+  // docs/method.md, "OctoMap's lattice and files": one occupied voxel at key (32768, 32768, 32768)
+  // = cavemap cell 0.
   OctreeMap m;
   m.set({0, 0, 0}, 240);
   const MapSnapshot snap = m.snapshot();

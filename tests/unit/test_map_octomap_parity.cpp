@@ -1,6 +1,7 @@
-// Parity with OctoMap (Bonxai's lesson, mapping-anchors.md §2.2: small cells and counters need a
-// regression test against OctoMap). The same cell updates, as OctoMap log-odds with the same
-// clamps, must give the same value in every cell, and OctoMap must have no cell cavemap lacks.
+// Parity with OctoMap (Bonxai's lesson, docs/method.md, "Parity with OctoMap": small cells and
+// counters need a regression test against OctoMap). The same cell updates, as OctoMap log-odds with
+// the same clamps, must give the same value in every cell, and OctoMap must have no cell cavemap
+// lacks.
 #include <cmath>
 
 #include <gtest/gtest.h>

@@ -1,5 +1,6 @@
-// The MCAP writer, reader and recovery against the reference's worked files byte for byte
-// (reference/mcap.md §10), on their own output, truncated at every byte, and on damage.
+// The MCAP writer, reader and recovery against docs/protocols/mcap.md's worked files byte for byte
+// (docs/protocols/mcap.md, "Worked examples"), on their own output, truncated at every byte, and on
+// damage.
 
 #include <gtest/gtest.h>
 
@@ -16,7 +17,7 @@ using namespace cavemap::protocol::mcap;
 
 namespace {
 
-constexpr std::uint64_t kT = 1700000000000000000ULL;  // mcap.md §10
+constexpr std::uint64_t kT = 1700000000000000000ULL;  // docs/protocols/mcap.md, "Worked examples"
 
 ByteVector load(const std::string& name) {
   std::ifstream in(cavemap::test::source_dir() / "tests/unit/data/mcap" / name, std::ios::binary);
@@ -82,7 +83,8 @@ ByteVector sample_file(std::size_t messages = 40, std::size_t chunk_every = 7) {
 TEST(McapCrc, MatchesTheCheckValue) {
   EXPECT_EQ(crc32(as_bytes("123456789")), 0xCBF43926u);
   EXPECT_EQ(crc32(as_bytes("6789"), crc32(as_bytes("12345"))), 0xCBF43926u);
-  // A Footer's first 25 bytes with no summary: opcode 02, length 20, two zero u64s (§5.4).
+  // A Footer's first 25 bytes with no summary: opcode 02, length 20, two zero u64s
+  // (docs/protocols/mcap.md, "Footer values").
   ByteVector footer(25, 0);
   footer[0] = 0x02;
   footer[1] = 20;
@@ -90,7 +92,8 @@ TEST(McapCrc, MatchesTheCheckValue) {
 }
 
 TEST(McapEncode, ReproducesTheConformanceVectorOneMessage) {
-  // foxglove/mcap tests/conformance/data/OneMessage (mcap.md §10.3).
+  // foxglove/mcap tests/conformance/data/OneMessage (docs/protocols/mcap.md, "The conformance
+  // vector OneMessage").
   ByteVector out(kMagic.begin(), kMagic.end());
   RecordBuilder b(out);
   encode(b, Header{"", ""});
@@ -113,7 +116,7 @@ TEST(McapEncode, ReproducesTheConformanceVectorOneMessage) {
 }
 
 TEST(McapEncode, ReproducesTheMinimalFile) {
-  // mcap.md §10.1, byte for byte.
+  // docs/protocols/mcap.md, "A minimal file", byte for byte.
   ByteVector out(kMagic.begin(), kMagic.end());
   RecordBuilder b(out);
   encode(b, Header{"", "acqd-example"});
@@ -128,7 +131,7 @@ TEST(McapEncode, ReproducesTheMinimalFile) {
   b.begin(Opcode::footer);
   b.u64(0);
   b.u64(0);
-  b.u32(0x6FC4C9B0u);  // the constant for "no summary" (mcap.md §5.4)
+  b.u32(0x6FC4C9B0u);  // the constant for "no summary" (docs/protocols/mcap.md, "Footer values")
   b.finish();
   b.raw(kMagic);
   EXPECT_EQ(out, load("minimal.mcap"));
@@ -215,7 +218,8 @@ TEST(McapWriter, WritesAnIndexedFileItsOwnReaderAgreesWith) {
   EXPECT_EQ(s->statistics->message_end_time, kT + 39 * 1000 + 1);
   ASSERT_EQ(s->chunk_indexes.size(), 6u);
   EXPECT_EQ(s->metadata_indexes.size(), 1u);
-  // Data End sits right before the summary (readers look for it there, mcap.md §5.2).
+  // Data End sits right before the summary (readers look for it there, docs/protocols/mcap.md,
+  // "File structure").
   EXPECT_EQ(f[static_cast<std::size_t>(s->footer.summary_start) - kDataEndRecordSize],
             static_cast<std::uint8_t>(Opcode::data_end));
 

@@ -1,6 +1,6 @@
-// NMEA sentences into records: the reference's byte strings (gps-tether.md §2, §7;
-// videoray.md §4), receiver tolerance (empty and missing fields, every talker), and every
-// error path naming what was wrong.
+// NMEA sentences into records: the reference's byte strings (docs/protocols/nmea-kcf.md,
+// "Sentences", "$PKCFR"; docs/protocols/videoray.md, "Cockpit Data Export"), receiver tolerance
+// (empty and missing fields, every talker), and every error path naming what was wrong.
 
 #include <gtest/gtest.h>
 
@@ -65,7 +65,7 @@ TEST(NmeaDecoder, GgaOfTheBu353S4Log) {
   EXPECT_EQ(f.time, (RxTime{7, 8}));
   ASSERT_TRUE(f.utc);
   EXPECT_EQ(f.utc->ms, ((3 * 60 + 7) * 60 + 19) * 1000);
-  // gpsd's own figures for these bytes (gps-tether.md §2).
+  // gpsd's own figures for these bytes (docs/protocols/nmea-kcf.md, "Sentences").
   EXPECT_NEAR(*f.lat_deg, -37.784788333, 1e-9);
   EXPECT_NEAR(*f.lon_deg, 175.314896667, 1e-9);
   EXPECT_EQ(f.quality, 1);

@@ -1,5 +1,6 @@
-// The NMEA framer against the quirks of real receivers (gps-tether.md §3, after gpsd's
-// tests/test_packet.c): leading garbage, binary packets in between, every line ending, embedded
+// The NMEA framer against the quirks of real receivers (docs/protocols/nmea-kcf.md, "Receiver
+// quirks", after gpsd's tests/test_packet.c): leading garbage, binary packets in between, every
+// line ending, embedded
 // '$', non-printable bytes, bad and lowercase checksums, over-length sentences, any split.
 
 #include <gtest/gtest.h>
@@ -149,7 +150,7 @@ TEST(NmeaFramer, AisSentencesStartWithAnExclamationMark) {
 }
 
 TEST(NmeaFramer, LongSentencesUpToTheBoundAreAcceptedLongerOnesRejected) {
-  // 119 characters, like the ISI GRX-1's $INFO (gps-tether.md §1).
+  // 119 characters, like the ISI GRX-1's $INFO (docs/protocols/nmea-kcf.md, "NMEA 0183 framing").
   const auto make = [](std::size_t total) {
     std::string body = "GPTXT,";
     while (body.size() + 4 < total) body += 'x';  // '$' + body + "*hh"

@@ -226,7 +226,8 @@ TEST(PoseEstimator, RelativeFrameMIsTurnedByTheDeclination) {
   ASSERT_TRUE(a);
   EXPECT_NEAR(a->position.x, 10.0 * std::sin(deg_to_rad(20.5)), 1e-9);
   EXPECT_NEAR(a->position.y, 10.0 * std::cos(deg_to_rad(20.5)), 1e-9);
-  // The same from the GPS's magnetic variation (the BU-353-S4 log's 20.5, gps-tether.md §8).
+  // The same from the GPS's magnetic variation (the BU-353-S4 log's 20.5,
+  // docs/protocols/nmea-kcf.md, "From boat fix and tether offset to the ROV").
   const auto b = run({}, 20.5);
   ASSERT_TRUE(b);
   EXPECT_NEAR(b->position.x, a->position.x, 1e-9);

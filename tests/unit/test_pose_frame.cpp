@@ -1,4 +1,5 @@
-// The local frame against GeographicLib's own values, and gps-tether.md §8's test vector.
+// The local frame against GeographicLib's own values, and docs/protocols/nmea-kcf.md, "From boat
+// fix and tether offset to the ROV"'s test vector.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -45,8 +46,9 @@ TEST(PoseFrame, CopiesAreIndependentAndEqual) {
   EXPECT_NEAR(a.to_local({-33.0, 151.0, 5.0}).y, 0.0, 1e-9);
 }
 
-// gps-tether.md §8: the antenna at 20.5° N, -87.2° E, h = -10.0 m (ellipsoidal); local point
-// E = -4.617, N = 10.388, 18.62 m down gives 20.50009383°, -87.20004426°, h = -28.620 m.
+// docs/protocols/nmea-kcf.md, "From boat fix and tether offset to the ROV": the antenna at 20.5° N,
+// -87.2° E, h = -10.0 m (ellipsoidal); local point E = -4.617, N = 10.388, 18.62 m down
+// gives 20.50009383°, -87.20004426°, h = -28.620 m.
 TEST(PoseFrame, ReferenceTestVectorInTheFrame) {
   const LocalFrame frame(GeoAnchor{20.5, -87.2, -10.0, true, "config", 0});
   const Geodetic g = frame.to_geodetic({-4.617, 10.388, -18.62});
@@ -57,7 +59,7 @@ TEST(PoseFrame, ReferenceTestVectorInTheFrame) {
 
 // The same vector end to end: boat fix, true heading 30°, lever arm (-2.0, 0.5), tether offset
 // in frame T (12.37, -4.05, 18.62), depth 18.62 m. The antenna sits at mean sea level here
-// (geoid separation -10, MSL altitude 0), so the anchor is the reference's antenna.
+// (geoid separation -10, MSL altitude 0), so the anchor is the test vector's antenna.
 TEST(PoseFrame, ReferenceTestVectorThroughTheEstimator) {
   mapping::pose::PoseConfig config;
   config.boat.lever_arm_forward_m = -2.0;

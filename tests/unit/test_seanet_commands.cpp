@@ -1,5 +1,5 @@
-// Host command encoders and parser (seanet.md §1, §4) on the reference's byte strings, and the
-// safety rule may_send is built on.
+// Host command encoders and parser (docs/protocols/seanet.md §1, §4) on the reference's byte
+// strings, and the safety rule may_send is built on.
 
 #include <gtest/gtest.h>
 

@@ -1,5 +1,6 @@
-// Decoders of head -> host messages (seanet.md §2, §5, §7, §8, §11) on the reference's vectors,
-// round trips through the encoders the simulated head uses, and every error path.
+// Decoders of head -> host messages (docs/protocols/seanet.md §2, §5, §7, §8, §11) on the
+// reference's vectors, round trips through the encoders the simulated head uses, and every error
+// path.
 
 #include <gtest/gtest.h>
 

@@ -1,6 +1,7 @@
 // The SeaNet driver's state machine against a scripted context: every phase, every timeout with
-// the reference's value, both reply modes and their detection, and every recovery path, without
-// waiting for real time (the pty tests run the same driver against the simulated head).
+// the value of docs/protocols/seanet.md §3, both reply modes and their detection, and every
+// recovery path, without waiting for real time (the pty tests run the same driver against the
+// simulated head).
 
 #include <gtest/gtest.h>
 

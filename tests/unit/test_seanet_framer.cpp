@@ -1,6 +1,6 @@
-// The SeaNet framer (seanet.md §1, §11): the reference's packets, split at every byte boundary,
-// garbage and false starts, the bound, and the property that valid packets with random garbage
-// between them are all recovered.
+// The SeaNet framer (docs/protocols/seanet.md §1, §11): the reference's packets, split at every
+// byte boundary, garbage and false starts, the bound, and the property that valid packets with
+// random garbage between them are all recovered.
 
 #include <gtest/gtest.h>
 

@@ -1,5 +1,5 @@
-// The SeaNet golden captures (tests/golden/data/seanet*/) are made from the reference's byte
-// strings and the simulator's deterministic parts. This test rebuilds every one in memory and
+// The SeaNet golden captures (tests/golden/data/seanet*/) are made from docs/protocols/seanet.md's
+// byte strings and the simulator's deterministic parts. This test rebuilds every one in memory and
 // checks the committed file is exactly that, so the inputs can never drift from their recipe
 // (each case's .md says what it holds). CAVEMAP_REGEN_GOLDEN=1 writes them instead.
 

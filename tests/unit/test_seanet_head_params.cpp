@@ -1,4 +1,4 @@
-// Head parameters from physical settings (seanet.md §4 "Computing parameters", §7).
+// Head parameters from physical settings (docs/protocols/seanet.md §4 "Computing parameters", §7).
 
 #include <gtest/gtest.h>
 

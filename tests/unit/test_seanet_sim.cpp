@@ -1,5 +1,5 @@
 // The simulated head's pure parts: the motor's sector turns against the bearings of the two
-// real recordings (seanet.md §9), and the pool scene.
+// real recordings (docs/protocols/seanet.md §9), and the pool scene.
 
 #include <gtest/gtest.h>
 

@@ -1,6 +1,6 @@
-// The SeaNet Pro .V4LOG reader (seanet.md §13): the 2005 file's layout reproduced number for
-// number, records rebuilt into packets the framer accepts, feeding split at every byte, and a
-// clear error for every way a file can be bad or cut short.
+// The SeaNet Pro .V4LOG reader (docs/protocols/seanet.md §13): the 2005 file's layout reproduced
+// number for number, records rebuilt into packets the framer accepts, feeding split at every byte,
+// and a clear error for every way a file can be bad or cut short.
 
 #include <gtest/gtest.h>
 

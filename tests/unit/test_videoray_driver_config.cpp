@@ -1,6 +1,6 @@
 // The VideoRay drivers as the registry builds them: their keys, and may_send(), the safety
-// rule in code (reference/videoray.md, Safety): Pro III never sends anything, Pro 4 sends only
-// the zero-length CSR reads of its own node, and nothing at all in listen mode.
+// rule in code (docs/protocols/videoray.md, "Safety"): Pro III never sends anything, Pro 4 sends
+// only the zero-length CSR reads of its own node, and nothing at all in listen mode.
 
 #include <gtest/gtest.h>
 

@@ -1,6 +1,6 @@
 // VideoRay Pro III: the reply and control packet layouts, the heading correction and depth
 // calibration, the framer (split at every byte, resynchronisation, merged taps) and the
-// decoder's every error path and plausibility check (reference/videoray.md §1).
+// decoder's every error path and plausibility check (docs/protocols/videoray.md, "Pro III").
 
 #include <gtest/gtest.h>
 
@@ -17,7 +17,7 @@ namespace p3 = cavemap::protocol::videoray::pro3;
 
 namespace {
 
-// videoray.md §1, worked bytes.
+// docs/protocols/videoray.md, "Pro III", "Worked bytes".
 const ByteVector kWorkedReply = parse_hex("28 31 02 96 00 00 02");
 const ByteVector kIdleControl = parse_hex("23 31 00 00 00 00 00 00");
 // Thruster currents 40, 49, 2: the reply leader inside a control packet.
@@ -60,7 +60,7 @@ TEST(Pro3Codec, WorkedReplyDecodes) {
 TEST(Pro3Codec, HeadingCorrectionIsLabustsForEveryRawValue) {
   const Pro3Options o;
   for (int raw = 0; raw <= p3::kMaxRawHeading; ++raw) {
-    int h = 360 - raw;  // VR3Details.cpp, as the reference quotes it
+    int h = 360 - raw;  // VR3Details.cpp, as docs/protocols/videoray.md quotes it
     if (h < 90) {
       h += 270;
     } else {

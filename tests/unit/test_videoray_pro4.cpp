@@ -1,6 +1,6 @@
 // VideoRay Pro 4 (PRO4): the read-request encoder that cannot express a write, packet parsing
 // with both XOR checksums, the reply encoder, the framer (every split, resynchronisation,
-// extended length, bounds) and the decoder's every path (reference/videoray.md §2).
+// extended length, bounds) and the decoder's every path (docs/protocols/videoray.md, "Pro 4").
 
 #include <gtest/gtest.h>
 
@@ -17,7 +17,7 @@ namespace p4 = cavemap::protocol::videoray::pro4;
 
 namespace {
 
-// videoray.md §2, worked bytes.
+// docs/protocols/videoray.md, "Pro 4", "Worked bytes".
 const ByteVector kReadAttitude = parse_hex("FA AF 01 88 66 00 BA 00");
 const ByteVector kRead20 = parse_hex("FA AF 01 94 66 00 A6 00");
 const ByteVector kReadStatus = parse_hex("FA AF 01 8E 7A 00 A0 00");

@@ -15,7 +15,7 @@ namespace {
 
 using namespace cavemap::sim::world;
 constexpr double kDeg = std::numbers::pi / 180.0;
-constexpr double kBin = 0.0638;  // the 2017 Micron DST's bin at 50 m (seanet.md §7)
+constexpr double kBin = 0.0638;  // the 2017 Micron DST's bin at 50 m (docs/protocols/seanet.md §7)
 constexpr std::size_t kBins = 794;
 
 EchoOptions narrow(double noise, bool multipath = true) {
@@ -105,8 +105,7 @@ TEST(EchoModel, ObliqueIncidenceLowersTheReturnAndLengthensIt) {
   const auto at = [&](double incidence_deg) {
     const double a = incidence_deg * kDeg;
     // Always 10 m from the wall along the beam.
-    const Beam b{
-        {12.5, 50.0 - 10.0 * std::cos(a), -3.0}, {std::sin(a), std::cos(a), 0}, {0, 0, 1}};
+    const Beam b{{12.5, 50.0 - 10.0 * std::cos(a), -3.0}, {std::sin(a), std::cos(a), 0}, {0, 0, 1}};
     return render(m, pool, b);
   };
   const auto square = at(0.0), oblique = at(40.0), grazing = at(65.0);
@@ -197,8 +196,7 @@ TEST(EchoModel, GhostsAppearBehindTiledWallsInThePoolAndNotInTheCave) {
   const CaveWorld cave;
   const CaveStation cs = cave.at(20.0);
   const double h = cs.heading_deg * kDeg;
-  const Beam across{
-      {cs.centre.x, cs.centre.y, -17.0}, {std::cos(h), -std::sin(h), 0}, {0, 0, 1}};
+  const Beam across{{cs.centre.x, cs.centre.y, -17.0}, {std::cos(h), -std::sin(h), 0}, {0, 0, 1}};
   EchoStats cst;
   const auto cave_with = render(EchoModel(on), cave, across, kBins, 0, &cst);
   const auto cave_without = render(EchoModel(off), cave, across);

@@ -1,6 +1,6 @@
 // cavemap decode --driver D FILE: decode a raw byte capture, one JSON object per line, with a
-// summary line last (DESIGN.md "cavemap decode output"). Bytes that do not frame are skipped
-// and counted, never fatal.
+// summary line last (docs/architecture.md, "The `cavemap` command-line contract"). Bytes that do
+// not frame are skipped and counted, never fatal.
 //
 // FILE may also be an acquisition log (MCAP): then one device's received bytes (--device,
 // needed when the log holds several) are decoded, read by read with their receive times, and

@@ -1,9 +1,9 @@
 // cavemap import-v4log FILE.V4LOG -o OUT.mcap: a SeaNet Pro recording as an acquisition log.
 //
-// Each record's SeaNet packet, rebuilt by the V4LOG reader (seanet.md §13), becomes one message
-// on /sonar/rx with driver "seanet", exactly as if cavemapd had read it from the head: `cavemap
-// decode`, `cavemap replay` and `cavemap log info` then work on old SeaNet Pro dives unchanged.
-// Times: log_time is the record's TDateTime as UTC; a V4LOG has no monotonic clock, so
+// Each record's SeaNet packet, rebuilt by the V4LOG reader (docs/protocols/seanet.md §13), becomes
+// one message on /sonar/rx with driver "seanet", exactly as if cavemapd had read it from the head:
+// `cavemap decode`, `cavemap replay` and `cavemap log info` then work on old SeaNet Pro dives
+// unchanged. Times: log_time is the record's TDateTime as UTC; a V4LOG has no monotonic clock, so
 // publish_time is the same UTC value (the channel metadata says so). The file's header fields
 // and its settings text go into a Metadata record ("cavemap.v4log").
 

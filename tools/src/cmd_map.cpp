@@ -53,7 +53,7 @@ struct MapOptions {
   bool refine = false;
 };
 
-// An acquisition log begins with the MCAP magic (reference/mcap.md).
+// An acquisition log begins with the MCAP magic (docs/protocols/mcap.md).
 constexpr std::array<std::uint8_t, 8> kMcapMagic = {0x89, 'M', 'C', 'A', 'P', '0', '\r', '\n'};
 
 // The "map" section of a whole cavemapd.json (a file, or the config a log recorded).

@@ -1,4 +1,5 @@
-// cavemap: the command-line tool (one binary, subcommands; DESIGN.md's CLI contract).
+// cavemap: the command-line tool (one binary, subcommands; docs/architecture.md, "The `cavemap`
+// command-line contract").
 
 #include <cstdio>
 

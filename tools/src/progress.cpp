@@ -8,7 +8,8 @@
 namespace cavemap::tools {
 namespace {
 constexpr int kBarWidth = 30;
-// Work shorter than this shows no bar at all (DESIGN.md: "work longer than a second").
+// Work shorter than this shows no bar at all (docs/architecture.md, "The `cavemap` command-line
+// contract").
 constexpr auto kShowAfter = std::chrono::milliseconds(1000);
 constexpr auto kRedraw = std::chrono::milliseconds(100);
 }  // namespace

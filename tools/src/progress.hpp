@@ -1,6 +1,6 @@
 #pragma once
-// A progress bar on standard error, only when it is a terminal (DESIGN.md: work longer than a
-// second shows one). Redrawn at most ten times a second; finish() clears the line.
+// A progress bar on standard error, only when it is a terminal (docs/architecture.md: work longer
+// than a second shows one). Redrawn at most ten times a second; finish() clears the line.
 
 #include <chrono>
 #include <cstdint>

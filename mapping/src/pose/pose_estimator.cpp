@@ -43,8 +43,9 @@ double lerp(double a, double b, double f) {
   return a + f * (b - a);
 }
 
-// (forward, starboard) in boat axes -> (east, north), for a true heading (gps-tether.md §8:
-// dN = x cos ψ - y sin ψ, dE = x sin ψ + y cos ψ).
+// (forward, starboard) in boat axes -> (east, north), for a true heading
+// (docs/protocols/nmea-kcf.md, "From boat fix and tether offset to the ROV": dN = x cos ψ - y sin
+// ψ, dE = x sin ψ + y cos ψ).
 std::pair<double, double> boat_axes_to_east_north(double forward, double starboard,
                                                   double heading_deg) {
   const double c = std::cos(deg_to_rad(heading_deg));
@@ -52,8 +53,9 @@ std::pair<double, double> boat_axes_to_east_north(double forward, double starboa
   return {forward * s + starboard * c, forward * c - starboard * s};
 }
 
-// A magnetic-frame offset to true north by the declination D, east positive (gps-tether.md §8:
-// dN = dN_m cos D - dE_m sin D, dE = dN_m sin D + dE_m cos D).
+// A magnetic-frame offset to true north by the declination D, east positive
+// (docs/protocols/nmea-kcf.md, "From boat fix and tether offset to the ROV": dN = dN_m cos D - dE_m
+// sin D, dE = dN_m sin D + dE_m cos D).
 std::pair<double, double> magnetic_to_east_north(double n_m, double e_m, double declination_deg) {
   const double c = std::cos(deg_to_rad(declination_deg));
   const double s = std::sin(deg_to_rad(declination_deg));
@@ -234,7 +236,8 @@ bool PoseEstimator::ray_needs(Source s) const {
     case Source::tether:
       return true;
     case Source::gps:
-      // Absolute tether fixes are already resolved against KCF's own GPS (gps-tether.md §8).
+      // Absolute tether fixes are already resolved against KCF's own GPS
+      // (docs/protocols/nmea-kcf.md, "From boat fix and tether offset to the ROV").
       return config_.boat.position == BoatPositionSource::gps &&
              tether_mode_ != TetherMode::absolute;
     case Source::sonar:
@@ -363,7 +366,8 @@ void PoseEstimator::anchor_at(const protocol::GnssFix& fix, Source from) {
 void PoseEstimator::add_cog(std::optional<double> course, std::optional<double> speed,
                             std::int64_t t) {
   // Course over ground says where the boat goes, which is its heading only while it moves
-  // (gps-tether.md §8); below the gate it is noise.
+  // (docs/protocols/nmea-kcf.md, "From boat fix and tether offset to the ROV"); below the gate it
+  // is noise.
   if (!course || !speed || *speed < config_.boat.cog_min_speed_mps) return;
   if (boat_cog_.check(t) != SeriesOrder::ok) return;  // the same fix's RMC after its VTG
   boat_cog_.push({t, wrap_360(*course), config_.boat.cog_sigma_deg});

@@ -6,8 +6,8 @@
 
 #include <fmt/format.h>
 
-#include "cavemap/mapping/pose/angles.hpp"
 #include "cavemap/mapping/head_geometry.hpp"
+#include "cavemap/mapping/pose/angles.hpp"
 #include "cavemap/protocol/common/log.hpp"
 
 namespace cavemap::mapping::pose {
@@ -187,9 +187,9 @@ void PosePipeline::place(Pending& p) {
     log_->info("rays placed{}", rays_.placed == 0 ? " (first ray)" : " again");
   }
   last_outcome_ = kPlaced;
-  const Beam g = beam_of(BodyPose{state->position, state->heading_deg, state->pitch_deg,
-                                  state->roll_deg},
-                         p.ping.mounting, p.ping.bearing);
+  const Beam g =
+      beam_of(BodyPose{state->position, state->heading_deg, state->pitch_deg, state->roll_deg},
+              p.ping.mounting, p.ping.bearing);
   PlacedRay ray;
   ray.time_ns = p.ping.time.utc_ns;
   ray.origin = g.origin;

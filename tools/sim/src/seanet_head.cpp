@@ -14,14 +14,14 @@ namespace {
 namespace seanet = protocol::seanet;
 using protocol::SonarAlive;
 
-// §2 "WillSend" as in the reference's alive vector.
+// docs/protocols/seanet.md §2: "WillSend" as in its alive vector.
 constexpr std::uint8_t kWillSend = 0x80;
 // Without alives while scanning, a head counts as scanning while requests keep coming.
 constexpr auto kScanningQuiet = std::chrono::seconds(2);
 constexpr std::size_t kCommandLogMax = 1000;
 constexpr std::size_t kFpgaPayloadBytes = 8;  // layout not public (§2): opaque bytes
 
-// The version replies of the reference's vectors (§2): the test program's for the DST, the
+// The version replies of the vectors of §2: the test program's for the DST, the
 // 2005 SeaNet Pro log's for the older head.
 protocol::SonarVersion version_of(SeanetModel model) {
   protocol::SonarVersion v;

@@ -44,7 +44,8 @@ std::string TetherSentenceGenerator::sentence(double t) {
     fix.talker = "GP";  // KCF's software says GP, like the boat's GPS: keyed by port, not talker
     fix.utc = protocol::UtcTimeOfDay{tod};
     if (solution_) {
-      // ROV = boat reference point + offset, on the WGS84 ellipsoid (gps-tether.md §8).
+      // ROV = boat reference point + offset, on the WGS84 ellipsoid (docs/protocols/nmea-kcf.md,
+      // "From boat fix and tether offset to the ROV").
       const double h_boat = boat.alt_msl_m + boat.geoid_sep_m;
       GeographicLib::LocalCartesian enu(boat.lat_deg, boat.lon_deg, h_boat);
       double lat = 0.0, lon = 0.0, h = 0.0;
@@ -66,7 +67,8 @@ std::string TetherSentenceGenerator::sentence(double t) {
   o.utc = protocol::UtcTimeOfDay{tod};
   o.frame = options_.frame;
   o.valid = solution_;
-  // Into the sentence's frame (the inverse of gps-tether.md §8 step 1).
+  // Into the sentence's frame (the inverse of docs/protocols/nmea-kcf.md, "From boat fix and tether
+  // offset to the ROV" step 1).
   double x = n, y = e;
   if (options_.frame == 'M') {
     const double D = options_.declination_deg * kDegToRad;

@@ -3,7 +3,7 @@
 // optional out-of-plane spread, the inverse sensor model and the multipath rule (docs/map.md).
 //
 // - Slice: bin i (0-based, covering [i·L, (i+1)·L) of range, L the head's real bin length, not
-//   range/bins; method.md corrects the thesis's λ/i) updates every cell crossed by the chord
+//   range/bins; docs/method.md corrects the thesis's λ/i) updates every cell crossed by the chord
 //   across the beam's in-plane width at the bin's centre range (i + ½)·L.
 // - Laser: bin i updates the one cell at (i + ½)·L on the beam axis (thesis Figure 8).
 // - Out-of-plane spread (off by default): the chord is repeated across the beam's out-of-plane
@@ -15,7 +15,8 @@
 //   near the head, thesis §4.1).
 // - First strong return: after the first bin at or above hit_intensity, only occupied evidence
 //   (or nothing) is applied, so multipath echoes and the acoustic shadow behind a wall cannot
-//   carve free space through it (mapping-anchors.md §7, BRUCE's rule).
+//   carve free space through it (docs/method.md, "Beam-model rules from sonar mapping", BRUCE's
+//   rule).
 //
 // Deterministic: the same rays in the same order give the same updates in the same order.
 
@@ -51,15 +52,16 @@ struct InversePoint {
 
 struct BeamModelParams {
   BeamShape shape = BeamShape::fan;
-  // The Micron's beam is about 3° in the scan plane and 35° across it (mapping-anchors.md §9.1;
-  // check the head's datasheet).
+  // The Micron's beam is about 3° in the scan plane and 35° across it (docs/method.md, "The
+  // Micron's beam and data rate"; check the head's datasheet).
   double in_plane_width_deg = 3.0;
   double out_of_plane_width_deg = 0.0;  // 0: no spread (the thesis's model)
   // none: equal weight; cosine: cos(π·ψ/width), 0 at the edges; gaussian: 2^−(2ψ/width)², the
   // half-power (−3 dB) beam edge at half weight.
   BeamTaper taper = BeamTaper::gaussian;
-  double min_range_m = 0.75;  // Ping360's ROS driver cut (mapping-anchors.md §7)
-  double max_range_m = 0.0;   // 0: every bin
+  double min_range_m =
+      0.75;  // Ping360's ROS driver cut (docs/method.md, "Beam-model rules from sonar mapping")
+  double max_range_m = 0.0;  // 0: every bin
   // Intensity 0..255 → p. Below the first point and above the last the end values hold.
   std::vector<InversePoint> inverse_model = {
       {0.0, 0.40}, {30.0, 0.40}, {60.0, 0.50}, {90.0, 0.75}, {255.0, 0.90}};

@@ -3,8 +3,8 @@
 //
 // Cell (i, j, k) covers [i·res, (i+1)·res) × [j·res, ...) × [k·res, ...) in the local frame: the
 // lattice is aligned to the frame's origin, so cell centres sit at (i + ½)·res. This is also
-// OctoMap's lattice (mapping-anchors.md §6: key = floor(coord / res) + 32768), so an export needs
-// only the key offset, no resampling.
+// OctoMap's lattice (docs/method.md, "OctoMap's lattice and files": key = floor(coord / res) +
+// 32768), so an export needs only the key offset, no resampling.
 
 #include <cmath>
 #include <cstdint>

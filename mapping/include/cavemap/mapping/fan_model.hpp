@@ -51,21 +51,21 @@ struct FanParams {
   // spans ±half the out-of-plane width.
   double in_plane_width_deg = 3.0;
   double out_of_plane_width_deg = 20.0;
-  double free_half_width_deg = 1.5;        // free space over ±this of elevation
+  double free_half_width_deg = 1.5;         // free space over ±this of elevation
   double occupied_in_plane_half_deg = 0.9;  // occupied evidence over ±this in plane
   double free_p = 0.40;                     // a cell on the beam's axis seen as water
   double return_p = 0.55;                   // a return at the detection floor is this likely a wall
   double strong_return_p = 0.92;            // ... rising to this at strong_return_counts
   double strong_return_counts = 160.0;
-  double first_observation_p = 0.30;        // a cell's belief before its first observation
-  double confident_p = 0.80;                // a cell this likely occupied stops a direction
-  double prior_exponent = 2.0;              // how strongly the map's belief shapes the shares
+  double first_observation_p = 0.30;  // a cell's belief before its first observation
+  double confident_p = 0.80;          // a cell this likely occupied stops a direction
+  double prior_exponent = 2.0;        // how strongly the map's belief shapes the shares
   // The arc lies at the return's centre of power, ± this many metres (at least half a bin).
   double arc_half_depth_m = 0.05;
-  int free_margin_bins = 1;        // free space stops this many bins before the return
-  double max_range_m = 0.0;        // 0: the whole ping
-  double surface_margin_m = 0.2;   // nothing this close below the water surface is a wall
-  bool mirror_surface = true;      // off: a path that meets the surface stops there
+  int free_margin_bins = 1;       // free space stops this many bins before the return
+  double max_range_m = 0.0;       // 0: the whole ping
+  double surface_margin_m = 0.2;  // nothing this close below the water surface is a wall
+  bool mirror_surface = true;     // off: a path that meets the surface stops there
   EchoDetectorParams detection;
   friend bool operator==(const FanParams&, const FanParams&) = default;
 };
@@ -74,7 +74,7 @@ struct FanParams {
 
 // What one ping did, for statistics and tests.
 struct FanPingStats {
-  bool used = false;      // false: still learning the background, or blocked in the near field
+  bool used = false;  // false: still learning the background, or blocked in the near field
   bool has_return = false;
   std::uint32_t free_cells = 0;
   std::uint32_t occupied_cells = 0;

@@ -47,7 +47,7 @@ struct LayerFrame {
 struct Cluster {
   std::vector<LayerCell> cells;
   Vec2 centroid;
-  double mean_probability = 0.5;  // the average of its cells' probabilities (p_c, §2.5)
+  double mean_probability = 0.5;  // the average of its cells' probabilities (p_c, thesis §2.5)
 };
 
 // Step 1 (Figure 11): clusters of the cells, two cells being neighbours when their centres are

@@ -3,7 +3,7 @@
 //
 // A cell stores log-odds in fixed point: L = (v − 128) · step, so v = 128 is p = 0.5 exactly
 // (unknown, and also what every unallocated cell reads as). The thesis's update (§2.2,
-// method.md)
+// docs/method.md)
 //     odds(p') = odds(p) · odds(p_s)
 // is an addition in log-odds space, L' = L + logit(p_s), so a measurement becomes a signed integer
 // delta round(logit(p_s) / step), computed once per intensity level (a 256-entry table in the

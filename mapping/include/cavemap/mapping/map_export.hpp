@@ -5,7 +5,8 @@
 //   its probability as colour (the slice colour map) and as a float property `probability`, and
 //   the raw cell value as `value`. MeshLab and CloudCompare read it.
 // - XYZ (text): "x y z probability" per occupied cell centre, one line each.
-// - OctoMap `.bt` and `.ot`, byte for byte as mapping-anchors.md §6 describes, so OctoMap's own
+// - OctoMap `.bt` and `.ot`, byte for byte as docs/method.md, "OctoMap's lattice and files"
+// describes, so OctoMap's own
 //   reader, octovis and octomap-tools load them: depth 16, key = cell key + 32768 (the same
 //   lattice, no resampling), unknown cells omitted. `.bt` keeps p > 0.5 as occupied and p < 0.5
 //   as free, pruned where eight siblings agree (as OctoMap's writeBinary does); `.ot` keeps each
@@ -63,7 +64,8 @@ enum class OctomapFormat { binary_bt, full_ot };
     const MapSnapshot& map, std::ostream& out, OctomapFormat format,
     const ExportProgress& progress = {});
 
-// OctoMap's key for a cell, if it lies in OctoMap's 16-bit range (mapping-anchors.md §6).
+// OctoMap's key for a cell, if it lies in OctoMap's 16-bit range (docs/method.md, "OctoMap's
+// lattice and files").
 [[nodiscard]] bool octomap_key_of(CellKey k, std::uint16_t out[3]);
 
 // The slice colour map: probability to RGB (viridis, sampled; unknown is drawn separately).

@@ -46,7 +46,8 @@ namespace cavemap::mapping {
 inline constexpr std::uint8_t kPlacedRayFormatVersion = 2;
 inline constexpr std::size_t kPlacedRayHeaderBytes = 128;
 inline constexpr std::size_t kPlacedRayV1HeaderBytes = 100;
-// The largest SeaNet ping has 1500 bins (DST, seanet.md §7); anything past this is not a ray.
+// The largest SeaNet ping has 1500 bins (DST, docs/protocols/seanet.md §7); anything past this is
+// not a ray.
 inline constexpr std::size_t kMaxPlacedRayBins = 4096;
 
 [[nodiscard]] std::vector<std::uint8_t> encode_placed_ray(const PlacedRay& ray);

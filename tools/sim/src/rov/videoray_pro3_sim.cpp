@@ -12,9 +12,9 @@ namespace {
 
 namespace pro3 = protocol::videoray::pro3;
 
-// The pilot's control box on a merged tap: LABUST's bit layout (videoray.md §1), thruster
-// currents 0-220 and lights 0-200. Every fourth packet carries port 40, starboard 49,
-// vertical 2, which spells the reply leader `28 31 02` inside a control packet.
+// The pilot's control box on a merged tap: LABUST's bit layout (docs/protocols/videoray.md, "Pro
+// III"), thruster currents 0-220 and lights 0-200. Every fourth packet carries port 40, starboard
+// 49, vertical 2, which spells the reply leader `28 31 02` inside a control packet.
 constexpr int kLeaderMimicEvery = 4;
 constexpr std::uint16_t kDefinedControlBits = 0x7F43;  // bits 0, 1, 6, 8-14
 

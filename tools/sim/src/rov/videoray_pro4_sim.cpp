@@ -74,9 +74,9 @@ void VideoRayPro4Sim::schedule_cockpit() {
 
 void VideoRayPro4Sim::cockpit_cycle() {
   if (!endpoint_->connected()) return;
-  // Cockpit's control write, as videoray.md §2 gives it (zero thrust, lights off, FLAGS 2:
-  // reply with attitude + depth). Bytes of the simulated Cockpit, written here as a literal on
-  // purpose: cavemap's code has no way to build a write.
+  // Cockpit's control write, as docs/protocols/videoray.md, "Pro 4" gives it (zero thrust, lights
+  // off, FLAGS 2: reply with attitude + depth). Bytes of the simulated Cockpit, written here as a
+  // literal on purpose: cavemap's code has no way to build a write.
   static constexpr std::uint8_t kCockpitWrite[] = {0xFA, 0xAF, 0x01, 0x02, 0x00, 0x07, 0x51, 0x00,
                                                    0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00};
   endpoint_->write(kCockpitWrite);

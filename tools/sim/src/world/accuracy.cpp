@@ -92,9 +92,9 @@ AccuracyReport AccuracyMeter::report() const {
   r.precision =
       entries_.empty() ? 0.0 : static_cast<double>(precise_) / static_cast<double>(entries_.size());
   for (std::size_t i = 0; i < kPrecisionDistancesM.size(); ++i) {
-    r.precision_at[i] = entries_.empty() ? 0.0
-                                         : static_cast<double>(within_[i]) /
-                                               static_cast<double>(entries_.size());
+    r.precision_at[i] =
+        entries_.empty() ? 0.0
+                         : static_cast<double>(within_[i]) / static_cast<double>(entries_.size());
   }
   r.false_positives = false_positives_;
   double covered_in_plane = 0.0, covered_fan = 0.0;

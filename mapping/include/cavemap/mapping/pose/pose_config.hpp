@@ -24,8 +24,9 @@ enum class BoatPositionSource : std::uint8_t {
 
 enum class TetherMode : std::uint8_t {
   detect,    // from the first tether record: a GGA means absolute, a $PKCFR relative
-  absolute,  // the KCF software's GGA of the ROV (gps-tether.md §6)
-  relative,  // $PKCFR offsets from the tether's base (gps-tether.md §7, §8)
+  absolute,  // the KCF software's GGA of the ROV (docs/protocols/nmea-kcf.md, "KCF Smart Tether")
+  relative,  // $PKCFR offsets from the tether's base (docs/protocols/nmea-kcf.md, "$PKCFR", "From
+             // boat fix and tether offset to the ROV")
 };
 
 struct BoatConfig {
@@ -51,7 +52,8 @@ struct BoatConfig {
 
 struct TetherConfig {
   TetherMode mode = TetherMode::detect;
-  double sigma_m = 1.5;        // KCF: "better than 5-foot" (gps-tether.md §6)
+  double sigma_m =
+      1.5;  // KCF: "better than 5-foot" (docs/protocols/nmea-kcf.md, "KCF Smart Tether")
   double sigma_per_m = 0.05;   // added per metre from the base (the thesis's long excursions)
   double max_range_m = 200.0;  // an offset or fix farther from the base is rejected
   double rov_speed_mps = 1.5;  // sigma growth away from a sample; jumps beyond are rejected
@@ -59,7 +61,8 @@ struct TetherConfig {
 };
 
 struct RovConfig {
-  double depth_sigma_m = 0.1;       // the Pro III reports 0.1 m steps (videoray.md)
+  double depth_sigma_m =
+      0.1;  // the Pro III reports 0.1 m steps (docs/protocols/videoray.md, "Pro III")
   double min_depth_m = -2.0;        // shallower is impossible (a sensor zeroed in air reads ~0)
   double max_depth_m = 400.0;       // deeper is impossible (the Pro 4 is rated to 305 m)
   double vertical_speed_mps = 1.0;  // depth sigma growth; faster depth changes are jumps

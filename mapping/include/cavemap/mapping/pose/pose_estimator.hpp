@@ -31,7 +31,7 @@
 
 namespace cavemap::mapping::pose {
 
-// The device roles the estimator listens to (DESIGN.md; the bus carries the device name).
+// The device roles the estimator listens to (docs/config.md; the bus carries the device name).
 enum class Source : std::uint8_t { gps, tether, rov, sonar, count_ };
 [[nodiscard]] std::string_view to_string(Source s);
 [[nodiscard]] std::optional<Source> source_of_device(std::string_view device);
@@ -47,7 +47,8 @@ enum class Rejection : std::uint8_t {
   jump,          // implies a speed beyond the configured limit
   too_far,       // the tether farther from its base than tether.max_range_m
   wrong_mode,    // a tether record of the other mode (absolute vs relative)
-  head_fault,    // a sonar ping with MotErr set: its bearing cannot be trusted (seanet.md §15)
+  head_fault,    // a sonar ping with MotErr set: its bearing cannot be trusted
+                 // (docs/protocols/seanet.md §15)
   count_,
 };
 [[nodiscard]] std::string_view to_string(Rejection r);

@@ -1,7 +1,7 @@
 #pragma once
-// A simulated Tritech SeaNet head on a pseudo-terminal (seanet.md §3, §9, §10, §11), for the
-// tests and `cavemap sim`. It reads host commands with the production framer and parser, and
-// writes only what the production encoders produce; PtyEndpoint paces its output at the baud.
+// A simulated Tritech SeaNet head on a pseudo-terminal (docs/protocols/seanet.md §3, §9, §10, §11),
+// for the tests and `cavemap sim`. It reads host commands with the production framer and parser,
+// and writes only what the production encoders produce; PtyEndpoint paces its output at the baud.
 //
 // Life of the head:
 //   power on / mtReBoot -> silent for boot_time -> alives with InCentre|Motoring|MotorOn|NoParams

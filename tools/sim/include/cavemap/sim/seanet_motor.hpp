@@ -1,6 +1,6 @@
 #pragma once
 // The transducer's motor of a simulated SeaNet head: where the next ping points, with the two
-// sector-turn behaviours seen on real heads (seanet.md §9).
+// sector-turn behaviours seen on real heads (docs/protocols/seanet.md §9).
 //
 //   dst          Micron DST 2017: clamp to the limit, report sweep code 1 (left) or 2 (right),
 //                flip scanright in that reply, then step back along the previous grid

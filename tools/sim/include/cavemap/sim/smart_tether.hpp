@@ -1,7 +1,7 @@
 #pragma once
-// A simulated KCF Smart Tether output on a pseudo-terminal (gps-tether.md §6, §7): about 5 Hz,
-// with an error that grows with the ROV's distance from the topside reference point (the nodes'
-// orientation errors add up along the tether), in either mode:
+// A simulated KCF Smart Tether output on a pseudo-terminal (docs/protocols/nmea-kcf.md, "KCF Smart
+// Tether", "$PKCFR"): about 5 Hz, with an error that grows with the ROV's distance from the topside
+// reference point (the nodes' orientation errors add up along the tether), in either mode:
 //
 //   absolute: KCF's $GPGGA of the ROV's position (the offset resolved around the boat's fix),
 //   relative: $PKCFR offsets in frame T (true north), M (magnetic north) or B (boat body).
@@ -39,7 +39,8 @@ struct SmartTetherOptions {
   double error_per_metre = 0.02;
   double error_tau_s = 5.0;      // correlation time: node errors change slowly
   double declination_deg = 0.0;  // frame M: magnetic north = true north - declination (E +)
-  int gga_quality = 6;           // absolute mode: 6, estimated; KCF may send 1 (gps-tether.md §6)
+  int gga_quality = 6;  // absolute mode: 6, estimated; KCF may send 1 (docs/protocols/nmea-kcf.md,
+                        // "KCF Smart Tether")
   std::uint64_t seed = 2;
   protocol::UtcDate start_date{2024, 3, 11};
   std::int64_t start_tod_ms = 14 * 3600 * 1000;

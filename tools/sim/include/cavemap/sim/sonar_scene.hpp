@@ -25,7 +25,8 @@ struct SceneRequest {
 class SonarScene {
  public:
   virtual ~SonarScene() = default;
-  // Fills out (out.size() == request.bins) with return intensities 0..255 (0..80 dB, §8).
+  // Fills out (out.size() == request.bins) with return intensities 0..255 (0..80 dB,
+  // docs/protocols/seanet.md §8).
   virtual void render(const SceneRequest& request, std::span<std::uint8_t> out) = 0;
 };
 

@@ -1,8 +1,8 @@
 #pragma once
-// A simulated VideoRay Cockpit "Data Export" port (reference/videoray.md §4): each cycle, the
-// selected sentences in Cockpit's order, $VRDPT (depth, offset 0), $VRHDG (heading, no
-// deviation, the variation when one is configured), $VRMTW (water temperature, C) and $PVRND
-// (date, time, depth, heading, pitch, roll), with one decimal as the documentation's "d.d"
+// A simulated VideoRay Cockpit "Data Export" port (docs/protocols/videoray.md, "Cockpit Data
+// Export"): each cycle, the selected sentences in Cockpit's order, $VRDPT (depth, offset 0), $VRHDG
+// (heading, no deviation, the variation when one is configured), $VRMTW (water temperature, C) and
+// $PVRND (date, time, depth, heading, pitch, roll), with one decimal as the documentation's "d.d"
 // shows, from a trajectory, with noise, dropouts, corrupted bytes and garbage. Checksums come
 // from the production NMEA encoder (nmea::finish).
 //

@@ -1,8 +1,8 @@
 #pragma once
 // A simulated VideoRay Pro III as cavemap sees it on a tap of the control-box link
-// (reference/videoray.md §1): the ROV's 7-byte replies `28 31 02 hh hh dd dd`, elicited at the
-// rate the pilot's control box polls, from a trajectory, with noise, quantisation (whole
-// degrees; the 10-bit depth count, 0.1 m steps with the default calibration), dropouts and
+// (docs/protocols/videoray.md, "Pro III"): the ROV's 7-byte replies `28 31 02 hh hh dd dd`,
+// elicited at the rate the pilot's control box polls, from a trajectory, with noise, quantisation
+// (whole degrees; the 10-bit depth count, 0.1 m steps with the default calibration), dropouts and
 // corrupted bytes. On a merged tap, the control box's 8-byte packets come too.
 //
 // Safety check: the Pro III protocol has no read request, so any byte the host writes to this

@@ -1,8 +1,8 @@
 #pragma once
-// A simulated VideoRay Pro 4 (reference/videoray.md §2): node 1 on a PRO4 link, answering CSR
-// reads from a register map that follows a trajectory (pressure in mbar, heading, pitch and
-// roll in degrees × 10 or whole degrees as its firmware is configured, water temperature in
-// °C × 100), with noise, dropouts, corrupted bytes and, optionally, an RS-485 adapter's echo.
+// A simulated VideoRay Pro 4 (docs/protocols/videoray.md, "Pro 4"): node 1 on a PRO4 link,
+// answering CSR reads from a register map that follows a trajectory (pressure in mbar, heading,
+// pitch and roll in degrees × 10 or whole degrees as its firmware is configured, water temperature
+// in °C × 100), with noise, dropouts, corrupted bytes and, optionally, an RS-485 adapter's echo.
 //
 // Safety check: every request is framed with the production PRO4 framer and must be exactly a
 // read pro4::csr_read() can build (LENGTH 0, FLAGS 0x80 | n, this node, no forbidden register).

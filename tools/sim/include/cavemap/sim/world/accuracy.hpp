@@ -34,8 +34,8 @@ struct TruthSurface {
   // Signed: negative inside a wall (behind it, as the sonar sees it). Optional: without it no
   // false positive is classed as behind a wall.
   std::function<double(Vec3)> signed_distance;
-  double water_surface_z = 0.0;          // the worlds' water surface
-  double spacing_m = 0.0;                // the sampling lattice's edge
+  double water_surface_z = 0.0;  // the worlds' water surface
+  double spacing_m = 0.0;        // the sampling lattice's edge
 };
 
 // The truth of a world: its walls sampled at spacing_m, and its wall_distance. A spacing of
@@ -58,9 +58,9 @@ inline constexpr std::array<double, 3> kPrecisionDistancesM = {0.2, 0.5, 1.0};
 // Where the occupied cells that are not within the tolerance of a wall lie: the cause of a false
 // positive, so that a regression names it.
 struct FalsePositives {
-  std::size_t above_water = 0;   // above the water surface (by more than the tolerance)
-  std::size_t behind_wall = 0;   // inside a wall or below the floor: behind what the sonar saw
-  std::size_t open_water = 0;    // in the water, away from every wall
+  std::size_t above_water = 0;  // above the water surface (by more than the tolerance)
+  std::size_t behind_wall = 0;  // inside a wall or below the floor: behind what the sonar saw
+  std::size_t open_water = 0;   // in the water, away from every wall
 };
 
 struct AccuracyReport {

@@ -1,12 +1,14 @@
 #pragma once
 // The sonar echo model: what a mechanically scanned head reads along one beam in a world, as
-// intensities 0..255 per bin (0..80 dB, seanet.md §8), deterministic for (seed, ping id).
+// intensities 0..255 per bin (0..80 dB, docs/protocols/seanet.md §8), deterministic for (seed, ping
+// id).
 //
 // One ping, in order:
 //  1. The beam is a fan of sub-rays across both of its widths (in the scan plane: narrow, the
-//     Micron's ~3 degrees; across it: wide, ~35 degrees; mapping-anchors.md §9.1), jittered per
-//     ping, weighted by a two-way Gaussian beam pattern (-3 dB at the stated full widths, cut
-//     at -24 dB) and normalised, so a wall filling the beam returns its own backscatter.
+//     Micron's ~3 degrees; across it: wide, ~35 degrees; docs/method.md, "The Micron's beam and
+//     data rate"), jittered per ping, weighted by a two-way Gaussian beam pattern (-3 dB at the
+//     stated full widths, cut at -24 dB) and normalised, so a wall filling the beam returns its own
+//     backscatter.
 //  2. Each sub-ray is cast into the world. Its hit returns the material's backscatter at the
 //     incidence angle (a diffuse cos^k lobe, plus a narrow specular lobe for mirror-like
 //     surfaces: tile, the water surface), less the two-way loss that the head's time-varied
@@ -43,12 +45,12 @@ namespace cavemap::sim::world {
 // Where the transducer is and how it points: the map's own beam geometry
 // (mapping/head_geometry.hpp), so the simulator renders each ping exactly where the pose
 // estimator places it.
-using mapping::BodyPose;
-using mapping::HeadFrame;
 using mapping::Beam;
 using mapping::beam_at;
 using mapping::body_to_local;
+using mapping::BodyPose;
 using mapping::head_frame;
+using mapping::HeadFrame;
 [[nodiscard]] Beam beam_of(const mapping::PlacedRay& ray);
 
 // How a material returns sound. Backscatter (linear, relative to rock seen square on) at
@@ -64,8 +66,8 @@ struct MaterialEcho {
 
 struct EchoOptions {
   // Beam. Full widths at -3 dB. Micron-like: narrow in the scan plane, wide across it
-  // (mapping-anchors.md §9.1, "about 3 degrees horizontal x 35 degrees vertical",
-  // unconfirmed by a datasheet: change them here).
+  // (docs/method.md, "The Micron's beam and data rate", "about 3 degrees horizontal x 35 degrees
+  // vertical", unconfirmed by a datasheet: change them here).
   double in_plane_width_deg = 3.0;
   double out_of_plane_width_deg = 35.0;
   int in_plane_rays = 5;       // sub-rays across each width: enough that the footprint's
@@ -75,7 +77,7 @@ struct EchoOptions {
   double source_db = 51.0;
   double loss_db_per_m = 0.3;  // two-way, what the head's time-varied gain leaves
   // The transmit pulse's range extent, c tau / 2: ENSTA's 150 us at 50 m gives 0.11 m
-  // (mapping-anchors.md §7, rule 1). Never narrower than one bin.
+  // (docs/method.md, "Beam-model rules from sonar mapping", rule 1). Never narrower than one bin.
   double pulse_length_m = 0.11;
   // Noise. noise_level scales every noise power (and the speckle's depth, up to 1); 0 is a
   // clean, noise-free return.
@@ -119,8 +121,8 @@ class EchoModel {
               std::span<std::uint8_t> out, EchoStats* stats = nullptr) const;
 
   // The same, as the PlacedRay the pose estimator would hand the map for this ping.
-  [[nodiscard]] mapping::PlacedRay ping(const World& world, const Beam& beam,
-                                        const PingSpec& spec, std::int64_t time_ns = 0) const;
+  [[nodiscard]] mapping::PlacedRay ping(const World& world, const Beam& beam, const PingSpec& spec,
+                                        std::int64_t time_ns = 0) const;
 
   [[nodiscard]] const EchoOptions& options() const { return options_; }
   // The parts of the model, for tests and docs.

@@ -23,8 +23,8 @@
 #include <string_view>
 #include <vector>
 
-#include "cavemap/protocol/records/sonar.hpp"
 #include "cavemap/mapping/head_geometry.hpp"
+#include "cavemap/protocol/records/sonar.hpp"
 #include "cavemap/sim/world/world.hpp"
 
 namespace cavemap::sim::world {
@@ -67,8 +67,8 @@ struct TimeWindow {
 struct SurveyState {
   double t_s = 0.0;
   mapping::BodyPose rov;  // position (reference point), heading, pitch and roll (level: 0)
-  double depth_m = 0.0;  // below the surface (= -rov.position.z)
-  Vec3 velocity;         // m/s, local frame
+  double depth_m = 0.0;   // below the surface (= -rov.position.z)
+  Vec3 velocity;          // m/s, local frame
   protocol::SonarMounting mounting;
   SurveyPhase phase = SurveyPhase::surface;
   int station = -1;  // the station being scanned, approached or left; -1 none
@@ -89,7 +89,7 @@ struct SurveyMotion {
   double vertical_speed_mps = 0.2;  // peak
   double turn_rate_dps = 20.0;      // peak
   double scan_s = 32.0;             // two full turns of a head at 1.8 degrees and 12.8 pings/s
-                                    // (seanet.md §12): "at least one full rotation"
+                                    // (docs/protocols/seanet.md §12): "at least one full rotation"
   double settle_s = 3.0;
   double remount_s = 180.0;
   double surface_s = 10.0;

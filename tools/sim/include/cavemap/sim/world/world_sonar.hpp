@@ -14,9 +14,9 @@
 #include <memory>
 #include <span>
 
+#include "cavemap/mapping/head_geometry.hpp"
 #include "cavemap/sim/sonar_scene.hpp"
 #include "cavemap/sim/world/echo_model.hpp"
-#include "cavemap/mapping/head_geometry.hpp"
 #include "cavemap/sim/world/survey.hpp"
 
 namespace cavemap::sim::world {
