@@ -22,7 +22,7 @@ target_include_directories(cavemap_map_workload PUBLIC ${CMAKE_CURRENT_SOURCE_DI
 target_link_libraries(cavemap_map_workload PUBLIC cavemap::mapping)
 cavemap_target_defaults(cavemap_map_workload)
 
-# Synthetic tunnels with known walls for wall filling's tests and benchmark (issue 9).
+# Synthetic tunnels with known walls for wall filling's tests and benchmark.
 add_library(cavemap_fill_worlds STATIC support/fill_worlds.cpp)
 target_include_directories(cavemap_fill_worlds PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/support)
 target_link_libraries(cavemap_fill_worlds PUBLIC cavemap::mapping)
@@ -102,3 +102,8 @@ add_subdirectory(golden)
 add_subdirectory(fuzz)
 add_subdirectory(bench)
 add_subdirectory(install)
+
+# Comments and docs cite only what a clone has (docs/, never notes outside the repository).
+add_test(NAME docs.no_outside_references
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/docs/check_doc_refs.sh ${PROJECT_SOURCE_DIR})
+set_tests_properties(docs.no_outside_references PROPERTIES LABELS unit TIMEOUT 10)
