@@ -8,7 +8,7 @@ add_library(cavemap_mapping
   src/pose/pose_config.cpp
   src/pose/pose_estimator.cpp
   src/pose/pose_pipeline.cpp
-  # The map core (issue 8): octree, array baseline, beam model, map files, ray placement.
+  # The map core: octree, array baseline, beam model, map files, ray placement.
   src/beam_model.cpp
   src/sonar_model.cpp
   src/head_geometry.cpp
@@ -18,7 +18,7 @@ add_library(cavemap_mapping
   src/map_builder.cpp
   src/map_config.cpp
   src/map_file.cpp
-  # Slices and exports (issue 10).
+  # Slices and exports.
   src/map_export.cpp
   # Georeferenced exports (docs/georeferencing.md).
   src/geo/plan_view.cpp
@@ -27,7 +27,7 @@ add_library(cavemap_mapping
   src/map_slice.cpp
   src/octree_map.cpp
   src/ray_source.cpp
-  # Wall filling (issue 9).
+  # Wall filling.
   src/fan_config.cpp
   src/fill_config.cpp
   src/fill_layer.cpp

@@ -72,7 +72,7 @@ add_executable(cavemap
   src/mapped_file.cpp
   src/cmd_watch.cpp
   src/main.cpp
-  # Slices and exports (issue 10).
+  # Slices and exports.
   src/cmd_export.cpp
   src/cmd_slice.cpp
   src/map_source.cpp

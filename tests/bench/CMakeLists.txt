@@ -13,20 +13,20 @@ add_executable(cavemap-bench
   bench_self.cpp
   bench_pose.cpp
   bench_videoray.cpp
-  # The map (issue 8).
+  # The map.
   bench_map_copy.cpp
   bench_map_particles.cpp
   bench_map_update.cpp
   map_bench_support.cpp
   bench_world.cpp
-  # Wall filling (issue 9).
+  # Wall filling.
   bench_fill.cpp
-  # The map's API (issue 10).
+  # The map's API.
   bench_map_api.cpp
   bench_survey_accuracy.cpp
   # Georeferenced exports (docs/georeferencing.md).
   bench_georef.cpp
-  # The live viewer (issue 20).
+  # The live viewer.
   bench_viewer.cpp
 )
 target_link_libraries(cavemap-bench PRIVATE cavemap_test_support CLI11::CLI11

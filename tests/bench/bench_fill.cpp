@@ -1,4 +1,4 @@
-// Wall filling (issue 9, docs/fill.md): wall coverage and false-fill rate against ground truth,
+// Wall filling (docs/fill.md): wall coverage and false-fill rate against ground truth,
 // before and after filling, on synthetic tunnels (tests/support/fill_worlds.hpp), for both
 // interpolations and for V* given, estimated from the cells and estimated from the track; and
 // the time to fill a 100 m × 40 m × 20 m map at 0.1 m against the thesis's algorithm as written

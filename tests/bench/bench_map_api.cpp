@@ -1,4 +1,4 @@
-// The map's API (issue 10): the server-side time of a 1000 × 1000 slice against reading the same
+// The map's API: the server-side time of a 1000 × 1000 slice against reading the same
 // cells one lookup each from the root, and the ingest latency (a ray handed to the map worker
 // until a published snapshot shows it) with no client and with 50 clients watching at 10 Hz.
 

@@ -1,4 +1,4 @@
-// The end-to-end survey (issue 12): `cavemap demo` runs the short pool survey through the real
+// The end-to-end survey: `cavemap demo` runs the short pool survey through the real
 // cavemapd over pseudo-terminals (the simulated head, ROV, tether and GPS of `cavemap sim`),
 // restarting it once when the head is remounted. One run is shared by the tests below:
 //

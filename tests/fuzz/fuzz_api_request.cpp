@@ -13,7 +13,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
       (void)cavemap::protocol::api::number_arg(r->body, "z", 0, -1e6, 1e6);
       (void)cavemap::protocol::api::string_arg(r->body, "axis", "z");
       (void)cavemap::protocol::api::bool_arg(r->body, "enable", true);
-      // Map requests (issue 10): slice arguments, and base64 as a mirror decodes it.
+      // Map requests: slice arguments, and base64 as a mirror decodes it.
       (void)cavemap::protocol::api::number_arg(r->body, "position", 0, -1e12, 1e12);
       (void)cavemap::protocol::api::string_arg(r->body, "reduce", "max");
       if (auto cells = cavemap::protocol::api::string_arg(r->body, "cells", ""); cells) {

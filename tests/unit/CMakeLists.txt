@@ -47,7 +47,7 @@ cavemap_add_gtest(test_wall_fill LABEL unit
   SOURCES test_wall_fill.cpp LIBS cavemap::mapping cavemap_fill_worlds TIMEOUT 120)
 cavemap_add_gtest(test_fill_service LABEL "unit;tsan"
   SOURCES test_fill_service.cpp LIBS cavemap::daemon cavemap_fill_worlds TIMEOUT 120)
-# Slices and exports (issue 10); the OctoMap files are loaded back with liboctomap-dev.
+# Slices and exports; the OctoMap files are loaded back with liboctomap-dev.
 cavemap_add_gtest(test_map_slice_export LABEL unit
   SOURCES test_map_slice.cpp test_map_export.cpp LIBS cavemap::mapping octomap)
 # The map in UTM (docs/georeferencing.md): frame, rasters, plan view, PLY/XYZ.

@@ -1,4 +1,4 @@
-// Wall filling (issue 9, docs/fill.md): clustering (radius, threshold, 8-connectivity), pairing
+// Wall filling (docs/fill.md): clustering (radius, threshold, 8-connectivity), pairing
 // (the gorge of thesis Figure 12), the quadrilateral's geometry, both interpolations, V*
 // estimated on a curved tunnel, measured cells untouched, and the figures on synthetic tunnels.
 #include <algorithm>

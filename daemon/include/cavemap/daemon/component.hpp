@@ -1,8 +1,10 @@
 #pragma once
-// A part of cavemapd that plugs into the App: the acquisition log, the map worker, the pose
-// estimator, the API's extra commands. Components are created in App::App from the config,
-// started in order after the device sessions exist, and stopped in reverse order. Everything
-// runs on the event-loop thread unless a component owns a thread of its own (the map worker).
+// A part of cavemapd that plugs into the App: the acquisition log, the pose estimator, the ray
+// road, the map worker, the map API, wall filling, the live viewer, the NMEA output, USB
+// hotplug. Components are created in App::App from the config, started in order after the device
+// sessions exist, and stopped in reverse order. Everything runs on the event-loop thread unless a
+// component owns threads of its own (the map worker, the acquisition log's writer, the queries of
+// the map API and wall filling, USB hotplug), as its header says.
 
 #include <functional>
 #include <optional>

@@ -1,7 +1,8 @@
 #pragma once
 // The `map` section of cavemapd.json (docs/config.md): the map, its beam model, the fixed pose
-// used until the pose estimator lands, and the map worker's settings. Parsed here rather than in
-// the daemon so that `cavemap map` builds maps with exactly the daemon's settings.
+// (used when pose.enabled is false, and for raw captures), and the map worker's settings. Parsed
+// here rather than in the daemon so that `cavemap map` builds maps with exactly the daemon's
+// settings.
 
 #include <chrono>
 #include <cstddef>

@@ -9,7 +9,7 @@
 namespace cavemap::mapping {
 
 // The geodetic position (WGS84) of the local frame's origin; the frame is east-north-up there
-// (GeographicLib LocalCartesian, issue 7). Exports use it to geo-reference the map.
+// (GeographicLib LocalCartesian, docs/pose.md). Exports use it to geo-reference the map.
 struct GeoAnchor {
   double lat_deg = 0.0;
   double lon_deg = 0.0;

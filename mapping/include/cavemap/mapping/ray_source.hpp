@@ -1,11 +1,12 @@
 #pragma once
 // Where placed rays come from: the step between the records on the bus and the beam model.
 //
-// The map worker (cavemapd) and `cavemap map` (offline) both feed every record to a RaySource and
-// integrate what it emits. The pose estimator (issue 7) implements this interface; until it lands
-// FixedPoseRaySource places every ping with one configured ROV pose. A source may hold rays back
-// until the measurements around their time have arrived, so it emits through a sink rather than
-// returning one ray per ping.
+// A RaySource is fed every record and emits placed rays through a sink. FixedPoseRaySource places
+// every ping with one configured ROV pose (map.fixed_pose): cavemapd's ray road uses it when
+// pose.enabled is false (a tripod, a bench test), and `cavemap map` on a raw sonar capture. With
+// pose on, the pose estimator places the rays itself (docs/pose.md) and hands them to the ray
+// road. A source may hold rays back until the measurements around their time have arrived, so it
+// emits through a sink rather than returning one ray per ping.
 
 #include <cmath>
 #include <cstdint>

@@ -1,5 +1,5 @@
 #pragma once
-// A simulated USB/serial GPS receiver on a pseudo-terminal (issue 5): 1 Hz epochs with the
+// A simulated USB/serial GPS receiver on a pseudo-terminal: 1 Hz epochs with the
 // sentence set of a real receiver, drift, loss of fix and checksum errors, encoded with the
 // production NMEA encoders (protocol/nmea/encoder.hpp).
 //

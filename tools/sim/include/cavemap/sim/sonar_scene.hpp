@@ -2,7 +2,7 @@
 // What a simulated sonar head "sees": the echo intensities along one beam.
 //
 // The simulated head asks its scene once per ping, in the head's own frame: it knows only where
-// its transducer points and how it samples. A world that moves the ROV (`cavemap sim`, issue 12)
+// its transducer points and how it samples. A world that moves the ROV (`cavemap sim`, world/)
 // implements SonarScene by holding the simulated ROV's pose and the head's mounting, and turns
 // (time, bearing in the head frame) into a ray in the world; the head needs no change for it.
 

@@ -1,6 +1,7 @@
 #pragma once
 // Where the simulated boat and ROV are, as functions of time (seconds since the simulation
-// started). Simulated worlds come later; a function of time is enough for the GPS and tether.
+// started): a function of time is all the GPS and tether simulators need. The simulated surveys
+// provide them (boat_trajectory in world/survey_devices.hpp); tests pass their own.
 
 #include <functional>
 

@@ -1,6 +1,7 @@
 #pragma once
 // What the simulated ROV really does: its state as a function of time since the simulation
-// started. The simulated worlds (issue 12) will provide these; tests pass their own.
+// started. The simulated surveys provide these (rov_trajectory in world/survey_devices.hpp);
+// tests pass their own.
 
 #include <cstdint>
 #include <functional>
