@@ -1,4 +1,4 @@
-// The map's API (issue 10): the server-side time of a 1000 × 1000 slice (on a still map, against
+// The map's API: the server-side time of a 1000 × 1000 slice (on a still map, against
 // the cell-by-cell extraction and against reading the same cells one lookup each from the root;
 // and on a busy map, a writer publishing every 10 ms), and the ingest latency (a ray handed to
 // the map worker until a published snapshot shows it) with no client and with 50 clients

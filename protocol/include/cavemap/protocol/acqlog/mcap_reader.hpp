@@ -144,7 +144,8 @@ struct Summary {
 // is unfinished; a summary record that does not parse; offsets out of range).
 [[nodiscard]] tl::expected<Summary, ReadError> read_summary(Bytes file);
 
-// True when the last 37 bytes are a Footer and the magic (mcap.md §7.5).
+// True when the last 37 bytes are a Footer and the magic (docs/protocols/mcap.md, "Files cut
+// short").
 [[nodiscard]] bool has_trailer(Bytes file);
 
 }  // namespace cavemap::protocol::mcap
