@@ -232,7 +232,9 @@ int run_map(const MapOptions& o) {
     if (is_log(input)) ++logs;
   if (o.localise) {
     if (logs != o.inputs.size()) throw CommandError("--localise reads acquisition logs only");
-    if (o.refine) throw CommandError("--refine re-integrates the logged rays, --localise re-places them: pick one");
+    if (o.refine)
+      throw CommandError(
+          "--refine re-integrates the logged rays, --localise re-places them: pick one");
     return run_map_localise(
         MapLocaliseOptions{o.inputs, o.output, o.config, o.seed, o.particles, o.track});
   }

@@ -62,14 +62,14 @@ struct FanParams {
   double prior_exponent = 2.0;        // how strongly the map's belief shapes the shares
   // The arc lies at the return's centre of power, ± this many metres (at least half a bin).
   double arc_half_depth_m = 0.05;
-  int free_margin_bins = 1;        // free space stops this many bins before the return
+  int free_margin_bins = 1;  // free space stops this many bins before the return
   // A ping without a return carves free space only this far: a wall met at grazing incidence
   // can echo below the threshold, and free space carried to the end of the ping would cut
   // through it and whatever lies behind.
   double free_without_return_m = 3.0;
-  double max_range_m = 0.0;        // 0: the whole ping
-  double surface_margin_m = 0.2;   // nothing this close below the water surface is a wall
-  bool mirror_surface = true;      // off: a path that meets the surface stops there
+  double max_range_m = 0.0;       // 0: the whole ping
+  double surface_margin_m = 0.2;  // nothing this close below the water surface is a wall
+  bool mirror_surface = true;     // off: a path that meets the surface stops there
   EchoDetectorParams detection;
   friend bool operator==(const FanParams&, const FanParams&) = default;
 };

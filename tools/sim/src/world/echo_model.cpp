@@ -10,7 +10,8 @@
 namespace cavemap::sim::world {
 namespace {
 
-constexpr double kCountsPerDb = 255.0 / 80.0;  // 8-bit data: 0..255 = 0..80 dB (docs/protocols/seanet.md §8)
+constexpr double kCountsPerDb =
+    255.0 / 80.0;  // 8-bit data: 0..255 = 0..80 dB (docs/protocols/seanet.md §8)
 // A sub-ray's range spread is capped: past ~84 degrees of incidence tan() runs away, and a
 // return smeared over metres is already lost in the noise.
 constexpr double kMaxTanIncidence = 10.0;
