@@ -1,8 +1,8 @@
 #include "cavemap/mapping/head_geometry.hpp"
 
 #include <cmath>
+#include <numbers>
 
-#include "angles.hpp"
 
 namespace cavemap::mapping {
 namespace {

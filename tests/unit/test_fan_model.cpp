@@ -167,11 +167,33 @@ TEST(FanModel, AStrongerReturnIsLikelierAWall) {
   EXPECT_EQ(largest(230), 78);
 }
 
-TEST(FanModel, WithoutAReturnThePingIsWaterToItsEndOrToMaxRange) {
+TEST(FanModel, WithoutAReturnThePingIsWaterOnlyToFreeWithoutReturnM) {
   PingReading r;
   r.near_field_bins = 8;
   {
+    // The default: 3 m. A wall at grazing incidence may echo below the threshold: nothing
+    // beyond 3 m is carved.
     FanModel model(no_prior(), {}, kRes);
+    TestMap map;
+    FanPingStats st;
+    model.integrate_into(ray_with(r), map, &st);
+    EXPECT_TRUE(st.used);
+    EXPECT_FALSE(st.has_return);
+    EXPECT_EQ(st.occupied_cells, 0u);
+    EXPECT_LT(map.get({25, 0, -51}), kUnknownCell);
+    EXPECT_EQ(map.get({35, 0, -51}), kUnknownCell);
+    EXPECT_EQ(map.get({250, 0, -51}), kUnknownCell);
+    ASSERT_FALSE(map.updates.empty());
+    for (const auto& [k, d] : map.updates) {
+      EXPECT_LT(d, 0);
+      EXPECT_LE(norm(centre(k) - kHead), 3.0 + 0.087);
+    }
+  }
+  {
+    // Set to the whole ping, the ping is water to its end.
+    FanParams p = no_prior();
+    p.free_without_return_m = 1000.0;
+    FanModel model(p, {}, kRes);
     TestMap map;
     FanPingStats st;
     model.integrate_into(ray_with(r), map, &st);
@@ -186,6 +208,7 @@ TEST(FanModel, WithoutAReturnThePingIsWaterToItsEndOrToMaxRange) {
   }
   {
     FanParams p = no_prior();
+    p.free_without_return_m = 1000.0;
     p.max_range_m = 12.0;
     FanModel model(p, {}, kRes);
     TestMap map;
@@ -541,6 +564,8 @@ TEST(FanModel, ValidateNamesEachBadParameter) {
       {[](auto& p) { p.arc_half_depth_m = 5.5; }, "arc_half_depth_m"},
       {[](auto& p) { p.free_margin_bins = -1; }, "free_margin_bins"},
       {[](auto& p) { p.free_margin_bins = 17; }, "free_margin_bins"},
+      {[](auto& p) { p.free_without_return_m = -1.0; }, "free_without_return_m"},
+      {[&](auto& p) { p.free_without_return_m = inf; }, "free_without_return_m"},
       {[](auto& p) { p.max_range_m = -1.0; }, "max range"},
       {[&](auto& p) { p.max_range_m = inf; }, "max range"},
       {[](auto& p) { p.detection.min_run_bins = 0; }, "min_run_bins"},
@@ -588,6 +613,7 @@ TEST(FanConfig, EveryKeyIsReadAndMissingOnesKeepTheDefaults) {
                   {"prior_exponent", 1.5},
                   {"arc_half_depth_m", 0.08},
                   {"free_margin_bins", 2},
+                  {"free_without_return_m", 5.0},
                   {"max_range_m", 40.0},
                   {"surface_margin_m", 0.3},
                   {"mirror_surface", false},
@@ -613,6 +639,7 @@ TEST(FanConfig, EveryKeyIsReadAndMissingOnesKeepTheDefaults) {
   EXPECT_EQ(f.first_observation_p, 0.25);
   EXPECT_EQ(f.confident_p, 0.85);
   EXPECT_EQ(f.prior_exponent, 1.5);
+  EXPECT_EQ(f.free_without_return_m, 5.0);
   EXPECT_EQ(f.arc_half_depth_m, 0.08);
   EXPECT_EQ(f.free_margin_bins, 2);
   EXPECT_EQ(f.max_range_m, 40.0);
@@ -646,6 +673,7 @@ TEST(FanConfig, ABadValueIsRefusedNamingItsKey) {
       {{{"arc_half_depth_m", 6.0}}, "map.beam.fan.arc_half_depth_m"},
       {{{"free_margin_bins", 17}}, "map.beam.fan.free_margin_bins"},
       {{{"free_margin_bins", 1.5}}, "map.beam.fan.free_margin_bins"},
+      {{{"free_without_return_m", -1.0}}, "map.beam.fan.free_without_return_m"},
       {{{"max_range_m", -1.0}}, "map.beam.fan.max_range_m"},
       {{{"surface_margin_m", 11.0}}, "map.beam.fan.surface_margin_m"},
       {{{"mirror_surface", "yes"}}, "map.beam.fan.mirror_surface"},

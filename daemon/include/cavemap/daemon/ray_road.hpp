@@ -1,5 +1,5 @@
 #pragma once
-// The one road from a placed sonar ray to the map (docs/architecture.md, "The ray road"):
+// The one road from a placed sonar ray to the map (docs/map.md, "The ray road"):
 //
 //   placement (the pose estimator, or map.fixed_pose when pose.enabled is false)
 //     -> reading: the echo detector reads the ping (the fan model's front end), once, here
