@@ -61,12 +61,13 @@ namespace {
 constexpr double kMinCoverage = 0.10;
 constexpr double kMinCoverageInPlane = 0.30;
 #else
-constexpr double kMinCoverage = 0.18;         // measured 0.226 (ideal pose: 0.224)
-constexpr double kMinCoverageInPlane = 0.45;  // of what a scan plane could see (ideal pose: 0.663)
+constexpr double kMinCoverage = 0.20;         // measured 0.253 (ideal pose: 0.239)
+constexpr double kMinCoverageInPlane = 0.58;  // of what a scan plane could see: measured 0.727
 #endif
-constexpr double kMinPrecision = 0.64;  // measured 0.798 (ideal pose: 0.847)
+constexpr double kMinPrecision = 0.65;  // measured 0.812 (ideal pose: 0.844)
 // Wall filling joins scan planes; the fan model's map already spreads each return over the fan,
-// so filling adds little (measured 1.03x the coverage, precision 0.79): it must not lose either.
+// so filling adds little (measured 1.02x the coverage, precision 0.801): it must not lose
+// coverage, and what it adds must stay near the walls.
 constexpr double kMinFillCoverageGain = 1.0;
 constexpr double kMinFilledPrecision = 0.64;
 // The share of the commanded pings the simulated head may lose by rendering late.

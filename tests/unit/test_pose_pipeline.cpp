@@ -237,7 +237,10 @@ TEST(PosePipeline, RaysDoNotDependOnWhenTheClockTicks) {
                    [](const Event& a, const Event& b) { return a.t < b.t; });
 
   const auto run = [&](std::optional<std::int64_t> tick_phase) {
-    PosePipeline p{PoseConfig{}};
+    // Nothing held (hold_tolerance 0): the rays of the outage wait for the GPS, and some wait out.
+    PoseConfig config;
+    config.hold_tolerance = 0.0;
+    PosePipeline p{config};
     Collector c;
     p.add_ray_sink(c.sink());
     std::int64_t next_tick = tick_phase.value_or(0);

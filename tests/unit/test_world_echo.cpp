@@ -301,8 +301,8 @@ TEST(EchoModel, BundledTracingRendersTheSameBinsAsTheReference) {
     for (const Station& st : survey.stations()) {
       const HeadFrame head = survey.head_at(st.scan_start_s + 1.0);
       for (int p = 0; p < 200; p += 13, ++id) {  // a turn in 1.8 degree steps, every 13th
-        const BeamPose beam = beam_at(head, p * 2.0 * std::numbers::pi / 200.0);
-        BeamPose nudged = beam;
+        const Beam beam = beam_at(head, p * 2.0 * std::numbers::pi / 200.0);
+        Beam nudged = beam;
         nudged.origin = beam.origin + cavemap::mapping::normalized(beam.direction) * 0.001;
         std::vector<std::uint8_t> a(300), b(300), c(300);
         reference.render(*world, beam, {300, 0.1, id}, a);
