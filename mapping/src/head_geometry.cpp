@@ -3,7 +3,6 @@
 #include <cmath>
 #include <numbers>
 
-
 namespace cavemap::mapping {
 namespace {
 
