@@ -115,7 +115,9 @@ case "$job" in
     CC=clang CXX=clang++ configure_build build-asan -DCMAKE_BUILD_TYPE=Debug \
       -DCAVEMAP_SANITIZE=address,undefined -DCAVEMAP_BUILD_FUZZERS=ON -DCAVEMAP_BUILD_TESTS=ON \
       -DCAVEMAP_BUILD_BENCHMARKS=OFF
-    cd build-asan && exec ctest --output-on-failure --no-tests=error -j "$jobs" "$@"
+    # slow_under_sanitizers: tests too slow for the CI budget under ASan (docs/testing.md).
+    cd build-asan && exec ctest --output-on-failure --no-tests=error -j "$jobs" \
+      -LE slow_under_sanitizers "$@"
     ;;
   tsan)
     install_missing "${build_pkgs[@]}" "${test_pkgs[@]}"

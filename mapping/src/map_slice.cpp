@@ -289,9 +289,11 @@ tl::expected<Slice, std::string> extract_slice(const MapSnapshot& map, const Sli
   struct Span {
     std::int64_t u_lo, u_hi, v_lo, v_hi;
   };
-  const auto span_of = [&](const BrickKey& key) {
-    const std::int64_t bu = std::int64_t{component(key, ua)} << kLog2;
-    const std::int64_t bv = std::int64_t{component(key, va)} << kLog2;
+  // The lambdas take the axes by value: a structured binding cannot be captured before C++20
+  // (clang 14 refuses it even in C++20 mode).
+  const auto span_of = [&, u_axis = ua, v_axis = va](const BrickKey& key) {
+    const std::int64_t bu = std::int64_t{component(key, u_axis)} << kLog2;
+    const std::int64_t bv = std::int64_t{component(key, v_axis)} << kLog2;
     return Span{std::max(u0, bu), std::min(u1, bu + G::kSide), std::max(v0, bv),
                 std::min(v1, bv + G::kSide)};
   };

@@ -44,6 +44,17 @@ tl::expected<std::optional<PingReading>, std::string> decode_reading(const std::
     return tl::unexpected(fmt::format("ray: reading flags {:#x}", flags));
   }
   if (get_u16(p + 118) != 0) return tl::unexpected(std::string("ray: reserved reading bytes"));
+  // What the flags say is absent must be zero, as the encoder writes it: a ray decodes to one
+  // set of bytes only.
+  const auto all_zero = [&](std::size_t from, std::size_t to) {
+    return std::all_of(p + from, p + to, [](std::uint8_t b) { return b == 0; });
+  };
+  if ((flags & 1) == 0 && !all_zero(109, 128)) {
+    return tl::unexpected(std::string("ray: reading fields without a reading"));
+  }
+  if ((flags & 8) == 0 && (p[109] != 0 || !all_zero(112, 118) || !all_zero(120, 128))) {
+    return tl::unexpected(std::string("ray: return fields without a return"));
+  }
   if ((flags & 1) == 0) return std::optional<PingReading>{};
   PingReading r;
   r.learning = (flags & 2) != 0;

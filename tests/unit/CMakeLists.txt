@@ -59,4 +59,8 @@ add_dependencies(test_map_api cavemap)  # the CLI tests run the built cavemap
 # The live viewer's frames, Foxglove messages, file table, live model and configuration.
 cavemap_add_gtest(test_viewer LABEL unit SOURCES test_viewer.cpp LIBS cavemap::daemon)
 # Localisation against the map (docs/localisation.md).
-cavemap_add_gtest(test_localise LABEL unit SOURCES test_localise.cpp LIBS cavemap::mapping)
+# The localiser's tests run a particle filter of 100 maps over hundreds of pings: about 10 s,
+# but 6.5 min under AddressSanitizer, more than the CI budget can carry. `./setup.sh sanitize`
+# leaves the label slow_under_sanitizers out (docs/testing.md, "Sanitizers").
+cavemap_add_gtest(test_localise LABEL unit slow_under_sanitizers SOURCES test_localise.cpp
+                  LIBS cavemap::mapping)

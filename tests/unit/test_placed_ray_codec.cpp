@@ -187,6 +187,18 @@ TEST(PlacedRayCodec, EveryFieldCheckNamesTheField) {
   b = good;
   put_double(b, 100, std::numeric_limits<double>::infinity());
   EXPECT_NE(error_of(b).find("surface"), std::string::npos);
+  // What the reading's flags say is absent must be zero (a ray has one encoding; the fuzzer
+  // found a centre of power accepted without a reading).
+  ASSERT_EQ(good[108], 0);  // the sample ray carries no reading
+  for (const std::size_t at : std::initializer_list<std::size_t>{109, 110, 113, 117, 120, 127}) {
+    b = good;
+    b[at] = 1;
+    EXPECT_NE(error_of(b).find("without a reading"), std::string::npos) << at;
+  }
+  b = good;
+  b[108] = 1;  // a reading, but no return
+  b[121] = 1;
+  EXPECT_NE(error_of(b).find("without a return"), std::string::npos);
 }
 
 TEST(PlacedRayCodec, GarbageNeverDecodes) {
