@@ -69,10 +69,10 @@ int plan_tiff(const mapping::MapSnapshot& map, const GeorefExport& o,
     const std::size_t row = in / static_cast<std::size_t>(cols->grid.width);
     const double x = cols->grid.x0 + (static_cast<double>(c) + 0.5) * cols->grid.pixel_m;
     const double y = cols->grid.y0 + (static_cast<double>(row) + 0.5) * cols->grid.pixel_m;
-    r.bands[0].values[out] =
-        static_cast<float>(frame.to_geodetic({x, y, cols->deepest_z[in]}).height_m);
-    r.bands[1].values[out] =
-        static_cast<float>(frame.to_geodetic({x, y, cols->shallowest_z[in]}).height_m);
+    r.bands[0].values[out] = static_cast<float>(
+        frame.to_geodetic({x, y, static_cast<double>(cols->deepest_z[in])}).height_m);
+    r.bands[1].values[out] = static_cast<float>(
+        frame.to_geodetic({x, y, static_cast<double>(cols->shallowest_z[in])}).height_m);
   });
   if (auto w = write_geotiff(o.output, r); !w) throw CommandError(w.error());
   report(o, r, frame);
