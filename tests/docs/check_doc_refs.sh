@@ -1,7 +1,7 @@
 #!/bin/sh
 # Fails if a source file or a doc cites something a clone of cavemap does not have: the design
-# and protocol notes that lived outside the repository (../shared, reference/*.md, DESIGN.md,
-# style.md, mapping-anchors.md and their "§N" sections). What the code relies on is in docs/
+# and protocol notes that lived outside the repository (the notes folder beside the project,
+# its reference/*.md, DESIGN.md, style.md, mapping-anchors.md and their "§N" sections). What the code relies on is in docs/
 # (docs/protocols/ for the wire and file formats, docs/method.md for the mapping method), and
 # comments cite those pages by path. Usage: check_doc_refs.sh SOURCE_DIR
 set -eu
@@ -11,7 +11,9 @@ cd "$root"
 # The old names are allowed only as paths inside the repository (docs/protocols/seanet.md,
 # protocols/mcap.md, docs/gps-tether.md, docs/method.md) or as a page name in backticks
 # (README's list of docs/ pages).
-outside='(\.\./shared|shared/(reference|DESIGN)|reference/[A-Za-z0-9_-]+\.md|DESIGN\.md|style\.md|mapping-anchors|(^|[^A-Za-z0-9_-])anchors §|(^|[^/`A-Za-z0-9_-])(seanet|videoray|mcap|gps-tether|method)\.md)'
+# The notes folder's name is put together here so that this file does not cite it itself.
+notes="shar""ed"
+outside='(\.\./'"$notes"'|'"$notes"'/(reference|DESIGN)|reference/[A-Za-z0-9_-]+\.md|DESIGN\.md|style\.md|mapping-anchors|(^|[^A-Za-z0-9_-])anchors §|(^|[^/`A-Za-z0-9_-])(seanet|videoray|mcap|gps-tether|method)\.md)'
 
 found=$(grep -rnE "$outside" \
   --include='*.cpp' --include='*.hpp' --include='*.h' --include='*.md' --include='*.txt' \
