@@ -40,6 +40,22 @@ target_sources(cavemap_sim PRIVATE
   sim/src/world/world.cpp
   sim/src/world/world_sonar.cpp
 )
+if(CAVEMAP_SANITIZE)
+  # The simulated worlds are the tests' ground truth, not the code under test. Unoptimised under
+  # the sanitizers, the echo model renders a ping in about 20 ms, the simulated head loses a
+  # quarter of the pings a survey commands, and the survey test then measures the machine, not
+  # the map. Still instrumented; only optimised (docs/testing.md, "Sanitizers").
+  set_source_files_properties(
+    sim/src/world/cave_world.cpp
+    sim/src/world/echo_model.cpp
+    sim/src/world/map_accuracy.cpp
+    sim/src/world/pool_world.cpp
+    sim/src/world/visibility.cpp
+    sim/src/world/world.cpp
+    sim/src/world/world_sonar.cpp
+    TARGET_DIRECTORY cavemap_sim
+    PROPERTIES COMPILE_OPTIONS -O2)
+endif()
 
 # cavemap::geo — the GIS exports through GDAL (docs/georeferencing.md): GeoTIFF, GeoJSON, KML,
 # .prj. Only the cavemap tool links GDAL; cavemapd does not.

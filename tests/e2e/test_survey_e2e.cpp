@@ -55,26 +55,23 @@ namespace {
 #define CAVEMAP_E2E_SANITIZED 1
 #endif
 #endif
-#ifdef CAVEMAP_E2E_SANITIZED
-// Under AddressSanitizer the simulated head renders fewer of its pings in time (the echo model is
-// the cost), so a survey scans less; precision does not depend on how many pings arrive.
-constexpr double kMinCoverage = 0.10;
-constexpr double kMinCoverageInPlane = 0.30;
-#else
 constexpr double kMinCoverage = 0.20;         // measured 0.253 (ideal pose: 0.239)
 constexpr double kMinCoverageInPlane = 0.58;  // of what a scan plane could see: measured 0.727
-#endif
-constexpr double kMinPrecision = 0.65;  // measured 0.812 (ideal pose: 0.844)
+constexpr double kMinPrecision = 0.65;        // measured 0.812 (ideal pose: 0.844)
 // Wall filling joins scan planes; the fan model's map already spreads each return over the fan,
 // so filling adds little (measured 1.02x the coverage, precision 0.801): it must not lose
 // coverage, and what it adds must stay near the walls.
 constexpr double kMinFillCoverageGain = 1.0;
 constexpr double kMinFilledPrecision = 0.64;
+// What filling may cost in precision: measured 0.2-0.6 points in the pool (docs/accuracy.md).
+constexpr double kMaxFillPrecisionLoss = 0.02;
 // The share of the commanded pings the simulated head may lose by rendering late.
 constexpr double kMaxLostPings = 0.05;
 
-// Under AddressSanitizer the survey runs at 3x: at 6x the sanitized simulator rendered so few
-// pings that coverage (0.083) sat just above its bound.
+// Under AddressSanitizer the survey runs at 3x: at 6x the sanitized daemon falls behind and the
+// head is commanded a quarter fewer pings. The simulated worlds are optimised in that build
+// (tools/CMakeLists.txt), so at 3x the head keeps up and the same thresholds apply: measured
+// coverage 0.243, in-plane 0.713, precision 0.801.
 #ifdef CAVEMAP_E2E_SANITIZED
 constexpr const char* kDefaultSpeed = "3";
 #else
@@ -209,6 +206,8 @@ TEST_F(SurveyE2e, WallFillingRaisesCoverageAndKeepsPrecision) {
               after->coverage, before->coverage, after->precision, before->precision);
   EXPECT_GE(after->coverage, before->coverage * kMinFillCoverageGain);
   EXPECT_GE(after->precision, kMinFilledPrecision);
+  EXPECT_GE(after->precision, before->precision - kMaxFillPrecisionLoss)
+      << "filling drew cells away from the walls";
   // Filling only adds cells where the measured map knows nothing.
   EXPECT_GT(after->occupied_cells, before->occupied_cells);
   const nlohmann::json& f = g_run->summary["accuracy_filled"];

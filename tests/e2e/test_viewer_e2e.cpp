@@ -20,10 +20,12 @@
 #include <sys/socket.h>
 #include <unistd.h>
 
+#include <array>
 #include <chrono>
 #include <fstream>
 #include <memory>
 #include <set>
+#include <string_view>
 #include <thread>
 
 #include <fmt/format.h>
@@ -99,6 +101,25 @@ class Raw {
   bool ok_ = false;
   bool closed_ = false;
 };
+
+// One WebSocket text frame as a client must send it (masked, RFC 6455 section 5.3).
+std::string client_text_frame(std::string_view payload) {
+  std::string frame;
+  frame += static_cast<char>(0x81);  // FIN, text
+  if (payload.size() < 126) {
+    frame += static_cast<char>(0x80 | payload.size());
+  } else {
+    frame += static_cast<char>(0x80 | 126);
+    frame += static_cast<char>((payload.size() >> 8) & 0xff);
+    frame += static_cast<char>(payload.size() & 0xff);
+  }
+  const std::array<unsigned char, 4> key = {0x37, 0xfa, 0x21, 0x3d};
+  for (const unsigned char k : key) frame += static_cast<char>(k);
+  for (std::size_t i = 0; i < payload.size(); ++i) {
+    frame += static_cast<char>(static_cast<unsigned char>(payload[i]) ^ key[i % 4]);
+  }
+  return frame;
+}
 
 std::string status_of(const std::string& response) {
   return response.substr(0, response.find("\r\n"));
@@ -369,8 +390,10 @@ TEST_F(ViewerE2e, AWebSocketThatNeverReadsIsDroppedWhileTheMapGoesOn) {
   const auto before = daemon_status();
   ASSERT_TRUE(before.is_object());
   const auto dropped0 = before["viewer"]["http"].value("dropped_slow", 0ULL);
-  // A page's WebSocket with a tiny receive buffer that is never read: the map's first load
-  // (megabytes) cannot be written, so the daemon must give up on it.
+  // A page's WebSocket with a tiny receive buffer that is never read. What it is owed must
+  // outgrow the socket's buffers whatever the map's size (a sanitizer build maps far less in the
+  // same time), so it also asks for a slice plane every quarter second, as a page does while
+  // its user drags the plane: the daemon must give up on it rather than queue without end.
   Raw stalled(s_->http_port, 4096);
   ASSERT_TRUE(stalled.ok());
   stalled.send(
@@ -380,11 +403,19 @@ TEST_F(ViewerE2e, AWebSocketThatNeverReadsIsDroppedWhileTheMapGoesOn) {
   ASSERT_EQ(status_of(hs).substr(0, 12), "HTTP/1.1 101") << hs;
   nlohmann::json st;
   const auto end = Clock::now() + 20s;
+  const std::string slice_request =
+      client_text_frame(R"({"type":"slice","axis":"z","position":-1.0})");
+  const auto asked = Clock::now();
+  int requests = 0;
   while (Clock::now() < end) {
     st = daemon_status();
     if (st.is_object() && st["viewer"]["http"].value("dropped_slow", 0ULL) > dropped0) break;
+    stalled.send(slice_request);  // fails once the daemon has closed it: nothing to do then
+    ++requests;
     std::this_thread::sleep_for(250ms);
   }
+  std::printf("the stalled page was dropped after %.1f s and %d slice requests\n",
+              std::chrono::duration<double>(Clock::now() - asked).count(), requests);
   ASSERT_TRUE(st.is_object());
   EXPECT_GT(st["viewer"]["http"].value("dropped_slow", 0ULL), dropped0) << st["viewer"].dump();
   EXPECT_GT(st["map"]["version"].get<std::uint64_t>(),
