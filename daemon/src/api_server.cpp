@@ -12,7 +12,11 @@ namespace cavemap::daemon {
 // ApiClient -----------------------------------------------------------------------------------
 
 ApiClient::ApiClient(ApiServer& server, boost::asio::ip::tcp::socket socket, std::uint64_t id)
-    : server_(server), socket_(std::move(socket)), idle_timer_(socket_.get_executor()), id_(id) {
+    : server_(server),
+      socket_(std::move(socket)),
+      idle_timer_(socket_.get_executor()),
+      id_(id),
+      queue_(server.config_.max_queue_bytes) {
   boost::system::error_code ec;
   const auto ep = socket_.remote_endpoint(ec);
   peer_ = ec ? std::string("?") : fmt::format("{}:{}", ep.address().to_string(), ep.port());
@@ -81,16 +85,15 @@ void ApiClient::send(const nlohmann::json& message) {
 
 void ApiClient::send_line(std::string line) {
   if (!open_) return;
-  if (queued_bytes_ + line.size() > server_.config_.max_queue_bytes) {
+  const std::size_t n = line.size();
+  if (!queue_.push(std::move(line), n)) {
     server_.log_->warn("dropping client {} ({}): {} bytes queued, it is not reading", id_, peer_,
-                       queued_bytes_);
+                       queue_.bytes());
     ++server_.dropped_clients_;
     close("too slow");
     return;
   }
-  queued_bytes_ += line.size();
-  queue_.push_back(std::move(line));
-  if (!writing_) write_next();
+  write_next();
 }
 
 void ApiClient::close_when_flushed(std::string_view why) {
@@ -99,21 +102,20 @@ void ApiClient::close_when_flushed(std::string_view why) {
 }
 
 void ApiClient::write_next() {
-  if (queue_.empty() || !open_) {
-    writing_ = false;
-    if (open_ && !close_reason_.empty()) close(close_reason_);
+  if (!open_ || queue_.writing()) return;
+  const std::string* line = queue_.start_write();
+  if (line == nullptr) {  // all written
+    if (!close_reason_.empty()) close(close_reason_);
     return;
   }
-  writing_ = true;
-  boost::asio::async_write(socket_, boost::asio::buffer(queue_.front()),
+  boost::asio::async_write(socket_, boost::asio::buffer(*line),
                            [self = shared_from_this()](boost::system::error_code ec, std::size_t) {
                              if (!self->open_) return;
                              if (ec) {
                                self->close(ec.message());
                                return;
                              }
-                             self->queued_bytes_ -= self->queue_.front().size();
-                             self->queue_.pop_front();
+                             self->queue_.written();
                              self->write_next();
                            });
 }
@@ -140,7 +142,6 @@ void ApiClient::close(std::string_view why) {
   socket_.shutdown(boost::asio::ip::tcp::socket::shutdown_both, ignored);
   socket_.close(ignored);
   queue_.clear();
-  queued_bytes_ = 0;
   server_.forget(id_);
 }
 

@@ -10,6 +10,7 @@
 #include "cavemap/mapping/delay_window.hpp"
 #include "cavemap/mapping/map_file.hpp"
 #include "cavemap/protocol/common/log.hpp"
+#include "cavemap/protocol/common/log_throttle.hpp"
 
 namespace cavemap::daemon {
 namespace {
@@ -78,8 +79,7 @@ bool MapWorker::submit(mapping::PlacedRay ray) {
     wake_.notify_one();
     return true;
   }
-  // The first, then every thousandth: a stuck writer must not flood the journal.
-  if (dropped == 1 || dropped % 1000 == 0) {
+  if (log::kRepeatedWarning.logs(dropped)) {
     log_->warn("map queue full ({} rays): {} rays dropped so far", config_.queue_rays, dropped);
   }
   return false;

@@ -6,6 +6,7 @@
 #include <boost/asio/write.hpp>
 
 #include "cavemap/protocol/common/log.hpp"
+#include "cavemap/protocol/common/write_queue.hpp"
 
 namespace cavemap::daemon {
 namespace {
@@ -17,7 +18,8 @@ constexpr int kSendBufferBytes = 16 * 1024;
 }  // namespace
 
 struct NmeaServer::Client {
-  explicit Client(ip::tcp::socket s, std::uint64_t i) : socket(std::move(s)), id(i) {
+  Client(ip::tcp::socket s, std::uint64_t i, std::size_t max_queue_bytes)
+      : socket(std::move(s)), id(i), queue(max_queue_bytes) {
     boost::system::error_code ec;
     const auto ep = socket.remote_endpoint(ec);
     peer = ec ? std::string("?") : fmt::format("{}:{}", ep.address().to_string(), ep.port());
@@ -25,9 +27,7 @@ struct NmeaServer::Client {
   ip::tcp::socket socket;
   std::uint64_t id;
   std::string peer;
-  std::deque<std::string> queue;
-  std::size_t queued_bytes = 0;
-  bool writing = false;
+  protocol::WriteQueue<std::string> queue;
   bool open = true;
   std::array<char, 512> discard{};
 };
@@ -87,7 +87,7 @@ void NmeaServer::accept_next() {
       }
       return;
     }
-    auto c = std::make_shared<Client>(std::move(socket), next_id_++);
+    auto c = std::make_shared<Client>(std::move(socket), next_id_++, config_.max_queue_bytes);
     boost::system::error_code peer_ec;
     const auto ep = c->socket.remote_endpoint(peer_ec);
     if (peer_ec || !allowed(ep.address())) {
@@ -135,34 +135,29 @@ void NmeaServer::broadcast(const std::string& text) {
   for (auto& [id, c] : clients_) all.push_back(c);
   for (auto& c : all) {
     if (!c->open) continue;
-    if (c->queued_bytes + text.size() > config_.max_queue_bytes) {
+    if (!c->queue.push(text, text.size())) {
       ++dropped_slow_;
       log_->warn("dropping client {}: {} bytes queued, it is not reading", c->peer,
-                 c->queued_bytes);
+                 c->queue.bytes());
       drop(c, "too slow");
       continue;
     }
-    c->queued_bytes += text.size();
-    c->queue.push_back(text);
-    if (!c->writing) write_next(c);
+    write_next(c);
   }
 }
 
 void NmeaServer::write_next(const std::shared_ptr<Client>& c) {
-  if (c->queue.empty() || !c->open) {
-    c->writing = false;
-    return;
-  }
-  c->writing = true;
-  boost::asio::async_write(c->socket, boost::asio::buffer(c->queue.front()),
+  if (!c->open) return;
+  const std::string* text = c->queue.start_write();
+  if (text == nullptr) return;
+  boost::asio::async_write(c->socket, boost::asio::buffer(*text),
                            [this, c](boost::system::error_code ec, std::size_t) {
                              if (!c->open) return;
                              if (ec) {
                                drop(c, ec.message());
                                return;
                              }
-                             c->queued_bytes -= c->queue.front().size();
-                             c->queue.pop_front();
+                             c->queue.written();
                              write_next(c);
                            });
 }
@@ -175,7 +170,6 @@ void NmeaServer::drop(const std::shared_ptr<Client>& c, std::string_view why) {
   c->socket.shutdown(ip::tcp::socket::shutdown_both, ignored);
   c->socket.close(ignored);
   c->queue.clear();
-  c->queued_bytes = 0;
   clients_.erase(c->id);
 }
 

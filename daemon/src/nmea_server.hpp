@@ -5,7 +5,6 @@
 // shutdown never waits on a client. Outside loopback, only the configured networks connect.
 
 #include <cstdint>
-#include <deque>
 #include <map>
 #include <memory>
 #include <string>

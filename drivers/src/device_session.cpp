@@ -10,6 +10,7 @@
 
 #include "cavemap/drivers/clock.hpp"
 #include "cavemap/protocol/common/log.hpp"
+#include "cavemap/protocol/common/log_throttle.hpp"
 
 namespace cavemap::drivers {
 namespace {
@@ -37,8 +38,6 @@ bool means_absent(std::error_code ec) {
   }
   return false;
 }
-
-constexpr std::uint64_t kDecodeErrorsLoggedInFull = 10;
 
 const Environment& no_environment() {
   static const Environment kEmpty;
@@ -201,9 +200,10 @@ void DeviceSession::on_record(protocol::Record&& record) {
 void DeviceSession::on_decode_error(const protocol::Frame& frame,
                                     const protocol::DecodeError& error) {
   ++decode_errors_logged_;
-  if (decode_errors_logged_ <= kDecodeErrorsLoggedInFull) {
+  if (!log::kRepeatedWarning.logs(decode_errors_logged_)) return;
+  if (!log::kRepeatedWarning.counts(decode_errors_logged_)) {
     log_->warn("decode error: {} (frame {})", error.message, protocol::hex_dump(frame.bytes, 24));
-  } else if (decode_errors_logged_ % 1000 == 0) {
+  } else {
     log_->warn("{} decode errors so far; latest: {}", decode_errors_logged_, error.message);
   }
 }

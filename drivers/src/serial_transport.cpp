@@ -138,7 +138,7 @@ tl::expected<std::shared_ptr<SerialTransport>, std::error_code> SerialTransport:
 
 SerialTransport::SerialTransport(boost::asio::io_context& io, const SerialSettings& settings,
                                  int fd)
-    : port_(io), settings_(settings) {
+    : port_(io), settings_(settings), queue_(settings.max_queued_bytes) {
   port_.assign(fd);
 }
 
@@ -175,25 +175,23 @@ void SerialTransport::read_more() {
 
 bool SerialTransport::send(protocol::ByteVector bytes) {
   if (closed_) return false;
-  if (stats_.queued_bytes + bytes.size() > settings_.max_queued_bytes) {
+  const std::size_t n = bytes.size();
+  if (!queue_.push(std::move(bytes), n)) {
     ++stats_.writes_dropped;
-    stats_.bytes_dropped += bytes.size();
+    stats_.bytes_dropped += n;
     return false;
   }
-  stats_.queued_bytes += bytes.size();
-  queue_.push_back(std::move(bytes));
-  if (!writing_) write_next();
+  stats_.queued_bytes = queue_.bytes();
+  write_next();
   return true;
 }
 
 void SerialTransport::write_next() {
-  if (queue_.empty() || closed_) {
-    writing_ = false;
-    return;
-  }
-  writing_ = true;
+  if (closed_) return;
+  const protocol::ByteVector* bytes = queue_.start_write();
+  if (bytes == nullptr) return;
   boost::asio::async_write(
-      port_, boost::asio::buffer(queue_.front()),
+      port_, boost::asio::buffer(*bytes),
       [self = shared_from_this()](boost::system::error_code ec, std::size_t n) {
         if (self->closed_) return;
         if (ec) {
@@ -201,8 +199,8 @@ void SerialTransport::write_next() {
           return;
         }
         self->stats_.bytes_out += n;
-        self->stats_.queued_bytes -= self->queue_.front().size();
-        self->queue_.pop_front();
+        self->queue_.written();
+        self->stats_.queued_bytes = self->queue_.bytes();
         self->write_next();
       });
 }

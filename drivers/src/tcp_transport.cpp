@@ -9,7 +9,10 @@
 namespace cavemap::drivers {
 
 TcpTransport::TcpTransport(boost::asio::io_context& io, TcpSettings settings)
-    : resolver_(io), socket_(io), settings_(std::move(settings)) {}
+    : resolver_(io),
+      socket_(io),
+      settings_(std::move(settings)),
+      queue_(settings_.max_queued_bytes) {}
 
 void TcpTransport::start(TransportCallbacks callbacks) {
   callbacks_ = std::move(callbacks);
@@ -37,7 +40,7 @@ void TcpTransport::start(TransportCallbacks callbacks) {
               if (self->closed_) return;
               self->read_more();
               // on_open may have sent already (gpsd's ?WATCH): one write in flight, never two.
-              if (!self->writing_) self->write_next();
+              self->write_next();
             });
       });
 }
@@ -59,25 +62,23 @@ void TcpTransport::read_more() {
 
 bool TcpTransport::send(protocol::ByteVector bytes) {
   if (closed_) return false;
-  if (stats_.queued_bytes + bytes.size() > settings_.max_queued_bytes) {
+  const std::size_t n = bytes.size();
+  if (!queue_.push(std::move(bytes), n)) {
     ++stats_.writes_dropped;
-    stats_.bytes_dropped += bytes.size();
+    stats_.bytes_dropped += n;
     return false;
   }
-  stats_.queued_bytes += bytes.size();
-  queue_.push_back(std::move(bytes));
-  if (connected_ && !writing_) write_next();
+  stats_.queued_bytes = queue_.bytes();
+  if (connected_) write_next();
   return true;
 }
 
 void TcpTransport::write_next() {
-  if (queue_.empty() || closed_) {
-    writing_ = false;
-    return;
-  }
-  writing_ = true;
+  if (closed_) return;
+  const protocol::ByteVector* bytes = queue_.start_write();
+  if (bytes == nullptr) return;
   boost::asio::async_write(
-      socket_, boost::asio::buffer(queue_.front()),
+      socket_, boost::asio::buffer(*bytes),
       [self = shared_from_this()](boost::system::error_code ec, std::size_t n) {
         if (self->closed_) return;
         if (ec) {
@@ -85,8 +86,8 @@ void TcpTransport::write_next() {
           return;
         }
         self->stats_.bytes_out += n;
-        self->stats_.queued_bytes -= self->queue_.front().size();
-        self->queue_.pop_front();
+        self->queue_.written();
+        self->stats_.queued_bytes = self->queue_.bytes();
         self->write_next();
       });
 }

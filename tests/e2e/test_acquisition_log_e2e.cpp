@@ -817,7 +817,7 @@ TEST(AcquisitionLogE2E, LogInfoAndDecodeReadALogsChannels) {
   out = test::run_cavemap({"decode", log.string(), "--device", "rov"}, dir / "d2.out", 1);
   EXPECT_NE(out.find("no device \"rov\""), std::string::npos) << out;
   out = test::run_cavemap({"decode", log.string(), "--device", "gps"}, dir / "d3.out", 1);
-  EXPECT_NE(out.find("does not say which driver gps used; give --driver"), std::string::npos)
+  EXPECT_NE(out.find("does not say which driver gps used; give --format"), std::string::npos)
       << out;
   out = test::run_cavemap({"decode", log.string(), "--device", "sonar"}, dir / "d4.out", 1);
   EXPECT_NE(out.find("driver \"raw\" decodes nothing"), std::string::npos) << out;

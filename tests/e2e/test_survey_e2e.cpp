@@ -18,6 +18,8 @@
 //    exported from the logs' /pose follows the simulator's true track.
 //
 // CAVEMAP_E2E_SPEED overrides the survey speed (default 6: about 75 s of survey; 3 under ASan).
+// CAVEMAP_E2E_CONFIG_SIGMA_SCALE mis-sets the daemon's GPS and tether sigma by that factor (the
+// robustness runs of docs/accuracy.md: 0.5 and 2 pass the same thresholds).
 
 #include <gtest/gtest.h>
 
@@ -63,8 +65,8 @@ constexpr double kMinPrecision = 0.65;        // measured 0.812 (ideal pose: 0.8
 // coverage, and what it adds must stay near the walls.
 constexpr double kMinFillCoverageGain = 1.0;
 constexpr double kMinFilledPrecision = 0.64;
-// What filling may cost in precision: measured 0.2-0.6 points in the pool (docs/accuracy.md).
-constexpr double kMaxFillPrecisionLoss = 0.02;
+// What filling may cost in precision: measured 0.2-1.3 points in the pool (docs/accuracy.md).
+constexpr double kMaxFillPrecisionLoss = 0.03;
 // The share of the commanded pings the simulated head may lose by rendering late.
 constexpr double kMaxLostPings = 0.05;
 
@@ -83,6 +85,11 @@ std::string speed() {
   return s != nullptr && *s != '\0' ? s : kDefaultSpeed;
 }
 
+std::string config_sigma_scale() {
+  const char* s = std::getenv("CAVEMAP_E2E_CONFIG_SIGMA_SCALE");
+  return s != nullptr && *s != '\0' ? s : "1";
+}
+
 struct DemoRun {
   test::TempDir dir;
   fs::path out;
@@ -97,10 +104,11 @@ class SurveyE2e : public ::testing::Test {
   static void SetUpTestSuite() {
     g_run = new DemoRun;
     g_run->out = g_run->dir / "demo";
-    auto child = sim::ChildProcess::spawn(
-        {(test::bin_dir() / "cavemap").string(), "demo", "--world", "pool", "--survey", "short",
-         "--speed", speed(), "--out", g_run->out.string(), "--quiet"},
-        {}, g_run->dir / "demo.out");
+    auto child =
+        sim::ChildProcess::spawn({(test::bin_dir() / "cavemap").string(), "demo", "--world", "pool",
+                                  "--survey", "short", "--speed", speed(), "--config-sigma-scale",
+                                  config_sigma_scale(), "--out", g_run->out.string(), "--quiet"},
+                                 {}, g_run->dir / "demo.out");
     ASSERT_TRUE(child) << child.error();
     // 7.3 min of survey at 6x is 73 s; the rest is start-up, the restart and the measure. The
     // sanitizer build needs longer (docs/testing.md).

@@ -1,4 +1,4 @@
-# Golden tests: every data/<driver>/<case>.raw is decoded with `cavemap decode --driver <driver>`
+# Golden tests: every data/<driver>/<case>.raw is decoded with `cavemap decode --format <driver>`
 # and compared with <case>.expected.jsonl (the decoder's own output, reviewed) and/or
 # <case>.spec.jsonl (written by hand from the specification, checked by golden_spec_check; see
 # README.md). New cases need no CMake change.

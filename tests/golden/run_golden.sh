@@ -19,9 +19,9 @@ opts=
 actual=$(mktemp)
 trap 'rm -f "$actual"' EXIT
 if [ -n "$opts" ]; then
-  "$cavemap" decode --driver "$driver" --options "$opts" "$raw" > "$actual"
+  "$cavemap" decode --format "$driver" --options "$opts" "$raw" > "$actual"
 else
-  "$cavemap" decode --driver "$driver" "$raw" > "$actual"
+  "$cavemap" decode --format "$driver" "$raw" > "$actual"
 fi
 if [ "${CAVEMAP_REGEN_GOLDEN:-0}" = 1 ]; then
   case "${CI:-}" in

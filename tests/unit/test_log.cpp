@@ -1,6 +1,10 @@
 #include <gtest/gtest.h>
 
+#include <cstdint>
+#include <vector>
+
 #include "cavemap/protocol/common/log.hpp"
+#include "cavemap/protocol/common/log_throttle.hpp"
 
 using namespace cavemap;
 
@@ -31,4 +35,15 @@ TEST(Log, PlainStyleHasNoColour) {
   const std::string out = testing::internal::GetCapturedStderr();
   EXPECT_EQ(out.find('\x1b'), std::string::npos);
   EXPECT_NE(out.find("[core] x"), std::string::npos);
+}
+
+TEST(Log, RepeatedWarningsAreTheFirstTenThenEveryThousandth) {
+  std::vector<std::uint64_t> logged;
+  for (std::uint64_t n = 0; n <= 3000; ++n) {
+    if (log::kRepeatedWarning.logs(n)) logged.push_back(n);
+  }
+  const std::vector<std::uint64_t> expected = {1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 1000, 2000, 3000};
+  EXPECT_EQ(logged, expected);
+  EXPECT_FALSE(log::kRepeatedWarning.counts(10));
+  EXPECT_TRUE(log::kRepeatedWarning.counts(11));
 }

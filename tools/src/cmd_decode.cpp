@@ -1,10 +1,10 @@
-// cavemap decode --driver D FILE: decode a raw byte capture, one JSON object per line, with a
+// cavemap decode --format F FILE: decode a raw byte capture, one JSON object per line, with a
 // summary line last (docs/architecture.md, "The `cavemap` command-line contract"). Bytes that do
 // not frame are skipped and counted, never fatal.
 //
 // FILE may also be an acquisition log (MCAP): then one device's received bytes (--device,
 // needed when the log holds several) are decoded, read by read with their receive times, and
-// --driver defaults to the driver the log says produced them.
+// --format defaults to the driver the log says produced them (--driver is its older name).
 
 #include <cstdio>
 #include <fstream>
@@ -78,7 +78,7 @@ const protocol::WireFormat* find_format(const std::string& name) {
   if (d->wire_format.empty()) {
     throw CommandError(
         fmt::format("driver \"{}\" decodes nothing (it records the bytes only); "
-                    "give --driver with a wire format (known: {})",
+                    "give --format with a wire format (known: {})",
                     name, known_formats()));
   }
   return protocol::find_wire_format(d->wire_format);
@@ -140,7 +140,7 @@ int run_decode_log(const DecodeOptions& o) {
   const auto& info = pick.channels.at(pick.wanted);
   const std::string driver = o.driver.empty() ? info.driver : o.driver;
   if (driver.empty()) {
-    throw CommandError(fmt::format("{}: the log does not say which driver {} used; give --driver",
+    throw CommandError(fmt::format("{}: the log does not say which driver {} used; give --format",
                                    o.file, info.device));
   }
   auto decoder = make_decoder(o, driver);
@@ -166,7 +166,7 @@ int run_decode_log(const DecodeOptions& o) {
 
 int run_decode(const DecodeOptions& o) {
   if (o.file != "-" && looks_like_mcap(o.file)) return run_decode_log(o);
-  if (o.driver.empty()) throw CommandError("--driver is required for a raw byte capture");
+  if (o.driver.empty()) throw CommandError("--format is required for a raw byte capture");
   if (!o.device.empty()) throw CommandError("--device applies only to acquisition logs");
   auto decoder = make_decoder(o, o.driver);
 
@@ -199,7 +199,7 @@ int run_decode(const DecodeOptions& o) {
 void add_decode(CLI::App& app, Action& action) {
   auto* cmd = app.add_subcommand("decode", "decode a raw byte capture, one JSON object per line");
   auto o = std::make_shared<DecodeOptions>();
-  cmd->add_option("--driver", o->driver,
+  cmd->add_option("--format,--driver", o->driver,
                   "wire format: " + known_formats() +
                       " (for a log: default, the driver that recorded the device)");
   cmd->add_option("--device", o->device,

@@ -53,6 +53,7 @@ struct DemoOptions {
   std::uint64_t seed = 1;
   double noise = 1.0;
   double position_noise = 1.0;
+  double config_sigma_scale = 1.0;
   std::string tether = "relative";
   bool json = false;
   bool quiet = false;
@@ -289,6 +290,7 @@ int run_demo(DemoOptions o) {
   run.seed = o.seed;
   run.echo_noise = o.noise;
   run.position_noise = o.position_noise;
+  run.config_sigma_scale = o.config_sigma_scale;
   run.tether = o.tether == "absolute" ? sw::TetherMode::absolute : sw::TetherMode::relative;
   auto world = sw::make_world(run.world, run.seed);
   if (!world) throw CommandError(world.error());
@@ -482,6 +484,7 @@ int run_demo(DemoOptions o) {
   summary["speed"] = o.speed;
   summary["noise"] = o.noise;
   summary["position_noise"] = o.position_noise;
+  summary["config_sigma_scale"] = o.config_sigma_scale;
   summary["tether"] = o.tether;
   summary["survey_duration_s"] = duration;
   summary["daemon_starts"] = daemon.starts();
@@ -601,6 +604,11 @@ void add_demo(CLI::App& app, Action& action) {
       ->capture_default_str();
   cmd->add_option("--position-noise", o->position_noise, "scales the GPS's and tether's errors")
       ->check(CLI::Range(0.0, 10.0))
+      ->capture_default_str();
+  cmd->add_option("--config-sigma-scale", o->config_sigma_scale,
+                  "the daemon's GPS and tether sigma are the simulated errors times this (1 "
+                  "default; 0.5 or 2 try a mis-set configuration)")
+      ->check(CLI::Range(0.01, 100.0))
       ->capture_default_str();
   cmd->add_option("--tether", o->tether, "relative or absolute")
       ->check(CLI::IsMember({"relative", "absolute"}))

@@ -7,7 +7,7 @@
 //   config event (or --config). This reproduces the live map exactly: same rays, same order,
 //   same code (docs/map.md "Reproducing the live map"). With --localise, the logs' device bytes
 //   instead: the pose estimator and the localisation filter re-run (map_localise.hpp).
-// - A raw capture of the sonar's bytes, decoded with a registered wire format (--driver, as
+// - A raw capture of the sonar's bytes, decoded with a registered wire format (--format, as
 //   `cavemap decode`), every ping placed with map.fixed_pose and the --mounting given.
 //
 // --refine (logs, the fan model) integrates the same rays a second time into a fresh map, each
@@ -159,7 +159,7 @@ int run_map_logs(const MapOptions& o) {
   if (builder->stats().rays == 0) {
     throw CommandError(fmt::format(
         "{}: no placed rays on {} (a log from before rays were logged, or a run without a pose "
-        "estimator: give a raw sonar capture with --driver instead)",
+        "estimator: give a raw sonar capture with --format instead)",
         o.inputs.front(), protocol::acqlog::kPlacedRaysTopic));
   }
   std::optional<mapping::MapBuilder> refined;
@@ -254,7 +254,7 @@ int run_map(const MapOptions& o) {
   std::ifstream in(input, std::ios::binary);
   if (!in) throw CommandError(fmt::format("{}: cannot open", input));
   if (o.driver.empty()) {
-    throw CommandError("a raw capture needs --driver (the wire format of its bytes)");
+    throw CommandError("a raw capture needs --format (the wire format of its bytes)");
   }
   const protocol::WireFormat* format = protocol::find_wire_format(o.driver);
   if (format == nullptr) {
@@ -336,7 +336,7 @@ void add_map(CLI::App& app, Action& action) {
                   "acquisition log files of one run, in order; or one raw sonar capture")
       ->required();
   cmd->add_option("-o,--output", o->output, "the map file to write (.cvm)")->required();
-  cmd->add_option("--driver", o->driver, "the capture's wire format (as cavemap decode)");
+  cmd->add_option("--format,--driver", o->driver, "the capture's wire format (as cavemap decode)");
   cmd->add_option("--options", o->options, "decoder options as a JSON object");
   cmd->add_option("--config", o->config,
                   "take the map settings (the \"map\" section) from this cavemapd.json");

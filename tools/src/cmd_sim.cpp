@@ -174,6 +174,11 @@ void add_sim(CLI::App& app, Action& action) {
                   "scales the GPS's and tether's errors (0 exact, 1 default)")
       ->check(CLI::Range(0.0, 10.0))
       ->capture_default_str();
+  cmd->add_option("--config-sigma-scale", o->run.config_sigma_scale,
+                  "the --config-out file's GPS and tether sigma are the simulated errors times "
+                  "this (1 default; 0.5 or 2 make a mis-set configuration)")
+      ->check(CLI::Range(0.01, 100.0))
+      ->capture_default_str();
   cmd->add_option("--tether", o->tether, "relative ($PKCFR offsets) or absolute (KCF's GGA)")
       ->capture_default_str();
   cmd->add_option("--truth", o->truth, "write the ground truth (JSON) here");

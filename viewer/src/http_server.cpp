@@ -1,6 +1,5 @@
 #include "cavemap/viewer/http_server.hpp"
 
-#include <deque>
 #include <map>
 #include <optional>
 
@@ -12,6 +11,7 @@
 #include <boost/beast/websocket.hpp>
 
 #include "cavemap/protocol/common/log.hpp"
+#include "cavemap/protocol/common/write_queue.hpp"
 
 namespace cavemap::viewer {
 namespace {
@@ -95,7 +95,8 @@ class WsSession final : public Connection,
         subprotocol_(std::move(subprotocol)),
         factory_(std::move(factory)),
         ws_(std::move(socket)),
-        write_timer_(server.io) {}
+        write_timer_(server.io),
+        queue_(server.config.max_queue_bytes) {}
 
   void accept(http::request<http::empty_body> request) {
     beast::get_lowest_layer(ws_).expires_never();  // the websocket's own timeouts from here on
@@ -130,7 +131,7 @@ class WsSession final : public Connection,
   bool send_binary(std::shared_ptr<const std::string> bytes) override {
     return enqueue(std::move(bytes), true);
   }
-  [[nodiscard]] std::size_t queued_bytes() const override { return queued_; }
+  [[nodiscard]] std::size_t queued_bytes() const override { return queue_.bytes(); }
   [[nodiscard]] bool is_open() const override { return open_; }
   void close(std::string_view why) override {
     if (!open_) return;
@@ -138,7 +139,6 @@ class WsSession final : public Connection,
     server_.log->debug("websocket {} ({}) closed: {}", id_, remote_, why);
     write_timer_.cancel();
     queue_.clear();
-    queued_ = 0;
     if (auto h = std::move(handler_)) h->on_close();
     beast::error_code ignored;
     auto& socket = beast::get_lowest_layer(ws_).socket();
@@ -148,7 +148,7 @@ class WsSession final : public Connection,
   }
   void close_when_flushed(std::string_view why) override {
     close_reason_ = std::string(why);
-    if (!writing_) close(close_reason_);
+    if (!queue_.writing()) close(close_reason_);
   }
   void shutdown(std::string_view why) override { close(why); }
 
@@ -160,30 +160,27 @@ class WsSession final : public Connection,
 
   bool enqueue(std::shared_ptr<const std::string> data, bool binary) {
     if (!open_ || !close_reason_.empty()) return false;
-    if (queued_ + data->size() > server_.config.max_queue_bytes) {
+    const std::size_t n = data->size();
+    if (!queue_.push(Out{std::move(data), binary}, n)) {
       server_.log->warn("dropping websocket {} ({}): {} bytes queued, it is not reading", id_,
-                        remote_, queued_);
+                        remote_, queue_.bytes());
       ++server_.counters.dropped_slow;
       close("too slow");
       return false;
     }
-    queued_ += data->size();
-    queue_.push_back(Out{std::move(data), binary});
-    if (!writing_) write_next();
+    write_next();
     return open_;
   }
 
   void write_next() {
-    if (!open_) return;
-    if (queue_.empty()) {
-      writing_ = false;
+    if (!open_ || queue_.writing()) return;
+    const Out* out = queue_.start_write();
+    if (out == nullptr) {  // all written
       if (!close_reason_.empty()) return close(close_reason_);
       if (handler_) handler_->on_drained();
       return;
     }
-    writing_ = true;
-    const Out& out = queue_.front();
-    ws_.binary(out.binary);
+    ws_.binary(out->binary);
     write_timer_.expires_after(server_.config.write_timeout);
     write_timer_.async_wait([weak = weak_from_this()](boost::system::error_code ec) {
       if (ec) return;
@@ -194,14 +191,13 @@ class WsSession final : public Connection,
         self->close("write timed out");
       }
     });
-    ws_.async_write(asio::buffer(*out.data),
+    ws_.async_write(asio::buffer(*out->data),
                     [self = shared_from_this()](beast::error_code ec, std::size_t n) {
                       self->write_timer_.cancel();
                       if (!self->open_) return;
                       if (ec) return self->close(ec.message());
                       self->server_.counters.bytes_sent += n;
-                      self->queued_ -= self->queue_.front().data->size();
-                      self->queue_.pop_front();
+                      self->queue_.written();
                       self->write_next();
                     });
   }
@@ -235,9 +231,7 @@ class WsSession final : public Connection,
   asio::steady_timer write_timer_;
   beast::flat_buffer in_;
   std::shared_ptr<WsHandler> handler_;
-  std::deque<Out> queue_;
-  std::size_t queued_ = 0;
-  bool writing_ = false;
+  protocol::WriteQueue<Out> queue_;
   bool open_ = true;
   std::string close_reason_;
 };

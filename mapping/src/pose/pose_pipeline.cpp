@@ -9,12 +9,11 @@
 #include "cavemap/mapping/head_geometry.hpp"
 #include "cavemap/mapping/pose/angles.hpp"
 #include "cavemap/protocol/common/log.hpp"
+#include "cavemap/protocol/common/log_throttle.hpp"
 
 namespace cavemap::mapping::pose {
 namespace {
 
-constexpr std::uint64_t kLogInFull = 10;  // as the estimator's rejections
-constexpr std::uint64_t kLogEvery = 1000;
 constexpr int kPlaced = -1;
 
 std::int64_t ms_to_ns(double ms) {
@@ -81,9 +80,9 @@ void PosePipeline::flush() {
 
 IngestOutcome PosePipeline::reject_ping(Rejection why, std::string detail) {
   const std::uint64_t n = ++sonar_.rejected[static_cast<std::size_t>(why)];
-  if (n <= kLogInFull || n % kLogEvery == 0) {
+  if (log::kRepeatedWarning.logs(n)) {
     log_->warn("sonar ping rejected ({}): {}{}", to_string(why), detail,
-               n > kLogInFull ? fmt::format(" [{} so far]", n) : std::string());
+               log::kRepeatedWarning.counts(n) ? fmt::format(" [{} so far]", n) : std::string());
   }
   return {IngestOutcome::Kind::rejected, why, std::move(detail)};
 }

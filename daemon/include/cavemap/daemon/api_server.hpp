@@ -9,7 +9,6 @@
 
 #include <chrono>
 #include <cstdint>
-#include <deque>
 #include <functional>
 #include <map>
 #include <memory>
@@ -23,6 +22,7 @@
 #include <tl/expected.hpp>
 
 #include "cavemap/daemon/config.hpp"
+#include "cavemap/protocol/common/write_queue.hpp"
 
 namespace cavemap::daemon {
 
@@ -43,7 +43,7 @@ class ApiClient : public std::enable_shared_from_this<ApiClient> {
   [[nodiscard]] bool is_open() const { return open_; }
   [[nodiscard]] std::uint64_t id() const { return id_; }
   [[nodiscard]] const std::string& peer() const { return peer_; }
-  [[nodiscard]] std::size_t queued_bytes() const { return queued_bytes_; }
+  [[nodiscard]] std::size_t queued_bytes() const { return queue_.bytes(); }
   // A watching client is exempt from the idle timeout (it is listening, not idle).
   void set_watching(bool watching) { watching_ = watching; }
   [[nodiscard]] bool watching() const { return watching_; }
@@ -64,14 +64,12 @@ class ApiClient : public std::enable_shared_from_this<ApiClient> {
   std::uint64_t id_;
   std::string peer_;
   bool open_ = true;
-  bool writing_ = false;
   bool watching_ = false;
   bool discarding_ = false;  // inside an over-long line: skip to its newline
   std::string line_;
   std::string close_reason_;                              // set by close_when_flushed()
   std::chrono::steady_clock::time_point last_request_{};  // or the connection, before any
-  std::deque<std::string> queue_;
-  std::size_t queued_bytes_ = 0;
+  protocol::WriteQueue<std::string> queue_;
   std::array<char, 4096> buffer_{};
 };
 

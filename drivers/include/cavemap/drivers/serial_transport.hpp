@@ -3,7 +3,6 @@
 
 #include <array>
 #include <cstddef>
-#include <deque>
 #include <memory>
 #include <string>
 
@@ -12,6 +11,7 @@
 #include <tl/expected.hpp>
 
 #include "cavemap/drivers/transport.hpp"
+#include "cavemap/protocol/common/write_queue.hpp"
 
 namespace cavemap::drivers {
 
@@ -59,8 +59,7 @@ class SerialTransport final : public Transport,
   boost::asio::serial_port port_;
   SerialSettings settings_;
   TransportCallbacks callbacks_;
-  std::deque<protocol::ByteVector> queue_;
-  bool writing_ = false;
+  protocol::WriteQueue<protocol::ByteVector> queue_;
   bool closed_ = false;
   TransportStats stats_;
   std::array<std::uint8_t, 4096> read_buffer_{};

@@ -2,7 +2,6 @@
 // A TCP client link: gpsd's JSON socket, or a serial-over-IP bridge.
 
 #include <array>
-#include <deque>
 #include <memory>
 #include <string>
 
@@ -10,6 +9,7 @@
 #include <boost/asio/ip/tcp.hpp>
 
 #include "cavemap/drivers/transport.hpp"
+#include "cavemap/protocol/common/write_queue.hpp"
 
 namespace cavemap::drivers {
 
@@ -38,9 +38,8 @@ class TcpTransport final : public Transport, public std::enable_shared_from_this
   boost::asio::ip::tcp::socket socket_;
   TcpSettings settings_;
   TransportCallbacks callbacks_;
-  std::deque<protocol::ByteVector> queue_;
+  protocol::WriteQueue<protocol::ByteVector> queue_;
   bool connected_ = false;
-  bool writing_ = false;
   bool closed_ = false;
   TransportStats stats_;
   std::array<std::uint8_t, 4096> read_buffer_{};

@@ -144,6 +144,7 @@ nlohmann::json daemon_config(const SurveyRunOptions& o, const World& world,
   // speed, within each key's documented range (docs/config.md).
   const double n = std::max(o.speed, 1e-3);
   const DeviceErrors e = device_errors(o);
+  const double k = std::clamp(o.config_sigma_scale, 0.01, 100.0);
   const GeoPoint anchor = world.anchor();
   const auto dev = [&](std::string_view role) { return (o.pty_dir / role).string(); };
   nlohmann::json c;
@@ -181,14 +182,14 @@ nlohmann::json daemon_config(const SurveyRunOptions& o, const World& world,
        {{"lat_deg", anchor.lat_deg}, {"lon_deg", anchor.lon_deg}, {"height_m", anchor.height_m}}},
       {"declination_deg", 0.0},
       {"boat",
-       {{"gps_sigma_m", std::max(e.gps_drift_sigma_m, 0.01)},
+       {{"gps_sigma_m", std::max(k * e.gps_drift_sigma_m, 0.01)},
         {"drift_mps", std::min(0.2 * n, 50.0)},
         {"max_speed_mps", std::min(10.0 * n, 100.0)},
         {"turn_rate_dps", std::min(2.0 * n, 360.0)}}},
       {"tether",
        {{"mode", o.tether == TetherMode::relative ? "relative" : "absolute"},
-        {"sigma_m", std::max(e.tether_base_m, 0.01)},
-        {"sigma_per_m", e.tether_per_m},
+        {"sigma_m", std::max(k * e.tether_base_m, 0.01)},
+        {"sigma_per_m", k * e.tether_per_m},
         {"rov_speed_mps", std::min(1.5 * n, 50.0)}}},
       {"rov",
        {{"vertical_speed_mps", std::min(1.0 * n, 50.0)},

@@ -58,6 +58,9 @@ struct SurveyRunOptions {
   std::uint64_t seed = 1;         // the world's detail, the survey's motion, every device's noise
   double echo_noise = 1.0;        // EchoOptions::noise_level (0: clean returns)
   double position_noise = 1.0;    // scales the GPS's and the tether's errors (0: exact)
+  // The daemon configuration's σ of the GPS and the tether are the simulated errors times this:
+  // 1 is a configuration that knows its devices; 0.5 and 2 are mis-set ones (docs/accuracy.md).
+  double config_sigma_scale = 1.0;
   TetherMode tether = TetherMode::relative;
 };
 
