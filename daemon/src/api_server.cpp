@@ -9,9 +9,10 @@
 #include "cavemap/protocol/common/log.hpp"
 
 namespace cavemap::daemon {
-// ApiClient -----------------------------------------------------------------------------------
+// ApiConnection -----------------------------------------------------------------------------------
 
-ApiClient::ApiClient(ApiServer& server, boost::asio::ip::tcp::socket socket, std::uint64_t id)
+ApiConnection::ApiConnection(ApiServer& server, boost::asio::ip::tcp::socket socket,
+                             std::uint64_t id)
     : server_(server),
       socket_(std::move(socket)),
       idle_timer_(socket_.get_executor()),
@@ -22,13 +23,13 @@ ApiClient::ApiClient(ApiServer& server, boost::asio::ip::tcp::socket socket, std
   peer_ = ec ? std::string("?") : fmt::format("{}:{}", ep.address().to_string(), ep.port());
 }
 
-void ApiClient::start() {
+void ApiConnection::start() {
   last_request_ = std::chrono::steady_clock::now();
   arm_idle_timer();
   read_more();
 }
 
-void ApiClient::read_more() {
+void ApiConnection::read_more() {
   socket_.async_read_some(
       boost::asio::buffer(buffer_),
       [self = shared_from_this()](boost::system::error_code ec, std::size_t n) {
@@ -42,7 +43,7 @@ void ApiClient::read_more() {
       });
 }
 
-void ApiClient::handle_bytes(std::size_t n) {
+void ApiConnection::handle_bytes(std::size_t n) {
   std::string_view data(buffer_.data(), n);
   while (!data.empty() && open_) {
     const auto nl = data.find('\n');
@@ -68,7 +69,7 @@ void ApiClient::handle_bytes(std::size_t n) {
   }
 }
 
-void ApiClient::handle_line(std::string_view line) {
+void ApiConnection::handle_line(std::string_view line) {
   if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
   if (line.find_first_not_of(" \t") == std::string_view::npos) return;  // blank line
   last_request_ = std::chrono::steady_clock::now();
@@ -76,14 +77,14 @@ void ApiClient::handle_line(std::string_view line) {
   server_.dispatch(*this, line);
 }
 
-void ApiClient::send(const nlohmann::json& message) {
+void ApiConnection::send(const nlohmann::json& message) {
   if (!open_) return;
   std::string line = message.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
   line.push_back('\n');
   send_line(std::move(line));
 }
 
-void ApiClient::send_line(std::string line) {
+void ApiConnection::send_line(std::string line) {
   if (!open_) return;
   const std::size_t n = line.size();
   if (!queue_.push(std::move(line), n)) {
@@ -96,12 +97,12 @@ void ApiClient::send_line(std::string line) {
   write_next();
 }
 
-void ApiClient::close_when_flushed(std::string_view why) {
+void ApiConnection::close_when_flushed(std::string_view why) {
   close_reason_ = std::string(why);
   if (queue_.empty()) close(close_reason_);
 }
 
-void ApiClient::write_next() {
+void ApiConnection::write_next() {
   if (!open_ || queue_.writing()) return;
   const std::string* line = queue_.start_write();
   if (line == nullptr) {  // all written
@@ -120,7 +121,7 @@ void ApiClient::write_next() {
                            });
 }
 
-void ApiClient::arm_idle_timer() {
+void ApiConnection::arm_idle_timer() {
   idle_timer_.expires_after(server_.config_.idle_timeout);
   idle_timer_.async_wait([self = shared_from_this()](boost::system::error_code ec) {
     if (ec || !self->open_) return;
@@ -133,7 +134,7 @@ void ApiClient::arm_idle_timer() {
   });
 }
 
-void ApiClient::close(std::string_view why) {
+void ApiConnection::close(std::string_view why) {
   if (!open_) return;
   open_ = false;
   server_.log_->debug("client {} ({}) closed: {}", id_, peer_, why);
@@ -209,7 +210,7 @@ void ApiServer::accept_next() {
       }
       return;
     }
-    auto client = std::make_shared<ApiClient>(*this, std::move(socket), next_id_++);
+    auto client = std::make_shared<ApiConnection>(*this, std::move(socket), next_id_++);
     if (open_clients() >= config_.max_clients && !make_room()) {
       log_->warn("refusing client {}: {} clients connected, every one watching", client->peer(),
                  open_clients());
@@ -240,7 +241,7 @@ bool ApiServer::make_room() {
   // A full server never locks a new client out: the connection idle longest without a watch
   // (a forgotten terminal, a tab left open) gives up its slot. Watching clients are listening
   // and are not idle.
-  std::shared_ptr<ApiClient> oldest;
+  std::shared_ptr<ApiConnection> oldest;
   for (const auto& [id, c] : clients_) {
     if (!c->is_open() || c->watching() || !c->close_reason_.empty()) continue;
     if (!oldest || c->last_request_ < oldest->last_request_) oldest = c;
@@ -260,7 +261,7 @@ bool ApiServer::make_room() {
   return true;
 }
 
-void ApiServer::dispatch(ApiClient& client, std::string_view line) {
+void ApiServer::dispatch(ApiConnection& client, std::string_view line) {
   auto request = protocol::api::parse_request(line, config_.token);
   if (!request) {
     client.send(error(request.error()));
@@ -287,9 +288,9 @@ void ApiServer::forget(std::uint64_t id) {
   clients_.erase(id);
 }
 
-void ApiServer::for_each_client(const std::function<void(ApiClient&)>& fn) {
+void ApiServer::for_each_client(const std::function<void(ApiConnection&)>& fn) {
   // Copy first: fn may drop a client (send() on a full queue), which erases from the map.
-  std::vector<std::shared_ptr<ApiClient>> snapshot;
+  std::vector<std::shared_ptr<ApiConnection>> snapshot;
   snapshot.reserve(clients_.size());
   for (auto& [id, c] : clients_) snapshot.push_back(c);
   for (auto& c : snapshot) {

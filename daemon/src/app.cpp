@@ -252,16 +252,16 @@ void App::start_devices() {
 }
 
 void App::register_commands() {
-  api_->add_command("version", [](const nlohmann::json&, ApiClient& c) {
+  api_->add_command("version", [](const nlohmann::json&, ApiConnection& c) {
     c.send({{"class", "VERSION"},
             {"release", CAVEMAP_VERSION},
             {"proto_major", protocol::api::kProtoMajor},
             {"proto_minor", protocol::api::kProtoMinor}});
   });
   api_->add_command("status",
-                    [this](const nlohmann::json&, ApiClient& c) { c.send(status_json()); });
+                    [this](const nlohmann::json&, ApiConnection& c) { c.send(status_json()); });
   api_->add_command("devices",
-                    [this](const nlohmann::json&, ApiClient& c) { c.send(devices_json()); });
+                    [this](const nlohmann::json&, ApiConnection& c) { c.send(devices_json()); });
 }
 
 nlohmann::json App::devices_json() const {

@@ -69,7 +69,7 @@ FillService::~FillService() {
 }
 
 void FillService::start() {
-  context_.api.add_command("fill", [this](const nlohmann::json& request, ApiClient& client) {
+  context_.api.add_command("fill", [this](const nlohmann::json& request, ApiConnection& client) {
     handle(request, client);
   });
 }
@@ -80,7 +80,7 @@ void FillService::stop() {
   if (thread_.joinable()) thread_.join();
 }
 
-void FillService::handle(const nlohmann::json& request, ApiClient& client) {
+void FillService::handle(const nlohmann::json& request, ApiConnection& client) {
   for (const auto& [key, value] : request.items()) {
     if (key != "cmd" && key != "token" && key != "params") {
       client.send(
@@ -119,7 +119,7 @@ void FillService::handle(const nlohmann::json& request, ApiClient& client) {
   if (thread_.joinable()) thread_.join();  // the previous fill, finished
   running_.store(true);
   cancel_.store(false);
-  std::weak_ptr<ApiClient> who = client.shared_from_this();
+  std::weak_ptr<ApiConnection> who = client.shared_from_this();
   log_->info("fill of map version {} requested by client {}", snapshot->version(), client.id());
   thread_ = std::thread([this, snapshot, params, who, observer = progress_observer_] {
     Outcome outcome = run(*snapshot, params, observer);

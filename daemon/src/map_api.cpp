@@ -125,8 +125,8 @@ void MapApi::stop() {
 }
 
 void MapApi::register_commands() {
-  const auto bind = [this](void (MapApi::*fn)(const nlohmann::json&, ApiClient&)) {
-    return [this, fn](const nlohmann::json& r, ApiClient& c) { (this->*fn)(r, c); };
+  const auto bind = [this](void (MapApi::*fn)(const nlohmann::json&, ApiConnection&)) {
+    return [this, fn](const nlohmann::json& r, ApiConnection& c) { (this->*fn)(r, c); };
   };
   context_.api.add_command("map_info", bind(&MapApi::on_map_info));
   context_.api.add_command("slice", bind(&MapApi::on_slice));
@@ -161,7 +161,7 @@ std::string render_reply(const MapReply& reply) {
   return line;
 }
 
-void MapApi::enqueue(ApiClient& client, std::string command, std::function<MapReply()> work) {
+void MapApi::enqueue(ApiConnection& client, std::string command, std::function<MapReply()> work) {
   {
     std::lock_guard lock(mutex_);
     const auto mine = static_cast<std::size_t>(
@@ -230,7 +230,7 @@ const std::optional<mapping::KeyBox>& MapApi::known_box(const mapping::MapSnapsh
 
 // --- map_info ----------------------------------------------------------------------------------
 
-void MapApi::on_map_info(const nlohmann::json&, ApiClient& client) {
+void MapApi::on_map_info(const nlohmann::json&, ApiConnection& client) {
   auto snap = latest();
   if (!snap) return client.send(ApiServer::error(snap.error()));
   enqueue(client, "map_info", [this, snap = *snap] {
@@ -254,7 +254,7 @@ void MapApi::on_map_info(const nlohmann::json&, ApiClient& client) {
 
 // --- slice -------------------------------------------------------------------------------------
 
-void MapApi::on_slice(const nlohmann::json& body, ApiClient& client) {
+void MapApi::on_slice(const nlohmann::json& body, ApiConnection& client) {
   namespace api = protocol::api;
   const auto fail = [&](const std::string& m) { client.send(ApiServer::error("slice: " + m)); };
   const auto args = api::parse_slice_request(body);
@@ -316,7 +316,7 @@ void MapApi::on_slice(const nlohmann::json& body, ApiClient& client) {
 
 // --- changes -----------------------------------------------------------------------------------
 
-void MapApi::on_changes(const nlohmann::json& body, ApiClient& client) {
+void MapApi::on_changes(const nlohmann::json& body, ApiConnection& client) {
   const auto fail = [&](const std::string& m) { client.send(ApiServer::error("changes: " + m)); };
   std::uint64_t since = 0;
   if (const auto it = body.find("since"); it != body.end()) {
@@ -397,7 +397,7 @@ void MapApi::on_changes(const nlohmann::json& body, ApiClient& client) {
 
 // --- snapshot ----------------------------------------------------------------------------------
 
-void MapApi::on_snapshot(const nlohmann::json& body, ApiClient& client) {
+void MapApi::on_snapshot(const nlohmann::json& body, ApiConnection& client) {
   // The server names the file: a client never chooses a path on the survey laptop.
   for (const char* forbidden : {"file", "path", "name"}) {
     if (body.contains(forbidden)) {

@@ -154,7 +154,7 @@ PoseComponent::PoseComponent(AppContext& context)
     for (const AnchorListener& l : anchor_listeners_) l(a);
   });
   context_.api.add_command(
-      "pose", [this](const nlohmann::json&, ApiClient& client) { client.send(pose_json()); });
+      "pose", [this](const nlohmann::json&, ApiConnection& client) { client.send(pose_json()); });
   // Live: the state each placed ray used (`cavemap watch`); the hub limits the rate per client.
   context_.watch.add_stream("pose", 10, 1, "the ROV's state and sigma at each placed ray (POSE)");
   pipeline_.add_ray_sink([this](const mapping::PlacedRay& ray) {

@@ -7,7 +7,7 @@
 namespace cavemap::daemon {
 
 WatchHub::WatchHub(ApiServer& api) {
-  api.add_command("watch", [this](const nlohmann::json& request, ApiClient& client) {
+  api.add_command("watch", [this](const nlohmann::json& request, ApiConnection& client) {
     handle_watch(request, client);
   });
 }
@@ -66,7 +66,7 @@ void WatchHub::publish(std::string_view stream, const nlohmann::json& event,
   if (any_closed) prune();
 }
 
-void WatchHub::handle_watch(const nlohmann::json& request, ApiClient& client) {
+void WatchHub::handle_watch(const nlohmann::json& request, ApiConnection& client) {
   const auto enable_it = request.find("enable");
   if (enable_it != request.end() && !enable_it->is_boolean()) {
     client.send(ApiServer::error("\"enable\" must be true or false"));

@@ -118,7 +118,7 @@ class NmeaE2e : public ::testing::Test {
     tether_->start();
     sim::rov::VideoRayPro3Sim::Options r;
     r.pty = {d.dir() / "rov", 9600, 1 << 16};
-    sim::rov::RovState still;
+    sim::rov::RovTruth still;
     still.depth_m = kDepth;
     still.heading_deg = 80.0;
     auto rov_sim = sim::rov::VideoRayPro3Sim::create(io, r, sim::rov::constant(still));

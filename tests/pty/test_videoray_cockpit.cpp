@@ -91,7 +91,7 @@ struct CockpitPty : testing::Test {
     return *best;
   }
   void expect_matches(const RovTelemetry& t) {
-    const sim::rov::RovState& truth = truth_for(t).truth;
+    const sim::rov::RovTruth& truth = truth_for(t).truth;
     EXPECT_EQ(t.source, "cockpit");
     if (t.depth_m) {
       EXPECT_LE(std::fabs(*t.depth_m - truth.depth_m), kOneDecimal);

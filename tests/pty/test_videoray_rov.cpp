@@ -151,7 +151,7 @@ TEST_F(RovPty, Pro3PassiveTelemetryMatchesTheTruthWithinItsQuantisation) {
   ASSERT_LE(telemetry.size(), emitted.size());
   for (std::size_t i = 0; i < telemetry.size(); ++i) {
     const RovTelemetry& t = telemetry[i];
-    const sim::rov::RovState& truth = emitted[i].truth;
+    const sim::rov::RovTruth& truth = emitted[i].truth;
     EXPECT_EQ(t.source, "pro3");
     EXPECT_LE(heading_error(*t.heading_mag_deg, truth.heading_deg), 0.5 + 1e-9) << i;
     EXPECT_LE(std::fabs(*t.depth_m - truth.depth_m), depth_step / 2 + 1e-9) << i;
@@ -266,7 +266,7 @@ struct Tolerance {
   double temp_c = 0.005;
 };
 
-void expect_pro4_matches(const RovTelemetry& t, const sim::rov::RovState& truth,
+void expect_pro4_matches(const RovTelemetry& t, const sim::rov::RovTruth& truth,
                          const Tolerance& tol, std::size_t i) {
   EXPECT_EQ(t.source, "pro4");
   if (t.heading_mag_deg) {
@@ -386,7 +386,7 @@ TEST_F(RovPty, Pro4SensorNoiseIsWhatTheSimulatorWasAskedFor) {
   const Tolerance quantisation;
   double heading_sq = 0.0, depth_sq = 0.0;
   for (std::size_t i = 0; i < telemetry.size(); ++i) {
-    const sim::rov::RovState& truth = pro4->emitted()[i].truth;
+    const sim::rov::RovTruth& truth = pro4->emitted()[i].truth;
     const double dh = vr::angle_difference(truth.heading_deg, *telemetry[i].heading_mag_deg);
     const double dd = *telemetry[i].depth_m - truth.depth_m;
     // Five sigma plus the quantisation: never off by more.

@@ -28,9 +28,9 @@ namespace cavemap::daemon {
 
 class ApiServer;
 
-class ApiClient : public std::enable_shared_from_this<ApiClient> {
+class ApiConnection : public std::enable_shared_from_this<ApiConnection> {
  public:
-  ApiClient(ApiServer& server, boost::asio::ip::tcp::socket socket, std::uint64_t id);
+  ApiConnection(ApiServer& server, boost::asio::ip::tcp::socket socket, std::uint64_t id);
 
   // Queues one reply line. A client whose queue would exceed the bound is dropped.
   void send(const nlohmann::json& message);
@@ -76,7 +76,7 @@ class ApiClient : public std::enable_shared_from_this<ApiClient> {
 class ApiServer {
  public:
   // A command handler replies through client.send(); it must not block.
-  using Command = std::function<void(const nlohmann::json& request, ApiClient& client)>;
+  using Command = std::function<void(const nlohmann::json& request, ApiConnection& client)>;
 
   ApiServer(boost::asio::io_context& io, ApiConfig config, nlohmann::json greeting);
   ~ApiServer();
@@ -98,17 +98,17 @@ class ApiServer {
   [[nodiscard]] std::uint16_t bound_port() const { return bound_port_; }
   [[nodiscard]] std::uint64_t dropped_clients() const { return dropped_clients_; }
   [[nodiscard]] std::uint64_t evicted_clients() const { return evicted_clients_; }
-  void for_each_client(const std::function<void(ApiClient&)>& fn);
+  void for_each_client(const std::function<void(ApiConnection&)>& fn);
 
   [[nodiscard]] static nlohmann::json error(std::string_view message);
 
  private:
-  friend class ApiClient;
+  friend class ApiConnection;
   void accept_next();
   [[nodiscard]] std::size_t open_clients() const;
   // Closes the longest-idle client that is not watching, for a new one; false if none is.
   bool make_room();
-  void dispatch(ApiClient& client, std::string_view line);
+  void dispatch(ApiConnection& client, std::string_view line);
   void forget(std::uint64_t id);
 
   ApiConfig config_;
@@ -116,7 +116,7 @@ class ApiServer {
   std::shared_ptr<spdlog::logger> log_;
   boost::asio::ip::tcp::acceptor acceptor_;
   std::map<std::string, Command, std::less<>> commands_;
-  std::map<std::uint64_t, std::shared_ptr<ApiClient>> clients_;
+  std::map<std::uint64_t, std::shared_ptr<ApiConnection>> clients_;
   std::uint64_t next_id_ = 1;
   std::uint16_t bound_port_ = 0;
   std::uint64_t dropped_clients_ = 0;

@@ -28,7 +28,7 @@
 
 namespace cavemap::daemon {
 
-class ApiClient;
+class ApiConnection;
 
 class FillService final : public Component {
  public:
@@ -48,7 +48,7 @@ class FillService final : public Component {
   [[nodiscard]] std::optional<nlohmann::json> status() const override;
 
   // The request handler (event-loop thread); public for tests.
-  void handle(const nlohmann::json& request, ApiClient& client);
+  void handle(const nlohmann::json& request, ApiConnection& client);
   [[nodiscard]] bool running() const { return running_.load(); }
   // Whether stop() has asked a running fill to end (it ends before its next layer).
   [[nodiscard]] bool cancelling() const { return cancel_.load(); }

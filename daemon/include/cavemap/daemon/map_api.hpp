@@ -36,7 +36,7 @@
 
 namespace cavemap::daemon {
 
-class ApiClient;
+class ApiConnection;
 class MapWorker;
 
 // Limits on what one reply may carry (docs/api.md); the client's queue bound lowers them.
@@ -76,7 +76,7 @@ class MapApi final : public Component {
 
  private:
   struct Query {
-    std::weak_ptr<ApiClient> client;
+    std::weak_ptr<ApiConnection> client;
     std::uint64_t client_id = 0;
     std::string command;
     std::function<MapReply()> work;
@@ -84,7 +84,7 @@ class MapApi final : public Component {
 
   void register_commands();
   // Runs `work` on the query thread and sends what it returns to the client, from the loop.
-  void enqueue(ApiClient& client, std::string command, std::function<MapReply()> work);
+  void enqueue(ApiConnection& client, std::string command, std::function<MapReply()> work);
   void run_queries();
   [[nodiscard]] tl::expected<SnapshotPtr, std::string> latest() const;
   // The known cells' extent of a snapshot, cached by (lineage, version). Query thread only.
@@ -92,10 +92,10 @@ class MapApi final : public Component {
   // Bytes one reply may take: what the client's queue holds, less room for what else is queued.
   [[nodiscard]] std::size_t reply_budget() const;
 
-  void on_map_info(const nlohmann::json& request, ApiClient& client);
-  void on_slice(const nlohmann::json& request, ApiClient& client);
-  void on_changes(const nlohmann::json& request, ApiClient& client);
-  void on_snapshot(const nlohmann::json& request, ApiClient& client);
+  void on_map_info(const nlohmann::json& request, ApiConnection& client);
+  void on_slice(const nlohmann::json& request, ApiConnection& client);
+  void on_changes(const nlohmann::json& request, ApiConnection& client);
+  void on_snapshot(const nlohmann::json& request, ApiConnection& client);
   void poll_for_map_events();
 
   AppContext& context_;

@@ -5,7 +5,7 @@
 // "pose", "map"); the hub renders each event once and queues it for every client watching that
 // stream, no faster than the rate that client asked for (capped by the stream's maximum).
 // Events over a client's rate are skipped, never queued: a slow stream cannot grow a queue,
-// and a client that does not read at all is dropped by its bounded queue (ApiClient::send).
+// and a client that does not read at all is dropped by its bounded queue (ApiConnection::send).
 
 #include <cstdint>
 #include <map>
@@ -47,11 +47,11 @@ class WatchHub {
     std::optional<std::int64_t> last_sent_ns;  // none yet: the first event always goes
   };
   struct Watcher {
-    std::weak_ptr<ApiClient> client;
+    std::weak_ptr<ApiConnection> client;
     std::map<std::string, Subscription, std::less<>> streams;
   };
 
-  void handle_watch(const nlohmann::json& request, ApiClient& client);
+  void handle_watch(const nlohmann::json& request, ApiConnection& client);
   void prune();
 
   std::map<std::string, Stream, std::less<>> streams_;

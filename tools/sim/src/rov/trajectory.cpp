@@ -13,7 +13,7 @@ Trajectory default_dive() {
     constexpr double kHoldDepth = 12.0;
     constexpr double kTurnRate = 6.0;  // °/s
     constexpr double kSurfaceTemp = 18.0, kTempPerMetre = -0.1;
-    RovState s;
+    RovTruth s;
     s.depth_m = std::min(kHoldDepth, kDescentRate * t);
     s.heading_deg = std::fmod(kTurnRate * t, 360.0);
     s.pitch_deg = 3.0 * std::sin(2.0 * std::numbers::pi * t / 7.0);
@@ -23,7 +23,7 @@ Trajectory default_dive() {
   };
 }
 
-Trajectory constant(RovState state) {
+Trajectory constant(RovTruth state) {
   return [state](double) { return state; };
 }
 

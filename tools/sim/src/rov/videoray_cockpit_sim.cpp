@@ -76,7 +76,7 @@ void VideoRayCockpitSim::schedule() {
 void VideoRayCockpitSim::cycle() {
   if (!endpoint_->connected() || faults_.drop()) return;
   const protocol::RxTime now = drivers::now();
-  const RovState s = trajectory_(static_cast<double>(now.steady_ns - start_ns_) * 1e-9);
+  const RovTruth s = trajectory_(static_cast<double>(now.steady_ns - start_ns_) * 1e-9);
   const SensorNoise& n = faults_.noise();
   const double depth = s.depth_m + faults_.gaussian(n.depth_sd_m);
   const double heading =

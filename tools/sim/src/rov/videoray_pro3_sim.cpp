@@ -58,7 +58,7 @@ void VideoRayPro3Sim::stop() {
   timer_.cancel();
 }
 
-RovState VideoRayPro3Sim::truth_at_steady_ns(std::int64_t steady_ns) const {
+RovTruth VideoRayPro3Sim::truth_at_steady_ns(std::int64_t steady_ns) const {
   return trajectory_(static_cast<double>(steady_ns - start_ns_) * 1e-9);
 }
 
@@ -86,7 +86,7 @@ void VideoRayPro3Sim::tick() {
   }
   if (!answering_ || faults_.drop()) return;
   const std::int64_t now_ns = drivers::now().steady_ns;
-  const RovState s = truth_at_steady_ns(now_ns);
+  const RovTruth s = truth_at_steady_ns(now_ns);
   const SensorNoise& n = faults_.noise();
   const double depth = s.depth_m + faults_.gaussian(n.depth_sd_m);
   const double heading = s.heading_deg + faults_.gaussian(n.heading_sd_deg);

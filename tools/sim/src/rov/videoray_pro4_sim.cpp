@@ -81,7 +81,7 @@ void VideoRayPro4Sim::cockpit_cycle() {
                                                    0x00, 0x00, 0x00, 0x00, 0x00, 0x00, 0x00};
   endpoint_->write(kCockpitWrite);
   if (!answering_ || faults_.drop()) return;
-  const RovState truth = update_registers();
+  const RovTruth truth = update_registers();
   // Device-specific reply type 2 (pro4_specific_response.h): heading, pitch, roll, depth.
   protocol::ByteVector data;
   for (std::uint8_t r :
@@ -97,12 +97,12 @@ void VideoRayPro4Sim::cockpit_cycle() {
   ++replies_;
 }
 
-RovState VideoRayPro4Sim::truth_at_steady_ns(std::int64_t steady_ns) const {
+RovTruth VideoRayPro4Sim::truth_at_steady_ns(std::int64_t steady_ns) const {
   return trajectory_(static_cast<double>(steady_ns - start_ns_) * 1e-9);
 }
 
-RovState VideoRayPro4Sim::update_registers() {
-  const RovState s = truth_at_steady_ns(drivers::now().steady_ns);
+RovTruth VideoRayPro4Sim::update_registers() {
+  const RovTruth s = truth_at_steady_ns(drivers::now().steady_ns);
   const SensorNoise& n = faults_.noise();
   const double scale = options_.attitude_scale == vr::AngleScale::tenths ? 10.0 : 1.0;
   const double depth = s.depth_m + faults_.gaussian(n.depth_sd_m);
@@ -141,7 +141,7 @@ void VideoRayPro4Sim::on_frame(const protocol::Frame& frame) {
   }
   ++reads_;
   if (!answering_ || faults_.drop()) return;
-  const RovState truth = update_registers();
+  const RovTruth truth = update_registers();
   const std::uint8_t addr = frame.bytes[4];
   const auto n = static_cast<std::size_t>(frame.bytes[3] & pro4::kMaxReadLength);
   const protocol::ByteVector reply =

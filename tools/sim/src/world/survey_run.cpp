@@ -281,7 +281,7 @@ tl::expected<std::unique_ptr<SurveyRun>, std::string> SurveyRun::create(boost::a
   ro.faults.seed = o.seed;
   auto rv = rov::VideoRayPro3Sim::create(io, ro, scaled([s](double t) {
                                            const SurveyState st = s->at(t);
-                                           rov::RovState state;
+                                           rov::RovTruth state;
                                            state.depth_m = st.depth_m;
                                            state.heading_deg = st.rov.heading_deg;
                                            state.pitch_deg = st.rov.pitch_deg;

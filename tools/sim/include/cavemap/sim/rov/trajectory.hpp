@@ -8,7 +8,7 @@
 
 namespace cavemap::sim::rov {
 
-struct RovState {
+struct RovTruth {
   double depth_m = 0.0;      // below the surface, positive down
   double heading_deg = 0.0;  // magnetic, as the compass sees it, [0, 360)
   double pitch_deg = 0.0;
@@ -16,13 +16,13 @@ struct RovState {
   double water_temp_c = 15.0;
 };
 
-using Trajectory = std::function<RovState(double t_s)>;
+using Trajectory = std::function<RovTruth(double t_s)>;
 
 // What a simulator sent and when (CLOCK_MONOTONIC), before noise and quantisation: the truth a
 // test compares the published telemetry with.
 struct Emitted {
   std::int64_t steady_ns = 0;
-  RovState truth;
+  RovTruth truth;
 };
 
 // A dive: down at 0.25 m/s to 12 m, then holding; turning at 6°/s from north; pitch and roll
@@ -30,6 +30,6 @@ struct Emitted {
 [[nodiscard]] Trajectory default_dive();
 
 // The same state at every instant.
-[[nodiscard]] Trajectory constant(RovState state);
+[[nodiscard]] Trajectory constant(RovTruth state);
 
 }  // namespace cavemap::sim::rov

@@ -57,7 +57,7 @@ class VideoRayPro3Sim {
   [[nodiscard]] PtyEndpoint& endpoint() { return *endpoint_; }
   [[nodiscard]] std::string path() const { return endpoint_->path(); }
   [[nodiscard]] std::int64_t start_steady_ns() const { return start_ns_; }
-  [[nodiscard]] RovState truth_at_steady_ns(std::int64_t steady_ns) const;
+  [[nodiscard]] RovTruth truth_at_steady_ns(std::int64_t steady_ns) const;
 
   [[nodiscard]] const std::vector<std::string>& violations() const { return violations_; }
   [[nodiscard]] std::uint64_t replies_sent() const { return replies_; }

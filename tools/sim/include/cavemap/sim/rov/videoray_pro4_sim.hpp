@@ -61,7 +61,7 @@ class VideoRayPro4Sim final : private protocol::FrameSink {
   [[nodiscard]] PtyEndpoint& endpoint() { return *endpoint_; }
   [[nodiscard]] std::string path() const { return endpoint_->path(); }
   [[nodiscard]] std::int64_t start_steady_ns() const { return start_ns_; }
-  [[nodiscard]] RovState truth_at_steady_ns(std::int64_t steady_ns) const;
+  [[nodiscard]] RovTruth truth_at_steady_ns(std::int64_t steady_ns) const;
   // The register map as it was last served.
   [[nodiscard]] const std::array<std::uint8_t, 256>& registers() const { return csr_; }
 
@@ -76,7 +76,7 @@ class VideoRayPro4Sim final : private protocol::FrameSink {
   void on_host_bytes(protocol::Bytes bytes);
   void on_frame(const protocol::Frame& frame) override;
   // Updates the register map from the trajectory and returns the truth it used.
-  RovState update_registers();
+  RovTruth update_registers();
   void schedule_cockpit();
   void cockpit_cycle();
 
