@@ -267,66 +267,63 @@ class VisibilityWork {
   std::future<std::optional<std::vector<std::uint8_t>>> result_;
 };
 
-int run_demo(DemoOptions o) {
-  if (o.speed <= 0.0) o.speed = default_speed(o.world);
-  const fs::path out = fs::absolute(o.out);
-  const fs::path state = out / "state", logs = out / "logs", ptys = out / "pty";
-  // A previous demo's results in the same folder are replaced, never mixed with this one's.
-  for (const fs::path& p : {state, logs, ptys}) fs::remove_all(p);
+// The output folder's layout; a previous demo's results in it are replaced, never mixed with
+// this one's.
+struct DemoPaths {
+  fs::path out, state, logs, ptys;
+};
+
+DemoPaths prepare_output(const std::string& folder) {
+  DemoPaths p;
+  p.out = fs::absolute(folder);
+  p.state = p.out / "state";
+  p.logs = p.out / "logs";
+  p.ptys = p.out / "pty";
+  for (const fs::path& d : {p.state, p.logs, p.ptys}) fs::remove_all(d);
   for (const char* f : {"cavemapd.log", "sim.log", "sim-stats.json", "summary.json", "truth.json",
                         "fill.cvm", "map-filled.cvm", "map-filled.ply", "fill.json"}) {
-    fs::remove(out / f);
+    fs::remove(p.out / f);
   }
-  fs::create_directories(state);
-  fs::create_directories(logs);
-  const fs::path cavemap = find_sibling("cavemap");
-  const fs::path cavemapd = find_sibling("cavemapd");
+  fs::create_directories(p.state);
+  fs::create_directories(p.logs);
+  return p;
+}
 
+sw::SurveyRunOptions survey_options(const DemoOptions& o, const DemoPaths& paths) {
   sw::SurveyRunOptions run;
   run.world = o.world;
   run.survey = o.survey;
-  run.pty_dir = ptys;
+  run.pty_dir = paths.ptys;
   run.speed = o.speed;
   run.seed = o.seed;
   run.echo_noise = o.noise;
   run.position_noise = o.position_noise;
   run.config_sigma_scale = o.config_sigma_scale;
   run.tether = o.tether == "absolute" ? sw::TetherMode::absolute : sw::TetherMode::relative;
-  auto world = sw::make_world(run.world, run.seed);
-  if (!world) throw CommandError(world.error());
-  auto survey = sw::make_survey(**world, run.survey, run.seed);
-  if (!survey) throw CommandError(survey.error());
-  const double duration = (*survey)->duration_s();
-  const std::vector<sw::MountingSpan> spans = sw::mounting_spans(**survey);
-  // The ground truth at the map's cells (the generated configuration's resolution_m), and what
-  // the survey could see of it, for the accuracy report.
-  const double resolution_m =
-      sw::daemon_config(run, **world, spans[0].mounting)["map"].value("resolution_m", 0.1);
-  const sw::TruthSurface truth = sw::truth_of(**world, resolution_m);
-  VisibilityWork visibility(*world, *survey, truth);
+  return run;
+}
 
+// One cavemapd configuration per sonar mounting, all logging into the demo's log folder.
+std::vector<fs::path> write_configs(const sw::SurveyRunOptions& run, const sw::World& world,
+                                    const std::vector<sw::MountingSpan>& spans,
+                                    const DemoPaths& paths) {
   std::vector<fs::path> configs;
   for (std::size_t i = 0; i < spans.size(); ++i) {
-    nlohmann::json c = sw::daemon_config(run, **world, spans[i].mounting);
-    c["acquisition_log"]["directory"] = logs.string();
-    configs.push_back(out / fmt::format("cavemapd-{}.json", i + 1));
+    nlohmann::json c = sw::daemon_config(run, world, spans[i].mounting);
+    c["acquisition_log"]["directory"] = paths.logs.string();
+    configs.push_back(paths.out / fmt::format("cavemapd-{}.json", i + 1));
     write_json(configs.back(), c);
   }
+  return configs;
+}
 
-  std::printf(
-      "cavemap demo: the %s world, survey \"%s\": %.1f min of survey at %gx real time (about "
-      "%.0f s),\n%zu sonar mounting(s), a real cavemapd on simulated devices. Output: %s\n",
-      std::string((*world)->name()).c_str(), run.survey.c_str(), duration / 60.0, o.speed,
-      duration / o.speed, spans.size(), out.c_str());
-  std::fflush(stdout);
-
-  Daemon daemon(cavemapd, state, out / "cavemapd.log");
-  daemon.start(configs[0]);
-
+sim::ChildProcess spawn_simulator(const DemoOptions& o, const fs::path& cavemap,
+                                  const DemoPaths& paths) {
+  const fs::path& out = paths.out;
   auto sim = sim::ChildProcess::spawn({cavemap.string(),   "sim",
-                                       "--world",          run.world,
-                                       "--survey",         run.survey,
-                                       "--pty-dir",        ptys.string(),
+                                       "--world",          o.world,
+                                       "--survey",         o.survey,
+                                       "--pty-dir",        paths.ptys.string(),
                                        "--speed",          fmt::format("{}", o.speed),
                                        "--seed",           std::to_string(o.seed),
                                        "--noise",          fmt::format("{}", o.noise),
@@ -337,24 +334,33 @@ int run_demo(DemoOptions o) {
                                        "--linger",         "3"},
                                       {}, out / "sim.log");
   if (!sim) throw CommandError(sim.error());
+  return std::move(*sim);
+}
 
-  // The survey's clock is the simulator's: its truth file holds the start time.
-  std::int64_t start_ns = 0;
-  for (const auto deadline = Clock::now() + 30s; start_ns == 0;) {
-    if (auto rc = sim->wait_for(0ms)) {
+// The survey's clock is the simulator's: its truth file holds the start time.
+std::int64_t wait_for_survey_start(sim::ChildProcess& sim, const fs::path& out) {
+  for (const auto deadline = Clock::now() + 30s;;) {
+    if (auto rc = sim.wait_for(0ms)) {
       throw CommandError(
           fmt::format("cavemap sim exited with code {} (see {})", *rc, (out / "sim.log").string()));
     }
     std::ifstream in(out / "truth.json");
     const nlohmann::json t = nlohmann::json::parse(in, nullptr, false);
     if (!t.is_discarded() && t.contains("start_steady_ns")) {
-      start_ns = t["start_steady_ns"].get<std::int64_t>();
-    } else if (Clock::now() > deadline) {
-      throw CommandError("cavemap sim did not start within 30 s");
-    } else {
-      std::this_thread::sleep_for(100ms);
+      return t["start_steady_ns"].get<std::int64_t>();
     }
+    if (Clock::now() > deadline) throw CommandError("cavemap sim did not start within 30 s");
+    std::this_thread::sleep_for(100ms);
   }
+}
+
+// Follows the survey until the simulator ends: progress from the daemon's STATUS, and a daemon
+// restart with the next configuration at each remounting. Returns the devices as they were
+// while the survey ran (at the end the simulator has hung up).
+nlohmann::json follow_survey(const DemoOptions& o, const DemoPaths& paths, sim::ChildProcess& sim,
+                             Daemon& daemon, const std::vector<sw::MountingSpan>& spans,
+                             const std::vector<fs::path>& configs, double duration,
+                             std::int64_t start_ns) {
   const auto survey_time = [&] {
     const std::int64_t now =
         std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now().time_since_epoch())
@@ -369,7 +375,7 @@ int run_demo(DemoOptions o) {
   // no ping should be placed with the old mounting once the head has turned.
   const double restart_lead_s = std::min(o.speed * 1.0, 5.0);
   nlohmann::json live_devices = nlohmann::json::array();
-  while (!sim->wait_for(250ms)) {
+  while (!sim.wait_for(250ms)) {
     const double t = survey_time();
     if (span + 1 < spans.size() && t >= spans[span + 1].start_s - restart_lead_s) {
       ++span;
@@ -386,8 +392,8 @@ int run_demo(DemoOptions o) {
       daemon.start(configs[span]);
     }
     if (!daemon.running()) {
-      throw CommandError(
-          fmt::format("cavemapd stopped unexpectedly (see {})", (out / "cavemapd.log").string()));
+      throw CommandError(fmt::format("cavemapd stopped unexpectedly (see {})",
+                                     (paths.out / "cavemapd.log").string()));
     }
     const nlohmann::json& s = daemon.poll();
     // The devices as they were while the survey ran (at the end the simulator has hung up).
@@ -410,11 +416,151 @@ int run_demo(DemoOptions o) {
     }
   }
   if (tty) std::printf("\n");
+  return live_devices;
+}
+
+// The map's exports, as a user makes them: PLY and OctoMap files, and a slice through each
+// axis's densest layer. Returns the files written, for the summary.
+std::vector<std::string> export_map(const fs::path& cavemap, const fs::path& map_file,
+                                    const mapping::OctreeMap& map, const fs::path& out) {
+  std::vector<std::string> outputs;
+  const fs::path tool_log = out / "exports.log";
+  fs::remove(tool_log);
+  for (const char* ext : {"ply", "bt"}) {
+    const fs::path p = out / fmt::format("map.{}", ext);
+    run_tool(cavemap, {"export", "--map", map_file.string(), "-o", p.string()}, tool_log);
+    outputs.push_back(p.filename().string());
+  }
+  for (const char axis : std::array<char, 3>{'z', 'x', 'y'}) {
+    const double at = densest_layer(map, axis, sw::kOccupiedAbove);
+    const fs::path p = out / fmt::format("slice-{}.png", axis);
+    run_tool(cavemap,
+             {"slice", "--map", map_file.string(), "--axis", std::string(1, axis), "--at",
+              fmt::format("{:.3f}", at), "--factor", "1", "-o", p.string()},
+             tool_log);
+    outputs.push_back(fmt::format("{} ({} = {:.2f} m)", p.filename().string(), axis, at));
+  }
+  return outputs;
+}
+
+struct FillResult {
+  sw::AccuracyReport accuracy;
+  std::uint64_t cells_filled = 0;
+  std::vector<std::string> outputs;
+};
+
+// Wall filling, as a user runs it: `cavemap fill` with its defaults writes the fill layer and
+// the measured map merged with it; the merged map is measured like the map.
+FillResult fill_and_measure(const fs::path& cavemap, const fs::path& map_file,
+                            const sw::TruthSurface& truth,
+                            const std::optional<std::vector<std::uint8_t>>& visible,
+                            const fs::path& out) {
+  FillResult r;
+  const fs::path fill_file = out / "fill.cvm", merged_file = out / "map-filled.cvm";
+  const fs::path fill_json = out / "fill.json";
+  run_tool(cavemap,
+           {"fill", map_file.string(), "-o", fill_file.string(), "--merged", merged_file.string(),
+            "--json"},
+           fill_json);
+  r.cells_filled = read_fill_cells(fill_json);
+  auto merged = mapping::load_map<mapping::OctreeMap::kBrickLog2>(merged_file);
+  if (!merged) throw CommandError(fmt::format("the filled map: {}", merged.error()));
+  auto a = sw::map_accuracy(truth, *merged, visible ? &*visible : nullptr);
+  if (!a) throw CommandError(fmt::format("accuracy after filling: {}", a.error()));
+  r.accuracy = *a;
+  const fs::path ply = out / "map-filled.ply";
+  run_tool(cavemap, {"export", "--map", merged_file.string(), "-o", ply.string()},
+           out / "exports.log");
+  r.outputs = {fill_file.filename().string(), merged_file.filename().string(),
+               ply.filename().string()};
+  return r;
+}
+
+void print_summary(const nlohmann::json& summary, const DemoOptions& o, const DemoPaths& paths,
+                   const mapping::MapStats& ms, const sw::AccuracyReport& acc,
+                   const std::optional<FillResult>& fill) {
+  std::printf("\nDevices (during the survey):\n");
+  for (const auto& d : summary["devices"]) {
+    std::printf("  %-7s %-14s %-10s %8llu frames, %llu decode errors\n",
+                d["name"].get<std::string>().c_str(), d["driver"].get<std::string>().c_str(),
+                d["state"].get<std::string>().c_str(), d["frames"].get<unsigned long long>(),
+                d["decode_errors"].get<unsigned long long>());
+  }
+  const nlohmann::json& sonar = summary["simulator"]["sonar"];
+  std::printf(
+      "Simulated head: %lld pings commanded, %lld sent, %lld lost (%.1f %%: its echo model fell "
+      "behind the %gx speed; render %.2f ms a ping on average)\n",
+      sonar.value("pings_commanded", 0LL), sonar.value("pings_sent", 0LL),
+      sonar.value("pings_lost", 0LL), 100.0 * sonar.value("lost_fraction", 0.0), o.speed,
+      sonar.value("render_mean_ms", 0.0));
+  std::printf(
+      "Rays: %llu placed by the pose estimator (%llu unknown), %llu in the map (%llu "
+      "dropped)\n",
+      static_cast<unsigned long long>(counter(summary, {"rays", "placed"})),
+      static_cast<unsigned long long>(counter(summary, {"rays", "unknown"})),
+      static_cast<unsigned long long>(counter(summary, {"rays", "integrated"})),
+      static_cast<unsigned long long>(counter(summary, {"rays", "dropped"})));
+  std::printf(
+      "Map: %.2f m cells, %llu bricks, %llu known cells, %llu occupied; %.1f MiB in "
+      "memory, %.1f KiB on disk\n",
+      summary["map"]["resolution_m"].get<double>(), static_cast<unsigned long long>(ms.bricks),
+      static_cast<unsigned long long>(ms.known_cells),
+      static_cast<unsigned long long>(acc.occupied_cells),
+      static_cast<double>(ms.bytes) / (1 << 20),
+      static_cast<double>(summary["map"]["file_bytes"].get<std::uint64_t>()) / 1024.0);
+  std::printf("Accuracy against the ground truth (no wall filling):\n");
+  print_accuracy(acc);
+  if (fill) {
+    std::printf("After wall filling (cavemap fill, its defaults: %llu cells filled):\n",
+                static_cast<unsigned long long>(fill->cells_filled));
+    print_accuracy(fill->accuracy);
+  }
+  std::printf("Acquisition log: %zu file(s) in %s\n", summary["logs"].size(), paths.logs.c_str());
+  std::printf("Exports (cavemap export, cavemap slice) in %s:\n", paths.out.c_str());
+  for (const auto& f : summary["exports"]) std::printf("  %s\n", f.get<std::string>().c_str());
+  std::printf("Summary: %s\n", (paths.out / "summary.json").c_str());
+}
+
+int run_demo(DemoOptions o) {
+  if (o.speed <= 0.0) o.speed = default_speed(o.world);
+  const DemoPaths paths = prepare_output(o.out);
+  const fs::path& out = paths.out;
+  const fs::path cavemap = find_sibling("cavemap");
+  const fs::path cavemapd = find_sibling("cavemapd");
+
+  const sw::SurveyRunOptions run = survey_options(o, paths);
+  auto world = sw::make_world(run.world, run.seed);
+  if (!world) throw CommandError(world.error());
+  auto survey = sw::make_survey(**world, run.survey, run.seed);
+  if (!survey) throw CommandError(survey.error());
+  const double duration = (*survey)->duration_s();
+  const std::vector<sw::MountingSpan> spans = sw::mounting_spans(**survey);
+  // The ground truth at the map's cells (the generated configuration's resolution_m), and what
+  // the survey could see of it, for the accuracy report.
+  const double resolution_m =
+      sw::daemon_config(run, **world, spans[0].mounting)["map"].value("resolution_m", 0.1);
+  const sw::TruthSurface truth = sw::truth_of(**world, resolution_m);
+  VisibilityWork visibility(*world, *survey, truth);
+  const std::vector<fs::path> configs = write_configs(run, **world, spans, paths);
+
+  std::printf(
+      "cavemap demo: the %s world, survey \"%s\": %.1f min of survey at %gx real time (about "
+      "%.0f s),\n%zu sonar mounting(s), a real cavemapd on simulated devices. Output: %s\n",
+      std::string((*world)->name()).c_str(), run.survey.c_str(), duration / 60.0, o.speed,
+      duration / o.speed, spans.size(), out.c_str());
+  std::fflush(stdout);
+
+  Daemon daemon(cavemapd, paths.state, out / "cavemapd.log");
+  daemon.start(configs[0]);
+  sim::ChildProcess sim = spawn_simulator(o, cavemap, paths);
+  const std::int64_t start_ns = wait_for_survey_start(sim, out);
+  const nlohmann::json live_devices =
+      follow_survey(o, paths, sim, daemon, spans, configs, duration, start_ns);
   const int rc = daemon.stop();
   if (rc != 0) throw CommandError(fmt::format("cavemapd exited with code {}", rc));
 
   // The results.
-  const fs::path map_file = state / "map.cvm";
+  const fs::path map_file = paths.state / "map.cvm";
   auto map = mapping::load_map<mapping::OctreeMap::kBrickLog2>(map_file);
   if (!map) throw CommandError(fmt::format("the daemon's map: {}", map.error()));
   const mapping::MapStats ms = map->stats(true);
@@ -429,50 +575,14 @@ int run_demo(DemoOptions o) {
   if (!acc) throw CommandError(fmt::format("accuracy: {}", acc.error()));
 
   std::vector<std::string> outputs;
-  const fs::path tool_log = out / "exports.log";
-  fs::remove(tool_log);
-  const std::array<char, 3> axes{'z', 'x', 'y'};
+  std::optional<FillResult> fill;
   if (ms.bricks > 0) {
-    for (const char* ext : {"ply", "bt"}) {
-      const fs::path p = out / fmt::format("map.{}", ext);
-      run_tool(cavemap, {"export", "--map", map_file.string(), "-o", p.string()}, tool_log);
-      outputs.push_back(p.filename().string());
-    }
-    for (const char axis : axes) {
-      const double at = densest_layer(*map, axis, sw::kOccupiedAbove);
-      const fs::path p = out / fmt::format("slice-{}.png", axis);
-      run_tool(cavemap,
-               {"slice", "--map", map_file.string(), "--axis", std::string(1, axis), "--at",
-                fmt::format("{:.3f}", at), "--factor", "1", "-o", p.string()},
-               tool_log);
-      outputs.push_back(fmt::format("{} ({} = {:.2f} m)", p.filename().string(), axis, at));
-    }
-  }
-  // Wall filling, as a user runs it: `cavemap fill` with its defaults writes the fill layer and
-  // the measured map merged with it; the merged map is measured like the map.
-  std::optional<sw::AccuracyReport> filled_acc;
-  std::uint64_t cells_filled = 0;
-  if (ms.bricks > 0) {
-    const fs::path fill_file = out / "fill.cvm", merged_file = out / "map-filled.cvm";
-    const fs::path fill_json = out / "fill.json";
-    run_tool(cavemap,
-             {"fill", map_file.string(), "-o", fill_file.string(), "--merged", merged_file.string(),
-              "--json"},
-             fill_json);
-    cells_filled = read_fill_cells(fill_json);
-    auto merged = mapping::load_map<mapping::OctreeMap::kBrickLog2>(merged_file);
-    if (!merged) throw CommandError(fmt::format("the filled map: {}", merged.error()));
-    auto a = sw::map_accuracy(truth, *merged, visible ? &*visible : nullptr);
-    if (!a) throw CommandError(fmt::format("accuracy after filling: {}", a.error()));
-    filled_acc = *a;
-    const fs::path ply = out / "map-filled.ply";
-    run_tool(cavemap, {"export", "--map", merged_file.string(), "-o", ply.string()}, tool_log);
-    outputs.push_back(fill_file.filename().string());
-    outputs.push_back(merged_file.filename().string());
-    outputs.push_back(ply.filename().string());
+    outputs = export_map(cavemap, map_file, *map, out);
+    fill = fill_and_measure(cavemap, map_file, truth, visible, out);
+    outputs.insert(outputs.end(), fill->outputs.begin(), fill->outputs.end());
   }
   std::vector<std::string> log_files;
-  for (const auto& e : fs::directory_iterator(logs)) {
+  for (const auto& e : fs::directory_iterator(paths.logs)) {
     if (e.path().extension() == ".mcap") log_files.push_back(e.path().filename().string());
   }
   std::sort(log_files.begin(), log_files.end());
@@ -527,9 +637,9 @@ int run_demo(DemoOptions o) {
                     {"memory_bytes", ms.bytes}};
   summary["accuracy"] = accuracy_json(*acc);
   summary["accuracy"]["wall_filling"] = false;
-  if (filled_acc) {
-    summary["accuracy_filled"] = accuracy_json(*filled_acc);
-    summary["accuracy_filled"]["cells_filled"] = cells_filled;
+  if (fill) {
+    summary["accuracy_filled"] = accuracy_json(fill->accuracy);
+    summary["accuracy_filled"]["cells_filled"] = fill->cells_filled;
     summary["accuracy_filled"]["wall_filling"] = true;
   }
   summary["logs"] = log_files;
@@ -540,46 +650,7 @@ int run_demo(DemoOptions o) {
     std::printf("%s\n", summary.dump(2).c_str());
     return 0;
   }
-  std::printf("\nDevices (during the survey):\n");
-  for (const auto& d : devices) {
-    std::printf("  %-7s %-14s %-10s %8llu frames, %llu decode errors\n",
-                d["name"].get<std::string>().c_str(), d["driver"].get<std::string>().c_str(),
-                d["state"].get<std::string>().c_str(), d["frames"].get<unsigned long long>(),
-                d["decode_errors"].get<unsigned long long>());
-  }
-  const nlohmann::json& sonar = summary["simulator"]["sonar"];
-  std::printf(
-      "Simulated head: %lld pings commanded, %lld sent, %lld lost (%.1f %%: its echo model fell "
-      "behind the %gx speed; render %.2f ms a ping on average)\n",
-      sonar.value("pings_commanded", 0LL), sonar.value("pings_sent", 0LL),
-      sonar.value("pings_lost", 0LL), 100.0 * sonar.value("lost_fraction", 0.0), o.speed,
-      sonar.value("render_mean_ms", 0.0));
-  std::printf(
-      "Rays: %llu placed by the pose estimator (%llu unknown), %llu in the map (%llu "
-      "dropped)\n",
-      static_cast<unsigned long long>(counter(summary, {"rays", "placed"})),
-      static_cast<unsigned long long>(counter(summary, {"rays", "unknown"})),
-      static_cast<unsigned long long>(counter(summary, {"rays", "integrated"})),
-      static_cast<unsigned long long>(counter(summary, {"rays", "dropped"})));
-  std::printf(
-      "Map: %.2f m cells, %llu bricks, %llu known cells, %llu occupied; %.1f MiB in "
-      "memory, %.1f KiB on disk\n",
-      map->resolution(), static_cast<unsigned long long>(ms.bricks),
-      static_cast<unsigned long long>(ms.known_cells),
-      static_cast<unsigned long long>(acc->occupied_cells),
-      static_cast<double>(ms.bytes) / (1 << 20),
-      static_cast<double>(fs::file_size(map_file)) / 1024.0);
-  std::printf("Accuracy against the ground truth (no wall filling):\n");
-  print_accuracy(*acc);
-  if (filled_acc) {
-    std::printf("After wall filling (cavemap fill, its defaults: %llu cells filled):\n",
-                static_cast<unsigned long long>(cells_filled));
-    print_accuracy(*filled_acc);
-  }
-  std::printf("Acquisition log: %zu file(s) in %s\n", log_files.size(), logs.c_str());
-  std::printf("Exports (cavemap export, cavemap slice) in %s:\n", out.c_str());
-  for (const auto& f : outputs) std::printf("  %s\n", f.c_str());
-  std::printf("Summary: %s\n", (out / "summary.json").c_str());
+  print_summary(summary, o, paths, ms, *acc, fill);
   return 0;
 }
 
