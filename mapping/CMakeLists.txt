@@ -2,6 +2,8 @@
 # exports. No Asio, no drivers.
 add_library(cavemap_mapping
   src/delay_window.cpp
+  # the thread that reads map snapshots off the event loop (API queries, fills, the viewer)
+  src/work_thread.cpp
   src/placed_ray.cpp
   src/placed_ray_codec.cpp
   # pose estimation (docs/pose.md)

@@ -10,7 +10,6 @@ add_library(cavemap_viewer
   src/page_session.cpp
   src/viewer_server.cpp
   src/web_files.cpp
-  src/work_thread.cpp
 )
 add_library(cavemap::viewer ALIAS cavemap_viewer)
 target_include_directories(cavemap_viewer PUBLIC

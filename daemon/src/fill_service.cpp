@@ -69,6 +69,7 @@ FillService::~FillService() {
 }
 
 void FillService::start() {
+  work_.start();
   context_.api.add_command("fill", [this](const nlohmann::json& request, ApiConnection& client) {
     handle(request, client);
   });
@@ -76,8 +77,7 @@ void FillService::start() {
 
 void FillService::stop() {
   alive_->store(false);
-  cancel_.store(true);
-  if (thread_.joinable()) thread_.join();
+  work_.stop();
 }
 
 void FillService::handle(const nlohmann::json& request, ApiConnection& client) {
@@ -116,12 +116,10 @@ void FillService::handle(const nlohmann::json& request, ApiConnection& client) {
     client.send(ApiServer::error("fill: no map yet (the map worker has not published one)"));
     return;
   }
-  if (thread_.joinable()) thread_.join();  // the previous fill, finished
   running_.store(true);
-  cancel_.store(false);
   std::weak_ptr<ApiConnection> who = client.shared_from_this();
   log_->info("fill of map version {} requested by client {}", snapshot->version(), client.id());
-  thread_ = std::thread([this, snapshot, params, who, observer = progress_observer_] {
+  const bool queued = work_.submit([this, snapshot, params, who, observer = progress_observer_] {
     Outcome outcome = run(*snapshot, params, observer);
     {
       std::lock_guard lock(mutex_);
@@ -141,6 +139,10 @@ void FillService::handle(const nlohmann::json& request, ApiConnection& client) {
       if (auto c = who.lock(); c && c->is_open()) c->send(reply);
     });
   });
+  if (!queued) {
+    running_.store(false);
+    client.send(ApiServer::error("fill: the daemon is stopping"));
+  }
 }
 
 FillService::Outcome FillService::run(const mapping::MapSnapshot& snapshot,
@@ -149,7 +151,7 @@ FillService::Outcome FillService::run(const mapping::MapSnapshot& snapshot,
   Outcome o;
   try {
     mapping::FillOptions options;
-    options.cancel = &cancel_;
+    options.cancel = work_.cancel_flag();
     options.progress = observer;
     mapping::FillResult r = mapping::fill_walls(snapshot, p, options);
     const std::filesystem::path path = fresh_name(snapshot.version());

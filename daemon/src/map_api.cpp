@@ -98,30 +98,19 @@ MapApi::~MapApi() {
 }
 
 void MapApi::start() {
-  if (thread_.joinable()) return;
+  if (started_) return;
+  started_ = true;
   register_commands();
   context_.watch.add_stream("map", kMapStreamMaxHz, kMapStreamDefaultHz,
                             "a new map snapshot: version, bricks changed (MAP)");
-  {
-    std::lock_guard lock(mutex_);
-    stopping_ = false;
-  }
-  cancel_.store(false);
-  thread_ = std::thread([this] { run_queries(); });
+  queries_.start();
   poll_for_map_events();
 }
 
 void MapApi::stop() {
   poll_timer_.cancel();
-  if (!thread_.joinable()) return;
-  {
-    std::lock_guard lock(mutex_);
-    stopping_ = true;
-  }
   // Shutdown never waits on a query: the one running stops at its next row of cells.
-  cancel_.store(true);
-  wake_.notify_all();
-  thread_.join();
+  queries_.stop();
 }
 
 void MapApi::register_commands() {
@@ -162,16 +151,26 @@ std::string render_reply(const MapReply& reply) {
 }
 
 void MapApi::enqueue(ApiConnection& client, std::string command, std::function<MapReply()> work) {
+  const std::uint64_t id = client.id();
+  bool queued = false;
   {
     std::lock_guard lock(mutex_);
-    const auto mine = static_cast<std::size_t>(
-        std::count_if(queries_.begin(), queries_.end(),
-                      [&](const Query& q) { return q.client_id == client.id(); }));
-    if (queries_.size() < kMaxQueuedQueries && mine < kMaxQueuedQueriesPerClient) {
-      queries_.push_back(
-          Query{client.weak_from_this(), client.id(), std::move(command), std::move(work)});
-      wake_.notify_one();
-      return;
+    std::size_t& mine = waiting_[id];
+    if (mine < kMaxQueuedQueriesPerClient) {
+      ++mine;
+      queued = true;
+    }
+  }
+  if (queued) {
+    queued =
+        queries_.submit([this, q = Query{client.weak_from_this(), id, std::move(command),
+                                         std::move(work)}]() mutable { run_query(std::move(q)); });
+  }
+  if (queued) return;
+  {
+    std::lock_guard lock(mutex_);
+    if (const auto it = waiting_.find(id); it != waiting_.end()) {
+      if (it->second > 0 && --it->second == 0) waiting_.erase(it);
     }
     ++refused_busy_;
   }
@@ -181,41 +180,35 @@ void MapApi::enqueue(ApiConnection& client, std::string command, std::function<M
       kMaxQueuedQueries, kMaxQueuedQueriesPerClient)));
 }
 
-void MapApi::run_queries() {
-  while (true) {
-    Query q;
-    {
-      std::unique_lock lock(mutex_);
-      wake_.wait(lock, [&] { return stopping_ || !queries_.empty(); });
-      if (stopping_) return;
-      q = std::move(queries_.front());
-      queries_.pop_front();
+void MapApi::run_query(Query q) {
+  {
+    std::lock_guard lock(mutex_);
+    if (const auto it = waiting_.find(q.client_id); it != waiting_.end()) {
+      if (--it->second == 0) waiting_.erase(it);
     }
-    // A client that left while its request waited costs nothing more.
-    if (q.client.expired()) continue;
-    const auto t0 = Clock::now();
-    MapReply reply;
-    try {
-      reply = q.work();
-    } catch (const std::exception& e) {
-      log_->error("map request \"{}\" failed: {}", q.command, e.what());
-      reply = {ApiServer::error(fmt::format("command \"{}\" failed: {}", q.command, e.what())), {}};
-    }
-    // Rendered here, off the loop: a slice's line is megabytes.
-    std::string line = render_reply(reply);
-    const double ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
-    {
-      std::lock_guard lock(mutex_);
-      ++served_;
-      last_query_ms_ = ms;
-      last_query_ = q.command;
-    }
-    boost::asio::post(context_.io,
-                      [client = std::move(q.client), line = std::move(line)]() mutable {
-                        if (auto c = client.lock(); c && c->is_open())
-                          c->send_line(std::move(line));
-                      });
   }
+  // A client that left while its request waited costs nothing more.
+  if (q.client.expired()) return;
+  const auto t0 = Clock::now();
+  MapReply reply;
+  try {
+    reply = q.work();
+  } catch (const std::exception& e) {
+    log_->error("map request \"{}\" failed: {}", q.command, e.what());
+    reply = {ApiServer::error(fmt::format("command \"{}\" failed: {}", q.command, e.what())), {}};
+  }
+  // Rendered here, off the loop: a slice's line is megabytes.
+  std::string line = render_reply(reply);
+  const double ms = std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+  {
+    std::lock_guard lock(mutex_);
+    ++served_;
+    last_query_ms_ = ms;
+    last_query_ = q.command;
+  }
+  boost::asio::post(context_.io, [client = std::move(q.client), line = std::move(line)]() mutable {
+    if (auto c = client.lock(); c && c->is_open()) c->send_line(std::move(line));
+  });
 }
 
 const std::optional<mapping::KeyBox>& MapApi::known_box(const mapping::MapSnapshot& snap) {
@@ -282,7 +275,7 @@ void MapApi::on_slice(const nlohmann::json& body, ApiConnection& client) {
   // at most kMaxSliceCells of it; shutdown cancels a slice between two rows of cells.
   req.clip_to_known = true;
   req.max_cells = kMaxSliceCells;
-  req.cancel = &cancel_;
+  req.cancel = queries_.cancel_flag();
 
   auto snap = latest();
   if (!snap) return fail(snap.error());
@@ -487,7 +480,7 @@ std::optional<nlohmann::json> MapApi::status() const {
   std::lock_guard lock(mutex_);
   return nlohmann::json{
       {"queries_served", served_},
-      {"queries_waiting", queries_.size()},
+      {"queries_waiting", queries_.jobs_waiting()},
       {"refused_busy", refused_busy_},
       {"snapshots_written", snapshots_written_},
       {"last_query", last_query_.empty() ? nlohmann::json(nullptr) : nlohmann::json(last_query_)},

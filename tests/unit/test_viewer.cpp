@@ -16,13 +16,13 @@
 #include <nlohmann/json.hpp>
 
 #include "cavemap/daemon/config.hpp"
+#include "cavemap/mapping/work_thread.hpp"
 #include "cavemap/protocol/api/base64.hpp"
 #include "cavemap/viewer/foxglove_messages.hpp"
 #include "cavemap/viewer/live_model.hpp"
 #include "cavemap/viewer/page_frames.hpp"
 #include "cavemap/viewer/viewer_server.hpp"
 #include "cavemap/viewer/web_files.hpp"
-#include "cavemap/viewer/work_thread.hpp"
 #include "test_support.hpp"
 
 using namespace cavemap;
@@ -370,7 +370,7 @@ TEST(ViewerWorkThread, StopCancelsTheRunningSlice) {
   map.set(CellKey{-2800, -2800, 0}, 200);
   map.set(CellKey{2800, 2800, 0}, 200);
   const mapping::MapSnapshot snap = map.snapshot();
-  viewer::WorkThread work;
+  mapping::WorkThread work;
   work.start();
   std::promise<void> started;
   std::promise<std::string> outcome;

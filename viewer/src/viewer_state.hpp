@@ -14,10 +14,10 @@
 #include <nlohmann/json.hpp>
 
 #include "cavemap/mapping/map_slice.hpp"
+#include "cavemap/mapping/work_thread.hpp"
 #include "cavemap/viewer/http_server.hpp"
 #include "cavemap/viewer/page_frames.hpp"
 #include "cavemap/viewer/viewer_server.hpp"
-#include "cavemap/viewer/work_thread.hpp"
 
 namespace cavemap::viewer {
 
@@ -62,7 +62,7 @@ struct ViewerServer::State {
   ViewerSources sources;
   const LiveModel& live;
   std::shared_ptr<spdlog::logger> log;
-  WorkThread work;
+  mapping::WorkThread work{64, "viewer"};
   SliceCache slice_cache;  // work thread only
   std::unique_ptr<HttpServer> http;
   boost::asio::steady_timer timer;

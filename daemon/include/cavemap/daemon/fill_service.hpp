@@ -17,7 +17,6 @@
 #include <mutex>
 #include <optional>
 #include <string>
-#include <thread>
 
 #include <spdlog/logger.h>
 #include <nlohmann/json.hpp>
@@ -25,6 +24,7 @@
 #include "cavemap/daemon/component.hpp"
 #include "cavemap/mapping/map_config.hpp"
 #include "cavemap/mapping/octree_map.hpp"
+#include "cavemap/mapping/work_thread.hpp"
 
 namespace cavemap::daemon {
 
@@ -51,7 +51,7 @@ class FillService final : public Component {
   void handle(const nlohmann::json& request, ApiConnection& client);
   [[nodiscard]] bool running() const { return running_.load(); }
   // Whether stop() has asked a running fill to end (it ends before its next layer).
-  [[nodiscard]] bool cancelling() const { return cancel_.load(); }
+  [[nodiscard]] bool cancelling() const { return work_.cancel_flag()->load(); }
   // Called on the filling thread after each layer with the fraction done, for tests that
   // need a fill caught in the middle. Event-loop thread, before the request it should see.
   void set_progress_observer(std::function<void(double)> observer) {
@@ -78,9 +78,9 @@ class FillService final : public Component {
   // Outlives this component in handlers still queued on the loop; false once stopped.
   std::shared_ptr<std::atomic<bool>> alive_ = std::make_shared<std::atomic<bool>>(true);
   std::atomic<bool> running_{false};
-  std::atomic<bool> cancel_{false};
   std::function<void(double)> progress_observer_;
-  std::thread thread_;
+  // The filling thread: one fill at a time, cancelled by stop() between layers.
+  mapping::WorkThread work_{1, "fill"};
 
   mutable std::mutex mutex_;  // guards the figures below (STATUS reads them on the loop)
   std::uint64_t runs_ = 0, failures_ = 0;

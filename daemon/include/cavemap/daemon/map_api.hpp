@@ -16,15 +16,13 @@
 // - The `map` stream: a MAP event when a new snapshot is published, at the client's rate.
 
 #include <atomic>
-#include <condition_variable>
 #include <cstdint>
-#include <deque>
 #include <functional>
+#include <map>
 #include <memory>
 #include <mutex>
 #include <optional>
 #include <string>
-#include <thread>
 
 #include <spdlog/logger.h>
 #include <boost/asio/steady_timer.hpp>
@@ -33,6 +31,7 @@
 #include "cavemap/daemon/component.hpp"
 #include "cavemap/mapping/map_slice.hpp"
 #include "cavemap/mapping/octree_map.hpp"
+#include "cavemap/mapping/work_thread.hpp"
 
 namespace cavemap::daemon {
 
@@ -85,7 +84,7 @@ class MapApi final : public Component {
   void register_commands();
   // Runs `work` on the query thread and sends what it returns to the client, from the loop.
   void enqueue(ApiConnection& client, std::string command, std::function<MapReply()> work);
-  void run_queries();
+  void run_query(Query q);
   [[nodiscard]] tl::expected<SnapshotPtr, std::string> latest() const;
   // The known cells' extent of a snapshot, cached by (lineage, version). Query thread only.
   const std::optional<mapping::KeyBox>& known_box(const mapping::MapSnapshot& snap);
@@ -105,12 +104,12 @@ class MapApi final : public Component {
   std::uint64_t last_event_version_ = 0;
   std::uint64_t last_event_lineage_ = 0;
 
+  // The query thread; stop() raises its cancel flag, which stops the running query.
+  mapping::WorkThread queries_{kMaxQueuedQueries, "api"};
+  bool started_ = false;
   mutable std::mutex mutex_;
-  std::condition_variable wake_;
-  std::deque<Query> queries_;
-  bool stopping_ = false;
-  std::atomic<bool> cancel_{false};  // stops the running query (shutdown)
-  std::thread thread_;
+  // Queries waiting (not yet started), per client id; guarded by mutex_.
+  std::map<std::uint64_t, std::size_t> waiting_;
   // Counters, guarded by mutex_.
   std::uint64_t served_ = 0;
   std::uint64_t refused_busy_ = 0;

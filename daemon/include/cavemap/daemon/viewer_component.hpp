@@ -21,9 +21,9 @@
 #include "cavemap/drivers/bus.hpp"
 #include "cavemap/mapping/placed_ray.hpp"
 #include "cavemap/mapping/pose/pose_pipeline.hpp"
+#include "cavemap/mapping/work_thread.hpp"
 #include "cavemap/viewer/live_model.hpp"
 #include "cavemap/viewer/viewer_server.hpp"
-#include "cavemap/viewer/work_thread.hpp"
 
 namespace cavemap::daemon {
 
@@ -66,7 +66,7 @@ class ViewerComponent final : public Component {
   // The log's Foxglove channels.
   bool log_foxglove_ = false;
   double beam_width_deg_ = 3.0;
-  viewer::WorkThread log_work_{2};
+  mapping::WorkThread log_work_{2, "viewer"};
   std::unique_ptr<boost::asio::steady_timer> map_timer_;
   std::shared_ptr<bool> alive_ = std::make_shared<bool>(true);  // for results posted back
   std::chrono::steady_clock::time_point last_scene_{}, last_location_{}, last_track_{};

@@ -1,13 +1,15 @@
-#include "cavemap/viewer/work_thread.hpp"
+#include "cavemap/mapping/work_thread.hpp"
 
 #include <chrono>
 #include <exception>
+#include <utility>
 
 #include "cavemap/protocol/common/log.hpp"
 
-namespace cavemap::viewer {
+namespace cavemap::mapping {
 
-WorkThread::WorkThread(std::size_t max_queued) : max_queued_(max_queued) {}
+WorkThread::WorkThread(std::size_t max_queued, std::string subsystem)
+    : max_queued_(max_queued), subsystem_(std::move(subsystem)) {}
 
 WorkThread::~WorkThread() {
   stop();
@@ -61,7 +63,7 @@ void WorkThread::run() {
       job();
     } catch (const std::exception& e) {
       // A bug in one job costs that job's result, never the daemon.
-      log::get("viewer")->error("viewer: a map job failed: {}", e.what());
+      log::get(subsystem_)->error("a map job failed: {}", e.what());
     }
     const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     std::lock_guard lock(mutex_);
@@ -80,9 +82,14 @@ std::uint64_t WorkThread::jobs_refused() const {
   return refused_;
 }
 
+std::size_t WorkThread::jobs_waiting() const {
+  std::lock_guard lock(mutex_);
+  return jobs_.size();
+}
+
 double WorkThread::busy_seconds() const {
   std::lock_guard lock(mutex_);
   return busy_s_;
 }
 
-}  // namespace cavemap::viewer
+}  // namespace cavemap::mapping
