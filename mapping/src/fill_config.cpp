@@ -5,16 +5,30 @@
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
+#include "cavemap/protocol/common/enum_names.hpp"
+
 namespace cavemap::mapping {
+namespace {
+
+constexpr EnumNames<FillAxis, 3> kFillAxisNames{
+    {{{FillAxis::x, "x"}, {FillAxis::y, "y"}, {FillAxis::z, "z"}}}};
+constexpr EnumNames<FillInterpolation, 2> kFillInterpolationNames{
+    {{{FillInterpolation::linear, "linear"}, {FillInterpolation::confidence, "confidence"}}}};
+constexpr EnumNames<DirectionSource, 3> kDirectionSourceNames{
+    {{{DirectionSource::given, "given"},
+      {DirectionSource::cells, "cells"},
+      {DirectionSource::track, "track"}}}};
+
+}  // namespace
 
 std::string_view to_string(FillAxis a) {
-  return a == FillAxis::x ? "x" : a == FillAxis::y ? "y" : "z";
+  return kFillAxisNames.name(a);
 }
 std::string_view to_string(FillInterpolation i) {
-  return i == FillInterpolation::linear ? "linear" : "confidence";
+  return kFillInterpolationNames.name(i);
 }
 std::string_view to_string(DirectionSource d) {
-  return d == DirectionSource::given ? "given" : d == DirectionSource::cells ? "cells" : "track";
+  return kDirectionSourceNames.name(d);
 }
 
 nlohmann::json to_json(const FillStats& s) {
@@ -50,8 +64,7 @@ nlohmann::json to_json(const FillParams& p) {
 
 FillParams parse_fill_params(protocol::ConfigNode& node, const FillParams& base, bool allow_track) {
   FillParams p = base;
-  const std::string axis = node.get_choice("axis", std::string(to_string(p.axis)), {"x", "y", "z"});
-  p.axis = axis == "x" ? FillAxis::x : axis == "y" ? FillAxis::y : FillAxis::z;
+  p.axis = node.get_enum("axis", p.axis, kFillAxisNames);
   // Ranges: a probability of a wall is above 0.5; the lengths are sane for a cave survey.
   p.threshold = node.get_double("threshold", p.threshold, 0.501, 0.999);
   p.cluster_radius_m = node.get_double("cluster_radius_m", p.cluster_radius_m, 0.001, 10.0);
@@ -59,9 +72,7 @@ FillParams parse_fill_params(protocol::ConfigNode& node, const FillParams& base,
   p.max_gap_m = node.get_double("max_gap_m", p.max_gap_m, 0.01, 100.0);
   p.min_cluster_cells = static_cast<std::uint32_t>(
       node.get_int("min_cluster_cells", p.min_cluster_cells, 1, 1'000'000));
-  const std::string interp = node.get_choice(
-      "interpolation", std::string(to_string(p.interpolation)), {"linear", "confidence"});
-  p.interpolation = interp == "linear" ? FillInterpolation::linear : FillInterpolation::confidence;
+  p.interpolation = node.get_enum("interpolation", p.interpolation, kFillInterpolationNames);
   p.confidence_length_m =
       node.get_double("confidence_length_m", p.confidence_length_m, 0.01, 1000.0);
   p.segment_length_m = node.get_double("segment_length_m", p.segment_length_m, 0.1, 10000.0);

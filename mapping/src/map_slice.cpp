@@ -58,32 +58,19 @@ std::pair<int, int> known_span(const std::uint8_t* row) {
 }  // namespace
 
 std::string_view to_string(SliceAxis a) {
-  switch (a) {
-    case SliceAxis::x:
-      return "x";
-    case SliceAxis::y:
-      return "y";
-    case SliceAxis::z:
-      return "z";
-  }
-  return "?";
+  return kSliceAxisNames.name(a);
 }
 
 std::string_view to_string(SliceReduce r) {
-  return r == SliceReduce::max ? "max" : "mean";
+  return kSliceReduceNames.name(r);
 }
 
 std::optional<SliceAxis> parse_slice_axis(std::string_view s) {
-  if (s == "x") return SliceAxis::x;
-  if (s == "y") return SliceAxis::y;
-  if (s == "z") return SliceAxis::z;
-  return std::nullopt;
+  return kSliceAxisNames.value(s);
 }
 
 std::optional<SliceReduce> parse_slice_reduce(std::string_view s) {
-  if (s == "max") return SliceReduce::max;
-  if (s == "mean") return SliceReduce::mean;
-  return std::nullopt;
+  return kSliceReduceNames.value(s);
 }
 
 std::array<int, 3> plane_axes(SliceAxis a) {

@@ -121,6 +121,12 @@ std::string ConfigNode::get_string(std::string_view key, std::string fallback) {
 
 std::string ConfigNode::get_choice(std::string_view key, std::string fallback,
                                    std::initializer_list<std::string_view> choices) {
+  return get_choice(key, std::move(fallback),
+                    std::span<const std::string_view>(choices.begin(), choices.size()));
+}
+
+std::string ConfigNode::get_choice(std::string_view key, std::string fallback,
+                                   std::span<const std::string_view> choices) {
   std::string s = get_string(key, std::move(fallback));
   for (std::string_view c : choices) {
     if (c == s) return s;

@@ -31,18 +31,6 @@ std::string char_string(char c) {
   return std::string(1, c);
 }
 
-const char* orientation_name(SonarOrientation o) {
-  switch (o) {
-    case SonarOrientation::horizontal:
-      return "horizontal";
-    case SonarOrientation::vertical_athwartships:
-      return "vertical_athwartships";
-    case SonarOrientation::vertical_fore_aft:
-      return "vertical_fore_aft";
-  }
-  return "horizontal";
-}
-
 struct ToJson {
   json operator()(const SonarAlive& r) const {
     return {{"type", "alive"},
@@ -106,7 +94,7 @@ struct ToJson {
               {"right_limit", r.right_limit},
               {"step", r.step},
               {"mounting",
-               {{"orientation", orientation_name(r.mounting.orientation)},
+               {{"orientation", to_string(r.mounting.orientation)},
                 {"inverted", r.mounting.inverted},
                 {"offset_forward_m", r.mounting.offset_forward_m},
                 {"offset_starboard_m", r.mounting.offset_starboard_m},

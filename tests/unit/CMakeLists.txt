@@ -1,6 +1,6 @@
 cavemap_add_gtest(test_protocol_common LABEL unit
   SOURCES test_bytes.cpp test_config_reader.cpp test_stream_decoder.cpp test_record_json.cpp
-          test_log.cpp test_write_queue.cpp)
+          test_log.cpp test_write_queue.cpp test_enum_names.cpp)
 cavemap_add_gtest(test_drivers_unit LABEL unit
   SOURCES test_bus.cpp test_device_config.cpp)
 cavemap_add_gtest(test_daemon_config LABEL unit

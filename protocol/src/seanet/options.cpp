@@ -2,29 +2,10 @@
 
 namespace cavemap::protocol::seanet {
 
-const char* orientation_name(SonarOrientation o) {
-  switch (o) {
-    case SonarOrientation::horizontal:
-      return "horizontal";
-    case SonarOrientation::vertical_athwartships:
-      return "vertical_athwartships";
-    case SonarOrientation::vertical_fore_aft:
-      return "vertical_fore_aft";
-  }
-  return "horizontal";
-}
-
-const char* nibble_order_name(NibbleOrder order) {
-  return order == NibbleOrder::high_first ? "high_first" : "low_first";
-}
-
 SonarMounting read_mounting(ConfigNode& node) {
   SonarMounting m;
-  const std::string o = node.get_choice(
-      "orientation", "horizontal", {"horizontal", "vertical_athwartships", "vertical_fore_aft"});
-  m.orientation = o == "vertical_athwartships" ? SonarOrientation::vertical_athwartships
-                  : o == "vertical_fore_aft"   ? SonarOrientation::vertical_fore_aft
-                                               : SonarOrientation::horizontal;
+  m.orientation =
+      node.get_enum("orientation", SonarOrientation::horizontal, kSonarOrientationNames);
   m.inverted = node.get_bool("inverted", false);
   // A small ROV: the head sits within a few metres of the body origin.
   m.offset_forward_m = node.get_double("offset_forward_m", 0.0, -10.0, 10.0);
@@ -37,10 +18,7 @@ SonarMounting read_mounting(ConfigNode& node) {
 
 DecoderOptions read_decoder_options(ConfigNode& node) {
   DecoderOptions o;
-  o.nibble_order =
-      node.get_choice("nibble_order", "high_first", {"high_first", "low_first"}) == "low_first"
-          ? NibbleOrder::low_first
-          : NibbleOrder::high_first;
+  o.nibble_order = node.get_enum("nibble_order", NibbleOrder::high_first, kNibbleOrderNames);
   o.speed_of_sound_mps =
       node.get_double("speed_of_sound_mps", kDefaultSpeedOfSound, 1300.0, 1700.0);
   ConfigNode mounting = node.child("mounting");

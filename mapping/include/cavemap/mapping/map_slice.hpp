@@ -22,11 +22,16 @@
 
 #include "cavemap/mapping/cell_key.hpp"
 #include "cavemap/mapping/octree_map.hpp"
+#include "cavemap/protocol/common/enum_names.hpp"
 
 namespace cavemap::mapping {
 
 enum class SliceAxis { x, y, z };
 enum class SliceReduce { max, mean };
+inline constexpr EnumNames<SliceAxis, 3> kSliceAxisNames{
+    {{{SliceAxis::x, "x"}, {SliceAxis::y, "y"}, {SliceAxis::z, "z"}}}};
+inline constexpr EnumNames<SliceReduce, 2> kSliceReduceNames{
+    {{{SliceReduce::max, "max"}, {SliceReduce::mean, "mean"}}}};
 
 [[nodiscard]] std::string_view to_string(SliceAxis a);
 [[nodiscard]] std::string_view to_string(SliceReduce r);

@@ -38,20 +38,8 @@ constexpr double kGpsTauS = 60.0;
 // How often the GPS's fix is switched on and off by the survey's dropout windows (real time).
 constexpr auto kGpsWatchPeriod = 100ms;
 
-std::string_view orientation_name(protocol::SonarOrientation o) {
-  switch (o) {
-    case protocol::SonarOrientation::horizontal:
-      return "horizontal";
-    case protocol::SonarOrientation::vertical_athwartships:
-      return "vertical_athwartships";
-    case protocol::SonarOrientation::vertical_fore_aft:
-      return "vertical_fore_aft";
-  }
-  return "horizontal";
-}
-
 nlohmann::json mounting_json(const protocol::SonarMounting& m) {
-  return {{"orientation", orientation_name(m.orientation)},
+  return {{"orientation", protocol::to_string(m.orientation)},
           {"inverted", m.inverted},
           {"offset_forward_m", m.offset_forward_m},
           {"offset_starboard_m", m.offset_starboard_m},

@@ -10,11 +10,14 @@
 #include <initializer_list>
 #include <optional>
 #include <set>
+#include <span>
 #include <stdexcept>
 #include <string>
 #include <string_view>
 
 #include <nlohmann/json_fwd.hpp>
+
+#include "cavemap/protocol/common/enum_names.hpp"
 
 namespace cavemap::protocol {
 
@@ -46,6 +49,15 @@ class ConfigNode {
   std::string get_string(std::string_view key, std::string fallback);
   std::string get_choice(std::string_view key, std::string fallback,
                          std::initializer_list<std::string_view> choices);
+  std::string get_choice(std::string_view key, std::string fallback,
+                         std::span<const std::string_view> choices);
+  // A name from the enum's table (enum_names.hpp), as its value; the fallback's name by default.
+  template <class E, std::size_t N>
+  E get_enum(std::string_view key, E fallback, const EnumNames<E, N>& names) {
+    const auto choices = names.names();
+    const std::string s = get_choice(key, std::string(names.name(fallback)), choices);
+    return names.value(s).value_or(fallback);
+  }
   std::optional<double> get_optional_double(std::string_view key, double min, double max);
 
   // A sub-object; a missing key gives an empty object (all defaults).

@@ -4,8 +4,10 @@
 #include <cmath>
 #include <cstdint>
 #include <numbers>
+#include <string_view>
 #include <vector>
 
+#include "cavemap/protocol/common/enum_names.hpp"
 #include "cavemap/protocol/common/rx_time.hpp"
 #include "cavemap/protocol/seanet/message.hpp"
 
@@ -77,6 +79,14 @@ enum class SonarOrientation : std::uint8_t {
   vertical_athwartships,  // scans the vertical plane across the ROV (cross-sections)
   vertical_fore_aft,      // scans the vertical plane along the ROV's axis
 };
+// As the configuration and the records' JSON spell them.
+inline constexpr EnumNames<SonarOrientation, 3> kSonarOrientationNames{
+    {{{SonarOrientation::horizontal, "horizontal"},
+      {SonarOrientation::vertical_athwartships, "vertical_athwartships"},
+      {SonarOrientation::vertical_fore_aft, "vertical_fore_aft"}}}};
+[[nodiscard]] constexpr std::string_view to_string(SonarOrientation o) {
+  return kSonarOrientationNames.name(o);
+}
 
 struct SonarMounting {
   SonarOrientation orientation = SonarOrientation::horizontal;

@@ -6,6 +6,8 @@
 #include <cstdint>
 #include <string_view>
 
+#include "cavemap/protocol/common/enum_names.hpp"
+
 namespace cavemap::protocol::seanet {
 
 // §2. Only the types cavemap sends or decodes are named; others are carried as numbers.
@@ -140,5 +142,7 @@ enum class NibbleOrder : std::uint8_t {
   high_first,  // ENSTA, McGill, pySonar (cavemap's default, §16)
   low_first,   // ROCK
 };
+inline constexpr EnumNames<NibbleOrder, 2> kNibbleOrderNames{
+    {{{NibbleOrder::high_first, "high_first"}, {NibbleOrder::low_first, "low_first"}}}};
 
 }  // namespace cavemap::protocol::seanet

@@ -18,7 +18,4 @@ namespace cavemap::protocol::seanet {
 // Reads the `mounting` object (its own keys are checked: an unknown one is an error).
 [[nodiscard]] SonarMounting read_mounting(ConfigNode& mounting_node);
 
-[[nodiscard]] const char* orientation_name(SonarOrientation orientation);
-[[nodiscard]] const char* nibble_order_name(NibbleOrder order);
-
 }  // namespace cavemap::protocol::seanet
