@@ -230,9 +230,9 @@ LocaliseOutcome run_localiser(const PlacedSurvey& placed,
                               const mapping::localise::LocaliseConfig& config,
                               const mapping::MapConfig& map_config, bool progress) {
   LocaliseOutcome o;
-  // Rays that do not carry their reading are read as the map's fan model reads them.
+  // Rays that do not carry their reading are read as the map's sensor model reads them.
   mapping::localise::LocaliseConfig filter_config = config;
-  filter_config.likelihood.detection = map_config.beam.fan.detection;
+  mapping::localise::follow_sensor_model(filter_config.likelihood, map_config.beam);
   o.corrected_map = std::make_unique<mapping::OctreeMap>(map_config.map_params());
   // The served map and the particles' maps, each through the map's own sensor model.
   mapping::SonarModel model(map_config.beam, o.corrected_map->scale(),
@@ -250,6 +250,7 @@ LocaliseOutcome run_localiser(const PlacedSurvey& placed,
   const auto& live = mapping::octree_detail::live_counters();
   const auto finish_filter = [&] {
     if (!filter) return;
+    filter->flush();
     o.pings += filter->stats().pings;
     o.weighed += filter->stats().weighed;
     o.resamplings += filter->stats().resamplings;

@@ -36,9 +36,10 @@ TEST(DaemonConfig, SampleConfigParsesAsIs) {
   protocol::ConfigNode node(shown, "localise");
   EXPECT_EQ(mapping::localise::parse_localise_config(node), mapping::localise::LocaliseConfig{});
   for (const char* key :
-       {"particles", "resample_threshold", "seed", "horizontal_tau_s", "vertical_tau_s",
-        "heading_tau_s", "motion_smoothing_s", "sigma_scale", "min_horizontal_sigma_m",
-        "min_vertical_sigma_m", "min_heading_sigma_deg", "likelihood_weight", "match"}) {
+       {"particles", "resample_threshold", "resample_min_pings", "map_delay_pings", "seed",
+        "horizontal_tau_s", "vertical_tau_s", "heading_tau_s", "motion_smoothing_s", "sigma_scale",
+        "min_horizontal_sigma_m", "min_vertical_sigma_m", "min_heading_sigma_deg",
+        "likelihood_weight", "match"}) {
     EXPECT_TRUE(shown.contains(key)) << "localise." << key << " is not in the sample";
   }
   for (const char* key : {"range_sigma_m", "outlier_weight", "unexplained_sigmas", "occupied_p",

@@ -148,7 +148,7 @@ LocaliseConfig filter_config(std::uint32_t particles, std::uint64_t seed = 7) {
   LocaliseConfig c;
   c.particles = particles;
   c.seed = seed;
-  c.likelihood.detection = scene_map_config().beam.fan.detection;
+  follow_sensor_model(c.likelihood, scene_map_config().beam);
   return c;
 }
 
@@ -364,6 +364,77 @@ TEST(Localiser, DegradesToFewerParticlesThenOff) {
   // Off stays off.
   f.localiser.set_particle_count(10);
   EXPECT_EQ(f.localiser.particle_count(), 0U);
+}
+
+// A ping without a return is evidence of water only as far as the map's sensor model says (the
+// fan model carves free_without_return_m of it): a wall the map holds beyond that range must not
+// count against the pose. With the whole ping as evidence (the slice model's rule) it does.
+TEST(PingLikelihood, APingWithoutAReturnWeighsOnlyAsFarAsTheMapCarves) {
+  const Walls room;
+  const OctreeMap map = survey_map(room, {kRoomStations.front()}, 1);
+  const MapConfig config = scene_map_config();
+  const BodyPose at{{0.0, 0.0, -2.0}, 0.0, 0.0, 0.0};  // the north wall 7 m ahead
+  Ping p = ping(room, at, at, 0, 0.0, 0.0);
+  p.ray.intensities.assign(kBins, 8);  // no return
+  const auto ll = [&](const BeamModelParams& beam) {
+    PingLikelihoodParams params;
+    follow_sensor_model(params, beam);
+    PingLikelihood likelihood(params, map.scale(), map.resolution());
+    const PingMeasurement m = likelihood.read(p.ray);
+    EXPECT_TRUE(m.usable);
+    EXPECT_FALSE(m.return_m.has_value());
+    return likelihood.log_likelihood(m, p.ray, map);
+  };
+  ASSERT_LT(config.beam.fan.free_without_return_m, 7.0);
+  EXPECT_EQ(ll(config.beam), 0.0);
+  BeamModelParams slice = config.beam;
+  slice.shape = BeamShape::slice;
+  EXPECT_LT(ll(slice), 0.0);
+}
+
+// A ping joins the particles' maps map_delay_pings pings after it weighed them; flush() adds
+// what is still waiting.
+TEST(Localiser, DelaysEachPingIntoTheParticlesMaps) {
+  const Walls room;
+  LocaliseConfig c = filter_config(5);
+  c.map_delay_pings = 4;
+  Filter f(c);
+  const BodyPose at{{0.0, 0.0, -2.0}, 0.0, 0.0, 0.0};
+  for (int i = 0; i < 4; ++i) {
+    const Ping p = ping(room, at, at, i, 1.0, 3.0);
+    (void)f.localiser.on_ray(p.ray, p.state);
+  }
+  EXPECT_EQ(f.localiser.stats().cell_updates, 0U);
+  EXPECT_TRUE(f.localiser.best()->map.empty());
+  const Ping p = ping(room, at, at, 4, 1.0, 3.0);
+  (void)f.localiser.on_ray(p.ray, p.state);
+  const std::uint64_t one_ping = f.localiser.stats().cell_updates;
+  EXPECT_GT(one_ping, 0U);
+  EXPECT_EQ(f.localiser.best()->pending.size(), 4U);
+  f.localiser.flush();
+  EXPECT_GT(f.localiser.stats().cell_updates, one_ping);
+  EXPECT_EQ(f.localiser.best()->pending.size(), 0U);
+}
+
+// Resampling waits for resample_min_pings weighed pings, whatever the effective count says.
+TEST(Localiser, ResamplesNoMoreOftenThanConfigured) {
+  const Walls room;
+  OctreeMap map = survey_map(room, {kRoomStations.front()}, 1);
+  LocaliseConfig c = filter_config(20);
+  c.resample_min_pings = 60;
+  c.resample_threshold = 1.0;  // the effective count alone would resample after every ping
+  Filter f(c);
+  f.localiser.start_from(map.snapshot());
+  const BodyPose truth{{1.0, 1.0, -2.0}, 20.0, 0.0, 0.0};
+  const BodyPose placed{{1.4, 0.8, -2.0}, 22.0, 0.0, 0.0};
+  for (int i = 0; i < kPingsPerScan; ++i) {
+    const Ping p = ping(room, truth, placed, i, 1.0, 3.0);
+    (void)f.localiser.on_ray(p.ray, p.state);
+  }
+  const LocaliserStats& st = f.localiser.stats();
+  ASSERT_GE(st.weighed, 120U);
+  EXPECT_GE(st.resamplings, 1U);
+  EXPECT_LE(st.resamplings, st.weighed / 60);
 }
 
 TEST(PoseOffset, TurnsTheHeadAboutTheVehicle) {

@@ -108,8 +108,9 @@ int run_map_localise(const MapLocaliseOptions& o) {
       protocol::ConfigNode node(section, "localise");
       localise = loc::parse_localise_config(node);
     }
-    // Rays are read as the map's fan model reads them (the ray road's detector).
-    localise.likelihood.detection = config->map.beam.fan.detection;
+    // Rays are read as the map's sensor model reads them (the ray road's detector, the no-return
+    // rule).
+    loc::follow_sensor_model(localise.likelihood, config->map.beam);
     // A live map in a continued frame: the estimator re-runs in the same frame.
     if (log_run->anchor && !config->pose.anchor) {
       mapping::pose::GeoAnchor a;

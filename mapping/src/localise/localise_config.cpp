@@ -30,6 +30,10 @@ LocaliseConfig parse_localise_config(protocol::ConfigNode& node) {
   LocaliseConfig c;
   c.particles = static_cast<std::uint32_t>(node.get_int("particles", c.particles, 1, 100000));
   c.resample_threshold = node.get_double("resample_threshold", c.resample_threshold, 0.0, 1.0);
+  c.resample_min_pings = static_cast<std::uint32_t>(
+      node.get_int("resample_min_pings", c.resample_min_pings, 0, 1000000));
+  c.map_delay_pings =
+      static_cast<std::uint32_t>(node.get_int("map_delay_pings", c.map_delay_pings, 0, 100000));
   c.seed = static_cast<std::uint64_t>(
       node.get_int("seed", static_cast<std::int64_t>(c.seed), 0, std::int64_t{1} << 62));
   c.horizontal_tau_s = node.get_double("horizontal_tau_s", c.horizontal_tau_s, 0.01, 1e6);

@@ -27,7 +27,11 @@ Localiser::Localiser(LocaliseConfig config, MapIntegrator integrate, MapParams m
 }
 
 void Localiser::start_from(const MapSnapshot& map) {
-  for (Particle& p : particles_) p.map = OctreeMap(map);
+  pending_.clear();
+  for (Particle& p : particles_) {
+    p.map = OctreeMap(map);
+    p.pending.clear();
+  }
   map_empty_ = map.empty();
 }
 
@@ -186,16 +190,33 @@ void Localiser::resample(std::size_t count) {
     pointer += step;
   }
   particles_ = std::move(next);
+  weighed_since_resampling_ = 0;
   ++stats_.resamplings;
 }
 
 void Localiser::integrate(const PlacedRay& raw_ray, const pose::RovState& s) {
-  scratch_.intensities = raw_ray.intensities;
+  map_empty_ = false;
+  if (particles_.empty()) return;
+  PendingPing& ping = pending_.emplace_back(PendingPing{raw_ray, s});
+  ping.ray.reading = scratch_.reading;
+  for (Particle& p : particles_) p.pending.push_back(applied(p.offset));
+  while (pending_.size() > config_.map_delay_pings) integrate_oldest();
+}
+
+void Localiser::integrate_oldest() {
+  const PendingPing& ping = pending_.front();
+  scratch_.intensities = ping.ray.intensities;
+  scratch_.reading = ping.ray.reading;
   for (Particle& p : particles_) {
-    correct_geometry(raw_ray, s, applied(p.offset), scratch_);
+    correct_geometry(ping.ray, ping.state, p.pending.front(), scratch_);
+    p.pending.pop_front();
     stats_.cell_updates += integrate_(scratch_, p.map);
   }
-  map_empty_ = false;
+  pending_.pop_front();
+}
+
+void Localiser::flush() {
+  while (!pending_.empty()) integrate_oldest();
 }
 
 LocaliserEstimate Localiser::estimate(const PlacedRay& raw_ray, const pose::RovState& s,
@@ -271,8 +292,10 @@ LocaliserEstimate Localiser::on_ray(const PlacedRay& raw_ray, const pose::RovSta
     }
     if (weighed) {
       ++stats_.weighed;
-      if (effective_particles() <
-          config_.resample_threshold * static_cast<double>(particles_.size())) {
+      ++weighed_since_resampling_;
+      if (weighed_since_resampling_ >= config_.resample_min_pings &&
+          effective_particles() <
+              config_.resample_threshold * static_cast<double>(particles_.size())) {
         resample(particles_.size());
         resampled = true;
       }
@@ -305,6 +328,7 @@ void Localiser::set_particle_count(std::size_t n) {
   if (n == 0) {
     fallback_ = mean_offset();
     particles_.clear();
+    pending_.clear();
     return;
   }
   if (particles_.empty()) return;  // off stays off: there is no map left to localise against

@@ -35,7 +35,16 @@ std::string validate(const PingLikelihoodParams& p) {
   if (!(p.min_range_m >= 0.0 && p.min_range_m <= 1000.0)) {
     return fmt::format("min_range_m {} is not in 0..1000", p.min_range_m);
   }
+  if (!(p.no_return_range_m >= 0.0)) {
+    return fmt::format("no_return_range_m {} is not a distance", p.no_return_range_m);
+  }
   return validate(p.detection);
+}
+
+void follow_sensor_model(PingLikelihoodParams& params, const BeamModelParams& beam) {
+  params.detection = beam.fan.detection;
+  params.no_return_range_m = beam.shape == BeamShape::fan ? beam.fan.free_without_return_m
+                                                          : std::numeric_limits<double>::infinity();
 }
 
 namespace {

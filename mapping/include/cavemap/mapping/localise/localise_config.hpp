@@ -26,7 +26,18 @@ enum class MatchScans : std::uint8_t {
 
 struct LocaliseConfig {
   std::uint32_t particles = 100;
-  double resample_threshold = 0.5;  // resample when N_eff falls below this share of N
+  double resample_threshold = 0.5;  // resample when N_eff falls below this share of N ...
+  // ... and at least this many pings have weighed the particles since the last resampling. A
+  // ping constrains the pose along its beam only: resampled ping by ping, the particles are
+  // culled to what one direction says and regrown by the process noise; a scan's worth of
+  // pings (a turn of the head) lets the weights see every direction before any is culled.
+  std::uint32_t resample_min_pings = 0;
+  // A ping joins the particles' maps this many pings after it weighed them. Neighbouring pings of
+  // a scan overlap (a 3° beam stepped 1.8°): weighed against a map that holds the pings just
+  // before it, a ping agrees with whatever pose drew them, and the filter rewards a particle for
+  // agreeing with itself. Delayed by a turn of the head, a ping is weighed against the earlier
+  // scans only.
+  std::uint32_t map_delay_pings = 0;
   std::uint64_t seed = 1;
   // The correction's prior: each axis a first-order Gauss–Markov process whose stationary
   // sigma is the pose estimator's own (times sigma_scale, at least the floor) and whose

@@ -16,7 +16,9 @@
 //      is added to it; the log-likelihood, tempered, is added to the particle's log-weight;
 //   3. resample (systematic) when the effective number of particles falls below the threshold;
 //   4. update every particle's map with the ping at the particle's pose, through the map's own
-//      sensor model (the MapIntegrator the caller gives: the filter never sees the model);
+//      sensor model (the MapIntegrator the caller gives: the filter never sees the model), a
+//      configured number of pings later, so that a ping is weighed against the earlier scans
+//      and not against its own scan's neighbours;
 //   5. estimate: the weighted mean offset and its spread; the corrected ray is the raw one at
 //      that mean.
 //
@@ -28,6 +30,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <deque>
 #include <functional>
 #include <vector>
 
@@ -49,6 +52,9 @@ using MapIntegrator = std::function<std::uint64_t(const PlacedRay&, OctreeMap&)>
 struct Particle {
   OctreeMap map;
   PoseOffset offset;
+  // The offsets (motion included) of the pings weighed but not yet in `map`, oldest first: a
+  // ping joins the maps `map_delay_pings` pings later (localise_config.hpp).
+  std::deque<PoseOffset> pending;
   double log_weight = 0.0;  // since the last resampling
   double score = 0.0;       // the lineage's summed log-likelihood: which particle is "best"
 };
@@ -101,6 +107,10 @@ class Localiser {
   LocaliserEstimate predict_only(const PlacedRay& raw_ray, const pose::RovState& raw_state,
                                  PlacedRay* corrected = nullptr);
 
+  // Adds the pings still waiting for their delay (map_delay_pings) to every particle's map: at
+  // the end of a run, before a particle's map is read as the finished map.
+  void flush();
+
   // Fewer (or more) particles from now on, drawn from the current ones by their weights. 0
   // switches the filter off: from then on the correction is the last estimate, relaxing to
   // zero as its prior does (what the filter would predict without measurements).
@@ -131,6 +141,8 @@ class Localiser {
   [[nodiscard]] double effective_particles() const;
   void resample(std::size_t count);
   void integrate(const PlacedRay& raw_ray, const pose::RovState& s);
+  // Adds the oldest pending ping to every particle's map.
+  void integrate_oldest();
   LocaliserEstimate estimate(const PlacedRay& raw_ray, const pose::RovState& s,
                              PlacedRay* corrected) const;
 
@@ -141,7 +153,13 @@ class Localiser {
   std::vector<Particle> particles_;
   std::vector<double> weights_;  // scratch: normalised weights
   std::vector<double> log_likelihoods_;
-  PlacedRay scratch_;    // a particle's ray, bins copied once per ping
+  PlacedRay scratch_;  // a particle's ray, bins copied once per ping
+  // The pings weighed but not yet in the particles' maps (with their readings), oldest first.
+  struct PendingPing {
+    PlacedRay ray;
+    pose::RovState state;
+  };
+  std::deque<PendingPing> pending_;
   PoseOffset fallback_;  // the correction while there are no particles
   // The smoothed raw track (motion_smoothing_s) and its shift from the raw position now.
   Vec3 smooth1_, smooth2_, motion_shift_;
@@ -149,6 +167,7 @@ class Localiser {
   bool started_ = false;
   bool map_empty_ = true;
   std::int64_t last_t_ns_ = 0;
+  std::uint32_t weighed_since_resampling_ = 0;
   LocaliserStats stats_;
 };
 

@@ -21,8 +21,11 @@
 //   - a return where the map knows no surface: if the map holds the cell at r_m as water, the
 //     ping contradicts the map (ll = log ε); if it does not know the cell, the ping explains
 //     nothing either way (ll as if `unexplained_sigmas` σ off);
-//   - no return although the map has a surface in range: as if `unexplained_sigmas` σ off (walls
-//     seen obliquely or through a weak beam edge do not always answer);
+//   - no return although the map has a surface within `no_return_range_m`: as if
+//     `unexplained_sigmas` σ off (walls seen obliquely or through a weak beam edge do not always
+//     answer). Beyond that range a ping without a return says nothing, as the map's sensor model
+//     has it (the fan model carves only `free_without_return_m` of water for such a ping):
+//     weighing it against surfaces there would score evidence the map itself does not believe;
 //   - no return and no surface: ll = 0, a perfect agreement.
 // Cells before the return that the map holds as occupied are exactly what makes r_e < r_m: the
 // model says "the water before the return should be free" through the same term.
@@ -39,6 +42,7 @@
 #include <optional>
 #include <string>
 
+#include "cavemap/mapping/beam_model.hpp"
 #include "cavemap/mapping/cell_key.hpp"
 #include "cavemap/mapping/echo_detector.hpp"
 #include "cavemap/mapping/log_odds.hpp"
@@ -60,8 +64,16 @@ struct PingLikelihoodParams {
   // The echo detector's, for rays that do not carry their reading: the map's fan model's
   // (map.beam.fan.detection), set by whoever builds the filter, not a setting of its own.
   EchoDetectorParams detection;
+  // How far a ping without a return is evidence of water: the map's sensor model's, set with
+  // follow_sensor_model() like `detection` (infinity: the whole ping, the slice and laser models).
+  double no_return_range_m = std::numeric_limits<double>::infinity();
   friend bool operator==(const PingLikelihoodParams&, const PingLikelihoodParams&) = default;
 };
+
+// Takes what the map's sensor model decides about a ping (its echo detector, how far a ping
+// without a return is water) into the likelihood's parameters, so that the filter reads a ping
+// as the maps it is weighed against were built from it.
+void follow_sensor_model(PingLikelihoodParams& params, const BeamModelParams& beam);
 
 // Empty when usable, otherwise what is wrong.
 [[nodiscard]] std::string validate(const PingLikelihoodParams& params);
@@ -190,7 +202,7 @@ double PingLikelihood::log_likelihood(const PingMeasurement& m, const PlacedRay&
     if (key && map.get(*key) <= free_value_) return score(std::numeric_limits<double>::infinity());
     return score(params_.unexplained_sigmas);
   }
-  const auto r_e = first_surface(m, beam, map, m.end_m);
+  const auto r_e = first_surface(m, beam, map, std::min(m.end_m, params_.no_return_range_m));
   return r_e ? score(params_.unexplained_sigmas) : 0.0;
 }
 
