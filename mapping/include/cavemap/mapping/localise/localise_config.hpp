@@ -45,7 +45,11 @@ struct LocaliseConfig {
   // follows fast estimator errors (a tether's) but lets the particles spread faster.
   double horizontal_tau_s = 60.0;
   double vertical_tau_s = 60.0;
-  double heading_tau_s = 120.0;
+  // The compass's error is a slowly changing bias (deviation with heading and place), not noise:
+  // over a scan its change is a small part of its sigma. A short time lets the heading offset
+  // random-walk by its whole sigma every few scans, and ten particles wandered 2.5° (pool) to
+  // 5° (cave) RMS against a compass good to 0.2° (docs/localisation.md, "Figures").
+  double heading_tau_s = 3600.0;
   // The ROV's motion between pings is the pose estimator's, smoothed over about this long
   // (Brown's double exponential smoothing, which follows a steady motion without lag): a
   // tether's fast errors are not the ROV moving. 0: the raw motion.
