@@ -26,7 +26,18 @@ enum class MatchScans : std::uint8_t {
 
 struct LocaliseConfig {
   std::uint32_t particles = 100;
-  double resample_threshold = 0.5;  // resample when N_eff falls below this share of N
+  double resample_threshold = 0.5;  // resample when N_eff falls below this share of N ...
+  // ... and at least this many pings have weighed the particles since the last resampling. A
+  // ping constrains the pose along its beam only: resampled ping by ping, the particles are
+  // culled to what one direction says and regrown by the process noise; a scan's worth of
+  // pings (a turn of the head) lets the weights see every direction before any is culled.
+  std::uint32_t resample_min_pings = 0;
+  // A ping joins the particles' maps this many pings after it weighed them. Neighbouring pings of
+  // a scan overlap (a 3° beam stepped 1.8°): weighed against a map that holds the pings just
+  // before it, a ping agrees with whatever pose drew them, and the filter rewards a particle for
+  // agreeing with itself. Delayed by a turn of the head, a ping is weighed against the earlier
+  // scans only.
+  std::uint32_t map_delay_pings = 0;
   std::uint64_t seed = 1;
   // The correction's prior: each axis a first-order Gauss–Markov process whose stationary
   // sigma is the pose estimator's own (times sigma_scale, at least the floor) and whose
@@ -34,7 +45,11 @@ struct LocaliseConfig {
   // follows fast estimator errors (a tether's) but lets the particles spread faster.
   double horizontal_tau_s = 60.0;
   double vertical_tau_s = 60.0;
-  double heading_tau_s = 120.0;
+  // The compass's error is a slowly changing bias (deviation with heading and place), not noise:
+  // over a scan its change is a small part of its sigma. A short time lets the heading offset
+  // random-walk by its whole sigma every few scans, and ten particles wandered 2.5° (pool) to
+  // 5° (cave) RMS against a compass good to 0.2° (docs/localisation.md, "Figures").
+  double heading_tau_s = 3600.0;
   // The ROV's motion between pings is the pose estimator's, smoothed over about this long
   // (Brown's double exponential smoothing, which follows a steady motion without lag): a
   // tether's fast errors are not the ROV moving. 0: the raw motion.
