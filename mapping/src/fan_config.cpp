@@ -41,6 +41,9 @@ FanParams parse_fan_params(protocol::ConfigNode& node) {
   f.confident_p = node.get_double("confident_p", f.confident_p, 0.51, 1.0);
   f.prior_exponent = node.get_double("prior_exponent", f.prior_exponent, 0.0, 16.0);
   f.arc_half_depth_m = node.get_double("arc_half_depth_m", f.arc_half_depth_m, 0.0, 5.0);
+  f.arc_offset_m = node.get_double("arc_offset_m", f.arc_offset_m, -1.0, 1.0);
+  f.unsupported_share = node.get_double("unsupported_share", f.unsupported_share, 0.0, 1.0);
+  f.support_depth_m = node.get_double("support_depth_m", f.support_depth_m, 0.0, 5.0);
   f.free_margin_bins =
       static_cast<int>(node.get_int("free_margin_bins", f.free_margin_bins, 0, 16));
   f.free_without_return_m =

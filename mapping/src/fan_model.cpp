@@ -130,6 +130,15 @@ std::string validate(const FanParams& p) {
   if (!(p.arc_half_depth_m >= 0.0 && p.arc_half_depth_m <= 5.0)) {
     return fmt::format("fan arc_half_depth_m {} is not in 0..5", p.arc_half_depth_m);
   }
+  if (!(p.arc_offset_m >= -1.0 && p.arc_offset_m <= 1.0)) {
+    return fmt::format("fan arc_offset_m {} is not in -1..1", p.arc_offset_m);
+  }
+  if (!(p.unsupported_share >= 0.0 && p.unsupported_share <= 1.0)) {
+    return fmt::format("fan unsupported_share {} is not in 0..1", p.unsupported_share);
+  }
+  if (!(p.support_depth_m >= 0.0 && p.support_depth_m <= 5.0)) {
+    return fmt::format("fan support_depth_m {} is not in 0..5", p.support_depth_m);
+  }
   if (p.free_margin_bins < 0 || p.free_margin_bins > 16) {
     return fmt::format("fan free_margin_bins {} is not in 0..16", p.free_margin_bins);
   }
@@ -337,6 +346,20 @@ std::uint32_t FanModel::trace(const Geometry& g, const void* map, Reader read) {
     }
   }
 
+  // Whether the map holds the cell support_depth_m before the arc, along `dir` (on its mirror
+  // image above the surface), as water: a direction whose path ends in cells no ping saw as
+  // water (under the floor, inside the rock) is an unlikely way for the echo to have come.
+  const double support_range = g.r_arc0 - params_.support_depth_m;
+  const auto water_in_front = [&](Vec3 dir) {
+    if (params_.unsupported_share >= 1.0 || !(support_range > 0.0)) return true;
+    Vec3 q = g.o + dir * support_range;
+    if (mirror && q.z > g.surface_z) q.z = 2.0 * g.surface_z - q.z;
+    const double inv = 1.0 / resolution_;
+    const CellKey key{static_cast<std::int32_t>(std::floor(q.x * inv)),
+                      static_cast<std::int32_t>(std::floor(q.y * inv)),
+                      static_cast<std::int32_t>(std::floor(q.z * inv))};
+    return read(map, key) < kUnknownCell;
+  };
   // The arc: every fine direction within the occupied in-plane band that reaches it.
   if (g.r_arc0 < g.r_end) {
     for (int cb = 0; cb < nb; ++cb) {
@@ -345,8 +368,10 @@ std::uint32_t FanModel::trace(const Geometry& g, const void* map, Reader read) {
       for (int ca = 0; ca < na; ++ca) {
         const double theta = theta_of(ca);
         if (std::abs(theta) > occupied_half_a || blocked_at(cb, ca) <= g.r_arc0) continue;
-        const auto density = static_cast<float>(pattern_b * two_way(theta, wa));
-        follow(direction(theta, psi), g.r_arc0, g.r_arc1, [&](CellKey key, double, double) {
+        auto density = static_cast<float>(pattern_b * two_way(theta, wa));
+        const Vec3 dir = direction(theta, psi);
+        if (!water_in_front(dir)) density *= static_cast<float>(params_.unsupported_share);
+        follow(dir, g.r_arc0, g.r_arc1, [&](CellKey key, double, double) {
           const bool confident = read(map, key) >= confident_value_;
           // A wall the map is sure of is the return's likeliest reflector, and nothing lies
           // behind it; the water surface itself is not a wall.
@@ -390,7 +415,7 @@ bool FanModel::plan(const PlacedRay& ray, const void* map, Reader read, FanPingS
   if (reading.first) {
     const EchoReturn& r = *reading.first;
     const double half = std::max(params_.arc_half_depth_m, 0.5 * bin);
-    const double centre = r.centroid_bin * bin;
+    const double centre = r.centroid_bin * bin + params_.arc_offset_m;
     g.r_arc0 = centre - half;
     g.r_arc1 = centre + half;
     g.r_free_end = std::max(g.r_near, (r.first_bin - params_.free_margin_bins) * bin);

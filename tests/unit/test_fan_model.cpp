@@ -8,7 +8,7 @@
 //   a return of peak 150 counts: p = 0.55 + (150 − 60)/(160 − 60) · (0.92 − 0.55) = 0.883,
 //                                                 logit(0.883) · 32 = 64.7 → 65 steps
 //   peak 200 (beyond strong_return_counts), p = 0.92: 78.1 → 78; peak 60 (the floor), 0.55: 6
-//   first_observation_p 0.30:                    logit(0.30) · 32 = −27.1 → −27 steps
+//   first_observation_p 0.33:                    logit(0.33) · 32 = −22.7 → −23 steps
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -18,6 +18,7 @@
 #include <limits>
 #include <map>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <set>
 #include <stdexcept>
 #include <vector>
@@ -94,7 +95,8 @@ TEST(FanModel, AWallTenMetresAheadIsWaterBeforeItWallAtItAndNothingBehind) {
   TestMap map;
   FanPingStats st;
   // The wall's leading edge at bin 100 (10.0 m), its centre of power 10.05 m: free space
-  // from the near field (0.8 m) to one bin before it (9.9 m), the arc over 10.0 .. 10.1 m.
+  // from the near field (0.8 m) to one bin before it (9.9 m), the arc over 9.95 .. 10.05 m
+  // (arc_offset_m −0.05 from the centre of power, ± arc_half_depth_m 0.05).
   const std::uint64_t n = model.integrate_into(ray_with(reading_with_return(100, 150)), map, &st);
   ASSERT_GT(n, 0u);
   EXPECT_EQ(n, map.updates.size());
@@ -109,8 +111,8 @@ TEST(FanModel, AWallTenMetresAheadIsWaterBeforeItWallAtItAndNothingBehind) {
     ASSERT_NE(d, 0);
     const Vec3 c = centre(k) - kHead;
     const double range = norm(c);
-    // Nothing behind the arc (10.1 m, plus half a cell diagonal), and nothing in the near field.
-    EXPECT_LE(range, 10.1 + 0.087);
+    // Nothing behind the arc (10.05 m, plus half a cell diagonal), nor in the near field.
+    EXPECT_LE(range, 10.05 + 0.087);
     EXPECT_GE(range, 0.8 - 0.087);
     if (d < 0) {
       ++free_cells;
@@ -122,10 +124,10 @@ TEST(FanModel, AWallTenMetresAheadIsWaterBeforeItWallAtItAndNothingBehind) {
       EXPECT_LE(std::abs(c.y), range * std::tan(1.5 * kDeg) + 0.051) << k.x << " " << k.y;
     } else {
       ++occupied_cells;
-      // The arc: 10.0 .. 10.1 m, over ±10° out of plane and ±0.9° in plane.
-      EXPECT_GE(range, 10.0 - 0.087);
-      EXPECT_LE(std::abs(c.z), 10.1 * std::sin(10.0 * kDeg) + 0.051) << k.z;
-      EXPECT_LE(std::abs(c.y), 10.1 * std::sin(0.9 * kDeg) + 0.051) << k.y;
+      // The arc: 9.95 .. 10.05 m, over ±10° out of plane and ±0.9° in plane.
+      EXPECT_GE(range, 9.95 - 0.087);
+      EXPECT_LE(std::abs(c.z), 10.05 * std::sin(10.0 * kDeg) + 0.051) << k.z;
+      EXPECT_LE(std::abs(c.y), 10.05 * std::sin(0.9 * kDeg) + 0.051) << k.y;
     }
   }
   EXPECT_EQ(st.free_cells, free_cells);
@@ -258,9 +260,10 @@ TEST(FanModel, ItsOwnDetectorLearns64PingsThenPlacesTheWall) {
     EXPECT_TRUE(st.has_return);
   }
   EXPECT_EQ(model.detector().pings_learnt(), 65u);
-  // Two equal bins 100 and 101: the centre of power at 10.1 m, free space to 9.9 m.
+  // Two equal bins 100 and 101: the centre of power at 10.1 m, the arc 10.0 .. 10.1 m, free
+  // space to 9.9 m.
   EXPECT_LT(map.get({50, 0, -51}), kUnknownCell);
-  EXPECT_GT(map.get({101, 0, -51}), kUnknownCell);
+  EXPECT_GT(map.get({100, 0, -51}), kUnknownCell);
   EXPECT_EQ(map.get({105, 0, -51}), kUnknownCell);
 }
 
@@ -335,6 +338,56 @@ TEST(FanModel, TheMapsBeliefSharesTheReturnAmongTheArcsCells) {
   FanModel model0(flat, {}, kRes);
   model0.integrate_into(ray_with(reading_with_return(100, 150)), same);
   EXPECT_EQ(largest_delta_at(model0, -42), largest_delta_at(model0, -60));
+}
+
+TEST(FanModel, DirectionsWhosePathEndsInKnownWaterGetTheLargerShare) {
+  // Other pings carved the water 0.3 m before the arc 5° above the plane (support_depth_m):
+  // that way the echo can have come. 5° below the path ends in cells no ping saw (under a floor,
+  // in the rock): the same beam pattern, unsupported_share 0.4 of its weight. The arc cells
+  // themselves are unknown on both sides.
+  const auto shares = [](double unsupported_share) {
+    FanParams p = no_prior();
+    p.unsupported_share = unsupported_share;
+    FanModel model(p, {}, kRes);
+    TestMap map;
+    const LogOddsScale s;
+    // 9.65 m along 5° up and down: x 96, z −5.05 ± 0.84 m.
+    for (int y = -1; y <= 1; ++y) {
+      for (int x = 95; x <= 97; ++x) {
+        for (int z = -44; z <= -42; ++z) map.set({x, y, z}, s.value_for(0.3));
+      }
+    }
+    model.integrate_into(ray_with(reading_with_return(100, 150)), map);
+    return std::pair{largest_delta_at(model, -43), largest_delta_at(model, -59)};
+  };
+  const auto [above, below] = shares(0.4);
+  EXPECT_GT(below, 0);
+  EXPECT_GT(above, below + 5);
+  // Off (every direction alike), the pattern alone decides: the same on both sides.
+  const auto [above1, below1] = shares(1.0);
+  EXPECT_EQ(above1, below1);
+  EXPECT_GT(below1, below);
+}
+
+TEST(FanModel, TheArcLiesHalfAPulseBeforeTheCentreOfPower) {
+  // The centre of power at 10.08 m: the arc (arc_offset_m −0.05, ± 0.05) spans 9.98 .. 10.08 m,
+  // cells x = 99 and 100 on the axis; with no offset 10.03 .. 10.13 m, cells 100 and 101.
+  const auto axis_cells = [](std::optional<double> offset) {
+    FanParams p = no_prior();
+    if (offset) p.arc_offset_m = *offset;
+    FanModel model(p, {}, kRes);
+    TestMap map;
+    PingReading r = reading_with_return(100, 150);
+    r.first->centroid_bin = 100.8;
+    model.integrate_into(ray_with(r), map);
+    std::set<int> xs;
+    for (const auto& c : model.last_arc()) {
+      if (c.key.z == -51 && c.key.y == 0 && c.delta > 0) xs.insert(c.key.x);
+    }
+    return xs;
+  };
+  EXPECT_EQ(axis_cells(std::nullopt), (std::set<int>{99, 100}));
+  EXPECT_EQ(axis_cells(0.0), (std::set<int>{100, 101}));
 }
 
 TEST(FanModel, AConfidentWallOnTheArcTakesTheFullUpdate) {
@@ -468,7 +521,7 @@ TEST(FanModel, TheWaterSurfaceIsAMirror) {
 TEST(FanModel, TwoMapsJudgeByThePriorAndWriteTheTarget) {
   // The refinement pass: the first pass's map (a known wall 5 m ahead) judges the ping, an
   // empty map receives it.
-  FanModel model({}, {}, kRes);  // first_observation_p 0.30
+  FanModel model({}, {}, kRes);  // first_observation_p 0.33
   TestMap prior, target;
   known_wall(prior, 50);
   const auto prior_before = prior.cells;
@@ -480,11 +533,11 @@ TEST(FanModel, TwoMapsJudgeByThePriorAndWriteTheTarget) {
     EXPECT_LT(k.x, 50);
     EXPECT_LT(d, 0);
   }
-  // The target's cells were unknown: each started from first_observation_p (−27 steps) and
+  // The target's cells were unknown: each started from first_observation_p (−23 steps) and
   // took at most free_p's −13.
   for (const auto& [k, v] : target.cells) {
-    EXPECT_LE(v, 128 - 27 - 1);
-    EXPECT_GE(v, 128 - 27 - 13);
+    EXPECT_LE(v, 128 - 23 - 1);
+    EXPECT_GE(v, 128 - 23 - 13);
   }
   // The facade does the same.
   BeamModelParams bp;
@@ -562,6 +615,9 @@ TEST(FanModel, ValidateNamesEachBadParameter) {
       {[](auto& p) { p.prior_exponent = 16.5; }, "prior_exponent"},
       {[](auto& p) { p.arc_half_depth_m = -0.01; }, "arc_half_depth_m"},
       {[](auto& p) { p.arc_half_depth_m = 5.5; }, "arc_half_depth_m"},
+      {[](auto& p) { p.arc_offset_m = 1.5; }, "arc_offset_m"},
+      {[](auto& p) { p.unsupported_share = -0.1; }, "unsupported_share"},
+      {[](auto& p) { p.support_depth_m = 6.0; }, "support_depth_m"},
       {[](auto& p) { p.free_margin_bins = -1; }, "free_margin_bins"},
       {[](auto& p) { p.free_margin_bins = 17; }, "free_margin_bins"},
       {[](auto& p) { p.free_without_return_m = -1.0; }, "free_without_return_m"},
@@ -612,6 +668,9 @@ TEST(FanConfig, EveryKeyIsReadAndMissingOnesKeepTheDefaults) {
                   {"confident_p", 0.85},
                   {"prior_exponent", 1.5},
                   {"arc_half_depth_m", 0.08},
+                  {"arc_offset_m", -0.02},
+                  {"unsupported_share", 0.6},
+                  {"support_depth_m", 0.5},
                   {"free_margin_bins", 2},
                   {"free_without_return_m", 5.0},
                   {"max_range_m", 40.0},
@@ -641,6 +700,9 @@ TEST(FanConfig, EveryKeyIsReadAndMissingOnesKeepTheDefaults) {
   EXPECT_EQ(f.prior_exponent, 1.5);
   EXPECT_EQ(f.free_without_return_m, 5.0);
   EXPECT_EQ(f.arc_half_depth_m, 0.08);
+  EXPECT_EQ(f.arc_offset_m, -0.02);
+  EXPECT_EQ(f.unsupported_share, 0.6);
+  EXPECT_EQ(f.support_depth_m, 0.5);
   EXPECT_EQ(f.free_margin_bins, 2);
   EXPECT_EQ(f.max_range_m, 40.0);
   EXPECT_EQ(f.surface_margin_m, 0.3);
@@ -671,6 +733,9 @@ TEST(FanConfig, ABadValueIsRefusedNamingItsKey) {
       {{{"confident_p", 0.5}}, "map.beam.fan.confident_p"},
       {{{"prior_exponent", 17.0}}, "map.beam.fan.prior_exponent"},
       {{{"arc_half_depth_m", 6.0}}, "map.beam.fan.arc_half_depth_m"},
+      {{{"arc_offset_m", -1.5}}, "map.beam.fan.arc_offset_m"},
+      {{{"unsupported_share", 1.5}}, "map.beam.fan.unsupported_share"},
+      {{{"support_depth_m", -0.1}}, "map.beam.fan.support_depth_m"},
       {{{"free_margin_bins", 17}}, "map.beam.fan.free_margin_bins"},
       {{{"free_margin_bins", 1.5}}, "map.beam.fan.free_margin_bins"},
       {{{"free_without_return_m", -1.0}}, "map.beam.fan.free_without_return_m"},

@@ -18,6 +18,9 @@
 //    walls get much. A cell with share w has its odds multiplied by 1 + (λ − 1)·w, λ the odds of
 //    a return of that strength being a wall (return_p at the detection floor rising to
 //    strong_return_p at strong_return_counts);
+//  - a direction of the arc whose path does not end in known water (support_depth_m before the
+//    arc, a cell other pings carved free) has its share scaled by unsupported_share: the part of
+//    the fan under the floor or inside the rock is an unlikely way for the echo to have come;
 //  - a cell observed for the first time starts from first_observation_p: most of a cave is
 //    water, so one weak return does not make a wall of a cell no ping saw before;
 //  - a direction stops at the first cell the map already holds as confidently occupied, from the
@@ -57,11 +60,21 @@ struct FanParams {
   double return_p = 0.55;                   // a return at the detection floor is this likely a wall
   double strong_return_p = 0.92;            // ... rising to this at strong_return_counts
   double strong_return_counts = 160.0;
-  double first_observation_p = 0.30;  // a cell's belief before its first observation
+  double first_observation_p = 0.33;  // a cell's belief before its first observation
   double confident_p = 0.80;          // a cell this likely occupied stops a direction
   double prior_exponent = 2.0;        // how strongly the map's belief shapes the shares
-  // The arc lies at the return's centre of power, ± this many metres (at least half a bin).
+  // The arc lies at the return's centre of power plus arc_offset_m, ± arc_half_depth_m (at
+  // least half a bin). The off-axis part of the fan meets a wall facing the head later than the
+  // axis, so the centre of power lies a little behind the nearest reflector: about half a
+  // pulse length (the Micron's is 0.11 m) nearer puts the arc on it.
   double arc_half_depth_m = 0.05;
+  double arc_offset_m = -0.05;
+  // A direction of the arc whose path, support_depth_m before the arc, is not in a cell the map
+  // holds as water gets this share of the beam pattern's weight (1: every direction alike).
+  // Where other pings carved the water the echo can have come from, the evidence goes there;
+  // the path under the floor of a landed head, into rock no ping can carve, gets less.
+  double unsupported_share = 0.4;
+  double support_depth_m = 0.3;
   int free_margin_bins = 1;  // free space stops this many bins before the return
   // A ping without a return carves free space only this far: a wall met at grazing incidence
   // can echo below the threshold, and free space carried to the end of the ping would cut
