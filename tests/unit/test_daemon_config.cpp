@@ -8,6 +8,7 @@
 #include <nlohmann/json.hpp>
 
 #include "cavemap/daemon/config.hpp"
+#include "cavemap/mapping/fan_config.hpp"
 #include "cavemap/mapping/localise/localise_config.hpp"
 #include "cavemap/protocol/common/config_reader.hpp"
 #include "test_support.hpp"
@@ -31,6 +32,16 @@ TEST(DaemonConfig, SampleConfigParsesAsIs) {
   EXPECT_EQ(c->devices[0].name, "sonar");
   EXPECT_EQ(c->devices[3].name, "gps");
   EXPECT_TRUE(c->source.is_object());
+  // The sample shows the fan model's keys at their defaults.
+  {
+    const nlohmann::json& fan = c->source.at("map").at("beam").at("fan");
+    protocol::ConfigNode node(fan, "map.beam.fan");
+    EXPECT_EQ(mapping::parse_fan_params(node), mapping::FanParams{});
+    for (const char* key : {"arc_offset_m", "unsupported_share", "support_depth_m",
+                            "first_observation_p", "arc_half_depth_m"}) {
+      EXPECT_TRUE(fan.contains(key)) << "map.beam.fan." << key << " is not in the sample";
+    }
+  }
   // The sample shows the localisation's every key at its default.
   const nlohmann::json& shown = c->source.at("localise");
   protocol::ConfigNode node(shown, "localise");
