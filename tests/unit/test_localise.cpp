@@ -93,6 +93,10 @@ MapConfig scene_map_config() {
   MapConfig c;
   // No background to learn: the scene's is flat and known.
   c.beam.fan.detection.adaptive = false;
+  // The likelihood (ping_likelihood.cpp) reads a ping's wall at its centre of power; the maps
+  // the filter is tested against put the arc there too. With the fan model's default offset
+  // (half a pulse nearer) the two disagree by 5 cm, which these tests' margins do not hold.
+  c.beam.fan.arc_offset_m = 0.0;
   return c;
 }
 
