@@ -6,6 +6,7 @@ option(CAVEMAP_BUILD_TESTS "Build the test suite" ${PROJECT_IS_TOP_LEVEL})
 option(CAVEMAP_BUILD_BENCHMARKS "Build cavemap-bench (CI only runs it on a tiny input)" ON)
 option(CAVEMAP_BUILD_FUZZERS "Build libFuzzer targets (needs clang)" OFF)
 option(CAVEMAP_WERROR "Treat warnings as errors" ON)
+option(CAVEMAP_UNITY_BUILD "Compile each cavemap target in batches of sources (docs/testing.md)" ON)
 set(CAVEMAP_SANITIZE "" CACHE STRING "Sanitizers for every cavemap target: '' | address,undefined | thread")
 
 if(CAVEMAP_BUILD_FUZZERS AND NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")

@@ -39,7 +39,24 @@ endfunction()
 # view of local variables.
 set(CAVEMAP_DEBUG_INFO "-g1" CACHE STRING "debug information flag for Debug and RelWithDebInfo")
 
+# Unity (jumbo) build: each target's sources are compiled in batches, one translation unit per
+# batch, so the headers every file includes (Asio, spdlog, fmt, json, gtest) are parsed and their
+# templates instantiated once per batch instead of once per file. The build is mostly that work
+# (docs/testing.md, "CI and its time"). For quick incremental edits, where one changed file would
+# recompile its whole batch, configure with -DCAVEMAP_UNITY_BUILD=OFF.
+set(CAVEMAP_UNITY_BATCH_SIZE 16 CACHE STRING "sources per translation unit in the unity build")
+
 function(cavemap_target_defaults target)
+  if(CAVEMAP_UNITY_BUILD)
+    set_target_properties(${target} PROPERTIES UNITY_BUILD ON
+      UNITY_BUILD_BATCH_SIZE ${CAVEMAP_UNITY_BATCH_SIZE})
+    if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+      # g++ takes every file but the one it compiles for a header, and warns when a class there
+      # has a member of a type from an anonymous namespace (a pimpl's Impl holding the file's
+      # private types): in a batch, every source but the first is such a "header".
+      target_compile_options(${target} PRIVATE -Wno-subobject-linkage)
+    endif()
+  endif()
   target_compile_features(${target} PUBLIC cxx_std_20)
   # After CMake's own -g in the command line: the last -g level wins.
   target_compile_options(${target} PRIVATE

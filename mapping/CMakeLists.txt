@@ -46,5 +46,3 @@ target_include_directories(cavemap_mapping PUBLIC
 target_link_libraries(cavemap_mapping PUBLIC cavemap::protocol PRIVATE PkgConfig::GEOGRAPHICLIB)
 target_link_libraries(cavemap_mapping PRIVATE ZLIB::ZLIB)  # map file checksums and deflate
 cavemap_target_defaults(cavemap_mapping)
-# Its log-rate constants repeat the estimator's names: compiled on its own in a unity build.
-set_source_files_properties(src/pose/pose_pipeline.cpp PROPERTIES SKIP_UNITY_BUILD_INCLUSION ON)

@@ -10,6 +10,7 @@
 
 #include <fmt/format.h>
 
+#include "cavemap/daemon/storage_guard.hpp"
 #include "cavemap/drivers/clock.hpp"
 #include "cavemap/protocol/acqlog/channel_layout.hpp"
 #include "cavemap/protocol/acqlog/record_schemas.hpp"
@@ -28,10 +29,6 @@ std::string utc_stamp(std::int64_t utc_ns, bool compact) {
   char buf[32];
   std::strftime(buf, sizeof buf, compact ? "%Y%m%dT%H%M%SZ" : "%Y-%m-%dT%H:%M:%SZ", &tm);
   return buf;
-}
-
-std::string mib(std::uint64_t bytes) {
-  return fmt::format("{:.1f} MiB", static_cast<double>(bytes) / (1 << 20));
 }
 
 std::error_code write_all(int fd, protocol::Bytes data, std::uint64_t& written) {
@@ -454,22 +451,23 @@ void LogFileWriter::remind(Clock::time_point now) {
 }
 
 void LogFileWriter::describe_stop(Clock::time_point now) {
-  const std::string free =
-      snap_.free_bytes ? fmt::format("{} free", mib(*snap_.free_bytes)) : "free space unknown";
+  const std::string free = snap_.free_bytes ? fmt::format("{} free", format_mib(*snap_.free_bytes))
+                                            : "free space unknown";
   const auto wait = std::chrono::duration_cast<std::chrono::milliseconds>(
       std::max(next_retry_ - now, Clock::duration::zero()));
   if (snap_.state == LogState::fault) {
     snap_.fault =
         snap_.out_of_space
             ? fmt::format("LOGGING STOPPED: {}: {}; {}; resumes when {} are free", stop_what_,
-                          std::strerror(stop_errno_), free, mib(resume_free_bytes()))
+                          std::strerror(stop_errno_), free, format_mib(resume_free_bytes()))
             : fmt::format("LOGGING STOPPED: {}: {}; {}; next try in {} ms", stop_what_,
                           std::strerror(stop_errno_), free, wait.count());
   } else if (snap_.state == LogState::paused) {
     snap_.fault = fmt::format(
         "LOGGING PAUSED: only {} for {} (min_free_mb is {}); resumes when {} "
         "are free",
-        free, options_.directory.string(), mib(options_.min_free_bytes), mib(resume_free_bytes()));
+        free, options_.directory.string(), format_mib(options_.min_free_bytes),
+        format_mib(resume_free_bytes()));
   }
 }
 
@@ -484,7 +482,7 @@ bool LogFileWriter::close_file(const std::string& reason) {
   fd_ = -1;
   writer_.reset();
   previous_file_ = snap_.file;
-  log_->info("acquisition log: closed {} ({}, {})", snap_.file, mib(durable_size_), reason);
+  log_->info("acquisition log: closed {} ({}, {})", snap_.file, format_mib(durable_size_), reason);
   snap_.file.clear();
   return true;
 }
@@ -525,21 +523,23 @@ void LogFileWriter::check_space(Clock::time_point now) {
   if (free < options_.low_space_warn_bytes) {
     // The figure stays current; the journal and the log hear of it once.
     const bool first = snap_.warning.empty();
-    snap_.warning = fmt::format("low disk space: {} free for {} (warning below {})", mib(free),
-                                options_.directory.string(), mib(options_.low_space_warn_bytes));
+    snap_.warning =
+        fmt::format("low disk space: {} free for {} (warning below {})", format_mib(free),
+                    options_.directory.string(), format_mib(options_.low_space_warn_bytes));
     if (first) {
       log_->warn("acquisition log: {}", snap_.warning);
       write_event({{"type", "log_low_space"}, {"message", snap_.warning}, {"free_bytes", free}});
     }
   } else if (!snap_.warning.empty()) {
-    log_->info("acquisition log: disk space is back ({} free)", mib(free));
+    log_->info("acquisition log: disk space is back ({} free)", format_mib(free));
     snap_.warning.clear();
   }
   if (options_.min_free_bytes > 0 && free < options_.min_free_bytes &&
       (snap_.state == LogState::recording || snap_.state == LogState::starting)) {
     // Stop while there is still room for a clean end: the file gets its summary.
-    const std::string why = fmt::format("only {} free for {} (min_free_mb is {})", mib(free),
-                                        options_.directory.string(), mib(options_.min_free_bytes));
+    const std::string why =
+        fmt::format("only {} free for {} (min_free_mb is {})", format_mib(free),
+                    options_.directory.string(), format_mib(options_.min_free_bytes));
     if (close_file("paused: " + why) || snap_.state != LogState::fault) {
       begin_outage("paused: " + why, now);
       snap_.state = LogState::paused;
@@ -555,7 +555,7 @@ void LogFileWriter::tick(Clock::time_point now) {
   if (now >= next_space_check_) check_space(now);
   if (snap_.state == LogState::recording && writer_) {
     if (writer_->position() >= options_.rotate_bytes) {
-      rotate(fmt::format("rotation at {}", mib(writer_->position())), now);
+      rotate(fmt::format("rotation at {}", format_mib(writer_->position())), now);
     } else if (now - opened_at_ >= options_.rotate_interval) {
       rotate(fmt::format("rotation after {} s", options_.rotate_interval.count()), now);
     }

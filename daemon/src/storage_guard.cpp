@@ -21,11 +21,11 @@ std::optional<dev_t> device_of(const std::filesystem::path& p) {
   return st.st_dev;
 }
 
-std::string mib(std::uint64_t bytes) {
+}  // namespace
+
+std::string format_mib(std::uint64_t bytes) {
   return fmt::format("{:.1f} MiB", static_cast<double>(bytes) / (1 << 20));
 }
-
-}  // namespace
 
 StorageGuard::StorageGuard(std::filesystem::path state_dir, std::filesystem::path log_dir,
                            std::uint64_t min_free_bytes)
@@ -58,8 +58,8 @@ std::optional<std::string> StorageGuard::refuse(std::uint64_t bytes) const {
     return fmt::format(
         "not written: {} would leave {} free on {}, less than the {} the "
         "acquisition log keeps (acquisition_log.min_free_mb)",
-        mib(bytes), mib(free > bytes ? free - bytes : 0), state_dir_.string(),
-        mib(min_free_bytes_));
+        format_mib(bytes), format_mib(free > bytes ? free - bytes : 0), state_dir_.string(),
+        format_mib(min_free_bytes_));
   }
   return std::nullopt;
 }

@@ -13,7 +13,7 @@
 namespace cavemap::mapping {
 namespace {
 
-constexpr double kDeg = std::numbers::pi / 180.0;
+constexpr double kRadPerDegree = std::numbers::pi / 180.0;
 constexpr int kPatternLevels = 16;
 constexpr std::size_t kBrickSlots = 8192;  // open addressing; a ping touches a few hundred
 constexpr double kInf = std::numeric_limits<double>::infinity();
@@ -208,10 +208,10 @@ void FanModel::clear_scratch() {
 }
 
 std::uint32_t FanModel::trace(const Geometry& g, const void* map, Reader read) {
-  const double half_a = 0.5 * params_.in_plane_width_deg * kDeg;
-  const double half_b = 0.5 * params_.out_of_plane_width_deg * kDeg;
-  const double wa = params_.in_plane_width_deg * kDeg;
-  const double wb = params_.out_of_plane_width_deg * kDeg;
+  const double half_a = 0.5 * params_.in_plane_width_deg * kRadPerDegree;
+  const double half_b = 0.5 * params_.out_of_plane_width_deg * kRadPerDegree;
+  const double wa = params_.in_plane_width_deg * kRadPerDegree;
+  const double wb = params_.out_of_plane_width_deg * kRadPerDegree;
   // The finest directions are no more than 0.9 cells apart at the end of the trace: the arc and
   // the free space's far part use all of them; nearer octaves of range every 2nd, 4th, ...
   const double fine = 0.9 * resolution_ / g.r_end;
@@ -219,8 +219,8 @@ std::uint32_t FanModel::trace(const Geometry& g, const void* map, Reader read) {
   const int nb = std::max(1, static_cast<int>(std::ceil(2.0 * half_b / fine)));
   block_range_.assign(static_cast<std::size_t>(na) * static_cast<std::size_t>(nb), kInf);
   const double step_a = 2.0 * half_a / na, step_b = 2.0 * half_b / nb;
-  const double occupied_half_a = params_.occupied_in_plane_half_deg * kDeg;
-  const double free_half = params_.free_half_width_deg * kDeg;
+  const double occupied_half_a = params_.occupied_in_plane_half_deg * kRadPerDegree;
+  const double free_half = params_.free_half_width_deg * kRadPerDegree;
   const bool mirror = params_.mirror_surface && std::isfinite(g.surface_z);
   const auto blocked_at = [&](int row, int col) -> double& {
     return block_range_[static_cast<std::size_t>(row) * static_cast<std::size_t>(na) +

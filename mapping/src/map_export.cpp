@@ -16,8 +16,8 @@
 namespace cavemap::mapping {
 namespace {
 
-using G = MapSnapshot::Geometry;
-using View = BrickView<MapSnapshot::kBrickLog2>;
+using SnapshotGeometry = MapSnapshot::Geometry;
+using SnapshotBrick = BrickView<MapSnapshot::kBrickLog2>;
 
 // OctoMap's tree depth and key offset (docs/method.md, "OctoMap's lattice and files": key =
 // floor(coord/res) + 32768).
@@ -28,9 +28,9 @@ template <class F>
 void for_each_known_cell(const MapSnapshot& map, const ExportProgress& progress, F&& f) {
   const std::uint64_t total = map.stats().bricks;
   std::uint64_t done = 0;
-  map.for_each_brick([&](const View& b) {
-    for (int i = 0; i < G::kCells; ++i) {
-      if (b.cells[i] != kUnknownCell) f(G::cell_at(b.key, i), b.cells[i]);
+  map.for_each_brick([&](const SnapshotBrick& b) {
+    for (int i = 0; i < SnapshotGeometry::kCells; ++i) {
+      if (b.cells[i] != kUnknownCell) f(SnapshotGeometry::cell_at(b.key, i), b.cells[i]);
     }
     ++done;
     // Every 256 bricks: often enough for a bar, rarely enough to cost nothing.

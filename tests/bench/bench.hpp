@@ -7,6 +7,7 @@
 //     ctx.metric("seanet_decode_mb_per_s", mb_per_s);   // top-level key in --json
 //   }
 
+#include <algorithm>
 #include <cstdint>
 #include <functional>
 #include <string>
@@ -61,6 +62,15 @@ std::vector<Entry>& registry();
 
 // Wall-clock seconds of fn() (steady clock).
 double seconds(const std::function<void()>& fn);
+
+// The q-quantile (0..1) of the samples: the one at rank floor(q n) in sorted order, the largest
+// for q = 1, 0 when there are none.
+inline double percentile(std::vector<double> v, double q) {
+  std::sort(v.begin(), v.end());
+  return v.empty() ? 0
+                   : v[std::min(v.size() - 1,
+                                static_cast<std::size_t>(q * static_cast<double>(v.size())))];
+}
 
 }  // namespace cavemap::bench
 

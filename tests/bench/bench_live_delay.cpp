@@ -26,13 +26,6 @@ namespace {
 using namespace std::chrono_literals;
 using clock = std::chrono::steady_clock;
 
-double percentile(std::vector<double> v, double q) {
-  std::sort(v.begin(), v.end());
-  return v.empty() ? 0
-                   : v[std::min(v.size() - 1,
-                                static_cast<std::size_t>(q * static_cast<double>(v.size())))];
-}
-
 double process_cpu_s() {
   rusage u{};
   getrusage(RUSAGE_SELF, &u);

@@ -16,7 +16,7 @@ namespace {
 using namespace cavemap::protocol;
 namespace vr = cavemap::protocol::videoray;
 
-struct CountingSink final : StreamSink {
+struct RecordCounter final : StreamSink {
   std::uint64_t records = 0;
   void on_record(Record&&) override { ++records; }
 };
@@ -37,7 +37,7 @@ double stream_mb_per_s(const ByteVector& bytes, int passes,
                        const std::function<std::unique_ptr<StreamDecoder>()>& make,
                        std::uint64_t& records) {
   constexpr std::size_t kChunk = 4096;  // what a serial read hands the session
-  CountingSink sink;
+  RecordCounter sink;
   const double s = cavemap::bench::seconds([&] {
     for (int p = 0; p < passes; ++p) {
       auto d = make();

@@ -40,13 +40,6 @@ namespace websocket = beast::websocket;
 using tcp = boost::asio::ip::tcp;
 using Clock = std::chrono::steady_clock;
 
-double percentile(std::vector<double> v, double q) {
-  std::sort(v.begin(), v.end());
-  return v.empty() ? 0
-                   : v[std::min(v.size() - 1,
-                                static_cast<std::size_t>(q * static_cast<double>(v.size())))];
-}
-
 // A cave passage along x: one-cell-thick walls of a tube of radius `r` metres, `cells` occupied.
 mapping::MapSnapshot tube_map(std::size_t cells, double r) {
   mapping::OctreeMap map;

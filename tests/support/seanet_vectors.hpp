@@ -89,4 +89,13 @@ inline constexpr std::string_view kRecord2005Start =
   return p;
 }
 
+// The 2005 log's whole mtVersionData packet: the test program's header, the 2005 payload.
+[[nodiscard]] inline protocol::ByteVector version_2005() {
+  protocol::ByteVector p = bytes("40 30 30 31 33 13 00 02 FF 0E 01 80 02");
+  const protocol::ByteVector payload = bytes(kVersion2005Payload);
+  p.insert(p.end(), payload.begin(), payload.end());
+  p.push_back(0x0A);
+  return p;
+}
+
 }  // namespace cavemap::test::seanet_vectors

@@ -4,12 +4,20 @@
 // how reads happen to chunk the stream.
 
 #include <functional>
+#include <initializer_list>
 #include <memory>
 #include <vector>
 
 #include "cavemap/protocol/common/framer.hpp"
 
 namespace cavemap::test {
+
+// The byte strings one after the other.
+inline protocol::ByteVector concat(std::initializer_list<protocol::ByteVector> parts) {
+  protocol::ByteVector out;
+  for (const auto& p : parts) out.insert(out.end(), p.begin(), p.end());
+  return out;
+}
 
 struct CollectedFrame {
   protocol::ByteVector bytes;

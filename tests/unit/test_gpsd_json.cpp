@@ -13,24 +13,24 @@ using namespace cavemap::protocol;
 
 namespace {
 
-struct Out final : RecordSink {
+struct GpsdOut final : RecordSink {
   std::vector<Record> records;
   void on_record(Record&& r) override { records.push_back(std::move(r)); }
 };
 
-struct Decoded {
+struct GpsdDecoded {
   std::vector<Record> records;
   std::string error;
 };
 
-Decoded decode(std::string_view line, gpsd::DecoderOptions options = {}) {
+GpsdDecoded decode_gpsd(std::string_view line, gpsd::DecoderOptions options = {}) {
   gpsd::JsonDecoder d(std::move(options));
-  Out out;
+  GpsdOut out;
   auto r = d.decode(Frame{as_bytes(line), {}}, out);
   return {std::move(out.records), r ? std::string() : r.error().message};
 }
 
-struct Frames final : FrameSink {
+struct GpsdFrames final : FrameSink {
   std::vector<std::string> text;
   void on_frame(const Frame& f) override { text.emplace_back(as_chars(f.bytes)); }
 };
@@ -38,7 +38,7 @@ struct Frames final : FrameSink {
 }  // namespace
 
 TEST(GpsdJson, TpvBecomesAFix) {
-  const auto d = decode(
+  const auto d = decode_gpsd(
       R"({"class":"TPV","device":"/dev/pts/1","mode":3,"time":"2014-12-31T03:07:19.000Z",)"
       R"("ept":0.005,"lat":-37.784788333,"lon":175.314896667,"altHAE":83.600,"altMSL":59.900,)"
       R"("alt":59.900,"track":181.3900,"magtrack":160.8900,"magvar":20.5,"speed":0.355,)"
@@ -62,30 +62,30 @@ TEST(GpsdJson, TpvBecomesAFix) {
 }
 
 TEST(GpsdJson, TpvWithoutFixAndOlderFields) {
-  const auto none = decode(R"({"class":"TPV","mode":1})");
+  const auto none = decode_gpsd(R"({"class":"TPV","mode":1})");
   const auto& n = std::get<GnssFix>(none.records.at(0));
   EXPECT_FALSE(n.valid);
   EXPECT_EQ(n.quality, 0);
   EXPECT_FALSE(n.lat_deg);
   // gpsd before 3.20: "alt", and altHAE minus altMSL gives the separation.
-  const auto old = decode(R"({"class":"TPV","mode":3,"lat":1,"lon":2,"alt":10.0,"status":2})");
+  const auto old = decode_gpsd(R"({"class":"TPV","mode":3,"lat":1,"lon":2,"alt":10.0,"status":2})");
   const auto& o = std::get<GnssFix>(old.records.at(0));
   EXPECT_DOUBLE_EQ(*o.alt_msl_m, 10.0);
   EXPECT_EQ(o.quality, 2);  // DGPS
-  const auto hae = decode(R"({"class":"TPV","mode":3,"altMSL":10.0,"altHAE":33.5})");
+  const auto hae = decode_gpsd(R"({"class":"TPV","mode":3,"altMSL":10.0,"altHAE":33.5})");
   EXPECT_DOUBLE_EQ(*std::get<GnssFix>(hae.records.at(0)).geoid_sep_m, 23.5);
 }
 
 TEST(GpsdJson, AttHeadingAndIgnoredClasses) {
-  const auto att = decode(R"({"class":"ATT","device":"/dev/pts/1","heading":274.07})");
+  const auto att = decode_gpsd(R"({"class":"ATT","device":"/dev/pts/1","heading":274.07})");
   EXPECT_DOUBLE_EQ(std::get<GnssHeading>(att.records.at(0)).true_deg, 274.07);
-  EXPECT_TRUE(decode(R"({"class":"ATT","pitch":1.0})").records.empty());
+  EXPECT_TRUE(decode_gpsd(R"({"class":"ATT","pitch":1.0})").records.empty());
   for (const char* line :
        {R"({"class":"VERSION","release":"3.22","rev":"3.22","proto_major":3,"proto_minor":14})",
         R"({"class":"DEVICES","devices":[{"class":"DEVICE","path":"/dev/pts/1"}]})",
         R"({"class":"WATCH","enable":true,"json":true})", R"({"class":"SKY","hdop":1.1})",
         R"({"class":"FUTURE"})"}) {
-    const auto d = decode(line);
+    const auto d = decode_gpsd(line);
     EXPECT_EQ(d.error, "") << line;
     EXPECT_TRUE(d.records.empty()) << line;
   }
@@ -94,10 +94,11 @@ TEST(GpsdJson, AttHeadingAndIgnoredClasses) {
 TEST(GpsdJson, DeviceFilter) {
   const gpsd::DecoderOptions only_acm{"/dev/ttyACM0"};
   EXPECT_TRUE(
-      decode(R"({"class":"TPV","device":"/dev/pts/1","mode":3})", only_acm).records.empty());
-  EXPECT_TRUE(decode(R"({"class":"TPV","mode":3})", only_acm).records.empty());
-  EXPECT_EQ(decode(R"({"class":"TPV","device":"/dev/ttyACM0","mode":3})", only_acm).records.size(),
-            1u);
+      decode_gpsd(R"({"class":"TPV","device":"/dev/pts/1","mode":3})", only_acm).records.empty());
+  EXPECT_TRUE(decode_gpsd(R"({"class":"TPV","mode":3})", only_acm).records.empty());
+  EXPECT_EQ(
+      decode_gpsd(R"({"class":"TPV","device":"/dev/ttyACM0","mode":3})", only_acm).records.size(),
+      1u);
 }
 
 TEST(GpsdJson, EveryErrorIsNamed) {
@@ -124,7 +125,7 @@ TEST(GpsdJson, EveryErrorIsNamed) {
        "gpsd ERROR: Unrecognized request '?FOO'"},
   };
   for (const auto& [line, message] : cases) {
-    const auto d = decode(line);
+    const auto d = decode_gpsd(line);
     EXPECT_EQ(d.error, message) << line;
     EXPECT_TRUE(d.records.empty()) << line;
   }
@@ -137,7 +138,7 @@ TEST(GpsdJson, LineFramerSplitsBoundsAndRejects) {
       a + "\n" + "garbage\n" + b + std::string(gpsd::kMaxLine + 5, '{') + "\n" + a;
   for (std::size_t cut = 0; cut <= input.size(); cut += 97) {
     gpsd::LineFramer f;
-    Frames out;
+    GpsdFrames out;
     f.feed(as_bytes(std::string_view(input).substr(0, cut)), {}, out);
     f.feed(as_bytes(std::string_view(input).substr(cut)), {}, out);
     f.finish();

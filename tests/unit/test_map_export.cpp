@@ -16,7 +16,7 @@
 namespace cavemap::mapping {
 namespace {
 
-OctreeMap random_map(unsigned seed) {
+OctreeMap random_export_map(unsigned seed) {
   OctreeMap m;
   std::mt19937 rng(seed);
   std::uniform_int_distribution<int> coord(-40, 39), value(0, 255);
@@ -47,7 +47,7 @@ octomap::OcTreeKey octo_key(CellKey k) {
 }
 
 TEST(OctomapExport, BinaryBtLoadsInOctomapCellForCell) {
-  OctreeMap m = random_map(3);
+  OctreeMap m = random_export_map(3);
   const MapSnapshot snap = m.snapshot();
   ExportResult r;
   std::istringstream in(export_octomap(snap, OctomapFormat::binary_bt, &r));
@@ -82,7 +82,7 @@ TEST(OctomapExport, BinaryBtLoadsInOctomapCellForCell) {
 }
 
 TEST(OctomapExport, FullOtLoadsInOctomapWithEveryLogOdds) {
-  OctreeMap m = random_map(4);
+  OctreeMap m = random_export_map(4);
   const MapSnapshot snap = m.snapshot();
   std::istringstream in(export_octomap(snap, OctomapFormat::full_ot));
   std::unique_ptr<octomap::AbstractOcTree> base(octomap::AbstractOcTree::read(in));

@@ -52,7 +52,7 @@ void fix_crcs(std::vector<std::uint8_t>& f) {
   std::memcpy(f.data() + f.size() - 4, &c, 4);
 }
 
-std::string error_of(const std::vector<std::uint8_t>& f) {
+std::string map_file_error_of(const std::vector<std::uint8_t>& f) {
   auto r = decode_map<kDefaultBrickLog2>(f);
   return r ? std::string("(loaded)") : r.error();
 }
@@ -151,10 +151,10 @@ TEST(MapFile, EveryTruncationFailsClearly) {
   const auto bytes = encode_map(m.snapshot());
   for (std::size_t n = 0; n < bytes.size(); ++n) {
     const std::vector<std::uint8_t> cut(bytes.begin(), bytes.begin() + static_cast<long>(n));
-    const std::string e = error_of(cut);
+    const std::string e = map_file_error_of(cut);
     EXPECT_NE(e.find("truncated"), std::string::npos) << n << " bytes: " << e;
   }
-  EXPECT_EQ(error_of(bytes), "(loaded)");
+  EXPECT_EQ(map_file_error_of(bytes), "(loaded)");
 }
 
 TEST(MapFile, EveryFlippedByteIsDetected) {
@@ -165,7 +165,7 @@ TEST(MapFile, EveryFlippedByteIsDetected) {
     for (const int bit : {0x01, 0x80}) {
       auto bad = bytes;
       bad[i] = static_cast<std::uint8_t>(bad[i] ^ bit);
-      const std::string e = error_of(bad);
+      const std::string e = map_file_error_of(bad);
       EXPECT_NE(e, "(loaded)") << "flip at " << i;
       if (i < 8) {
         EXPECT_NE(e.find("bad magic"), std::string::npos) << e;
@@ -184,14 +184,15 @@ TEST(MapFile, TrailingBytesAreRefused) {
   m.set({0, 0, 0}, 1);
   auto bytes = encode_map(m.snapshot());
   bytes.push_back(0);
-  EXPECT_NE(error_of(bytes).find("bytes after the end"), std::string::npos) << error_of(bytes);
+  EXPECT_NE(map_file_error_of(bytes).find("bytes after the end"), std::string::npos)
+      << map_file_error_of(bytes);
 }
 
 TEST(MapFile, NotAMapFile) {
   const std::string text = "{\"this\": \"is json\"}";
   const std::vector<std::uint8_t> bytes(text.begin(), text.end());
-  EXPECT_NE(error_of(bytes).find("not a cavemap map file"), std::string::npos);
-  EXPECT_NE(error_of({}).find("truncated"), std::string::npos);
+  EXPECT_NE(map_file_error_of(bytes).find("not a cavemap map file"), std::string::npos);
+  EXPECT_NE(map_file_error_of({}).find("truncated"), std::string::npos);
 }
 
 // A field made invalid under valid checksums: the error names the field.
@@ -250,7 +251,7 @@ TEST(MapFile, InvalidFieldsUnderValidChecksums) {
     auto f = good;
     t.edit(f);
     fix_crcs(f);
-    const std::string e = error_of(f);
+    const std::string e = map_file_error_of(f);
     EXPECT_NE(e.find(t.expect), std::string::npos) << t.name << ": " << e;
   }
 }
@@ -263,13 +264,13 @@ TEST(MapFile, BrickOrderAndRepetitionAreChecked) {
     for (const BrickKey k : keys) enc.add_brick(k, cells);
     return enc.finish();
   };
-  EXPECT_EQ(error_of(file_of({{0, 0, 0}, {1, 0, 0}, {-1, 0, 0}})), "(loaded)");
-  EXPECT_NE(error_of(file_of({{1, 0, 0}, {0, 0, 0}})).find("out of order or repeated"),
+  EXPECT_EQ(map_file_error_of(file_of({{0, 0, 0}, {1, 0, 0}, {-1, 0, 0}})), "(loaded)");
+  EXPECT_NE(map_file_error_of(file_of({{1, 0, 0}, {0, 0, 0}})).find("out of order or repeated"),
             std::string::npos);
-  EXPECT_NE(error_of(file_of({{4, 4, 4}, {4, 4, 4}})).find("out of order or repeated"),
+  EXPECT_NE(map_file_error_of(file_of({{4, 4, 4}, {4, 4, 4}})).find("out of order or repeated"),
             std::string::npos);
   // A brick whose cells would lie outside the 32-bit key range.
-  EXPECT_NE(error_of(file_of({{1 << 30, 0, 0}})).find("outside the cell key range"),
+  EXPECT_NE(map_file_error_of(file_of({{1 << 30, 0, 0}})).find("outside the cell key range"),
             std::string::npos);
   // And an uncompressed file loads like a compressed one.
   auto ok = decode_map<kDefaultBrickLog2>(file_of({{0, 0, 0}, {-1, -1, -1}}));

@@ -39,7 +39,7 @@ void expect_same(const PlacedRay& a, const PlacedRay& b) {
   EXPECT_EQ(a.intensities, b.intensities);
 }
 
-std::string error_of(const std::vector<std::uint8_t>& bytes) {
+std::string ray_codec_error_of(const std::vector<std::uint8_t>& bytes) {
   const auto r = decode_placed_ray(bytes);
   EXPECT_FALSE(r.has_value());
   return r ? std::string() : r.error();
@@ -104,10 +104,10 @@ TEST(PlacedRayCodec, TheEchoReadingTravelsWithTheRay) {
     auto bad = bytes;
     bad[116] = 0x2C;  // last bin 300: beyond the ping
     bad[117] = 0x01;
-    EXPECT_NE(error_of(bad).find("a return at bins"), std::string::npos);
+    EXPECT_NE(ray_codec_error_of(bad).find("a return at bins"), std::string::npos);
     bad = bytes;
     bad[108] = 0x10;
-    EXPECT_NE(error_of(bad).find("reading flags"), std::string::npos);
+    EXPECT_NE(ray_codec_error_of(bad).find("reading flags"), std::string::npos);
   }
   PlacedRay blocked = sample_ray();
   blocked.reading = PingReading{};
@@ -137,7 +137,8 @@ TEST(PlacedRayCodec, VersionOneRaysStillDecodeWithTheSurfaceAtZero) {
   PlacedRay want = sample_ray();
   want.water_surface_z = 0.0;
   expect_same(want, *back);
-  EXPECT_NE(error_of(std::vector<std::uint8_t>(b.begin(), b.end() - 1)).find("bytes for 300 bins"),
+  EXPECT_NE(ray_codec_error_of(std::vector<std::uint8_t>(b.begin(), b.end() - 1))
+                .find("bytes for 300 bins"),
             std::string::npos);
 }
 
@@ -147,58 +148,60 @@ TEST(PlacedRayCodec, EveryTruncationIsRefused) {
     const std::vector<std::uint8_t> cut(b.begin(), b.begin() + static_cast<std::ptrdiff_t>(n));
     EXPECT_FALSE(decode_placed_ray(cut)) << n;
   }
-  EXPECT_NE(error_of({2, 0, 1}).find("shorter than the 100-byte header"), std::string::npos);
+  EXPECT_NE(ray_codec_error_of({2, 0, 1}).find("shorter than the 100-byte header"),
+            std::string::npos);
   std::vector<std::uint8_t> v2_short(104, 0);
   v2_short[0] = 2;
-  EXPECT_NE(error_of(v2_short).find("shorter than the 128-byte header"), std::string::npos);
+  EXPECT_NE(ray_codec_error_of(v2_short).find("shorter than the 128-byte header"),
+            std::string::npos);
   auto longer = b;
   longer.push_back(7);
-  EXPECT_NE(error_of(longer).find("bytes for 300 bins"), std::string::npos);
+  EXPECT_NE(ray_codec_error_of(longer).find("bytes for 300 bins"), std::string::npos);
 }
 
 TEST(PlacedRayCodec, EveryFieldCheckNamesTheField) {
   const auto good = encode_placed_ray(sample_ray());
   auto b = good;
   b[0] = 3;
-  EXPECT_NE(error_of(b).find("format version 3"), std::string::npos);
+  EXPECT_NE(ray_codec_error_of(b).find("format version 3"), std::string::npos);
   b = good;
   b[1] = 9;
-  EXPECT_NE(error_of(b).find("reserved byte"), std::string::npos);
+  EXPECT_NE(ray_codec_error_of(b).find("reserved byte"), std::string::npos);
   b = good;
   b[2] = 0;
   b[3] = 0;
-  EXPECT_NE(error_of(b).find("0 bins"), std::string::npos);
+  EXPECT_NE(ray_codec_error_of(b).find("0 bins"), std::string::npos);
   b = good;
   b[2] = 0x01;
   b[3] = 0x10;  // 4097
-  EXPECT_NE(error_of(b).find("4097 bins"), std::string::npos);
+  EXPECT_NE(ray_codec_error_of(b).find("4097 bins"), std::string::npos);
   b = good;
   put_double(b, 36, std::numeric_limits<double>::quiet_NaN());  // direction.x
-  EXPECT_NE(error_of(b).find("not finite"), std::string::npos);
+  EXPECT_NE(ray_codec_error_of(b).find("not finite"), std::string::npos);
   b = good;
   put_double(b, 84, 0.0);
-  EXPECT_NE(error_of(b).find("bin length"), std::string::npos);
+  EXPECT_NE(ray_codec_error_of(b).find("bin length"), std::string::npos);
   b = good;
   put_double(b, 84, std::numeric_limits<double>::infinity());
-  EXPECT_NE(error_of(b).find("bin length"), std::string::npos);
+  EXPECT_NE(ray_codec_error_of(b).find("bin length"), std::string::npos);
   b = good;
   put_double(b, 92, -1.0);
-  EXPECT_NE(error_of(b).find("sigma"), std::string::npos);
+  EXPECT_NE(ray_codec_error_of(b).find("sigma"), std::string::npos);
   b = good;
   put_double(b, 100, std::numeric_limits<double>::infinity());
-  EXPECT_NE(error_of(b).find("surface"), std::string::npos);
+  EXPECT_NE(ray_codec_error_of(b).find("surface"), std::string::npos);
   // What the reading's flags say is absent must be zero (a ray has one encoding; the fuzzer
   // found a centre of power accepted without a reading).
   ASSERT_EQ(good[108], 0);  // the sample ray carries no reading
   for (const std::size_t at : std::initializer_list<std::size_t>{109, 110, 113, 117, 120, 127}) {
     b = good;
     b[at] = 1;
-    EXPECT_NE(error_of(b).find("without a reading"), std::string::npos) << at;
+    EXPECT_NE(ray_codec_error_of(b).find("without a reading"), std::string::npos) << at;
   }
   b = good;
   b[108] = 1;  // a reading, but no return
   b[121] = 1;
-  EXPECT_NE(error_of(b).find("without a return"), std::string::npos);
+  EXPECT_NE(ray_codec_error_of(b).find("without a return"), std::string::npos);
 }
 
 TEST(PlacedRayCodec, GarbageNeverDecodes) {

@@ -20,24 +20,24 @@ using Kind = IngestOutcome::Kind;
 
 namespace {
 
-constexpr double kInf = std::numeric_limits<double>::infinity();
+constexpr double kPipelineInf = std::numeric_limits<double>::infinity();
 
-constexpr double kLat0 = 36.0455;
-constexpr double kLon0 = 14.1945;
-constexpr double kGeoid = 38.4;
+constexpr double kPipelineLat0 = 36.0455;
+constexpr double kPipelineLon0 = 14.1945;
+constexpr double kPipelineGeoid = 38.4;
 
 // Absolute tether mode with a configured anchor: the ROV's position comes straight from the
 // tether fixes, so a test sets it in metres.
 PoseConfig absolute_config() {
   PoseConfig c;
-  c.anchor = GeoAnchor{kLat0, kLon0, kGeoid, true, "config", 0};
+  c.anchor = GeoAnchor{kPipelineLat0, kPipelineLon0, kPipelineGeoid, true, "config", 0};
   c.tether.mode = TetherMode::absolute;
   return c;
 }
 
 protocol::GnssFix rov_fix(std::int64_t t, double east, double north) {
-  const Geo g = offset_geo(kLat0, kLon0, kGeoid, east, north);
-  return fix(t, g.lat, g.lon, kGeoid);
+  const Geo g = offset_geo(kPipelineLat0, kPipelineLon0, kPipelineGeoid, east, north);
+  return fix(t, g.lat, g.lon, kPipelineGeoid);
 }
 
 struct Collector {
@@ -189,7 +189,7 @@ TEST(PosePipeline, WithoutAHoldToleranceRelativeModeWaitsForTheBoatGps) {
   PosePipeline p(config);
   Collector c;
   p.add_ray_sink(c.sink());
-  p.ingest("gps", fix(0, kLat0, kLon0, kGeoid));
+  p.ingest("gps", fix(0, kPipelineLat0, kPipelineLon0, kPipelineGeoid));
   p.ingest("tether", offset(0, 5, 0, 5));
   p.ingest("rov", rov(0, 5.0, 0.0));
   p.ingest("sonar", ping(500 * kMs, 3200));
@@ -198,7 +198,7 @@ TEST(PosePipeline, WithoutAHoldToleranceRelativeModeWaitsForTheBoatGps) {
   EXPECT_EQ(p.pending(), 1u);  // the next boat fix is what it waits for
   p.ingest("gps", hdt(kSecond, 10.0));
   EXPECT_EQ(p.pending(), 1u);  // a heading is not a position
-  p.ingest("gps", fix(kSecond, kLat0, kLon0, kGeoid));
+  p.ingest("gps", fix(kSecond, kPipelineLat0, kPipelineLon0, kPipelineGeoid));
   EXPECT_EQ(c.rays.size(), 1u);
   EXPECT_EQ(p.rays().waited_out, 0u);
 }
@@ -218,8 +218,9 @@ TEST(PosePipeline, RaysDoNotDependOnWhenTheClockTicks) {
   for (std::int64_t ms = 0; ms <= 8000; ms += 100) {
     const std::int64_t t = ms * kMs;
     if (ms % 1000 == 0 && (ms <= 1000 || ms >= 6000)) {
-      const Geo g = offset_geo(kLat0, kLon0, kGeoid, static_cast<double>(ms) / 1000.0, 0.0);
-      events.push_back({t, "gps", fix(t, g.lat, g.lon, kGeoid)});
+      const Geo g = offset_geo(kPipelineLat0, kPipelineLon0, kPipelineGeoid,
+                               static_cast<double>(ms) / 1000.0, 0.0);
+      events.push_back({t, "gps", fix(t, g.lat, g.lon, kPipelineGeoid)});
     }
     events.push_back({t + 3 * kMs, "tether", offset(t + 3 * kMs, 10, 0, 5)});
     events.push_back({t + 7 * kMs, "rov", rov(t + 7 * kMs, 5.0, 90.0)});
@@ -230,8 +231,8 @@ TEST(PosePipeline, RaysDoNotDependOnWhenTheClockTicks) {
   }
   // The fix that ends the outage, at 5.23 s; and a ping whose wait runs out at 5.22 s, between
   // two records: whether a tick falls in that gap must not matter.
-  const Geo back = offset_geo(kLat0, kLon0, kGeoid, 5.23, 0.0);
-  events.push_back({5230 * kMs, "gps", fix(5230 * kMs, back.lat, back.lon, kGeoid)});
+  const Geo back = offset_geo(kPipelineLat0, kPipelineLon0, kPipelineGeoid, 5.23, 0.0);
+  events.push_back({5230 * kMs, "gps", fix(5230 * kMs, back.lat, back.lon, kPipelineGeoid)});
   events.push_back({3720 * kMs, "sonar", ping(3720 * kMs, 3333)});
   std::stable_sort(events.begin(), events.end(),
                    [](const Event& a, const Event& b) { return a.t < b.t; });
@@ -281,7 +282,7 @@ TEST(PosePipeline, ABoatFixIsHeldWhenItsDriftCostsLessThanTheTolerance) {
   PosePipeline p(PoseConfig{});
   Collector c;
   p.add_ray_sink(c.sink());
-  p.ingest("gps", fix(0, kLat0, kLon0, kGeoid));
+  p.ingest("gps", fix(0, kPipelineLat0, kPipelineLon0, kPipelineGeoid));
   p.ingest("tether", offset(0, 5, 0, 5));
   p.ingest("rov", rov(0, 5.0, 0.0));
   p.ingest("sonar", ping(500 * kMs, 3200));
@@ -300,7 +301,7 @@ TEST(PosePipeline, ABoatFixIsHeldWhenItsDriftCostsLessThanTheTolerance) {
 
 TEST(PosePipeline, TheHoldErrorIsTheGrowthRateTimesTheAgeOfTheLatestSample) {
   PoseEstimator e(absolute_config());
-  EXPECT_EQ(e.hold_error_m(Source::tether, kSecond, 50.0), kInf);  // nothing to hold
+  EXPECT_EQ(e.hold_error_m(Source::tether, kSecond, 50.0), kPipelineInf);  // nothing to hold
   e.ingest("tether", rov_fix(0, 0.0, 0.0));
   e.ingest("rov", rov(0, 10.0, 90.0));
   EXPECT_NEAR(e.hold_error_m(Source::tether, 200 * kMs, 50.0), 1.5 * 0.2, 1e-12);
@@ -414,7 +415,8 @@ TEST_F(PingRejections, EachIsCountedAndNoneIsPlaced) {
   expect_rejected(with([](auto& g) { g.bin_length_m = 0.0; }), Rejection::out_of_range);
   expect_rejected(with([](auto& g) { g.bin_length_m = 20.0; }), Rejection::out_of_range);
   expect_rejected(with([](auto& g) { g.intensities.clear(); }), Rejection::out_of_range);
-  expect_rejected(with([](auto& g) { g.mounting.offset_down_m = kInf; }), Rejection::not_finite);
+  expect_rejected(with([](auto& g) { g.mounting.offset_down_m = kPipelineInf; }),
+                  Rejection::not_finite);
   expect_rejected(with([](auto& g) { g.mounting.bearing_offset_deg = std::nan(""); }),
                   Rejection::not_finite);
   expect_rejected(with([](auto& g) { g.mounting.offset_forward_m = 50.0; }),

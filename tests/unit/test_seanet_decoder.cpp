@@ -16,7 +16,7 @@ namespace v = cavemap::test::seanet_vectors;
 
 namespace {
 
-struct Collect final : RecordSink {
+struct CollectRecords final : RecordSink {
   std::vector<Record> records;
   void on_record(Record&& r) override { records.push_back(std::move(r)); }
 };
@@ -277,7 +277,7 @@ TEST(SeanetDecoder, OtherTypesAndTheirErrors) {
 
 TEST(SeanetDecoder, StreamDecoderDispatchesAndCountsLenientFields) {
   Decoder d;
-  Collect out;
+  CollectRecords out;
   auto feed = [&](const ByteVector& p) { return d.decode(Frame{p, RxTime{5, 6}}, out); };
   EXPECT_TRUE(feed(v::bytes(v::kAlive)));
   EXPECT_TRUE(feed(v::bytes(v::kVersion)));

@@ -29,13 +29,6 @@ void append(ByteVector& out, const ByteVector& p) {
   out.insert(out.end(), p.begin(), p.end());
 }
 
-ByteVector version_2005() {
-  ByteVector p = v::bytes("40 30 30 31 33 13 00 02 FF 0E 01 80 02");
-  append(p, v::bytes(v::kVersion2005Payload));
-  p.push_back(0x0A);
-  return p;
-}
-
 // The test program's head data (§5): its header values, bins 1..45.
 ByteVector head_data_test_program() {
   SonarPing p;
@@ -61,7 +54,7 @@ ByteVector reference_vectors() {
   ByteVector s;
   append(s, v::bytes(v::kAlive));
   append(s, v::bytes(v::kVersion));
-  append(s, version_2005());
+  append(s, v::version_2005());
   append(s, v::head_data_dst_2017());
   append(s, v::head_data_2005());
   append(s, head_data_test_program());
@@ -203,7 +196,7 @@ v4log::File v4log_2005_like() {
   }
   f.records.push_back({v4log::Region::config, f.header.log_open,
                        encode_bbuser(make_bbuser_payload(false, false, true))});
-  f.records.push_back({v4log::Region::config, f.header.log_open, version_2005()});
+  f.records.push_back({v4log::Region::config, f.header.log_open, v::version_2005()});
   return f;
 }
 

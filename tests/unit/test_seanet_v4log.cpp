@@ -29,14 +29,6 @@ ByteVector head_data_at(std::uint16_t bearing) {
   return p;
 }
 
-ByteVector version_2005() {
-  ByteVector p = v::bytes("40 30 30 31 33 13 00 02 FF 0E 01 80 02");
-  const ByteVector payload = v::bytes(v::kVersion2005Payload);
-  p.insert(p.end(), payload.begin(), payload.end());
-  p.push_back(0x0A);
-  return p;
-}
-
 v4log::File small_file(int scanlines = 3, std::string settings =
                                               "REGEDIT4\r\n\r\n[HKEY_CURRENT_"
                                               "USER\\Software\\Tritech]\r\n") {
@@ -50,11 +42,11 @@ v4log::File small_file(int scanlines = 3, std::string settings =
   }
   f.records.push_back(
       {v4log::Region::config, kOpen2005, encode_bbuser(make_bbuser_payload(false, false, true))});
-  f.records.push_back({v4log::Region::config, kOpen2005, version_2005()});
+  f.records.push_back({v4log::Region::config, kOpen2005, v::version_2005()});
   return f;
 }
 
-struct Collect final : v4log::Sink {
+struct CollectV4Log final : v4log::Sink {
   std::optional<v4log::Header> header;
   std::string settings;
   int settings_calls = 0;
@@ -77,7 +69,7 @@ struct Collect final : v4log::Sink {
   }
 };
 
-std::string error_of(const ByteVector& file) {
+std::string v4log_error_of(const ByteVector& file) {
   auto r = v4log::parse(file);
   return r ? std::string("ok") : r.error().message;
 }
@@ -154,7 +146,7 @@ TEST(SeanetV4Log, RecordOfThe2005HeaderIsThePacketWithoutItsFraming) {
 
 TEST(SeanetV4Log, FeedingSplitAtEveryByteGivesTheSameRecords) {
   const ByteVector file = v4log::write(small_file(2));
-  Collect whole;
+  CollectV4Log whole;
   {
     v4log::Parser p;
     ASSERT_TRUE(p.feed(file, whole));
@@ -163,7 +155,7 @@ TEST(SeanetV4Log, FeedingSplitAtEveryByteGivesTheSameRecords) {
   ASSERT_EQ(whole.packets.size(), 4u);
   for (std::size_t cut = 0; cut <= file.size(); ++cut) {
     v4log::Parser p;
-    Collect c;
+    CollectV4Log c;
     ASSERT_TRUE(p.feed(Bytes(file).first(cut), c)) << cut;
     ASSERT_TRUE(p.feed(Bytes(file).subspan(cut), c)) << cut;
     auto s = p.finish();
@@ -174,7 +166,7 @@ TEST(SeanetV4Log, FeedingSplitAtEveryByteGivesTheSameRecords) {
     EXPECT_EQ(c.offsets, whole.offsets);
   }
   v4log::Parser p;
-  Collect c;
+  CollectV4Log c;
   for (std::uint8_t b : file) ASSERT_TRUE(p.feed(Bytes(&b, 1), c));
   ASSERT_TRUE(p.finish());
   EXPECT_EQ(c.packets, whole.packets);
@@ -199,7 +191,7 @@ TEST(SeanetV4Log, EmptyGapAndMissingRegionsAreFine) {
   v4log::File f;
   f.settings = "";
   const ByteVector file = v4log::write(f);  // header, index of 0, check byte
-  Collect c;
+  CollectV4Log c;
   v4log::Parser p;
   ASSERT_TRUE(p.feed(file, c));
   auto s = p.finish();
@@ -219,26 +211,29 @@ TEST(SeanetV4Log, EmptyGapAndMissingRegionsAreFine) {
 }
 
 TEST(SeanetV4Log, BadHeadersAreNamed) {
-  EXPECT_EQ(error_of({}), "V4LOG: the file is empty");
-  EXPECT_NE(error_of(ByteVector(40, 0)).find("file ends at byte 40, inside the 80-byte header"),
-            std::string::npos);
+  EXPECT_EQ(v4log_error_of({}), "V4LOG: the file is empty");
+  EXPECT_NE(
+      v4log_error_of(ByteVector(40, 0)).find("file ends at byte 40, inside the 80-byte header"),
+      std::string::npos);
   ByteVector file = v4log::write(small_file());
   ByteVector magic = file;
   magic[0] = 'X';
-  EXPECT_NE(error_of(magic).find("does not start with \"SeaNetV4 Log File V1\""),
+  EXPECT_NE(v4log_error_of(magic).find("does not start with \"SeaNetV4 Log File V1\""),
             std::string::npos);
   ByteVector reg = file;
   put_u32(reg, 36, 10);
-  EXPECT_NE(error_of(reg).find("RegOffset 10 points inside the 80-byte header"), std::string::npos);
+  EXPECT_NE(v4log_error_of(reg).find("RegOffset 10 points inside the 80-byte header"),
+            std::string::npos);
   ByteVector order = file;
   put_u32(order, 48, 100);  // ConfigOffset before DataOffset
-  EXPECT_NE(error_of(order).find("ConfigOffset 100 is before DataOffset"), std::string::npos);
+  EXPECT_NE(v4log_error_of(order).find("ConfigOffset 100 is before DataOffset"), std::string::npos);
   ByteVector huge = file;
   put_u32(huge, 40, 80 + (2u << 20));
   for (std::size_t off : {std::size_t{48}, std::size_t{52}, std::size_t{56}, std::size_t{60}}) {
     put_u32(huge, off, 80 + (2u << 20));
   }
-  EXPECT_NE(error_of(huge).find("settings region of 2097152 bytes exceeds"), std::string::npos);
+  EXPECT_NE(v4log_error_of(huge).find("settings region of 2097152 bytes exceeds"),
+            std::string::npos);
   auto h = v4log::parse_header(ByteVector(10, 0));
   ASSERT_FALSE(h);
   EXPECT_NE(h.error().message.find("shorter than the 80-byte header"), std::string::npos);
@@ -250,13 +245,14 @@ TEST(SeanetV4Log, BadRecordsAreNamedWithTheirOffset) {
   ByteVector short_rec = file;
   short_rec[data] = 3;
   short_rec[data + 1] = 0;
-  EXPECT_NE(error_of(short_rec).find("record at byte " + std::to_string(data) +
-                                     " has length 3, shorter than a record header (15)"),
+  EXPECT_NE(v4log_error_of(short_rec).find("record at byte " + std::to_string(data) +
+                                           " has length 3, shorter than a record header (15)"),
             std::string::npos);
   ByteVector past = file;
   past[data] = 0xFF;
   past[data + 1] = 0x0F;  // 4095: beyond the scanline region
-  EXPECT_NE(error_of(past).find("runs past the end of the scanline region"), std::string::npos);
+  EXPECT_NE(v4log_error_of(past).find("runs past the end of the scanline region"),
+            std::string::npos);
   // A region whose last bytes cannot hold a record: shrink ConfigOffset by 10 bytes.
   ByteVector stray = file;
   const std::uint32_t config = read_u32le(file, 48);
@@ -265,13 +261,14 @@ TEST(SeanetV4Log, BadRecordsAreNamedWithTheirOffset) {
   put_u32(stray, 56, read_u32le(file, 56) + 10);
   put_u32(stray, 60, read_u32le(file, 60) + 10);
   stray.insert(stray.begin() + config, 10, 0);
-  EXPECT_NE(error_of(stray).find("the last 10 bytes of the scanline region"), std::string::npos);
+  EXPECT_NE(v4log_error_of(stray).find("the last 10 bytes of the scanline region"),
+            std::string::npos);
   // A record longer than any SeaNet packet, in a region large enough to hold it.
   v4log::File big = small_file(8);
   ByteVector too_long = v4log::write(big);
   too_long[data] = 0x02;
   too_long[data + 1] = 0x10;  // 4098
-  EXPECT_NE(error_of(too_long).find("over the 4097-byte bound"), std::string::npos);
+  EXPECT_NE(v4log_error_of(too_long).find("over the 4097-byte bound"), std::string::npos);
   // rebuild_packet's own checks.
   EXPECT_NE(v4log::rebuild_packet(ByteVector(5, 0)).error().find("shorter than a record header"),
             std::string::npos);
@@ -287,19 +284,19 @@ TEST(SeanetV4Log, TruncatedFilesSayWhereTheyEnd) {
   const std::size_t data = read_u32le(file, 40);
   const std::size_t config = read_u32le(file, 48);
   const std::size_t index = read_u32le(file, 56);
-  EXPECT_NE(error_of(ByteVector(file.begin(), file.begin() + 100))
+  EXPECT_NE(v4log_error_of(ByteVector(file.begin(), file.begin() + 100))
                 .find("file ends at byte 100, inside the settings region"),
             std::string::npos);
   const std::size_t mid_second = data + 688 + 300;
-  EXPECT_NE(error_of(ByteVector(file.begin(), file.begin() + static_cast<long>(mid_second)))
+  EXPECT_NE(v4log_error_of(ByteVector(file.begin(), file.begin() + static_cast<long>(mid_second)))
                 .find("inside the scanline region (record 2 of 3)"),
             std::string::npos);
-  EXPECT_NE(error_of(ByteVector(file.begin(), file.begin() + static_cast<long>(config + 5)))
+  EXPECT_NE(v4log_error_of(ByteVector(file.begin(), file.begin() + static_cast<long>(config + 5)))
                 .find("inside the config region"),
             std::string::npos);
   // Records already read before the cut are delivered, and the error's offset is the record's.
   v4log::Parser p;
-  Collect c;
+  CollectV4Log c;
   ASSERT_TRUE(p.feed(Bytes(file).first(mid_second), c));
   EXPECT_EQ(c.packets.size(), 1u);
   auto end = p.finish();
@@ -327,7 +324,7 @@ TEST(SeanetV4Log, CountMismatchIsANoteAndErrorsStick) {
   ByteVector bad = v4log::write(small_file());
   bad[0] = 'X';
   v4log::Parser p;
-  Collect c;
+  CollectV4Log c;
   auto first = p.feed(bad, c);
   ASSERT_FALSE(first);
   EXPECT_TRUE(p.failed());

@@ -15,6 +15,8 @@ using namespace cavemap::protocol;
 using namespace cavemap::protocol::videoray;
 namespace p3 = cavemap::protocol::videoray::pro3;
 
+using cavemap::test::concat;
+
 namespace {
 
 // docs/protocols/videoray.md, "Pro III", "Worked bytes".
@@ -22,12 +24,6 @@ const ByteVector kWorkedReply = parse_hex("28 31 02 96 00 00 02");
 const ByteVector kIdleControl = parse_hex("23 31 00 00 00 00 00 00");
 // Thruster currents 40, 49, 2: the reply leader inside a control packet.
 const ByteVector kLeaderInControl = parse_hex("23 31 28 31 02 10 00 00");
-
-ByteVector concat(std::initializer_list<ByteVector> parts) {
-  ByteVector out;
-  for (const auto& p : parts) out.insert(out.end(), p.begin(), p.end());
-  return out;
-}
 
 struct Records final : RecordSink {
   std::vector<RovTelemetry> telemetry;

@@ -15,20 +15,16 @@ using namespace cavemap::protocol;
 using namespace cavemap::protocol::videoray;
 namespace p4 = cavemap::protocol::videoray::pro4;
 
+using cavemap::test::concat;
+
 namespace {
 
 // docs/protocols/videoray.md, "Pro 4", "Worked bytes".
 const ByteVector kReadAttitude = parse_hex("FA AF 01 88 66 00 BA 00");
 const ByteVector kRead20 = parse_hex("FA AF 01 94 66 00 A6 00");
 const ByteVector kReadStatus = parse_hex("FA AF 01 8E 7A 00 A0 00");
-const ByteVector kWorkedReply = parse_hex("FD DF 01 80 66 09 CC 01 59 04 D2 04 F1 FF 14 00 90");
+const ByteVector kPro4WorkedReply = parse_hex("FD DF 01 80 66 09 CC 01 59 04 D2 04 F1 FF 14 00 90");
 const ByteVector kCockpitWrite = parse_hex("FA AF 01 02 00 07 51 00 00 00 00 00 00 00 00");
-
-ByteVector concat(std::initializer_list<ByteVector> parts) {
-  ByteVector out;
-  for (const auto& p : parts) out.insert(out.end(), p.begin(), p.end());
-  return out;
-}
 
 // A request with any header fields, both checksums right (what a buggy encoder could emit).
 ByteVector raw_request(std::uint8_t node, std::uint8_t flags, std::uint8_t addr,
@@ -45,7 +41,7 @@ ByteVector raw_request(std::uint8_t node, std::uint8_t flags, std::uint8_t addr,
   return b;
 }
 
-struct Records final : RecordSink {
+struct Pro4Records final : RecordSink {
   std::vector<RovTelemetry> telemetry;
   void on_record(Record&& r) override { telemetry.push_back(std::get<RovTelemetry>(r)); }
 };
@@ -142,7 +138,7 @@ TEST(Pro4Request, IsCsrReadAdmitsExactlyTheEncodersFrames) {
   EXPECT_FALSE(p4::is_csr_read(kReadAttitude, 2));  // another node's read
   EXPECT_FALSE(p4::is_csr_read(concat({kReadAttitude, kReadAttitude}), 1));
   EXPECT_FALSE(p4::is_csr_read(Bytes(kReadAttitude).first(7), 1));
-  EXPECT_FALSE(p4::is_csr_read(kWorkedReply, 1));
+  EXPECT_FALSE(p4::is_csr_read(kPro4WorkedReply, 1));
   EXPECT_FALSE(p4::is_csr_read({}, 1));
 }
 
@@ -166,7 +162,7 @@ TEST(Pro4Request, WhyNotSaysWhatTheFrameWouldHaveDone) {
 // Packets ------------------------------------------------------------------------------------
 
 TEST(Pro4Packet, WorkedReplyParsesAndEncodes) {
-  auto p = p4::parse_packet(kWorkedReply);
+  auto p = p4::parse_packet(kPro4WorkedReply);
   ASSERT_TRUE(p) << p.error().message;
   EXPECT_TRUE(p->header.response);
   EXPECT_EQ(p->header.node, 1);
@@ -175,7 +171,7 @@ TEST(Pro4Packet, WorkedReplyParsesAndEncodes) {
   EXPECT_EQ(p->header.length, 9u);
   EXPECT_EQ(p->payload[0], p4::kDeviceTypeRov);
   const ByteVector data = le16s({1113, 1234, -15, 20});
-  EXPECT_EQ(p4::encode_response(1, 0x80, 0x66, 0x01, data), kWorkedReply);
+  EXPECT_EQ(p4::encode_response(1, 0x80, 0x66, 0x01, data), kPro4WorkedReply);
 }
 
 TEST(Pro4Packet, ExtendedLengthRoundTrips) {
@@ -202,13 +198,13 @@ TEST(Pro4Packet, EveryErrorNamesWhatIsWrong) {
   };
   EXPECT_NE(message(parse_hex("FD DF 01 80 66 00 CC")).find("shorter"), std::string::npos);
   EXPECT_NE(message(parse_hex("FD DE 01 80 66 00 CC 00")).find("sync"), std::string::npos);
-  ByteVector bad_header = kWorkedReply;
+  ByteVector bad_header = kPro4WorkedReply;
   bad_header[6] ^= 1;
   EXPECT_NE(message(bad_header).find("header checksum"), std::string::npos);
-  ByteVector bad_total = kWorkedReply;
+  ByteVector bad_total = kPro4WorkedReply;
   bad_total.back() ^= 1;
   EXPECT_NE(message(bad_total).find("packet checksum"), std::string::npos);
-  ByteVector truncated(kWorkedReply.begin(), kWorkedReply.end() - 1);
+  ByteVector truncated(kPro4WorkedReply.begin(), kPro4WorkedReply.end() - 1);
   EXPECT_NE(message(truncated).find("announces"), std::string::npos);
   ByteVector extended = p4::encode_response(1, 0x80, 0, 1, ByteVector(300));
   ByteVector bad_ext = extended;
@@ -227,17 +223,17 @@ TEST(Pro4Packet, EveryErrorNamesWhatIsWrong) {
 // Framer -------------------------------------------------------------------------------------
 
 TEST(Pro4Framer, EverySplitGivesTheSameFramesAndCounts) {
-  ByteVector bad_xsum = kWorkedReply;
+  ByteVector bad_xsum = kPro4WorkedReply;
   bad_xsum.back() ^= 0x55;
   const ByteVector extended = p4::encode_response(1, 0x80, 0, 1, ByteVector(260, 0xAB));
   const ByteVector input =
-      concat({parse_hex("00 FA FA"), kReadAttitude, bad_xsum, kWorkedReply, parse_hex("FD 17"),
+      concat({parse_hex("00 FA FA"), kReadAttitude, bad_xsum, kPro4WorkedReply, parse_hex("FD 17"),
               kCockpitWrite, extended, parse_hex("FD DF 01")});
   auto whole_framer = p4::make_framer();
   const auto whole = test::frame_all(*whole_framer, input);
   ASSERT_EQ(whole.frames.size(), 4u);
   EXPECT_EQ(whole.frames[0], kReadAttitude);  // after FA FA: the second FA was tried again
-  EXPECT_EQ(whole.frames[1], kWorkedReply);
+  EXPECT_EQ(whole.frames[1], kPro4WorkedReply);
   EXPECT_EQ(whole.frames[2], kCockpitWrite);
   EXPECT_EQ(whole.frames[3], extended);
   EXPECT_EQ(whole.stats.bad_frames, 1u);
@@ -264,13 +260,13 @@ TEST(Pro4Framer, BadSecondSyncByteIsRetriedAsAFirst) {
 TEST(Pro4Framer, AGoodPacketHiddenInATruncatedOneIsFound) {
   // A reply cut short after its header (the cable moved), then two good packets: the cut
   // header's LENGTH swallows them at first, its checksum fails, and they are found again.
-  const ByteVector cut(kWorkedReply.begin(), kWorkedReply.begin() + 8);
+  const ByteVector cut(kPro4WorkedReply.begin(), kPro4WorkedReply.begin() + 8);
   auto f = p4::make_framer();
   test::FrameCollector c;
-  f->feed(concat({cut, kReadAttitude, kWorkedReply}), {}, c);
+  f->feed(concat({cut, kReadAttitude, kPro4WorkedReply}), {}, c);
   ASSERT_EQ(c.frames.size(), 2u);
   EXPECT_EQ(c.frames[0].bytes, kReadAttitude);
-  EXPECT_EQ(c.frames[1].bytes, kWorkedReply);
+  EXPECT_EQ(c.frames[1].bytes, kPro4WorkedReply);
   EXPECT_EQ(f->stats().bad_frames, 1u);
   EXPECT_EQ(f->stats().skipped_bytes, cut.size());
 }
@@ -297,9 +293,9 @@ TEST(Pro4Framer, LengthBeyondTheBoundIsAnOverrun) {
   put_u16le(huge, 60000);
   huge.push_back(static_cast<std::uint8_t>(huge[7] ^ huge[8]));
   auto f = p4::make_framer();
-  const auto r = test::frame_all(*f, concat({huge, kWorkedReply}));
+  const auto r = test::frame_all(*f, concat({huge, kPro4WorkedReply}));
   ASSERT_EQ(r.frames.size(), 1u);
-  EXPECT_EQ(r.frames[0], kWorkedReply);
+  EXPECT_EQ(r.frames[0], kPro4WorkedReply);
   EXPECT_EQ(r.stats.overruns, 1u);
   EXPECT_EQ(r.stats.skipped_bytes, huge.size());
 }
@@ -317,11 +313,11 @@ TEST(Pro4Framer, GarbageIsSkippedAndBounded) {
   ByteVector junk;
   for (int i = 0; i < 20000; ++i) junk.push_back(static_cast<std::uint8_t>((i * 37) ^ (i >> 3)));
   auto f = p4::make_framer();
-  const auto r = test::frame_all(*f, concat({junk, kWorkedReply}));
+  const auto r = test::frame_all(*f, concat({junk, kPro4WorkedReply}));
   ASSERT_FALSE(r.frames.empty());
-  EXPECT_EQ(r.frames.back(), kWorkedReply);
-  EXPECT_EQ(r.stats.skipped_bytes + kWorkedReply.size() * r.frames.size(),
-            junk.size() + kWorkedReply.size());
+  EXPECT_EQ(r.frames.back(), kPro4WorkedReply);
+  EXPECT_EQ(r.stats.skipped_bytes + kPro4WorkedReply.size() * r.frames.size(),
+            junk.size() + kPro4WorkedReply.size());
 }
 
 // Decoder ------------------------------------------------------------------------------------
@@ -330,8 +326,8 @@ TEST(Pro4Decoder, WorkedReplyBecomesTelemetry) {
   Pro4Options o;
   o.declination_deg = 2.0;
   p4::Decoder d(o);
-  Records out;
-  ASSERT_TRUE(d.decode(Frame{kWorkedReply, RxTime{5, 6}}, out));
+  Pro4Records out;
+  ASSERT_TRUE(d.decode(Frame{kPro4WorkedReply, RxTime{5, 6}}, out));
   ASSERT_EQ(out.telemetry.size(), 1u);
   const RovTelemetry& t = out.telemetry[0];
   EXPECT_EQ(t.source, "pro4");
@@ -352,7 +348,7 @@ TEST(Pro4Decoder, HeadingScaleDegreesAndFreshWaterAndSurfacePressure) {
   o.water_density = kFreshWaterDensity;
   o.surface_pressure_mbar = 1000.0;
   p4::Decoder d(o);
-  Records out;
+  Pro4Records out;
   const ByteVector reply = p4::encode_response(1, 0x80, 0x66, 1, le16s({1098, 359, -5, 7}));
   ASSERT_TRUE(d.decode(Frame{reply, {}}, out));
   EXPECT_DOUBLE_EQ(*out.telemetry[0].heading_mag_deg, 359.0);
@@ -364,8 +360,8 @@ TEST(Pro4Decoder, WrongHeadingScaleIsCaught) {
   Pro4Options o;
   o.attitude_scale = AngleScale::degrees;  // but the firmware sends degrees × 10
   p4::Decoder d(o);
-  Records out;
-  auto r = d.decode(Frame{kWorkedReply, {}}, out);
+  Pro4Records out;
+  auto r = d.decode(Frame{kPro4WorkedReply, {}}, out);
   ASSERT_FALSE(r);
   EXPECT_NE(r.error().message.find("heading_scale"), std::string::npos) << r.error().message;
   EXPECT_TRUE(out.telemetry.empty());
@@ -373,7 +369,7 @@ TEST(Pro4Decoder, WrongHeadingScaleIsCaught) {
 
 TEST(Pro4Decoder, NegativeYawIsWrapped) {
   p4::Decoder d(Pro4Options{});
-  Records out;
+  Pro4Records out;
   ASSERT_TRUE(d.decode(Frame{p4::encode_response(1, 0x80, 0x68, 1, le16s({-900})), {}}, out));
   EXPECT_DOUBLE_EQ(*out.telemetry[0].heading_mag_deg, 270.0);
   EXPECT_FALSE(out.telemetry[0].depth_m);
@@ -381,7 +377,7 @@ TEST(Pro4Decoder, NegativeYawIsWrapped) {
 
 TEST(Pro4Decoder, OutOfRangeValuesAreErrors) {
   p4::Decoder d(Pro4Options{});
-  Records out;
+  Pro4Records out;
   const auto err = [&](std::uint8_t addr, std::initializer_list<int> values) {
     auto r = d.decode(Frame{p4::encode_response(1, 0x80, addr, 1, le16s(values)), {}}, out);
     return r ? std::string("(decoded)") : r.error().message;
@@ -398,14 +394,14 @@ TEST(Pro4Decoder, OutOfRangeValuesAreErrors) {
   auto r = d.decode(Frame{no_type, {}}, out);
   ASSERT_FALSE(r);
   EXPECT_NE(r.error().message.find("device type"), std::string::npos);
-  ByteVector bad = kWorkedReply;
+  ByteVector bad = kPro4WorkedReply;
   bad.back() ^= 1;
   EXPECT_FALSE(d.decode(Frame{bad, {}}, out));
 }
 
 TEST(Pro4Decoder, WaterTemperatureRead) {
   p4::Decoder d(Pro4Options{});
-  Records out;
+  Pro4Records out;
   ASSERT_TRUE(d.decode(Frame{p4::encode_response(1, 0x80, 0x7A, 1, le16s({1525})), {}}, out));
   ASSERT_EQ(out.telemetry.size(), 1u);
   EXPECT_DOUBLE_EQ(*out.telemetry[0].water_temp_c, 15.25);
@@ -414,7 +410,7 @@ TEST(Pro4Decoder, WaterTemperatureRead) {
 
 TEST(Pro4Decoder, RegistersOnlyPartlyInsideTheReplyAreLeftOut) {
   p4::Decoder d(Pro4Options{});
-  Records out;
+  Pro4Records out;
   // 0x67..0x69: the high byte of pressure and the low byte of heading only, then pitch whole.
   ASSERT_TRUE(d.decode(
       Frame{p4::encode_response(1, 0x80, 0x69, 1, ByteVector{0x04, 0x10, 0x00}), {}}, out));
@@ -427,7 +423,7 @@ TEST(Pro4Decoder, RegistersOnlyPartlyInsideTheReplyAreLeftOut) {
 TEST(Pro4Decoder, RepliesWithoutTelemetryOtherNodesAndDevicesYieldNothing) {
   std::vector<std::string> hooked;
   p4::Decoder d(Pro4Options{}, [&](std::string_view c) { hooked.emplace_back(c); });
-  Records out;
+  Pro4Records out;
   ASSERT_TRUE(d.decode(Frame{p4::encode_response(1, 0x80, 0x20, 1, le16s({1, 2})), {}}, out));
   ASSERT_TRUE(d.decode(Frame{p4::encode_response(2, 0x80, 0x66, 1, le16s({1113})), {}}, out));
   ASSERT_TRUE(d.decode(Frame{p4::encode_response(1, 0x80, 0x66, 0x0A, le16s({1113})), {}}, out));
@@ -441,7 +437,7 @@ TEST(Pro4Decoder, RepliesWithoutTelemetryOtherNodesAndDevicesYieldNothing) {
 
 TEST(Pro4Decoder, RequestsAreCountedNotDecoded) {
   p4::Decoder d(Pro4Options{});
-  Records out;
+  Pro4Records out;
   ASSERT_TRUE(d.decode(Frame{kReadAttitude, {}}, out));
   ASSERT_TRUE(d.decode(Frame{kCockpitWrite, {}}, out));
   EXPECT_TRUE(out.telemetry.empty());
@@ -451,7 +447,7 @@ TEST(Pro4Decoder, RequestsAreCountedNotDecoded) {
 
 TEST(Pro4Decoder, CockpitsDeviceSpecificRepliesDecodePassively) {
   p4::Decoder d(Pro4Options{});
-  Records out;
+  Pro4Records out;
   // Type 2, FLAGS echoing the request: heading, pitch, roll, depth (mbar).
   ASSERT_TRUE(
       d.decode(Frame{p4::encode_response(1, 0x02, 0x00, 1, le16s({900, 10, -20, 1213})), {}}, out));
@@ -471,7 +467,7 @@ TEST(Pro4Decoder, CockpitsDeviceSpecificRepliesDecodePassively) {
 
 TEST(Pro4Decoder, ReplyFlagsThatDoNotSayTheTypeFallBackToTheLastRequest) {
   p4::Decoder d(Pro4Options{});
-  Records out;
+  Pro4Records out;
   ASSERT_TRUE(d.decode(Frame{kCockpitWrite, {}}, out));  // FLAGS 2
   ASSERT_TRUE(
       d.decode(Frame{p4::encode_response(1, 0x00, 0x00, 1, le16s({450, 0, 0, 1013})), {}}, out));

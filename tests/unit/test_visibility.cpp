@@ -13,11 +13,12 @@
 #include "cavemap/sim/world/pool_world.hpp"
 #include "cavemap/sim/world/survey.hpp"
 #include "cavemap/sim/world/visibility.hpp"
+#include "world_test_checks.hpp"
 
 namespace {
 
 using namespace cavemap::sim::world;
-constexpr double kDeg = std::numbers::pi / 180.0;
+using namespace cavemap::test::world;
 
 // A rock wall, the plane y = 10, and optionally a 2 m cube of rock centred at (0, 5.5, −5) with
 // 1 m of depth (y 5..6), between it and the head.

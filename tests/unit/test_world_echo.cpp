@@ -12,11 +12,12 @@
 #include "cavemap/sim/world/echo_model.hpp"
 #include "cavemap/sim/world/pool_world.hpp"
 #include "cavemap/sim/world/survey.hpp"
+#include "world_test_checks.hpp"
 
 namespace {
 
 using namespace cavemap::sim::world;
-constexpr double kDeg = std::numbers::pi / 180.0;
+using namespace cavemap::test::world;
 constexpr double kBin = 0.0638;  // the 2017 Micron DST's bin at 50 m (docs/protocols/seanet.md §7)
 constexpr std::size_t kBins = 794;
 

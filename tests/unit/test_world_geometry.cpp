@@ -8,17 +8,12 @@
 #include "cavemap/sim/world/cave_world.hpp"
 #include "cavemap/sim/world/pool_world.hpp"
 #include "cavemap/sim/world/random.hpp"
+#include "world_test_checks.hpp"
 
 namespace {
 
 using namespace cavemap::sim::world;
-constexpr double kDeg = std::numbers::pi / 180.0;
-
-void expect_near(Vec3 a, Vec3 b, double tol) {
-  EXPECT_NEAR(a.x, b.x, tol);
-  EXPECT_NEAR(a.y, b.y, tol);
-  EXPECT_NEAR(a.z, b.z, tol);
-}
+using namespace cavemap::test::world;
 
 // ---- Pool ----
 

@@ -11,19 +11,15 @@
 #include "cavemap/sim/world/random.hpp"
 #include "cavemap/sim/world/survey.hpp"
 #include "cavemap/sim/world/world_sonar.hpp"
+#include "world_test_checks.hpp"
 
 namespace {
 
 using namespace cavemap::sim::world;
+using namespace cavemap::test::world;
 using cavemap::protocol::SonarMounting;
 using cavemap::protocol::SonarOrientation;
 constexpr double kPi = std::numbers::pi;
-
-void expect_near(Vec3 a, Vec3 b, double tol = 1e-12) {
-  EXPECT_NEAR(a.x, b.x, tol);
-  EXPECT_NEAR(a.y, b.y, tol);
-  EXPECT_NEAR(a.z, b.z, tol);
-}
 
 TEST(HeadPose, MountingsPointWhereTheConventionsSay) {
   BodyPose rov{{10.0, 20.0, -5.0}, 90.0, 0.0, 0.0};  // facing east

@@ -21,10 +21,6 @@ constexpr double kNsPerS = 1e9;
 constexpr double kJumpSigmas = 3.0;
 // Consecutive jumps after which the new place is believed (the source was re-initialised).
 constexpr int kJumpsToReacquire = 3;
-// Rejections are logged in full this many times per source and reason, then every
-// kLogEvery-th, as decode errors are (docs/architecture.md).
-constexpr std::uint64_t kLogInFull = 10;
-constexpr std::uint64_t kLogEvery = 1000;
 // The geoid lies within about -107 m .. +86 m of the WGS84 ellipsoid (EGM2008).
 constexpr double kMaxGeoidSepM = 150.0;
 // Fastest plausible speed over ground a receiver could report for a boat (~190 knots).
@@ -332,9 +328,9 @@ IngestOutcome PoseEstimator::ingest(std::string_view device, const protocol::Rec
 
 IngestOutcome PoseEstimator::reject(Source s, Rejection why, std::string detail) {
   const std::uint64_t n = ++counters_[index(s)].rejected[static_cast<std::size_t>(why)];
-  if (n <= kLogInFull || n % kLogEvery == 0) {
+  if (n <= kRejectionsLoggedInFull || n % kRejectionLogEvery == 0) {
     log_->warn("{} record rejected ({}): {}{}", to_string(s), to_string(why), detail,
-               n > kLogInFull ? fmt::format(" [{} so far]", n) : std::string());
+               n > kRejectionsLoggedInFull ? fmt::format(" [{} so far]", n) : std::string());
   }
   return {IngestOutcome::Kind::rejected, why, std::move(detail)};
 }

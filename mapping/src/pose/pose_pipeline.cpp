@@ -13,8 +13,6 @@
 namespace cavemap::mapping::pose {
 namespace {
 
-constexpr std::uint64_t kLogInFull = 10;  // as the estimator's rejections
-constexpr std::uint64_t kLogEvery = 1000;
 constexpr int kPlaced = -1;
 
 std::int64_t ms_to_ns(double ms) {
@@ -81,9 +79,9 @@ void PosePipeline::flush() {
 
 IngestOutcome PosePipeline::reject_ping(Rejection why, std::string detail) {
   const std::uint64_t n = ++sonar_.rejected[static_cast<std::size_t>(why)];
-  if (n <= kLogInFull || n % kLogEvery == 0) {
+  if (n <= kRejectionsLoggedInFull || n % kRejectionLogEvery == 0) {
     log_->warn("sonar ping rejected ({}): {}{}", to_string(why), detail,
-               n > kLogInFull ? fmt::format(" [{} so far]", n) : std::string());
+               n > kRejectionsLoggedInFull ? fmt::format(" [{} so far]", n) : std::string());
   }
   return {IngestOutcome::Kind::rejected, why, std::move(detail)};
 }

@@ -15,6 +15,9 @@
 
 namespace cavemap::daemon {
 
+// A byte count as the storage messages give it: "12.3 MiB".
+[[nodiscard]] std::string format_mib(std::uint64_t bytes);
+
 class StorageGuard {
  public:
   StorageGuard(std::filesystem::path state_dir, std::filesystem::path log_dir,

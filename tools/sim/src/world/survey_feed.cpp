@@ -20,10 +20,6 @@
 namespace cavemap::sim::world {
 namespace {
 
-// The simulated devices' error correlation times (survey_run.cpp, at speed 1).
-constexpr double kTetherTauS = 5.0;
-constexpr double kGpsTauS = 60.0;
-
 // Collects what a stream decoder yields.
 class Collect final : public protocol::StreamSink {
  public:

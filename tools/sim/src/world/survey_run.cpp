@@ -31,10 +31,6 @@ constexpr double kSonarRangeM = 30.0;
 constexpr double kSonarResolutionM = 0.1;
 constexpr double kSonarStepDeg = 1.8;
 constexpr double kNearFieldCutM = 3.0;
-// The Smart Tether's own error correlation time and the GPS's (smart_tether.hpp,
-// gps_receiver.hpp defaults), in survey seconds.
-constexpr double kTetherTauS = 5.0;
-constexpr double kGpsTauS = 60.0;
 // How often the GPS's fix is switched on and off by the survey's dropout windows (real time).
 constexpr auto kGpsWatchPeriod = 100ms;
 

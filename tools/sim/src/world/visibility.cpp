@@ -4,13 +4,13 @@
 #include <cmath>
 #include <numbers>
 
+#include "angles.hpp"
 #include "cavemap/protocol/seanet/message.hpp"
 #include "cavemap/sim/world/world_sonar.hpp"
 
 namespace cavemap::sim::world {
 namespace {
 
-constexpr double kDeg = std::numbers::pi / 180.0;
 constexpr std::int64_t kBias = std::int64_t{1} << 20;
 
 }  // namespace

@@ -37,6 +37,12 @@ enum class Source : std::uint8_t { gps, tether, rov, sonar, count_ };
 [[nodiscard]] std::optional<Source> source_of_device(std::string_view device);
 inline constexpr std::size_t kSourceCount = static_cast<std::size_t>(Source::count_);
 
+// Rejections (the estimator's, and the pipeline's of pings) are logged in full this many times
+// per source and reason, then every kRejectionLogEvery-th, as decode errors are
+// (docs/architecture.md).
+inline constexpr std::uint64_t kRejectionsLoggedInFull = 10;
+inline constexpr std::uint64_t kRejectionLogEvery = 1000;
+
 enum class Rejection : std::uint8_t {
   bad_time,      // a receive time no clock gives (negative, or centuries away)
   out_of_order,  // earlier than the last accepted record of its kind

@@ -24,7 +24,7 @@ namespace cavemap::protocol::seanet {
 // error message as a decode error, so `cavemap decode` prints it in the stream. A file cut short
 // (found only at finish()) is counted as a bad frame and logged on the "sonar" logger.
 struct V4LogPair {
-  std::unique_ptr<Framer> framer;
+  std::unique_ptr<protocol::Framer> framer;
   std::unique_ptr<FrameDecoder> decoder;
 };
 [[nodiscard]] V4LogPair make_v4log_pair(DecoderOptions options);

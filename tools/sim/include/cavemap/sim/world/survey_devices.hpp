@@ -15,4 +15,9 @@ namespace cavemap::sim::world {
 [[nodiscard]] BoatTrajectory boat_trajectory(std::shared_ptr<const Survey> survey, GeoPoint anchor);
 [[nodiscard]] RovTrajectory rov_trajectory(std::shared_ptr<const Survey> survey);
 
+// The Smart Tether's own error correlation time and the GPS's (smart_tether.hpp,
+// gps_receiver.hpp defaults), in survey seconds at speed 1.
+inline constexpr double kTetherTauS = 5.0;
+inline constexpr double kGpsTauS = 60.0;
+
 }  // namespace cavemap::sim::world
