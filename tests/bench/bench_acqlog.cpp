@@ -24,11 +24,11 @@
 #include "cavemap/protocol/acqlog/mcap_writer.hpp"
 #include "test_support.hpp"
 
-using namespace cavemap;
+namespace cavemap::bench {
 
 namespace {
 
-double cpu_seconds() {
+double process_cpu_seconds() {
   rusage u{};
   ::getrusage(RUSAGE_SELF, &u);
   auto s = [](const timeval& t) {
@@ -154,7 +154,7 @@ LogRun run_log(const Second& second, int seconds, bool paced) {
   log.start();
   LogRun r;
   protocol::RxTime t{1'000'000'000, 1'700'000'000'000'000'000};
-  const double c0 = cpu_seconds();
+  const double c0 = process_cpu_seconds();
   r.wall_s = bench::seconds([&] {
     feed(second, seconds, paced, [&](const auto* raw, const auto* record) {
       t.steady_ns += 10'000'000;
@@ -164,7 +164,7 @@ LogRun run_log(const Second& second, int seconds, bool paced) {
     });
     log.stop();
   });
-  r.cpu_s = cpu_seconds() - c0;
+  r.cpu_s = process_cpu_seconds() - c0;
   for (const auto& e : std::filesystem::directory_iterator(dir / "logs"))
     r.file_bytes += e.file_size();
   r.dropped = log.dropped_queue_full();
@@ -186,7 +186,7 @@ CAVEMAP_BENCH(acqlog_write) {
     const int fd = ::open((dir / "baseline.raw").c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
     protocol::ByteVector batch;
     int slots = 0;
-    const double c0 = cpu_seconds();
+    const double c0 = process_cpu_seconds();
     feed(second, seconds, true, [&](const auto* raw, const auto*) {
       if (raw != nullptr)
         batch.insert(batch.end(), std::get<2>(*raw).begin(), std::get<2>(*raw).end());
@@ -196,7 +196,7 @@ CAVEMAP_BENCH(acqlog_write) {
       }
       if (slots % 100 == 0) ::fdatasync(fd);
     });
-    baseline_cpu = cpu_seconds() - c0;
+    baseline_cpu = process_cpu_seconds() - c0;
     ::close(fd);
   }
   const LogRun paced = run_log(second, seconds, true);
@@ -308,3 +308,5 @@ CAVEMAP_BENCH(acqlog_queue_full) {
   if (dropped_full != static_cast<std::uint64_t>(offers)) ctx.note("not every full offer dropped");
   if (dropped_open != 0) ctx.note("the baseline dropped offers");
 }
+
+}  // namespace cavemap::bench

@@ -9,9 +9,8 @@
 #include "cavemap/protocol/nmea/stream.hpp"
 #include "cavemap/sim/gps_receiver.hpp"
 
+namespace cavemap::bench {
 namespace {
-
-using namespace cavemap;
 
 struct Count final : protocol::StreamSink {
   std::uint64_t records = 0;
@@ -59,3 +58,5 @@ CAVEMAP_BENCH(nmea_decode) {
   ctx.metric("nmea_decode_mb_per_s", mb_per_s);
   if (sink.records == 0 || lines == 0) ctx.note("nmea_decode: nothing decoded");
 }
+
+}  // namespace cavemap::bench

@@ -13,7 +13,7 @@
 #include "cavemap/mapping/pose/pose_pipeline.hpp"
 #include "cavemap/protocol/common/log.hpp"
 
-using namespace cavemap;
+namespace cavemap::bench {
 
 namespace {
 
@@ -117,3 +117,5 @@ CAVEMAP_BENCH(pose_place) {
   ctx.metric("pose_rays_per_s", pose_rate);
   ctx.metric("pose_cost_vs_copy", copy_rate / pose_rate);
 }
+
+}  // namespace cavemap::bench

@@ -18,9 +18,9 @@
 #include "cavemap/sim/pool_scene.hpp"
 #include "cavemap/sim/seanet_motor.hpp"
 
+namespace cavemap::bench {
 namespace {
 
-using namespace cavemap;
 namespace seanet = protocol::seanet;
 
 protocol::ByteVector recorded_like(std::size_t bytes) {
@@ -169,3 +169,5 @@ CAVEMAP_BENCH(seanet_decode) {
   ctx.note(std::to_string(data.size()) + " bytes of 839-byte scanlines, best of " +
            std::to_string(repeats));
 }
+
+}  // namespace cavemap::bench
