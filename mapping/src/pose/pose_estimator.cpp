@@ -22,8 +22,6 @@ constexpr double kNsPerS = 1e9;
 constexpr double kJumpSigmas = 3.0;
 // Consecutive jumps after which the new place is believed (the source was re-initialised).
 constexpr int kJumpsToReacquire = 3;
-// Rejections are logged in full this many times per source and reason, then every
-// kLogEvery-th, as decode errors are (docs/architecture.md).
 // The geoid lies within about -107 m .. +86 m of the WGS84 ellipsoid (EGM2008).
 constexpr double kMaxGeoidSepM = 150.0;
 // Fastest plausible speed over ground a receiver could report for a boat (~190 knots).
