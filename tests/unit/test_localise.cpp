@@ -93,10 +93,6 @@ MapConfig scene_map_config() {
   MapConfig c;
   // No background to learn: the scene's is flat and known.
   c.beam.fan.detection.adaptive = false;
-  // The likelihood (ping_likelihood.cpp) reads a ping's wall at its centre of power; the maps
-  // the filter is tested against put the arc there too. With the fan model's default offset
-  // (half a pulse nearer) the two disagree by 5 cm, which these tests' margins do not hold.
-  c.beam.fan.arc_offset_m = 0.0;
   return c;
 }
 
@@ -394,6 +390,31 @@ TEST(PingLikelihood, APingWithoutAReturnWeighsOnlyAsFarAsTheMapCarves) {
   BeamModelParams slice = config.beam;
   slice.shape = BeamShape::slice;
   EXPECT_LT(ll(slice), 0.0);
+}
+
+// The likelihood reads a return's wall where the map's fan model puts it (the centre of power,
+// moved by arc_offset_m), so a pose that agrees with the map is not scored a few centimetres off.
+TEST(PingLikelihood, ReadsTheReturnWhereTheFanModelPutsTheWall) {
+  const Walls room;
+  const BodyPose at{{0.0, 0.0, -2.0}, 0.0, 0.0, 0.0};
+  const Ping p = ping(room, at, at, 0, 0.0, 0.0);
+  const auto read_at = [&](const BeamModelParams& beam) {
+    PingLikelihoodParams params;
+    follow_sensor_model(params, beam);
+    PingLikelihood likelihood(params, LogOddsScale{}, 0.1);
+    const PingMeasurement m = likelihood.read(p.ray);
+    EXPECT_TRUE(m.return_m.has_value());
+    return m.return_m.value_or(0.0);
+  };
+  BeamModelParams fan = scene_map_config().beam;
+  ASSERT_EQ(fan.shape, BeamShape::fan);
+  fan.fan.arc_offset_m = 0.0;
+  const double centre = read_at(fan);
+  fan.fan.arc_offset_m = -0.05;
+  EXPECT_NEAR(read_at(fan), centre - 0.05, 1e-9);
+  BeamModelParams slice = fan;
+  slice.shape = BeamShape::slice;
+  EXPECT_NEAR(read_at(slice), centre, 1e-9) << "the slice model has no offset";
 }
 
 // A ping joins the particles' maps map_delay_pings pings after it weighed them; flush() adds

@@ -1,5 +1,6 @@
 #include "cavemap/mapping/localise/ping_likelihood.hpp"
 
+#include <cmath>
 #include <stdexcept>
 
 #include <fmt/format.h>
@@ -38,6 +39,9 @@ std::string validate(const PingLikelihoodParams& p) {
   if (!(p.no_return_range_m >= 0.0)) {
     return fmt::format("no_return_range_m {} is not a distance", p.no_return_range_m);
   }
+  if (!(std::abs(p.return_offset_m) <= 1.0)) {
+    return fmt::format("return_offset_m {} is not in -1..1", p.return_offset_m);
+  }
   return validate(p.detection);
 }
 
@@ -45,6 +49,7 @@ void follow_sensor_model(PingLikelihoodParams& params, const BeamModelParams& be
   params.detection = beam.fan.detection;
   params.no_return_range_m = beam.shape == BeamShape::fan ? beam.fan.free_without_return_m
                                                           : std::numeric_limits<double>::infinity();
+  params.return_offset_m = beam.shape == BeamShape::fan ? beam.fan.arc_offset_m : 0.0;
 }
 
 namespace {
@@ -91,9 +96,10 @@ PingMeasurement PingLikelihood::read(const PlacedRay& ray) {
   if (r.learning || r.blocked_in_near_field) return m;
   m.usable = true;
   if (r.first) {
-    // The return's centre of power: where the fan model puts the wall it saw (fan_model.hpp),
-    // so a pose that agrees with the map agrees with it at the range the map was made with.
-    const double at = r.first->centroid_bin * ray.bin_length_m;
+    // Where the fan model puts the wall it saw (fan_model.hpp: the centre of power, moved by
+    // arc_offset_m), so a pose that agrees with the map agrees with it at the range the map
+    // was made with.
+    const double at = r.first->centroid_bin * ray.bin_length_m + params_.return_offset_m;
     // A return nearer than what is compared hides everything behind it: no evidence.
     if (at < params_.min_range_m) {
       m.usable = false;

@@ -34,13 +34,13 @@ std::uint32_t for_each_cell_on_segment(Vec3 a, Vec3 b, double resolution, F&& f)
   std::int32_t step[3];
   double t_max[3], t_delta[3];
   std::int64_t remaining = 0;
-  constexpr double kInf = std::numeric_limits<double>::infinity();
+  constexpr double kNoCrossing = std::numeric_limits<double>::infinity();
   for (int i = 0; i < 3; ++i) {
     step[i] = end[i] > cell[i] ? 1 : end[i] < cell[i] ? -1 : 0;
     remaining += std::llabs(static_cast<long long>(end[i]) - cell[i]);
     if (step[i] == 0 || d[i] == 0.0) {
-      t_max[i] = kInf;
-      t_delta[i] = kInf;
+      t_max[i] = kNoCrossing;
+      t_delta[i] = kNoCrossing;
       continue;
     }
     const double boundary = static_cast<double>(cell[i]) + (step[i] > 0 ? 1.0 : 0.0);
@@ -52,7 +52,7 @@ std::uint32_t for_each_cell_on_segment(Vec3 a, Vec3 b, double resolution, F&& f)
   for (; remaining > 0; --remaining, ++visited) {
     // The axis whose boundary comes first, among those not yet at their end cell.
     int axis = -1;
-    double best = kInf;
+    double best = kNoCrossing;
     for (int i = 0; i < 3; ++i) {
       if (cell[i] != end[i] && (axis < 0 || t_max[i] < best)) {
         axis = i;

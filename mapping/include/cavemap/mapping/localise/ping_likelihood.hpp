@@ -67,6 +67,9 @@ struct PingLikelihoodParams {
   // How far a ping without a return is evidence of water: the map's sensor model's, set with
   // follow_sensor_model() like `detection` (infinity: the whole ping, the slice and laser models).
   double no_return_range_m = std::numeric_limits<double>::infinity();
+  // Where the map puts a return's wall, from its centre of power (the fan model's
+  // arc_offset_m; 0 for the slice and laser models), set with follow_sensor_model() too.
+  double return_offset_m = 0.0;
   friend bool operator==(const PingLikelihoodParams&, const PingLikelihoodParams&) = default;
 };
 
