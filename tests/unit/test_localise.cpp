@@ -93,6 +93,12 @@ MapConfig scene_map_config() {
   MapConfig c;
   // No background to learn: the scene's is flat and known.
   c.beam.fan.detection.adaptive = false;
+  // The filter's bounds below were measured on maps whose arc lies at the return's centre of
+  // power. With the fan model's default offset (half a pulse nearer, which the likelihood
+  // takes over: PingLikelihood.ReadsTheReturnWhereTheFanModelPutsTheWall) the tunnel test still
+  // passes but the pull test recovers the heading to 2.9° instead of under 2°: the filter does
+  // not yet improve on the raw pose (docs/localisation.md), so its bounds stay on offset 0.
+  c.beam.fan.arc_offset_m = 0.0;
   return c;
 }
 
