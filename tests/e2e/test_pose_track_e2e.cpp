@@ -157,7 +157,10 @@ TEST(PoseTrackE2e, TheDaemonsPoseFollowsTheTrueTrackWithinTheErrorModel) {
   io.stop();
   devices.join();
   (*run)->stop();
-  EXPECT_EQ(d.stop(), std::optional<int>(0)) << d.output();
+  // How fast the daemon stops is not this test's subject (test_viewer_e2e and the reliability
+  // tests hold it to a second): under ASan the map worker, unoptimised, can still be
+  // integrating a few seconds of queued rays when SIGTERM comes, and it saves them all.
+  EXPECT_EQ(d.stop(std::chrono::seconds(60)), std::optional<int>(0)) << d.output();
   ASSERT_GE(last_t, end_s) << "the pose stream stopped at survey time " << last_t << " of " << end_s
                            << " (" << events << " events)\n"
                            << d.output();
