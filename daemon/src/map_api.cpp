@@ -152,26 +152,21 @@ std::string render_reply(const MapReply& reply) {
 
 void MapApi::enqueue(ApiConnection& client, std::string command, std::function<MapReply()> work) {
   const std::uint64_t id = client.id();
-  bool queued = false;
+  bool reserved = false;  // a place among the client's waiting queries
   {
     std::lock_guard lock(mutex_);
     std::size_t& mine = waiting_[id];
-    if (mine < kMaxQueuedQueriesPerClient) {
-      ++mine;
-      queued = true;
-    }
+    reserved = mine < kMaxQueuedQueriesPerClient;
+    if (reserved) ++mine;
   }
-  if (queued) {
-    queued =
-        queries_.submit([this, q = Query{client.weak_from_this(), id, std::move(command),
-                                         std::move(work)}]() mutable { run_query(std::move(q)); });
+  if (reserved &&
+      queries_.submit([this, q = Query{client.weak_from_this(), id, std::move(command),
+                                       std::move(work)}]() mutable { run_query(std::move(q)); })) {
+    return;
   }
-  if (queued) return;
   {
     std::lock_guard lock(mutex_);
-    if (const auto it = waiting_.find(id); it != waiting_.end()) {
-      if (it->second > 0 && --it->second == 0) waiting_.erase(it);
-    }
+    if (reserved) release_waiting(id);  // the thread's queue was full: give the place back
     ++refused_busy_;
   }
   client.send(ApiServer::error(fmt::format(
@@ -180,12 +175,15 @@ void MapApi::enqueue(ApiConnection& client, std::string command, std::function<M
       kMaxQueuedQueries, kMaxQueuedQueriesPerClient)));
 }
 
+void MapApi::release_waiting(std::uint64_t client_id) {
+  const auto it = waiting_.find(client_id);
+  if (it != waiting_.end() && --it->second == 0) waiting_.erase(it);
+}
+
 void MapApi::run_query(Query q) {
   {
     std::lock_guard lock(mutex_);
-    if (const auto it = waiting_.find(q.client_id); it != waiting_.end()) {
-      if (--it->second == 0) waiting_.erase(it);
-    }
+    release_waiting(q.client_id);
   }
   // A client that left while its request waited costs nothing more.
   if (q.client.expired()) return;

@@ -12,8 +12,10 @@
 #include <thread>
 
 #include <gtest/gtest.h>
+
 #include <octomap/AbstractOcTree.h>
 #include <octomap/OcTree.h>
+#include <algorithm>
 #include <boost/asio/executor_work_guard.hpp>
 #include <boost/asio/post.hpp>
 
@@ -416,6 +418,7 @@ TEST_F(MapApiTest, AClientThatNeverReadsIsDroppedWhileTheMapAndOthersCarryOn) {
   };
   bool dropped = false;
   int sent = 0;
+  std::size_t max_waiting = 0;
   const auto t0 = std::chrono::steady_clock::now();
   while (!dropped && std::chrono::steady_clock::now() - t0 < 30s) {
     // Keep the sleeper's share of the query queue full (its cap is 4), so that big replies keep
@@ -428,7 +431,7 @@ TEST_F(MapApiTest, AClientThatNeverReadsIsDroppedWhileTheMapAndOthersCarryOn) {
         ASSERT_TRUE(reader.request({{"cmd", "map_info"}}, "MAP_INFO"));
       }
       // One more than the cap, now and then: refused at once with "busy", not queued.
-      if (sent % 50 == 1) {
+      if (sent % 5 == 1) {
         for (std::size_t i = 0; i <= daemon::kMaxQueuedQueriesPerClient; ++i) {
           ASSERT_TRUE(sleeper.send_line(big.dump()));
         }
@@ -436,8 +439,13 @@ TEST_F(MapApiTest, AClientThatNeverReadsIsDroppedWhileTheMapAndOthersCarryOn) {
     } else {
       std::this_thread::sleep_for(1ms);  // polling the query thread's progress
     }
+    // Only the sleeper's queries wait (the reader's are answered before it asks again): a
+    // refused burst must not cost the per-client count a place it never took.
+    max_waiting = std::max(max_waiting, waiting());
     dropped = on_loop([this] { return api->dropped_clients(); }) > dropped0;
   }
+  EXPECT_LE(max_waiting, daemon::kMaxQueuedQueriesPerClient)
+      << "more of the sleeper's queries waited than its cap";
   // A send that failed ended the loop: the server closed the sleeper after counting the drop.
   dropped = on_loop([this] { return api->dropped_clients(); }) > dropped0;
   EXPECT_TRUE(dropped) << "the sleeper's queue is bounded: it must be dropped";

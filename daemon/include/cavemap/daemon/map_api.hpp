@@ -85,6 +85,9 @@ class MapApi final : public Component {
   // Runs `work` on the query thread and sends what it returns to the client, from the loop.
   void enqueue(ApiConnection& client, std::string command, std::function<MapReply()> work);
   void run_query(Query q);
+  // One of the client's waiting queries has started or was refused: its count goes down.
+  // Caller holds mutex_.
+  void release_waiting(std::uint64_t client_id);
   [[nodiscard]] tl::expected<SnapshotPtr, std::string> latest() const;
   // The known cells' extent of a snapshot, cached by (lineage, version). Query thread only.
   const std::optional<mapping::KeyBox>& known_box(const mapping::MapSnapshot& snap);
