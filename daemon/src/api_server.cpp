@@ -9,7 +9,7 @@
 #include "cavemap/protocol/common/log.hpp"
 
 namespace cavemap::daemon {
-// ApiConnection -----------------------------------------------------------------------------------
+// ApiConnection -------------------------------------------------------------------------------
 
 ApiConnection::ApiConnection(ApiServer& server, boost::asio::ip::tcp::socket socket,
                              std::uint64_t id)

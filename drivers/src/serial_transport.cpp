@@ -181,7 +181,6 @@ bool SerialTransport::send(protocol::ByteVector bytes) {
     stats_.bytes_dropped += n;
     return false;
   }
-  stats_.queued_bytes = queue_.bytes();
   write_next();
   return true;
 }
@@ -200,7 +199,6 @@ void SerialTransport::write_next() {
         }
         self->stats_.bytes_out += n;
         self->queue_.written();
-        self->stats_.queued_bytes = self->queue_.bytes();
         self->write_next();
       });
 }
@@ -235,7 +233,12 @@ void SerialTransport::close() {
   port_.cancel(ignored);
   port_.close(ignored);
   queue_.clear();
-  stats_.queued_bytes = 0;
+}
+
+TransportStats SerialTransport::stats() const {
+  TransportStats s = stats_;
+  s.queued_bytes = queue_.bytes();
+  return s;
 }
 
 std::string SerialTransport::describe() const {

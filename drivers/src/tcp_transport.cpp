@@ -68,7 +68,6 @@ bool TcpTransport::send(protocol::ByteVector bytes) {
     stats_.bytes_dropped += n;
     return false;
   }
-  stats_.queued_bytes = queue_.bytes();
   if (connected_) write_next();
   return true;
 }
@@ -87,7 +86,6 @@ void TcpTransport::write_next() {
         }
         self->stats_.bytes_out += n;
         self->queue_.written();
-        self->stats_.queued_bytes = self->queue_.bytes();
         self->write_next();
       });
 }
@@ -107,7 +105,12 @@ void TcpTransport::close() {
   socket_.shutdown(boost::asio::ip::tcp::socket::shutdown_both, ignored);
   socket_.close(ignored);
   queue_.clear();
-  stats_.queued_bytes = 0;
+}
+
+TransportStats TcpTransport::stats() const {
+  TransportStats s = stats_;
+  s.queued_bytes = queue_.bytes();
+  return s;
 }
 
 std::string TcpTransport::describe() const {

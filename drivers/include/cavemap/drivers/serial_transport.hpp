@@ -47,7 +47,7 @@ class SerialTransport final : public Transport,
   void close() override;
   std::error_code set_baud(unsigned baud) override;
   [[nodiscard]] std::string describe() const override;
-  [[nodiscard]] TransportStats stats() const override { return stats_; }
+  [[nodiscard]] TransportStats stats() const override;
 
   SerialTransport(boost::asio::io_context& io, const SerialSettings& settings, int fd);
 
@@ -61,7 +61,7 @@ class SerialTransport final : public Transport,
   TransportCallbacks callbacks_;
   protocol::WriteQueue<protocol::ByteVector> queue_;
   bool closed_ = false;
-  TransportStats stats_;
+  TransportStats stats_;  // queued_bytes is the queue's, filled in by stats()
   std::array<std::uint8_t, 4096> read_buffer_{};
 };
 

@@ -27,7 +27,7 @@ class TcpTransport final : public Transport, public std::enable_shared_from_this
   bool send(protocol::ByteVector bytes) override;
   void close() override;
   [[nodiscard]] std::string describe() const override;
-  [[nodiscard]] TransportStats stats() const override { return stats_; }
+  [[nodiscard]] TransportStats stats() const override;
 
  private:
   void read_more();
@@ -41,7 +41,7 @@ class TcpTransport final : public Transport, public std::enable_shared_from_this
   protocol::WriteQueue<protocol::ByteVector> queue_;
   bool connected_ = false;
   bool closed_ = false;
-  TransportStats stats_;
+  TransportStats stats_;  // queued_bytes is the queue's, filled in by stats()
   std::array<std::uint8_t, 4096> read_buffer_{};
 };
 
