@@ -26,6 +26,7 @@
 #include <algorithm>
 #include <cstdlib>
 #include <fstream>
+#include <iostream>
 #include <limits>
 #include <memory>
 #include <vector>
@@ -269,6 +270,7 @@ TEST_F(SurveyE2e, TheSimulatedHeadKeptUpWithTheSurvey) {
   const nlohmann::json& sonar = g_run->summary["simulator"]["sonar"];
   ASSERT_TRUE(sonar.is_object()) << g_run->summary.dump();
   const double lost = sonar["lost_fraction"].get<double>();
+  std::cout << "simulated head: " << sonar.dump() << "\n";
   EXPECT_GT(sonar["pings_sent"].get<std::uint64_t>(), 1000u);
   EXPECT_LE(lost, kMaxLostPings) << "the simulated head lost "
                                  << sonar["pings_lost"].get<std::int64_t>() << " of "

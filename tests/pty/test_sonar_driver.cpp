@@ -8,6 +8,7 @@
 
 #include <algorithm>
 #include <numbers>
+#include <thread>
 
 #include "cavemap/drivers/clock.hpp"
 #include "cavemap/drivers/device_config.hpp"
@@ -158,6 +159,18 @@ struct SonarPty : testing::Test {
     EXPECT_LT(pos(seanet::MessageType::send_version), pos(seanet::MessageType::send_bbuser));
     EXPECT_LT(pos(seanet::MessageType::send_bbuser), pos(seanet::MessageType::head_command));
     EXPECT_LT(pos(seanet::MessageType::head_command), pos(seanet::MessageType::send_data));
+  }
+};
+
+// A scene that takes `sleep` to render every `every`-th ping: a busy machine, or a slow echo
+// model.
+struct SlowScene final : sim::SonarScene {
+  int every = 1;
+  std::chrono::milliseconds sleep{};
+  int renders = 0;
+  void render(const sim::SceneRequest&, std::span<std::uint8_t> out) override {
+    if (++renders % every == 0) std::this_thread::sleep_for(sleep);
+    std::fill(out.begin(), out.end(), std::uint8_t{0});
   }
 };
 
@@ -465,4 +478,41 @@ TEST_F(SonarPty, DecodeCountersAndRawBytesReachTheStatus) {
   EXPECT_GT(st.records, 10u);
   EXPECT_EQ(st.writes_refused, 0u);
   EXPECT_EQ(head->stats().bad_input, 0u);  // everything cavemap sent was a good command
+}
+
+// The simulated head keeps a real head's ping rate when the machine wakes it late: what a late
+// ping lost is taken off the next ping's wait. A ping here lasts about 11 ms (100 bins over 5 m,
+// step 16) and is rendered while it runs; a 15 ms stall every fourth ping sends that ping some
+// 4 ms late, which would otherwise lose about 9 % of the pings commanded.
+TEST_F(SonarPty, ALateWakeUpIsMadeUpByTheNextPing) {
+  auto scene = std::make_shared<SlowScene>();
+  scene->every = 4;
+  scene->sleep = 15ms;
+  auto o = fast_head();
+  o.scene = scene;
+  make_head(o);
+  make_session();
+  ASSERT_TRUE(wait_pings(150, 20s));
+  const auto& st = head->stats();
+  EXPECT_GT(st.pings_late, st.pings / 6) << "the stalls made pings late";
+  EXPECT_LT(st.pings_lost, 0.03 * static_cast<double>(st.pings))
+      << st.pings_lost << " pings lost of " << st.pings << " sent";
+}
+
+// A render slower than a whole ping cannot be made up: the time beyond it is counted lost, so
+// pings sent plus pings lost is what a head that kept up would have sent (30 ms against about
+// 11 ms: some 1.7 pings lost for each one sent).
+TEST_F(SonarPty, ARenderSlowerThanAPingLosesPingsAndSaysHowMany) {
+  auto scene = std::make_shared<SlowScene>();
+  scene->sleep = 30ms;
+  auto o = fast_head();
+  o.scene = scene;
+  make_head(o);
+  make_session();
+  ASSERT_TRUE(wait_pings(40, 20s));
+  const auto& st = head->stats();
+  EXPECT_GT(st.pings_lost, 1.2 * static_cast<double>(st.pings))
+      << st.pings_lost << " pings lost of " << st.pings << " sent";
+  EXPECT_LT(st.pings_lost, 4.0 * static_cast<double>(st.pings))
+      << st.pings_lost << " pings lost of " << st.pings << " sent";
 }

@@ -114,6 +114,7 @@ void SeanetHead::power_on() {
   request_pending_ = false;
   replies_left_ = 0;
   pinging_ = false;
+  late_by_ = {};
   motor_lost_sync_ = false;
   bearing_error_ = 0;
   input_framer_.reset();
@@ -348,7 +349,12 @@ void SeanetHead::ping_after_delay() {
   // a render shorter than the duration costs no time at all.
   const auto now = std::chrono::steady_clock::now();
   due_after_ = ping_duration();
-  due_ = now + due_after_;
+  const auto made_up = std::min(late_by_, due_after_);
+  if (late_by_ > made_up && due_after_ > std::chrono::steady_clock::duration::zero()) {
+    stats_.pings_lost += std::chrono::duration<double>(late_by_ - made_up) / due_after_;
+  }
+  late_by_ = {};
+  due_ = now + due_after_ - made_up;
   next_.valid = false;
   if (params_ && power_ == Power::ready) {
     SeanetMotor ahead = motor_;  // the motor moves when the ping is sent
@@ -406,12 +412,10 @@ void SeanetHead::ping() {
   next_.valid = false;
   ++ping_index_;
   const auto late = std::chrono::steady_clock::now() - due_;
+  if (late > std::chrono::steady_clock::duration::zero()) late_by_ += late;
   if (late > kOnTime) {
     ++stats_.pings_late;
     stats_.late_s += std::chrono::duration<double>(late).count();
-    if (due_after_ > std::chrono::steady_clock::duration::zero()) {
-      stats_.pings_lost += std::chrono::duration<double>(late) / due_after_;
-    }
   }
 
   pinging_ = true;

@@ -76,10 +76,13 @@ struct SeanetHeadStats {
   std::uint64_t overlapping_requests = 0;  // mtSendData while the last was still being served
   std::uint64_t pings = 0;
   // Keeping time. Each ping is due ping_duration (echo and motor time, over the time scale)
-  // after its request; the head renders it while that time runs. A ping sent later than that
-  // (its render, or the machine, fell behind) is late, and the time it lost is time in which a
-  // head that kept up would have sent more: pings_lost adds up each ping's lateness over its
-  // duration, so pings + pings_lost is what the host's requests commanded.
+  // after its request; the head renders it while that time runs. A ping sent after it was due
+  // is late (the machine woke the head late, or the render was slow). A real head is never
+  // late, so the simulated one makes the time up: the next ping is due that much sooner, up to
+  // its whole duration, and the host sees the real head's ping rate however the machine
+  // schedules the simulator. Lateness beyond a whole ping cannot be made up: it is time in which
+  // a head that kept up would have sent more, so pings_lost adds it up over the ping duration
+  // and pings + pings_lost is what the host's requests commanded.
   std::uint64_t pings_late = 0;
   double late_s = 0.0;
   double pings_lost = 0.0;
@@ -175,6 +178,7 @@ class SeanetHead {
   Rendered next_;                                    // rendered for the ping now due
   std::chrono::steady_clock::time_point due_{};      // when it is due
   std::chrono::steady_clock::duration due_after_{};  // its ping duration
+  std::chrono::steady_clock::duration late_by_{};    // lateness not yet made up
   bool pinging_ = false;                             // InScan
   std::chrono::steady_clock::time_point last_request_{};
 
