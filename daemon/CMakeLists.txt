@@ -16,6 +16,9 @@ add_library(cavemap_daemon
   src/pose_component.cpp
   src/storage_guard.cpp
   src/pose_track_log.cpp
+  # The localisation filter, live (docs/localisation.md).
+  src/live_localiser.cpp
+  src/localise_stage.cpp
   # The ROV's position as NMEA 0183 (docs/georeferencing.md).
   src/nmea_line_output.cpp
   src/nmea_output.cpp

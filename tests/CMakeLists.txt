@@ -7,6 +7,7 @@ add_library(cavemap_test_support STATIC
   support/api_test_client.cpp
   support/daemon_process.cpp
   support/line_driver.cpp
+  support/map_contents.cpp
   support/test_support.cpp
 )
 target_include_directories(cavemap_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/support)

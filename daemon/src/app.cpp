@@ -11,6 +11,7 @@
 
 #include "cavemap/daemon/acquisition_log.hpp"
 #include "cavemap/daemon/fill_service.hpp"
+#include "cavemap/daemon/localise_stage.hpp"
 #include "cavemap/daemon/map_api.hpp"
 #include "cavemap/daemon/map_worker.hpp"
 #include "cavemap/daemon/nmea_output.hpp"
@@ -162,7 +163,19 @@ void App::make_components() {
   components_.push_back(std::move(road));
   if (config_.pose.enabled) {
     auto pose = std::make_unique<PoseComponent>(*context_);
-    pose->add_ray_sink([rays](const mapping::PlacedRay& ray) { rays->on_ray(ray); });
+    if (config_.localise.live.enabled) {
+      // The filter between the pose estimator and the road (localise_stage.hpp): after the road
+      // in start order, so that it stops first and delivers every ray to it.
+      auto stage = std::make_unique<LocaliseStage>(*context_, map, *rays, *acquisition_log,
+                                                   pose->pipeline());
+      LocaliseStage* filter = stage.get();
+      components_.push_back(std::move(stage));
+      pose->add_ray_sink([filter, &estimator = pose->pipeline()](const mapping::PlacedRay& ray) {
+        filter->on_ray(ray, *estimator.last_placed_state());
+      });
+    } else {
+      pose->add_ray_sink([rays](const mapping::PlacedRay& ray) { rays->on_ray(ray); });
+    }
     pose->add_anchor_listener([rays](const mapping::pose::GeoAnchor& a) {
       rays->on_anchor(mapping::GeoAnchor{a.lat_deg, a.lon_deg, a.height_m});
     });

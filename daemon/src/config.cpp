@@ -196,10 +196,15 @@ DaemonConfig parse_root(ConfigNode& root) {
     c.map = mapping::parse_map_config(map);
   }
   {
-    // Checked, so that a mistake is found by --check-config; the filter runs offline only
-    // (`cavemap map --localise` reads the section the log recorded, docs/localisation.md).
+    // The filter: live when localise.live.enabled, offline in `cavemap map --localise` (which
+    // reads the section the log recorded, docs/localisation.md).
     ConfigNode localise = root.child("localise");
-    (void)mapping::localise::parse_localise_config(localise);
+    c.localise = mapping::localise::parse_localise_config(localise);
+    if (c.localise.live.enabled && !c.pose.enabled) {
+      root.fail("localise",
+                "live.enabled needs pose.enabled: the filter corrects the pose "
+                "estimator's pose");
+    }
   }
   root.finish();
   return c;

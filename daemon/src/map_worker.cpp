@@ -37,6 +37,7 @@ MapWorker::MapWorker(AppContext& context, mapping::MapConfig config)
       file_(context.config.state_dir / config_.file) {
   stats_.queue_capacity = config_.queue_rays;
   load();
+  loaded_map_ = builder_->map().snapshot();
 }
 
 MapWorker::~MapWorker() {

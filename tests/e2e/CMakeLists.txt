@@ -21,6 +21,11 @@ cavemap_add_gtest(test_pose_track_e2e LABEL e2e SOURCES test_pose_track_e2e.cpp 
   WHOLE)
 add_dependencies(test_pose_track_e2e cavemapd)
 set_tests_properties(test_pose_track_e2e PROPERTIES PROCESSORS 2)
+# The localisation filter live in the daemon, on the first two stations of the pool survey.
+cavemap_add_gtest(test_localise_live_e2e LABEL e2e SOURCES test_localise_live_e2e.cpp
+  TIMEOUT 180 WHOLE LIBS cavemap_mcap_check)
+add_dependencies(test_localise_live_e2e cavemapd cavemap)
+set_tests_properties(test_localise_live_e2e PROPERTIES PROCESSORS 2)
 cavemap_add_gtest(test_videoray_e2e LABEL e2e SOURCES test_videoray_daemon.cpp TIMEOUT 120)
 add_dependencies(test_videoray_e2e cavemapd)
 cavemap_add_gtest(test_import_v4log LABEL e2e TIMEOUT 120

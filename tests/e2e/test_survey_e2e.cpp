@@ -40,6 +40,7 @@
 #include "cavemap/sim/world/map_accuracy.hpp"
 #include "cavemap/sim/world/survey_run.hpp"
 #include "georef_checks.hpp"
+#include "map_contents.hpp"
 #include "test_support.hpp"
 
 using namespace cavemap;
@@ -139,34 +140,6 @@ std::vector<fs::path> log_files(const fs::path& dir) {
   }
   std::sort(files.begin(), files.end());
   return files;
-}
-
-// A map file's parameters and bricks, decoded.
-struct MapContents {
-  mapping::MapFileHeader header;
-  std::vector<mapping::BrickKey> keys;
-  std::vector<std::uint8_t> cells;  // every brick's cells, in file order
-};
-
-MapContents read_map(const fs::path& file) {
-  MapContents m;
-  auto bytes = mapping::read_file_bytes(file);
-  EXPECT_TRUE(bytes) << bytes.error();
-  if (!bytes) return m;
-  auto dec = mapping::MapFileDecoder::open(*bytes);
-  EXPECT_TRUE(dec) << dec.error();
-  if (!dec) return m;
-  m.header = dec->header();
-  std::vector<std::uint8_t> brick(dec->brick_cells());
-  mapping::BrickKey key;
-  while (true) {
-    auto more = dec->next(key, brick.data());
-    EXPECT_TRUE(more) << more.error();
-    if (!more || !*more) break;
-    m.keys.push_back(key);
-    m.cells.insert(m.cells.end(), brick.begin(), brick.end());
-  }
-  return m;
 }
 
 }  // namespace
@@ -297,21 +270,7 @@ TEST_F(SurveyE2e, CavemapMapRebuildsTheDaemonsMapFromItsLogs) {
   ASSERT_TRUE(rc);
   ASSERT_EQ(*rc, 0) << test::read_file(out() / "map.out");
 
-  const MapContents live = read_map(out() / "state" / "map.cvm");
-  const MapContents rebuilt = read_map(offline);
-  EXPECT_EQ(rebuilt.header.params, live.header.params);
-  EXPECT_EQ(rebuilt.header.brick_log2, live.header.brick_log2);
-  EXPECT_EQ(rebuilt.header.bricks, live.header.bricks);
-  ASSERT_EQ(rebuilt.keys.size(), live.keys.size());
-  for (std::size_t i = 0; i < live.keys.size(); ++i) {
-    ASSERT_EQ(rebuilt.keys[i], live.keys[i]) << "brick " << i;
-  }
-  ASSERT_EQ(rebuilt.cells.size(), live.cells.size());
-  std::size_t differing = 0;
-  for (std::size_t i = 0; i < live.cells.size(); ++i)
-    differing += rebuilt.cells[i] != live.cells[i];
-  EXPECT_EQ(differing, 0u) << "of " << live.cells.size() << " cells";
-  EXPECT_GT(live.keys.size(), 0u);
+  test::expect_same_map(test::read_map(out() / "state" / "map.cvm"), test::read_map(offline));
 }
 
 namespace {

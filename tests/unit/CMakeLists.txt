@@ -64,3 +64,6 @@ cavemap_add_gtest(test_viewer LABEL unit SOURCES test_viewer.cpp LIBS cavemap::d
 # leaves the label slow_under_sanitizers out (docs/testing.md, "Sanitizers").
 cavemap_add_gtest(test_localise LABEL unit slow_under_sanitizers SOURCES test_localise.cpp
                   LIBS cavemap::mapping)
+# The filter on its own thread in cavemapd: threads, so TSan runs it too.
+cavemap_add_gtest(test_live_localiser LABEL "unit;tsan" SOURCES test_live_localiser.cpp
+                  LIBS cavemap::daemon)

@@ -59,6 +59,11 @@ TEST(DaemonConfig, SampleConfigParsesAsIs) {
     EXPECT_TRUE(shown.at("likelihood").contains(key))
         << "localise.likelihood." << key << " is not in the sample";
   }
+  for (const char* key : {"enabled", "max_lag_s", "min_particles"}) {
+    EXPECT_TRUE(shown.at("live").contains(key))
+        << "localise.live." << key << " is not in the sample";
+  }
+  EXPECT_FALSE(c->localise.live.enabled) << "the live filter is off by default";
 }
 
 TEST(DaemonConfig, EmptyObjectGivesDefaults) {
@@ -94,6 +99,11 @@ TEST(DaemonConfig, ErrorsNameTheKeyPath) {
   EXPECT_EQ(error_of(R"({"api":{"bind":"0.0.0.0"}})"),
             "api.token: required when api.bind (0.0.0.0) is not a loopback address");
   EXPECT_EQ(error_of(R"({"state_dir":""})"), "state_dir: must not be empty");
+  EXPECT_EQ(error_of(R"({"pose":{"enabled":false},"localise":{"live":{"enabled":true}}})"),
+            "localise: live.enabled needs pose.enabled: the filter corrects the pose estimator's "
+            "pose");
+  EXPECT_EQ(error_of(R"({"localise":{"live":{"max_lag_s":0}}})"),
+            "localise.live.max_lag_s: 0 is out of range (0.01..3600)");
   EXPECT_EQ(error_of(R"({"api":[]})"), "api: expected an object, got an array");
   EXPECT_EQ(error_of(R"({"stat_dir":"/x"})"), "stat_dir: unknown key");
   EXPECT_EQ(error_of("[1,2]"), "(top level): expected an object, got an array");

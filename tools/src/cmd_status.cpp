@@ -49,9 +49,26 @@ void print_table(const nlohmann::json& s) {
             ? (*m)["last_save"].value("utc", "?").c_str()
             : "never");
   }
+  if (const auto l = s.find("localise"); l != s.end() && l->is_object()) {
+    // The corrected pose beside the raw one (the pose line below), with its spread.
+    const auto rays = l->value("rays", nlohmann::json::object());
+    const auto corr = l->value("correction", nlohmann::json::object());
+    const auto spread = l->value("spread", nlohmann::json::object());
+    std::printf(
+        "localise: %s, %llu of %llu particles; correction %+.2f m east %+.2f m north %+.2f deg, "
+        "spread %.2f m %.2f deg; rays %llu delivered, %llu waiting; %.1f ms a ray\n",
+        l->value("state", "?").c_str(),
+        static_cast<unsigned long long>(l->value("particles", 0ULL)),
+        static_cast<unsigned long long>(l->value("configured_particles", 0ULL)),
+        corr.value("x", 0.0), corr.value("y", 0.0), corr.value("heading_deg", 0.0),
+        spread.value("horizontal_m", 0.0), spread.value("heading_deg", 0.0),
+        static_cast<unsigned long long>(rays.value("delivered", 0ULL)),
+        static_cast<unsigned long long>(rays.value("waiting", 0ULL)), l->value("ms_per_ray", 0.0));
+  }
   for (const auto& [section, value] : s.items()) {
     if (section == "class" || section == "release" || section == "uptime_s" ||
-        section == "state_dir" || section == "devices" || section == "map") {
+        section == "state_dir" || section == "devices" || section == "map" ||
+        section == "localise") {
       continue;
     }
     std::printf("%s: %s\n", section.c_str(), value.dump().c_str());

@@ -24,6 +24,16 @@ PingLikelihoodParams parse_likelihood(protocol::ConfigNode& node) {
   return p;
 }
 
+LiveLocaliseConfig parse_live(protocol::ConfigNode& node) {
+  LiveLocaliseConfig l;
+  l.enabled = node.get_bool("enabled", l.enabled);
+  l.max_lag_s = node.get_double("max_lag_s", l.max_lag_s, 0.01, 3600.0);
+  l.min_particles =
+      static_cast<std::uint32_t>(node.get_int("min_particles", l.min_particles, 1, 100000));
+  node.finish();
+  return l;
+}
+
 }  // namespace
 
 LocaliseConfig parse_localise_config(protocol::ConfigNode& node) {
@@ -57,6 +67,10 @@ LocaliseConfig parse_localise_config(protocol::ConfigNode& node) {
   {
     protocol::ConfigNode l = node.child("likelihood");
     c.likelihood = parse_likelihood(l);
+  }
+  {
+    protocol::ConfigNode l = node.child("live");
+    c.live = parse_live(l);
   }
   node.finish();
   return c;

@@ -21,6 +21,7 @@
 #include "cavemap/daemon/acquisition_log_config.hpp"
 #include "cavemap/daemon/nmea_output_config.hpp"
 #include "cavemap/drivers/device_config.hpp"
+#include "cavemap/mapping/localise/localise_config.hpp"
 #include "cavemap/mapping/map_config.hpp"
 #include "cavemap/mapping/pose/pose_config.hpp"
 #include "cavemap/viewer/http_config.hpp"
@@ -48,6 +49,7 @@ struct DaemonConfig {
   mapping::MapConfig map;                           // the map worker (docs/config.md, "map")
   std::chrono::milliseconds status_interval{5000};  // STATUS= to systemd, status log line
   mapping::pose::PoseConfig pose;                   // the pose estimator (docs/pose.md)
+  mapping::localise::LocaliseConfig localise;  // the localisation filter (docs/localisation.md)
   AcquisitionLogConfig acquisition_log;
   NmeaOutputConfig nmea;  // the ROV's position for chart plotters (docs/georeferencing.md)
   nlohmann::json source;  // the file as parsed, for the acquisition log's "config at start"

@@ -90,6 +90,9 @@ class MapWorker final : public Component {
   // without an anchor takes it; a map that has one (continued from a save, or configured)
   // keeps its own, and a different one is logged: rays are then in the wrong frame.
   void set_anchor(const mapping::GeoAnchor& anchor);
+  // The map as it was loaded (empty when there was none to continue), before any ray of this
+  // run: what the live localiser's particles start from. Any thread.
+  [[nodiscard]] const mapping::MapSnapshot& loaded_map() const { return loaded_map_; }
   // The latest published snapshot; nullptr until the first. Any thread.
   [[nodiscard]] std::shared_ptr<const mapping::MapSnapshot> snapshot() const {
     return slot_.latest();
@@ -111,6 +114,7 @@ class MapWorker final : public Component {
   std::shared_ptr<spdlog::logger> log_;
   std::filesystem::path file_;
   std::optional<mapping::GeoAnchor> loaded_anchor_;
+  mapping::MapSnapshot loaded_map_;
 
   // The queue between the event loop and the writer.
   mutable std::mutex mutex_;

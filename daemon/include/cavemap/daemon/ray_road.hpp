@@ -2,6 +2,7 @@
 // The one road from a placed sonar ray to the map (docs/map.md, "The ray road"):
 //
 //   placement (the pose estimator, or map.fixed_pose when pose.enabled is false)
+//     -> with localise.live.enabled, the localisation filter (localise_stage.hpp)
 //     -> reading: the echo detector reads the ping (the fan model's front end), once, here
 //     -> the acquisition log's /map/rays channel (every ray, with its reading)
 //     -> listeners (the live viewer's beam)

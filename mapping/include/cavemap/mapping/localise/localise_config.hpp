@@ -24,6 +24,19 @@ enum class MatchScans : std::uint8_t {
   none,        // none: the filter only predicts (its corrected pose is the prior's)
 };
 
+// cavemapd's live stage (docs/localisation.md, "Live, in cavemapd"). Off by default: the filter
+// does not yet correct the pose better than the pose estimator alone.
+struct LiveLocaliseConfig {
+  bool enabled = false;
+  // When the ping the filter takes next has waited longer than this, the filter halves its
+  // particles (at most once in this time) ...
+  double max_lag_s = 2.0;
+  // ... and below this many it switches off: rays go on to the map at the last correction,
+  // relaxing to zero as its prior does.
+  std::uint32_t min_particles = 10;
+  friend bool operator==(const LiveLocaliseConfig&, const LiveLocaliseConfig&) = default;
+};
+
 struct LocaliseConfig {
   std::uint32_t particles = 100;
   double resample_threshold = 0.5;  // resample when N_eff falls below this share of N ...
@@ -64,6 +77,7 @@ struct LocaliseConfig {
   double likelihood_weight = 0.5;
   MatchScans match = MatchScans::all;
   PingLikelihoodParams likelihood;
+  LiveLocaliseConfig live;
   friend bool operator==(const LocaliseConfig&, const LocaliseConfig&) = default;
 };
 

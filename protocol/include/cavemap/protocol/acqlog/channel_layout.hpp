@@ -45,6 +45,7 @@ inline constexpr std::string_view kAnchorTopic = "/map/anchor";
 inline constexpr std::string_view kAnchorFormat = "cavemap.anchor.json";
 inline constexpr std::string_view kPoseTopic = "/pose";
 inline constexpr std::string_view kPoseFormat = "cavemap.pose.json";
+inline constexpr std::string_view kCorrectedPoseTopic = "/pose/corrected";
 inline constexpr std::string_view kEventSchemaName = "cavemap.event";
 // MCAP Metadata record written once per file: the daemon session and the file's place in it.
 inline constexpr std::string_view kSessionMetadataName = "cavemap.session";

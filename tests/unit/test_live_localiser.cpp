@@ -1,0 +1,180 @@
+// The localisation filter on its own thread (daemon/live_localiser.hpp): every ray submitted
+// comes back corrected, in order, on the event loop; a filter that cannot keep up halves its
+// particles and switches off instead of falling behind; stop() delivers what is still waiting.
+
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <cmath>
+#include <memory>
+#include <numbers>
+#include <thread>
+#include <vector>
+
+#include <boost/asio/io_context.hpp>
+#include <boost/asio/post.hpp>
+
+#include "cavemap/daemon/live_localiser.hpp"
+#include "cavemap/mapping/map_config.hpp"
+#include "cavemap/mapping/octree_map.hpp"
+#include "cavemap/mapping/sonar_model.hpp"
+
+using namespace cavemap;
+using namespace std::chrono_literals;
+namespace loc = mapping::localise;
+
+namespace {
+
+constexpr double kBinM = 0.1;
+constexpr std::size_t kBins = 120;
+constexpr std::int64_t kPingNs = 78'125'000;
+
+// A horizontal head at (0, 0, -2) in a round room of 5 m radius, turning 1.8° a ping.
+struct RoomPing {
+  mapping::PlacedRay ray;
+  mapping::pose::RovState state;
+};
+
+RoomPing room_ping(int index) {
+  RoomPing p;
+  const double a = index * 1.8 * std::numbers::pi / 180.0;
+  p.ray.time_ns = 1'700'000'000'000'000'000 + index * kPingNs;
+  p.ray.origin = {0.0, 0.0, -2.0};
+  p.ray.direction = {std::sin(a), std::cos(a), 0.0};
+  p.ray.plane_normal = {0.0, 0.0, 1.0};
+  p.ray.bin_length_m = kBinM;
+  p.ray.water_surface_z = 0.0;
+  p.ray.intensities.assign(kBins, 8);
+  for (std::size_t i = 50; i < kBins; ++i) p.ray.intensities[i] = i < 53 ? 200 : 2;
+  p.state.t_ns = 5'000'000'000 + index * kPingNs;
+  p.state.position = {0.0, 0.0, -2.0};
+  p.state.sigma_horizontal_m = 0.3;
+  p.state.sigma_vertical_m = 0.1;
+  p.state.sigma_heading_deg = 1.0;
+  return p;
+}
+
+// The filter and its particles' sensor model, and the loop the corrected rays come back on.
+struct Live {
+  explicit Live(std::uint32_t count, loc::LiveLocaliseConfig limits = {}) {
+    map_config.beam.fan.detection.adaptive = false;
+    model = std::make_unique<mapping::SonarModel>(map_config.beam, map_config.map_params().scale,
+                                                  map_config.resolution_m);
+    loc::LocaliseConfig c;
+    c.particles = count;
+    loc::follow_sensor_model(c.likelihood, map_config.beam);
+    auto filter = std::make_unique<loc::Localiser>(
+        c,
+        [m = model.get()](const mapping::PlacedRay& ray, mapping::OctreeMap& map) {
+          return m->integrate_into(ray, map);
+        },
+        map_config.map_params());
+    live = std::make_unique<daemon::LiveLocaliser>(
+        std::move(filter), limits,
+        [this](std::function<void()> h) { boost::asio::post(io, std::move(h)); },
+        [this](daemon::LocalisedRay&& r) {
+          if (std::this_thread::get_id() != loop_thread) wrong_thread = true;
+          times.push_back(r.ray.time_ns);
+          particles.push_back(r.estimate.particles);
+        });
+  }
+  ~Live() { live->stop(); }
+
+  void submit(int first, int count) {
+    for (int i = first; i < first + count; ++i) {
+      const RoomPing p = room_ping(i);
+      live->submit(p.ray, p.state);
+    }
+  }
+  // Runs the loop until `n` rays came back (or the time is up).
+  bool run_until_delivered(std::size_t n, std::chrono::seconds timeout = 60s) {
+    const auto end = std::chrono::steady_clock::now() + timeout;
+    while (times.size() < n && std::chrono::steady_clock::now() < end) {
+      io.run_for(20ms);
+      io.restart();
+    }
+    return times.size() >= n;
+  }
+  [[nodiscard]] bool in_order() const {
+    for (std::size_t i = 1; i < times.size(); ++i) {
+      if (times[i] != times[i - 1] + kPingNs) return false;
+    }
+    return true;
+  }
+
+  boost::asio::io_context io;
+  mapping::MapConfig map_config;
+  std::unique_ptr<mapping::SonarModel> model;
+  std::unique_ptr<daemon::LiveLocaliser> live;
+  std::thread::id loop_thread = std::this_thread::get_id();
+  bool wrong_thread = false;
+  std::vector<std::int64_t> times;
+  std::vector<std::size_t> particles;
+};
+
+}  // namespace
+
+TEST(LiveLocaliser, EveryRayComesBackCorrectedInOrderOnTheLoop) {
+  loc::LiveLocaliseConfig limits;
+  limits.max_lag_s = 600.0;  // never degraded here
+  Live f(5, limits);
+  f.live->start();
+  f.submit(0, 300);
+  ASSERT_TRUE(f.run_until_delivered(300));
+  EXPECT_EQ(f.times.size(), 300u);
+  EXPECT_TRUE(f.in_order());
+  EXPECT_FALSE(f.wrong_thread) << "deliver ran off the event loop";
+  for (const std::size_t n : f.particles) EXPECT_EQ(n, 5u);
+  const daemon::LiveLocaliserStats s = f.live->stats();
+  EXPECT_EQ(s.submitted, 300u);
+  EXPECT_EQ(s.delivered, 300u);
+  EXPECT_EQ(s.degradations, 0u);
+  EXPECT_FALSE(s.off);
+  EXPECT_GT(s.weighed, 0u) << "the room's returns weighed the particles";
+}
+
+// Hundreds of particles, and a lag bound far below what one ray costs them: the filter halves
+// its particles (800, 400, 200) and then, below min_particles, switches off, rather than fall
+// further behind; every ray still comes back, in order.
+TEST(LiveLocaliser, HalvesItsParticlesThenSwitchesOffWhenItCannotKeepUp) {
+  loc::LiveLocaliseConfig limits;
+  limits.max_lag_s = 0.001;
+  limits.min_particles = 150;
+  Live f(800, limits);
+  f.live->start();
+  f.submit(0, 200);
+  ASSERT_TRUE(f.run_until_delivered(200));
+  EXPECT_TRUE(f.in_order());
+  const daemon::LiveLocaliserStats s = f.live->stats();
+  EXPECT_TRUE(s.off);
+  EXPECT_EQ(s.particles, 0u);
+  EXPECT_EQ(s.degradations, 3u) << "800 -> 400 -> 200 -> off";
+  EXPECT_GE(f.particles.front(), 400u) << "the first ray may already have waited too long";
+  EXPECT_EQ(f.particles.back(), 0u);
+  // The counts only ever fall, by halves.
+  for (std::size_t i = 1; i < f.particles.size(); ++i) {
+    const std::size_t a = f.particles[i - 1], b = f.particles[i];
+    EXPECT_TRUE(b == a || b == a / 2 || b == 0) << a << " -> " << b;
+  }
+}
+
+// Shutdown while rays wait: stop() corrects them by the prediction alone and delivers them all
+// before it returns, without the loop running.
+TEST(LiveLocaliser, StopDeliversEveryRayStillWaiting) {
+  loc::LiveLocaliseConfig limits;
+  limits.max_lag_s = 600.0;
+  Live f(100, limits);
+  f.live->start();
+  f.submit(0, 200);
+  f.live->stop();
+  f.io.poll();  // handlers posted before the stop find nothing left to deliver
+  EXPECT_EQ(f.times.size(), 200u);
+  EXPECT_TRUE(f.in_order());
+  const daemon::LiveLocaliserStats s = f.live->stats();
+  EXPECT_EQ(s.delivered, 200u);
+  EXPECT_EQ(s.waiting, 0u);
+  // A ray submitted after the stop comes back at once.
+  f.submit(200, 1);
+  EXPECT_EQ(f.times.size(), 201u);
+  EXPECT_TRUE(f.in_order());
+}
