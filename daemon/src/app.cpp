@@ -116,9 +116,19 @@ namespace {
 
 // The viewer's hook on the ray path: each placed ray and the pose it was placed with, for the
 // ROV marker, its track and the beam (the page, Foxglove clients, the log's Foxglove channels).
-void connect_pose_to_viewer(PoseComponent& pose, ViewerComponent& viewer) {
-  pose.add_ray_sink([&pose, &viewer](const mapping::PlacedRay& ray) {
-    viewer.on_placed_ray(ray, pose.pipeline());
+// With the filter live, they are the corrected rays and states, as the map gets them.
+void connect_pose_to_viewer(PoseComponent& pose, LocaliseStage* filter, ViewerComponent& viewer) {
+  const mapping::pose::PosePipeline& pipeline = pose.pipeline();
+  if (filter != nullptr) {
+    filter->add_listener(
+        [&pipeline, &viewer](const mapping::PlacedRay& ray, const mapping::pose::RovState& state) {
+          viewer.on_placed_ray(ray, state, pipeline.estimator().frame());
+        });
+    return;
+  }
+  pose.add_ray_sink([&pipeline, &viewer](const mapping::PlacedRay& ray) {
+    const auto& state = pipeline.last_placed_state();
+    if (state) viewer.on_placed_ray(ray, *state, pipeline.estimator().frame());
   });
 }
 
@@ -163,12 +173,13 @@ void App::make_components() {
   components_.push_back(std::move(road));
   if (config_.pose.enabled) {
     auto pose = std::make_unique<PoseComponent>(*context_);
+    LocaliseStage* filter = nullptr;
     if (config_.localise.live.enabled) {
       // The filter between the pose estimator and the road (localise_stage.hpp): after the road
       // in start order, so that it stops first and delivers every ray to it.
       auto stage = std::make_unique<LocaliseStage>(*context_, map, *rays, *acquisition_log,
                                                    pose->pipeline());
-      LocaliseStage* filter = stage.get();
+      filter = stage.get();
       components_.push_back(std::move(stage));
       pose->add_ray_sink([filter, &estimator = pose->pipeline()](const mapping::PlacedRay& ray) {
         filter->on_ray(ray, *estimator.last_placed_state());
@@ -179,11 +190,16 @@ void App::make_components() {
     pose->add_anchor_listener([rays](const mapping::pose::GeoAnchor& a) {
       rays->on_anchor(mapping::GeoAnchor{a.lat_deg, a.lon_deg, a.height_m});
     });
-    connect_pose_to_viewer(*pose, *live_viewer);
+    connect_pose_to_viewer(*pose, filter, *live_viewer);
     log_pose_track(*pose, *acquisition_log);
-    // The ROV's position for chart plotters (docs/georeferencing.md); after the pose estimator
-    // in start order, so it stops first.
-    PositionSource position = estimated_position_of(*pose);
+    // The ROV's position for chart plotters (docs/georeferencing.md), corrected when the filter
+    // runs; after the pose estimator in start order, so it stops first.
+    PositionSource position =
+        filter == nullptr
+            ? estimated_position_of(*pose)
+            : estimated_position_of(*pose, [filter](const mapping::pose::RovState& estimated) {
+                return filter->corrected_now(estimated);
+              });
     components_.push_back(std::move(pose));
     if (config_.nmea.enabled) {
       components_.push_back(std::make_unique<NmeaOutput>(*context_, std::move(position)));

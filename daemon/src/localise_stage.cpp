@@ -10,6 +10,7 @@
 #include "cavemap/daemon/config.hpp"
 #include "cavemap/daemon/map_worker.hpp"
 #include "cavemap/daemon/ray_road.hpp"
+#include "cavemap/mapping/localise/pose_offset.hpp"
 #include "cavemap/mapping/sonar_model.hpp"
 #include "cavemap/protocol/acqlog/channel_layout.hpp"
 #include "pose_track_log.hpp"
@@ -75,7 +76,13 @@ void LocaliseStage::deliver(LocalisedRay&& r) {
                  {"spread_heading_deg", e.spread_heading_deg},
                  {"particles", e.particles}});
   last_ = e;
+  for (const Listener& l : listeners_) l(r.ray, e.corrected);
   road_.on_ray(std::move(r.ray));
+}
+
+mapping::pose::RovState LocaliseStage::corrected_now(
+    const mapping::pose::RovState& estimated) const {
+  return last_ ? loc::corrected_state(estimated, last_->offset) : estimated;
 }
 
 std::optional<nlohmann::json> LocaliseStage::status() const {

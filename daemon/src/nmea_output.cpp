@@ -30,12 +30,13 @@ void utc_of(std::int64_t utc_ns, protocol::UtcDate& date, protocol::UtcTimeOfDay
 
 }  // namespace
 
-PositionSource estimated_position_of(const PoseComponent& component) {
-  return [&component]() -> std::optional<EstimatedPosition> {
+PositionSource estimated_position_of(const PoseComponent& component, StateCorrection correct) {
+  return [&component, correct = std::move(correct)]() -> std::optional<EstimatedPosition> {
     const pose::PosePipeline& pipeline = component.pipeline();
     const auto& frame = pipeline.estimator().frame();
-    const auto state = pipeline.state_now();
+    auto state = pipeline.state_now();
     if (!state || !frame) return std::nullopt;
+    if (correct) state = correct(*state);
     const pose::Geodetic g = frame->to_geodetic(state->position);
     const pose::GeoAnchor& anchor = frame->anchor();
     EstimatedPosition p;

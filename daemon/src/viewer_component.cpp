@@ -154,14 +154,13 @@ void ViewerComponent::stop() {
 }
 
 void ViewerComponent::on_placed_ray(const mapping::PlacedRay& ray,
-                                    const mapping::pose::PosePipeline& pipeline) {
-  const auto& state = pipeline.last_placed_state();
-  if (!state) return;
+                                    const mapping::pose::RovState& state,
+                                    const std::optional<mapping::pose::LocalFrame>& frame) {
   viewer::PoseSample p;
   p.utc_ns = ray.time_ns;
-  p.state = *state;
-  if (const auto& frame = pipeline.estimator().frame()) {
-    const mapping::pose::Geodetic g = frame->to_geodetic(state->position);
+  p.state = state;
+  if (frame) {
+    const mapping::pose::Geodetic g = frame->to_geodetic(state.position);
     p.lat_deg = g.lat_deg;
     p.lon_deg = g.lon_deg;
   }

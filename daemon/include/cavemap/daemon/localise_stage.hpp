@@ -9,9 +9,11 @@
 // Started after the ray road and stopped before it (the pose estimator, stopped first, hands
 // over its last rays; stop() delivers every one to the road).
 
+#include <functional>
 #include <memory>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 
@@ -45,6 +47,15 @@ class LocaliseStage final : public Component {
 
   // A ray the pose estimator placed with `state` (on the event loop).
   void on_ray(const mapping::PlacedRay& ray, const mapping::pose::RovState& state);
+  // Told each corrected ray with its corrected state, before the road gets it (the live
+  // viewer's ROV and beam). On the event loop; must not block.
+  using Listener =
+      std::function<void(const mapping::PlacedRay& ray, const mapping::pose::RovState& state)>;
+  void add_listener(Listener listener) { listeners_.push_back(std::move(listener)); }
+  // `estimated` corrected by the latest correction (itself until the first ray went through):
+  // the NMEA output's position.
+  [[nodiscard]] mapping::pose::RovState corrected_now(
+      const mapping::pose::RovState& estimated) const;
 
  private:
   void deliver(LocalisedRay&& ray);
@@ -58,6 +69,7 @@ class LocaliseStage final : public Component {
   std::unique_ptr<mapping::SonarModel> particle_model_;
   std::unique_ptr<LiveLocaliser> live_;
   std::optional<mapping::localise::LocaliserEstimate> last_;  // the last ray delivered's
+  std::vector<Listener> listeners_;
   std::size_t configured_particles_ = 0;
 };
 

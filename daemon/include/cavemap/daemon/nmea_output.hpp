@@ -5,8 +5,8 @@
 // as an estimate; nothing at all while the position is unknown.
 //
 // The position comes through a PositionSource, a callback the App builds from the pose
-// estimator (estimated_position_of); a localisation stage that corrects the estimate hands
-// its own callback instead, and nothing here changes.
+// estimator (estimated_position_of), corrected by the live localisation filter when it runs;
+// nothing here changes for it.
 //
 // The outputs are never devices: clients' bytes are read and thrown away, the serial port is
 // written and never interpreted, and a path that is (or resolves to) a configured device's is
@@ -43,7 +43,12 @@ struct EstimatedPosition {
 using PositionSource = std::function<std::optional<EstimatedPosition>()>;
 
 // The pose estimator's state now (held samples, sigma grown), or nothing while it is unknown.
-[[nodiscard]] PositionSource estimated_position_of(const PoseComponent& pose);
+// The pose estimator's state now, passed through `correct` when given (the live localisation
+// filter's latest correction, LocaliseStage::corrected_now).
+using StateCorrection =
+    std::function<mapping::pose::RovState(const mapping::pose::RovState& estimated)>;
+[[nodiscard]] PositionSource estimated_position_of(const PoseComponent& pose,
+                                                   StateCorrection correct = {});
 
 class NmeaOutput : public Component {
  public:

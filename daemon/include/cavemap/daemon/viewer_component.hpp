@@ -5,9 +5,9 @@
 // every foxglove_map_interval_s the map as foxglove.PointCloud and a slice as foxglove.Grid, so
 // a recorded dive opens in Lichtblick as it looked live.
 //
-// Fed on the event loop: the pose estimator's placed rays (on_placed_ray, connected in
-// App::make_components) and the bus's GPS fixes. Map clouds for the log are built on a thread
-// of the component's own, from snapshots; the loop only hands the result to the log.
+// Fed on the event loop: the placed rays, corrected when the filter runs live (on_placed_ray,
+// connected in App::make_components) and the bus's GPS fixes. Map clouds for the log are built on a
+// thread of the component's own, from snapshots; the loop only hands the result to the log.
 
 #include <chrono>
 #include <functional>
@@ -44,8 +44,11 @@ class ViewerComponent final : public Component {
   void stop() override;
   [[nodiscard]] std::optional<nlohmann::json> status() const override;
 
-  // A ray the pose estimator placed, with the state it used (pipeline.last_placed_state()).
-  void on_placed_ray(const mapping::PlacedRay& ray, const mapping::pose::PosePipeline& pipeline);
+  // A ray as the map gets it, with the state it was placed with (the pose estimator's, or the
+  // localisation filter's corrected one) and the local frame, for the ROV's latitude and
+  // longitude.
+  void on_placed_ray(const mapping::PlacedRay& ray, const mapping::pose::RovState& state,
+                     const std::optional<mapping::pose::LocalFrame>& frame);
 
   [[nodiscard]] const viewer::LiveModel& live() const { return live_; }
   [[nodiscard]] std::uint16_t http_port() const { return server_ ? server_->port() : 0; }
