@@ -8,7 +8,9 @@ add_library(cavemap_test_support STATIC
   support/daemon_process.cpp
   support/line_driver.cpp
   support/map_contents.cpp
+  support/pool_scene.cpp
   support/test_support.cpp
+  support/trajectories.cpp
 )
 target_include_directories(cavemap_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/support)
 target_link_libraries(cavemap_test_support PUBLIC cavemap::sim GTest::gtest)

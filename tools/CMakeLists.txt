@@ -6,9 +6,7 @@ add_library(cavemap_sim
   sim/src/daemon_port.cpp
   sim/src/gps_receiver.cpp
   sim/src/smart_tether.cpp
-  sim/src/trajectory.cpp
   sim/src/uart_line.cpp
-  sim/src/pool_scene.cpp
   sim/src/pty_endpoint.cpp
   sim/src/seanet_head.cpp
   sim/src/seanet_motor.cpp

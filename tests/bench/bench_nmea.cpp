@@ -8,6 +8,7 @@
 #include "bench.hpp"
 #include "cavemap/protocol/nmea/stream.hpp"
 #include "cavemap/sim/gps_receiver.hpp"
+#include "trajectories.hpp"
 
 namespace cavemap::bench {
 namespace {
@@ -23,7 +24,7 @@ CAVEMAP_BENCH(nmea_decode) {
   sim::GpsReceiverOptions o;
   o.model = sim::GpsModel::ublox;
   o.magvar_deg = 2.5;
-  sim::GpsSentenceGenerator g(o, sim::steaming_boat(20.5, -87.2, 45.0, 2.0));
+  sim::GpsSentenceGenerator g(o, test::steaming_boat(20.5, -87.2, 45.0, 2.0));
   std::string stream;
   const int epochs = ctx.pick(20, 2000, 20000);
   for (int t = 0; t < epochs; ++t) {

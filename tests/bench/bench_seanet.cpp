@@ -15,8 +15,8 @@
 #include "cavemap/protocol/seanet/framer.hpp"
 #include "cavemap/protocol/seanet/head_params.hpp"
 #include "cavemap/protocol/seanet/replies.hpp"
-#include "cavemap/sim/pool_scene.hpp"
 #include "cavemap/sim/seanet_motor.hpp"
+#include "pool_scene.hpp"
 
 namespace cavemap::bench {
 namespace {
@@ -36,9 +36,9 @@ protocol::ByteVector recorded_like(std::size_t bytes) {
   const seanet::HeadCommand& c = plan->command;
   sim::SeanetMotor motor(sim::SectorTurn::dst);
   motor.configure(c, 3118);
-  sim::PoolScene::Options po;
+  test::PoolScene::Options po;
   po.radius_m = 30.0;  // a wall inside the 50 m range
-  sim::PoolScene scene(po);
+  test::PoolScene scene(po);
 
   // 512 distinct lines, then repeated: generation is not what is measured.
   std::vector<protocol::ByteVector> lines;

@@ -10,6 +10,7 @@
 #include "cavemap/sim/smart_tether.hpp"
 #include "daemon_process.hpp"
 #include "test_support.hpp"
+#include "trajectories.hpp"
 
 using namespace cavemap;
 using namespace std::chrono_literals;
@@ -31,8 +32,8 @@ TEST(GpsTetherDaemon, UsbDiscoveryWithoutUsbAndATetherOnAPty) {
   sim::SmartTetherOptions o;
   o.mode = sim::SmartTetherOptions::Mode::relative;
   o.link = d.dir() / "tether";
-  auto tether = sim::SimSmartTether::create(io, o, sim::anchored_boat(20.5, -87.2, 0.0),
-                                            sim::circling_rov(30.0, 5.0, 10.0, 60.0));
+  auto tether = sim::SimSmartTether::create(io, o, test::anchored_boat(20.5, -87.2, 0.0),
+                                            test::circling_rov(30.0, 5.0, 10.0, 60.0));
   ASSERT_TRUE(tether);
   (*tether)->start();
   const nlohmann::json config = {

@@ -10,6 +10,7 @@
 #include "cavemap/sim/gps_receiver.hpp"
 #include "cavemap/sim/smart_tether.hpp"
 #include "device_harness.hpp"
+#include "trajectories.hpp"
 
 using namespace cavemap;
 using namespace std::chrono_literals;
@@ -29,7 +30,7 @@ struct GpsPty : testing::Test {
 
   void make_gps(sim::GpsReceiverOptions o) {
     o.link = dir / "gps";
-    auto g = sim::SimGpsReceiver::create(h.io, o, sim::anchored_boat(kLat, kLon, 30.0));
+    auto g = sim::SimGpsReceiver::create(h.io, o, test::anchored_boat(kLat, kLon, 30.0));
     ASSERT_TRUE(g) << g.error().message();
     gps = std::move(*g);
     gps->start();
@@ -165,8 +166,8 @@ struct TetherPty : testing::Test {
   void make_tether(sim::SmartTetherOptions o) {
     o.link = dir / "tether";
     o.period = 200ms;
-    auto t = sim::SimSmartTether::create(h.io, o, sim::anchored_boat(kLat, kLon, 30.0),
-                                         sim::circling_rov(40.0, 10.0, 20.0, 120.0));
+    auto t = sim::SimSmartTether::create(h.io, o, test::anchored_boat(kLat, kLon, 30.0),
+                                         test::circling_rov(40.0, 10.0, 20.0, 120.0));
     ASSERT_TRUE(t) << t.error().message();
     tether = std::move(*t);
     tether->start();
@@ -206,7 +207,7 @@ TEST_F(TetherPty, MagneticFrameRotatesByTheDeclination) {
   o.declination_deg = 10.0;
   o.base_error_m = 0.0;
   o.error_per_metre = 0.0;
-  sim::TetherSentenceGenerator g(o, sim::anchored_boat(kLat, kLon, 0.0), [](double) {
+  sim::TetherSentenceGenerator g(o, test::anchored_boat(kLat, kLon, 0.0), [](double) {
     return sim::RovOffset{30.0, 0.0, 5.0};
   });
   const std::string s = g.sentence(0.0);

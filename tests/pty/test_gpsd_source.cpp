@@ -18,6 +18,7 @@
 #include "cavemap/sim/child_process.hpp"
 #include "cavemap/sim/gps_receiver.hpp"
 #include "device_harness.hpp"
+#include "trajectories.hpp"
 
 using namespace cavemap;
 using namespace std::chrono_literals;
@@ -63,7 +64,7 @@ struct GpsdSource : testing::Test {
     log_date = today();
     o.start_date = log_date;
     o.start_tod_ms = 0;  // 00:00:00 so that 30 s never crosses midnight
-    sim::GpsSentenceGenerator g(o, sim::anchored_boat(kLat, kLon, 30.0));
+    sim::GpsSentenceGenerator g(o, test::anchored_boat(kLat, kLon, 30.0));
     std::ofstream out(dir / "sim.log", std::ios::binary);
     out << "# Simulated SiRF receiver (cavemap tools/sim), for gpsfake\n";
     for (int t = 0; t < 30; ++t) {

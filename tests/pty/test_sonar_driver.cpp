@@ -18,8 +18,8 @@
 #include "cavemap/protocol/seanet/commands.hpp"
 #include "cavemap/protocol/seanet/head_params.hpp"
 #include "cavemap/protocol/seanet/message.hpp"
-#include "cavemap/sim/pool_scene.hpp"
 #include "cavemap/sim/seanet_head.hpp"
+#include "pool_scene.hpp"
 #include "test_support.hpp"
 
 using namespace cavemap;
@@ -97,6 +97,11 @@ struct SonarPty : testing::Test {
 
   void make_head(sim::SeanetHeadOptions o = fast_head()) {
     o.link = dir / "sonar";
+    if (!o.scene) {
+      test::PoolScene::Options pool;
+      pool.seed = o.seed;
+      o.scene = std::make_shared<test::PoolScene>(pool);
+    }
     auto h = sim::SeanetHead::create(io, std::move(o));
     ASSERT_TRUE(h) << h.error().message();
     head = std::move(*h);
@@ -134,9 +139,9 @@ struct SonarPty : testing::Test {
   // The intensities the scene gave the head for its ping number `index` at `bearing`.
   std::vector<std::uint8_t> scene_bins(const protocol::SonarPing& p, std::uint64_t index,
                                        std::uint64_t seed = 1) const {
-    sim::PoolScene::Options po;
+    test::PoolScene::Options po;
     po.seed = seed;
-    sim::PoolScene scene(po);
+    test::PoolScene scene(po);
     sim::SceneRequest r;
     r.bearing = p.bearing;
     r.angle_rad = p.head_angle_rad();
@@ -515,4 +520,13 @@ TEST_F(SonarPty, ARenderSlowerThanAPingLosesPingsAndSaysHowMany) {
       << st.pings_lost << " pings lost of " << st.pings << " sent";
   EXPECT_LT(st.pings_lost, 4.0 * static_cast<double>(st.pings))
       << st.pings_lost << " pings lost of " << st.pings << " sent";
+}
+
+// The head renders what a scene shows it: without one it is not made.
+TEST_F(SonarPty, AHeadWithoutASceneIsRefused) {
+  sim::SeanetHeadOptions o = fast_head();
+  o.link = dir / "sonar";
+  auto h = sim::SeanetHead::create(io, std::move(o));
+  ASSERT_FALSE(h);
+  EXPECT_EQ(h.error(), std::make_error_code(std::errc::invalid_argument));
 }

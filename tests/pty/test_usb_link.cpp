@@ -8,6 +8,7 @@
 #include "cavemap/sim/gps_receiver.hpp"
 #include "device_harness.hpp"
 #include "fake_sysfs.hpp"
+#include "trajectories.hpp"
 
 using namespace cavemap;
 using namespace std::chrono_literals;
@@ -25,7 +26,7 @@ TEST(UsbLink, DiscoversTheReceiverAndFollowsItAcrossReplugs) {
   sim::GpsReceiverOptions decoy;
   decoy.link = dev / "ttyUSB0";
   decoy.period = 500ms;
-  auto sonar_port = sim::SimGpsReceiver::create(h.io, decoy, sim::anchored_boat(1.0, 2.0, 0.0));
+  auto sonar_port = sim::SimGpsReceiver::create(h.io, decoy, test::anchored_boat(1.0, 2.0, 0.0));
   ASSERT_TRUE(sonar_port);
   (*sonar_port)->start();
 
@@ -46,7 +47,7 @@ TEST(UsbLink, DiscoversTheReceiverAndFollowsItAcrossReplugs) {
   sim::GpsReceiverOptions o;
   o.link = dev / "ttyACM0";
   o.baud = 9600;
-  auto gps = sim::SimGpsReceiver::create(h.io, o, sim::anchored_boat(20.5, -87.2, 0.0));
+  auto gps = sim::SimGpsReceiver::create(h.io, o, test::anchored_boat(20.5, -87.2, 0.0));
   ASSERT_TRUE(gps);
   (*gps)->start();
   sys.plug("1-1.2", "1546", "01a8", "", "ttyACM0");

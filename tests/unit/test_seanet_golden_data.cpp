@@ -13,8 +13,8 @@
 #include "cavemap/protocol/seanet/packet.hpp"
 #include "cavemap/protocol/seanet/replies.hpp"
 #include "cavemap/protocol/seanet/v4log.hpp"
-#include "cavemap/sim/pool_scene.hpp"
 #include "cavemap/sim/seanet_motor.hpp"
+#include "pool_scene.hpp"
 #include "seanet_vectors.hpp"
 #include "test_support.hpp"
 
@@ -143,7 +143,7 @@ ByteVector sim_dst_sector() {
   append(s, encode_alive(a));
   sim::SeanetMotor motor(sim::SectorTurn::dst);
   motor.configure(c, 3200);
-  sim::PoolScene scene;
+  test::PoolScene scene;
   for (std::uint64_t i = 0; i < 12; ++i) {
     const sim::MotorStep step = motor.next();
     SonarPing p;

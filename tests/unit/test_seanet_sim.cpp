@@ -7,8 +7,8 @@
 #include <numbers>
 
 #include "cavemap/protocol/seanet/message.hpp"
-#include "cavemap/sim/pool_scene.hpp"
 #include "cavemap/sim/seanet_motor.hpp"
+#include "pool_scene.hpp"
 
 using namespace cavemap;
 namespace seanet = protocol::seanet;
@@ -122,13 +122,13 @@ TEST(SeanetMotor, ContinuousStareReverseAndASectorAcrossAstern) {
 }
 
 TEST(PoolScene, WallDistanceAndTheEchoAtIt) {
-  sim::PoolScene::Options o;
+  test::PoolScene::Options o;
   o.head_x_m = 0.0;
   o.head_y_m = 0.0;
   o.radius_m = 5.0;
-  sim::PoolScene centre(o);
+  test::PoolScene centre(o);
   EXPECT_NEAR(centre.wall_distance(0.3), 5.0, 1e-12);
-  sim::PoolScene scene;  // head at (1, -0.5)
+  test::PoolScene scene;  // head at (1, -0.5)
   EXPECT_NEAR(scene.wall_distance(0.0), std::sqrt(25.0 - 0.25) - 1.0, 1e-12);
   EXPECT_NEAR(scene.wall_distance(std::numbers::pi), std::sqrt(25.0 - 0.25) + 1.0, 1e-12);
 
@@ -155,11 +155,11 @@ TEST(PoolScene, DeterministicForASeedAndDifferentAcrossSeeds) {
   r.angle_rad = 100 * 2 * std::numbers::pi / 6400;
   r.ping_index = 42;
   std::vector<std::uint8_t> a(100), b(100), c(100);
-  sim::PoolScene one;
-  sim::PoolScene again;
-  sim::PoolScene::Options other;
+  test::PoolScene one;
+  test::PoolScene again;
+  test::PoolScene::Options other;
   other.seed = 2;
-  sim::PoolScene two(other);
+  test::PoolScene two(other);
   one.render(r, a);
   again.render(r, b);
   two.render(r, c);

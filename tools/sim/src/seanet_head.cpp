@@ -7,7 +7,6 @@
 #include "cavemap/protocol/seanet/head_params.hpp"
 #include "cavemap/protocol/seanet/message.hpp"
 #include "cavemap/protocol/seanet/replies.hpp"
-#include "cavemap/sim/pool_scene.hpp"
 
 namespace cavemap::sim {
 namespace {
@@ -61,6 +60,8 @@ struct SeanetHead::InputSink final : protocol::FrameSink {
 
 tl::expected<std::unique_ptr<SeanetHead>, std::error_code> SeanetHead::create(
     boost::asio::io_context& io, SeanetHeadOptions options) {
+  // What the head sees: a simulated world's (world/world_sonar.hpp), or a test's scene.
+  if (!options.scene) return tl::unexpected(std::make_error_code(std::errc::invalid_argument));
   auto endpoint = PtyEndpoint::create(io, {options.link, options.baud, 1 << 20});
   if (!endpoint) return tl::unexpected(endpoint.error());
   auto head = std::make_unique<SeanetHead>(io, std::move(options), std::move(*endpoint));
@@ -79,11 +80,6 @@ SeanetHead::SeanetHead(boost::asio::io_context& io, SeanetHeadOptions options,
       motor_(options_.sector_turn.value_or(
           options_.model == SeanetModel::micron_dst ? SectorTurn::dst : SectorTurn::repeat_2005)),
       rng_(options_.seed * 0x9E3779B97F4A7C15ULL + 1) {
-  if (!options_.scene) {
-    PoolScene::Options pool;
-    pool.seed = options_.seed;
-    options_.scene = std::make_shared<PoolScene>(pool);
-  }
   if (options_.replies_per_request < 1) options_.replies_per_request = 1;
   if (options_.replies_per_request > 2) options_.replies_per_request = 2;
   std::weak_ptr<bool> alive = alive_;

@@ -63,7 +63,7 @@ struct SeanetHeadOptions {
   // --speed N`) needs a head that pings N times as often, or each scan would see 1/N of a turn.
   // The echo and motor times of every ping are divided by it (boot and handshake times are not).
   double time_scale = 1.0;
-  std::shared_ptr<SonarScene> scene;  // default: PoolScene with `seed`
+  std::shared_ptr<SonarScene> scene;  // required (create() refuses none)
   std::uint64_t seed = 1;             // noise, garbage and dropped bytes
 };
 

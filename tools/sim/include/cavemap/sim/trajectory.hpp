@@ -1,7 +1,8 @@
 #pragma once
 // Where the simulated boat and ROV are, as functions of time (seconds since the simulation
 // started): a function of time is all the GPS and tether simulators need. The simulated surveys
-// provide them (boat_trajectory in world/survey_devices.hpp); tests pass their own.
+// provide them (boat_trajectory in world/survey_devices.hpp); a device's own tests pass simple
+// ones (tests/support/trajectories.hpp).
 
 #include <cstdint>
 #include <functional>
@@ -33,16 +34,5 @@ struct RovOffset {
   double down_m = 0.0;
 };
 using RovTrajectory = std::function<RovOffset(double t_s)>;
-
-// A boat at anchor: it swings slowly about its anchor (heading oscillates), barely moving.
-[[nodiscard]] BoatTrajectory anchored_boat(double lat_deg, double lon_deg, double heading_deg);
-// A boat steaming on a constant course and speed from a start point (flat-earth, fine for the
-// few hundred metres a survey covers).
-[[nodiscard]] BoatTrajectory steaming_boat(double lat_deg, double lon_deg, double course_deg,
-                                           double speed_mps);
-// An ROV that dives to `depth_m` and circles `radius_m` around a point `distance_m` north of
-// the boat, one lap per `period_s`.
-[[nodiscard]] RovTrajectory circling_rov(double distance_m, double radius_m, double depth_m,
-                                         double period_s);
 
 }  // namespace cavemap::sim

@@ -1,15 +1,19 @@
 #pragma once
-// The simplest world worth scanning: a round pool wall seen by a head in the pool's plane, with
-// the near-field noise and speckle a real head shows (thesis §2.4: "heavy noise near the head").
-// Deterministic for a seed: the same ping (index and bearing) always returns the same bins.
+// A test fixture for the simulated SeaNet head's protocol tests: a round pool wall seen by a head
+// in the pool's plane, with the near-field noise and speckle a real head shows ("heavy noise
+// near the head", docs/sonar.md). Deterministic for a seed: the same ping (index and bearing)
+// always returns the same bins, so a test can recompute what the head sent. The simulated
+// worlds (tools/sim world/: the pool and the cave, in 3-D, through the echo model) are the one
+// simulated world of `cavemap sim` and the accuracy tests; this is only the smallest scene a
+// protocol test can check bin for bin.
 
 #include <cstdint>
 
 #include "cavemap/sim/sonar_scene.hpp"
 
-namespace cavemap::sim {
+namespace cavemap::test {
 
-class PoolScene final : public SonarScene {
+class PoolScene final : public sim::SonarScene {
  public:
   struct Options {
     double radius_m = 5.0;
@@ -27,7 +31,7 @@ class PoolScene final : public SonarScene {
   PoolScene() : PoolScene(Options{}) {}
   explicit PoolScene(Options options) : options_(options) {}
 
-  void render(const SceneRequest& request, std::span<std::uint8_t> out) override;
+  void render(const sim::SceneRequest& request, std::span<std::uint8_t> out) override;
 
   // Distance from the head to the wall along a head-frame angle (for tests).
   [[nodiscard]] double wall_distance(double angle_rad) const;
@@ -37,4 +41,4 @@ class PoolScene final : public SonarScene {
   Options options_;
 };
 
-}  // namespace cavemap::sim
+}  // namespace cavemap::test

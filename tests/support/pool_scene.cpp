@@ -1,9 +1,9 @@
-#include "cavemap/sim/pool_scene.hpp"
+#include "pool_scene.hpp"
 
 #include <algorithm>
 #include <cmath>
 
-namespace cavemap::sim {
+namespace cavemap::test {
 namespace {
 
 // splitmix64: a tiny, well-mixed counter-based generator, so each bin's noise depends only on
@@ -34,7 +34,7 @@ double PoolScene::wall_distance(double angle_rad) const {
   return -b + std::sqrt(disc);
 }
 
-void PoolScene::render(const SceneRequest& r, std::span<std::uint8_t> out) {
+void PoolScene::render(const sim::SceneRequest& r, std::span<std::uint8_t> out) {
   const double wall = wall_distance(r.angle_rad);
   const std::uint64_t ping_key =
       mix(options_.seed ^ mix(r.ping_index) ^ (std::uint64_t{r.bearing} << 48));
@@ -51,4 +51,4 @@ void PoolScene::render(const SceneRequest& r, std::span<std::uint8_t> out) {
   }
 }
 
-}  // namespace cavemap::sim
+}  // namespace cavemap::test
