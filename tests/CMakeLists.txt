@@ -9,6 +9,7 @@ add_library(cavemap_test_support STATIC
   support/line_driver.cpp
   support/map_contents.cpp
   support/pool_scene.cpp
+  support/survey_daemon.cpp
   support/test_support.cpp
   support/trajectories.cpp
 )

@@ -21,7 +21,6 @@
 #include <vector>
 
 #include <fmt/format.h>
-#include <boost/asio/executor_work_guard.hpp>
 
 #include "cavemap/protocol/acqlog/channel_layout.hpp"
 #include "cavemap/sim/world/survey.hpp"
@@ -29,6 +28,7 @@
 #include "daemon_process.hpp"
 #include "map_contents.hpp"
 #include "mcap_check.hpp"
+#include "survey_daemon.hpp"
 #include "test_support.hpp"
 
 using namespace cavemap;
@@ -42,20 +42,8 @@ constexpr double kSpeed = 8.0;
 // Under AddressSanitizer the filter is several times slower and may fall behind the survey at
 // 8x: it then halves its particles or switches off, which this test also holds to (every ray
 // still reaches the map); in the optimised build it keeps up.
-#if defined(__SANITIZE_ADDRESS__)
-#define CAVEMAP_E2E_SANITIZED 1
-#elif defined(__has_feature)
-#if __has_feature(address_sanitizer)
-#define CAVEMAP_E2E_SANITIZED 1
-#endif
-#endif
-#ifdef CAVEMAP_E2E_SANITIZED
-constexpr int kParticles = 4;
-constexpr bool kMustKeepUp = false;
-#else
-constexpr int kParticles = 20;
-constexpr bool kMustKeepUp = true;
-#endif
+constexpr int kParticles = test::kAddressSanitized ? 4 : 20;
+constexpr bool kMustKeepUp = !test::kAddressSanitized;
 
 struct TrackSample {
   double t_s = 0.0;  // survey time
@@ -63,14 +51,15 @@ struct TrackSample {
   double spread_m = 0.0;
 };
 
-std::vector<TrackSample> track(const test::LogContents& log, std::string_view topic, double utc0) {
+std::vector<TrackSample> track(const test::LogContents& log, std::string_view topic,
+                               const test::SurveyDaemon& sd) {
   std::vector<TrackSample> out;
   const auto it = log.topics.find(std::string(topic));
   if (it == log.topics.end()) return out;
   for (const test::LoggedPiece& p : it->second) {
     const auto j = nlohmann::json::parse(p.bytes.begin(), p.bytes.end(), nullptr, false);
     if (!j.is_object()) continue;
-    out.push_back({(static_cast<double>(p.utc_ns) * 1e-9 - utc0) * kSpeed, j["x"].get<double>(),
+    out.push_back({sd.survey_time(static_cast<double>(p.utc_ns) * 1e-9), j["x"].get<double>(),
                    j["y"].get<double>(), j.value("spread_horizontal_m", 0.0)});
   }
   return out;
@@ -79,35 +68,24 @@ std::vector<TrackSample> track(const test::LogContents& log, std::string_view to
 }  // namespace
 
 TEST(LocaliseLiveE2e, TheFilterCorrectsEveryRayLiveAndTheMapIsTheCorrectedRays) {
-  test::DaemonProcess d;
-  boost::asio::io_context io;
+  test::SurveyDaemon sd;
   sw::SurveyRunOptions o;
   o.world = "pool";
   o.survey = "short";
-  o.pty_dir = d.dir() / "pty";
   o.speed = kSpeed;
   o.seed = 1;
-  auto run = sw::SurveyRun::create(io, o);
-  ASSERT_TRUE(run) << run.error();
-  const sw::Survey& survey = (*run)->survey();
-  ASSERT_GE(survey.stations().size(), 2u);
-  const double end_s = survey.stations()[1].scan_end_s;
-  const auto spans = sw::mounting_spans(survey);
-  nlohmann::json config = sw::daemon_config(o, (*run)->world(), spans.front().mounting);
-  config["localise"] = {{"particles", kParticles}, {"live", {{"enabled", true}}}};
-  ASSERT_TRUE(d.start(config)) << d.error();
+  ASSERT_EQ(
+      sd.set_up(o,
+                [](nlohmann::json& config) {
+                  config["localise"] = {{"particles", kParticles}, {"live", {{"enabled", true}}}};
+                }),
+      "");
+  test::DaemonProcess& d = sd.daemon;
+  const sw::Survey& survey = sd.survey();
+  const double end_s = sd.end_s;
   auto client = d.connect();
   ASSERT_TRUE(client) << d.output();
-
-  const auto before = std::chrono::system_clock::now();
-  (*run)->start();
-  const auto after = std::chrono::system_clock::now();
-  const double utc0 =
-      std::chrono::duration<double>((before + (after - before) / 2).time_since_epoch()).count();
-  std::thread devices([&io] {
-    auto guard = boost::asio::make_work_guard(io);
-    io.run();
-  });
+  sd.play();
 
   // Until the second station's scan is over, in survey time; STATUS every second.
   nlohmann::json status;
@@ -119,9 +97,7 @@ TEST(LocaliseLiveE2e, TheFilterCorrectsEveryRayLiveAndTheMapIsTheCorrectedRays) 
     auto s = client->request({{"cmd", "status"}}, "STATUS");
     if (s) status = *s;
   }
-  io.stop();
-  devices.join();
-  (*run)->stop();
+  sd.stop_devices();
   // Once the devices are quiet the filter catches up: what it was handed, it handed on.
   nlohmann::json settled;
   for (int i = 0; i < 50; ++i) {
@@ -158,9 +134,8 @@ TEST(LocaliseLiveE2e, TheFilterCorrectsEveryRayLiveAndTheMapIsTheCorrectedRays) 
   const std::vector<fs::path> logs = test::log_files(d.state_dir() / "logs");
   ASSERT_EQ(logs.size(), 1u);
   const test::LogContents log = test::read_log(logs.front());
-  const std::vector<TrackSample> raw = track(log, protocol::acqlog::kPoseTopic, utc0);
-  const std::vector<TrackSample> corrected =
-      track(log, protocol::acqlog::kCorrectedPoseTopic, utc0);
+  const std::vector<TrackSample> raw = track(log, protocol::acqlog::kPoseTopic, sd);
+  const std::vector<TrackSample> corrected = track(log, protocol::acqlog::kCorrectedPoseTopic, sd);
   ASSERT_GT(corrected.size(), 50u) << "five a second of ping time";
   // The corrected track against the truth, and its distance from the raw one.
   double sum2 = 0.0, raw_sum2 = 0.0, max_shift = 0.0;

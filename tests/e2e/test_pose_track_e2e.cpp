@@ -33,11 +33,11 @@
 #include <vector>
 
 #include <fmt/format.h>
-#include <boost/asio/executor_work_guard.hpp>
 
 #include "cavemap/sim/world/survey.hpp"
 #include "cavemap/sim/world/survey_run.hpp"
 #include "daemon_process.hpp"
+#include "survey_daemon.hpp"
 #include "test_support.hpp"
 
 using namespace cavemap;
@@ -89,37 +89,20 @@ double max_of(const std::vector<double>& v) {
 }  // namespace
 
 TEST(PoseTrackE2e, TheDaemonsPoseFollowsTheTrueTrackWithinTheErrorModel) {
-  test::DaemonProcess d;
-  boost::asio::io_context io;
+  test::SurveyDaemon sd;
   sw::SurveyRunOptions o;
   o.world = "pool";
   o.survey = "short";
-  o.pty_dir = d.dir() / "pty";
   o.speed = kSpeed;
   o.seed = 1;
-  auto run = sw::SurveyRun::create(io, o);
-  ASSERT_TRUE(run) << run.error();
-  const sw::Survey& survey = (*run)->survey();
-  ASSERT_GE(survey.stations().size(), 2u);
-  const double end_s = survey.stations()[1].scan_end_s;
-  const auto spans = sw::mounting_spans(survey);
-  ASSERT_GE(spans.front().end_s, end_s) << "the first two stations share one mounting";
-  ASSERT_TRUE(d.start(sw::daemon_config(o, (*run)->world(), spans.front().mounting))) << d.error();
+  ASSERT_EQ(sd.set_up(o), "");
+  test::DaemonProcess& d = sd.daemon;
+  const sw::Survey& survey = sd.survey();
+  const double end_s = sd.end_s;
   auto client = d.connect();
   ASSERT_TRUE(client) << d.output();
   ASSERT_TRUE(client->request({{"cmd", "watch"}, {"streams", {{"pose", 10}}}}, "WATCH"));
-
-  // Survey time 0 on the system clock (the pose stream's times are the pings' UTC receive
-  // times): the mean of the clock just before and just after the start.
-  const auto before = std::chrono::system_clock::now();
-  (*run)->start();
-  const auto after = std::chrono::system_clock::now();
-  const double utc0 =
-      std::chrono::duration<double>((before + (after - before) / 2).time_since_epoch()).count();
-  std::thread devices([&io] {
-    auto guard = boost::asio::make_work_guard(io);
-    io.run();
-  });
+  sd.play();
 
   std::map<sw::SurveyPhase, Errors> by_phase;
   std::size_t events = 0;
@@ -133,7 +116,7 @@ TEST(PoseTrackE2e, TheDaemonsPoseFollowsTheTrueTrackWithinTheErrorModel) {
     const nlohmann::json& state = (*e)["state"];
     if (!state.value("known", false)) continue;
     ++events;
-    const double t = ((*e)["time"].get<double>() - utc0) * kSpeed;
+    const double t = sd.survey_time((*e)["time"].get<double>());
     last_t = t;
     if (t < 0.0 || t >= end_s) continue;
     const sw::SurveyState truth = survey.at(t);
@@ -154,9 +137,7 @@ TEST(PoseTrackE2e, TheDaemonsPoseFollowsTheTrueTrackWithinTheErrorModel) {
         std::sqrt(2.0 * (sigma_t * sigma_t + model.gps_drift_sigma_m * model.gps_drift_sigma_m)));
     if (h <= 3.0 * state["sigma_m"].get<double>()) ++err.within_reported;
   }
-  io.stop();
-  devices.join();
-  (*run)->stop();
+  sd.stop_devices();
   // How fast the daemon stops is not this test's subject (test_viewer_e2e and the reliability
   // tests hold it to a second): under ASan the map worker, unoptimised, can still be
   // integrating a few seconds of queued rays when SIGTERM comes, and it saves them all.

@@ -52,13 +52,6 @@ namespace {
 
 // Thresholds for the short pool survey at the default noise (docs/accuracy.md, "The e2e
 // thresholds": measured figures less a margin for run-to-run variation).
-#if defined(__SANITIZE_ADDRESS__)
-#define CAVEMAP_E2E_SANITIZED 1
-#elif defined(__has_feature)
-#if __has_feature(address_sanitizer)
-#define CAVEMAP_E2E_SANITIZED 1
-#endif
-#endif
 constexpr double kMinCoverage = 0.20;         // measured 0.253 (ideal pose: 0.239)
 constexpr double kMinCoverageInPlane = 0.58;  // of what a scan plane could see: measured 0.727
 constexpr double kMinPrecision = 0.65;        // measured 0.812 (ideal pose: 0.844)
@@ -76,11 +69,7 @@ constexpr double kMaxLostPings = 0.05;
 // head is commanded a quarter fewer pings. The simulated worlds are optimised in that build
 // (tools/CMakeLists.txt), so at 3x the head keeps up and the same thresholds apply: measured
 // coverage 0.243, in-plane 0.713, precision 0.801.
-#ifdef CAVEMAP_E2E_SANITIZED
-constexpr const char* kDefaultSpeed = "3";
-#else
-constexpr const char* kDefaultSpeed = "6";
-#endif
+constexpr const char* kDefaultSpeed = test::kAddressSanitized ? "3" : "6";
 
 std::string speed() {
   const char* s = std::getenv("CAVEMAP_E2E_SPEED");

@@ -13,6 +13,21 @@
 
 namespace cavemap::test {
 
+// Whether this build runs under AddressSanitizer (g++ says so with a macro, clang with
+// __has_feature): an instrumented daemon is several times slower, and a few end-to-end tests
+// run their survey slower or with less work in it.
+#if defined(__SANITIZE_ADDRESS__)
+inline constexpr bool kAddressSanitized = true;
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+inline constexpr bool kAddressSanitized = true;
+#else
+inline constexpr bool kAddressSanitized = false;
+#endif
+#else
+inline constexpr bool kAddressSanitized = false;
+#endif
+
 // Runs the loop until `done()` holds or `timeout` passes; returns whether it held.
 bool run_until(boost::asio::io_context& io, const std::function<bool()>& done,
                std::chrono::milliseconds timeout);
