@@ -313,7 +313,6 @@ struct Watchers {
 std::vector<double> ingest_latencies(Core& core, const MapWorkload& w, int trials) {
   std::vector<double> ms;
   const auto& sweeps = w.survey;
-  const mapping::BeamModel& model = bench_beam_model();
   int done = 0;
   for (const auto& sweep : sweeps) {
     for (const auto& ray : sweep.rays) {
@@ -324,15 +323,7 @@ std::vector<double> ingest_latencies(Core& core, const MapWorkload& w, int trial
         std::this_thread::sleep_for(1ms);
         continue;
       }
-      mapping::OctreeMap probe(*latest);
-      model.integrate_into(ray, probe);
-      std::optional<mapping::CellKey> cell;
-      probe.for_each_brick_changed_since(latest->version(), [&](const mapping::BrickView<3>& b) {
-        for (int i = 0; i < mapping::OctreeMap::kBrickCells && !cell; ++i) {
-          const mapping::CellKey k = mapping::OctreeMap::Geometry::cell_at(b.key, i);
-          if (b.cells[i] != latest->get(k)) cell = k;
-        }
-      });
+      const std::optional<mapping::CellKey> cell = first_cell_changed_by(*latest, ray);
       if (!cell) continue;
       const std::uint8_t before = latest->get(*cell);
       const auto t0 = std::chrono::steady_clock::now();

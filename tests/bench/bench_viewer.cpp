@@ -185,7 +185,6 @@ struct Latencies {
 // when the page first gets that brick in a frame of that version or later.
 Latencies ray_latencies(Core& core, PageClient& page, const MapWorkload& w, int trials) {
   Latencies out;
-  const mapping::BeamModel& model = bench_beam_model();
   std::mt19937 random(20);
   std::uniform_int_distribution<int> jitter(0, 600);
   int done = 0;
@@ -197,15 +196,7 @@ Latencies ray_latencies(Core& core, PageClient& page, const MapWorkload& w, int 
         std::this_thread::sleep_for(5ms);
         continue;
       }
-      mapping::OctreeMap probe(*latest);
-      model.integrate_into(ray, probe);
-      std::optional<mapping::CellKey> cell;
-      probe.for_each_brick_changed_since(latest->version(), [&](const mapping::BrickView<3>& b) {
-        for (int i = 0; i < mapping::OctreeMap::kBrickCells && !cell; ++i) {
-          const mapping::CellKey k = mapping::OctreeMap::Geometry::cell_at(b.key, i);
-          if (b.cells[i] != latest->get(k)) cell = k;
-        }
-      });
+      const std::optional<mapping::CellKey> cell = first_cell_changed_by(*latest, ray);
       if (!cell) continue;
       const std::uint8_t before = latest->get(*cell);
       const auto key = mapping::OctreeMap::Geometry::brick_of(*cell);

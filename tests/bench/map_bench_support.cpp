@@ -27,6 +27,20 @@ const mapping::BeamModel& bench_beam_model() {
   return model;
 }
 
+std::optional<mapping::CellKey> first_cell_changed_by(const mapping::MapSnapshot& latest,
+                                                      const mapping::PlacedRay& ray) {
+  mapping::OctreeMap probe(latest);
+  bench_beam_model().integrate_into(ray, probe);
+  std::optional<mapping::CellKey> cell;
+  probe.for_each_brick_changed_since(latest.version(), [&](const mapping::BrickView<3>& b) {
+    for (int i = 0; i < mapping::OctreeMap::kBrickCells && !cell; ++i) {
+      const mapping::CellKey k = mapping::OctreeMap::Geometry::cell_at(b.key, i);
+      if (b.cells[i] != latest.get(k)) cell = k;
+    }
+  });
+  return cell;
+}
+
 const MapWorkload& map_workload(const Context& ctx) {
   static std::map<Size, std::unique_ptr<MapWorkload>> cache;
   auto& slot = cache[ctx.size()];

@@ -7,6 +7,7 @@
 
 #include <cstdint>
 #include <functional>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -16,6 +17,8 @@
 #include "bench.hpp"
 #include "cavemap/mapping/beam_model.hpp"
 #include "cavemap/mapping/cell_key.hpp"
+#include "cavemap/mapping/octree_map.hpp"
+#include "cavemap/mapping/placed_ray.hpp"
 #include "map_workload.hpp"
 
 namespace cavemap::bench {
@@ -41,6 +44,12 @@ const MapWorkload& map_workload(const Context& ctx);
 // The beam model every benchmark uses (defaults, 0.1 m cells).
 const mapping::BeamModel& bench_beam_model();
 inline constexpr double kBenchResolution = 0.1;
+
+// The first cell (in brick order) that `ray`, through the bench's beam model, changes in the
+// map `latest`, found on a private copy: what a delay benchmark waits to see in a later
+// snapshot. None when the ray changes nothing.
+std::optional<mapping::CellKey> first_cell_changed_by(const mapping::MapSnapshot& latest,
+                                                      const mapping::PlacedRay& ray);
 
 // OctoMap fed our deltas (as float log-odds) with our clamps: the same cell semantics.
 void configure_octomap(octomap::OcTree& tree);
