@@ -10,6 +10,8 @@
 
 #include <fmt/format.h>
 
+#include "cavemap/mapping/cell_walk.hpp"
+
 namespace cavemap::mapping {
 namespace {
 
@@ -31,49 +33,6 @@ std::size_t brick_hash(CellKey origin) {
   const auto uz = static_cast<std::uint32_t>(origin.z >> 3);
   const std::uint32_t h = ux * 73856093U ^ uy * 19349663U ^ uz * 83492791U;
   return h & (kBrickSlots - 1);
-}
-
-// The cells a straight leg of a path crosses, in order, from `start` (at path length t0) along
-// the unit vector `dir` to path length t1: visit(key, t_in, t_out) per cell (the path lengths at
-// which it is entered and left, clipped to the leg), until it returns false. A 3-D DDA
-// (Amanatides & Woo) in the map's cells. Returns false if visit stopped it.
-template <class Visit>
-bool walk_cells(Vec3 start, Vec3 dir, double t0, double t1, double resolution, Visit&& visit) {
-  const double inv = 1.0 / resolution;
-  const double pv[3] = {start.x * inv, start.y * inv, start.z * inv};
-  const double dv[3] = {dir.x, dir.y, dir.z};
-  std::int32_t cell[3];
-  int step[3];
-  double t_max[3], t_delta[3];
-  for (int a = 0; a < 3; ++a) {
-    cell[a] = static_cast<std::int32_t>(std::floor(pv[a]));
-    if (dv[a] > 0.0) {
-      step[a] = 1;
-      t_max[a] = t0 + (cell[a] + 1.0 - pv[a]) * resolution / dv[a];
-      t_delta[a] = resolution / dv[a];
-    } else if (dv[a] < 0.0) {
-      step[a] = -1;
-      t_max[a] = t0 + (pv[a] - cell[a]) * resolution / -dv[a];
-      t_delta[a] = resolution / -dv[a];
-    } else {
-      step[a] = 0;
-      t_max[a] = kInf;
-      t_delta[a] = kInf;
-    }
-  }
-  double t_in = t0;
-  // Three axes: at most three cell boundaries per cell length along the path, and a margin.
-  const int max_steps = static_cast<int>((t1 - t0) * inv * 3.0) + 4;
-  for (int s = 0; s < max_steps && t_in < t1; ++s) {
-    const int axis =
-        t_max[0] < t_max[1] ? (t_max[0] < t_max[2] ? 0 : 2) : (t_max[1] < t_max[2] ? 1 : 2);
-    const double t_out = std::min(t_max[axis], t1);
-    if (!visit(CellKey{cell[0], cell[1], cell[2]}, t_in, t_out)) return false;
-    cell[axis] += step[axis];
-    t_max[axis] += t_delta[axis];
-    t_in = t_out;
-  }
-  return true;
 }
 
 CellKey brick_origin(CellKey k) {

@@ -44,6 +44,7 @@
 
 #include "cavemap/mapping/beam_model.hpp"
 #include "cavemap/mapping/cell_key.hpp"
+#include "cavemap/mapping/cell_walk.hpp"
 #include "cavemap/mapping/echo_detector.hpp"
 #include "cavemap/mapping/log_odds.hpp"
 #include "cavemap/mapping/placed_ray.hpp"
@@ -132,43 +133,14 @@ template <class Map>
 double PingLikelihood::march(const Map& map, Vec3 o, Vec3 d, double r0, double r1) const {
   constexpr double kInf = std::numeric_limits<double>::infinity();
   if (!(r1 > r0)) return kInf;
-  // A 3-D DDA (Amanatides & Woo) over the map's cells, stopping at the first occupied one.
-  const double inv = 1.0 / resolution_;
-  const Vec3 s = o + d * r0;
-  const double p[3] = {s.x * inv, s.y * inv, s.z * inv};
-  const double dv[3] = {d.x, d.y, d.z};
-  std::int32_t cell[3];
-  int step[3];
-  double t_max[3], t_delta[3];
-  for (int a = 0; a < 3; ++a) {
-    const double f = std::floor(p[a]);
-    if (!(std::abs(f) < 2.0e9)) return kInf;  // beyond the key range (or not finite)
-    cell[a] = static_cast<std::int32_t>(f);
-    if (dv[a] > 0.0) {
-      step[a] = 1;
-      t_max[a] = r0 + (f + 1.0 - p[a]) * resolution_ / dv[a];
-      t_delta[a] = resolution_ / dv[a];
-    } else if (dv[a] < 0.0) {
-      step[a] = -1;
-      t_max[a] = r0 + (p[a] - f) * resolution_ / -dv[a];
-      t_delta[a] = resolution_ / -dv[a];
-    } else {
-      step[a] = 0;
-      t_max[a] = kInf;
-      t_delta[a] = kInf;
-    }
-  }
-  double t_in = r0;
-  const int max_steps = static_cast<int>((r1 - r0) * inv * 3.0) + 4;
-  for (int n = 0; n < max_steps && t_in < r1; ++n) {
-    if (map.get(CellKey{cell[0], cell[1], cell[2]}) >= occupied_value_) return t_in;
-    const int axis =
-        t_max[0] < t_max[1] ? (t_max[0] < t_max[2] ? 0 : 2) : (t_max[1] < t_max[2] ? 1 : 2);
-    t_in = t_max[axis];
-    cell[axis] += step[axis];
-    t_max[axis] += t_delta[axis];
-  }
-  return kInf;
+  // The map's cell walk, stopping at the first occupied cell.
+  double hit = kInf;
+  walk_cells(o + d * r0, d, r0, r1, resolution_, [&](CellKey key, double t_in, double) {
+    if (map.get(key) < occupied_value_) return true;
+    hit = t_in;
+    return false;
+  });
+  return hit;
 }
 
 template <class Map>
