@@ -43,7 +43,47 @@ int brick_index(CellKey k) {
   return (k.x & 7) | ((k.y & 7) << 3) | ((k.z & 7) << 6);
 }
 
+// The lowest row of cells (key.z) whose centres lie above height z: (key.z + 0.5) · resolution
+// > z exactly for the rows from it up, as the test reads cell by cell (rounding is monotonic, so
+// the rows for which it holds are all those from one up). Beyond int32: none.
+std::int64_t first_row_above(double z, double resolution) {
+  const auto above = [&](std::int64_t row) {
+    return (static_cast<double>(row) + 0.5) * resolution > z;
+  };
+  std::int64_t lo = std::numeric_limits<std::int32_t>::min();
+  std::int64_t hi = std::int64_t{std::numeric_limits<std::int32_t>::max()} + 1;
+  if (above(lo)) return lo;
+  while (hi - lo > 1) {  // above(lo) is false, and hi is above (or past every row)
+    const std::int64_t mid = lo + (hi - lo) / 2;
+    (above(mid) ? hi : lo) = mid;
+  }
+  return hi;
+}
+
 }  // namespace
+
+// The map's cells through the model's reader, a block at a time.
+class FanModel::CellReader {
+ public:
+  CellReader(const void* map, Reader read) : map_(map), read_(read) {}
+  std::uint8_t operator()(CellKey k) {
+    const CellKey origin = brick_origin(k);
+    if (!(held_ && origin == origin_)) {
+      cells_ = read_(map_, origin, copy_);
+      origin_ = origin;
+      held_ = true;
+    }
+    return cells_ != nullptr ? cells_[brick_index(k)] : kUnknownCell;
+  }
+
+ private:
+  const void* map_;
+  Reader read_;
+  bool held_ = false;
+  CellKey origin_;
+  const std::uint8_t* cells_ = nullptr;
+  std::uint8_t copy_[512];
+};
 
 std::string validate(const FanParams& p) {
   if (!(p.in_plane_width_deg > 0.0 && p.in_plane_width_deg < 90.0)) {
@@ -175,7 +215,7 @@ void FanModel::clear_scratch() {
   arc_.clear();
 }
 
-std::uint32_t FanModel::trace(const Geometry& g, const void* map, Reader read) {
+std::uint32_t FanModel::trace(const Geometry& g, CellReader& read) {
   const double half_a = 0.5 * params_.in_plane_width_deg * kRadPerDegree;
   const double half_b = 0.5 * params_.out_of_plane_width_deg * kRadPerDegree;
   const double wa = params_.in_plane_width_deg * kRadPerDegree;
@@ -202,6 +242,7 @@ std::uint32_t FanModel::trace(const Geometry& g, const void* map, Reader read) {
   // The cells along a direction over path lengths [t0, t1): straight, or, where the path meets
   // the water surface, on along its mirror image. visit(key, t_in, t_out) until it says false;
   // cells of the turn that lie in the air are skipped.
+  const std::int64_t air_row = first_row_above(g.surface_z, resolution_);
   const auto follow = [&](Vec3 dir, double t0, double t1, auto&& visit) {
     Vec3 start = g.o + dir * t0;
     if (mirror && start.z > g.surface_z) {
@@ -211,7 +252,7 @@ std::uint32_t FanModel::trace(const Geometry& g, const void* map, Reader read) {
     double leg_end = t1;
     if (mirror && dir.z > 0.0) leg_end = std::min(t1, t0 + (g.surface_z - start.z) / dir.z);
     const auto in_water = [&](CellKey key, double t_in, double t_out) {
-      if ((key.z + 0.5) * resolution_ > g.surface_z) return mirror;  // air: skipped, or the end
+      if (key.z >= air_row) return mirror;  // air: skipped, or the end
       return visit(key, t_in, t_out);
     };
     if (!walk_cells(start, dir, t0, leg_end, resolution_, in_water)) return;
@@ -281,7 +322,7 @@ std::uint32_t FanModel::trace(const Geometry& g, const void* map, Reader read) {
               kPatternLevels);
           ++sub_rays;
           follow(direction(theta, psi), r0, r1, [&](CellKey key, double t_in, double t_out) {
-            if (read(map, key) >= confident_value_) {
+            if (read(key) >= confident_value_) {
               blocked = t_in;  // a wall the map is sure of: not carved, nothing behind it
               return false;
             }
@@ -317,7 +358,7 @@ std::uint32_t FanModel::trace(const Geometry& g, const void* map, Reader read) {
     const CellKey key{static_cast<std::int32_t>(std::floor(q.x * inv)),
                       static_cast<std::int32_t>(std::floor(q.y * inv)),
                       static_cast<std::int32_t>(std::floor(q.z * inv))};
-    return read(map, key) < kUnknownCell;
+    return read(key) < kUnknownCell;
   };
   // The arc: every fine direction within the occupied in-plane band that reaches it.
   if (g.r_arc0 < g.r_end) {
@@ -331,7 +372,7 @@ std::uint32_t FanModel::trace(const Geometry& g, const void* map, Reader read) {
         const Vec3 dir = direction(theta, psi);
         if (!water_in_front(dir)) density *= static_cast<float>(params_.unsupported_share);
         follow(dir, g.r_arc0, g.r_arc1, [&](CellKey key, double, double) {
-          const bool confident = read(map, key) >= confident_value_;
+          const bool confident = read(key) >= confident_value_;
           // A wall the map is sure of is the return's likeliest reflector, and nothing lies
           // behind it; the water surface itself is not a wall.
           if (confident || (key.z + 0.5) * resolution_ <= g.surface_z - params_.surface_margin_m) {
@@ -391,7 +432,8 @@ bool FanModel::plan(const PlacedRay& ray, const void* map, Reader read, FanPingS
   if (std::isfinite(ray.water_surface_z)) g.surface_z = ray.water_surface_z;
   if (!(g.r_end > g.r_near)) return false;
   st.used = true;
-  st.sub_rays = trace(g, map, read);
+  CellReader cells(map, read);
+  st.sub_rays = trace(g, cells);
 
   if (!arc_.empty()) {
     // Merge the arc's samples per cell, then share one reflector among the cells.
@@ -415,7 +457,7 @@ bool FanModel::plan(const PlacedRay& ray, const void* map, Reader read, FanPingS
     std::vector<double>& mass = share_scratch_;
     mass.resize(arc_.size());
     for (std::size_t i = 0; i < arc_.size(); ++i) {
-      const double p = scale_.probability(read(map, arc_[i].key));
+      const double p = scale_.probability(cells(arc_[i].key));
       mass[i] = static_cast<double>(arc_[i].density) * std::pow(p, params_.prior_exponent);
       largest = std::max(largest, mass[i]);
     }

@@ -66,17 +66,20 @@ class CellWalk {
     cell_[axis] += step_[axis];
     t_max_[axis] += t_delta_[axis];
   }
-  // Into the next cell along the line: across the boundary met first.
+  // Into the next cell along the line: across the boundary met first. Written out per axis, so
+  // that the walk's state stays in registers.
   void step() {
     const bool x_before_y = t_max_[0] < t_max_[1];
     const bool x = x_before_y && t_max_[0] < t_max_[2];
     const bool y = !x_before_y && t_max_[1] < t_max_[2];
-    const bool take[3] = {x, y, !x && !y};
+    const bool z = !x && !y;
     // Adding zero to the axes not taken leaves them exactly as they are (no t_max is −0).
-    for (int a = 0; a < 3; ++a) {
-      cell_[a] += take[a] ? step_[a] : 0;
-      t_max_[a] += take[a] ? t_delta_[a] : 0.0;
-    }
+    cell_[0] += x ? step_[0] : 0;
+    cell_[1] += y ? step_[1] : 0;
+    cell_[2] += z ? step_[2] : 0;
+    t_max_[0] += x ? t_delta_[0] : 0.0;
+    t_max_[1] += y ? t_delta_[1] : 0.0;
+    t_max_[2] += z ? t_delta_[2] : 0.0;
   }
 
  private:
@@ -115,16 +118,17 @@ class CellWalk {
 // otherwise, also when start is not finite or beyond the key range (nothing is visited then).
 template <class Visit>
 bool walk_cells(Vec3 start, Vec3 dir, double t0, double t1, double resolution, Visit&& visit) {
-  auto walk = CellWalk::along(start, dir, t0, resolution);
-  if (!walk) return true;
+  const auto along = CellWalk::along(start, dir, t0, resolution);
+  if (!along) return true;
+  CellWalk walk = *along;
   // Three axes: at most three cell boundaries per cell length along the path, and a margin, so
   // rounding can never make the walk run on.
   const int max_steps = static_cast<int>((t1 - t0) * (1.0 / resolution) * 3.0) + 4;
   double t_in = t0;
   for (int s = 0; s < max_steps && t_in < t1; ++s) {
-    const double t_out = std::min(walk->exit(), t1);
-    if (!visit(walk->cell(), t_in, t_out)) return false;
-    walk->step();
+    const double t_out = std::min(walk.exit(), t1);
+    if (!visit(walk.cell(), t_in, t_out)) return false;
+    walk.step();
     t_in = t_out;
   }
   return true;

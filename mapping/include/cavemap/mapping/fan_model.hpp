@@ -135,12 +135,16 @@ class FanModel {
     bool arc[512];
   };
 
-  // Cell lookups go through a type-erased reader so the traversal is compiled once.
-  using Reader = std::uint8_t (*)(const void* map, CellKey key);
+  // Cell lookups go through a type-erased reader so the traversal is compiled once. It is asked
+  // for a block of 8³ cells at a time (from `origin`, a multiple of 8 on every axis, x fastest):
+  // the map's own brick where it keeps its cells so, otherwise a copy made into `copy`; nullptr
+  // where the map knows none of them. A sub-ray crosses several cells of each block it enters.
+  using Reader = const std::uint8_t* (*)(const void* map, CellKey origin, std::uint8_t* copy);
+  class CellReader;
   // Reads the ping and works out every update into the scratch (arc_ and bricks_), reading the
   // map but not writing it. False: the ping carries no evidence.
   bool plan(const PlacedRay& ray, const void* map, Reader read, FanPingStats& stats);
-  std::uint32_t trace(const Geometry& g, const void* map, Reader read);
+  std::uint32_t trace(const Geometry& g, CellReader& read);
   ScratchBrick& scratch_for(CellKey k);
   void clear_scratch();
 
@@ -165,8 +169,19 @@ std::uint64_t FanModel::integrate_into(const PlacedRay& ray, const Prior& prior,
                                        FanPingStats* stats) {
   FanPingStats st;
   std::uint64_t updates = 0;
-  const Reader read = [](const void* m, CellKey k) -> std::uint8_t {
-    return static_cast<const Prior*>(m)->get(k);
+  const Reader read = [](const void* m, CellKey origin, std::uint8_t* copy) {
+    const Prior& p = *static_cast<const Prior*>(m);
+    if constexpr (requires {
+                    requires Prior::kBrickLog2 == 3;
+                    p.brick_cells(Prior::Geometry::brick_of(origin));
+                  }) {
+      return p.brick_cells(Prior::Geometry::brick_of(origin));
+    } else {
+      for (int i = 0; i < 512; ++i) {
+        copy[i] = p.get({origin.x + (i & 7), origin.y + ((i >> 3) & 7), origin.z + (i >> 6)});
+      }
+      return static_cast<const std::uint8_t*>(copy);
+    }
   };
   if (plan(ray, &prior, read, st)) {
     const auto apply = [&](CellKey k, int delta) {

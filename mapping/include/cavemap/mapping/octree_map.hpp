@@ -467,16 +467,22 @@ class BasicOctreeMap {
 
   // The cell's value; unallocated cells are unknown (128).
   [[nodiscard]] std::uint8_t get(CellKey k) const {
-    const BrickKey b = Geometry::brick_of(k);
+    const std::uint8_t* cells = brick_cells(Geometry::brick_of(k));
+    return cells != nullptr ? cells[Geometry::index_of(k)] : kUnknownCell;
+  }
+  // The cells of brick b (kBrickCells values, x fastest, then y, then z), or nullptr where no
+  // brick is allocated (every cell unknown): for readers that read many cells of one brick.
+  // Valid until the next call of any non-const member.
+  [[nodiscard]] const std::uint8_t* brick_cells(BrickKey b) const {
     if (const CacheEntry& e = cache_[slot(b)]; is(e, b)) [[likely]] {
-      return e.brick->bytes()[Geometry::index_of(k)];
+      return e.brick->bytes();
     }
     if (read_epoch_ != epoch_ || !(b == read_key_)) {
       read_brick_ = octree_detail::find_brick<Log2B>(root_, b);
       read_key_ = b;
       read_epoch_ = epoch_;
     }
-    return read_brick_ != nullptr ? read_brick_->bytes()[Geometry::index_of(k)] : kUnknownCell;
+    return read_brick_ != nullptr ? read_brick_->bytes() : nullptr;
   }
   [[nodiscard]] double probability(CellKey k) const { return params_.scale.probability(get(k)); }
 
