@@ -14,8 +14,10 @@ add_library(cavemap_mapping
   # Localisation against the map (docs/localisation.md).
   src/localise/localise_config.cpp
   src/localise/localiser.cpp
+  src/localise/localiser_scan.cpp
   src/localise/ping_likelihood.cpp
   src/localise/pose_offset.cpp
+  src/localise/scan_match.cpp
   # The map core: octree, array baseline, beam model, map files, ray placement.
   src/beam_model.cpp
   src/sonar_model.cpp

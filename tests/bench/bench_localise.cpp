@@ -128,6 +128,11 @@ CAVEMAP_BENCH(localise) {
               fmt::format("{:.3f} of the sonar's period ({:.1f} ms); {} weighed, {} resamplings",
                           o.seconds_per_ping / sonar_period_s, 1e3 * sonar_period_s, o.weighed,
                           o.resamplings));
+      if (config.method == mapping::localise::LocaliseMethod::scan_match) {
+        ctx.row(what + ": scans matched", static_cast<double>(o.scans_matched), "",
+                fmt::format("of {} completed; {} across one direction only", o.scans,
+                            o.scans_one_direction));
+      }
       ctx.row(what + ": peak map memory", static_cast<double>(o.peak_map_bytes) / (1 << 20), "MiB",
               "every map alive: the particles' and the served map");
       const sw::AccuracyReport served = accuracy(*o.corrected_map);

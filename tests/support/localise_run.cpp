@@ -254,6 +254,9 @@ LocaliseOutcome run_localiser(const PlacedSurvey& placed,
     o.pings += filter->stats().pings;
     o.weighed += filter->stats().weighed;
     o.resamplings += filter->stats().resamplings;
+    o.scans += filter->stats().scans;
+    o.scans_matched += filter->stats().scans_matched;
+    o.scans_one_direction += filter->stats().scans_one_direction;
   };
   for (std::size_t i = 0; i < placed.pings.size(); ++i) {
     const PlacedPing& p = placed.pings[i];

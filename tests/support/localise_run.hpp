@@ -67,6 +67,8 @@ struct LocaliseOutcome {
   double seconds_per_ping = 0.0;
   std::int64_t peak_map_bytes = 0;  // every map node alive at once (octree live counters)
   std::uint64_t pings = 0, weighed = 0, resamplings = 0;
+  // The scan matcher's scans: completed, matched, matched across one direction only.
+  std::uint64_t scans = 0, scans_matched = 0, scans_one_direction = 0;
 };
 
 // Runs the filter over the placed survey (`progress` prints a line every few thousand pings).

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdint>
 #include <limits>
+#include <optional>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -487,6 +488,153 @@ TEST(PoseOffset, TurnsTheHeadAboutTheVehicle) {
   EXPECT_NEAR(corrected_state(s, {{}, 20.0}).heading_deg, 10.0, 1e-9);
 }
 
+// ---- Scan matching (method scan_match): a completed scan matched against the map -----------
+
+LocaliseConfig scan_config() {
+  LocaliseConfig c = filter_config(1);
+  c.method = LocaliseMethod::scan_match;
+  c.scan_match.correction_smoothing_s = 0.0;  // the match's correction at once: easier to read
+  return c;
+}
+
+// Runs `scans` full turns at `truth`, placed at `placed` (a turn is complete when the head is
+// back where it began: 201 pings), and one ping more, placed with the last match's correction.
+struct ScanRun {
+  LocaliserEstimate last;
+  std::optional<ScanMatchResult> match;  // the last completed scan's
+};
+ScanRun run_scans(Filter& f, const Walls& walls, const BodyPose& truth, const BodyPose& placed,
+                  int scans, double sigma_h_m, double sigma_heading_deg, int first_index = 0) {
+  ScanRun run;
+  for (int i = 0; i < scans * (kPingsPerScan + 1) + 1; ++i) {
+    const Ping p = ping(walls, truth, placed, first_index + i, sigma_h_m, sigma_heading_deg);
+    run.last = f.localiser.on_ray(p.ray, p.state);
+    if (run.last.scan_completed) run.match = run.last.scan_match;
+  }
+  return run;
+}
+
+// The ROV landed in a mapped room, its estimated pose 1 m and 5° off: one scan's match puts it
+// back within 0.1 m and 1°.
+TEST(ScanMatch, RecoversAKnownOffsetInARoom) {
+  const Walls room;
+  OctreeMap map = survey_map(room, kRoomStations, 2);
+  Filter f(scan_config());
+  f.localiser.start_from(map.snapshot());
+  const BodyPose truth{{1.0, 1.0, -2.0}, 20.0, 0.0, 0.0};
+  const BodyPose placed{{1.0 + 0.6, 1.0 - 0.8, -2.0}, 25.0, 0.0, 0.0};  // 1 m and 5° off
+  const LocaliserEstimate last = run_scans(f, room, truth, placed, 1, 1.0, 5.0).last;
+  EXPECT_EQ(f.localiser.stats().scans_matched, 1U);
+  EXPECT_LT(std::hypot(last.corrected.position.x - truth.position.x,
+                       last.corrected.position.y - truth.position.y),
+            0.1)
+      << "offset " << last.offset.shift.x << ", " << last.offset.shift.y;
+  EXPECT_LT(heading_error(last.corrected.heading_deg, truth.heading_deg), 1.0);
+  // The match is sharp in every direction, and says so.
+  EXPECT_LT(last.spread_horizontal_m, 0.2);
+  ASSERT_NE(f.localiser.best(), nullptr);
+}
+
+// A straight featureless tunnel fixes the ROV across, not along: the across-tunnel error is
+// corrected, the along-tunnel offset is left untouched (and its spread stays the prior's).
+TEST(ScanMatch, LeavesTheAlongTunnelOffsetUntouched) {
+  Walls tunnel;
+  tunnel.closed = false;
+  tunnel.pillar = false;
+  tunnel.x_min = -3.0;
+  tunnel.x_max = 3.0;
+  std::vector<BodyPose> stations;
+  for (double y = -12.0; y <= 16.0; y += 4.0) stations.push_back({{0.0, y, -2.0}, 0.0, 0.0, 0.0});
+  OctreeMap map = survey_map(tunnel, stations, 1);
+  Filter f(scan_config());
+  f.localiser.start_from(map.snapshot());
+  const BodyPose truth{{0.0, 2.0, -2.0}, 0.0, 0.0, 0.0};
+  const BodyPose placed{{0.5, 2.8, -2.0}, 0.0, 0.0, 0.0};  // 0.5 m across, 0.8 m along
+  const ScanRun run = run_scans(f, tunnel, truth, placed, 2, 1.0, 0.5);
+  const LocaliserEstimate& last = run.last;
+  EXPECT_EQ(f.localiser.stats().scans_matched, 2U);
+  EXPECT_EQ(f.localiser.stats().scans_one_direction, 2U);
+  EXPECT_LT(std::abs(last.corrected.position.x - truth.position.x), 0.1);
+  EXPECT_LT(std::abs(last.offset.shift.y), 0.02) << "the along-tunnel offset moved";
+  EXPECT_GT(last.spread_horizontal_m, 0.5);
+  ASSERT_TRUE(run.match.has_value());
+  EXPECT_GT(std::abs(run.match->flat_axis.y), 0.99) << "the flat axis is the tunnel's";
+}
+
+// A scan that sees almost nothing (a thin post in open water) is not matched: nothing changes.
+TEST(ScanMatch, AScanWithTooFewReturnsChangesNothing) {
+  Walls post;
+  post.closed = false;
+  post.x_min = -100.0;
+  post.x_max = 100.0;
+  post.px = 3.0;
+  post.py = 0.0;
+  post.half = 0.2;
+  OctreeMap map = survey_map(post, {{{0.0, 0.0, -2.0}, 0.0, 0.0, 0.0}}, 1);
+  Filter f(scan_config());
+  f.localiser.start_from(map.snapshot());
+  const BodyPose truth{{0.0, 0.0, -2.0}, 0.0, 0.0, 0.0};
+  const BodyPose placed{{0.3, 0.2, -2.0}, 0.0, 0.0, 0.0};
+  const ScanRun run = run_scans(f, post, truth, placed, 1, 1.0, 0.5);
+  const LocaliserEstimate& last = run.last;
+  EXPECT_EQ(f.localiser.stats().scans, 1U);
+  EXPECT_EQ(f.localiser.stats().scans_matched, 0U);
+  ASSERT_TRUE(run.match.has_value());
+  EXPECT_EQ(run.match->status, ScanMatchStatus::too_few_points);
+  EXPECT_EQ(last.offset, PoseOffset{});
+}
+
+// A first dive: a room mapped from one station, then the estimate drifts 0.8 m off while the
+// ROV moves to a second station (a drift that persists). Matched against the first scans the
+// corrected pose ends within 0.3 m; without matching it stays 0.8 m off.
+double drifted_room_error(MatchScans match) {
+  const Walls room;
+  LocaliseConfig c = scan_config();
+  c.match = match;
+  c.horizontal_tau_s = 3600.0;
+  c.scan_match.correction_smoothing_s = 2.0;
+  Filter f(c);
+  const BodyPose a = kRoomStations[0];
+  int index = 0;
+  (void)run_scans(f, room, a, a, 2, 0.2, 0.5, index);
+  index += 2 * (kPingsPerScan + 1) + 1;
+  const BodyPose b{{-2.0, 3.0, -2.0}, 40.0, 0.0, 0.0};
+  // The transit: the head keeps turning while the error grows to 0.8 m.
+  constexpr int kTransit = 100;
+  for (int i = 0; i < kTransit; ++i) {
+    const double k = static_cast<double>(i + 1) / kTransit;
+    const BodyPose truth{a.position + (b.position - a.position) * k,
+                         a.heading_deg + (b.heading_deg - a.heading_deg) * k, 0.0, 0.0};
+    BodyPose placed = truth;
+    placed.position = placed.position + Vec3{0.48, -0.64, 0.0} * k;
+    const Ping p = ping(room, truth, placed, index++, 0.2 + 0.8 * k, 0.5);
+    (void)f.localiser.on_ray(p.ray, p.state);
+  }
+  BodyPose placed_b = b;
+  placed_b.position = placed_b.position + Vec3{0.48, -0.64, 0.0};
+  const LocaliserEstimate last = run_scans(f, room, b, placed_b, 2, 1.0, 0.5, index).last;
+  return std::hypot(last.corrected.position.x - b.position.x,
+                    last.corrected.position.y - b.position.y);
+}
+
+TEST(ScanMatch, PullsADriftedEstimateBackOntoTheFirstScans) {
+  EXPECT_LT(drifted_room_error(MatchScans::all), 0.3);
+  EXPECT_GT(drifted_room_error(MatchScans::none), 0.7);
+}
+
+TEST(ScanMatch, IsDeterministic) {
+  const auto run = [] {
+    const Walls room;
+    OctreeMap map = survey_map(room, kRoomStations, 1);
+    Filter f(scan_config());
+    f.localiser.start_from(map.snapshot());
+    const BodyPose truth{{1.0, 1.0, -2.0}, 20.0, 0.0, 0.0};
+    const BodyPose placed{{1.4, 0.8, -2.0}, 22.0, 0.0, 0.0};
+    return run_scans(f, room, truth, placed, 1, 1.0, 3.0).last.offset;
+  };
+  EXPECT_EQ(run(), run());
+}
+
 TEST(LocaliseConfig, DefaultsAndErrorsNameTheKey) {
   nlohmann::json empty = nlohmann::json::object();
   protocol::ConfigNode node(empty, "localise");
@@ -506,6 +654,9 @@ TEST(LocaliseConfig, DefaultsAndErrorsNameTheKey) {
   EXPECT_NE(error({{"likelihood", {{"free_p", 0.7}}}}).find("localise.likelihood.free_p"),
             std::string::npos);
   EXPECT_NE(error({{"typo", 1}}).find("typo"), std::string::npos);
+  EXPECT_NE(error({{"method", "guess"}}).find("localise.method"), std::string::npos);
+  EXPECT_NE(error({{"scan_match", {{"min_points", 0}}}}).find("localise.scan_match.min_points"),
+            std::string::npos);
 }
 
 }  // namespace

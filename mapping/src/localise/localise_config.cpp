@@ -24,10 +24,45 @@ PingLikelihoodParams parse_likelihood(protocol::ConfigNode& node) {
   return p;
 }
 
+ScanMatchConfig parse_scan_match(protocol::ConfigNode& node) {
+  ScanMatchConfig c;
+  ScanMatchParams& m = c.match;
+  m.point_sigma_m = node.get_double("point_sigma_m", m.point_sigma_m, 0.01, 10.0);
+  m.outlier_weight = node.get_double("outlier_weight", m.outlier_weight, 1e-6, 0.99);
+  m.point_weight = node.get_double("point_weight", m.point_weight, 1e-4, 10.0);
+  m.occupied_p = node.get_double("occupied_p", m.occupied_p, 0.51, 0.99);
+  m.min_points = static_cast<std::uint32_t>(node.get_int("min_points", m.min_points, 1, 100000));
+  m.min_overlap = node.get_double("min_overlap", m.min_overlap, 0.0, 1.0);
+  m.min_search_m = node.get_double("min_search_m", m.min_search_m, 0.05, 20.0);
+  m.max_search_m = node.get_double("max_search_m", m.max_search_m, m.min_search_m, 20.0);
+  m.max_search_heading_deg =
+      node.get_double("max_search_heading_deg", m.max_search_heading_deg, 0.0, 30.0);
+  m.heading_step_deg = node.get_double("heading_step_deg", m.heading_step_deg, 0.01, 5.0);
+  m.max_constrained_sigma_m =
+      node.get_double("max_constrained_sigma_m", m.max_constrained_sigma_m, 0.01, 10.0);
+  m.max_constrained_heading_deg =
+      node.get_double("max_constrained_heading_deg", m.max_constrained_heading_deg, 0.01, 30.0);
+  c.scan_turn_deg = node.get_double("scan_turn_deg", c.scan_turn_deg, 10.0, 3600.0);
+  c.correction_smoothing_s =
+      node.get_double("correction_smoothing_s", c.correction_smoothing_s, 0.0, 600.0);
+  c.max_scan_pings =
+      static_cast<std::uint32_t>(node.get_int("max_scan_pings", c.max_scan_pings, 10, 100000));
+  c.max_gap_s = node.get_double("max_gap_s", c.max_gap_s, 0.01, 600.0);
+  node.finish();
+  return c;
+}
+
 }  // namespace
 
 LocaliseConfig parse_localise_config(protocol::ConfigNode& node) {
   LocaliseConfig c;
+  c.method = node.get_choice("method", "particles", {"particles", "scan_match"}) == "scan_match"
+                 ? LocaliseMethod::scan_match
+                 : LocaliseMethod::particles;
+  {
+    protocol::ConfigNode s = node.child("scan_match");
+    c.scan_match = parse_scan_match(s);
+  }
   c.particles = static_cast<std::uint32_t>(node.get_int("particles", c.particles, 1, 100000));
   c.resample_threshold = node.get_double("resample_threshold", c.resample_threshold, 0.0, 1.0);
   c.resample_min_pings = static_cast<std::uint32_t>(

@@ -22,12 +22,14 @@ Localiser::Localiser(LocaliseConfig config, MapIntegrator integrate, MapParams m
       integrate_(std::move(integrate)),
       likelihood_(config_.likelihood, map_params.scale, map_params.resolution_m),
       random_(config_.seed) {
-  particles_.resize(std::max<std::size_t>(config_.particles, 1));
+  particles_.resize(scan_mode() ? 1 : std::max<std::size_t>(config_.particles, 1));
   for (Particle& p : particles_) p.map = OctreeMap(map_params);
 }
 
 void Localiser::start_from(const MapSnapshot& map) {
   pending_.clear();
+  scan_.clear();
+  scan_turned_deg_ = 0.0;
   for (Particle& p : particles_) {
     p.map = OctreeMap(map);
     p.pending.clear();
@@ -216,6 +218,10 @@ void Localiser::integrate_oldest() {
 }
 
 void Localiser::flush() {
+  if (scan_mode() && !scan_.empty()) {
+    ++stats_.scans_broken;
+    scan_close(false);
+  }
   while (!pending_.empty()) integrate_oldest();
 }
 
@@ -271,6 +277,7 @@ LocaliserEstimate Localiser::estimate(const PlacedRay& raw_ray, const pose::RovS
 
 LocaliserEstimate Localiser::on_ray(const PlacedRay& raw_ray, const pose::RovState& raw_state,
                                     PlacedRay* corrected) {
+  if (scan_mode()) return scan_on_ray(raw_ray, raw_state, corrected);
   ++stats_.pings;
   if (!started_) {
     initialise(raw_state);
@@ -313,6 +320,17 @@ LocaliserEstimate Localiser::predict_only(const PlacedRay& raw_ray, const pose::
                                           PlacedRay* corrected) {
   ++stats_.pings;
   ++stats_.predicted_only;
+  if (scan_mode()) {
+    if (!started_) {
+      started_ = true;
+      last_t_ns_ = raw_state.t_ns;
+    } else {
+      scan_predict(raw_state);
+    }
+    LocaliserEstimate e = scan_estimate(raw_ray, raw_state, corrected);
+    e.predicted_only = true;
+    return e;
+  }
   if (!started_) {
     initialise(raw_state);
   } else {
@@ -325,6 +343,13 @@ LocaliserEstimate Localiser::predict_only(const PlacedRay& raw_ray, const pose::
 
 void Localiser::set_particle_count(std::size_t n) {
   if (n == particles_.size()) return;
+  if (scan_mode()) {
+    if (n != 0) return;  // one map: the matcher has no particles to add or drop
+    fallback_ = particles_.empty() ? fallback_ : particles_[0].offset;
+    particles_.clear();
+    scan_.clear();
+    return;
+  }
   if (n == 0) {
     fallback_ = mean_offset();
     particles_.clear();

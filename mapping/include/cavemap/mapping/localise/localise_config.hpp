@@ -9,6 +9,7 @@
 #include <cstdint>
 
 #include "cavemap/mapping/localise/ping_likelihood.hpp"
+#include "cavemap/mapping/localise/scan_match.hpp"
 
 namespace cavemap::protocol {
 class ConfigNode;
@@ -24,7 +25,28 @@ enum class MatchScans : std::uint8_t {
   none,        // none: the filter only predicts (its corrected pose is the prior's)
 };
 
+// How the correction is found: the particle filter, or a match of each completed scan against
+// the map of the earlier scans (scan_match.hpp), which keeps one map.
+enum class LocaliseMethod : std::uint8_t { particles, scan_match };
+
+// The scan matcher's settings beyond the match itself.
+struct ScanMatchConfig {
+  ScanMatchParams match;
+  // A scan is complete when the head has turned this far (in the ROV's frame) since it began.
+  double scan_turn_deg = 360.0;
+  // The correction a match finds is reached over about this long (exponential), so the pose and
+  // the map do not jump.
+  double correction_smoothing_s = 2.0;
+  // A scan still incomplete after this many pings, or broken by a gap in the pings longer than
+  // max_gap_s or a change of scan plane, joins the map unmatched.
+  std::uint32_t max_scan_pings = 1000;
+  double max_gap_s = 5.0;
+  friend bool operator==(const ScanMatchConfig&, const ScanMatchConfig&) = default;
+};
+
 struct LocaliseConfig {
+  LocaliseMethod method = LocaliseMethod::particles;
+  ScanMatchConfig scan_match;
   std::uint32_t particles = 100;
   double resample_threshold = 0.5;  // resample when N_eff falls below this share of N ...
   // ... and at least this many pings have weighed the particles since the last resampling. A

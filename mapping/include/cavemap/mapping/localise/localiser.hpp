@@ -32,12 +32,14 @@
 #include <cstdint>
 #include <deque>
 #include <functional>
+#include <optional>
 #include <vector>
 
 #include "cavemap/mapping/localise/filter_random.hpp"
 #include "cavemap/mapping/localise/localise_config.hpp"
 #include "cavemap/mapping/localise/ping_likelihood.hpp"
 #include "cavemap/mapping/localise/pose_offset.hpp"
+#include "cavemap/mapping/localise/scan_match.hpp"
 #include "cavemap/mapping/octree_map.hpp"
 #include "cavemap/mapping/placed_ray.hpp"
 #include "cavemap/mapping/pose/rov_state.hpp"
@@ -76,6 +78,9 @@ struct LocaliserEstimate {
   bool weighed = false;    // this ping changed the weights
   bool resampled = false;  // ... and the particles were resampled after it
   bool predicted_only = false;
+  // The scan matcher: this ping completed a scan, and what its match said.
+  bool scan_completed = false;
+  std::optional<ScanMatchResult> scan_match;
 };
 
 struct LocaliserStats {
@@ -86,6 +91,12 @@ struct LocaliserStats {
   std::uint64_t predicted_only = 0;  // placed with the prediction alone
   std::uint64_t resamplings = 0;
   std::uint64_t cell_updates = 0;  // into the particles' maps
+  // The scan matcher (method scan_match): completed scans, and how each ended.
+  std::uint64_t scans = 0;
+  std::uint64_t scans_matched = 0;        // at least one direction corrected
+  std::uint64_t scans_one_direction = 0;  // ... only one horizontal direction (a tunnel)
+  std::uint64_t scans_unmatched = 0;      // too few returns, no overlap, unconstrained
+  std::uint64_t scans_broken = 0;         // a gap, a change of plane, too long: not matched
 };
 
 class Localiser {
@@ -145,6 +156,29 @@ class Localiser {
   void integrate_oldest();
   LocaliserEstimate estimate(const PlacedRay& raw_ray, const pose::RovState& s,
                              PlacedRay* corrected) const;
+
+  // The scan matcher (method scan_match, localiser_scan.cpp): one particle, whose offset is
+  // the smoothed correction and whose map holds each scan at its matched pose.
+  [[nodiscard]] bool scan_mode() const { return config_.method == LocaliseMethod::scan_match; }
+  LocaliserEstimate scan_on_ray(const PlacedRay& raw_ray, const pose::RovState& s,
+                                PlacedRay* corrected);
+  void scan_predict(const pose::RovState& s);
+  // Matches the buffered scan (when `match`), then adds its pings to the map.
+  std::optional<ScanMatchResult> scan_close(bool match);
+  LocaliserEstimate scan_estimate(const PlacedRay& raw_ray, const pose::RovState& s,
+                                  PlacedRay* corrected) const;
+  struct ScanPing {
+    PlacedRay ray;  // with its reading
+    pose::RovState state;
+    std::optional<double> return_m;  // the first confirmed return, when the ping was usable
+  };
+  std::vector<ScanPing> scan_;  // the scan being collected
+  double scan_turned_deg_ = 0.0;
+  Vec3 scan_last_direction_, scan_last_normal_;  // in the ROV's frame
+  PoseOffset scan_target_;                       // the correction the matches found
+  // Its covariance (horizontal, m²; heading, deg²).
+  double scan_cov_xx_ = 0.0, scan_cov_xy_ = 0.0, scan_cov_yy_ = 0.0, scan_var_heading_ = 0.0;
+  bool scan_prior_set_ = false;
 
   LocaliseConfig config_;
   MapIntegrator integrate_;
