@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <fstream>
 #include <unordered_map>
@@ -258,6 +259,9 @@ LocaliseOutcome run_localiser(const PlacedSurvey& placed,
     o.scans_matched += filter->stats().scans_matched;
     o.scans_one_direction += filter->stats().scans_one_direction;
   };
+  mapping::Vec3 scan_sum, scan_error;
+  std::size_t scan_n = 0;
+  bool report_frame = false;
   for (std::size_t i = 0; i < placed.pings.size(); ++i) {
     const PlacedPing& p = placed.pings[i];
     if (p.span != span) {
@@ -277,6 +281,42 @@ LocaliseOutcome run_localiser(const PlacedSurvey& placed,
     raw_track.push_back(pose_of(p.state));
     truth_track.push_back(p.truth);
     o.estimates.push_back(e);
+    if (std::getenv("CAVEMAP_LOCALISE_SCANS") != nullptr) {
+      // The frame the scans are drawn in: the correction plus the scan's mean raw error, which a
+      // right match keeps constant (with correction_smoothing_s 0, read one ping after a scan).
+      if (report_frame) {
+        std::fprintf(
+            stderr,
+            "  frame after scan: %.2f %.2f (offset %.2f %.2f, scan's mean raw error %.2f %.2f)\n",
+            e.offset.shift.x + scan_error.x, e.offset.shift.y + scan_error.y, e.offset.shift.x,
+            e.offset.shift.y, scan_error.x, scan_error.y);
+        report_frame = false;
+      }
+      scan_sum = scan_sum + mapping::Vec3{p.state.position.x - p.truth.position.x,
+                                          p.state.position.y - p.truth.position.y, 0.0};
+      ++scan_n;
+      if (e.scan_completed) {
+        scan_error = scan_sum * (1.0 / static_cast<double>(scan_n));
+        scan_sum = {};
+        scan_n = 0;
+        report_frame = true;
+      }
+    }
+    if (e.scan_completed && std::getenv("CAVEMAP_LOCALISE_SCANS") != nullptr) {
+      // One line per completed scan: what its match said, and the errors before and after.
+      const auto& m = e.scan_match;
+      std::fprintf(
+          stderr,
+          "  scan at ping %zu: %s, d %.2f %.2f m %.2f°, sigma %.2f/%.2f m (flat %.2f "
+          "%.2f) %.2f°, overlap %.2f, %zu points; raw error %.2f %.2f, corrected %.2f "
+          "%.2f\n",
+          i, m ? std::string(mapping::localise::to_string(m->status)).c_str() : "not matched",
+          m ? m->dx : 0.0, m ? m->dy : 0.0, m ? m->dheading_deg : 0.0, m ? m->sigma_sharp_m : 0.0,
+          m ? m->sigma_flat_m : 0.0, m ? m->flat_axis.x : 0.0, m ? m->flat_axis.y : 0.0,
+          m ? m->sigma_heading_deg : 0.0, m ? m->overlap : 0.0, m ? m->points : 0,
+          p.state.position.x - p.truth.position.x, p.state.position.y - p.truth.position.y,
+          e.corrected.position.x - p.truth.position.x, e.corrected.position.y - p.truth.position.y);
+    }
     if (i % 500 == 0)
       o.peak_map_bytes = std::max<std::int64_t>(o.peak_map_bytes, live.bytes.load());
     if (progress && i % 2000 == 0) {

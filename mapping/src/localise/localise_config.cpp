@@ -48,6 +48,7 @@ ScanMatchConfig parse_scan_match(protocol::ConfigNode& node) {
   c.max_scan_pings =
       static_cast<std::uint32_t>(node.get_int("max_scan_pings", c.max_scan_pings, 10, 100000));
   c.max_gap_s = node.get_double("max_gap_s", c.max_gap_s, 0.01, 600.0);
+  c.fit_scan_motion = node.get_bool("fit_scan_motion", c.fit_scan_motion);
   node.finish();
   return c;
 }

@@ -58,15 +58,44 @@ std::optional<ScanMatchResult> Localiser::scan_close(bool match) {
     return result;
   }
   Particle& p = particles_[0];
+  // Each ping's offset from the estimator's position to where the scan places it: a straight
+  // line fitted to the scan's positions (least squares in time), or nothing.
+  scan_motion_.assign(scan_.size(), Vec3{});
+  if (config_.scan_match.fit_scan_motion && scan_.size() >= 2) {
+    const double t0 = static_cast<double>(scan_.front().state.t_ns) * 1e-9;
+    double st = 0, stt = 0;
+    Vec3 sp, stp;
+    for (const ScanPing& ping : scan_) {
+      const double t = static_cast<double>(ping.state.t_ns) * 1e-9 - t0;
+      const Vec3 q{ping.state.position.x, ping.state.position.y, 0.0};
+      st += t;
+      stt += t * t;
+      sp = sp + q;
+      stp = stp + q * t;
+    }
+    const double n = static_cast<double>(scan_.size());
+    const double var = stt - st * st / n;
+    const Vec3 mean = sp * (1.0 / n);
+    const Vec3 slope = var > 1e-9 ? (stp - sp * (st / n)) * (1.0 / var) : Vec3{};
+    for (std::size_t i = 0; i < scan_.size(); ++i) {
+      const double t = static_cast<double>(scan_[i].state.t_ns) * 1e-9 - t0;
+      const Vec3 fit = mean + slope * (t - st / n);
+      scan_motion_[i] = {fit.x - scan_[i].state.position.x, fit.y - scan_[i].state.position.y, 0.0};
+    }
+  }
+  const auto placed = [&](std::size_t i) {
+    return PoseOffset{scan_target_.shift + scan_motion_[i], scan_target_.heading_deg};
+  };
   if (match) {
     std::vector<Vec3> points;
     points.reserve(scan_.size());
     Vec3 centre;
     const double offset_m = likelihood_.params().return_offset_m;
-    for (const ScanPing& ping : scan_) {
-      centre = centre + ping.state.position;
+    for (std::size_t i = 0; i < scan_.size(); ++i) {
+      const ScanPing& ping = scan_[i];
+      centre = centre + ping.state.position + scan_motion_[i];
       if (!ping.return_m) continue;
-      correct_geometry(ping.ray, ping.state, scan_target_, scratch_);
+      correct_geometry(ping.ray, ping.state, placed(i), scratch_);
       points.push_back(scratch_.origin +
                        normalized(scratch_.direction) * std::max(0.0, *ping.return_m + offset_m));
     }
@@ -90,10 +119,11 @@ std::optional<ScanMatchResult> Localiser::scan_close(bool match) {
   }
   // The scan joins the map at the correction it was matched to (the served map's rays, placed
   // as they came, lag behind by the smoothing).
-  for (const ScanPing& ping : scan_) {
+  for (std::size_t i = 0; i < scan_.size(); ++i) {
+    const ScanPing& ping = scan_[i];
     scratch_.intensities = ping.ray.intensities;
     scratch_.reading = ping.ray.reading;
-    correct_geometry(ping.ray, ping.state, scan_target_, scratch_);
+    correct_geometry(ping.ray, ping.state, placed(i), scratch_);
     stats_.cell_updates += integrate_(scratch_, p.map);
   }
   map_empty_ = false;

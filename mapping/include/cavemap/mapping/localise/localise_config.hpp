@@ -41,6 +41,10 @@ struct ScanMatchConfig {
   // max_gap_s or a change of scan plane, joins the map unmatched.
   std::uint32_t max_scan_pings = 1000;
   double max_gap_s = 5.0;
+  // Where a scan's pings are placed for the match and the map: on a straight line fitted to the
+  // estimator's positions over the scan (the ROV's steady motion kept, the tether's fast errors,
+  // metres in a scan of the cave, left out), or at each ping's own estimated position.
+  bool fit_scan_motion = true;
   friend bool operator==(const ScanMatchConfig&, const ScanMatchConfig&) = default;
 };
 

@@ -172,7 +172,8 @@ class Localiser {
     pose::RovState state;
     std::optional<double> return_m;  // the first confirmed return, when the ping was usable
   };
-  std::vector<ScanPing> scan_;  // the scan being collected
+  std::vector<ScanPing> scan_;     // the scan being collected
+  std::vector<Vec3> scan_motion_;  // scratch: each ping's shift onto the scan's fitted motion
   double scan_turned_deg_ = 0.0;
   Vec3 scan_last_direction_, scan_last_normal_;  // in the ROV's frame
   PoseOffset scan_target_;                       // the correction the matches found
