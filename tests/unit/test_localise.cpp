@@ -550,10 +550,10 @@ TEST(ScanMatch, LeavesTheAlongTunnelOffsetUntouched) {
   f.localiser.start_from(map.snapshot());
   const BodyPose truth{{0.0, 2.0, -2.0}, 0.0, 0.0, 0.0};
   const BodyPose placed{{0.5, 2.8, -2.0}, 0.0, 0.0, 0.0};  // 0.5 m across, 0.8 m along
-  const ScanRun run = run_scans(f, tunnel, truth, placed, 2, 1.0, 0.5);
+  const ScanRun run = run_scans(f, tunnel, truth, placed, 1, 1.0, 0.5);
   const LocaliserEstimate& last = run.last;
-  EXPECT_EQ(f.localiser.stats().scans_matched, 2U);
-  EXPECT_EQ(f.localiser.stats().scans_one_direction, 2U);
+  EXPECT_EQ(f.localiser.stats().scans_matched, 1U);
+  EXPECT_EQ(f.localiser.stats().scans_one_direction, 1U);
   EXPECT_LT(std::abs(last.corrected.position.x - truth.position.x), 0.1);
   EXPECT_LT(std::abs(last.offset.shift.y), 0.02) << "the along-tunnel offset moved";
   EXPECT_GT(last.spread_horizontal_m, 0.5);

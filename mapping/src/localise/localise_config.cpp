@@ -42,6 +42,8 @@ ScanMatchConfig parse_scan_match(protocol::ConfigNode& node) {
       node.get_double("max_constrained_sigma_m", m.max_constrained_sigma_m, 0.01, 10.0);
   m.max_constrained_heading_deg =
       node.get_double("max_constrained_heading_deg", m.max_constrained_heading_deg, 0.01, 30.0);
+  m.min_correction_sigmas =
+      node.get_double("min_correction_sigmas", m.min_correction_sigmas, 0.0, 100.0);
   c.scan_turn_deg = node.get_double("scan_turn_deg", c.scan_turn_deg, 10.0, 3600.0);
   c.correction_smoothing_s =
       node.get_double("correction_smoothing_s", c.correction_smoothing_s, 0.0, 600.0);

@@ -418,11 +418,14 @@ ScanMatchResult match_scan(const std::vector<Vec3>& points, Vec3 pivot, const Sc
   const Vec3 b{-a.y, a.x, 0.0};  // the sharp one
   double along_a = fdx * a.x + fdy * a.y;
   double along_b = fdx * b.x + fdy * b.y;
-  if (!flat_ok) along_a = 0.0;
-  if (!sharp_ok) along_b = 0.0;
+  // A correction within the match's own noise is not applied either (min_correction_sigmas).
+  const double k = params.min_correction_sigmas;
+  if (!flat_ok || std::abs(along_a) < k * out.sigma_flat_m) along_a = 0.0;
+  if (!sharp_ok || std::abs(along_b) < k * out.sigma_sharp_m) along_b = 0.0;
   out.dx = along_a * a.x + along_b * b.x;
   out.dy = along_a * a.y + along_b * b.y;
-  out.dheading_deg = out.heading_constrained ? fdh : 0.0;
+  out.dheading_deg =
+      out.heading_constrained && std::abs(fdh) >= k * out.sigma_heading_deg ? fdh : 0.0;
 
   // The correction's covariance: in each corrected direction the product of the prior's and the
   // likelihood's Gaussians; the prior's along the others.

@@ -45,6 +45,10 @@ struct ScanMatchParams {
   // A direction is corrected only where the likelihood surface alone has at most this spread.
   double max_constrained_sigma_m = 0.2;
   double max_constrained_heading_deg = 1.0;
+  // ... and only by a correction at least this many of the likelihood's sigmas along it: a
+  // smaller one is within the match's own noise, and applying it would add that noise to a pose
+  // already as good (the pool's, whose scans agree to a few centimetres).
+  double min_correction_sigmas = 2.0;
   std::size_t max_field_cells = std::size_t{1} << 24;
   friend bool operator==(const ScanMatchParams&, const ScanMatchParams&) = default;
 };
