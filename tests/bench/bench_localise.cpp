@@ -14,7 +14,10 @@
 //
 // CAVEMAP_LOCALISE_CACHE=DIR keeps the placed rays of each survey (rendering the echoes is the
 // slow part) for the next run; CAVEMAP_LOCALISE_JSON='{"particles": ...}' overrides the filter's
-// settings (the `localise` config section); CAVEMAP_LOCALISE_WORLDS=cave picks worlds.
+// settings (the `localise` config section, e.g. '{"method": "scan_match"}');
+// CAVEMAP_LOCALISE_WORLDS=cave picks worlds, CAVEMAP_LOCALISE_COUNTS=10,100 particle counts;
+// CAVEMAP_LOCALISE_SCANS=1 prints each completed scan's match (the scan matcher) and
+// CAVEMAP_LOCALISE_TRACK=PREFIX the tracks.
 
 #include <cstdio>
 #include <cstdlib>

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdint>
 #include <limits>
+#include <numbers>
 #include <optional>
 #include <vector>
 
@@ -633,6 +634,27 @@ TEST(ScanMatch, IsDeterministic) {
     return run_scans(f, room, truth, placed, 1, 1.0, 3.0).last.offset;
   };
   EXPECT_EQ(run(), run());
+}
+
+// The matcher on its own: points on the room's walls, a prior of no spread (a first scan with
+// floors of 0), a window bounded by min_search_m: a finite result, no correction to make.
+TEST(ScanMatch, APriorOfNoSpreadGivesAFiniteMatch) {
+  const Walls room;
+  OctreeMap map = survey_map(room, kRoomStations, 1);
+  const Vec3 at{0.0, 0.0, -2.0};
+  std::vector<Vec3> points;
+  for (int i = 0; i < 180; ++i) {
+    const double a = i * 2.0 * std::numbers::pi / 180.0;
+    const Vec3 d{std::cos(a), std::sin(a), 0.0};
+    const double r = room.range(at, d);
+    if (std::isfinite(r) && r < 11.0) points.push_back(at + d * r);
+  }
+  ASSERT_GT(points.size(), 100U);
+  const ScanMatchResult r =
+      match_scan(points, at, ScanMatchPrior{0.0, 0.0, 0.0, 0.0}, map.snapshot(), {});
+  EXPECT_TRUE(std::isfinite(r.dx) && std::isfinite(r.dy) && std::isfinite(r.cov_xx));
+  EXPECT_LT(std::hypot(r.dx, r.dy), 0.1);
+  EXPECT_GT(r.overlap, 0.5);
 }
 
 TEST(LocaliseConfig, DefaultsAndErrorsNameTheKey) {

@@ -300,8 +300,12 @@ ScanMatchResult match_scan(const std::vector<Vec3>& points, Vec3 pivot, const Sc
 
   // The surfaces, tempered, with and without the prior: spreads and the prior-weighted peak.
   const double w = params.point_weight;
-  const double det = prior.cov_xx * prior.cov_yy - prior.cov_xy * prior.cov_xy;
-  const double ixx = prior.cov_yy / det, ixy = -prior.cov_xy / det, iyy = prior.cov_xx / det;
+  // A prior of (nearly) no spread is held at a millimetre: its inverse must stay finite.
+  const double pxx = std::max(prior.cov_xx, 1e-6), pyy = std::max(prior.cov_yy, 1e-6);
+  const double pxy =
+      std::clamp(prior.cov_xy, -0.99 * std::sqrt(pxx * pyy), 0.99 * std::sqrt(pxx * pyy));
+  const double det = pxx * pyy - pxy * pxy;
+  const double ixx = pyy / det, ixy = -pxy / det, iyy = pxx / det;
   const double sh2 = std::max(1e-12, prior.sigma_heading_deg * prior.sigma_heading_deg);
   const auto prior_ll = [&](double dx, double dy, double dh) {
     return -0.5 * (dx * dx * ixx + 2.0 * dx * dy * ixy + dy * dy * iyy) - 0.5 * dh * dh / sh2;

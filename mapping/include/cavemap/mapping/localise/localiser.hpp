@@ -25,6 +25,10 @@
 // A ping is placed at its own pose, so a scan taken while the ROV moves (a hovering ROV is never
 // still) is motion-compensated by construction.
 //
+// With `method: scan_match` (localiser_scan.cpp) the same interface runs scan-to-map matching
+// instead: one particle, whose offset is corrected once per completed scan (scan_match.hpp) and
+// whose map holds each scan at its matched pose.
+//
 // No clock, no threads, no I/O; deterministic for a seed (filter_random.hpp): the same rays and
 // states in the same order give the same corrections and maps.
 
