@@ -55,6 +55,16 @@ ScanMatchConfig parse_scan_match(protocol::ConfigNode& node) {
   return c;
 }
 
+LiveLocaliseConfig parse_live(protocol::ConfigNode& node) {
+  LiveLocaliseConfig l;
+  l.enabled = node.get_bool("enabled", l.enabled);
+  l.max_lag_s = node.get_double("max_lag_s", l.max_lag_s, 0.01, 3600.0);
+  l.min_particles =
+      static_cast<std::uint32_t>(node.get_int("min_particles", l.min_particles, 1, 100000));
+  node.finish();
+  return l;
+}
+
 }  // namespace
 
 LocaliseConfig parse_localise_config(protocol::ConfigNode& node) {
@@ -95,6 +105,10 @@ LocaliseConfig parse_localise_config(protocol::ConfigNode& node) {
   {
     protocol::ConfigNode l = node.child("likelihood");
     c.likelihood = parse_likelihood(l);
+  }
+  {
+    protocol::ConfigNode l = node.child("live");
+    c.live = parse_live(l);
   }
   node.finish();
   return c;

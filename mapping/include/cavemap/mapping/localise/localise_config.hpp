@@ -48,6 +48,19 @@ struct ScanMatchConfig {
   friend bool operator==(const ScanMatchConfig&, const ScanMatchConfig&) = default;
 };
 
+// cavemapd's live stage (docs/localisation.md, "Live, in cavemapd"). Off by default: the filter
+// does not yet correct the pose better than the pose estimator alone.
+struct LiveLocaliseConfig {
+  bool enabled = false;
+  // When the ping the filter takes next has waited longer than this, the filter halves its
+  // particles (at most once in this time) ...
+  double max_lag_s = 2.0;
+  // ... and below this many it switches off: rays go on to the map at the last correction,
+  // relaxing to zero as its prior does.
+  std::uint32_t min_particles = 10;
+  friend bool operator==(const LiveLocaliseConfig&, const LiveLocaliseConfig&) = default;
+};
+
 struct LocaliseConfig {
   LocaliseMethod method = LocaliseMethod::particles;
   ScanMatchConfig scan_match;
@@ -90,6 +103,7 @@ struct LocaliseConfig {
   double likelihood_weight = 0.5;
   MatchScans match = MatchScans::all;
   PingLikelihoodParams likelihood;
+  LiveLocaliseConfig live;
   friend bool operator==(const LocaliseConfig&, const LocaliseConfig&) = default;
 };
 
