@@ -22,6 +22,7 @@
 
 #include "cavemap/daemon/component.hpp"
 #include "cavemap/daemon/nmea_output_config.hpp"
+#include "cavemap/mapping/pose/rov_state.hpp"
 
 namespace cavemap::daemon {
 
