@@ -14,7 +14,10 @@
 //
 // CAVEMAP_LOCALISE_CACHE=DIR keeps the placed rays of each survey (rendering the echoes is the
 // slow part) for the next run; CAVEMAP_LOCALISE_JSON='{"particles": ...}' overrides the filter's
-// settings (the `localise` config section); CAVEMAP_LOCALISE_WORLDS=cave picks worlds.
+// settings (the `localise` config section, e.g. '{"method": "scan_match"}');
+// CAVEMAP_LOCALISE_WORLDS=cave picks worlds, CAVEMAP_LOCALISE_COUNTS=10,100 particle counts;
+// CAVEMAP_LOCALISE_SCANS=1 prints each completed scan's match (the scan matcher) and
+// CAVEMAP_LOCALISE_TRACK=PREFIX the tracks.
 
 #include <cstdio>
 #include <cstdlib>
@@ -128,6 +131,11 @@ CAVEMAP_BENCH(localise) {
               fmt::format("{:.3f} of the sonar's period ({:.1f} ms); {} weighed, {} resamplings",
                           o.seconds_per_ping / sonar_period_s, 1e3 * sonar_period_s, o.weighed,
                           o.resamplings));
+      if (config.method == mapping::localise::LocaliseMethod::scan_match) {
+        ctx.row(what + ": scans matched", static_cast<double>(o.scans_matched), "",
+                fmt::format("of {} completed; {} across one direction only", o.scans,
+                            o.scans_one_direction));
+      }
       ctx.row(what + ": peak map memory", static_cast<double>(o.peak_map_bytes) / (1 << 20), "MiB",
               "every map alive: the particles' and the served map");
       const sw::AccuracyReport served = accuracy(*o.corrected_map);

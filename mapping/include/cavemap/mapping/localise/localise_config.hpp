@@ -9,6 +9,7 @@
 #include <cstdint>
 
 #include "cavemap/mapping/localise/ping_likelihood.hpp"
+#include "cavemap/mapping/localise/scan_match.hpp"
 
 namespace cavemap::protocol {
 class ConfigNode;
@@ -22,6 +23,29 @@ enum class MatchScans : std::uint8_t {
   horizontal,  // pings of a horizontal scan plane (a horizontal head)
   vertical,    // pings of a vertical scan plane (cross-sections, fore-aft profiles)
   none,        // none: the filter only predicts (its corrected pose is the prior's)
+};
+
+// How the correction is found: the particle filter, or a match of each completed scan against
+// the map of the earlier scans (scan_match.hpp), which keeps one map.
+enum class LocaliseMethod : std::uint8_t { particles, scan_match };
+
+// The scan matcher's settings beyond the match itself.
+struct ScanMatchConfig {
+  ScanMatchParams match;
+  // A scan is complete when the head has turned this far (in the ROV's frame) since it began.
+  double scan_turn_deg = 360.0;
+  // The correction a match finds is reached over about this long (exponential), so the pose and
+  // the map do not jump.
+  double correction_smoothing_s = 2.0;
+  // A scan still incomplete after this many pings, or broken by a gap in the pings longer than
+  // max_gap_s or a change of scan plane, joins the map unmatched.
+  std::uint32_t max_scan_pings = 1000;
+  double max_gap_s = 5.0;
+  // Where a scan's pings are placed for the match and the map: on a straight line fitted to the
+  // estimator's positions over the scan (the ROV's steady motion kept, the tether's fast errors,
+  // metres in a scan of the cave, left out), or at each ping's own estimated position.
+  bool fit_scan_motion = true;
+  friend bool operator==(const ScanMatchConfig&, const ScanMatchConfig&) = default;
 };
 
 // cavemapd's live stage (docs/localisation.md, "Live, in cavemapd"). Off by default: the filter
@@ -38,6 +62,8 @@ struct LiveLocaliseConfig {
 };
 
 struct LocaliseConfig {
+  LocaliseMethod method = LocaliseMethod::particles;
+  ScanMatchConfig scan_match;
   std::uint32_t particles = 100;
   double resample_threshold = 0.5;  // resample when N_eff falls below this share of N ...
   // ... and at least this many pings have weighed the particles since the last resampling. A
