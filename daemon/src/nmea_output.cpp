@@ -59,8 +59,7 @@ PositionSource estimated_position_of(const PoseComponent& component, StateCorrec
 }
 
 NmeaOutput::NmeaOutput(AppContext& context, PositionSource source)
-    : context_(context),
-      config_(context.config.nmea),
+    : config_(context.config.nmea),
       source_(std::move(source)),
       sentences_(config_.sentences),
       timer_(context.io) {

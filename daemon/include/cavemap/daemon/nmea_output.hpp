@@ -70,7 +70,6 @@ class NmeaOutput : public Component {
  private:
   void arm_timer();
 
-  AppContext& context_;
   const NmeaOutputConfig& config_;
   PositionSource source_;
   protocol::nmea::PositionSentences sentences_;
