@@ -14,7 +14,9 @@
 #include <fmt/format.h>
 #include <boost/asio/ip/address.hpp>
 
+#include "cavemap/drivers/driver_registry.hpp"
 #include "cavemap/mapping/localise/localise_config.hpp"
+#include "cavemap/protocol/common/config_keys.hpp"
 #include "cavemap/protocol/common/log.hpp"
 
 namespace cavemap::daemon {
@@ -30,51 +32,100 @@ constexpr std::array kRoles = {
     DeviceRole{"gps", "nmea-gps"},
 };
 
+using protocol::key;
+using protocol::kMiB;
+
+const protocol::ConfigKeys<viewer::HttpConfig>& http_keys() {
+  using H = viewer::HttpConfig;
+  static const protocol::ConfigKeys<H> keys = {
+      key("enabled", &H::enabled),
+      key("bind", &H::bind),
+      key("port", &H::port, 0, 65535),
+      key("token", &H::token).described_as("`api.token`"),
+      key("max_connections", &H::max_connections, 1, 1024),
+      key("max_queue_mb", &H::max_queue_bytes, 1, 1024, kMiB),
+      key("update_interval_ms", &H::update_interval, 50, 60'000),
+      key("write_timeout_s", &H::write_timeout, 1, 3600),
+      key("idle_timeout_s", &H::idle_timeout, 1, 3600),
+      key("web_root", &H::web_root),
+      key("three_dir", &H::three_dir),
+  };
+  return keys;
+}
+
+const protocol::ConfigKeys<ApiConfig>& api_keys() {
+  static const protocol::ConfigKeys<ApiConfig> keys = {
+      key("bind", &ApiConfig::bind),
+      key("port", &ApiConfig::port, 0, 65535),
+      key("token", &ApiConfig::token),
+      key("max_clients", &ApiConfig::max_clients, 1, 1024),
+      key("max_line_bytes", &ApiConfig::max_line_bytes, 256, 16 << 20),
+      key("max_queue_bytes", &ApiConfig::max_queue_bytes, 4096, 1 << 30),
+      key("idle_timeout_s", &ApiConfig::idle_timeout, 1, 86400 * 7),
+  };
+  return keys;
+}
+
+const protocol::ConfigKeys<AcquisitionLogConfig>& acquisition_log_keys() {
+  using A = AcquisitionLogConfig;
+  constexpr std::int64_t kMaxMiB = std::int64_t{1} << 30;
+  static const protocol::ConfigKeys<A> keys = {
+      key("enabled", &A::enabled),
+      key("directory", &A::directory),
+      key("flush_interval_ms", &A::flush_interval, 10, 10'000),
+      key("fsync_interval_ms", &A::fsync_interval, 10, 600'000),
+      key("rotate_mb", &A::rotate_bytes, 1, 1 << 20, kMiB),
+      key("rotate_interval_s", &A::rotate_interval, 1, 86400 * 7),
+      key("queue_mb", &A::queue_bytes, 1, 4096, kMiB),
+      key("low_space_warn_mb", &A::low_space_warn_bytes, std::int64_t{0}, kMaxMiB, kMiB),
+      key("min_free_mb", &A::min_free_bytes, std::int64_t{0}, kMaxMiB, kMiB),
+      key("decoded", &A::decoded),
+      key("foxglove", &A::foxglove),
+      key("foxglove_map_interval_s", &A::foxglove_map_interval, 0, 86400),
+  };
+  return keys;
+}
+
+// The top level's own keys; the sections are read by their parsers.
+const protocol::ConfigKeys<DaemonConfig>& root_keys() {
+  static const protocol::ConfigKeys<DaemonConfig> keys = {
+      key("log_level", &DaemonConfig::log_level, log::kLevelNames),
+      key("state_dir", &DaemonConfig::state_dir),
+      key("status_interval_ms", &DaemonConfig::status_interval, 100, 3'600'000),
+  };
+  return keys;
+}
+
+void check_bind(ConfigNode& node, const std::string& bind, boost::asio::ip::address& address) {
+  boost::system::error_code ec;
+  address = boost::asio::ip::make_address(bind, ec);
+  if (ec) node.fail("bind", fmt::format("\"{}\" is not an IP address", bind));
+}
+
 viewer::HttpConfig parse_http(ConfigNode& node, const std::string& api_token) {
   viewer::HttpConfig h;
-  constexpr std::int64_t kMiB = 1 << 20;
-  h.enabled = node.get_bool("enabled", h.enabled);
-  h.bind = node.get_string("bind", h.bind);
-  boost::system::error_code ec;
-  const auto address = boost::asio::ip::make_address(h.bind, ec);
-  if (ec) node.fail("bind", fmt::format("\"{}\" is not an IP address", h.bind));
-  h.port = static_cast<unsigned>(node.get_int("port", h.port, 0, 65535));
-  h.token = node.get_string("token", api_token);  // the JSON API's token unless set here
+  h.token = api_token;  // the JSON API's token unless set here
+  read_keys(node, http_keys(), h);
+  boost::asio::ip::address address;
+  check_bind(node, h.bind, address);
   if (h.enabled && !address.is_loopback() && h.token.empty()) {
     node.fail("token", fmt::format("required (here or as api.token) when api.http.bind ({}) is "
                                    "not a loopback address",
                                    h.bind));
   }
-  h.max_connections = static_cast<std::size_t>(node.get_int("max_connections", 32, 1, 1024));
-  h.max_queue_bytes = static_cast<std::size_t>(node.get_int("max_queue_mb", 32, 1, 1024) * kMiB);
-  h.update_interval =
-      std::chrono::milliseconds(node.get_int("update_interval_ms", 500, 50, 60'000));
-  h.write_timeout = std::chrono::seconds(node.get_int("write_timeout_s", 20, 1, 3600));
-  h.idle_timeout = std::chrono::seconds(node.get_int("idle_timeout_s", 30, 1, 3600));
-  h.web_root = node.get_string("web_root", "");
-  h.three_dir = node.get_string("three_dir", h.three_dir.string());
   node.finish();
   return h;
 }
 
 ApiConfig parse_api(ConfigNode& node) {
   ApiConfig a;
-  a.bind = node.get_string("bind", a.bind);
-  boost::system::error_code ec;
-  const auto address = boost::asio::ip::make_address(a.bind, ec);
-  if (ec) node.fail("bind", fmt::format("\"{}\" is not an IP address", a.bind));
-  a.port = static_cast<unsigned>(node.get_int("port", a.port, 0, 65535));
-  a.token = node.get_string("token", "");
+  read_keys(node, api_keys(), a);
+  boost::asio::ip::address address;
+  check_bind(node, a.bind, address);
   if (!address.is_loopback() && a.token.empty()) {
     node.fail("token",
               fmt::format("required when api.bind ({}) is not a loopback address", a.bind));
   }
-  a.max_clients = static_cast<std::size_t>(node.get_int("max_clients", 64, 1, 1024));
-  a.max_line_bytes =
-      static_cast<std::size_t>(node.get_int("max_line_bytes", 64 * 1024, 256, 16 << 20));
-  a.max_queue_bytes =
-      static_cast<std::size_t>(node.get_int("max_queue_bytes", 8 << 20, 4096, 1 << 30));
-  a.idle_timeout = std::chrono::seconds(node.get_int("idle_timeout_s", 300, 1, 86400 * 7));
   {
     ConfigNode http = node.child("http");
     a.http = parse_http(http, a.token);
@@ -85,31 +136,14 @@ ApiConfig parse_api(ConfigNode& node) {
 
 AcquisitionLogConfig parse_acquisition_log(ConfigNode& node) {
   AcquisitionLogConfig a;
-  constexpr std::int64_t kMiB = 1 << 20;
-  a.enabled = node.get_bool("enabled", a.enabled);
-  a.directory = node.get_string("directory", a.directory.string());
+  read_keys(node, acquisition_log_keys(), a);
   if (a.directory.empty()) node.fail("directory", "must not be empty");
-  a.flush_interval = std::chrono::milliseconds(node.get_int("flush_interval_ms", 200, 10, 10'000));
-  a.fsync_interval =
-      std::chrono::milliseconds(node.get_int("fsync_interval_ms", 1000, 10, 600'000));
   if (a.fsync_interval < a.flush_interval) {
     node.fail("fsync_interval_ms", "must not be shorter than flush_interval_ms");
   }
-  a.rotate_bytes = static_cast<std::uint64_t>(node.get_int("rotate_mb", 1024, 1, 1 << 20)) *
-                   static_cast<std::uint64_t>(kMiB);
-  a.rotate_interval = std::chrono::seconds(node.get_int("rotate_interval_s", 3600, 1, 86400 * 7));
-  a.queue_bytes = static_cast<std::size_t>(node.get_int("queue_mb", 16, 1, 4096) * kMiB);
-  a.low_space_warn_bytes = static_cast<std::uint64_t>(
-      node.get_int("low_space_warn_mb", 1024, 0, std::int64_t{1} << 30) * kMiB);
-  a.min_free_bytes =
-      static_cast<std::uint64_t>(node.get_int("min_free_mb", 64, 0, std::int64_t{1} << 30) * kMiB);
   if (a.low_space_warn_bytes < a.min_free_bytes) {
     node.fail("low_space_warn_mb", "must not be below min_free_mb (the warning comes first)");
   }
-  a.decoded = node.get_bool("decoded", a.decoded);
-  a.foxglove = node.get_bool("foxglove", a.foxglove);
-  a.foxglove_map_interval =
-      std::chrono::seconds(node.get_int("foxglove_map_interval_s", 30, 0, 86400));
   node.finish();
   return a;
 }
@@ -136,16 +170,8 @@ std::string shorten_parse_error(std::string message) {
 
 DaemonConfig parse_root(ConfigNode& root) {
   DaemonConfig c;
-  const std::string level = root.get_string("log_level", "info");
-  if (!log::parse_level(level, c.log_level)) {
-    root.fail(
-        "log_level",
-        fmt::format("\"{}\" is not one of trace, debug, info, warn, error, critical, off", level));
-  }
-  c.state_dir = root.get_string("state_dir", c.state_dir.string());
+  read_keys(root, root_keys(), c);
   if (c.state_dir.empty()) root.fail("state_dir", "must not be empty");
-  c.status_interval =
-      std::chrono::milliseconds(root.get_int("status_interval_ms", 5000, 100, 3'600'000));
   {
     ConfigNode api = root.child("api");
     c.api = parse_api(api);
@@ -209,6 +235,45 @@ DaemonConfig parse_root(ConfigNode& root) {
 
 std::span<const DeviceRole> device_roles() {
   return kRoles;
+}
+
+namespace {
+
+// The sections every listing has; the devices differ.
+protocol::KeyDefaults section_defaults() {
+  protocol::KeyDefaults out;
+  add_defaults(out, "", root_keys());
+  add_defaults(out, "api.", api_keys());
+  add_defaults(out, "api.http.", http_keys());
+  add_defaults(out, "acquisition_log.", acquisition_log_keys());
+  add_defaults(out, "nmea.", nmea_output_defaults());
+  add_defaults(out, "pose.", mapping::pose::pose_defaults());
+  add_defaults(out, "map.", mapping::map_defaults());
+  add_defaults(out, "localise.", mapping::localise::localise_defaults());
+  return out;
+}
+
+}  // namespace
+
+protocol::KeyDefaults default_file_keys() {
+  protocol::KeyDefaults out = section_defaults();
+  for (const DeviceRole& role : kRoles) {
+    const std::string prefix = fmt::format("devices.{}.", role.name);
+    const drivers::DeviceConfig d =
+        drivers::default_device_config(std::string(role.name), role.default_driver);
+    add_defaults(out, prefix, drivers::device_defaults(d));
+    add_defaults(out, prefix, drivers::find_driver(role.default_driver)->keys());
+  }
+  return out;
+}
+
+protocol::KeyDefaults documented_keys() {
+  protocol::KeyDefaults out = section_defaults();
+  add_defaults(out, "devices.<role>.", drivers::device_documented_keys());
+  for (const drivers::DriverEntry& e : drivers::driver_entries()) {
+    add_defaults(out, fmt::format("drivers.{}.", e.name), e.keys());
+  }
+  return out;
 }
 
 nlohmann::json redacted(const nlohmann::json& source) {

@@ -1,10 +1,13 @@
 #include "cavemap/daemon/nmea_output_config.hpp"
 
+#include <utility>
+
 #include <fmt/format.h>
 #include <boost/asio/ip/address.hpp>
 #include <nlohmann/json.hpp>
 
 #include "cavemap/drivers/serial_transport.hpp"
+#include "cavemap/protocol/common/config_keys.hpp"
 
 namespace cavemap::daemon {
 namespace {
@@ -68,6 +71,59 @@ std::filesystem::path resolved(const std::string& path) {
   return ec ? std::filesystem::path(path).lexically_normal() : p;
 }
 
+using protocol::ConfigKeys;
+using protocol::key;
+using C = NmeaOutputConfig;
+
+nlohmann::json allow_json(const C& c) {
+  nlohmann::json out = nlohmann::json::array();
+  for (const auto& n : c.allow_v4) out.push_back(n.to_string());
+  for (const auto& n : c.allow_v6) out.push_back(n.to_string());
+  return out;
+}
+
+nlohmann::json sentences_json(const C& c) {
+  nlohmann::json out = nlohmann::json::array();
+  const protocol::nmea::PositionSentences& s = c.sentences;
+  for (const auto& [on, name] : {std::pair{s.gga, "GGA"}, std::pair{s.rmc, "RMC"},
+                                 std::pair{s.hdt, "HDT"}, std::pair{s.gst, "GST"}}) {
+    if (on) out.push_back(name);
+  }
+  return out;
+}
+
+const ConfigKeys<C>& nmea_keys() {
+  static const ConfigKeys<C> keys = {
+      key("enabled", &C::enabled),
+      key("bind", &C::bind),
+      key("port", &C::port, 0, 65535),
+      protocol::custom<C>("allow_from", parse_allow, allow_json),
+      key("max_clients", &C::max_clients, 1, 256),
+      key("max_queue_bytes", &C::max_queue_bytes, 1024, 16 << 20),
+      key("rate_hz", &C::rate_hz, 0.1, 10.0),
+      protocol::custom<C>(
+          "talker",
+          [](protocol::ConfigNode& n, C& c) {
+            c.sentences.talker = n.get_string("talker", c.sentences.talker);
+          },
+          [](const C& c) { return nlohmann::json(c.sentences.talker); }),
+      protocol::custom<C>(
+          "sentences", [](protocol::ConfigNode& n, C& c) { parse_sentences(n, c.sentences); },
+          sentences_json),
+      key("pty_link", &C::pty_link),
+  };
+  return keys;
+}
+
+// nmea.serial: a plotter on a cable.
+const ConfigKeys<C>& serial_keys() {
+  static const ConfigKeys<C> keys = {
+      key("path", &C::serial_path),
+      key("baud", &C::serial_baud, 0, 4'000'000),
+  };
+  return keys;
+}
+
 }  // namespace
 
 bool address_allowed(const NmeaOutputConfig& config, const ip::address& address) {
@@ -122,40 +178,29 @@ NmeaOutputConfig parse_nmea_output(protocol::ConfigNode& node,
       }
     }
   };
-  c.enabled = node.get_bool("enabled", c.enabled);
-  c.bind = node.get_string("bind", c.bind);
+  read_keys(node, nmea_keys(), c);
   boost::system::error_code ec;
   const auto address = ip::make_address(c.bind, ec);
   if (ec) node.fail("bind", fmt::format("\"{}\" is not an IP address", c.bind));
-  c.port = static_cast<unsigned>(node.get_int("port", c.port, 0, 65535));
-  parse_allow(node, c);
   if (!address.is_loopback() && c.allow_v4.empty() && c.allow_v6.empty()) {
     node.fail("allow_from",
               fmt::format("required when nmea.bind ({}) is not a loopback address: the stream "
                           "takes no token, so list the networks that may read it",
                           c.bind));
   }
-  c.max_clients = static_cast<std::size_t>(node.get_int("max_clients", 8, 1, 256));
-  c.max_queue_bytes =
-      static_cast<std::size_t>(node.get_int("max_queue_bytes", 64 * 1024, 1024, 16 << 20));
-  c.rate_hz = node.get_double("rate_hz", c.rate_hz, 0.1, 10.0);
-  c.sentences.talker = node.get_string("talker", c.sentences.talker);
   if (!protocol::nmea::valid_talker(c.sentences.talker)) {
     node.fail("talker", fmt::format("\"{}\" is not two upper-case letters (IN, GP, GN, II)",
                                     c.sentences.talker));
   }
-  parse_sentences(node, c.sentences);
   {
     protocol::ConfigNode serial = node.child("serial");
-    c.serial_path = serial.get_string("path", "");
-    c.serial_baud = static_cast<unsigned>(serial.get_int("baud", c.serial_baud, 0, 4'000'000));
+    read_keys(serial, serial_keys(), c);
     if (!drivers::is_supported_baud(c.serial_baud)) {
       serial.fail("baud", fmt::format("{} is not a supported baud rate", c.serial_baud));
     }
     refuse_device(serial, "path", c.serial_path);
     serial.finish();
   }
-  c.pty_link = node.get_string("pty_link", "");
   refuse_device(node, "pty_link", c.pty_link);
   if (!c.serial_path.empty() && !c.pty_link.empty() &&
       same_device_path(c.pty_link, {c.serial_path})) {
@@ -163,6 +208,13 @@ NmeaOutputConfig parse_nmea_output(protocol::ConfigNode& node,
   }
   node.finish();
   return c;
+}
+
+protocol::KeyDefaults nmea_output_defaults() {
+  protocol::KeyDefaults out;
+  add_defaults(out, "", nmea_keys());
+  add_defaults(out, "serial.", serial_keys());
+  return out;
 }
 
 }  // namespace cavemap::daemon

@@ -1,6 +1,7 @@
 #include "template_driver.hpp"
 
 #include "cavemap/drivers/raw_driver.hpp"
+#include "cavemap/protocol/common/config_keys.hpp"
 
 namespace cavemap::drivers::template_driver {
 
@@ -29,10 +30,28 @@ void TemplateDriver::on_silent(DriverContext& /*ctx*/) {
   // The device stopped talking: restart the handshake, or just wait.
 }
 
+namespace {
+
+// One entry a key: its name, the field it fills and its range; the default is the field's.
+const protocol::ConfigKeys<Options>& option_keys() {
+  static const protocol::ConfigKeys<Options> keys = {
+      protocol::key("silence_ms", &Options::silence, 100, 600'000),
+  };
+  return keys;
+}
+
+}  // namespace
+
 DriverFactory configure(protocol::ConfigNode& node) {
   Options o;
-  o.silence = std::chrono::milliseconds(node.get_int("silence_ms", 3000, 100, 600'000));
+  read_keys(node, option_keys(), o);
   return [o] { return std::make_unique<TemplateDriver>(o); };
+}
+
+protocol::KeyDefaults keys() {
+  protocol::KeyDefaults out;
+  add_defaults(out, "", option_keys());
+  return out;
 }
 
 }  // namespace cavemap::drivers::template_driver

@@ -20,7 +20,7 @@
 namespace cavemap::drivers::template_driver {
 
 struct Options {
-  // Every setting the driver reads from devices.<name>, with its default.
+  // Every setting the driver reads from devices.<name>, with its default (written here only).
   std::chrono::milliseconds silence{3000};
 };
 
@@ -46,5 +46,7 @@ class TemplateDriver final : public DeviceDriver {
 
 // Parses the driver's keys; the registry entry points here.
 DriverFactory configure(protocol::ConfigNode& node);
+// Its keys and their defaults, for the registry entry too (docs/config.md must list them).
+[[nodiscard]] protocol::KeyDefaults keys();
 
 }  // namespace cavemap::drivers::template_driver

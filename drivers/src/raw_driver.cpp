@@ -1,5 +1,7 @@
 #include "cavemap/drivers/raw_driver.hpp"
 
+#include "cavemap/protocol/common/config_keys.hpp"
+
 namespace cavemap::drivers {
 namespace {
 
@@ -24,6 +26,17 @@ class NullDecoder final : public protocol::FrameDecoder {
     return {};
   }
 };
+
+struct RawOptions {
+  std::chrono::milliseconds silence{5000};  // no bytes for this long: "silent"
+};
+
+const protocol::ConfigKeys<RawOptions>& raw_keys() {
+  static const protocol::ConfigKeys<RawOptions> keys = {
+      protocol::key("silence_ms", &RawOptions::silence, 100, 3'600'000),
+  };
+  return keys;
+}
 
 class RawDriver final : public DeviceDriver {
  public:
@@ -51,8 +64,15 @@ std::unique_ptr<protocol::FrameDecoder> make_null_decoder() {
 }
 
 DriverFactory configure_raw_driver(protocol::ConfigNode& node) {
-  const auto silence = std::chrono::milliseconds(node.get_int("silence_ms", 5000, 100, 3'600'000));
-  return [silence] { return std::make_unique<RawDriver>(silence); };
+  RawOptions o;
+  read_keys(node, raw_keys(), o);
+  return [silence = o.silence] { return std::make_unique<RawDriver>(silence); };
+}
+
+protocol::KeyDefaults raw_driver_keys() {
+  protocol::KeyDefaults out;
+  add_defaults(out, "", raw_keys());
+  return out;
 }
 
 }  // namespace cavemap::drivers

@@ -77,18 +77,9 @@ Style style_from_environment() {
 }
 
 bool parse_level(std::string_view text, spdlog::level::level_enum& out) {
-  static constexpr std::pair<std::string_view, spdlog::level::level_enum> kLevels[] = {
-      {"trace", spdlog::level::trace}, {"debug", spdlog::level::debug},
-      {"info", spdlog::level::info},   {"warn", spdlog::level::warn},
-      {"error", spdlog::level::err},   {"critical", spdlog::level::critical},
-      {"off", spdlog::level::off}};
-  for (const auto& [name, level] : kLevels) {
-    if (name == text) {
-      out = level;
-      return true;
-    }
-  }
-  return false;
+  const auto level = kLevelNames.value(text);
+  if (level) out = *level;
+  return level.has_value();
 }
 
 void configure(spdlog::level::level_enum level, Style style) {

@@ -4,7 +4,8 @@ cavemap_add_gtest(test_protocol_common LABEL unit
 cavemap_add_gtest(test_drivers_unit LABEL unit
   SOURCES test_bus.cpp test_device_config.cpp)
 cavemap_add_gtest(test_daemon_config LABEL unit
-  SOURCES test_daemon_config.cpp test_watch_hub.cpp test_api_request.cpp LIBS cavemap::daemon)
+  SOURCES test_daemon_config.cpp test_config_keys.cpp test_watch_hub.cpp test_api_request.cpp
+          LIBS cavemap::daemon)
 cavemap_add_gtest(test_acqlog_unit LABEL unit
   SOURCES test_mcap.cpp test_record_schemas.cpp test_acqlog_config.cpp LIBS cavemap::daemon)
 cavemap_add_gtest(test_nmea LABEL unit

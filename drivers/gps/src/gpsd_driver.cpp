@@ -1,8 +1,20 @@
 #include "cavemap/drivers/gps/gpsd_driver.hpp"
 
+#include "cavemap/protocol/common/config_keys.hpp"
 #include "cavemap/protocol/nmea/gpsd_json.hpp"
 
 namespace cavemap::drivers::gps {
+namespace {
+
+const protocol::ConfigKeys<GpsdOptions>& gpsd_keys() {
+  static const protocol::ConfigKeys<GpsdOptions> keys = {
+      protocol::key("gpsd_device", &GpsdOptions::device),
+      protocol::key("silence_ms", &GpsdOptions::silence, 100, 600'000),
+  };
+  return keys;
+}
+
+}  // namespace
 
 std::unique_ptr<protocol::Framer> GpsdDriver::make_framer() {
   return protocol::gpsd::make_framer();
@@ -36,14 +48,19 @@ bool GpsdDriver::may_send(protocol::Bytes bytes) const {
 }
 
 DriverFactory configure_gpsd(protocol::ConfigNode& node) {
-  if (node.get_choice("link", "serial", {"serial", "tcp", "usb"}) != "tcp") {
+  if (node.get_enum("link", DeviceConfig{}.link, kLinkNames) != DeviceConfig::Link::tcp) {
     node.fail("link",
               "the gpsd driver reads gpsd's socket: set \"link\": \"tcp\" and \"port\": 2947");
   }
   GpsdOptions o;
-  o.device = node.get_string("gpsd_device", "");
-  o.silence = std::chrono::milliseconds(node.get_int("silence_ms", 5000, 100, 600'000));
+  read_keys(node, gpsd_keys(), o);
   return [o] { return std::make_unique<GpsdDriver>(o); };
+}
+
+protocol::KeyDefaults gpsd_driver_keys() {
+  protocol::KeyDefaults out;
+  add_defaults(out, "", gpsd_keys());
+  return out;
 }
 
 }  // namespace cavemap::drivers::gps

@@ -2,10 +2,22 @@
 
 #include <fmt/format.h>
 
+#include "cavemap/protocol/common/config_keys.hpp"
 #include "cavemap/protocol/nmea/decoder.hpp"
 #include "cavemap/protocol/nmea/framer.hpp"
 
 namespace cavemap::drivers::gps {
+namespace {
+
+const protocol::ConfigKeys<NmeaGpsOptions>& nmea_gps_keys() {
+  static const protocol::ConfigKeys<NmeaGpsOptions> keys = protocol::joined<NmeaGpsOptions>({
+      protocol::within(&NmeaGpsOptions::hunt, hunt_keys()),
+      {protocol::key("silence_ms", &NmeaGpsOptions::silence, 100, 600'000)},
+  });
+  return keys;
+}
+
+}  // namespace
 
 std::unique_ptr<protocol::Framer> NmeaGpsDriver::make_framer() {
   return hunter_.watch(protocol::nmea::make_framer());
@@ -39,20 +51,32 @@ void NmeaGpsDriver::on_record(protocol::Record& record, DriverContext& ctx) {
                     : std::string(had_fix_ ? "NMEA arriving, fix" : "NMEA arriving, no fix"));
 }
 
-BaudHunter::Options read_hunt_options(protocol::ConfigNode& node, unsigned default_baud) {
-  BaudHunter::Options o;
-  o.enabled = node.get_bool("hunt_baud", true);
-  // The common "baud" key (already validated by the device config) is where the hunt starts.
-  o.initial = static_cast<unsigned>(node.get_int("baud", default_baud, 0, 100'000'000));
-  o.window = std::chrono::milliseconds(node.get_int("hunt_window_ms", 2500, 200, 60'000));
-  return o;
+const protocol::ConfigKeys<BaudHunter::Options>& hunt_keys() {
+  using O = BaudHunter::Options;
+  static const protocol::ConfigKeys<O> keys = {
+      protocol::key("hunt_baud", &O::enabled),
+      protocol::key("hunt_window_ms", &O::window, 200, 60'000),
+  };
+  return keys;
+}
+
+void read_hunt_start(protocol::ConfigNode& node, BaudHunter::Options& o) {
+  // The device's own "baud" key (validated with the line, docs/config.md's common keys), left
+  // out of the hunt's table: the hunt starts where the line does.
+  o.initial = static_cast<unsigned>(node.get_int("baud", o.initial, 0, 100'000'000));
 }
 
 DriverFactory configure_nmea_gps(protocol::ConfigNode& node) {
   NmeaGpsOptions o;
-  o.hunt = read_hunt_options(node, 4800);
-  o.silence = std::chrono::milliseconds(node.get_int("silence_ms", 3000, 100, 600'000));
+  read_keys(node, nmea_gps_keys(), o);
+  read_hunt_start(node, o.hunt);
   return [o] { return std::make_unique<NmeaGpsDriver>(o); };
+}
+
+protocol::KeyDefaults nmea_gps_driver_keys() {
+  protocol::KeyDefaults out;
+  add_defaults(out, "", nmea_gps_keys());
+  return out;
 }
 
 }  // namespace cavemap::drivers::gps

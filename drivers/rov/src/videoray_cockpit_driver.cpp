@@ -106,14 +106,26 @@ class VideoRayCockpitDriver final : public DeviceDriver {
   bool announced_ = false;
 };
 
+const protocol::ConfigKeys<CockpitOptions>& cockpit_keys() {
+  static const protocol::ConfigKeys<CockpitOptions> keys = {
+      protocol::key("declination_deg", &CockpitOptions::declination_deg, -180.0, 180.0),
+      protocol::key("silence_ms", &CockpitOptions::silence, 100, 3'600'000),
+  };
+  return keys;
+}
+
 }  // namespace
 
 DriverFactory configure_videoray_cockpit(protocol::ConfigNode& node) {
   CockpitOptions o;
-  o.declination_deg = node.get_optional_double("declination_deg", -180.0, 180.0);
-  o.silence =
-      std::chrono::milliseconds(node.get_int("silence_ms", o.silence.count(), 100, 3'600'000));
+  read_keys(node, cockpit_keys(), o);
   return [o] { return std::make_unique<VideoRayCockpitDriver>(o); };
+}
+
+protocol::KeyDefaults videoray_cockpit_keys() {
+  protocol::KeyDefaults out;
+  add_defaults(out, "", cockpit_keys());
+  return out;
 }
 
 }  // namespace cavemap::drivers::rov

@@ -57,14 +57,27 @@ class VideoRayPro3Driver final : public DeviceDriver {
   bool announced_ = false;
 };
 
+const protocol::ConfigKeys<Pro3DriverOptions>& pro3_driver_keys() {
+  using O = Pro3DriverOptions;
+  static const protocol::ConfigKeys<O> keys = protocol::joined<O>({
+      protocol::within(&O::decoder, protocol::videoray::pro3_keys()),
+      {protocol::key("silence_ms", &O::silence, 100, 3'600'000)},
+  });
+  return keys;
+}
+
 }  // namespace
 
 DriverFactory configure_videoray_pro3(protocol::ConfigNode& node) {
   Pro3DriverOptions o;
-  o.decoder = protocol::videoray::read_pro3_options(node);
-  o.silence =
-      std::chrono::milliseconds(node.get_int("silence_ms", o.silence.count(), 100, 3'600'000));
+  read_keys(node, pro3_driver_keys(), o);
   return [o] { return std::make_unique<VideoRayPro3Driver>(o); };
+}
+
+protocol::KeyDefaults videoray_pro3_keys() {
+  protocol::KeyDefaults out;
+  add_defaults(out, "", pro3_driver_keys());
+  return out;
 }
 
 }  // namespace cavemap::drivers::rov

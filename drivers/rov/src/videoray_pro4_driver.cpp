@@ -169,25 +169,38 @@ pro4::ReadRequest read_request(protocol::ConfigNode& node, std::uint8_t rov, std
   return std::move(*r);
 }
 
+const protocol::ConfigKeys<Pro4DriverOptions>& pro4_driver_keys() {
+  using O = Pro4DriverOptions;
+  static const protocol::ConfigKeys<O> keys = protocol::joined<O>({
+      protocol::within(&O::decoder, protocol::videoray::pro4_keys()),
+      {
+          protocol::custom<O>(
+              "mode",
+              [](protocol::ConfigNode& n, O& o) {
+                o.poll =
+                    n.get_choice("mode", o.poll ? "poll" : "listen", {"poll", "listen"}) == "poll";
+              },
+              [](const O& o) { return nlohmann::json(o.poll ? "poll" : "listen"); }),
+          protocol::key("poll_interval_ms", &O::poll_interval, 10, 60'000),
+          protocol::key("temperature_interval_ms", &O::temperature_interval, 0, 3'600'000),
+          protocol::key("reply_timeout_ms", &O::reply_timeout, 5, 10'000),
+          protocol::key("retries", &O::retries, 0, 10),
+          protocol::key("silence_ms", &O::silence, 100, 3'600'000),
+      },
+  });
+  return keys;
+}
+
 }  // namespace
 
 DriverFactory configure_videoray_pro4(protocol::ConfigNode& node) {
   Pro4DriverOptions o;
-  o.decoder = protocol::videoray::read_pro4_options(node);
-  o.poll = node.get_choice("mode", "poll", {"poll", "listen"}) == "poll";
-  o.poll_interval =
-      milliseconds(node.get_int("poll_interval_ms", o.poll_interval.count(), 10, 60'000));
-  o.temperature_interval = milliseconds(
-      node.get_int("temperature_interval_ms", o.temperature_interval.count(), 0, 3'600'000));
+  read_keys(node, pro4_driver_keys(), o);
   if (o.temperature_interval.count() != 0 && o.temperature_interval < o.poll_interval) {
     node.fail("temperature_interval_ms",
               fmt::format("{} is shorter than poll_interval_ms ({}); use 0 to never read it",
                           o.temperature_interval.count(), o.poll_interval.count()));
   }
-  o.reply_timeout =
-      milliseconds(node.get_int("reply_timeout_ms", o.reply_timeout.count(), 5, 10'000));
-  o.retries = static_cast<int>(node.get_int("retries", o.retries, 0, 10));
-  o.silence = milliseconds(node.get_int("silence_ms", o.silence.count(), 100, 3'600'000));
   const std::uint8_t rov = o.decoder.node;
   pro4::ReadRequest attitude = read_request(node, rov, pro4::reg::kPressure, kAttitudeRegisters);
   pro4::ReadRequest temperature =
@@ -195,6 +208,12 @@ DriverFactory configure_videoray_pro4(protocol::ConfigNode& node) {
   return [o, attitude, temperature] {
     return std::make_unique<VideoRayPro4Driver>(o, attitude, temperature);
   };
+}
+
+protocol::KeyDefaults videoray_pro4_keys() {
+  protocol::KeyDefaults out;
+  add_defaults(out, "", pro4_driver_keys());
+  return out;
 }
 
 }  // namespace cavemap::drivers::rov

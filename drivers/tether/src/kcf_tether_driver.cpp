@@ -1,10 +1,29 @@
 #include "cavemap/drivers/tether/kcf_tether_driver.hpp"
 
 #include "cavemap/drivers/gps/nmea_gps_driver.hpp"
+#include "cavemap/protocol/common/config_keys.hpp"
 #include "cavemap/protocol/nmea/decoder.hpp"
 #include "cavemap/protocol/nmea/framer.hpp"
 
 namespace cavemap::drivers::tether {
+namespace {
+
+constexpr EnumNames<TetherMode, 2> kTetherModeNames{{{
+    {TetherMode::absolute, "absolute"},
+    {TetherMode::relative, "relative"},
+}}};
+
+const protocol::ConfigKeys<KcfTetherOptions>& kcf_keys() {
+  using O = KcfTetherOptions;
+  static const protocol::ConfigKeys<O> keys = protocol::joined<O>({
+      {protocol::key("mode", &O::mode, kTetherModeNames)},
+      protocol::within(&O::hunt, gps::hunt_keys()),
+      {protocol::key("silence_ms", &O::silence, 100, 600'000)},
+  });
+  return keys;
+}
+
+}  // namespace
 
 std::unique_ptr<protocol::Framer> KcfTetherDriver::make_framer() {
   return hunter_.watch(protocol::nmea::make_framer());
@@ -54,12 +73,15 @@ void KcfTetherDriver::on_record(protocol::Record& record, DriverContext& ctx) {
 
 DriverFactory configure_kcf_tether(protocol::ConfigNode& node) {
   KcfTetherOptions o;
-  o.mode = node.get_choice("mode", "absolute", {"absolute", "relative"}) == "relative"
-               ? TetherMode::relative
-               : TetherMode::absolute;
-  o.hunt = gps::read_hunt_options(node, 4800);
-  o.silence = std::chrono::milliseconds(node.get_int("silence_ms", 2000, 100, 600'000));
+  read_keys(node, kcf_keys(), o);
+  gps::read_hunt_start(node, o.hunt);
   return [o] { return std::make_unique<KcfTetherDriver>(o); };
+}
+
+protocol::KeyDefaults kcf_tether_driver_keys() {
+  protocol::KeyDefaults out;
+  add_defaults(out, "", kcf_keys());
+  return out;
 }
 
 }  // namespace cavemap::drivers::tether

@@ -1,24 +1,63 @@
 #include "cavemap/mapping/localise/localise_config.hpp"
 
+#include "cavemap/protocol/common/config_keys.hpp"
 #include "cavemap/protocol/common/config_reader.hpp"
+#include "cavemap/protocol/common/enum_names.hpp"
 
 namespace cavemap::mapping::localise {
 namespace {
 
+using protocol::key;
+
+constexpr EnumNames<MatchScans, 4> kMatchScansNames{{{
+    {MatchScans::all, "all"},
+    {MatchScans::horizontal, "horizontal"},
+    {MatchScans::vertical, "vertical"},
+    {MatchScans::none, "none"},
+}}};
+
+const protocol::ConfigKeys<PingLikelihoodParams>& likelihood_keys() {
+  using P = PingLikelihoodParams;
+  static const protocol::ConfigKeys<P> keys = {
+      key("range_sigma_m", &P::range_sigma_m, 0.01, 10.0),
+      key("outlier_weight", &P::outlier_weight, 1e-6, 0.99),
+      key("unexplained_sigmas", &P::unexplained_sigmas, 0.0, 10.0),
+      key("occupied_p", &P::occupied_p, 0.51, 0.99),
+      key("free_p", &P::free_p, 0.01, 0.49),
+      key("in_plane_rays", &P::in_plane_rays, 1, 8),
+      key("out_of_plane_rays", &P::out_of_plane_rays, 1, 8),
+      key("in_plane_width_deg", &P::in_plane_width_deg, 0.0, 89.0),
+      key("out_of_plane_width_deg", &P::out_of_plane_width_deg, 0.0, 119.0),
+      key("min_range_m", &P::min_range_m, 0.0, 1000.0),
+  };
+  return keys;
+}
+
+const protocol::ConfigKeys<LocaliseConfig>& localise_keys() {
+  using C = LocaliseConfig;
+  static const protocol::ConfigKeys<C> keys = {
+      key("particles", &C::particles, 1, 100000),
+      key("resample_threshold", &C::resample_threshold, 0.0, 1.0),
+      key("resample_min_pings", &C::resample_min_pings, 0, 1000000),
+      key("map_delay_pings", &C::map_delay_pings, 0, 100000),
+      key("seed", &C::seed, std::int64_t{0}, std::int64_t{1} << 62),
+      key("horizontal_tau_s", &C::horizontal_tau_s, 0.01, 1e6),
+      key("vertical_tau_s", &C::vertical_tau_s, 0.01, 1e6),
+      key("heading_tau_s", &C::heading_tau_s, 0.01, 1e6),
+      key("motion_smoothing_s", &C::motion_smoothing_s, 0.0, 3600.0),
+      key("sigma_scale", &C::sigma_scale, 0.0, 100.0),
+      key("min_horizontal_sigma_m", &C::min_horizontal_sigma_m, 0.0, 100.0),
+      key("min_vertical_sigma_m", &C::min_vertical_sigma_m, 0.0, 100.0),
+      key("min_heading_sigma_deg", &C::min_heading_sigma_deg, 0.0, 180.0),
+      key("likelihood_weight", &C::likelihood_weight, 0.0, 100.0),
+      key("match", &C::match, kMatchScansNames),
+  };
+  return keys;
+}
+
 PingLikelihoodParams parse_likelihood(protocol::ConfigNode& node) {
   PingLikelihoodParams p;
-  p.range_sigma_m = node.get_double("range_sigma_m", p.range_sigma_m, 0.01, 10.0);
-  p.outlier_weight = node.get_double("outlier_weight", p.outlier_weight, 1e-6, 0.99);
-  p.unexplained_sigmas = node.get_double("unexplained_sigmas", p.unexplained_sigmas, 0.0, 10.0);
-  p.occupied_p = node.get_double("occupied_p", p.occupied_p, 0.51, 0.99);
-  p.free_p = node.get_double("free_p", p.free_p, 0.01, 0.49);
-  p.in_plane_rays = static_cast<int>(node.get_int("in_plane_rays", p.in_plane_rays, 1, 8));
-  p.out_of_plane_rays =
-      static_cast<int>(node.get_int("out_of_plane_rays", p.out_of_plane_rays, 1, 8));
-  p.in_plane_width_deg = node.get_double("in_plane_width_deg", p.in_plane_width_deg, 0.0, 89.0);
-  p.out_of_plane_width_deg =
-      node.get_double("out_of_plane_width_deg", p.out_of_plane_width_deg, 0.0, 119.0);
-  p.min_range_m = node.get_double("min_range_m", p.min_range_m, 0.0, 1000.0);
+  read_keys(node, likelihood_keys(), p);
   if (const std::string why = validate(p); !why.empty()) node.fail("range_sigma_m", why);
   node.finish();
   return p;
@@ -28,38 +67,20 @@ PingLikelihoodParams parse_likelihood(protocol::ConfigNode& node) {
 
 LocaliseConfig parse_localise_config(protocol::ConfigNode& node) {
   LocaliseConfig c;
-  c.particles = static_cast<std::uint32_t>(node.get_int("particles", c.particles, 1, 100000));
-  c.resample_threshold = node.get_double("resample_threshold", c.resample_threshold, 0.0, 1.0);
-  c.resample_min_pings = static_cast<std::uint32_t>(
-      node.get_int("resample_min_pings", c.resample_min_pings, 0, 1000000));
-  c.map_delay_pings =
-      static_cast<std::uint32_t>(node.get_int("map_delay_pings", c.map_delay_pings, 0, 100000));
-  c.seed = static_cast<std::uint64_t>(
-      node.get_int("seed", static_cast<std::int64_t>(c.seed), 0, std::int64_t{1} << 62));
-  c.horizontal_tau_s = node.get_double("horizontal_tau_s", c.horizontal_tau_s, 0.01, 1e6);
-  c.vertical_tau_s = node.get_double("vertical_tau_s", c.vertical_tau_s, 0.01, 1e6);
-  c.heading_tau_s = node.get_double("heading_tau_s", c.heading_tau_s, 0.01, 1e6);
-  c.motion_smoothing_s = node.get_double("motion_smoothing_s", c.motion_smoothing_s, 0.0, 3600.0);
-  c.sigma_scale = node.get_double("sigma_scale", c.sigma_scale, 0.0, 100.0);
-  c.min_horizontal_sigma_m =
-      node.get_double("min_horizontal_sigma_m", c.min_horizontal_sigma_m, 0.0, 100.0);
-  c.min_vertical_sigma_m =
-      node.get_double("min_vertical_sigma_m", c.min_vertical_sigma_m, 0.0, 100.0);
-  c.min_heading_sigma_deg =
-      node.get_double("min_heading_sigma_deg", c.min_heading_sigma_deg, 0.0, 180.0);
-  c.likelihood_weight = node.get_double("likelihood_weight", c.likelihood_weight, 0.0, 100.0);
-  const std::string match =
-      node.get_choice("match", "all", {"all", "horizontal", "vertical", "none"});
-  c.match = match == "all"          ? MatchScans::all
-            : match == "horizontal" ? MatchScans::horizontal
-            : match == "vertical"   ? MatchScans::vertical
-                                    : MatchScans::none;
+  read_keys(node, localise_keys(), c);
   {
     protocol::ConfigNode l = node.child("likelihood");
     c.likelihood = parse_likelihood(l);
   }
   node.finish();
   return c;
+}
+
+protocol::KeyDefaults localise_defaults() {
+  protocol::KeyDefaults out;
+  add_defaults(out, "", localise_keys());
+  add_defaults(out, "likelihood.", likelihood_keys());
+  return out;
 }
 
 }  // namespace cavemap::mapping::localise

@@ -16,7 +16,7 @@ namespace cavemap::protocol::gpsd {
 
 std::unique_ptr<StreamDecoder> make_stream(ConfigNode& options) {
   DecoderOptions o;
-  o.device = options.get_string("gpsd_device", "");
+  o.device = options.get_string("gpsd_device", o.device);
   return std::make_unique<StreamDecoder>(make_framer(), make_decoder(std::move(o)));
 }
 

@@ -29,35 +29,66 @@ double read_water_density(ConfigNode& node, double fallback) {
   return node.get_double("water", fallback, kMinWaterDensity, kMaxWaterDensity);
 }
 
+namespace {
+
+constexpr EnumNames<AngleScale, 2> kAngleScaleNames{{{
+    {AngleScale::tenths, "deg10"},
+    {AngleScale::degrees, "deg"},
+}}};
+
+// "water": its default as the file writes it ("salt", "fresh" or the density).
+template <class O>
+ConfigKey<O> water_key() {
+  return custom<O>(
+      "water",
+      [](ConfigNode& n, O& o) { o.water_density = read_water_density(n, o.water_density); },
+      [](const O& o) {
+        return o.water_density == kSeaWaterDensity     ? nlohmann::json("salt")
+               : o.water_density == kFreshWaterDensity ? nlohmann::json("fresh")
+                                                       : nlohmann::json(o.water_density);
+      });
+}
+
+}  // namespace
+
+const ConfigKeys<Pro3Options>& pro3_keys() {
+  using O = Pro3Options;
+  static const ConfigKeys<O> keys = {
+      key("depth_zero_count", &O::depth_zero_count, -1023.0, 1023.0),
+      key("depth_mbar_per_count", &O::depth_mbar_per_count, 0.01, 1000.0),
+      water_key<O>(),
+      key("heading_mirror", &O::heading_mirror),
+      key("heading_offset_deg", &O::heading_offset_deg, 0.0, 360.0),
+      key("declination_deg", &O::declination_deg, -kMaxDeclination, kMaxDeclination),
+      key("max_depth_step_m", &O::max_depth_step_m, 0.0, 1000.0),
+      key("max_depth_rate_mps", &O::max_depth_rate_mps, 0.0, 100.0),
+      key("max_heading_step_deg", &O::max_heading_step_deg, 0.0, 180.0),
+      key("max_turn_rate_dps", &O::max_turn_rate_dps, 0.0, 3600.0),
+  };
+  return keys;
+}
+
+const ConfigKeys<Pro4Options>& pro4_keys() {
+  using O = Pro4Options;
+  static const ConfigKeys<O> keys = {
+      key("node", &O::node, std::int64_t{1}, kMaxSingleNode),
+      key("heading_scale", &O::attitude_scale, kAngleScaleNames),
+      key("surface_pressure_mbar", &O::surface_pressure_mbar, 500.0, 1100.0),
+      water_key<O>(),
+      key("declination_deg", &O::declination_deg, -kMaxDeclination, kMaxDeclination),
+  };
+  return keys;
+}
+
 Pro3Options read_pro3_options(ConfigNode& node) {
   Pro3Options o;
-  o.depth_zero_count = node.get_double("depth_zero_count", o.depth_zero_count, -1023.0, 1023.0);
-  o.depth_mbar_per_count =
-      node.get_double("depth_mbar_per_count", o.depth_mbar_per_count, 0.01, 1000.0);
-  o.water_density = read_water_density(node, o.water_density);
-  o.heading_mirror = node.get_bool("heading_mirror", o.heading_mirror);
-  o.heading_offset_deg = node.get_double("heading_offset_deg", o.heading_offset_deg, 0.0, 360.0);
-  o.declination_deg =
-      node.get_optional_double("declination_deg", -kMaxDeclination, kMaxDeclination);
-  o.max_depth_step_m = node.get_double("max_depth_step_m", o.max_depth_step_m, 0.0, 1000.0);
-  o.max_depth_rate_mps = node.get_double("max_depth_rate_mps", o.max_depth_rate_mps, 0.0, 100.0);
-  o.max_heading_step_deg =
-      node.get_double("max_heading_step_deg", o.max_heading_step_deg, 0.0, 180.0);
-  o.max_turn_rate_dps = node.get_double("max_turn_rate_dps", o.max_turn_rate_dps, 0.0, 3600.0);
+  read_keys(node, pro3_keys(), o);
   return o;
 }
 
 Pro4Options read_pro4_options(ConfigNode& node) {
   Pro4Options o;
-  o.node = static_cast<std::uint8_t>(node.get_int("node", o.node, 1, kMaxSingleNode));
-  o.attitude_scale = node.get_choice("heading_scale", "deg10", {"deg10", "deg"}) == "deg"
-                         ? AngleScale::degrees
-                         : AngleScale::tenths;
-  o.surface_pressure_mbar =
-      node.get_double("surface_pressure_mbar", o.surface_pressure_mbar, 500.0, 1100.0);
-  o.water_density = read_water_density(node, o.water_density);
-  o.declination_deg =
-      node.get_optional_double("declination_deg", -kMaxDeclination, kMaxDeclination);
+  read_keys(node, pro4_keys(), o);
   return o;
 }
 

@@ -23,6 +23,7 @@
 #include "cavemap/drivers/device_config.hpp"
 #include "cavemap/mapping/map_config.hpp"
 #include "cavemap/mapping/pose/pose_config.hpp"
+#include "cavemap/protocol/common/config_keys.hpp"
 #include "cavemap/viewer/http_config.hpp"
 
 namespace cavemap::daemon {
@@ -59,6 +60,14 @@ struct DeviceRole {
   std::string_view default_driver;
 };
 [[nodiscard]] std::span<const DeviceRole> device_roles();
+
+// Every key with its default, from the sections' key tables (protocol/common/config_keys.hpp).
+// As a file has them: each device with its role's default driver on a serial link, under
+// "devices.<role>." (systemd/cavemapd.sample.json shows these).
+[[nodiscard]] protocol::KeyDefaults default_file_keys();
+// As docs/config.md lists them: the devices' keys of every link under "devices.<role>.", each
+// driver's own keys under "drivers.<name>.".
+[[nodiscard]] protocol::KeyDefaults documented_keys();
 
 // The configuration as it may be written down (the acquisition log's `config` event): every
 // secret (api.token, and any "token", "password" or "secret" key at any depth) replaced by

@@ -17,6 +17,7 @@
 #include <boost/asio/ip/network_v6.hpp>
 
 #include "cavemap/drivers/device_config.hpp"
+#include "cavemap/protocol/common/config_keys.hpp"
 #include "cavemap/protocol/common/config_reader.hpp"
 #include "cavemap/protocol/nmea/position_report.hpp"
 
@@ -51,6 +52,9 @@ struct NmeaOutputConfig {
 // device's line is still that device's). Throws protocol::ConfigError naming the key.
 NmeaOutputConfig parse_nmea_output(protocol::ConfigNode& node,
                                    const std::vector<drivers::DeviceConfig>& devices);
+
+// The section's keys and defaults ("serial.baud"), for the docs and sample check.
+[[nodiscard]] protocol::KeyDefaults nmea_output_defaults();
 
 // Whether a client at `address` may read the stream: loopback always, else an address inside
 // one of the allowed networks (an IPv4-mapped IPv6 address as its IPv4 address).

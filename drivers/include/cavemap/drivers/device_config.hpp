@@ -11,7 +11,9 @@
 #include "cavemap/drivers/serial_transport.hpp"
 #include "cavemap/drivers/tcp_transport.hpp"
 #include "cavemap/drivers/usb/usb_discovery.hpp"
+#include "cavemap/protocol/common/config_keys.hpp"
 #include "cavemap/protocol/common/config_reader.hpp"
+#include "cavemap/protocol/common/enum_names.hpp"
 
 namespace cavemap::drivers {
 
@@ -35,6 +37,23 @@ struct DeviceConfig {
   [[nodiscard]] std::string describe_link() const;
   [[nodiscard]] TransportFactory transport_factory() const;
 };
+
+inline constexpr EnumNames<DeviceConfig::Link, 3> kLinkNames{{{
+    {DeviceConfig::Link::serial, "serial"},
+    {DeviceConfig::Link::tcp, "tcp"},
+    {DeviceConfig::Link::usb, "usb"},
+}}};
+
+// devices.<name> before its keys are read: the defaults of that role with that driver (the
+// path /dev/cavemap/<name>, the driver's baud; the GPS receivers' USB IDs for "gps").
+[[nodiscard]] DeviceConfig default_device_config(const std::string& name,
+                                                 std::string_view default_driver);
+
+// The keys `c`'s link reads, with `c`'s values (default_device_config's, for the defaults),
+// the driver's own keys left out.
+[[nodiscard]] protocol::KeyDefaults device_defaults(const DeviceConfig& c);
+// Every common key of any link, as docs/config.md lists them ("devices.<role>").
+[[nodiscard]] protocol::KeyDefaults device_documented_keys();
 
 // Reads devices.<name>: the common keys, then the driver's own, then rejects unknown keys.
 // `default_driver` applies when the "driver" key is absent. Throws protocol::ConfigError.

@@ -19,6 +19,8 @@ struct DriverEntry {
   // Reads the driver's keys from the device's config object and returns a factory for
   // instances with those settings. Throws protocol::ConfigError naming the key.
   DriverFactory (*configure)(protocol::ConfigNode& device_node);
+  // The driver's own keys with their defaults (docs/config.md lists them under the driver).
+  protocol::KeyDefaults (*keys)();
 };
 
 [[nodiscard]] std::span<const DriverEntry> driver_entries();

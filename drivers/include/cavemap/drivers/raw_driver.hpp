@@ -14,5 +14,7 @@ namespace cavemap::drivers {
 [[nodiscard]] std::unique_ptr<protocol::FrameDecoder> make_null_decoder();
 
 DriverFactory configure_raw_driver(protocol::ConfigNode& node);
+// Its keys and their defaults (docs/config.md, driver `raw`).
+[[nodiscard]] protocol::KeyDefaults raw_driver_keys();
 
 }  // namespace cavemap::drivers

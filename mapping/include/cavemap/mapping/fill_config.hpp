@@ -15,6 +15,7 @@
 #include <tl/expected.hpp>
 
 #include "cavemap/mapping/wall_fill.hpp"
+#include "cavemap/protocol/common/config_keys.hpp"
 #include "cavemap/protocol/common/config_reader.hpp"
 
 namespace cavemap::mapping {
@@ -26,6 +27,9 @@ namespace cavemap::mapping {
                                            bool allow_track = false);
 
 // The same from a parsed value (the API request's "params"); keys are reported as "params.<key>".
+// map.fill's keys (keep_files apart: it is the daemon's) and defaults.
+[[nodiscard]] protocol::KeyDefaults fill_defaults();
+
 [[nodiscard]] tl::expected<FillParams, std::string> parse_fill_params_value(
     const nlohmann::json& value, const FillParams& base = {});
 

@@ -13,6 +13,7 @@
 #include "cavemap/mapping/map_params.hpp"
 #include "cavemap/mapping/ray_source.hpp"
 #include "cavemap/mapping/wall_fill.hpp"
+#include "cavemap/protocol/common/config_keys.hpp"
 #include "cavemap/protocol/common/config_reader.hpp"
 
 namespace cavemap::mapping {
@@ -46,5 +47,7 @@ struct MapConfig {
 // Reads the section from `node` and checks it (node.finish() included). Throws
 // protocol::ConfigError naming the key, e.g. "map.beam.min_range_m: -1 is out of range (0..100)".
 [[nodiscard]] MapConfig parse_map_config(protocol::ConfigNode& node);
+// The section's keys and defaults ("beam.fan.free_p"), for the docs and sample check.
+[[nodiscard]] protocol::KeyDefaults map_defaults();
 
 }  // namespace cavemap::mapping

@@ -10,9 +10,7 @@
 
 #include "cavemap/mapping/localise/ping_likelihood.hpp"
 
-namespace cavemap::protocol {
-class ConfigNode;
-}
+#include "cavemap/protocol/common/config_keys.hpp"
 
 namespace cavemap::mapping::localise {
 
@@ -70,5 +68,7 @@ struct LocaliseConfig {
 // Reads the section (node.finish() included). Throws protocol::ConfigError naming the key, e.g.
 // "localise.particles: 0 is out of range (1..100000)".
 [[nodiscard]] LocaliseConfig parse_localise_config(protocol::ConfigNode& node);
+// The section's keys and defaults ("likelihood.free_p"), for the docs and sample check.
+[[nodiscard]] protocol::KeyDefaults localise_defaults();
 
 }  // namespace cavemap::mapping::localise

@@ -11,9 +11,7 @@
 
 #include "cavemap/mapping/pose/local_frame.hpp"
 
-namespace cavemap::protocol {
-class ConfigNode;
-}
+#include "cavemap/protocol/common/config_keys.hpp"
 
 namespace cavemap::mapping::pose {
 
@@ -103,5 +101,7 @@ struct PoseConfig {
 
 // Reads the `pose` object; throws protocol::ConfigError naming the key (as every config section).
 [[nodiscard]] PoseConfig parse_pose_config(protocol::ConfigNode& node);
+// The section's keys and defaults ("boat.gps_sigma_m"), for the docs and sample check.
+[[nodiscard]] protocol::KeyDefaults pose_defaults();
 
 }  // namespace cavemap::mapping::pose

@@ -6,6 +6,7 @@
 #include <cstdint>
 #include <optional>
 
+#include "cavemap/protocol/common/config_keys.hpp"
 #include "cavemap/protocol/common/config_reader.hpp"
 #include "cavemap/protocol/videoray/units.hpp"
 
@@ -46,6 +47,10 @@ struct Pro4Options {
   double water_density = kSeaWaterDensity;
   std::optional<double> declination_deg;
 };
+
+// The decoders' keys (docs/config.md marks them *decoder*), defaults from the structs.
+[[nodiscard]] const ConfigKeys<Pro3Options>& pro3_keys();
+[[nodiscard]] const ConfigKeys<Pro4Options>& pro4_keys();
 
 // Each reads its keys (and marks them used); the caller calls finish() on the node.
 // Throw ConfigError naming the key.

@@ -40,5 +40,7 @@ class GpsdDriver final : public DeviceDriver {
 
 // Keys: gpsd_device, silence_ms; requires link "tcp".
 DriverFactory configure_gpsd(protocol::ConfigNode& node);
+// Its keys and their defaults (docs/config.md, driver `gpsd`).
+[[nodiscard]] protocol::KeyDefaults gpsd_driver_keys();
 
 }  // namespace cavemap::drivers::gps

@@ -11,6 +11,7 @@
 
 #include "cavemap/drivers/device_config.hpp"
 #include "cavemap/drivers/gps/baud_hunter.hpp"
+#include "cavemap/protocol/common/config_keys.hpp"
 
 namespace cavemap::drivers::gps {
 
@@ -45,7 +46,13 @@ class NmeaGpsDriver final : public DeviceDriver {
 // Keys: hunt_baud, hunt_window_ms, silence_ms (docs/config.md).
 DriverFactory configure_nmea_gps(protocol::ConfigNode& node);
 
-// The keys the NMEA listeners share (also read by the Smart Tether driver).
-BaudHunter::Options read_hunt_options(protocol::ConfigNode& node, unsigned default_baud);
+// Its keys and their defaults (docs/config.md, driver `nmea-gps`).
+[[nodiscard]] protocol::KeyDefaults nmea_gps_driver_keys();
+
+// The keys the NMEA listeners share (also read by the Smart Tether driver): hunt_baud,
+// hunt_window_ms.
+[[nodiscard]] const protocol::ConfigKeys<BaudHunter::Options>& hunt_keys();
+// The hunt's first rate: the device's "baud".
+void read_hunt_start(protocol::ConfigNode& node, BaudHunter::Options& o);
 
 }  // namespace cavemap::drivers::gps

@@ -21,4 +21,9 @@ DriverFactory configure_videoray_pro3(protocol::ConfigNode& node);
 DriverFactory configure_videoray_pro4(protocol::ConfigNode& node);
 DriverFactory configure_videoray_cockpit(protocol::ConfigNode& node);
 
+// Their keys and defaults (docs/config.md, drivers `videoray-*`).
+[[nodiscard]] protocol::KeyDefaults videoray_pro3_keys();
+[[nodiscard]] protocol::KeyDefaults videoray_pro4_keys();
+[[nodiscard]] protocol::KeyDefaults videoray_cockpit_keys();
+
 }  // namespace cavemap::drivers::rov

@@ -133,5 +133,7 @@ class SeanetDriver final : public DeviceDriver {
 DriverFactory configure_seanet_driver(protocol::ConfigNode& node);
 // The same, without a factory (for tests and tools).
 [[nodiscard]] SeanetOptions read_seanet_options(protocol::ConfigNode& node);
+// Its keys and their defaults ("mounting.inverted"; docs/config.md, driver `seanet`).
+[[nodiscard]] protocol::KeyDefaults seanet_driver_keys();
 
 }  // namespace cavemap::drivers::sonar

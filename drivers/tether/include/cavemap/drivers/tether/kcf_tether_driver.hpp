@@ -53,5 +53,7 @@ class KcfTetherDriver final : public DeviceDriver {
 
 // Keys: mode ("absolute" | "relative"), hunt_baud, hunt_window_ms, silence_ms.
 DriverFactory configure_kcf_tether(protocol::ConfigNode& node);
+// Its keys and their defaults (docs/config.md, driver `kcf-tether`).
+[[nodiscard]] protocol::KeyDefaults kcf_tether_driver_keys();
 
 }  // namespace cavemap::drivers::tether
