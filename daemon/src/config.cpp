@@ -18,6 +18,7 @@
 #include "cavemap/mapping/localise/localise_config.hpp"
 #include "cavemap/protocol/common/config_keys.hpp"
 #include "cavemap/protocol/common/log.hpp"
+#include "cavemap/protocol/common/log_levels.hpp"
 
 namespace cavemap::daemon {
 namespace {

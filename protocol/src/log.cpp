@@ -1,4 +1,5 @@
 #include "cavemap/protocol/common/log.hpp"
+#include "cavemap/protocol/common/log_levels.hpp"
 
 #include <cstdlib>
 #include <mutex>

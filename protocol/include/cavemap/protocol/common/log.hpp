@@ -9,8 +9,6 @@
 
 #include <spdlog/logger.h>
 
-#include "cavemap/protocol/common/enum_names.hpp"
-
 namespace cavemap::log {
 
 enum class Style {
@@ -21,17 +19,6 @@ enum class Style {
 
 // JOURNAL_STREAM set (we run under systemd with stderr to the journal) -> journal; else terminal.
 [[nodiscard]] Style style_from_environment();
-
-// The levels' names, as --log-level and the log_level key spell them.
-inline constexpr EnumNames<spdlog::level::level_enum, 7> kLevelNames{{{
-    {spdlog::level::trace, "trace"},
-    {spdlog::level::debug, "debug"},
-    {spdlog::level::info, "info"},
-    {spdlog::level::warn, "warn"},
-    {spdlog::level::err, "error"},
-    {spdlog::level::critical, "critical"},
-    {spdlog::level::off, "off"},
-}}};
 
 // Parses "trace", "debug", "info", "warn", "error", "critical", "off".
 [[nodiscard]] bool parse_level(std::string_view text, spdlog::level::level_enum& out);
