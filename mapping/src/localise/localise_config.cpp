@@ -63,12 +63,19 @@ PingLikelihoodParams parse_likelihood(protocol::ConfigNode& node) {
   return p;
 }
 
+const protocol::ConfigKeys<LiveLocaliseConfig>& live_keys() {
+  using L = LiveLocaliseConfig;
+  static const protocol::ConfigKeys<L> keys = {
+      key("enabled", &L::enabled),
+      key("max_lag_s", &L::max_lag_s, 0.01, 3600.0),
+      key("min_particles", &L::min_particles, 1, 100000),
+  };
+  return keys;
+}
+
 LiveLocaliseConfig parse_live(protocol::ConfigNode& node) {
   LiveLocaliseConfig l;
-  l.enabled = node.get_bool("enabled", l.enabled);
-  l.max_lag_s = node.get_double("max_lag_s", l.max_lag_s, 0.01, 3600.0);
-  l.min_particles =
-      static_cast<std::uint32_t>(node.get_int("min_particles", l.min_particles, 1, 100000));
+  read_keys(node, live_keys(), l);
   node.finish();
   return l;
 }
@@ -94,6 +101,7 @@ protocol::KeyDefaults localise_defaults() {
   protocol::KeyDefaults out;
   add_defaults(out, "", localise_keys());
   add_defaults(out, "likelihood.", likelihood_keys());
+  add_defaults(out, "live.", live_keys());
   return out;
 }
 
