@@ -38,13 +38,17 @@ int read_step(ConfigNode& node, int fallback) {
 }
 
 // A key whose two accepted values stand for a flag: bin_bits 8/4, head_command_bytes 82/66.
+// `on_first`: whether the error names `on` first ("must be 8 or 4", "must be 66 or 82").
 ConfigKey<seanet::HeadSettings> two_values(std::string_view name, bool seanet::HeadSettings::*flag,
-                                           std::int64_t on, std::int64_t off) {
+                                           std::int64_t on, std::int64_t off, bool on_first) {
   return custom<seanet::HeadSettings>(
       name,
       [=](ConfigNode& node, seanet::HeadSettings& h) {
         const auto v = node.get_int(name, h.*flag ? on : off, std::min(on, off), std::max(on, off));
-        if (v != on && v != off) node.fail(name, fmt::format("must be {} or {}", on, off));
+        if (v != on && v != off) {
+          node.fail(name,
+                    fmt::format("must be {} or {}", on_first ? on : off, on_first ? off : on));
+        }
         h.*flag = v == on;
       },
       [=](const seanet::HeadSettings& h) { return nlohmann::json(h.*flag ? on : off); });
@@ -86,7 +90,7 @@ const ConfigKeys<seanet::HeadSettings>& head_keys() {
       custom<H>(
           "step_deg", [](ConfigNode& node, H& h) { h.step = read_step(node, h.step); },
           [](const H& h) { return nlohmann::json(h.step * seanet::kDegreesPerBearingUnit); }),
-      two_values("bin_bits", &H::adc8, 8, 4),
+      two_values("bin_bits", &H::adc8, 8, 4, /*on_first=*/true),
       key("head_invert", &H::invert),
       key("scan_right", &H::scan_right),
       key("chan2", &H::chan2),
@@ -100,7 +104,7 @@ const ConfigKeys<seanet::HeadSettings>& head_keys() {
           },
           nullptr)
           .described_as("100 on a DST, 125 otherwise"),
-      two_values("head_command_bytes", &H::v3b_block, 82, 66),
+      two_values("head_command_bytes", &H::v3b_block, 82, 66, /*on_first=*/false),
   };
   return keys;
 }
