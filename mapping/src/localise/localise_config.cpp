@@ -124,7 +124,6 @@ const protocol::ConfigKeys<LiveLocaliseConfig>& live_keys() {
   };
   return keys;
 }
-}
 
 LiveLocaliseConfig parse_live(protocol::ConfigNode& node) {
   LiveLocaliseConfig l;
