@@ -183,7 +183,6 @@ class Localiser {
   PoseOffset scan_target_;                       // the correction the matches found
   // Its covariance (horizontal, m²; heading, deg²).
   double scan_cov_xx_ = 0.0, scan_cov_xy_ = 0.0, scan_cov_yy_ = 0.0, scan_var_heading_ = 0.0;
-  bool scan_prior_set_ = false;
 
   LocaliseConfig config_;
   MapIntegrator integrate_;
