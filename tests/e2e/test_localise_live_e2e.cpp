@@ -124,7 +124,12 @@ TEST(LocaliseLiveE2e, TheFilterCorrectsEveryRayLiveAndTheMapIsTheCorrectedRays) 
   EXPECT_EQ(loc["configured_particles"], kParticles);
   EXPECT_GT(loc["rays"]["submitted"].get<std::uint64_t>(), 500u);
   EXPECT_EQ(loc["rays"]["delivered"], loc["rays"]["submitted"]);
-  EXPECT_GT(loc["rays"]["weighed"].get<std::uint64_t>(), 100u);
+  if (kMustKeepUp) {
+    EXPECT_GT(loc["rays"]["weighed"].get<std::uint64_t>(), 100u);
+  } else if (loc["state"] == "off") {
+    // Fell behind and switched off (the sanitized build): it said so and went on.
+    EXPECT_GE(loc["degradations"].get<std::uint64_t>(), 1u);
+  }
   ASSERT_TRUE(loc.contains("spread")) << loc.dump();
   EXPECT_GT(loc["spread"]["horizontal_m"].get<double>(), 0.0);
   EXPECT_TRUE(std::isfinite(loc["correction"]["x"].get<double>()));
