@@ -62,10 +62,12 @@ std::int64_t first_row_above(double z, double resolution) {
 
 }  // namespace
 
-// The map's cells through the model's reader, a block at a time.
+// The map's cells through the model's reader, a block at a time. A small value (the copy buffer
+// lives elsewhere), so a walk can hold one in registers.
 class FanModel::CellReader {
  public:
-  CellReader(const void* map, Reader read) : map_(map), read_(read) {}
+  CellReader(const void* map, Reader read, std::uint8_t* copy)
+      : map_(map), read_(read), copy_(copy) {}
   std::uint8_t operator()(CellKey k) {
     const CellKey origin = brick_origin(k);
     if (!(held_ && origin == origin_)) {
@@ -82,7 +84,7 @@ class FanModel::CellReader {
   bool held_ = false;
   CellKey origin_;
   const std::uint8_t* cells_ = nullptr;
-  std::uint8_t copy_[512];
+  std::uint8_t* copy_;
 };
 
 std::string validate(const FanParams& p) {
@@ -200,6 +202,7 @@ FanModel::ScratchBrick& FanModel::scratch_for(CellKey k) {
   b.origin = origin;
   std::memset(b.free_level, 0, sizeof b.free_level);
   std::memset(b.arc, 0, sizeof b.arc);
+  b.touched_count = 0;
   return b;
 }
 
@@ -215,7 +218,10 @@ void FanModel::clear_scratch() {
   arc_.clear();
 }
 
-std::uint32_t FanModel::trace(const Geometry& g, CellReader& read) {
+std::uint32_t FanModel::trace(const Geometry& g, CellReader& reader) {
+  // Locals, not references: the walks below store bytes (free levels), which the compiler must
+  // assume may alias anything it would otherwise reload from memory after every cell.
+  CellReader read = reader;
   const double half_a = 0.5 * params_.in_plane_width_deg * kRadPerDegree;
   const double half_b = 0.5 * params_.out_of_plane_width_deg * kRadPerDegree;
   const double wa = params_.in_plane_width_deg * kRadPerDegree;
@@ -285,6 +291,8 @@ std::uint32_t FanModel::trace(const Geometry& g, CellReader& read) {
   std::reverse(bounds.begin(), bounds.end());
   const int octaves = static_cast<int>(bounds.size()) - 1;
   constexpr int kLookStride = 4;
+  const double r_near = g.r_near, r_free_end = g.r_free_end;
+  const std::uint8_t confident_value = confident_value_;
   const auto is_free_row = [&](int row) { return std::abs(psi_of(row)) <= free_half; };
   for (int j = 0; j < octaves; ++j) {
     const double r0 = bounds[static_cast<std::size_t>(j)];
@@ -322,13 +330,12 @@ std::uint32_t FanModel::trace(const Geometry& g, CellReader& read) {
               kPatternLevels);
           ++sub_rays;
           follow(direction(theta, psi), r0, r1, [&](CellKey key, double t_in, double t_out) {
-            if (read(key) >= confident_value_) {
+            if (read(key) >= confident_value) {
               blocked = t_in;  // a wall the map is sure of: not carved, nothing behind it
               return false;
             }
-            if (free_here && t_in >= g.r_near && t_out <= g.r_free_end) {
-              std::uint8_t& lv = brick_of_cell(key).free_level[brick_index(key)];
-              lv = std::max(lv, static_cast<std::uint8_t>(level));
+            if (free_here && t_in >= r_near && t_out <= r_free_end) {
+              brick_of_cell(key).touch(brick_index(key), level);
             }
             return true;
           });
@@ -432,7 +439,7 @@ bool FanModel::plan(const PlacedRay& ray, const void* map, Reader read, FanPingS
   if (std::isfinite(ray.water_surface_z)) g.surface_z = ray.water_surface_z;
   if (!(g.r_end > g.r_near)) return false;
   st.used = true;
-  CellReader cells(map, read);
+  CellReader cells(map, read, read_copy_.data());
   st.sub_rays = trace(g, cells);
 
   if (!arc_.empty()) {
@@ -478,7 +485,7 @@ bool FanModel::plan(const PlacedRay& ray, const void* map, Reader read, FanPingS
     }
   }
   for (const ScratchBrick& b : bricks_) {
-    for (int i = 0; i < 512; ++i) st.free_cells += (b.free_level[i] != 0 && !b.arc[i]) ? 1U : 0U;
+    for (int j = 0; j < b.touched_count; ++j) st.free_cells += b.arc[b.touched[j]] ? 0U : 1U;
   }
   return true;
 }

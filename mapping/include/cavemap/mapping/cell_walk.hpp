@@ -66,20 +66,32 @@ class CellWalk {
     cell_[axis] += step_[axis];
     t_max_[axis] += t_delta_[axis];
   }
-  // Into the next cell along the line: across the boundary met first. Written out per axis, so
-  // that the walk's state stays in registers.
-  void step() {
+  // Into the next cell along the line: across the boundary met first.
+  void step() { take(next()); }
+
+  // The step out of the current cell, worked out once: which axis it crosses, and the path
+  // length at which it does (exit()'s value). A walk that needs both calls next(), then take().
+  struct Next {
+    bool x, y, z;
+    double exit;
+  };
+  [[nodiscard]] Next next() const {
     const bool x_before_y = t_max_[0] < t_max_[1];
     const bool x = x_before_y && t_max_[0] < t_max_[2];
     const bool y = !x_before_y && t_max_[1] < t_max_[2];
     const bool z = !x && !y;
+    // The boundary crossed is the first one met: its t equals min(t_max) (ties are equal values).
+    return {x, y, z, x ? t_max_[0] : (y ? t_max_[1] : t_max_[2])};
+  }
+  // Written out per axis, so that the walk's state stays in registers.
+  void take(Next n) {
     // Adding zero to the axes not taken leaves them exactly as they are (no t_max is −0).
-    cell_[0] += x ? step_[0] : 0;
-    cell_[1] += y ? step_[1] : 0;
-    cell_[2] += z ? step_[2] : 0;
-    t_max_[0] += x ? t_delta_[0] : 0.0;
-    t_max_[1] += y ? t_delta_[1] : 0.0;
-    t_max_[2] += z ? t_delta_[2] : 0.0;
+    cell_[0] += n.x ? step_[0] : 0;
+    cell_[1] += n.y ? step_[1] : 0;
+    cell_[2] += n.z ? step_[2] : 0;
+    t_max_[0] += n.x ? t_delta_[0] : 0.0;
+    t_max_[1] += n.y ? t_delta_[1] : 0.0;
+    t_max_[2] += n.z ? t_delta_[2] : 0.0;
   }
 
  private:
@@ -126,9 +138,10 @@ bool walk_cells(Vec3 start, Vec3 dir, double t0, double t1, double resolution, V
   const int max_steps = static_cast<int>((t1 - t0) * (1.0 / resolution) * 3.0) + 4;
   double t_in = t0;
   for (int s = 0; s < max_steps && t_in < t1; ++s) {
-    const double t_out = std::min(walk.exit(), t1);
+    const CellWalk::Next next = walk.next();
+    const double t_out = std::min(next.exit, t1);
     if (!visit(walk.cell(), t_in, t_out)) return false;
-    walk.step();
+    walk.take(next);
     t_in = t_out;
   }
   return true;

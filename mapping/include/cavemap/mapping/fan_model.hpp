@@ -38,6 +38,8 @@
 // Each cell is updated at most once per ping (occupied wins over free). Deterministic: the same
 // rays in the same order into the same map give the same updates.
 
+#include <algorithm>
+#include <array>
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -133,6 +135,15 @@ class FanModel {
     CellKey origin;
     std::uint8_t free_level[512];  // 0: none; else the largest pattern level that reached it
     bool arc[512];
+    // The cells whose free_level is set, in the order they were reached: the ping's writes and
+    // counts visit these, not all 512 cells of a brick the trace crossed at a corner.
+    std::uint16_t touched[512];
+    std::uint16_t touched_count;
+    void touch(int index, int level) {
+      std::uint8_t& lv = free_level[index];
+      if (lv == 0) touched[touched_count++] = static_cast<std::uint16_t>(index);
+      lv = std::max(lv, static_cast<std::uint8_t>(level));
+    }
   };
 
   // Cell lookups go through a type-erased reader so the traversal is compiled once. It is asked
@@ -162,6 +173,7 @@ class FanModel {
   std::vector<ArcCell> arc_;
   std::vector<double> block_range_;  // per fine direction: where it was blocked
   std::vector<double> share_scratch_;
+  std::array<std::uint8_t, 512> read_copy_{};  // the reader's copy of a block (maps without bricks)
 };
 
 template <class Prior, class Map>
@@ -193,10 +205,38 @@ std::uint64_t FanModel::integrate_into(const PlacedRay& ray, const Prior& prior,
       if (c.delta != 0) apply(c.key, c.delta);
     }
     for (const ScratchBrick& b : bricks_) {
-      for (int i = 0; i < 512; ++i) {
-        if (b.free_level[i] == 0 || b.arc[i]) continue;
-        apply({b.origin.x + (i & 7), b.origin.y + ((i >> 3) & 7), b.origin.z + (i >> 6)},
-              free_delta_[b.free_level[i]]);
+      if constexpr (requires(CellKey o) {
+                      requires Map::kBrickLog2 == 3;
+                      map.brick_cells(Map::Geometry::brick_of(o));
+                      map.brick_for_write(Map::Geometry::brick_of(o));
+                    }) {
+        // A brick at a time: one look-up for the brick, then its cells directly. The brick is
+        // made writable (copied if shared, allocated if absent) only at its first non-zero
+        // update, as update() would.
+        const auto key = Map::Geometry::brick_of(b.origin);
+        const std::uint8_t* now = map.brick_cells(key);
+        std::uint8_t* cells = nullptr;
+        const LogOddsScale& scale = map.scale();
+        for (int j = 0; j < b.touched_count; ++j) {
+          const int i = b.touched[j];
+          if (b.arc[i]) continue;
+          const std::uint8_t v = cells != nullptr ? cells[i]
+                                 : now != nullptr ? now[i]
+                                                  : kUnknownCell;
+          int delta = free_delta_[b.free_level[i]];
+          if (prior_delta_ != 0 && v == kUnknownCell) delta += prior_delta_;
+          ++updates;
+          if (delta == 0) continue;
+          if (cells == nullptr) cells = map.brick_for_write(key);
+          cells[i] = scale.apply(cells[i], delta);
+        }
+      } else {
+        for (int j = 0; j < b.touched_count; ++j) {
+          const int i = b.touched[j];
+          if (b.arc[i]) continue;
+          apply({b.origin.x + (i & 7), b.origin.y + ((i >> 3) & 7), b.origin.z + (i >> 6)},
+                free_delta_[b.free_level[i]]);
+        }
       }
     }
   }
