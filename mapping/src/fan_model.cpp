@@ -35,6 +35,12 @@ std::size_t brick_hash(CellKey origin) {
   return h & (kBrickSlots - 1);
 }
 
+// Branch-free (CellKey's == compares axis by axis): a walk compares every cell's block with the
+// last one, and which axis differs is irregular.
+bool same_block(CellKey a, CellKey b) {
+  return ((a.x ^ b.x) | (a.y ^ b.y) | (a.z ^ b.z)) == 0;
+}
+
 CellKey brick_origin(CellKey k) {
   return {k.x & ~7, k.y & ~7, k.z & ~7};
 }
@@ -69,13 +75,17 @@ class FanModel::CellReader {
   CellReader(const void* map, Reader read, std::uint8_t* copy)
       : map_(map), read_(read), copy_(copy) {}
   std::uint8_t operator()(CellKey k) {
-    const CellKey origin = brick_origin(k);
-    if (!(held_ && origin == origin_)) {
+    const std::uint8_t* cells = block(brick_origin(k));
+    return cells != nullptr ? cells[brick_index(k)] : kUnknownCell;
+  }
+  // The block of 8³ cells from `origin` (a multiple of 8 on every axis); nullptr: all unknown.
+  const std::uint8_t* block(CellKey origin) {
+    if (!(held_ && same_block(origin, origin_))) {
       cells_ = read_(map_, origin, copy_);
       origin_ = origin;
       held_ = true;
     }
-    return cells_ != nullptr ? cells_[brick_index(k)] : kUnknownCell;
+    return cells_;
   }
 
  private:
@@ -329,13 +339,25 @@ std::uint32_t FanModel::trace(const Geometry& g, CellReader& reader) {
               static_cast<int>(std::lround(pattern_b * two_way(theta, wa) * kPatternLevels)), 1,
               kPatternLevels);
           ++sub_rays;
+          // The block the walk is in, its map cells and its scratch (found at its first free
+          // cell): one compare per cell while the walk stays in a block.
+          CellKey held{std::numeric_limits<std::int32_t>::max(), 0, 0};  // no block's origin
+          const std::uint8_t* cells = nullptr;
+          ScratchBrick* scratch = nullptr;
           follow(direction(theta, psi), r0, r1, [&](CellKey key, double t_in, double t_out) {
-            if (read(key) >= confident_value) {
+            if (const CellKey origin = brick_origin(key); !same_block(origin, held)) {
+              held = origin;
+              cells = read.block(origin);
+              scratch = nullptr;
+            }
+            const int index = brick_index(key);
+            if ((cells != nullptr ? cells[index] : kUnknownCell) >= confident_value) {
               blocked = t_in;  // a wall the map is sure of: not carved, nothing behind it
               return false;
             }
             if (free_here && t_in >= r_near && t_out <= r_free_end) {
-              brick_of_cell(key).touch(brick_index(key), level);
+              if (scratch == nullptr) scratch = &brick_of_cell(key);
+              scratch->touch(index, level);
             }
             return true;
           });
