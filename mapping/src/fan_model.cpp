@@ -69,7 +69,8 @@ std::int64_t first_row_above(double z, double resolution) {
 }  // namespace
 
 // The map's cells through the model's reader, a block at a time. A small value (the copy buffer
-// lives elsewhere), so a walk can hold one in registers.
+// lives elsewhere), so a walk can hold one in registers; copies share that buffer, so only one
+// copy is read from at a time (the trace's, then plan's, which re-reads: it holds no block).
 class FanModel::CellReader {
  public:
   CellReader(const void* map, Reader read, std::uint8_t* copy)
