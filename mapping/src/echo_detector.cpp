@@ -37,6 +37,12 @@ std::string validate(const EchoDetectorParams& p) {
   if (p.min_run_bins < 1 || p.min_run_bins > 16) {
     return fmt::format("detection min_run_bins {} is not in 1..16", p.min_run_bins);
   }
+  if (p.max_returns < 1 || p.max_returns > 2) {
+    return fmt::format("detection max_returns {} is not 1 or 2", p.max_returns);
+  }
+  if (p.min_gap_bins < 1 || p.min_gap_bins > 64) {
+    return fmt::format("detection min_gap_bins {} is not in 1..64", p.min_gap_bins);
+  }
   if (p.warmup_pings < 1 || p.memory_pings < p.warmup_pings) {
     return fmt::format(
         "detection warmup_pings {} and memory_pings {} must satisfy 1 <= warmup <= "
@@ -167,6 +173,38 @@ bool EchoDetector::above_threshold(std::span<const std::uint8_t> intensities, in
   return static_cast<float>(intensities[i]) >= threshold_[i];
 }
 
+bool EchoDetector::gap_before(std::span<const std::uint8_t> intensities, int after,
+                              int first) const {
+  int below = 0;
+  for (int k = after + 1; k < first; ++k) below += above_threshold(intensities, k) ? 0 : 1;
+  return below >= params_.min_gap_bins;
+}
+
+EchoReturn EchoDetector::return_from(std::span<const std::uint8_t> intensities, int first) const {
+  const int bins = static_cast<int>(bins_);
+  EchoReturn r;
+  r.first_bin = first;
+  int last = first;
+  while (last + 1 < bins && above_threshold(intensities, last + 1)) ++last;
+  r.last_bin = last;
+  r.peak_bin = first;
+  for (int k = first; k <= last; ++k) {
+    if (intensities[static_cast<std::size_t>(k)] >
+        intensities[static_cast<std::size_t>(r.peak_bin)])
+      r.peak_bin = k;
+  }
+  r.peak = intensities[static_cast<std::size_t>(r.peak_bin)];
+  // Counts are dB-like (255 = 80 dB): power ∝ 10^(counts / (255/8)).
+  double power_sum = 0.0, moment = 0.0;
+  for (int k = first; k <= last; ++k) {
+    const double w = std::exp2((intensities[static_cast<std::size_t>(k)] - r.peak) * kLog2PerCount);
+    power_sum += w;
+    moment += w * (k + 0.5);
+  }
+  r.centroid_bin = moment / power_sum;
+  return r;
+}
+
 PingReading EchoDetector::read(std::span<const std::uint8_t> intensities, double bin_length_m) {
   if (intensities.size() != bins_ || bin_length_m != bin_length_m_) {
     reset(intensities.size(), bin_length_m);
@@ -192,29 +230,23 @@ PingReading EchoDetector::read(std::span<const std::uint8_t> intensities, double
       reading.blocked_in_near_field = true;
       break;
     }
-    EchoReturn r;
-    r.first_bin = first;
-    int last = i;
-    while (last + 1 < bins && above_threshold(intensities, last + 1)) ++last;
-    r.last_bin = last;
-    r.peak_bin = first;
-    for (int k = first; k <= last; ++k) {
-      if (intensities[static_cast<std::size_t>(k)] >
-          intensities[static_cast<std::size_t>(r.peak_bin)])
-        r.peak_bin = k;
-    }
-    r.peak = intensities[static_cast<std::size_t>(r.peak_bin)];
-    // Counts are dB-like (255 = 80 dB): power ∝ 10^(counts / (255/8)).
-    double power_sum = 0.0, moment = 0.0;
-    for (int k = first; k <= last; ++k) {
-      const double w =
-          std::exp2((intensities[static_cast<std::size_t>(k)] - r.peak) * kLog2PerCount);
-      power_sum += w;
-      moment += w * (k + 0.5);
-    }
-    r.centroid_bin = moment / power_sum;
-    reading.first = r;
+    reading.first = return_from(intensities, first);
     break;
+  }
+  // A later return, separated from the first by at least min_gap_bins below the threshold: the
+  // first return can come from the edge of the fan (the floor under a head near it), and the
+  // wall on the beam's axis then shows as a second run (docs/map.md, "The echo detector").
+  if (reading.first && params_.max_returns > 1) {
+    run = 0;
+    for (int i = reading.first->last_bin + 1 + params_.min_gap_bins; i < bins; ++i) {
+      run = above_threshold(intensities, i) ? run + 1 : 0;
+      if (run < run_needed) continue;
+      // The run must start after the gap: bins just past the first run belong to it.
+      const int first = i - run_needed + 1;
+      if (!gap_before(intensities, reading.first->last_bin, first)) continue;
+      reading.second = return_from(intensities, first);
+      break;
+    }
   }
   if (params_.adaptive) learn(intensities);
   return reading;

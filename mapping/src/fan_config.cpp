@@ -17,6 +17,8 @@ const protocol::ConfigKeys<EchoDetectorParams>& detection_keys() {
       key("min_run_bins", &D::min_run_bins, 1, 16),
       key("warmup_pings", &D::warmup_pings, 1, 100000),
       key("memory_pings", &D::memory_pings, 1, 1000000),
+      key("max_returns", &D::max_returns, 1, 2),
+      key("min_gap_bins", &D::min_gap_bins, 1, 64),
   };
   return keys;
 }
@@ -44,6 +46,7 @@ const protocol::ConfigKeys<FanParams>& fan_keys() {
       key("max_range_m", &F::max_range_m, 0.0, 1000.0),
       key("surface_margin_m", &F::surface_margin_m, 0.0, 10.0),
       key("mirror_surface", &F::mirror_surface),
+      key("second_return_weight", &F::second_return_weight, 0.0, 1.0),
   };
   return keys;
 }

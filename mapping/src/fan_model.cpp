@@ -144,6 +144,9 @@ std::string validate(const FanParams& p) {
   if (!(p.free_without_return_m >= 0.0 && std::isfinite(p.free_without_return_m))) {
     return fmt::format("fan free_without_return_m {} is not a distance", p.free_without_return_m);
   }
+  if (!(p.second_return_weight >= 0.0 && p.second_return_weight <= 1.0)) {
+    return fmt::format("fan second_return_weight {} is not in 0..1", p.second_return_weight);
+  }
   if (!(p.max_range_m >= 0.0 && std::isfinite(p.max_range_m))) {
     return fmt::format("fan max range {} m is not a distance", p.max_range_m);
   }
@@ -180,6 +183,8 @@ struct FanModel::Geometry {
   double r_free_end = 0.0;  // free space in [r_near, r_free_end)
   double r_arc0 = kInf;     // the return's arc in [r_arc0, r_arc1)
   double r_arc1 = kInf;
+  double r_second0 = kInf;  // a second return's arc, beyond the first
+  double r_second1 = kInf;
   double r_end = 0.0;  // where tracing stops
   double surface_z = kInf;
 };
@@ -213,6 +218,7 @@ void FanModel::clear_scratch() {
   }
   bricks_.clear();
   arc_.clear();
+  second_arc_.clear();
 }
 
 std::uint32_t FanModel::trace(const Geometry& g, CellReader& read) {
@@ -274,7 +280,7 @@ std::uint32_t FanModel::trace(const Geometry& g, CellReader& read) {
   // from the head itself (the near field carries no evidence, but a known wall there still stops
   // the beam). Directions outside the free band only look for known walls, at a quarter of the
   // angular resolution.
-  const double reach = std::min(g.r_end, g.r_arc0);
+  const double reach = std::min(g.r_end, std::isfinite(g.r_second0) ? g.r_second0 : g.r_arc0);
   // Octaves counted back from the far end, [reach/2, reach), [reach/4, reach/2), ...: an octave
   // traced every 2^k-th direction ends at reach/2^k, where those directions are as far apart as
   // the finest ones at the reach (0.9 cells), so no cell falls between two of them.
@@ -346,11 +352,11 @@ std::uint32_t FanModel::trace(const Geometry& g, CellReader& read) {
     }
   }
 
-  // Whether the map holds the cell support_depth_m before the arc, along `dir` (on its mirror
-  // image above the surface), as water: a direction whose path ends in cells no ping saw as
-  // water (under the floor, inside the rock) is an unlikely way for the echo to have come.
-  const double support_range = g.r_arc0 - params_.support_depth_m;
-  const auto water_in_front = [&](Vec3 dir) {
+  // Whether the map holds the cell support_depth_m before an arc starting at r0, along `dir` (on
+  // its mirror image above the surface), as water: a direction whose path ends in cells no ping
+  // saw as water (under the floor, inside the rock) is an unlikely way for the echo to have come.
+  const auto water_in_front = [&](Vec3 dir, double r0) {
+    const double support_range = r0 - params_.support_depth_m;
     if (params_.unsupported_share >= 1.0 || !(support_range > 0.0)) return true;
     Vec3 q = g.o + dir * support_range;
     if (mirror && q.z > g.surface_z) q.z = 2.0 * g.surface_z - q.z;
@@ -360,30 +366,77 @@ std::uint32_t FanModel::trace(const Geometry& g, CellReader& read) {
                       static_cast<std::int32_t>(std::floor(q.z * inv))};
     return read(key) < kUnknownCell;
   };
-  // The arc: every fine direction within the occupied in-plane band that reaches it.
-  if (g.r_arc0 < g.r_end) {
+  // An arc: every fine direction within the occupied in-plane band that reaches it.
+  const auto arc_over = [&](double r0, double r1, std::vector<ArcCell>& out) {
+    if (!(r0 < g.r_end)) return;
     for (int cb = 0; cb < nb; ++cb) {
       const double psi = psi_of(cb);
       const double pattern_b = two_way(psi, wb);
       for (int ca = 0; ca < na; ++ca) {
         const double theta = theta_of(ca);
-        if (std::abs(theta) > occupied_half_a || blocked_at(cb, ca) <= g.r_arc0) continue;
+        if (std::abs(theta) > occupied_half_a || blocked_at(cb, ca) <= r0) continue;
         auto density = static_cast<float>(pattern_b * two_way(theta, wa));
         const Vec3 dir = direction(theta, psi);
-        if (!water_in_front(dir)) density *= static_cast<float>(params_.unsupported_share);
-        follow(dir, g.r_arc0, g.r_arc1, [&](CellKey key, double, double) {
+        if (!water_in_front(dir, r0)) density *= static_cast<float>(params_.unsupported_share);
+        follow(dir, r0, r1, [&](CellKey key, double, double) {
           const bool confident = read(key) >= confident_value_;
           // A wall the map is sure of is the return's likeliest reflector, and nothing lies
           // behind it; the water surface itself is not a wall.
           if (confident || (key.z + 0.5) * resolution_ <= g.surface_z - params_.surface_margin_m) {
-            arc_.push_back({key, density, static_cast<float>(psi)});
+            out.push_back({key, density, static_cast<float>(psi)});
           }
           return !confident;
         });
       }
     }
-  }
+  };
+  arc_over(g.r_arc0, g.r_arc1, arc_);
+  arc_over(g.r_second0, g.r_second1, second_arc_);
   return sub_rays;
+}
+
+void FanModel::share_arc(std::vector<ArcCell>& arc, const EchoReturn& echo, double weight,
+                         CellReader& cells, FanPingStats& st) {
+  // Merge the arc's samples per cell, then share one reflector among the cells.
+  std::sort(arc.begin(), arc.end(),
+            [](const ArcCell& a, const ArcCell& b) { return a.key < b.key; });
+  std::size_t out = 0;
+  for (std::size_t i = 0; i < arc.size(); ++i) {
+    if (out > 0 && arc[out - 1].key == arc[i].key) {
+      ArcCell& c = arc[out - 1];
+      const float d = c.density + arc[i].density;
+      c.psi = (c.psi * c.density + arc[i].psi * arc[i].density) / d;
+      c.density = d;
+    } else {
+      arc[out++] = arc[i];
+    }
+  }
+  arc.resize(out);
+  // Each cell's share: the beam pattern that fell into it times what the map believes of it,
+  // relative to the likeliest cell of the arc.
+  double largest = 0.0;
+  std::vector<double>& mass = share_scratch_;
+  mass.resize(arc.size());
+  for (std::size_t i = 0; i < arc.size(); ++i) {
+    const double p = scale_.probability(cells(arc[i].key));
+    mass[i] = static_cast<double>(arc[i].density) * std::pow(p, params_.prior_exponent);
+    largest = std::max(largest, mass[i]);
+  }
+  // A stronger return is likelier a wall: its odds rise from return_p at the detection floor to
+  // strong_return_p at strong_return_counts; `weight` scales how much the odds move.
+  const double lo = params_.detection.min_threshold, hi = params_.strong_return_counts;
+  const double f = std::clamp((echo.peak - lo) / std::max(hi - lo, 1.0), 0.0, 1.0);
+  const double p_return = params_.return_p + f * (params_.strong_return_p - params_.return_p);
+  const double lambda_minus_1 = weight * (p_return / (1.0 - p_return) - 1.0);
+  for (std::size_t i = 0; i < arc.size(); ++i) {
+    const double w = largest > 0.0 ? mass[i] / largest : 0.0;
+    const double steps = std::log1p(lambda_minus_1 * w) / scale_.step;
+    arc[i].delta = static_cast<int>(std::clamp(std::round(steps), 0.0, 127.0));
+    if (arc[i].delta > 0) {
+      ++st.occupied_cells;
+      scratch_for(arc[i].key).arc[brick_index(arc[i].key)] = true;
+    }
+  }
 }
 
 bool FanModel::plan(const PlacedRay& ray, const void* map, Reader read, FanPingStats& st) {
@@ -420,6 +473,16 @@ bool FanModel::plan(const PlacedRay& ray, const void* map, Reader read, FanPingS
     g.r_arc1 = centre + half;
     g.r_free_end = std::max(g.r_near, (r.first_bin - params_.free_margin_bins) * bin);
     g.r_end = std::min(g.r_arc1, end);
+    if (reading.second && params_.second_return_weight > 0.0) {
+      const double c2 = reading.second->centroid_bin * bin + params_.arc_offset_m;
+      g.r_second0 = c2 - half;
+      g.r_second1 = c2 + half;
+      if (g.r_second0 < end) {
+        g.r_end = std::min(g.r_second1, end);
+      } else {
+        g.r_second0 = g.r_second1 = kInf;
+      }
+    }
     st.has_return = g.r_arc0 < end;
     if (!st.has_return) {
       g.r_arc0 = g.r_arc1 = kInf;
@@ -435,47 +498,10 @@ bool FanModel::plan(const PlacedRay& ray, const void* map, Reader read, FanPingS
   CellReader cells(map, read);
   st.sub_rays = trace(g, cells);
 
-  if (!arc_.empty()) {
-    // Merge the arc's samples per cell, then share one reflector among the cells.
-    std::sort(arc_.begin(), arc_.end(),
-              [](const ArcCell& a, const ArcCell& b) { return a.key < b.key; });
-    std::size_t out = 0;
-    for (std::size_t i = 0; i < arc_.size(); ++i) {
-      if (out > 0 && arc_[out - 1].key == arc_[i].key) {
-        ArcCell& c = arc_[out - 1];
-        const float d = c.density + arc_[i].density;
-        c.psi = (c.psi * c.density + arc_[i].psi * arc_[i].density) / d;
-        c.density = d;
-      } else {
-        arc_[out++] = arc_[i];
-      }
-    }
-    arc_.resize(out);
-    // Each cell's share: the beam pattern that fell into it times what the map believes of it,
-    // relative to the likeliest cell of the arc.
-    double largest = 0.0;
-    std::vector<double>& mass = share_scratch_;
-    mass.resize(arc_.size());
-    for (std::size_t i = 0; i < arc_.size(); ++i) {
-      const double p = scale_.probability(cells(arc_[i].key));
-      mass[i] = static_cast<double>(arc_[i].density) * std::pow(p, params_.prior_exponent);
-      largest = std::max(largest, mass[i]);
-    }
-    // A stronger return is likelier a wall: its odds rise from return_p at the detection floor to
-    // strong_return_p at strong_return_counts.
-    const double lo = params_.detection.min_threshold, hi = params_.strong_return_counts;
-    const double f = std::clamp((reading.first->peak - lo) / std::max(hi - lo, 1.0), 0.0, 1.0);
-    const double p_return = params_.return_p + f * (params_.strong_return_p - params_.return_p);
-    const double lambda_minus_1 = p_return / (1.0 - p_return) - 1.0;
-    for (std::size_t i = 0; i < arc_.size(); ++i) {
-      const double w = largest > 0.0 ? mass[i] / largest : 0.0;
-      const double steps = std::log1p(lambda_minus_1 * w) / scale_.step;
-      arc_[i].delta = static_cast<int>(std::clamp(std::round(steps), 0.0, 127.0));
-      if (arc_[i].delta > 0) {
-        ++st.occupied_cells;
-        scratch_for(arc_[i].key).arc[brick_index(arc_[i].key)] = true;
-      }
-    }
+  if (!arc_.empty()) share_arc(arc_, *reading.first, 1.0, cells, st);
+  if (!second_arc_.empty()) {
+    share_arc(second_arc_, *reading.second, params_.second_return_weight, cells, st);
+    arc_.insert(arc_.end(), second_arc_.begin(), second_arc_.end());
   }
   for (const ScratchBrick& b : bricks_) {
     for (int i = 0; i < 512; ++i) st.free_cells += (b.free_level[i] != 0 && !b.arc[i]) ? 1U : 0U;

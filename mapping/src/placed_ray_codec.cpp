@@ -36,11 +36,35 @@ std::uint16_t get_u16(const std::uint8_t* p) {
   return static_cast<std::uint16_t>(p[0] | p[1] << 8);
 }
 
-// Bytes 108..127 of a version 2 ray; n is its bin count.
+// A return's fields, checked to lie inside the ping's n bins from bin `from` on.
+tl::expected<EchoReturn, std::string> decode_return(std::uint8_t peak, const std::uint8_t* bins,
+                                                    const std::uint8_t* centroid, std::size_t n,
+                                                    int from, const char* which) {
+  EchoReturn e;
+  e.peak = peak;
+  e.first_bin = get_u16(bins);
+  e.peak_bin = get_u16(bins + 2);
+  e.last_bin = get_u16(bins + 4);
+  e.centroid_bin = get_raw<double>(centroid);
+  const bool inside = static_cast<std::size_t>(e.last_bin) < n && from <= e.first_bin &&
+                      e.first_bin <= e.peak_bin && e.peak_bin <= e.last_bin &&
+                      e.centroid_bin >= e.first_bin && e.centroid_bin <= e.last_bin + 1;
+  if (!inside) {
+    return tl::unexpected(fmt::format("ray: a {} return at bins {}..{}..{} (centre {}) in {}",
+                                      which, e.first_bin, e.peak_bin, e.last_bin, e.centroid_bin,
+                                      n));
+  }
+  return e;
+}
+
+// Bytes 108..127 (and, from version 3, 128..143) of a ray; n is its bin count.
 tl::expected<std::optional<PingReading>, std::string> decode_reading(const std::uint8_t* p,
                                                                      std::size_t n) {
   const std::uint8_t flags = p[108];
-  if ((flags & ~0x0Fu) != 0 || ((flags & 1) == 0 && flags != 0)) {
+  const bool v3 = p[0] >= 3;
+  const unsigned known = v3 ? 0x1Fu : 0x0Fu;
+  if ((flags & ~known) != 0 || ((flags & 1) == 0 && flags != 0) ||
+      ((flags & 16) != 0 && (flags & 8) == 0)) {
     return tl::unexpected(fmt::format("ray: reading flags {:#x}", flags));
   }
   if (get_u16(p + 118) != 0) return tl::unexpected(std::string("ray: reserved reading bytes"));
@@ -49,11 +73,16 @@ tl::expected<std::optional<PingReading>, std::string> decode_reading(const std::
   const auto all_zero = [&](std::size_t from, std::size_t to) {
     return std::all_of(p + from, p + to, [](std::uint8_t b) { return b == 0; });
   };
-  if ((flags & 1) == 0 && !all_zero(109, 128)) {
+  const std::size_t end = v3 ? kPlacedRayHeaderBytes : kPlacedRayV2HeaderBytes;
+  if ((flags & 1) == 0 && !all_zero(109, end)) {
     return tl::unexpected(std::string("ray: reading fields without a reading"));
   }
   if ((flags & 8) == 0 && (p[109] != 0 || !all_zero(112, 118) || !all_zero(120, 128))) {
     return tl::unexpected(std::string("ray: return fields without a return"));
+  }
+  if (v3 && p[129] != 0) return tl::unexpected(std::string("ray: reserved reading bytes"));
+  if (v3 && (flags & 16) == 0 && !all_zero(128, 144)) {
+    return tl::unexpected(std::string("ray: second return fields without a second return"));
   }
   if ((flags & 1) == 0) return std::optional<PingReading>{};
   PingReading r;
@@ -64,20 +93,14 @@ tl::expected<std::optional<PingReading>, std::string> decode_reading(const std::
     return tl::unexpected(fmt::format("ray: a near field of {} bins in {}", r.near_field_bins, n));
   }
   if ((flags & 8) != 0) {
-    EchoReturn e;
-    e.peak = p[109];
-    e.first_bin = get_u16(p + 112);
-    e.peak_bin = get_u16(p + 114);
-    e.last_bin = get_u16(p + 116);
-    e.centroid_bin = get_raw<double>(p + 120);
-    const bool inside = static_cast<std::size_t>(e.last_bin) < n && e.first_bin <= e.peak_bin &&
-                        e.peak_bin <= e.last_bin && e.centroid_bin >= e.first_bin &&
-                        e.centroid_bin <= e.last_bin + 1;
-    if (!inside) {
-      return tl::unexpected(fmt::format("ray: a return at bins {}..{}..{} (centre {}) in {}",
-                                        e.first_bin, e.peak_bin, e.last_bin, e.centroid_bin, n));
-    }
-    r.first = e;
+    auto first = decode_return(p[109], p + 112, p + 120, n, 0, "first");
+    if (!first) return tl::unexpected(first.error());
+    r.first = *first;
+  }
+  if ((flags & 16) != 0) {
+    auto second = decode_return(p[128], p + 130, p + 136, n, r.first->last_bin + 1, "second");
+    if (!second) return tl::unexpected(second.error());
+    r.second = *second;
   }
   return std::optional<PingReading>{r};
 }
@@ -102,8 +125,10 @@ std::vector<std::uint8_t> encode_placed_ray(const PlacedRay& ray) {
   put_raw(out, ray.water_surface_z);
   const std::optional<PingReading>& r = ray.reading;
   const bool ret = r && r->first.has_value();
+  const bool second = ret && r->second.has_value();
   out.push_back(static_cast<std::uint8_t>((r ? 1 : 0) | (r && r->learning ? 2 : 0) |
-                                          (r && r->blocked_in_near_field ? 4 : 0) | (ret ? 8 : 0)));
+                                          (r && r->blocked_in_near_field ? 4 : 0) | (ret ? 8 : 0) |
+                                          (second ? 16 : 0)));
   out.push_back(ret ? r->first->peak : 0);
   put_u16(out, static_cast<std::uint16_t>(r ? std::clamp(r->near_field_bins, 0, 65535) : 0));
   for (const int bin : {ret ? r->first->first_bin : 0, ret ? r->first->peak_bin : 0,
@@ -112,6 +137,14 @@ std::vector<std::uint8_t> encode_placed_ray(const PlacedRay& ray) {
   }
   put_u16(out, 0);
   put_raw(out, ret ? r->first->centroid_bin : 0.0);
+  const EchoReturn none;
+  const EchoReturn& s = second ? *r->second : none;
+  out.push_back(s.peak);
+  out.push_back(0);
+  for (const int bin : {s.first_bin, s.peak_bin, s.last_bin}) {
+    put_u16(out, static_cast<std::uint16_t>(std::clamp(bin, 0, 65535)));
+  }
+  put_raw(out, s.centroid_bin);
   out.insert(out.end(), ray.intensities.begin(),
              ray.intensities.begin() + static_cast<std::ptrdiff_t>(n));
   return out;
@@ -123,11 +156,13 @@ tl::expected<PlacedRay, std::string> decode_placed_ray(std::span<const std::uint
                                       bytes.size(), kPlacedRayV1HeaderBytes));
   }
   const std::uint8_t* p = bytes.data();
-  if (p[0] != 1 && p[0] != kPlacedRayFormatVersion) {
-    return tl::unexpected(fmt::format("ray: format version {} (this build reads 1 and {})", p[0],
+  if (p[0] < 1 || p[0] > kPlacedRayFormatVersion) {
+    return tl::unexpected(fmt::format("ray: format version {} (this build reads 1 to {})", p[0],
                                       kPlacedRayFormatVersion));
   }
-  const std::size_t header = p[0] == 1 ? kPlacedRayV1HeaderBytes : kPlacedRayHeaderBytes;
+  const std::size_t header = p[0] == 1   ? kPlacedRayV1HeaderBytes
+                             : p[0] == 2 ? kPlacedRayV2HeaderBytes
+                                         : kPlacedRayHeaderBytes;
   if (bytes.size() < header) {
     return tl::unexpected(
         fmt::format("ray: {} bytes, shorter than the {}-byte header", bytes.size(), header));

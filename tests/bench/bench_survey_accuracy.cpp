@@ -12,17 +12,37 @@
 // tools/scripts/accuracy-figures.sh.
 //
 //   cavemap-bench --quick --only survey_accuracy   (the pool's short survey, the cave's first 5
-//   min) cavemap-bench --only survey_accuracy           (both short surveys whole, noise 0 and 1)
+//                                                   min)
+//   cavemap-bench --only survey_accuracy           (both short surveys whole, noise 0 and 1)
+//
+// For tuning the model (docs/accuracy.md, "Tuning"):
+//   CAVEMAP_ACCURACY_MAP_JSON='{"beam":{"fan":{...}}}'  the `map` section the fan model runs with
+//   CAVEMAP_ACCURACY_WORLDS=pool,cave                   which worlds
+//   CAVEMAP_ACCURACY_CAVE_S=1e9                         how much of the cave's survey
+//   CAVEMAP_ACCURACY_MODELS=fan                         which models (slice, fan, refine)
+//   CAVEMAP_ACCURACY_CACHE=DIR                          keep the rendered pings there (rendering
+//                                                       is most of the run's time)
 
+#include <algorithm>
+#include <array>
 #include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
 #include <memory>
 #include <numbers>
+#include <optional>
+#include <sstream>
 
 #include <fmt/format.h>
+#include <nlohmann/json.hpp>
 
 #include "bench.hpp"
 #include "cavemap/mapping/map_builder.hpp"
+#include "cavemap/mapping/map_config.hpp"
+#include "cavemap/mapping/placed_ray_codec.hpp"
 #include "cavemap/mapping/wall_fill.hpp"
+#include "cavemap/protocol/common/config_reader.hpp"
 #include "cavemap/protocol/seanet/message.hpp"
 #include "cavemap/sim/world/map_accuracy.hpp"
 #include "cavemap/sim/world/survey_run.hpp"
@@ -86,6 +106,195 @@ Rendered render(std::shared_ptr<const sw::World> world, std::shared_ptr<const sw
   return r;
 }
 
+// The cache of a render: its rays as the ray log's bytes, then the visibility flags.
+constexpr std::uint32_t kCacheMagic = 0x41434331;  // "ACC1"
+
+template <class T>
+void put(std::ofstream& out, const T& v) {
+  out.write(reinterpret_cast<const char*>(&v), sizeof v);
+}
+template <class T>
+bool get(std::ifstream& in, T& v) {
+  return static_cast<bool>(in.read(reinterpret_cast<char*>(&v), sizeof v));
+}
+
+void save(const std::filesystem::path& file, const Rendered& r) {
+  std::error_code ec;
+  std::filesystem::create_directories(file.parent_path(), ec);
+  std::ofstream out(file, std::ios::binary | std::ios::trunc);
+  put(out, kCacheMagic);
+  put(out, r.survey_s);
+  put(out, r.in_plane_area_m2);
+  put(out, r.fan_area_m2);
+  put(out, static_cast<std::uint64_t>(r.rays.size()));
+  for (const auto& ray : r.rays) {
+    const std::vector<std::uint8_t> bytes = mapping::encode_placed_ray(ray);
+    put(out, static_cast<std::uint32_t>(bytes.size()));
+    out.write(reinterpret_cast<const char*>(bytes.data()),
+              static_cast<std::streamsize>(bytes.size()));
+  }
+  put(out, static_cast<std::uint64_t>(r.visibility.size()));
+  out.write(reinterpret_cast<const char*>(r.visibility.data()),
+            static_cast<std::streamsize>(r.visibility.size()));
+}
+
+std::optional<Rendered> load(const std::filesystem::path& file) {
+  std::ifstream in(file, std::ios::binary);
+  Rendered r;
+  std::uint32_t magic = 0;
+  std::uint64_t n = 0;
+  if (!get(in, magic) || magic != kCacheMagic || !get(in, r.survey_s) ||
+      !get(in, r.in_plane_area_m2) || !get(in, r.fan_area_m2) || !get(in, n)) {
+    return std::nullopt;
+  }
+  std::vector<std::uint8_t> bytes;
+  for (std::uint64_t i = 0; i < n; ++i) {
+    std::uint32_t size = 0;
+    if (!get(in, size) || size > mapping::kPlacedRayHeaderBytes + mapping::kMaxPlacedRayBins) {
+      return std::nullopt;
+    }
+    bytes.resize(size);
+    if (!in.read(reinterpret_cast<char*>(bytes.data()), size)) return std::nullopt;
+    auto ray = mapping::decode_placed_ray(bytes);
+    if (!ray) return std::nullopt;
+    r.rays.push_back(std::move(*ray));
+  }
+  if (!get(in, n) || n > (std::uint64_t{1} << 32)) return std::nullopt;
+  r.visibility.resize(n);
+  if (!in.read(reinterpret_cast<char*>(r.visibility.data()), static_cast<std::streamsize>(n))) {
+    return std::nullopt;
+  }
+  return r;
+}
+
+Rendered rendered(std::shared_ptr<const sw::World> world, std::shared_ptr<const sw::Survey> survey,
+                  const sw::TruthSurface& truth, double noise, double max_s) {
+  const char* dir = std::getenv("CAVEMAP_ACCURACY_CACHE");
+  if (dir == nullptr) return render(world, survey, truth, noise, max_s);
+  const std::filesystem::path file =
+      std::filesystem::path(dir) / fmt::format("rendered-{}-n{}-{:.0f}.bin", world->name(), noise,
+                                               std::min(max_s, survey->duration_s()));
+  if (auto cached = load(file)) return std::move(*cached);
+  Rendered r = render(world, survey, truth, noise, max_s);
+  save(file, r);
+  return r;
+}
+
+// The `map` section the fan model runs with: the defaults, or CAVEMAP_ACCURACY_MAP_JSON.
+mapping::MapConfig fan_config() {
+  nlohmann::json j = nlohmann::json::object();
+  if (const char* text = std::getenv("CAVEMAP_ACCURACY_MAP_JSON")) j = nlohmann::json::parse(text);
+  protocol::ConfigNode node(j, "map");
+  return mapping::parse_map_config(node);
+}
+
+std::vector<std::string> listed(const char* variable, std::vector<std::string> fallback) {
+  const char* text = std::getenv(variable);
+  if (text == nullptr) return fallback;
+  std::vector<std::string> out;
+  std::stringstream s(text);
+  for (std::string item; std::getline(s, item, ',');) out.push_back(item);
+  return out;
+}
+
+bool has(const std::vector<std::string>& list, const std::string& item) {
+  return std::find(list.begin(), list.end(), item) != list.end();
+}
+
+// CAVEMAP_ACCURACY_DIAG: where each ping's arc updates fall against the world's walls, by the
+// elevation in the fan they were met at and by range (a tuning aid: which part of the arc makes
+// the wrong cells).
+void arc_diagnostic(const sw::World& world, const sw::TruthSurface& truth, const Rendered& in,
+                    const mapping::MapConfig& config) {
+  mapping::OctreeMap map(config.map_params());
+  mapping::FanModel fan(config.beam.fan, map.scale(), config.resolution_m);
+  constexpr int kPsiBuckets = 10, kRangeBuckets = 6;
+  struct Tally {
+    double n = 0, front = 0, behind = 0, weight = 0, weight_wrong = 0;
+  };
+  std::array<Tally, kPsiBuckets> by_psi{};
+  std::array<Tally, kRangeBuckets> by_range{};
+  const double half = 0.5 * config.beam.fan.out_of_plane_width_deg;
+  for (const auto& ray : in.rays) {
+    fan.integrate_into(ray, map);
+    for (const auto& c : fan.last_arc()) {
+      if (c.delta <= 0) continue;
+      const mapping::Vec3 centre{(c.key.x + 0.5) * config.resolution_m,
+                                 (c.key.y + 0.5) * config.resolution_m,
+                                 (c.key.z + 0.5) * config.resolution_m};
+      const double d = world.wall_signed_distance(centre);
+      const double psi = std::abs(static_cast<double>(c.psi)) * 180.0 / std::numbers::pi;
+      const int b = std::clamp(static_cast<int>(psi / half * kPsiBuckets), 0, kPsiBuckets - 1);
+      const double range = mapping::norm(centre - ray.origin);
+      const int rb = std::clamp(static_cast<int>(range / 5.0), 0, kRangeBuckets - 1);
+      for (Tally* t :
+           {&by_psi[static_cast<std::size_t>(b)], &by_range[static_cast<std::size_t>(rb)]}) {
+        t->n += 1;
+        t->front += d > 0.2 ? 1 : 0;
+        t->behind += d < -0.2 ? 1 : 0;
+        t->weight += c.delta;
+        t->weight_wrong += std::abs(d) > 0.2 ? c.delta : 0;
+      }
+    }
+  }
+  const auto print = [](const char* what, double lo, double step, const auto& tallies) {
+    for (std::size_t i = 0; i < tallies.size(); ++i) {
+      const Tally& t = tallies[i];
+      if (t.n == 0) continue;
+      fmt::print(
+          "  {} {:5.1f}..{:5.1f}: {:8.0f} updates, {:4.1f} % in front, {:4.1f} % behind, "
+          "{:4.1f} % of the weight wrong\n",
+          what, lo + step * static_cast<double>(i), lo + step * static_cast<double>(i + 1), t.n,
+          100 * t.front / t.n, 100 * t.behind / t.n, 100 * t.weight_wrong / t.weight);
+    }
+  };
+  print("|psi| deg", 0.0, half / kPsiBuckets, by_psi);
+  print("range m  ", 0.0, 5.0, by_range);
+  // The in-plane-visible surface the map misses: what the map holds within the two cells.
+  const double res = config.resolution_m;
+  std::array<double, 6> missed{};  // never seen; p < .2; < .33; < .45; <= .5 (seen); covered
+  std::array<double, 3> unseen_by_kind{};  // floor, ceiling, wall
+  for (std::size_t i = 0; i < truth.samples.size(); ++i) {
+    if ((in.visibility[i] & sw::kVisibleInPlane) == 0) continue;
+    const mapping::Vec3 q = truth.samples[i].point;
+    const mapping::CellKey c{static_cast<std::int32_t>(std::floor(q.x / res)),
+                             static_cast<std::int32_t>(std::floor(q.y / res)),
+                             static_cast<std::int32_t>(std::floor(q.z / res))};
+    int best = -1;
+    bool seen = false;
+    for (int dz = -2; dz <= 2; ++dz) {
+      for (int dy = -2; dy <= 2; ++dy) {
+        for (int dx = -2; dx <= 2; ++dx) {
+          const mapping::CellKey k{c.x + dx, c.y + dy, c.z + dz};
+          const mapping::Vec3 centre{(k.x + 0.5) * res, (k.y + 0.5) * res, (k.z + 0.5) * res};
+          if (mapping::norm(centre - q) > 2 * res) continue;
+          const std::uint8_t v = map.get(k);
+          if (v != mapping::kUnknownCell) seen = true;
+          if (v != mapping::kUnknownCell) best = std::max(best, static_cast<int>(v));
+        }
+      }
+    }
+    const double a = truth.samples[i].area_m2;
+    if (!seen) {
+      missed[0] += a;
+      const mapping::Vec3 n = truth.samples[i].normal;
+      unseen_by_kind[n.z > 0.7 ? 0 : n.z < -0.7 ? 1 : 2] += a;
+      continue;
+    }
+    const double p = map.scale().probability(static_cast<std::uint8_t>(best));
+    missed[best > mapping::kUnknownCell ? 5 : p < 0.2 ? 1 : p < 0.33 ? 2 : p < 0.45 ? 3 : 4] += a;
+  }
+  double total = 0;
+  for (const double a : missed) total += a;
+  fmt::print(
+      "  in-plane visible {:.0f} m2: covered {:.1f} %, never seen {:.1f} %, best cell p < 0.2 "
+      "{:.1f} %, < 0.33 {:.1f} %, < 0.45 {:.1f} %, <= 0.5 {:.1f} %\n",
+      total, 100 * missed[5] / total, 100 * missed[0] / total, 100 * missed[1] / total,
+      100 * missed[2] / total, 100 * missed[3] / total, 100 * missed[4] / total);
+  fmt::print("  never seen: floor {:.1f} m2, ceiling {:.1f} m2, walls {:.1f} m2\n",
+             unseen_by_kind[0], unseen_by_kind[1], unseen_by_kind[2]);
+}
+
 struct ModelRun {
   sw::AccuracyReport report;
   sw::AccuracyReport filled;  // merged with its fill layer (default FillParams)
@@ -109,7 +318,7 @@ std::string_view name_of(Model m) {
 }
 
 ModelRun run_model(Model model, const Rendered& in, const sw::TruthSurface& truth, bool fill) {
-  mapping::MapConfig config;
+  mapping::MapConfig config = model == Model::slice ? mapping::MapConfig{} : fan_config();
   if (model == Model::slice) {
     config.beam.shape = mapping::BeamShape::slice;
     config.beam.min_range_m = kSliceNearFieldCutM;
@@ -150,8 +359,9 @@ void report(Context& ctx, const std::string& what, Model model, const ModelRun& 
   const sw::AccuracyReport& b = baseline.report;
   const bool is_baseline = model == Model::slice;
   const auto vs = [&](double mine, double base) {
-    return is_baseline ? std::string("the baseline")
-                       : fmt::format("{:.2f}x slice", ratio(mine, base));
+    if (is_baseline) return std::string("the baseline");
+    return baseline.seconds > 0.0 ? fmt::format("{:.2f}x slice", ratio(mine, base))
+                                  : std::string("slice not run");
   };
   const std::string m = fmt::format("{}, {}", what, name_of(model));
   ctx.row(m + ": coverage, whole world", 100 * a.coverage, "%", vs(a.coverage, b.coverage));
@@ -204,24 +414,36 @@ void report(Context& ctx, const std::string& what, Model model, const ModelRun& 
 CAVEMAP_BENCH(survey_accuracy) {
   // tiny: the first minute of the pool survey, to prove it runs.
   const double pool_s = ctx.pick(60.0, 1e9, 1e9);
-  const double cave_s = ctx.pick(0.0, 300.0, 1e9);
+  double cave_s = ctx.pick(0.0, 300.0, 1e9);
+  if (const char* c = std::getenv("CAVEMAP_ACCURACY_CAVE_S")) cave_s = std::atof(c);
+  const std::vector<std::string> worlds = listed("CAVEMAP_ACCURACY_WORLDS", {"pool", "cave"});
+  const std::vector<std::string> models =
+      listed("CAVEMAP_ACCURACY_MODELS", {"slice", "fan", "refine"});
   const std::vector<double> noises =
       ctx.pick(std::vector<double>{1.0}, std::vector<double>{1.0}, std::vector<double>{0.0, 1.0});
   for (const auto& [name, max_s] : {std::pair{std::string("pool"), pool_s}, {"cave", cave_s}}) {
-    if (max_s <= 0.0) continue;
+    if (max_s <= 0.0 || !has(worlds, name)) continue;
     std::shared_ptr<const sw::World> world = sw::make_world(name, 1).value();
     auto survey = sw::make_survey(*world, "short", 1).value();
     const sw::TruthSurface truth = sw::truth_of(*world, 0.1);
     for (const double noise : noises) {
-      const Rendered in = render(world, survey, truth, noise, max_s);
+      const Rendered in = rendered(world, survey, truth, noise, max_s);
       const std::string what = fmt::format(
           "{} short{}, echo noise {}", name,
           max_s < survey->duration_s() ? fmt::format(" (first {:.0f} s)", max_s) : std::string(),
           noise);
-      const ModelRun slice = run_model(Model::slice, in, truth, false);
-      report(ctx, what, Model::slice, slice, slice, in);
-      report(ctx, what, Model::fan, run_model(Model::fan, in, truth, true), slice, in);
-      if (ctx.size() != Size::tiny) {
+      // The slice model is the baseline every other row is measured against.
+      const ModelRun slice =
+          has(models, "slice") ? run_model(Model::slice, in, truth, false) : ModelRun{};
+      if (has(models, "slice")) report(ctx, what, Model::slice, slice, slice, in);
+      if (std::getenv("CAVEMAP_ACCURACY_DIAG") != nullptr) {
+        fmt::print("{}: the arcs' updates against the walls\n", what);
+        arc_diagnostic(*world, truth, in, fan_config());
+      }
+      if (has(models, "fan")) {
+        report(ctx, what, Model::fan, run_model(Model::fan, in, truth, true), slice, in);
+      }
+      if (ctx.size() != Size::tiny && has(models, "refine")) {
         report(ctx, what, Model::fan_refined, run_model(Model::fan_refined, in, truth, false),
                slice, in);
       }

@@ -52,9 +52,10 @@ namespace {
 
 // Thresholds for the short pool survey at the default noise (docs/accuracy.md, "The e2e
 // thresholds": measured figures less a margin for run-to-run variation).
-constexpr double kMinCoverage = 0.20;         // measured 0.253 (ideal pose: 0.239)
-constexpr double kMinCoverageInPlane = 0.58;  // of what a scan plane could see: measured 0.727
-constexpr double kMinPrecision = 0.65;        // measured 0.812 (ideal pose: 0.844)
+constexpr double kMinCoverage = 0.21;         // measured 0.263 (ideal pose: 0.259)
+constexpr double kMinCoverageInPlane = 0.58;  // of what a scan plane could see: measured 0.720
+constexpr double kMinCoverageFan = 0.33;      // of what the whole fan could see: measured 0.417
+constexpr double kMinPrecision = 0.66;        // measured 0.830 (ideal pose: 0.905)
 // Wall filling joins scan planes; the fan model's map already spreads each return over the fan,
 // so filling adds little (measured 1.02x the coverage, precision 0.801): it must not lose
 // coverage, and what it adds must stay near the walls.
@@ -149,9 +150,11 @@ TEST_F(SurveyE2e, TheMapMeetsTheAccuracyThresholds) {
   EXPECT_GE(acc->precision, kMinPrecision);
   // Of the surface the survey could see (the demo works it out from the survey's ping schedule).
   const double in_plane = g_run->summary["accuracy"]["coverage_in_plane"].get<double>();
+  const double fan = g_run->summary["accuracy"]["coverage_fan"].get<double>();
   std::printf("coverage of the in-plane-visible surface %.4f, of the fan-visible %.4f\n", in_plane,
-              g_run->summary["accuracy"]["coverage_fan"].get<double>());
+              fan);
   EXPECT_GE(in_plane, kMinCoverageInPlane);
+  EXPECT_GE(fan, kMinCoverageFan);
   EXPECT_GT(g_run->summary["accuracy"]["in_plane_area_m2"].get<double>(), 50.0);
   // The demo reports the same measure.
   EXPECT_NEAR(g_run->summary["accuracy"]["coverage"].get<double>(), acc->coverage, 1e-12);

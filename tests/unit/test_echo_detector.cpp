@@ -198,6 +198,57 @@ TEST(EchoDetector, AReturnIsTheFirstRunOfMinRunBins) {
   }
 }
 
+TEST(EchoDetector, ASecondReturnIsTheNextRunAfterAGapBelowTheThreshold) {
+  // Threshold 85 everywhere (floor_ping). The first run at 140..142; the next runs: 144..145
+  // (one bin below the threshold between: part of the first return, not a second), 150..151
+  // (the gap 143 and 146..149 holds five bins below), and 170..172.
+  Ping p = floor_ping(kWarmup);
+  put(p, 140, {200, 180, 150});
+  put(p, 144, {150, 150});
+  put(p, 150, {120, 160, 50});
+  put(p, 170, {200, 220, 200});
+  {
+    EchoDetector d;  // max_returns 2, min_gap_bins 2
+    warm_up(d, floor_ping);
+    const PingReading r = d.read(p, kBin);
+    ASSERT_TRUE(r.first);
+    EXPECT_EQ(r.first->first_bin, 140);
+    EXPECT_EQ(r.first->last_bin, 142);
+    ASSERT_TRUE(r.second);
+    // 144..145 is preceded by one bin below the threshold only; 150 by five: the second return.
+    EXPECT_EQ(r.second->first_bin, 150);
+    EXPECT_EQ(r.second->peak_bin, 151);
+    EXPECT_EQ(r.second->last_bin, 151);
+    EXPECT_EQ(r.second->peak, 160);
+  }
+  {
+    EchoDetector d({.min_gap_bins = 8});  // 143..149 holds 5 below: 170 is the second
+    warm_up(d, floor_ping);
+    const PingReading r = d.read(p, kBin);
+    ASSERT_TRUE(r.second);
+    EXPECT_EQ(r.second->first_bin, 170);
+    EXPECT_EQ(r.second->peak, 220);
+  }
+  {
+    EchoDetector d({.max_returns = 1});
+    warm_up(d, floor_ping);
+    const PingReading r = d.read(p, kBin);
+    ASSERT_TRUE(r.first);
+    EXPECT_FALSE(r.second);
+  }
+  {
+    // No second without a first, and none when nothing follows the first.
+    EchoDetector d;
+    warm_up(d, floor_ping);
+    EXPECT_FALSE(d.read(floor_ping(kWarmup), kBin).second);
+    Ping one = floor_ping(kWarmup);
+    put(one, 140, {200, 200});
+    const PingReading r = d.read(one, kBin);
+    ASSERT_TRUE(r.first);
+    EXPECT_FALSE(r.second);
+  }
+}
+
 // Four ranges with their own backgrounds:
 //   bins   0..99  40/50 counts: median 50, q16 40          -> 50 + 3.5 · 10 = 85
 //   bins 100..199 a steady 50: median = q16, spread min 6  -> 50 + 3.5 · 6  = 71
@@ -440,6 +491,10 @@ TEST(EchoDetector, ValidateNamesEachBadParameter) {
       {[&](auto& p) { p.min_range_m = nan; }, "min range"},
       {[](auto& p) { p.min_run_bins = 0; }, "min_run_bins"},
       {[](auto& p) { p.min_run_bins = 17; }, "min_run_bins"},
+      {[](auto& p) { p.max_returns = 0; }, "max_returns"},
+      {[](auto& p) { p.max_returns = 3; }, "max_returns"},
+      {[](auto& p) { p.min_gap_bins = 0; }, "min_gap_bins"},
+      {[](auto& p) { p.min_gap_bins = 65; }, "min_gap_bins"},
       {[](auto& p) { p.warmup_pings = 0; }, "warmup_pings"},
       {[](auto& p) { p.memory_pings = 63; }, "memory_pings"},  // below the warm-up (64)
   };

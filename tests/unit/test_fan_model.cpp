@@ -9,6 +9,8 @@
 //                                                 logit(0.883) · 32 = 64.7 → 65 steps
 //   peak 200 (beyond strong_return_counts), p = 0.92: 78.1 → 78; peak 60 (the floor), 0.55: 6
 //   first_observation_p 0.33:                    logit(0.33) · 32 = −22.7 → −23 steps
+//   a second return of peak 150, second_return_weight 0.5: odds 0.883/0.117 = 7.547,
+//                                                 ln(1 + 0.5 · 6.547) · 32 = 46.5 → 46 steps
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -167,6 +169,48 @@ TEST(FanModel, AStrongerReturnIsLikelierAWall) {
   EXPECT_EQ(largest(150), 65);
   EXPECT_EQ(largest(160), 78);
   EXPECT_EQ(largest(230), 78);
+}
+
+TEST(FanModel, ASecondReturnMarksItsOwnArcWithLessWeightAndCarvesNothingBetween) {
+  PingReading r = reading_with_return(100, 150);
+  r.second = EchoReturn{150, 150, 150.5, 150, 150};  // 15.0 m, centre of power 15.05 m
+  FanModel model(no_prior(), {}, kRes);
+  TestMap map;
+  model.integrate_into(ray_with(r), map);
+  int first_arc = 0, second_arc = 0;
+  for (const auto& c : model.last_arc()) {
+    const double range = norm(centre(c.key) - kHead);
+    ASSERT_TRUE(std::abs(range - 10.0) < 0.15 || std::abs(range - 15.0) < 0.15) << range;
+    (range < 12.5 ? first_arc : second_arc) =
+        std::max(range < 12.5 ? first_arc : second_arc, c.delta);
+  }
+  EXPECT_EQ(first_arc, 65);
+  EXPECT_EQ(second_arc, 46);
+  // Between the two returns and behind the second, nothing: the first may have been the wall.
+  const auto axis = [](int x) { return CellKey{x, 0, -51}; };
+  for (int x = 102; x <= 147; ++x) EXPECT_EQ(map.get(axis(x)), kUnknownCell) << x;
+  for (int x = 152; x < 300; ++x) EXPECT_EQ(map.get(axis(x)), kUnknownCell) << x;
+  EXPECT_GT(map.get(axis(150)), kUnknownCell);
+
+  // With the weight 0 the second return is ignored.
+  FanParams off = no_prior();
+  off.second_return_weight = 0.0;
+  FanModel ignoring(off, {}, kRes);
+  TestMap plain;
+  ignoring.integrate_into(ray_with(r), plain);
+  for (const auto& c : ignoring.last_arc()) EXPECT_LT(norm(centre(c.key) - kHead), 10.2);
+  EXPECT_EQ(plain.get(axis(150)), kUnknownCell);
+
+  // A wall the map is sure of on the first arc hides the second behind it.
+  FanModel blocked(no_prior(), {}, kRes);
+  TestMap known;
+  for (int z = -75; z <= -27; ++z) {  // the whole modelled fan at 10 m: ±10° is ±1.8 m
+    for (int y = -5; y <= 5; ++y) known.set({100, y, z}, 250);
+  }
+  blocked.integrate_into(ray_with(r), known);
+  for (const auto& c : blocked.last_arc()) {
+    EXPECT_LT(norm(centre(c.key) - kHead), 10.2) << "behind a known wall";
+  }
 }
 
 TEST(FanModel, WithoutAReturnThePingIsWaterOnlyToFreeWithoutReturnM) {
@@ -624,6 +668,8 @@ TEST(FanModel, ValidateNamesEachBadParameter) {
       {[&](auto& p) { p.free_without_return_m = inf; }, "free_without_return_m"},
       {[](auto& p) { p.max_range_m = -1.0; }, "max range"},
       {[&](auto& p) { p.max_range_m = inf; }, "max range"},
+      {[](auto& p) { p.second_return_weight = -0.1; }, "second_return_weight"},
+      {[](auto& p) { p.second_return_weight = 1.1; }, "second_return_weight"},
       {[](auto& p) { p.detection.min_run_bins = 0; }, "min_run_bins"},
   };
   for (const Case& c : cases) {
@@ -676,6 +722,7 @@ TEST(FanConfig, EveryKeyIsReadAndMissingOnesKeepTheDefaults) {
                   {"max_range_m", 40.0},
                   {"surface_margin_m", 0.3},
                   {"mirror_surface", false},
+                  {"second_return_weight", 0.25},
                   {"detection",
                    {{"adaptive", false},
                     {"min_threshold", 50.0},
@@ -685,7 +732,9 @@ TEST(FanConfig, EveryKeyIsReadAndMissingOnesKeepTheDefaults) {
                     {"min_range_m", 1.0},
                     {"min_run_bins", 3},
                     {"warmup_pings", 32},
-                    {"memory_pings", 256}}}};
+                    {"memory_pings", 256},
+                    {"max_returns", 1},
+                    {"min_gap_bins", 4}}}};
   const FanParams f = parse(j);
   EXPECT_EQ(f.in_plane_width_deg, 4.0);
   EXPECT_EQ(f.out_of_plane_width_deg, 30.0);
@@ -707,7 +756,10 @@ TEST(FanConfig, EveryKeyIsReadAndMissingOnesKeepTheDefaults) {
   EXPECT_EQ(f.max_range_m, 40.0);
   EXPECT_EQ(f.surface_margin_m, 0.3);
   EXPECT_FALSE(f.mirror_surface);
+  EXPECT_EQ(f.second_return_weight, 0.25);
   const EchoDetectorParams& d = f.detection;
+  EXPECT_EQ(d.max_returns, 1);
+  EXPECT_EQ(d.min_gap_bins, 4);
   EXPECT_FALSE(d.adaptive);
   EXPECT_EQ(d.min_threshold, 50.0);
   EXPECT_EQ(d.sigma_factor, 3.0);

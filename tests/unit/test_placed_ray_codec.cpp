@@ -61,7 +61,7 @@ TEST(PlacedRayCodec, RoundTripsExactly) {
 
 TEST(PlacedRayCodec, LayoutIsTheDocumentedOne) {
   const auto b = encode_placed_ray(sample_ray());
-  EXPECT_EQ(b[0], 2);  // version
+  EXPECT_EQ(b[0], 3);  // version
   EXPECT_EQ(b[1], 0);
   EXPECT_EQ(b[2] | b[3] << 8, 300);
   std::int64_t t = 0;
@@ -77,8 +77,8 @@ TEST(PlacedRayCodec, LayoutIsTheDocumentedOne) {
   EXPECT_EQ(sigma, 1.75);
   EXPECT_EQ(surface, 0.25);
   EXPECT_EQ(b[108], 0);  // no reading
-  EXPECT_EQ(b[128], 0);
-  EXPECT_EQ(b[129], 13);
+  EXPECT_EQ(b[144], 0);
+  EXPECT_EQ(b[145], 13);
 }
 
 TEST(PlacedRayCodec, TheEchoReadingTravelsWithTheRay) {
@@ -104,11 +104,44 @@ TEST(PlacedRayCodec, TheEchoReadingTravelsWithTheRay) {
     auto bad = bytes;
     bad[116] = 0x2C;  // last bin 300: beyond the ping
     bad[117] = 0x01;
-    EXPECT_NE(ray_codec_error_of(bad).find("a return at bins"), std::string::npos);
+    EXPECT_NE(ray_codec_error_of(bad).find("a first return at bins"), std::string::npos);
     bad = bytes;
-    bad[108] = 0x10;
+    bad[108] = 0x20;
     EXPECT_NE(ray_codec_error_of(bad).find("reading flags"), std::string::npos);
   }
+  // A second return, after the first.
+  PlacedRay two = sample_ray();
+  two.reading = PingReading{};
+  two.reading->near_field_bins = 26;
+  two.reading->first = EchoReturn{40, 41, 40.9, 43, 120};
+  two.reading->second = EchoReturn{150, 152, 152.2, 155, 97};
+  const auto bytes = encode_placed_ray(two);
+  EXPECT_EQ(bytes[108], 0x19);
+  EXPECT_EQ(bytes[128], 97);
+  EXPECT_EQ(bytes[130] | bytes[131] << 8, 150);
+  EXPECT_EQ(bytes[132] | bytes[133] << 8, 152);
+  EXPECT_EQ(bytes[134] | bytes[135] << 8, 155);
+  double centre = 0;
+  std::memcpy(&centre, bytes.data() + 136, 8);
+  EXPECT_EQ(centre, 152.2);
+  const auto back2 = decode_placed_ray(bytes);
+  ASSERT_TRUE(back2) << back2.error();
+  expect_same(two, *back2);
+  // The second return must lie after the first, inside the ping; it needs a first.
+  auto bad = bytes;
+  bad[130] = 42;  // first bin 42: inside the first return
+  bad[131] = 0;
+  EXPECT_NE(ray_codec_error_of(bad).find("a second return at bins"), std::string::npos);
+  bad = bytes;
+  bad[108] = 0x11;  // a second return without a first
+  EXPECT_NE(ray_codec_error_of(bad).find("reading flags"), std::string::npos);
+  bad = bytes;
+  bad[108] = 0x09;  // the second return's fields without its flag
+  EXPECT_NE(ray_codec_error_of(bad).find("without a second return"), std::string::npos);
+  bad = bytes;
+  bad[129] = 1;
+  EXPECT_NE(ray_codec_error_of(bad).find("reserved reading bytes"), std::string::npos);
+
   PlacedRay blocked = sample_ray();
   blocked.reading = PingReading{};
   blocked.reading->blocked_in_near_field = true;
@@ -126,11 +159,26 @@ TEST(PlacedRayCodec, AnUnknownSurfaceTravelsAsNaN) {
   expect_same(r, *back);
 }
 
+TEST(PlacedRayCodec, VersionTwoRaysStillDecode) {
+  // A version 2 ray is version 3 without bytes 128..143: one return at most.
+  PlacedRay r = sample_ray();
+  r.reading = PingReading{};
+  r.reading->first = EchoReturn{40, 41, 40.9, 43, 120};
+  auto b = encode_placed_ray(r);
+  b.erase(b.begin() + 128, b.begin() + 144);
+  b[0] = 2;
+  const auto back = decode_placed_ray(b);
+  ASSERT_TRUE(back) << back.error();
+  expect_same(r, *back);
+  b[108] = 0x19;  // version 2 knows no second return
+  EXPECT_NE(ray_codec_error_of(b).find("reading flags"), std::string::npos);
+}
+
 TEST(PlacedRayCodec, VersionOneRaysStillDecodeWithTheSurfaceAtZero) {
-  // A version 1 ray is version 2 without bytes 100..127; only the pose estimator wrote them, in
+  // A version 1 ray is version 3 without bytes 100..143; only the pose estimator wrote them, in
   // a frame whose z = 0 is the sea surface.
   auto b = encode_placed_ray(sample_ray());
-  b.erase(b.begin() + 100, b.begin() + 128);
+  b.erase(b.begin() + 100, b.begin() + 144);
   b[0] = 1;
   const auto back = decode_placed_ray(b);
   ASSERT_TRUE(back) << back.error();
@@ -154,6 +202,10 @@ TEST(PlacedRayCodec, EveryTruncationIsRefused) {
   v2_short[0] = 2;
   EXPECT_NE(ray_codec_error_of(v2_short).find("shorter than the 128-byte header"),
             std::string::npos);
+  std::vector<std::uint8_t> v3_short(130, 0);
+  v3_short[0] = 3;
+  EXPECT_NE(ray_codec_error_of(v3_short).find("shorter than the 144-byte header"),
+            std::string::npos);
   auto longer = b;
   longer.push_back(7);
   EXPECT_NE(ray_codec_error_of(longer).find("bytes for 300 bins"), std::string::npos);
@@ -162,8 +214,10 @@ TEST(PlacedRayCodec, EveryTruncationIsRefused) {
 TEST(PlacedRayCodec, EveryFieldCheckNamesTheField) {
   const auto good = encode_placed_ray(sample_ray());
   auto b = good;
-  b[0] = 3;
-  EXPECT_NE(ray_codec_error_of(b).find("format version 3"), std::string::npos);
+  b[0] = 4;
+  EXPECT_NE(ray_codec_error_of(b).find("format version 4"), std::string::npos);
+  b[0] = 0;
+  EXPECT_NE(ray_codec_error_of(b).find("format version 0"), std::string::npos);
   b = good;
   b[1] = 9;
   EXPECT_NE(ray_codec_error_of(b).find("reserved byte"), std::string::npos);
@@ -193,7 +247,8 @@ TEST(PlacedRayCodec, EveryFieldCheckNamesTheField) {
   // What the reading's flags say is absent must be zero (a ray has one encoding; the fuzzer
   // found a centre of power accepted without a reading).
   ASSERT_EQ(good[108], 0);  // the sample ray carries no reading
-  for (const std::size_t at : std::initializer_list<std::size_t>{109, 110, 113, 117, 120, 127}) {
+  for (const std::size_t at :
+       std::initializer_list<std::size_t>{109, 110, 113, 117, 120, 127, 128, 130, 143}) {
     b = good;
     b[at] = 1;
     EXPECT_NE(ray_codec_error_of(b).find("without a reading"), std::string::npos) << at;

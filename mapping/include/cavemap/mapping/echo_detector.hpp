@@ -14,7 +14,10 @@
 //     than the ring-down, and then the ping says nothing at all beyond it;
 //   - the first confirmed return: the first run of at least `min_run_bins` bins at or above the
 //     threshold, with its peak and its extent (the run's last bin);
-//   - everything before the return is water (free space), nothing after it is evidence.
+//   - everything before the return is water (free space), nothing after it is evidence, except
+//   - a second return (max_returns 2): the next run after at least min_gap_bins bins below the
+//     threshold. The first return is the nearest reflector anywhere in the wide vertical fan,
+//     which need not be the one on the beam's axis.
 //
 // The threshold is range dependent, from the head's own background: per bin, a running
 // histogram of the pings' intensities (an exponential memory of about `memory_pings` pings),
@@ -47,6 +50,11 @@ struct EchoDetectorParams {
   int min_run_bins = 2;             // bins in a row at or above the threshold to confirm a return
   int warmup_pings = 64;
   int memory_pings = 512;
+  // Returns read per ping: 1, or 2 for a second run after at least min_gap_bins below the
+  // threshold: the first return can come from the edge of the fan, the wall on the beam's axis
+  // later (docs/map.md, "The echo detector").
+  int max_returns = 2;
+  int min_gap_bins = 2;
   friend bool operator==(const EchoDetectorParams&, const EchoDetectorParams&) = default;
 };
 
@@ -67,6 +75,7 @@ struct EchoReturn {
 struct PingReading {
   int near_field_bins = 0;  // bins [0, near_field_bins) are unknown
   std::optional<EchoReturn> first;
+  std::optional<EchoReturn> second;  // only with max_returns 2, and only after a first
   // A wall inside the near field: the ping carries no evidence at all.
   bool blocked_in_near_field = false;
   // The adaptive threshold has not seen enough pings of this geometry yet: no evidence.
@@ -95,6 +104,9 @@ class EchoDetector {
   void learn(std::span<const std::uint8_t> intensities);
   void refresh_thresholds();
   [[nodiscard]] bool above_threshold(std::span<const std::uint8_t> intensities, int bin) const;
+  [[nodiscard]] EchoReturn return_from(std::span<const std::uint8_t> intensities, int first) const;
+  [[nodiscard]] bool gap_before(std::span<const std::uint8_t> intensities, int after,
+                                int first) const;
 
   EchoDetectorParams params_;
   std::size_t bins_ = 0;

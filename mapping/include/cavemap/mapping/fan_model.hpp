@@ -1,12 +1,16 @@
 #pragma once
 // The fan sensor model (docs/map.md, "The fan model"): a ping read as a 3-D beam, narrow in the
-// scan plane and wide across it, by the echo detector (echo_detector.hpp) into a near field, one
-// confirmed return and nothing after it.
+// scan plane and wide across it, by the echo detector (echo_detector.hpp) into a near field, a
+// first confirmed return, perhaps a second, separate one, and nothing after them.
 //
 // Per ping:
 //  - nothing in the near field, and nothing after the return: what follows the first wall is
 //    the same wall seen off axis (the wide beam's range tails), multipath ghosts behind it and
 //    its acoustic shadow;
+//  - but a second return, separated from the first by bins below the threshold, gets an arc of
+//    its own, its odds' change scaled by second_return_weight: the first return is the nearest
+//    thing anywhere in the fan (the floor at its lower edge, for a landed head) and the wall on
+//    the axis can come after it. Nothing between the two is carved;
 //  - free space from the end of the near field to just before the return's leading edge (to the
 //    end of the ping without a return), over the beam's in-plane width and ±free_half_width_deg
 //    of its elevation, each cell weighted by the two-way beam pattern at its direction;
@@ -83,6 +87,9 @@ struct FanParams {
   double max_range_m = 0.0;       // 0: the whole ping
   double surface_margin_m = 0.2;  // nothing this close below the water surface is a wall
   bool mirror_surface = true;     // off: a path that meets the surface stops there
+  // A second return (detection.max_returns 2) puts evidence on its own arc, its odds' change
+  // scaled by this (0: ignored).
+  double second_return_weight = 0.5;
   EchoDetectorParams detection;
   friend bool operator==(const FanParams&, const FanParams&) = default;
 };
@@ -145,6 +152,9 @@ class FanModel {
   // map but not writing it. False: the ping carries no evidence.
   bool plan(const PlacedRay& ray, const void* map, Reader read, FanPingStats& stats);
   std::uint32_t trace(const Geometry& g, CellReader& read);
+  // Shares one return's evidence over its arc's cells (merged per cell) into their deltas.
+  void share_arc(std::vector<ArcCell>& arc, const EchoReturn& echo, double weight,
+                 CellReader& cells, FanPingStats& st);
   ScratchBrick& scratch_for(CellKey k);
   void clear_scratch();
 
@@ -160,6 +170,7 @@ class FanModel {
   std::vector<ScratchBrick> bricks_;
   std::vector<std::int32_t> brick_slots_;  // open addressing: index into bricks_, -1 empty
   std::vector<ArcCell> arc_;
+  std::vector<ArcCell> second_arc_;
   std::vector<double> block_range_;  // per fine direction: where it was blocked
   std::vector<double> share_scratch_;
 };

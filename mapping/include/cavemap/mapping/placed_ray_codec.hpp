@@ -3,7 +3,7 @@
 // `cavemap map` can rebuild, offline and bit for bit, the map the live daemon built
 // (docs/map.md "Reproducing the live map").
 //
-// Version 2, little-endian, 128 + n bytes:
+// Version 3, little-endian, 144 + n bytes:
 //
 //   offset size
 //        0    1  format version (2)
@@ -15,15 +15,21 @@
 //       92    8  sigma, m (f64)
 //      100    8  water surface height z, m (f64; NaN: unknown)
 //      108    1  the echo detector's reading: bit 0 present, 1 learning, 2 blocked in the near
-//                field, 3 a return (the fields below are zero when their bit is clear)
+//                field, 3 a return, 4 a second return (the fields below are zero when their
+//                bit is clear)
 //      109    1  the return's peak intensity
 //      110    2  near-field bins
 //      112    6  the return's first, peak and last bin (3 × u16)
 //      118    2  zero (reserved)
 //      120    8  the return's centre of power, bins (f64)
-//      128    n  intensities
+//      128    1  the second return's peak intensity
+//      129    1  zero (reserved)
+//      130    6  the second return's first, peak and last bin (3 × u16), after the first's last
+//      136    8  the second return's centre of power, bins (f64)
+//      144    n  intensities
 //
-// Version 1 is version 2 without the surface height (100 + n bytes). Only the pose estimator
+// Version 2 is version 3 without the second return (128 + n bytes); version 1 is version 2
+// without the surface height (100 + n bytes). Only the pose estimator
 // wrote version 1 rays, in a frame whose z = 0 is the sea surface, so they decode with the
 // surface at z = 0.
 //
@@ -43,8 +49,9 @@
 
 namespace cavemap::mapping {
 
-inline constexpr std::uint8_t kPlacedRayFormatVersion = 2;
-inline constexpr std::size_t kPlacedRayHeaderBytes = 128;
+inline constexpr std::uint8_t kPlacedRayFormatVersion = 3;
+inline constexpr std::size_t kPlacedRayHeaderBytes = 144;
+inline constexpr std::size_t kPlacedRayV2HeaderBytes = 128;
 inline constexpr std::size_t kPlacedRayV1HeaderBytes = 100;
 // The largest SeaNet ping has 1500 bins (DST, docs/protocols/seanet.md §7); anything past this is
 // not a ray.
