@@ -8,11 +8,13 @@ add_library(cavemap_drivers
   src/port_holders.cpp
   src/raw_driver.cpp
   src/serial_transport.cpp
+  src/tcp_listen.cpp
   src/tcp_transport.cpp
   src/transport.cpp
   _template/template_driver.cpp
   gps/src/baud_hunter.cpp
   gps/src/gpsd_driver.cpp
+  gps/src/hunting_nmea_listener.cpp
   gps/src/nmea_gps_driver.cpp
   tether/src/kcf_tether_driver.cpp
   usb/src/hotplug_monitor.cpp

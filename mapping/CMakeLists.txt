@@ -28,6 +28,7 @@ add_library(cavemap_mapping
   src/map_builder.cpp
   src/map_config.cpp
   src/map_file.cpp
+  src/map_params_json.cpp
   # Slices and exports.
   src/map_export.cpp
   # Georeferenced exports (docs/georeferencing.md).

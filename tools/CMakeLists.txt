@@ -10,6 +10,7 @@ add_library(cavemap_sim
   sim/src/pty_endpoint.cpp
   sim/src/seanet_head.cpp
   sim/src/seanet_motor.cpp
+  sim/src/seanet_ping.cpp
   sim/src/rov/faults.cpp
   sim/src/rov/trajectory.cpp
   sim/src/rov/videoray_cockpit_sim.cpp

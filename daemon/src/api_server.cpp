@@ -5,6 +5,7 @@
 #include <fmt/format.h>
 #include <boost/asio/write.hpp>
 
+#include "cavemap/drivers/tcp_listen.hpp"
 #include "cavemap/protocol/api/request.hpp"
 #include "cavemap/protocol/common/log.hpp"
 
@@ -168,16 +169,7 @@ void ApiServer::add_command(std::string name, Command command) {
 
 tl::expected<void, std::string> ApiServer::listen() {
   if (acceptor_.is_open()) return {};
-  boost::system::error_code ec;
-  const boost::asio::ip::tcp::endpoint ep(boost::asio::ip::make_address(config_.bind, ec),
-                                          static_cast<std::uint16_t>(config_.port));
-  if (!ec) acceptor_.open(ep.protocol(), ec);
-  if (!ec) acceptor_.set_option(boost::asio::socket_base::reuse_address(true), ec);
-  if (!ec) acceptor_.bind(ep, ec);
-  if (!ec) acceptor_.listen(boost::asio::socket_base::max_listen_connections, ec);
-  if (ec) {
-    boost::system::error_code ignored;
-    acceptor_.close(ignored);
+  if (const auto ec = drivers::listen_tcp(acceptor_, config_.bind, config_.port)) {
     return tl::unexpected(
         fmt::format("cannot listen on {}:{}: {}{}", config_.bind, config_.port, ec.message(),
                     ec == boost::asio::error::address_in_use

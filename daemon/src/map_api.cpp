@@ -15,6 +15,7 @@
 #include "cavemap/daemon/storage_guard.hpp"
 #include "cavemap/daemon/watch_hub.hpp"
 #include "cavemap/mapping/map_file.hpp"
+#include "cavemap/mapping/map_params_json.hpp"
 #include "cavemap/protocol/api/base64.hpp"
 #include "cavemap/protocol/api/request.hpp"
 #include "cavemap/protocol/api/slice_request.hpp"
@@ -69,26 +70,6 @@ std::string utc_stamp() {
 }
 
 }  // namespace
-
-std::string lineage_string(std::uint64_t lineage) {
-  return fmt::format("{:016x}", lineage);
-}
-
-nlohmann::json map_params_json(const mapping::MapParams& p) {
-  nlohmann::json anchor = nullptr;
-  if (p.anchor) {
-    anchor = {{"lat_deg", p.anchor->lat_deg},
-              {"lon_deg", p.anchor->lon_deg},
-              {"height_m", p.anchor->height_m}};
-  }
-  return {{"resolution_m", p.resolution_m},
-          {"brick_side", mapping::MapSnapshot::Geometry::kSide},
-          {"log_odds_step", p.scale.step},
-          {"clamp_low", p.scale.clamp_lo},
-          {"clamp_high", p.scale.clamp_hi},
-          {"unknown", mapping::kUnknownCell},
-          {"anchor", anchor}};
-}
 
 MapApi::MapApi(AppContext& context, MapWorker* worker)
     : context_(context), worker_(worker), log_(log::get("api")), poll_timer_(context.io) {}
@@ -229,8 +210,8 @@ void MapApi::on_map_info(const nlohmann::json&, ApiConnection& client) {
     return MapReply{nlohmann::json{
                         {"class", "MAP_INFO"},
                         {"version", snap->version()},
-                        {"lineage", lineage_string(snap->lineage())},
-                        {"params", map_params_json(snap->params())},
+                        {"lineage", mapping::lineage_string(snap->lineage())},
+                        {"params", mapping::map_params_json(snap->params())},
                         {"resolution_m", snap->resolution()},
                         {"bounds", key_box_json(known_box(*snap), snap->resolution())},
                         {"bricks", st.bricks},
@@ -297,8 +278,8 @@ void MapApi::on_slice(const nlohmann::json& body, ApiConnection& client) {
         {"width", slice->width},
         {"height", slice->height},
         {"version", snap->version()},
-        {"lineage", lineage_string(snap->lineage())},
-        {"params", map_params_json(snap->params())},
+        {"lineage", mapping::lineage_string(snap->lineage())},
+        {"params", mapping::map_params_json(snap->params())},
         {"encoding", "base64"},
     };
     return MapReply{std::move(j), base64_encode(slice->cells)};
@@ -375,10 +356,10 @@ void MapApi::on_changes(const nlohmann::json& body, ApiConnection& client) {
     if (!complete && last) next = {last->x, last->y, last->z};
     return MapReply{nlohmann::json{{"class", "CHANGES"},
                                    {"version", snap->version()},
-                                   {"lineage", lineage_string(snap->lineage())},
+                                   {"lineage", mapping::lineage_string(snap->lineage())},
                                    {"since", from},
                                    {"resync", resync},
-                                   {"params", map_params_json(snap->params())},
+                                   {"params", mapping::map_params_json(snap->params())},
                                    {"complete", complete},
                                    {"next", next},
                                    {"bricks", std::move(bricks)}},
@@ -433,7 +414,7 @@ void MapApi::on_snapshot(const nlohmann::json& body, ApiConnection& client) {
     return MapReply{nlohmann::json{{"class", "SNAPSHOT"},
                                    {"file", "snapshots/" + name},
                                    {"version", snap->version()},
-                                   {"lineage", lineage_string(snap->lineage())},
+                                   {"lineage", mapping::lineage_string(snap->lineage())},
                                    {"bytes", bytes.size()},
                                    {"duration_ms", ms}},
                     {}};
@@ -460,7 +441,7 @@ void MapApi::poll_for_map_events() {
           context_.watch.publish("map",
                                  {{"class", "MAP"},
                                   {"version", snap->version()},
-                                  {"lineage", lineage_string(snap->lineage())},
+                                  {"lineage", mapping::lineage_string(snap->lineage())},
                                   {"since", since},
                                   {"bricks_changed", changed},
                                   {"time", std::chrono::duration<double>(now).count()}},

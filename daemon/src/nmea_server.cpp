@@ -5,6 +5,7 @@
 #include <fmt/format.h>
 #include <boost/asio/write.hpp>
 
+#include "cavemap/drivers/tcp_listen.hpp"
 #include "cavemap/protocol/common/log.hpp"
 #include "cavemap/protocol/common/write_queue.hpp"
 
@@ -50,16 +51,7 @@ void NmeaServer::start() {
 
 void NmeaServer::try_listen() {
   if (!running_) return;
-  boost::system::error_code ec;
-  const ip::tcp::endpoint ep(ip::make_address(config_.bind, ec),
-                             static_cast<std::uint16_t>(config_.port));
-  if (!ec) acceptor_.open(ep.protocol(), ec);
-  if (!ec) acceptor_.set_option(boost::asio::socket_base::reuse_address(true), ec);
-  if (!ec) acceptor_.bind(ep, ec);
-  if (!ec) acceptor_.listen(boost::asio::socket_base::max_listen_connections, ec);
-  if (ec) {
-    boost::system::error_code ignored;
-    acceptor_.close(ignored);
+  if (const auto ec = drivers::listen_tcp(acceptor_, config_.bind, config_.port)) {
     const std::string msg =
         fmt::format("cannot listen on {}:{}: {}", config_.bind, config_.port, ec.message());
     if (msg != last_listen_error_) {

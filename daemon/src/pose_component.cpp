@@ -88,18 +88,6 @@ nlohmann::json held_json(const pose::RayCounters& rays) {
   return j;
 }
 
-std::string_view mode_name(pose::TetherMode m) {
-  switch (m) {
-    case pose::TetherMode::detect:
-      return "detect";
-    case pose::TetherMode::absolute:
-      return "absolute";
-    case pose::TetherMode::relative:
-      return "relative";
-  }
-  return "?";
-}
-
 }  // namespace
 
 nlohmann::json to_json(const pose::GeoAnchor& a) {
@@ -130,7 +118,7 @@ nlohmann::json pose_status_json(const pose::PosePipeline& pipeline) {
   }
   return {{"state", state_json(pipeline.state_now(), est)},
           {"anchor", est.frame() ? to_json(est.frame()->anchor()) : nlohmann::json(nullptr)},
-          {"tether_mode", mode_name(est.tether_mode())},
+          {"tether_mode", pose::kTetherModeNames.name(est.tether_mode())},
           {"rays",
            {{"pings", rays.pings},
             {"placed", rays.placed},

@@ -15,12 +15,14 @@ namespace {
 const std::array kDrivers = {
     DriverEntry{"raw", "record the bytes only, decode nothing", 115200, "", &configure_raw_driver,
                 &raw_driver_keys},
-    DriverEntry{"nmea-gps", "NMEA 0183 GPS receiver (baud rate hunted)", 4800, "nmea",
-                &gps::configure_nmea_gps, &gps::nmea_gps_driver_keys},
+    DriverEntry{"nmea-gps", "NMEA 0183 GPS receiver (baud rate hunted)",
+                gps::BaudHunter::kStandardBaud, "nmea", &gps::configure_nmea_gps,
+                &gps::nmea_gps_driver_keys},
     DriverEntry{"gpsd", "gpsd's JSON socket as the GPS source (link tcp)", 4800, "gpsd-json",
                 &gps::configure_gpsd, &gps::gpsd_driver_keys},
-    DriverEntry{"kcf-tether", "KCF Smart Tether: KCF's GGA (absolute) or $PKCFR (relative)", 4800,
-                "nmea", &tether::configure_kcf_tether, &tether::kcf_tether_driver_keys},
+    DriverEntry{"kcf-tether", "KCF Smart Tether: KCF's GGA (absolute) or $PKCFR (relative)",
+                gps::BaudHunter::kStandardBaud, "nmea", &tether::configure_kcf_tether,
+                &tether::kcf_tether_driver_keys},
     // docs/protocols/seanet.md §12: 115200 8N1 on nearly every head.
     DriverEntry{"seanet", "Tritech SeaNet scanning sonar (Micron, Micron DST, SeaKing, MiniKing)",
                 115200, "seanet", &sonar::configure_seanet_driver, &sonar::seanet_driver_keys},

@@ -14,9 +14,6 @@
 #include <boost/asio/post.hpp>
 
 #include <fmt/format.h>
-#include <boost/asio/write.hpp>
-
-#include "cavemap/drivers/clock.hpp"
 
 namespace cavemap::drivers {
 namespace {
@@ -138,76 +135,26 @@ tl::expected<std::shared_ptr<SerialTransport>, std::error_code> SerialTransport:
 
 SerialTransport::SerialTransport(boost::asio::io_context& io, const SerialSettings& settings,
                                  int fd)
-    : port_(io), settings_(settings), queue_(settings.max_queued_bytes) {
-  port_.assign(fd);
+    : StreamTransport(boost::asio::serial_port(io), settings.max_queued_bytes, true),
+      settings_(settings) {
+  stream_.assign(fd);
 }
 
 void SerialTransport::start(TransportCallbacks callbacks) {
   callbacks_ = std::move(callbacks);
   // on_open runs from the loop, never inside start(), so callers see one order for every link.
-  boost::asio::post(port_.get_executor(), [self = shared_from_this()] {
+  boost::asio::post(stream_.get_executor(), [self = shared_from_this()] {
     if (self->closed_) return;
     if (self->callbacks_.on_open) self->callbacks_.on_open();
     if (!self->closed_) self->read_more();
   });
 }
 
-void SerialTransport::read_more() {
-  port_.async_read_some(boost::asio::buffer(read_buffer_),
-                        [self = shared_from_this()](boost::system::error_code ec, std::size_t n) {
-                          if (self->closed_) return;
-                          if (ec) {
-                            self->fail(to_std_error(ec), "read");
-                            return;
-                          }
-                          // Both clocks, read here: the nearest point to the bytes' arrival.
-                          const protocol::RxTime t = now();
-                          if (n == 0) {
-                            // A tty read of 0 bytes is end of file (hung up).
-                            self->fail(make_error_code(LinkErrc::end_of_file), "read");
-                            return;
-                          }
-                          self->callbacks_.on_bytes(protocol::Bytes(self->read_buffer_.data(), n),
-                                                    t);
-                          if (!self->closed_) self->read_more();
-                        });
-}
-
-bool SerialTransport::send(protocol::ByteVector bytes) {
-  if (closed_) return false;
-  const std::size_t n = bytes.size();
-  if (!queue_.push(std::move(bytes), n)) {
-    ++stats_.writes_dropped;
-    stats_.bytes_dropped += n;
-    return false;
-  }
-  write_next();
-  return true;
-}
-
-void SerialTransport::write_next() {
-  if (closed_) return;
-  const protocol::ByteVector* bytes = queue_.start_write();
-  if (bytes == nullptr) return;
-  boost::asio::async_write(
-      port_, boost::asio::buffer(*bytes),
-      [self = shared_from_this()](boost::system::error_code ec, std::size_t n) {
-        if (self->closed_) return;
-        if (ec) {
-          self->fail(to_std_error(ec), "write");
-          return;
-        }
-        self->stats_.bytes_out += n;
-        self->queue_.written();
-        self->write_next();
-      });
-}
-
 std::error_code SerialTransport::set_baud(unsigned baud) {
   if (!is_supported_baud(baud)) return std::make_error_code(std::errc::invalid_argument);
   SerialSettings s = settings_;
   s.baud = baud;
-  const int fd = port_.native_handle();
+  const int fd = stream_.native_handle();
   if (::isatty(fd) != 0) {
     if (auto ec = configure_tty(fd, s)) return ec;
   }
@@ -215,30 +162,14 @@ std::error_code SerialTransport::set_baud(unsigned baud) {
   return {};
 }
 
-void SerialTransport::fail(std::error_code ec, const std::string& what) {
-  auto on_error = std::move(callbacks_.on_error);
-  close();
-  if (on_error) on_error(ec, what);
-}
-
-void SerialTransport::close() {
-  if (closed_) return;
-  closed_ = true;
-  callbacks_ = {};
+void SerialTransport::close_stream() {
   // Let the next opener in (the exclusive flag can outlive this descriptor on a shared tty).
-  if (port_.is_open() && ::isatty(port_.native_handle()) != 0) {
-    ::ioctl(port_.native_handle(), TIOCNXCL);
+  if (stream_.is_open() && ::isatty(stream_.native_handle()) != 0) {
+    ::ioctl(stream_.native_handle(), TIOCNXCL);
   }
   boost::system::error_code ignored;
-  port_.cancel(ignored);
-  port_.close(ignored);
-  queue_.clear();
-}
-
-TransportStats SerialTransport::stats() const {
-  TransportStats s = stats_;
-  s.queued_bytes = queue_.bytes();
-  return s;
+  stream_.cancel(ignored);
+  stream_.close(ignored);
 }
 
 std::string SerialTransport::describe() const {

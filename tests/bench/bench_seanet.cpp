@@ -16,6 +16,7 @@
 #include "cavemap/protocol/seanet/head_params.hpp"
 #include "cavemap/protocol/seanet/replies.hpp"
 #include "cavemap/sim/seanet_motor.hpp"
+#include "cavemap/sim/seanet_ping.hpp"
 #include "pool_scene.hpp"
 
 namespace cavemap::bench {
@@ -44,28 +45,9 @@ protocol::ByteVector recorded_like(std::size_t bytes) {
   std::vector<protocol::ByteVector> lines;
   for (std::uint64_t i = 0; i < 512; ++i) {
     const sim::MotorStep step = motor.next();
-    protocol::SonarPing p;
-    p.head_type = seanet::kHeadTypeDst;
-    p.head_status = seanet::head_status::kAdc8;
-    p.sweep_code = step.sweep_code;
-    p.hd_ctrl = static_cast<std::uint16_t>((c.hd_ctrl & ~seanet::hd_ctrl::kScanRight) |
-                                           (step.scan_right ? seanet::hd_ctrl::kScanRight : 0));
-    p.range_scale = c.range_scale;
-    p.tx_n = c.tx_n[1];
-    p.gain = c.igain[1];
-    p.ad_interval = c.ad_interval;
-    p.left_limit = c.left_limit;
-    p.right_limit = c.right_limit;
-    p.step = c.step;
-    p.bearing = step.bearing;
+    protocol::SonarPing p = sim::ping_for_step(c, step, seanet::kHeadTypeDst);
     p.intensities.resize(c.nbins);
-    sim::SceneRequest r;
-    r.bearing = step.bearing;
-    r.angle_rad = (step.bearing - 3200) * (2 * 3.141592653589793 / 6400);
-    r.bins = c.nbins;
-    r.bin_length_m = plan->bin_length_m;
-    r.ping_index = i;
-    scene.render(r, p.intensities);
+    scene.render(sim::scene_request(c, step.bearing, plan->bin_length_m, i), p.intensities);
     lines.push_back(seanet::encode_head_data(p));
   }
   protocol::SonarAlive a;

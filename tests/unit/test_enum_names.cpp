@@ -41,6 +41,10 @@ TEST(EnumNames, NamesAndValuesBothWays) {
   EXPECT_EQ(all[0], "red");
   EXPECT_EQ(all[1], "green");
   static_assert(kPartialNames.name(Colour::red) == "red", "usable at compile time");
+  static_assert(kPartialNames.names_each_value_once(2));
+  static_assert(!kPartialNames.names_each_value_once(3), "blue has no name");
+  constexpr EnumNames<Colour, 2> kTwiceRed{{{{Colour::red, "red"}, {Colour::red, "rouge"}}}};
+  static_assert(!kTwiceRed.names_each_value_once(2), "red twice, green never");
 }
 
 TEST(EnumNames, TheProtocolsTablesRoundTrip) {

@@ -29,6 +29,7 @@
 #include "cavemap/drivers/raw_sink.hpp"
 #include "cavemap/mapping/map_export.hpp"
 #include "cavemap/mapping/map_file.hpp"
+#include "cavemap/mapping/map_params_json.hpp"
 #include "cavemap/protocol/api/base64.hpp"
 #include "daemon_core.hpp"
 #include "map_workload.hpp"
@@ -171,7 +172,7 @@ TEST_F(MapApiTest, MapInfoDescribesTheLatestSnapshot) {
   const auto snap = worker->snapshot();
   const auto st = snap->stats(true);
   EXPECT_EQ((*info)["version"], snap->version());
-  EXPECT_EQ((*info)["lineage"], daemon::lineage_string(snap->lineage()));
+  EXPECT_EQ((*info)["lineage"], mapping::lineage_string(snap->lineage()));
   EXPECT_EQ((*info)["bricks"], st.bricks);
   EXPECT_EQ((*info)["known_cells"], st.known_cells);
   EXPECT_EQ((*info)["memory_bytes"], st.bytes);
@@ -289,7 +290,7 @@ TEST_F(MapApiTest, TheMapStreamReportsNewSnapshots) {
     if ((*j)["class"] == "MAP" && (*j)["bricks_changed"].get<int>() > 0) event = j;
   }
   ASSERT_TRUE(event);
-  EXPECT_EQ((*event)["lineage"], daemon::lineage_string(worker->snapshot()->lineage()));
+  EXPECT_EQ((*event)["lineage"], mapping::lineage_string(worker->snapshot()->lineage()));
   EXPECT_LE((*event)["version"].get<std::uint64_t>(), worker->snapshot()->version());
 }
 

@@ -586,3 +586,20 @@ TEST_F(PoseRejections, TetherFixFarFromTheBoatIsRejected) {
   EXPECT_EQ(abs.ingest("tether", fix(kSecond, near.lat, near.lon)).kind, Kind::accepted);
   EXPECT_EQ(abs.ingest("tether", offset(2 * kSecond, 1, 1, 1)).reason, Rejection::wrong_mode);
 }
+
+// The names STATUS, the API and the logs print (docs/api.md): one table each, read both ways.
+TEST(PoseEstimator, NamesOfSourcesRejectionsAndUnknownReasons) {
+  using namespace cavemap::mapping::pose;
+  auto round_trip = [](const auto& names) {
+    for (const auto& e : names.entries) EXPECT_EQ(names.value(e.name), e.value) << e.name;
+  };
+  round_trip(kSourceNames);
+  round_trip(kRejectionNames);
+  round_trip(kUnknownReasonNames);
+  round_trip(kTetherModeNames);
+  EXPECT_EQ(to_string(Source::tether), "tether");
+  EXPECT_EQ(to_string(Rejection::head_fault), "head_fault");
+  EXPECT_EQ(to_string(HeadingSource::true_heading), "true");
+  EXPECT_EQ(to_string(UnknownReason::no_boat_heading), "no_boat_heading");
+  EXPECT_EQ(kTetherModeNames.name(TetherMode::detect), "detect");
+}

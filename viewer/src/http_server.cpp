@@ -10,6 +10,7 @@
 #include <boost/beast/http.hpp>
 #include <boost/beast/websocket.hpp>
 
+#include "cavemap/drivers/tcp_listen.hpp"
 #include "cavemap/protocol/common/log.hpp"
 #include "cavemap/protocol/common/write_queue.hpp"
 
@@ -410,16 +411,7 @@ class HttpSession final : public Connection, public std::enable_shared_from_this
 
 void HttpServer::Impl::try_listen() {
   if (!running) return;
-  boost::system::error_code ec;
-  const tcp::endpoint ep(asio::ip::make_address(config.bind, ec),
-                         static_cast<std::uint16_t>(config.port));
-  if (!ec) acceptor.open(ep.protocol(), ec);
-  if (!ec) acceptor.set_option(asio::socket_base::reuse_address(true), ec);
-  if (!ec) acceptor.bind(ep, ec);
-  if (!ec) acceptor.listen(asio::socket_base::max_listen_connections, ec);
-  if (ec) {
-    boost::system::error_code ignored;
-    acceptor.close(ignored);
+  if (const auto ec = drivers::listen_tcp(acceptor, config.bind, config.port)) {
     const std::string msg =
         fmt::format("cannot listen on {}:{}: {}", config.bind, config.port, ec.message());
     if (msg != last_listen_error) log->error("{}; retrying every {} s", msg, kListenRetry.count());

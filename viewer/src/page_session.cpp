@@ -6,6 +6,7 @@
 #include <fmt/format.h>
 #include <boost/asio/post.hpp>
 
+#include "cavemap/mapping/map_params_json.hpp"
 #include "cavemap/viewer/foxglove_messages.hpp"
 #include "viewer_state.hpp"
 
@@ -43,26 +44,6 @@ json pose_json(const PoseSample& p) {
     j["lon_deg"] = *p.lon_deg;
   }
   return j;
-}
-
-json lineage_json(std::uint64_t lineage) {
-  return fmt::format("{:016x}", lineage);
-}
-
-json params_json(const mapping::MapParams& p) {
-  json anchor = nullptr;
-  if (p.anchor) {
-    anchor = {{"lat_deg", p.anchor->lat_deg},
-              {"lon_deg", p.anchor->lon_deg},
-              {"height_m", p.anchor->height_m}};
-  }
-  return {{"resolution_m", p.resolution_m},
-          {"brick_side", mapping::MapSnapshot::Geometry::kSide},
-          {"log_odds_step", p.scale.step},
-          {"clamp_low", p.scale.clamp_lo},
-          {"clamp_high", p.scale.clamp_hi},
-          {"unknown", mapping::kUnknownCell},
-          {"anchor", anchor}};
 }
 
 }  // namespace
@@ -172,9 +153,9 @@ void PageSession::pump_layer(Mirror& m, const ViewerSources::SnapshotFn& source,
       m.round_since = 0;
       send({{"type", "map"},
             {"layer", static_cast<int>(layer)},
-            {"lineage", lineage_json(snap->lineage())},
+            {"lineage", mapping::lineage_string(snap->lineage())},
             {"version", snap->version()},
-            {"params", params_json(snap->params())}});
+            {"params", mapping::map_params_json(snap->params())}});
     } else if (snap->version() > m.version && now - m.last_round >= state_.config.update_interval) {
       m.round_since = m.version;
       m.reset = false;

@@ -3,8 +3,6 @@
 #include <fmt/format.h>
 
 #include "cavemap/protocol/common/config_keys.hpp"
-#include "cavemap/protocol/nmea/decoder.hpp"
-#include "cavemap/protocol/nmea/framer.hpp"
 
 namespace cavemap::drivers::gps {
 namespace {
@@ -18,14 +16,6 @@ const protocol::ConfigKeys<NmeaGpsOptions>& nmea_gps_keys() {
 }
 
 }  // namespace
-
-std::unique_ptr<protocol::Framer> NmeaGpsDriver::make_framer() {
-  return hunter_.watch(protocol::nmea::make_framer());
-}
-
-std::unique_ptr<protocol::FrameDecoder> NmeaGpsDriver::make_decoder() {
-  return protocol::nmea::make_decoder();
-}
 
 void NmeaGpsDriver::on_open(DriverContext& ctx) {
   had_fix_ = false;

@@ -17,7 +17,7 @@
 #include "cavemap/protocol/nmea/framer.hpp"
 #include "cavemap/protocol/videoray/count_hook.hpp"
 #include "cavemap/protocol/videoray/units.hpp"
-#include "true_heading.hpp"
+#include "passive_rov_driver.hpp"
 
 namespace cavemap::drivers::rov {
 namespace {
@@ -65,45 +65,22 @@ class CockpitDecoder final : public protocol::FrameDecoder, private protocol::Re
   protocol::RecordSink* out_ = nullptr;
 };
 
-class VideoRayCockpitDriver final : public DeviceDriver {
+class VideoRayCockpitDriver final : public PassiveRovDriver {
  public:
-  explicit VideoRayCockpitDriver(CockpitOptions options) : options_(options) {}
+  explicit VideoRayCockpitDriver(CockpitOptions options)
+      : PassiveRovDriver("Cockpit data export arriving (passive, never sends)", options.silence),
+        declination_deg_(options.declination_deg) {}
 
   [[nodiscard]] std::string_view name() const override { return "videoray-cockpit"; }
   [[nodiscard]] std::unique_ptr<protocol::Framer> make_framer() override {
     return protocol::nmea::make_framer();
   }
   [[nodiscard]] std::unique_ptr<protocol::FrameDecoder> make_decoder() override {
-    return std::make_unique<CockpitDecoder>(options_.declination_deg,
-                                            [this](std::string_view counter) {
-                                              if (ctx_ != nullptr) ctx_->count(counter);
-                                            });
-  }
-  void on_open(DriverContext& ctx) override {
-    ctx_ = &ctx;
-    announced_ = false;
-  }
-  void on_record(protocol::Record& record, DriverContext& ctx) override {
-    auto* t = std::get_if<protocol::RovTelemetry>(&record);
-    if (t == nullptr) return;
-    complete_true_heading(*t, ctx.environment());
-    if (!announced_) {
-      ctx.set_state(protocol::DeviceState::streaming,
-                    "Cockpit data export arriving (passive, never sends)");
-      announced_ = true;
-    }
-  }
-  void on_close() override { ctx_ = nullptr; }
-  // Safety: nothing, ever.
-  [[nodiscard]] bool may_send(protocol::Bytes) const override { return false; }
-  [[nodiscard]] std::chrono::milliseconds silence_timeout() const override {
-    return options_.silence;
+    return std::make_unique<CockpitDecoder>(declination_deg_, count_hook());
   }
 
  private:
-  CockpitOptions options_;
-  DriverContext* ctx_ = nullptr;
-  bool announced_ = false;
+  std::optional<double> declination_deg_;
 };
 
 const protocol::ConfigKeys<CockpitOptions>& cockpit_keys() {

@@ -6,7 +6,7 @@
 
 #include "cavemap/drivers/rov/videoray.hpp"
 #include "cavemap/protocol/videoray/pro3.hpp"
-#include "true_heading.hpp"
+#include "passive_rov_driver.hpp"
 
 namespace cavemap::drivers::rov {
 namespace {
@@ -18,43 +18,22 @@ struct Pro3DriverOptions {
   std::chrono::milliseconds silence{2000};  // the reply timeout: the pilot's box polls steadily
 };
 
-class VideoRayPro3Driver final : public DeviceDriver {
+class VideoRayPro3Driver final : public PassiveRovDriver {
  public:
-  explicit VideoRayPro3Driver(Pro3DriverOptions options) : options_(options) {}
+  explicit VideoRayPro3Driver(Pro3DriverOptions options)
+      : PassiveRovDriver("telemetry arriving (passive, never sends)", options.silence),
+        decoder_options_(options.decoder) {}
 
   [[nodiscard]] std::string_view name() const override { return "videoray-pro3"; }
   [[nodiscard]] std::unique_ptr<protocol::Framer> make_framer() override {
     return pro3::make_framer();
   }
   [[nodiscard]] std::unique_ptr<protocol::FrameDecoder> make_decoder() override {
-    return std::make_unique<pro3::Decoder>(options_.decoder, [this](std::string_view counter) {
-      if (ctx_ != nullptr) ctx_->count(counter);
-    });
-  }
-  void on_open(DriverContext& ctx) override {
-    ctx_ = &ctx;
-    announced_ = false;
-  }
-  void on_record(protocol::Record& record, DriverContext& ctx) override {
-    auto* t = std::get_if<protocol::RovTelemetry>(&record);
-    if (t == nullptr) return;
-    complete_true_heading(*t, ctx.environment());
-    if (!announced_) {
-      ctx.set_state(protocol::DeviceState::streaming, "telemetry arriving (passive, never sends)");
-      announced_ = true;
-    }
-  }
-  void on_close() override { ctx_ = nullptr; }
-  // Safety: nothing, ever. (The default says so too; this says it where it is read.)
-  [[nodiscard]] bool may_send(protocol::Bytes) const override { return false; }
-  [[nodiscard]] std::chrono::milliseconds silence_timeout() const override {
-    return options_.silence;
+    return std::make_unique<pro3::Decoder>(decoder_options_, count_hook());
   }
 
  private:
-  Pro3DriverOptions options_;
-  DriverContext* ctx_ = nullptr;  // the session; set while connected
-  bool announced_ = false;
+  protocol::videoray::Pro3Options decoder_options_;
 };
 
 const protocol::ConfigKeys<Pro3DriverOptions>& pro3_driver_keys() {

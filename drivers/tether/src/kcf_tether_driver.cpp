@@ -2,8 +2,6 @@
 
 #include "cavemap/drivers/gps/nmea_gps_driver.hpp"
 #include "cavemap/protocol/common/config_keys.hpp"
-#include "cavemap/protocol/nmea/decoder.hpp"
-#include "cavemap/protocol/nmea/framer.hpp"
 
 namespace cavemap::drivers::tether {
 namespace {
@@ -25,28 +23,18 @@ const protocol::ConfigKeys<KcfTetherOptions>& kcf_keys() {
 
 }  // namespace
 
-std::unique_ptr<protocol::Framer> KcfTetherDriver::make_framer() {
-  return hunter_.watch(protocol::nmea::make_framer());
-}
-
-std::unique_ptr<protocol::FrameDecoder> KcfTetherDriver::make_decoder() {
-  return protocol::nmea::make_decoder();
-}
-
 void KcfTetherDriver::on_open(DriverContext& ctx) {
   streaming_ = false;
   hunter_.on_open(ctx);
   if (!hunter_.hunting()) {
-    ctx.set_state(protocol::DeviceState::handshaking, options_.mode == TetherMode::absolute
-                                                          ? "waiting for KCF's GGA"
-                                                          : "waiting for $PKCFR");
+    ctx.set_state(protocol::DeviceState::handshaking,
+                  mode_ == TetherMode::absolute ? "waiting for KCF's GGA" : "waiting for $PKCFR");
   }
 }
 
 bool KcfTetherDriver::expected(const protocol::Record& record) const {
-  return options_.mode == TetherMode::absolute
-             ? std::holds_alternative<protocol::GnssFix>(record)
-             : std::holds_alternative<protocol::TetherOffset>(record);
+  return mode_ == TetherMode::absolute ? std::holds_alternative<protocol::GnssFix>(record)
+                                       : std::holds_alternative<protocol::TetherOffset>(record);
 }
 
 void KcfTetherDriver::on_record(protocol::Record& record, DriverContext& ctx) {
@@ -58,14 +46,14 @@ void KcfTetherDriver::on_record(protocol::Record& record, DriverContext& ctx) {
     if (!warned_other_mode_) {
       warned_other_mode_ = true;
       ctx.log().warn("tether mode is {} but {} arrives: check devices.tether.mode",
-                     options_.mode == TetherMode::absolute ? "absolute" : "relative",
-                     options_.mode == TetherMode::absolute ? "$PKCFR" : "a GGA fix");
+                     mode_ == TetherMode::absolute ? "absolute" : "relative",
+                     mode_ == TetherMode::absolute ? "$PKCFR" : "a GGA fix");
     }
   }
   if (hunter_.hunting() || !expected(record)) return;
   if (!streaming_ || locked) {
     streaming_ = true;
-    ctx.set_state(protocol::DeviceState::streaming, options_.mode == TetherMode::absolute
+    ctx.set_state(protocol::DeviceState::streaming, mode_ == TetherMode::absolute
                                                         ? "ROV position (KCF GGA) arriving"
                                                         : "tether offsets ($PKCFR) arriving");
   }

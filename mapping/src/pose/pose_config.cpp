@@ -40,11 +40,6 @@ constexpr EnumNames<BoatPositionSource, 2> kBoatPositionNames{{{
     {BoatPositionSource::gps, "gps"},
     {BoatPositionSource::fixed, "fixed"},
 }}};
-constexpr EnumNames<TetherMode, 3> kTetherModeNames{{{
-    {TetherMode::detect, "detect"},
-    {TetherMode::absolute, "absolute"},
-    {TetherMode::relative, "relative"},
-}}};
 
 const ConfigKeys<BoatConfig>& boat_keys() {
   using B = BoatConfig;

@@ -120,19 +120,7 @@ std::optional<Problem> check_heading(std::string_view name, double deg) {
 }  // namespace
 
 std::string_view to_string(Source s) {
-  switch (s) {
-    case Source::gps:
-      return "gps";
-    case Source::tether:
-      return "tether";
-    case Source::rov:
-      return "rov";
-    case Source::sonar:
-      return "sonar";
-    case Source::count_:
-      break;
-  }
-  return "?";
+  return kSourceNames.name(s);
 }
 
 std::optional<Source> source_of_device(std::string_view device) {
@@ -144,31 +132,7 @@ std::optional<Source> source_of_device(std::string_view device) {
 }
 
 std::string_view to_string(Rejection r) {
-  switch (r) {
-    case Rejection::bad_time:
-      return "bad_time";
-    case Rejection::out_of_order:
-      return "out_of_order";
-    case Rejection::duplicate:
-      return "duplicate";
-    case Rejection::not_finite:
-      return "not_finite";
-    case Rejection::out_of_range:
-      return "out_of_range";
-    case Rejection::poor_fix:
-      return "poor_fix";
-    case Rejection::jump:
-      return "jump";
-    case Rejection::too_far:
-      return "too_far";
-    case Rejection::wrong_mode:
-      return "wrong_mode";
-    case Rejection::head_fault:
-      return "head_fault";
-    case Rejection::count_:
-      break;
-  }
-  return "?";
+  return kRejectionNames.name(r);
 }
 
 std::uint64_t SourceCounters::rejected_total() const {
@@ -855,23 +819,7 @@ std::string_view to_string(HeadingSource s) {
 }
 
 std::string_view to_string(UnknownReason r) {
-  switch (r) {
-    case UnknownReason::no_anchor:
-      return "no_anchor";
-    case UnknownReason::no_boat_position:
-      return "no_boat_position";
-    case UnknownReason::no_boat_heading:
-      return "no_boat_heading";
-    case UnknownReason::no_tether:
-      return "no_tether";
-    case UnknownReason::no_depth:
-      return "no_depth";
-    case UnknownReason::no_heading:
-      return "no_heading";
-    case UnknownReason::count_:
-      break;
-  }
-  return "?";
+  return kUnknownReasonNames.name(r);
 }
 
 double RovState::sigma_m() const {

@@ -7,6 +7,7 @@
 #include "cavemap/protocol/seanet/head_params.hpp"
 #include "cavemap/protocol/seanet/message.hpp"
 #include "cavemap/protocol/seanet/replies.hpp"
+#include "cavemap/sim/seanet_ping.hpp"
 
 namespace cavemap::sim {
 namespace {
@@ -319,15 +320,11 @@ void SeanetHead::start_request() {
 void SeanetHead::render_into(Rendered& r, const MotorStep& step,
                              std::chrono::steady_clock::time_point at) {
   const seanet::HeadCommand& c = *params_;
-  SceneRequest request;
-  request.bearing = step.bearing;
-  request.angle_rad = (step.bearing - seanet::kBearingAhead) *
-                      (2.0 * std::numbers::pi / seanet::kBearingUnitsPerTurn);
-  request.bins = c.nbins;
-  request.bin_length_m = seanet::bin_length_for(c.ad_interval, options_.speed_of_sound_mps);
+  SceneRequest request = scene_request(
+      c, step.bearing, seanet::bin_length_for(c.ad_interval, options_.speed_of_sound_mps),
+      ping_index_);
   request.time_ns =
       std::chrono::duration_cast<std::chrono::nanoseconds>(at.time_since_epoch()).count();
-  request.ping_index = ping_index_;
   r.intensities.resize(c.nbins);
   const auto t0 = std::chrono::steady_clock::now();
   options_.scene->render(request, r.intensities);
@@ -371,32 +368,15 @@ void SeanetHead::ping() {
   }
   const seanet::HeadCommand& c = *params_;
   const MotorStep step = motor_.next();
-  const bool adc8 = (c.hd_ctrl & seanet::hd_ctrl::kAdc8On) != 0;
-  const int ch = (c.hd_ctrl & seanet::hd_ctrl::kChan2) != 0 ? 1 : 0;
 
-  protocol::SonarPing p;
-  p.head_type = is_dst() ? seanet::kHeadTypeDst : seanet::kHeadTypeImaging;
-  p.head_status = adc8 ? seanet::head_status::kAdc8 : std::uint8_t{0};
+  protocol::SonarPing p =
+      ping_for_step(c, step, is_dst() ? seanet::kHeadTypeDst : seanet::kHeadTypeImaging);
   if (motor_lost_sync_) p.head_status |= seanet::head_status::kMotErr;
-  p.sweep_code = step.sweep_code;
-  p.hd_ctrl = static_cast<std::uint16_t>((c.hd_ctrl & ~seanet::hd_ctrl::kScanRight) |
-                                         (step.scan_right ? seanet::hd_ctrl::kScanRight : 0));
-  p.range_scale = c.range_scale;
-  p.tx_n = c.tx_n[ch];
-  p.gain = c.igain[ch];
-  p.slope = c.slope[ch];
-  p.ad_span = c.ad_span;
-  p.ad_low = c.ad_low;
-  p.ad_interval = c.ad_interval;
-  p.left_limit = c.left_limit;
-  p.right_limit = c.right_limit;
-  p.step = c.step;
   // A motor that lost sync reports a bearing off from where the transducer really points.
   p.bearing =
       static_cast<std::uint16_t>((step.bearing + bearing_error_ % seanet::kBearingUnitsPerTurn +
                                   seanet::kBearingUnitsPerTurn) %
                                  seanet::kBearingUnitsPerTurn);
-  p.adc8 = adc8;
 
   // What was rendered ahead is this ping's unless something turned the motor meanwhile (a
   // scan reversal): then it is rendered now.

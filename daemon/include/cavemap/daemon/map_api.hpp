@@ -126,8 +126,4 @@ class MapApi final : public Component {
   std::optional<mapping::KeyBox> box_;
 };
 
-// Lineages travel as 16 hex digits: a JSON number loses bits above 2^53 in many clients.
-[[nodiscard]] std::string lineage_string(std::uint64_t lineage);
-[[nodiscard]] nlohmann::json map_params_json(const mapping::MapParams& params);
-
 }  // namespace cavemap::daemon

@@ -1,7 +1,6 @@
 #pragma once
 // boost::asio::serial_port over a real tty or a pseudo-terminal, in raw mode.
 
-#include <array>
 #include <cstddef>
 #include <memory>
 #include <string>
@@ -10,8 +9,7 @@
 #include <boost/asio/serial_port.hpp>
 #include <tl/expected.hpp>
 
-#include "cavemap/drivers/transport.hpp"
-#include "cavemap/protocol/common/write_queue.hpp"
+#include "cavemap/drivers/stream_transport.hpp"
 
 namespace cavemap::drivers {
 
@@ -34,8 +32,7 @@ struct SerialSettings {
 // termios rates Linux supports; anything else is a config error.
 [[nodiscard]] bool is_supported_baud(unsigned baud);
 
-class SerialTransport final : public Transport,
-                              public std::enable_shared_from_this<SerialTransport> {
+class SerialTransport final : public StreamTransport<SerialTransport, boost::asio::serial_port> {
  public:
   // Opens and configures the port now (O_NOCTTY, raw, the settings above, stale input flushed).
   // A pty or tty that does not take a setting is an error; a non-tty (a FIFO) is accepted.
@@ -43,26 +40,15 @@ class SerialTransport final : public Transport,
       boost::asio::io_context& io, const SerialSettings& settings);
 
   void start(TransportCallbacks callbacks) override;
-  bool send(protocol::ByteVector bytes) override;
-  void close() override;
   std::error_code set_baud(unsigned baud) override;
   [[nodiscard]] std::string describe() const override;
-  [[nodiscard]] TransportStats stats() const override;
 
   SerialTransport(boost::asio::io_context& io, const SerialSettings& settings, int fd);
 
  private:
-  void read_more();
-  void write_next();
-  void fail(std::error_code ec, const std::string& what);
+  void close_stream() override;
 
-  boost::asio::serial_port port_;
   SerialSettings settings_;
-  TransportCallbacks callbacks_;
-  protocol::WriteQueue<protocol::ByteVector> queue_;
-  bool closed_ = false;
-  TransportStats stats_;  // queued_bytes is the queue's, filled in by stats()
-  std::array<std::uint8_t, 4096> read_buffer_{};
 };
 
 }  // namespace cavemap::drivers

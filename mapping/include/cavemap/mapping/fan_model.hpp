@@ -98,7 +98,10 @@ struct FanPingStats {
   std::uint32_t sub_rays = 0;
 };
 
-// The map interface the model needs: get(CellKey) -> uint8 and update(CellKey, int).
+// The map interface the model needs: get(CellKey) -> uint8 and update(CellKey, int). A prior
+// with 8-cell bricks may also offer brick_cells(BrickKey) -> const uint8* (the brick's 512 cells,
+// x fastest; null where every cell is unknown): the model then reads a brick at a time instead
+// of 512 get() calls (the octree map does).
 class FanModel {
  public:
   // Throws std::invalid_argument if validate(params) is not empty or resolution is not positive.

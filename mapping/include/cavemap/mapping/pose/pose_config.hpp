@@ -26,6 +26,11 @@ enum class TetherMode : std::uint8_t {
   relative,  // $PKCFR offsets from the tether's base (docs/protocols/nmea-kcf.md, "$PKCFR", "From
              // boat fix and tether offset to the ROV")
 };
+inline constexpr EnumNames<TetherMode, 3> kTetherModeNames{{{
+    {TetherMode::detect, "detect"},
+    {TetherMode::absolute, "absolute"},
+    {TetherMode::relative, "relative"},
+}}};
 
 struct BoatConfig {
   BoatPositionSource position = BoatPositionSource::gps;

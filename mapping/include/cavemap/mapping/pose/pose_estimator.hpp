@@ -27,15 +27,23 @@
 #include "cavemap/mapping/pose/pose_config.hpp"
 #include "cavemap/mapping/pose/rov_state.hpp"
 #include "cavemap/mapping/pose/sample_series.hpp"
+#include "cavemap/protocol/common/enum_names.hpp"
 #include "cavemap/protocol/records.hpp"
 
 namespace cavemap::mapping::pose {
 
 // The device roles the estimator listens to (docs/config.md; the bus carries the device name).
 enum class Source : std::uint8_t { gps, tether, rov, sonar, count_ };
+inline constexpr EnumNames<Source, 4> kSourceNames{{{
+    {Source::gps, "gps"},
+    {Source::tether, "tether"},
+    {Source::rov, "rov"},
+    {Source::sonar, "sonar"},
+}}};
 [[nodiscard]] std::string_view to_string(Source s);
 [[nodiscard]] std::optional<Source> source_of_device(std::string_view device);
 inline constexpr std::size_t kSourceCount = static_cast<std::size_t>(Source::count_);
+static_assert(kSourceNames.names_each_value_once(kSourceCount));
 
 enum class Rejection : std::uint8_t {
   bad_time,      // a receive time no clock gives (negative, or centuries away)
@@ -51,6 +59,19 @@ enum class Rejection : std::uint8_t {
                  // (docs/protocols/seanet.md §15)
   count_,
 };
+inline constexpr EnumNames<Rejection, 10> kRejectionNames{{{
+    {Rejection::bad_time, "bad_time"},
+    {Rejection::out_of_order, "out_of_order"},
+    {Rejection::duplicate, "duplicate"},
+    {Rejection::not_finite, "not_finite"},
+    {Rejection::out_of_range, "out_of_range"},
+    {Rejection::poor_fix, "poor_fix"},
+    {Rejection::jump, "jump"},
+    {Rejection::too_far, "too_far"},
+    {Rejection::wrong_mode, "wrong_mode"},
+    {Rejection::head_fault, "head_fault"},
+}}};
+static_assert(kRejectionNames.names_each_value_once(static_cast<std::size_t>(Rejection::count_)));
 [[nodiscard]] std::string_view to_string(Rejection r);
 inline constexpr std::size_t kRejectionCount = static_cast<std::size_t>(Rejection::count_);
 

@@ -6,6 +6,7 @@
 #include <string_view>
 
 #include "cavemap/mapping/vec3.hpp"
+#include "cavemap/protocol/common/enum_names.hpp"
 
 namespace cavemap::mapping::pose {
 
@@ -51,6 +52,16 @@ enum class UnknownReason : std::uint8_t {
   no_heading,
   count_,
 };
+inline constexpr EnumNames<UnknownReason, 6> kUnknownReasonNames{{{
+    {UnknownReason::no_anchor, "no_anchor"},
+    {UnknownReason::no_boat_position, "no_boat_position"},
+    {UnknownReason::no_boat_heading, "no_boat_heading"},
+    {UnknownReason::no_tether, "no_tether"},
+    {UnknownReason::no_depth, "no_depth"},
+    {UnknownReason::no_heading, "no_heading"},
+}}};
+static_assert(
+    kUnknownReasonNames.names_each_value_once(static_cast<std::size_t>(UnknownReason::count_)));
 [[nodiscard]] std::string_view to_string(UnknownReason r);
 
 }  // namespace cavemap::mapping::pose

@@ -34,6 +34,18 @@ struct EnumNames {
     }
     return std::nullopt;
   }
+  // Whether the table names each of the values 0 .. count-1 exactly once. For an enum that ends
+  // in count_, `static_assert(names.names_each_value_once(count))` refuses a value added without
+  // a name, as -Wswitch does for a switch.
+  [[nodiscard]] constexpr bool names_each_value_once(std::size_t count) const {
+    if (N != count) return false;
+    for (std::size_t v = 0; v < count; ++v) {
+      std::size_t seen = 0;
+      for (const EnumName<E>& e : entries) seen += static_cast<std::size_t>(e.value) == v ? 1 : 0;
+      if (seen != 1) return false;
+    }
+    return true;
+  }
   // Every name, in the table's order (for "one of ..." messages and choices).
   [[nodiscard]] constexpr std::array<std::string_view, N> names() const {
     std::array<std::string_view, N> out{};

@@ -20,13 +20,15 @@ namespace cavemap::drivers::gps {
 
 class BaudHunter {
  public:
-  static constexpr std::array<unsigned, 4> kRates = {4800, 9600, 38400, 115200};
+  // NMEA 0183's own rate: a listener's default baud (the driver table's) and the hunt's start.
+  static constexpr unsigned kStandardBaud = 4800;
+  static constexpr std::array<unsigned, 4> kRates = {kStandardBaud, 9600, 38400, 115200};
   // Driver timer id of the hunt window (drivers using the hunter keep clear of it).
   static constexpr int kTimerId = 9001;
 
   struct Options {
     bool enabled = true;
-    unsigned initial = 4800;                 // the configured baud: tried first
+    unsigned initial = kStandardBaud;        // the configured baud: tried first
     std::chrono::milliseconds window{2500};  // a 1 Hz receiver sends a burst at least once
   };
 

@@ -11,6 +11,7 @@
 
 #include "cavemap/drivers/device_config.hpp"
 #include "cavemap/drivers/gps/baud_hunter.hpp"
+#include "cavemap/drivers/gps/hunting_nmea_listener.hpp"
 #include "cavemap/protocol/common/config_keys.hpp"
 
 namespace cavemap::drivers::gps {
@@ -20,25 +21,16 @@ struct NmeaGpsOptions {
   std::chrono::milliseconds silence{3000};  // three missed 1 Hz cycles
 };
 
-class NmeaGpsDriver final : public DeviceDriver {
+class NmeaGpsDriver final : public HuntingNmeaListener {
  public:
-  explicit NmeaGpsDriver(NmeaGpsOptions options) : options_(options), hunter_(options.hunt) {}
+  explicit NmeaGpsDriver(const NmeaGpsOptions& options)
+      : HuntingNmeaListener(options.hunt, options.silence) {}
 
   [[nodiscard]] std::string_view name() const override { return "nmea-gps"; }
-  [[nodiscard]] std::unique_ptr<protocol::Framer> make_framer() override;
-  [[nodiscard]] std::unique_ptr<protocol::FrameDecoder> make_decoder() override;
   void on_open(DriverContext& ctx) override;
   void on_record(protocol::Record& record, DriverContext& ctx) override;
-  void on_timer(int id, DriverContext& ctx) override { hunter_.on_timer(id, ctx); }
-  void on_silent(DriverContext& ctx) override { hunter_.on_silent(ctx); }
-  [[nodiscard]] std::chrono::milliseconds silence_timeout() const override {
-    return options_.silence;
-  }
-  // may_send: the default, nothing.
 
  private:
-  NmeaGpsOptions options_;
-  BaudHunter hunter_;
   bool had_fix_ = false;
   bool reported_ = false;  // streaming claimed on this connection
 };

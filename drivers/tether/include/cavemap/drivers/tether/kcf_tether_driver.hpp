@@ -15,7 +15,7 @@
 #include <chrono>
 
 #include "cavemap/drivers/device_config.hpp"
-#include "cavemap/drivers/gps/baud_hunter.hpp"
+#include "cavemap/drivers/gps/hunting_nmea_listener.hpp"
 
 namespace cavemap::drivers::tether {
 
@@ -27,26 +27,19 @@ struct KcfTetherOptions {
   std::chrono::milliseconds silence{2000};  // ten missed fixes at 5 Hz
 };
 
-class KcfTetherDriver final : public DeviceDriver {
+class KcfTetherDriver final : public gps::HuntingNmeaListener {
  public:
-  explicit KcfTetherDriver(KcfTetherOptions options) : options_(options), hunter_(options.hunt) {}
+  explicit KcfTetherDriver(const KcfTetherOptions& options)
+      : HuntingNmeaListener(options.hunt, options.silence), mode_(options.mode) {}
 
   [[nodiscard]] std::string_view name() const override { return "kcf-tether"; }
-  [[nodiscard]] std::unique_ptr<protocol::Framer> make_framer() override;
-  [[nodiscard]] std::unique_ptr<protocol::FrameDecoder> make_decoder() override;
   void on_open(DriverContext& ctx) override;
   void on_record(protocol::Record& record, DriverContext& ctx) override;
-  void on_timer(int id, DriverContext& ctx) override { hunter_.on_timer(id, ctx); }
-  void on_silent(DriverContext& ctx) override { hunter_.on_silent(ctx); }
-  [[nodiscard]] std::chrono::milliseconds silence_timeout() const override {
-    return options_.silence;
-  }
 
  private:
   [[nodiscard]] bool expected(const protocol::Record& record) const;
 
-  KcfTetherOptions options_;
-  gps::BaudHunter hunter_;
+  TetherMode mode_;
   bool streaming_ = false;
   bool warned_other_mode_ = false;
 };
