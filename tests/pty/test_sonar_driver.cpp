@@ -479,7 +479,11 @@ TEST_F(SonarPty, DecodeCountersAndRawBytesReachTheStatus) {
   ASSERT_TRUE(wait_pings(10));
   const auto st = session->status();
   EXPECT_EQ(st.bytes_in, raw.rx);  // every byte logged before it was parsed
-  EXPECT_EQ(st.bytes_out, raw.tx);
+  // A command is logged when it is handed to the port and counted out when its write completes:
+  // one may be in flight now, and between two commands the counts meet.
+  EXPECT_LE(st.bytes_out, raw.tx);
+  EXPECT_TRUE(test::run_until(
+      io, [&] { return session->status().bytes_out == raw.tx; }, 2s));
   EXPECT_GT(st.records, 10u);
   EXPECT_EQ(st.writes_refused, 0u);
   EXPECT_EQ(head->stats().bad_input, 0u);  // everything cavemap sent was a good command
