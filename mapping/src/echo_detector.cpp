@@ -173,13 +173,6 @@ bool EchoDetector::above_threshold(std::span<const std::uint8_t> intensities, in
   return static_cast<float>(intensities[i]) >= threshold_[i];
 }
 
-bool EchoDetector::gap_before(std::span<const std::uint8_t> intensities, int after,
-                              int first) const {
-  int below = 0;
-  for (int k = after + 1; k < first; ++k) below += above_threshold(intensities, k) ? 0 : 1;
-  return below >= params_.min_gap_bins;
-}
-
 EchoReturn EchoDetector::return_from(std::span<const std::uint8_t> intensities, int first) const {
   const int bins = static_cast<int>(bins_);
   EchoReturn r;
@@ -238,13 +231,16 @@ PingReading EchoDetector::read(std::span<const std::uint8_t> intensities, double
   // wall on the beam's axis then shows as a second run (docs/map.md, "The echo detector").
   if (reading.first && params_.max_returns > 1) {
     run = 0;
-    for (int i = reading.first->last_bin + 1 + params_.min_gap_bins; i < bins; ++i) {
-      run = above_threshold(intensities, i) ? run + 1 : 0;
-      if (run < run_needed) continue;
-      // The run must start after the gap: bins just past the first run belong to it.
-      const int first = i - run_needed + 1;
-      if (!gap_before(intensities, reading.first->last_bin, first)) continue;
-      reading.second = return_from(intensities, first);
+    int below = 0;  // bins below the threshold since the first return: the gap so far
+    for (int i = reading.first->last_bin + 1; i < bins; ++i) {
+      if (above_threshold(intensities, i)) {
+        ++run;
+      } else {
+        run = 0;
+        ++below;
+      }
+      if (run < run_needed || below < params_.min_gap_bins) continue;
+      reading.second = return_from(intensities, i - run_needed + 1);
       break;
     }
   }

@@ -105,8 +105,6 @@ class EchoDetector {
   void refresh_thresholds();
   [[nodiscard]] bool above_threshold(std::span<const std::uint8_t> intensities, int bin) const;
   [[nodiscard]] EchoReturn return_from(std::span<const std::uint8_t> intensities, int first) const;
-  [[nodiscard]] bool gap_before(std::span<const std::uint8_t> intensities, int after,
-                                int first) const;
 
   EchoDetectorParams params_;
   std::size_t bins_ = 0;
