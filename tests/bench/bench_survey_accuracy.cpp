@@ -38,6 +38,7 @@
 #include <nlohmann/json.hpp>
 
 #include "bench.hpp"
+#include "binary_file.hpp"
 #include "cavemap/mapping/map_builder.hpp"
 #include "cavemap/mapping/map_config.hpp"
 #include "cavemap/mapping/placed_ray_codec.hpp"
@@ -109,14 +110,8 @@ Rendered render(std::shared_ptr<const sw::World> world, std::shared_ptr<const sw
 // The cache of a render: its rays as the ray log's bytes, then the visibility flags.
 constexpr std::uint32_t kCacheMagic = 0x41434331;  // "ACC1"
 
-template <class T>
-void put(std::ofstream& out, const T& v) {
-  out.write(reinterpret_cast<const char*>(&v), sizeof v);
-}
-template <class T>
-bool get(std::ifstream& in, T& v) {
-  return static_cast<bool>(in.read(reinterpret_cast<char*>(&v), sizeof v));
-}
+using test::get;
+using test::put;
 
 void save(const std::filesystem::path& file, const Rendered& r) {
   std::error_code ec;

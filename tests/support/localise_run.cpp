@@ -1,5 +1,7 @@
 #include "localise_run.hpp"
 
+#include "binary_file.hpp"
+
 #include <time.h>
 
 #include <algorithm>
@@ -40,15 +42,6 @@ nlohmann::json generated_config(const sw::SurveyFeed& feed) {
 
 // The cache: every placed ping of a run, as the codec's bytes plus the state and the truth.
 constexpr std::uint32_t kCacheMagic = 0x4C4F4331;  // "LOC1"
-
-template <class T>
-void put(std::ofstream& out, const T& v) {
-  out.write(reinterpret_cast<const char*>(&v), sizeof v);
-}
-template <class T>
-bool get(std::ifstream& in, T& v) {
-  return static_cast<bool>(in.read(reinterpret_cast<char*>(&v), sizeof v));
-}
 
 std::filesystem::path cache_file(const std::filesystem::path& dir, const sw::SurveyFeed& feed) {
   const auto& r = feed.run();
