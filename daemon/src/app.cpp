@@ -1,6 +1,7 @@
 #include "cavemap/daemon/app.hpp"
 
 #include <cctype>
+#include <chrono>
 #include <csignal>
 #include <filesystem>
 #include <system_error>
@@ -357,7 +358,14 @@ void App::request_stop(std::string_view why) {
   std::filesystem::remove(config_.state_dir / protocol::api::kPortFileName, ec);
   for (auto& s : sessions_) s->stop();
   // Reverse order: the log, started first, stops last and records the devices' last words.
-  for (auto it = components_.rbegin(); it != components_.rend(); ++it) (*it)->stop();
+  for (auto it = components_.rbegin(); it != components_.rend(); ++it) {
+    // Each component's stop is timed: a slow stop is its own work (a map saved, a log closed),
+    // never a client, and the journal says whose.
+    const auto t0 = std::chrono::steady_clock::now();
+    (*it)->stop();
+    const std::chrono::duration<double, std::milli> took = std::chrono::steady_clock::now() - t0;
+    log_->info("stopped {} in {:.0f} ms", (*it)->name(), took.count());
+  }
   // Everything above is synchronous; what is still queued on the loop is cancellations only.
   io_.stop();
 }

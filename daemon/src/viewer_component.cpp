@@ -32,7 +32,6 @@ constexpr auto kLocationInterval = std::chrono::seconds(1);
 constexpr auto kTrackInterval = std::chrono::seconds(15);
 constexpr std::size_t kSceneBeams = 16;
 constexpr std::size_t kMaxLogCloudPoints = 250'000;
-constexpr int kMaxGridSide = 1024;
 // The plan slice logged at stop is read on the loop while the daemon stops: an eighth of the
 // served bound (2,048 × 2,048 cells, a 205 m square at 0.1 m; about 0.1 s), so SIGTERM still
 // stops within a second. A wider map's last periodic slice stands.
@@ -58,26 +57,13 @@ MapMessages build_map_messages(const mapping::MapSnapshot& snap, std::int64_t ut
   MapMessages out;
   fox::CloudOptions options;
   options.max_points = max_points;
+  options.cancel = cancel;
   fox::Cloud cloud = fox::point_cloud(snap, utc_ns, options);
   out.cloud = std::move(cloud.json);
   out.points = cloud.points;
   out.factor = cloud.factor;
   if (const auto box = mapping::known_cell_box(snap)) {
-    mapping::SliceRequest req;
-    req.max_cells = max_cells;
-    req.cancel = cancel;
-    const double res = snap.resolution();
-    const double lo = box->lo.z * res, hi = (box->hi.z + 1) * res;
-    req.position_m = std::clamp(depth.value_or(0.5 * (lo + hi)), lo, hi - 0.5 * res);
-    const std::int64_t side =
-        std::max<std::int64_t>(static_cast<std::int64_t>(box->hi.x) - box->lo.x,
-                               static_cast<std::int64_t>(box->hi.y) - box->lo.y) +
-        1;
-    req.factor = static_cast<int>(
-        std::clamp<std::int64_t>((side + kMaxGridSide - 1) / kMaxGridSide, 1, 1024));
-    if (auto s = mapping::extract_slice(snap, req, box)) {
-      out.grid = fox::grid(*s, snap.params(), utc_ns);
-    }
+    out.grid = fox::depth_grid(snap, *box, depth, utc_ns, max_cells, cancel);
   }
   return out;
 }
@@ -86,7 +72,7 @@ MapMessages build_map_messages(const mapping::MapSnapshot& snap, std::int64_t ut
 
 ViewerComponent::ViewerComponent(AppContext& context, MapWorker* map, FillService* fill,
                                  std::function<nlohmann::json()> status, AcquisitionLog& log)
-    : context_(context), map_(map), log_(log) {
+    : context_(context), map_(map), log_(log), journal_(log::get("viewer")) {
   const DaemonConfig& config = context.config;
   beam_width_deg_ = config.map.beam.in_plane_width_deg;
   log_foxglove_ = config.acquisition_log.enabled && config.acquisition_log.foxglove;
@@ -128,7 +114,14 @@ void ViewerComponent::stop() {
   *alive_ = false;
   if (subscription_) context_.bus.unsubscribe(*subscription_);
   subscription_.reset();
-  if (server_) server_->stop();
+  if (server_) {
+    // Clients are dropped, never waited for: the journal says how long that took.
+    const std::size_t open = server_->connections();
+    const auto t0 = Clock::now();
+    server_->stop();
+    const std::chrono::duration<double, std::milli> took = Clock::now() - t0;
+    journal_->info("http server stopped in {:.0f} ms, {} connections closed", took.count(), open);
+  }
   if (map_timer_) map_timer_->cancel();
   log_work_.stop();
   // The map as it ends, so a log played back shows the finished map (bounded work: a capped

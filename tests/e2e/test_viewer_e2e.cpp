@@ -22,9 +22,13 @@
 
 #include <array>
 #include <chrono>
+#include <cstdio>
 #include <fstream>
 #include <memory>
+#include <optional>
 #include <set>
+#include <sstream>
+#include <string>
 #include <string_view>
 #include <thread>
 
@@ -438,13 +442,34 @@ TEST_F(ViewerE2e, StopNeverWaitsOnAClientAndTheLogHasFoxgloveChannels) {
   half.send("GET / HTTP/1.1\r\n");
   std::this_thread::sleep_for(300ms);
   const auto t0 = Clock::now();
-  const auto rc = s_->daemon.stop(10s);
+  const auto rc = s_->daemon.stop(20s);
   const double stop_s = std::chrono::duration<double>(Clock::now() - t0).count();
   s_->stopped = true;
-  ASSERT_TRUE(rc) << "cavemapd did not stop within 10 s";
+  ASSERT_TRUE(rc) << "cavemapd did not stop within 20 s";
   EXPECT_EQ(*rc, 0) << s_->daemon.output();
-  EXPECT_LT(stop_s, 5.0);
   std::printf("cavemapd stopped in %.2f s with two clients connected\n", stop_s);
+  // The daemon times each part of its stop. What a client could delay is the HTTP server's
+  // own stop; the rest is the daemon's work (the map saved, its last cloud logged), which an
+  // unoptimised sanitizer build on a loaded machine takes seconds over.
+  std::optional<double> server_stop_ms;
+  std::optional<int> closed;
+  std::istringstream lines(s_->daemon.output());
+  for (std::string line; std::getline(lines, line);) {
+    if (line.find("stopp") != std::string::npos) std::printf("  %s\n", line.c_str());
+    const auto at = line.find("http server stopped in ");
+    if (at == std::string::npos) continue;
+    double ms = 0;
+    int n = 0;
+    if (std::sscanf(line.c_str() + at, "http server stopped in %lf ms, %d connections", &ms, &n) ==
+        2) {
+      server_stop_ms = ms;
+      closed = n;
+    }
+  }
+  ASSERT_TRUE(server_stop_ms) << "the daemon did not say how long its HTTP server took to stop";
+  EXPECT_LT(*server_stop_ms, 500.0);
+  EXPECT_GE(closed.value_or(0), 2) << "both clients were still connected when it stopped";
+  EXPECT_LT(stop_s, test::kAddressSanitized ? 15.0 : 5.0);
 
   const auto files = test::log_files(s_->dir / "logs");
   ASSERT_FALSE(files.empty());

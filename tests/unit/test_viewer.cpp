@@ -243,6 +243,58 @@ TEST(ViewerFoxglove, AHugeCloudIsCoarsenedToFit) {
   EXPECT_GT(cloud.points, 100u);
 }
 
+TEST(ViewerFoxglove, ARaisedCancelGivesNoCloudAndAClearOneTheWholeCloud) {
+  mapping::OctreeMap map;
+  const auto snap = sample_map(map);
+  std::atomic<bool> cancel{true};
+  viewer::foxglove::CloudOptions o;
+  o.cancel = &cancel;
+  EXPECT_TRUE(viewer::foxglove::point_cloud(snap, 0, o).json.empty());
+  o.max_points = 10;  // the coarsening road gives up too
+  EXPECT_TRUE(viewer::foxglove::point_cloud(snap, 0, o).json.empty());
+  cancel = false;
+  o.max_points = 1'000;
+  const auto cloud = viewer::foxglove::point_cloud(snap, 0, o);
+  EXPECT_EQ(cloud.points, 67u);
+  EXPECT_FALSE(cloud.json.empty());
+}
+
+TEST(ViewerFoxglove, TheDepthGridIsThePlanSliceAtTheRovsDepthOrTheBoxsMiddle) {
+  mapping::OctreeMap map;  // 0.1 m cells
+  // Layer z = 2 (0.2..0.3 m, its centre 0.25 m): two cells.
+  map.set(CellKey{0, 0, 2}, 200);
+  map.set(CellKey{3, 1, 2}, 200);
+  map.set(CellKey{1, 1, 5}, 200);  // layer 5, 0.55 m
+  const auto snap = map.snapshot();
+  const auto box = mapping::known_cell_box(snap);
+  ASSERT_TRUE(box);
+  const auto at = [&](std::optional<double> depth) {
+    return nlohmann::json::parse(
+        viewer::foxglove::depth_grid(snap, *box, depth, 0, 1'000, nullptr));
+  };
+  // At 0.25 m: layer 2, 4 x 2 cells (x 0..3, y 0..1), the grid's plane at the layer's centre.
+  auto j = at(0.25);
+  EXPECT_EQ(j["column_count"], 4);
+  EXPECT_NEAR(j["pose"]["position"]["z"].get<double>(), 0.25, 1e-9);
+  const auto data = protocol::api::base64_decode(j["data"].get<std::string>());
+  ASSERT_TRUE(data);
+  ASSERT_EQ(data->size(), 8u * 4u);
+  float v[8];
+  std::memcpy(v, data->data(), sizeof v);
+  EXPECT_GT(v[0], 0.5f);          // (0, 0)
+  EXPECT_TRUE(std::isnan(v[1]));  // (1, 0) never seen
+  EXPECT_GT(v[7], 0.5f);          // (3, 1)
+  // No depth: the box's middle (z 0.2..0.6 m: 0.4 m, layer 4, nothing known there but the
+  // grid still spans the box). Out of the box: clamped to its last layer (5).
+  EXPECT_NEAR(at(std::nullopt)["pose"]["position"]["z"].get<double>(), 0.45, 1e-9);
+  EXPECT_NEAR(at(-30.0)["pose"]["position"]["z"].get<double>(), 0.25, 1e-9);
+  EXPECT_NEAR(at(30.0)["pose"]["position"]["z"].get<double>(), 0.55, 1e-9);
+  // Over the cell bound, or cancelled: nothing.
+  EXPECT_TRUE(viewer::foxglove::depth_grid(snap, *box, 0.25, 0, 4, nullptr).empty());
+  std::atomic<bool> cancel{true};
+  EXPECT_TRUE(viewer::foxglove::depth_grid(snap, *box, 0.25, 0, 1'000, &cancel).empty());
+}
+
 TEST(ViewerFoxglove, OrientationAndLocationFix) {
   const auto east = viewer::foxglove::orientation(90, 0, 0);  // body x along local x
   EXPECT_NEAR(east[3], 1.0, 1e-12);

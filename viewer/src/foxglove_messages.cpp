@@ -295,11 +295,17 @@ Cloud point_cloud(const mapping::MapSnapshot& snap, std::int64_t utc_ns,
   using Geometry = mapping::MapSnapshot::Geometry;
   const double res = snap.resolution();
   const mapping::LogOddsScale& scale = snap.scale();
+  // Checked once a brick: a stopping thread waits for at most one brick's work.
+  const auto cancelled = [&] {
+    return options.cancel != nullptr && options.cancel->load(std::memory_order_relaxed);
+  };
   std::size_t occupied = 0;
   snap.for_each_brick([&](const mapping::BrickView<3>& b) {
+    if (cancelled()) return;
     for (int i = 0; i < Geometry::kCells; ++i) occupied += b.cells[i] >= options.min_value ? 1 : 0;
   });
   Cloud cloud;
+  if (cancelled()) return cloud;
   std::vector<std::uint8_t> data;
   const auto emit = [&](double x, double y, double z, std::uint8_t value) {
     put_float(data, x);
@@ -312,6 +318,7 @@ Cloud point_cloud(const mapping::MapSnapshot& snap, std::int64_t utc_ns,
   if (occupied <= max_points) {
     data.reserve(occupied * 16);
     snap.for_each_brick([&](const mapping::BrickView<3>& b) {
+      if (cancelled()) return;
       for (int i = 0; i < Geometry::kCells; ++i) {
         if (b.cells[i] < options.min_value) continue;
         const mapping::CellKey k = Geometry::cell_at(b.key, i);
@@ -335,6 +342,7 @@ Cloud point_cloud(const mapping::MapSnapshot& snap, std::int64_t utc_ns,
     for (;; ++shift) {
       blocks.clear();
       snap.for_each_brick([&](const mapping::BrickView<3>& b) {
+        if (cancelled()) return;
         for (int i = 0; i < Geometry::kCells; ++i) {
           if (b.cells[i] < options.min_value) continue;
           const mapping::CellKey k = Geometry::cell_at(b.key, i);
@@ -342,6 +350,7 @@ Cloud point_cloud(const mapping::MapSnapshot& snap, std::int64_t utc_ns,
           v = std::max(v, b.cells[i]);
         }
       });
+      if (cancelled()) return cloud;
       if (blocks.size() <= max_points || shift >= 16) break;
     }
     cloud.factor = 1 << shift;
@@ -351,6 +360,7 @@ Cloud point_cloud(const mapping::MapSnapshot& snap, std::int64_t utc_ns,
       emit((k.x + 0.5) * block, (k.y + 0.5) * block, (k.z + 0.5) * block, v);
     }
   }
+  if (cancelled()) return Cloud{};
   const json message = {{"timestamp", timestamp(utc_ns)},
                         {"frame_id", kFrame},
                         {"pose", identity_pose()},
@@ -386,6 +396,27 @@ std::string grid(const mapping::Slice& slice, const mapping::MapParams& params,
                         {"cell_stride", 4},
                         {"fields", {float_field("occupancy", 0)}}};
   return with_data(message, data);
+}
+
+std::string depth_grid(const mapping::MapSnapshot& snap, const mapping::KeyBox& known,
+                       std::optional<double> depth_m, std::int64_t utc_ns, std::uint64_t max_cells,
+                       const std::atomic<bool>* cancel) {
+  mapping::SliceRequest req;
+  req.axis = mapping::SliceAxis::z;
+  req.max_cells = max_cells;
+  req.cancel = cancel;
+  const double res = snap.resolution();
+  const double lo = known.lo.z * res, hi = (known.hi.z + 1) * res;
+  req.position_m = std::clamp(depth_m.value_or(0.5 * (lo + hi)), lo, hi - 0.5 * res);
+  const std::int64_t side =
+      std::max<std::int64_t>(static_cast<std::int64_t>(known.hi.x) - known.lo.x,
+                             static_cast<std::int64_t>(known.hi.y) - known.lo.y) +
+      1;
+  req.factor =
+      static_cast<int>(std::clamp<std::int64_t>((side + kMaxGridSide - 1) / kMaxGridSide, 1, 1024));
+  const auto slice = mapping::extract_slice(snap, req, known);
+  if (!slice) return {};
+  return grid(*slice, snap.params(), utc_ns);
 }
 
 json pose_scene(const PoseSample* pose, std::span<const BeamSample* const> beams,

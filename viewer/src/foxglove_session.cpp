@@ -20,7 +20,6 @@ using nlohmann::json;
 constexpr auto kMinMapInterval = std::chrono::seconds(2);
 constexpr auto kTrackInterval = std::chrono::seconds(1);
 constexpr std::size_t kSceneBeams = 16;
-constexpr int kMaxGridSide = 1024;
 constexpr std::size_t kMaxCloudPoints = 1'000'000;
 // One standard deviation of a GPS position per unit of HDOP (a typical user range error).
 constexpr double kGpsSigmaPerHdop = 3.0;
@@ -254,53 +253,39 @@ void FoxgloveSession::pump_map() {
   boost::asio::io_context& io = state_.io;
   SliceCache& cache = state_.slice_cache;
   const std::atomic<bool>* cancel = state_.work.cancel_flag();
-  const bool queued = state_.work.submit(
-      [weak = weak_from_this(), snap, do_points, do_slice, depth, &io, &cache, cancel] {
-        const std::int64_t t = utc_now_ns();
-        std::string cloud, grid;
-        if (do_points) {
-          foxglove::CloudOptions options;
-          options.max_points = kMaxCloudPoints;
-          cloud = foxglove::point_cloud(*snap, t, options).json;
-        }
-        if (do_slice) {
-          const auto& box = cache.get(*snap);
-          if (box) {
-            mapping::SliceRequest req;
-            req.axis = mapping::SliceAxis::z;
-            req.max_cells = mapping::kMaxServedSliceCells;  // bounded work; stop() cancels
-            req.cancel = cancel;
-            const double res = snap->resolution();
-            const double lo = box->lo.z * res, hi = (box->hi.z + 1) * res;
-            req.position_m = std::clamp(depth.value_or(0.5 * (lo + hi)), lo, hi - 0.5 * res);
-            const std::int64_t side =
-                std::max<std::int64_t>(static_cast<std::int64_t>(box->hi.x) - box->lo.x,
-                                       static_cast<std::int64_t>(box->hi.y) - box->lo.y) +
-                1;
-            req.factor = static_cast<int>(
-                std::clamp<std::int64_t>((side + kMaxGridSide - 1) / kMaxGridSide, 1, 1024));
-            if (auto s = mapping::extract_slice(*snap, req, box)) {
-              grid = foxglove::grid(*s, snap->params(), t);
-            }
-          }
-        }
-        boost::asio::post(
-            io, [weak, t, version = snap->version(), lineage = snap->lineage(),
-                 cloud = std::move(cloud), grid = std::move(grid), do_points, do_slice]() {
-              auto self = weak.lock();
-              if (!self) return;
-              self->map_busy_ = false;
-              const std::size_t pc = channel_index(foxglove::kMapPoints);
-              const std::size_t sc = channel_index(foxglove::kMapSlice);
-              self->map_lineage_sent_ = lineage;
-              if (do_points && !cloud.empty() && self->send_message(pc, t, cloud)) {
-                self->map_version_sent_[pc] = version;
-              }
-              if (do_slice && !grid.empty() && self->send_message(sc, t, grid)) {
-                self->map_version_sent_[sc] = version;
-              }
-            });
-      });
+  const bool queued = state_.work.submit([weak = weak_from_this(), snap, do_points, do_slice, depth,
+                                          &io, &cache, cancel] {
+    const std::int64_t t = utc_now_ns();
+    std::string cloud, grid;
+    if (do_points) {
+      foxglove::CloudOptions options;
+      options.max_points = kMaxCloudPoints;
+      options.cancel = cancel;
+      cloud = foxglove::point_cloud(*snap, t, options).json;
+    }
+    if (do_slice) {
+      // Bounded work (kMaxServedSliceCells); stop() cancels it.
+      if (const auto& box = cache.get(*snap)) {
+        grid = foxglove::depth_grid(*snap, *box, depth, t, mapping::kMaxServedSliceCells, cancel);
+      }
+    }
+    boost::asio::post(io,
+                      [weak, t, version = snap->version(), lineage = snap->lineage(),
+                       cloud = std::move(cloud), grid = std::move(grid), do_points, do_slice]() {
+                        auto self = weak.lock();
+                        if (!self) return;
+                        self->map_busy_ = false;
+                        const std::size_t pc = channel_index(foxglove::kMapPoints);
+                        const std::size_t sc = channel_index(foxglove::kMapSlice);
+                        self->map_lineage_sent_ = lineage;
+                        if (do_points && !cloud.empty() && self->send_message(pc, t, cloud)) {
+                          self->map_version_sent_[pc] = version;
+                        }
+                        if (do_slice && !grid.empty() && self->send_message(sc, t, grid)) {
+                          self->map_version_sent_[sc] = version;
+                        }
+                      });
+  });
   if (!queued) map_busy_ = false;
 }
 

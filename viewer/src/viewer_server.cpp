@@ -170,6 +170,10 @@ std::uint16_t ViewerServer::port() const {
   return state_->http ? state_->http->bound_port() : 0;
 }
 
+std::size_t ViewerServer::connections() const {
+  return state_->http ? state_->http->connections() : 0;
+}
+
 nlohmann::json ViewerServer::status() const {
   const State& s = *state_;
   std::size_t pages = 0, fox = 0;

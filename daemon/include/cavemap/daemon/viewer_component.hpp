@@ -14,6 +14,7 @@
 #include <memory>
 #include <optional>
 
+#include <spdlog/logger.h>
 #include <boost/asio/steady_timer.hpp>
 #include <nlohmann/json.hpp>
 
@@ -62,6 +63,7 @@ class ViewerComponent final : public Component {
   AppContext& context_;
   MapWorker* map_;
   AcquisitionLog& log_;
+  std::shared_ptr<spdlog::logger> journal_;
   viewer::LiveModel live_;
   std::unique_ptr<viewer::ViewerServer> server_;
   std::optional<drivers::Bus::SubscriptionId> subscription_;

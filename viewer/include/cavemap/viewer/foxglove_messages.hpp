@@ -7,7 +7,9 @@
 // bytes fields are base64, as the JSON encoding requires.
 
 #include <array>
+#include <atomic>
 #include <cstdint>
+#include <optional>
 #include <span>
 #include <string>
 #include <string_view>
@@ -50,9 +52,11 @@ inline constexpr Topic kGpsLocation{"/gps/location", kLocationFix, "the boat's G
 struct CloudOptions {
   std::size_t max_points = 1'000'000;
   std::uint8_t min_value = mapping::kUnknownCell + 1;  // p > 0.5
+  // Raised (by a stopping work thread), the build gives up and returns no message.
+  const std::atomic<bool>* cancel = nullptr;
 };
 struct Cloud {
-  std::string json;  // the foxglove.PointCloud message
+  std::string json;  // the foxglove.PointCloud message; empty when cancelled
   std::size_t points = 0;
   int factor = 1;  // 1: one point per occupied cell; k: one per k × k × k block, its strongest
 };
@@ -64,6 +68,16 @@ struct Cloud {
 // A z slice as a grid of `occupancy` (float32 probability, NaN where unknown).
 [[nodiscard]] std::string grid(const mapping::Slice& slice, const mapping::MapParams& params,
                                std::int64_t utc_ns);
+
+// Blocks a side a plan grid is coarsened to at most, so a wide map stays a small message.
+inline constexpr int kMaxGridSide = 1024;
+// The plan slice of the map's known box `known` at the ROV's depth (the box's middle without
+// one), coarsened to at most kMaxGridSide a side: what a viewer of the live map or of a
+// recorded dive shows beside the cloud. Empty when the plane holds more than max_cells cells
+// or `cancel` is raised.
+[[nodiscard]] std::string depth_grid(const mapping::MapSnapshot& snap, const mapping::KeyBox& known,
+                                     std::optional<double> depth_m, std::int64_t utc_ns,
+                                     std::uint64_t max_cells, const std::atomic<bool>* cancel);
 
 // The ROV body, its heading arrow and the fan of the recent beams.
 [[nodiscard]] nlohmann::json pose_scene(const PoseSample* pose,

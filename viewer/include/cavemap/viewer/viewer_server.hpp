@@ -51,6 +51,8 @@ class ViewerServer {
   void stop();
 
   [[nodiscard]] std::uint16_t port() const;
+  // Open HTTP and WebSocket connections, pages and Foxglove clients alike.
+  [[nodiscard]] std::size_t connections() const;
   // The viewer's figures for STATUS: connections, pages, Foxglove clients, bytes, drops.
   [[nodiscard]] nlohmann::json status() const;
 
