@@ -114,19 +114,7 @@ std::uint64_t item_bytes(const LogItem& item) {
 }
 
 std::string_view to_string(LogState s) {
-  switch (s) {
-    case LogState::starting:
-      return "starting";
-    case LogState::recording:
-      return "recording";
-    case LogState::paused:
-      return "paused";
-    case LogState::fault:
-      return "fault";
-    case LogState::stopped:
-      return "stopped";
-  }
-  return "unknown";
+  return kLogStateNames.name(s);
 }
 
 LogFileWriter::LogFileWriter(LogFileOptions options, std::shared_ptr<spdlog::logger> log)

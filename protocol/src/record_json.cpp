@@ -235,21 +235,7 @@ const char* record_type_name(const Record& record) {
 }
 
 std::string_view to_string(DeviceState s) {
-  switch (s) {
-    case DeviceState::absent:
-      return "absent";
-    case DeviceState::opening:
-      return "opening";
-    case DeviceState::handshaking:
-      return "handshaking";
-    case DeviceState::streaming:
-      return "streaming";
-    case DeviceState::silent:
-      return "silent";
-    case DeviceState::error:
-      return "error";
-  }
-  return "unknown";
+  return kDeviceStateNames.name(s);
 }
 
 }  // namespace cavemap::protocol

@@ -26,6 +26,8 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <cstddef>
+#include <cstdint>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -44,6 +46,7 @@
 #include "cavemap/mapping/placed_ray_codec.hpp"
 #include "cavemap/mapping/wall_fill.hpp"
 #include "cavemap/protocol/common/config_reader.hpp"
+#include "cavemap/protocol/common/enum_names.hpp"
 #include "cavemap/protocol/seanet/message.hpp"
 #include "cavemap/sim/world/map_accuracy.hpp"
 #include "cavemap/sim/world/survey_run.hpp"
@@ -298,18 +301,16 @@ struct ModelRun {
   std::size_t bytes = 0;
 };
 
-enum class Model { slice, fan, fan_refined };
+enum class Model : std::uint8_t { slice, fan, fan_refined, count_ };
+constexpr EnumNames<Model, 3> kModelNames{{{
+    {Model::slice, "slice"},
+    {Model::fan, "fan"},
+    {Model::fan_refined, "fan --refine"},
+}}};
+static_assert(kModelNames.names_each_value_once(static_cast<std::size_t>(Model::count_)));
 
 std::string_view name_of(Model m) {
-  switch (m) {
-    case Model::slice:
-      return "slice";
-    case Model::fan:
-      return "fan";
-    case Model::fan_refined:
-      return "fan --refine";
-  }
-  return "?";
+  return kModelNames.name(m);
 }
 
 ModelRun run_model(Model model, const Rendered& in, const sw::TruthSurface& truth, bool fill) {

@@ -3,8 +3,10 @@
 #include <set>
 #include <string_view>
 
+#include "cavemap/protocol/acqlog/channel_layout.hpp"
 #include "cavemap/protocol/common/config_reader.hpp"
 #include "cavemap/protocol/common/enum_names.hpp"
+#include "cavemap/protocol/records/device.hpp"
 #include "cavemap/protocol/records/sonar.hpp"
 #include "cavemap/protocol/seanet/message.hpp"
 
@@ -52,6 +54,12 @@ TEST(EnumNames, TheProtocolsTablesRoundTrip) {
   expect_round_trip(protocol::seanet::kNibbleOrderNames);
   EXPECT_EQ(protocol::to_string(protocol::SonarOrientation::vertical_fore_aft),
             "vertical_fore_aft");
+  expect_round_trip(protocol::kDeviceStateNames);
+  expect_round_trip(protocol::acqlog::kRawDirectionNames);
+  // As STATUS, the device events' JSON and the raw channels' topics spell them.
+  EXPECT_EQ(protocol::to_string(protocol::DeviceState::handshaking), "handshaking");
+  EXPECT_EQ(protocol::to_string(protocol::DeviceState::error), "error");
+  EXPECT_EQ(protocol::acqlog::raw_topic("sonar", protocol::acqlog::RawDirection::tx), "/sonar/tx");
 }
 
 TEST(EnumNames, AConfigurationReadsANameAndRefusesOthersNamingThemAll) {

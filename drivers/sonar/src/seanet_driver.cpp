@@ -28,21 +28,7 @@ std::int64_t ns_of(milliseconds ms) {
 }  // namespace
 
 std::string_view phase_name(SeanetPhase p) {
-  switch (p) {
-    case SeanetPhase::listening:
-      return "listening";
-    case SeanetPhase::rebooting:
-      return "rebooting";
-    case SeanetPhase::version:
-      return "version";
-    case SeanetPhase::bbuser:
-      return "bbuser";
-    case SeanetPhase::configuring:
-      return "configuring";
-    case SeanetPhase::scanning:
-      return "scanning";
-  }
-  return "unknown";
+  return kSeanetPhaseNames.name(p);
 }
 
 // The session owns the decoder it makes; the driver keeps a share to read its counters.
@@ -264,6 +250,7 @@ void SeanetDriver::on_timer(int id, DriverContext& ctx) {
       }
       break;
     case SeanetPhase::scanning:
+    case SeanetPhase::count_:
       break;
   }
 }
@@ -337,6 +324,8 @@ void SeanetDriver::on_alive(const SonarAlive& a, DriverContext& ctx) {
         plan_.reset();
         enter_rebooting(ctx, false);
       }
+      break;
+    case SeanetPhase::count_:
       break;
   }
 }

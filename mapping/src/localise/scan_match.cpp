@@ -197,19 +197,7 @@ Eigen2 eigen2(double xx, double xy, double yy) {
 }  // namespace
 
 std::string_view to_string(ScanMatchStatus s) {
-  switch (s) {
-    case ScanMatchStatus::matched:
-      return "matched";
-    case ScanMatchStatus::too_few_points:
-      return "too few returns";
-    case ScanMatchStatus::field_too_large:
-      return "scan too large to match";
-    case ScanMatchStatus::no_overlap:
-      return "no overlap with the map";
-    case ScanMatchStatus::unconstrained:
-      return "unconstrained";
-  }
-  return "?";
+  return kScanMatchStatusNames.name(s);
 }
 
 Vec3 apply_scan_correction(Vec3 point, Vec3 pivot, const ScanMatchResult& r) {

@@ -801,21 +801,7 @@ std::array<ChannelStatus, 9> PoseEstimator::channels() const {
 }
 
 std::string_view to_string(HeadingSource s) {
-  switch (s) {
-    case HeadingSource::none:
-      return "none";
-    case HeadingSource::true_heading:
-      return "true";
-    case HeadingSource::magnetic:
-      return "magnetic";
-    case HeadingSource::magnetic_unknown_declination:
-      return "magnetic_unknown_declination";
-    case HeadingSource::course_over_ground:
-      return "course_over_ground";
-    case HeadingSource::configured:
-      return "configured";
-  }
-  return "?";
+  return kHeadingSourceNames.name(s);
 }
 
 std::string_view to_string(UnknownReason r) {

@@ -3,7 +3,7 @@
 namespace cavemap::protocol::acqlog {
 
 std::string_view to_string(RawDirection d) {
-  return d == RawDirection::rx ? "rx" : "tx";
+  return kRawDirectionNames.name(d);
 }
 
 std::string raw_topic(std::string_view device, RawDirection direction) {
@@ -44,13 +44,9 @@ std::optional<RawChannelInfo> raw_channel_info(const mcap::Channel& channel) {
     if (info.device.empty()) info.device = t.substr(1, slash - 1);
     if (direction.empty()) direction = t.substr(slash + 1);
   }
-  if (direction == "rx") {
-    info.direction = RawDirection::rx;
-  } else if (direction == "tx") {
-    info.direction = RawDirection::tx;
-  } else {
-    return std::nullopt;
-  }
+  const std::optional<RawDirection> parsed = kRawDirectionNames.value(direction);
+  if (!parsed) return std::nullopt;
+  info.direction = *parsed;
   info.driver = get(kMetaDriver);
   info.link = get(kMetaLink);
   return info;

@@ -22,6 +22,7 @@
 
 #include "cavemap/drivers/raw_sink.hpp"
 #include "cavemap/protocol/acqlog/mcap_writer.hpp"
+#include "cavemap/protocol/common/enum_names.hpp"
 #include "cavemap/protocol/records.hpp"
 
 namespace cavemap::daemon {
@@ -84,7 +85,15 @@ struct LogFileOptions {
   std::chrono::seconds outage_reminder{60};
 };
 
-enum class LogState { starting, recording, paused, fault, stopped };
+enum class LogState : std::uint8_t { starting, recording, paused, fault, stopped, count_ };
+inline constexpr EnumNames<LogState, 5> kLogStateNames{{{
+    {LogState::starting, "starting"},
+    {LogState::recording, "recording"},
+    {LogState::paused, "paused"},
+    {LogState::fault, "fault"},
+    {LogState::stopped, "stopped"},
+}}};
+static_assert(kLogStateNames.names_each_value_once(static_cast<std::size_t>(LogState::count_)));
 [[nodiscard]] std::string_view to_string(LogState s);
 
 struct LogFileSnapshot {

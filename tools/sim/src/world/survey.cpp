@@ -47,29 +47,7 @@ double unit_process(std::uint64_t key, double t, double period_a, double period_
 }  // namespace
 
 std::string_view to_string(SurveyPhase p) {
-  switch (p) {
-    case SurveyPhase::surface:
-      return "surface";
-    case SurveyPhase::remount:
-      return "remount";
-    case SurveyPhase::descend:
-      return "descend";
-    case SurveyPhase::ascend:
-      return "ascend";
-    case SurveyPhase::transit:
-      return "transit";
-    case SurveyPhase::turn:
-      return "turn";
-    case SurveyPhase::land:
-      return "land";
-    case SurveyPhase::lift:
-      return "lift";
-    case SurveyPhase::settle:
-      return "settle";
-    case SurveyPhase::scan:
-      return "scan";
-  }
-  return "unknown";
+  return kSurveyPhaseNames.name(p);
 }
 
 // ---- Builder ----

@@ -36,21 +36,7 @@ constexpr double kLeafSlope = 1.5;
 }  // namespace
 
 std::string_view to_string(Material m) {
-  switch (m) {
-    case Material::tile:
-      return "tile";
-    case Material::rock:
-      return "rock";
-    case Material::rubble:
-      return "rubble";
-    case Material::sand:
-      return "sand";
-    case Material::water_surface_calm:
-      return "water_surface_calm";
-    case Material::water_surface_rough:
-      return "water_surface_rough";
-  }
-  return "unknown";
+  return kMaterialNames.name(m);
 }
 
 double World::wall_distance(Vec3 p) const {

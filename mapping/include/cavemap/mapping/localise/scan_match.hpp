@@ -24,6 +24,7 @@
 
 #include "cavemap/mapping/octree_map.hpp"
 #include "cavemap/mapping/vec3.hpp"
+#include "cavemap/protocol/common/enum_names.hpp"
 
 namespace cavemap::mapping::localise {
 
@@ -66,7 +67,18 @@ enum class ScanMatchStatus : std::uint8_t {
   field_too_large,
   no_overlap,     // the best pose explains fewer than min_overlap of the points
   unconstrained,  // the score is flat in every direction: nothing is corrected
+  count_,
 };
+// In words, for the localiser's reports (not read back).
+inline constexpr EnumNames<ScanMatchStatus, 5> kScanMatchStatusNames{{{
+    {ScanMatchStatus::matched, "matched"},
+    {ScanMatchStatus::too_few_points, "too few returns"},
+    {ScanMatchStatus::field_too_large, "scan too large to match"},
+    {ScanMatchStatus::no_overlap, "no overlap with the map"},
+    {ScanMatchStatus::unconstrained, "unconstrained"},
+}}};
+static_assert(
+    kScanMatchStatusNames.names_each_value_once(static_cast<std::size_t>(ScanMatchStatus::count_)));
 [[nodiscard]] std::string_view to_string(ScanMatchStatus s);
 
 struct ScanMatchResult {

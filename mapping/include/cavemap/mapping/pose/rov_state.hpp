@@ -17,7 +17,18 @@ enum class HeadingSource : std::uint8_t {
   magnetic_unknown_declination,  // a compass, declination taken as 0 (and sigma widened)
   course_over_ground,
   configured,
+  count_,
 };
+inline constexpr EnumNames<HeadingSource, 6> kHeadingSourceNames{{{
+    {HeadingSource::none, "none"},
+    {HeadingSource::true_heading, "true"},
+    {HeadingSource::magnetic, "magnetic"},
+    {HeadingSource::magnetic_unknown_declination, "magnetic_unknown_declination"},
+    {HeadingSource::course_over_ground, "course_over_ground"},
+    {HeadingSource::configured, "configured"},
+}}};
+static_assert(
+    kHeadingSourceNames.names_each_value_once(static_cast<std::size_t>(HeadingSource::count_)));
 [[nodiscard]] std::string_view to_string(HeadingSource s);
 
 struct RovState {

@@ -30,10 +30,16 @@
 #include <string_view>
 
 #include "cavemap/protocol/acqlog/mcap_format.hpp"
+#include "cavemap/protocol/common/enum_names.hpp"
 
 namespace cavemap::protocol::acqlog {
 
 enum class RawDirection : std::uint8_t { rx, tx };
+// As a raw channel's topic and "direction" metadata spell it (written and read back).
+inline constexpr EnumNames<RawDirection, 2> kRawDirectionNames{{{
+    {RawDirection::rx, "rx"},
+    {RawDirection::tx, "tx"},
+}}};
 
 inline constexpr std::string_view kRawEncoding = "application/octet-stream";
 inline constexpr std::string_view kJsonEncoding = "json";

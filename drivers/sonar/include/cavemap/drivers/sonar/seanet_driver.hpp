@@ -14,12 +14,15 @@
 // (a replayed log streams data whatever the daemon sends); only the loop's bookkeeping ignores it.
 
 #include <chrono>
+#include <cstddef>
+#include <cstdint>
 #include <memory>
 #include <optional>
 #include <string_view>
 
 #include "cavemap/drivers/device_config.hpp"
 #include "cavemap/drivers/device_driver.hpp"
+#include "cavemap/protocol/common/enum_names.hpp"
 #include "cavemap/protocol/seanet/decoder.hpp"
 #include "cavemap/protocol/seanet/head_params.hpp"
 
@@ -55,7 +58,25 @@ struct SeanetOptions {
   SeanetTimeouts timeouts;
 };
 
-enum class SeanetPhase { listening, rebooting, version, bbuser, configuring, scanning };
+enum class SeanetPhase : std::uint8_t {
+  listening,
+  rebooting,
+  version,
+  bbuser,
+  configuring,
+  scanning,
+  count_,
+};
+inline constexpr EnumNames<SeanetPhase, 6> kSeanetPhaseNames{{{
+    {SeanetPhase::listening, "listening"},
+    {SeanetPhase::rebooting, "rebooting"},
+    {SeanetPhase::version, "version"},
+    {SeanetPhase::bbuser, "bbuser"},
+    {SeanetPhase::configuring, "configuring"},
+    {SeanetPhase::scanning, "scanning"},
+}}};
+static_assert(
+    kSeanetPhaseNames.names_each_value_once(static_cast<std::size_t>(SeanetPhase::count_)));
 [[nodiscard]] std::string_view phase_name(SeanetPhase phase);
 
 class SeanetDriver final : public DeviceDriver {

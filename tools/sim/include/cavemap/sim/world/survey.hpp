@@ -16,6 +16,7 @@
 //
 // Everything is deterministic for the seed; `at(t)` is a pure function of t.
 
+#include <cstddef>
 #include <cstdint>
 #include <memory>
 #include <optional>
@@ -24,6 +25,7 @@
 #include <vector>
 
 #include "cavemap/mapping/head_geometry.hpp"
+#include "cavemap/protocol/common/enum_names.hpp"
 #include "cavemap/protocol/records/sonar.hpp"
 #include "cavemap/sim/world/world.hpp"
 
@@ -43,7 +45,22 @@ enum class SurveyPhase : std::uint8_t {
   lift,     // lifting off it
   settle,   // still, at a station, before scanning
   scan,     // still (landed) or hovering, at a station: the head sweeps
+  count_,
 };
+inline constexpr EnumNames<SurveyPhase, 10> kSurveyPhaseNames{{{
+    {SurveyPhase::surface, "surface"},
+    {SurveyPhase::remount, "remount"},
+    {SurveyPhase::descend, "descend"},
+    {SurveyPhase::ascend, "ascend"},
+    {SurveyPhase::transit, "transit"},
+    {SurveyPhase::turn, "turn"},
+    {SurveyPhase::land, "land"},
+    {SurveyPhase::lift, "lift"},
+    {SurveyPhase::settle, "settle"},
+    {SurveyPhase::scan, "scan"},
+}}};
+static_assert(
+    kSurveyPhaseNames.names_each_value_once(static_cast<std::size_t>(SurveyPhase::count_)));
 [[nodiscard]] std::string_view to_string(SurveyPhase p);
 
 struct Station {

@@ -15,12 +15,14 @@
 // the water surface (a reflector the sonar sees, but not a wall). `wall_signed_distance` knows
 // only the walls; `water_distance` adds the water surface.
 
+#include <cstddef>
 #include <cstdint>
 #include <optional>
 #include <string_view>
 #include <vector>
 
 #include "cavemap/mapping/vec3.hpp"
+#include "cavemap/protocol/common/enum_names.hpp"
 
 namespace cavemap::sim::world {
 
@@ -34,8 +36,18 @@ enum class Material : std::uint8_t {
   sand,                 // the open seabed outside the cave
   water_surface_calm,   // the pool's surface: an almost perfect mirror
   water_surface_rough,  // the sea's surface with swell: a weaker, blurred mirror
+  count_,
 };
-inline constexpr std::size_t kMaterialCount = 6;
+inline constexpr std::size_t kMaterialCount = static_cast<std::size_t>(Material::count_);
+inline constexpr EnumNames<Material, kMaterialCount> kMaterialNames{{{
+    {Material::tile, "tile"},
+    {Material::rock, "rock"},
+    {Material::rubble, "rubble"},
+    {Material::sand, "sand"},
+    {Material::water_surface_calm, "water_surface_calm"},
+    {Material::water_surface_rough, "water_surface_rough"},
+}}};
+static_assert(kMaterialNames.names_each_value_once(kMaterialCount));
 [[nodiscard]] std::string_view to_string(Material m);
 [[nodiscard]] constexpr bool is_water_surface(Material m) {
   return m == Material::water_surface_calm || m == Material::water_surface_rough;
