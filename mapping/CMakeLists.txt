@@ -51,3 +51,11 @@ target_include_directories(cavemap_mapping PUBLIC
 target_link_libraries(cavemap_mapping PUBLIC cavemap::protocol PRIVATE PkgConfig::GEOGRAPHICLIB)
 target_link_libraries(cavemap_mapping PRIVATE ZLIB::ZLIB)  # map file checksums and deflate
 cavemap_target_defaults(cavemap_mapping)
+if(CAVEMAP_SANITIZE AND CMAKE_BUILD_TYPE STREQUAL "Debug")
+  # The map's integration is what the daemon's map worker spends its time on. Unoptimised under
+  # the sanitizers it took about 10 ms a ray with the fan model and fell seconds behind the
+  # simulated sonar, so the e2e tests measured a daemon that cannot keep up. -O1, still
+  # instrumented, as AddressSanitizer's documentation advises; the rest of the tree stays -O0,
+  # which compiles in about half the time (docs/testing.md, "Sanitizers").
+  target_compile_options(cavemap_mapping PRIVATE -O1 -fno-optimize-sibling-calls)
+endif()
