@@ -164,6 +164,7 @@ void MapWorker::run() {
     std::lock_guard lock(mutex_);
     stats_.state = "stopped";
   }
+  // `cavemap demo` takes a run's totals from this line (tools/src/cmd_demo.cpp): keep its form.
   log_->info("map stopped at version {}, {} rays integrated, {} dropped", builder_->map().version(),
              stats().rays_integrated, stats().rays_dropped);
 }

@@ -202,6 +202,7 @@ void PoseComponent::stop() {
   const std::size_t waiting = pipeline_.pending();
   pipeline_.flush();
   const pose::RayCounters& rays = pipeline_.rays();
+  // `cavemap demo` takes a run's totals from this line (tools/src/cmd_demo.cpp): keep its form.
   log::get("pose")->info("stopped: {} pings, {} rays placed, {} unknown ({} placed at shutdown)",
                          rays.pings, rays.placed, rays.unknown_total(), waiting);
 }

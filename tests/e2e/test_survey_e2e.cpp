@@ -203,6 +203,12 @@ TEST_F(SurveyE2e, EveryDeviceStreamedAndTheOutputsAreWritten) {
   EXPECT_EQ(s["daemon_starts"], 2) << "one start per sonar mounting";
   EXPECT_GT(s["rays"]["integrated"].get<std::uint64_t>(), 1000u);
   EXPECT_EQ(s["rays"]["dropped"].get<std::uint64_t>(), 0u);
+  // Every ray the pose estimator placed reached the map, those placed and integrated while the
+  // daemon stopped included (the summary's totals are each run's last words).
+  EXPECT_EQ(
+      s["rays"]["integrated"].get<std::uint64_t>() + s["rays"]["dropped"].get<std::uint64_t>(),
+      s["rays"]["placed"].get<std::uint64_t>())
+      << s["rays"].dump();
   EXPECT_EQ(log_files(out() / "logs").size(), 2u) << "one acquisition log per daemon start";
   for (const char* f : {"map.ply", "map.bt", "slice-z.png", "slice-x.png", "slice-y.png",
                         "fill.cvm", "map-filled.cvm", "map-filled.ply"}) {

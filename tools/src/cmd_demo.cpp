@@ -14,6 +14,7 @@
 #include <algorithm>
 #include <array>
 #include <atomic>
+#include <cstdint>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -21,6 +22,7 @@
 #include <iterator>
 #include <memory>
 #include <optional>
+#include <string>
 #include <thread>
 
 #include <fmt/format.h>
@@ -94,6 +96,9 @@ class Daemon {
   // "Which port"): nothing else can take it between our choosing and its binding.
   void start(const fs::path& config) {
     sim::forget_api_port(state_dir_);
+    std::error_code ec;
+    const auto size = fs::file_size(output_, ec);
+    journal_start_ = ec ? 0 : size;  // the journal is appended to, run after run
     auto child = sim::ChildProcess::spawn({program_.string(), "--config", config.string(),
                                            "--state-dir", state_dir_.string(), "--api-port", "0"},
                                           {}, output_);
@@ -138,6 +143,7 @@ class Daemon {
     const auto rc = child_->wait_for(30s);
     if (!rc) throw CommandError("cavemapd did not stop within 30 s of SIGTERM");
     child_.reset();
+    take_final_counts(last_status_);
     finished_runs_.push_back(last_status_);
     return *rc;
   }
@@ -149,6 +155,34 @@ class Daemon {
   [[nodiscard]] int starts() const { return starts_; }
 
  private:
+  // The last STATUS is read before SIGTERM; on its way out the pose estimator places the pings
+  // still waiting for telemetry and the map integrates what is still queued. Their last lines in
+  // this run's part of the journal (pose_component.cpp, map_worker.cpp) give the run's totals.
+  void take_final_counts(nlohmann::json& status) const {
+    std::ifstream in(output_);
+    in.seekg(static_cast<std::streamoff>(journal_start_));
+    for (std::string line; std::getline(in, line);) {
+      unsigned long long placed = 0, unknown = 0, integrated = 0, dropped = 0;
+      if (const auto at = line.find("[pose] stopped: ");
+          at != std::string::npos &&
+          std::sscanf(line.c_str() + at,
+                      "[pose] stopped: %*u pings, %llu rays placed, %llu unknown", &placed,
+                      &unknown) == 2) {
+        status["pose"]["rays"]["placed"] = placed;
+        status["pose"]["rays"]["unknown"] = unknown;
+      }
+      if (const auto at = line.find("map stopped at version ");
+          at != std::string::npos &&
+          std::sscanf(line.c_str() + at,
+                      "map stopped at version %*u, %llu rays integrated, %llu dropped", &integrated,
+                      &dropped) == 2) {
+        status["map"]["rays"]["integrated"] = integrated;
+        status["map"]["rays"]["dropped"] = dropped;
+      }
+    }
+  }
+
+  std::uintmax_t journal_start_ = 0;
   fs::path program_, state_dir_, output_;
   unsigned port_ = 0;
   std::optional<sim::ChildProcess> child_;
