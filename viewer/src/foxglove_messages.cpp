@@ -295,7 +295,9 @@ Cloud point_cloud(const mapping::MapSnapshot& snap, std::int64_t utc_ns,
   using Geometry = mapping::MapSnapshot::Geometry;
   const double res = snap.resolution();
   const mapping::LogOddsScale& scale = snap.scale();
-  // Checked once a brick: a stopping thread waits for at most one brick's work.
+  // Checked once a brick (a raised flag makes every later brick a no-op, so a coarsening pass
+  // then finds no blocks and ends) and once before the message is written: a stopping thread
+  // waits for at most one brick's work.
   const auto cancelled = [&] {
     return options.cancel != nullptr && options.cancel->load(std::memory_order_relaxed);
   };
@@ -305,7 +307,6 @@ Cloud point_cloud(const mapping::MapSnapshot& snap, std::int64_t utc_ns,
     for (int i = 0; i < Geometry::kCells; ++i) occupied += b.cells[i] >= options.min_value ? 1 : 0;
   });
   Cloud cloud;
-  if (cancelled()) return cloud;
   std::vector<std::uint8_t> data;
   const auto emit = [&](double x, double y, double z, std::uint8_t value) {
     put_float(data, x);
@@ -350,7 +351,6 @@ Cloud point_cloud(const mapping::MapSnapshot& snap, std::int64_t utc_ns,
           v = std::max(v, b.cells[i]);
         }
       });
-      if (cancelled()) return cloud;
       if (blocks.size() <= max_points || shift >= 16) break;
     }
     cloud.factor = 1 << shift;
