@@ -23,6 +23,7 @@ add_library(cavemap_mapping
   src/sonar_model.cpp
   src/head_geometry.cpp
   src/echo_detector.cpp
+  src/ping_reader.cpp
   src/fan_model.cpp
   src/dense_array_map.cpp
   src/map_builder.cpp

@@ -23,7 +23,10 @@ RayRoad::RayRoad(AppContext& context, MapWorker* map, AcquisitionLog& log,
       fixed_source_(std::move(fixed_source)),
       logger_(log::get("map")) {
   const mapping::BeamModelParams& beam = context.config.map.beam;
-  if (beam.shape == mapping::BeamShape::fan) detector_.emplace(beam.fan.detection);
+  if (beam.shape == mapping::BeamShape::fan) {
+    reader_.emplace(beam.fan.detection, mapping::WallSlopeParams{beam.fan.slope_max_incidence_deg,
+                                                                 beam.fan.slope_max_gap_s});
+  }
 }
 
 RayRoad::~RayRoad() {
@@ -54,9 +57,7 @@ void RayRoad::stop() {
 }
 
 void RayRoad::on_ray(mapping::PlacedRay ray) {
-  if (detector_ && !ray.reading) {
-    ray.reading = detector_->read(ray.intensities, ray.bin_length_m);
-  }
+  if (reader_ && !ray.reading) ray.reading = reader_->read(ray);
   ++rays_;
   if (ray.reading) {
     if (ray.reading->learning) ++learning_;
@@ -83,12 +84,13 @@ std::optional<nlohmann::json> RayRoad::status() const {
   nlohmann::json j = {{"placement", fixed_source_ ? "fixed_pose" : "pose"},
                       {"rays", rays_},
                       {"rejected", rejected_}};
-  if (detector_) {
-    j["reading"] = {{"with_return", with_return_},
-                    {"learning", learning_},
-                    {"blocked_in_near_field", blocked_},
-                    {"near_field_m",
-                     detector_->near_field_bins() * (rays_ > 0 ? detector_->bin_length_m() : 0.0)}};
+  if (reader_) {
+    const mapping::EchoDetector& detector = reader_->detector();
+    j["reading"] = {
+        {"with_return", with_return_},
+        {"learning", learning_},
+        {"blocked_in_near_field", blocked_},
+        {"near_field_m", detector.near_field_bins() * (rays_ > 0 ? detector.bin_length_m() : 0.0)}};
   }
   return j;
 }

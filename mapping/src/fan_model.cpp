@@ -15,7 +15,6 @@
 namespace cavemap::mapping {
 namespace {
 
-constexpr double kRadPerDegree = std::numbers::pi / 180.0;
 constexpr int kPatternLevels = 16;
 constexpr std::size_t kBrickSlots = 8192;  // open addressing; a ping touches a few hundred
 constexpr double kInf = std::numeric_limits<double>::infinity();
@@ -160,6 +159,13 @@ std::string validate(const FanParams& p) {
   if (!(p.second_return_weight >= 0.0 && p.second_return_weight <= 1.0)) {
     return fmt::format("fan second_return_weight {} is not in 0..1", p.second_return_weight);
   }
+  if (!(p.slope_max_incidence_deg >= 0.0 && p.slope_max_incidence_deg < 90.0)) {
+    return fmt::format("fan slope_max_incidence_deg {} is not in [0, 90)",
+                       p.slope_max_incidence_deg);
+  }
+  if (!(p.slope_max_gap_s >= 0.0 && p.slope_max_gap_s <= 60.0)) {
+    return fmt::format("fan slope_max_gap_s {} is not in 0..60", p.slope_max_gap_s);
+  }
   if (!(p.max_range_m >= 0.0 && std::isfinite(p.max_range_m))) {
     return fmt::format("fan max range {} m is not a distance", p.max_range_m);
   }
@@ -167,7 +173,10 @@ std::string validate(const FanParams& p) {
 }
 
 FanModel::FanModel(FanParams params, LogOddsScale scale, double resolution_m)
-    : params_(params), scale_(scale), resolution_(resolution_m), detector_(params.detection) {
+    : params_(params),
+      scale_(scale),
+      resolution_(resolution_m),
+      reader_(params.detection, {params.slope_max_incidence_deg, params.slope_max_gap_s}) {
   if (const std::string why = validate(params_); !why.empty()) throw std::invalid_argument(why);
   if (!(resolution_m > 0.0 && std::isfinite(resolution_m))) {
     throw std::invalid_argument(fmt::format("resolution {} m is not positive", resolution_m));
@@ -200,6 +209,8 @@ struct FanModel::Geometry {
   double r_second1 = kInf;
   double r_end = 0.0;  // where tracing stops
   double surface_z = kInf;
+  double slope = 0.0;  // the first arc's range changes by slope * theta across the beam
+  double free_along_slope = -kInf;  // free space at theta up to free_along_slope + slope * theta
 };
 
 FanModel::ScratchBrick& FanModel::scratch_for(CellKey k) {
@@ -297,7 +308,9 @@ std::uint32_t FanModel::trace(const Geometry& g, CellReader& reader) {
   // from the head itself (the near field carries no evidence, but a known wall there still stops
   // the beam). Directions outside the free band only look for known walls, at a quarter of the
   // angular resolution.
-  const double reach = std::min(g.r_end, std::isfinite(g.r_second0) ? g.r_second0 : g.r_arc0);
+  const double reach_axis = std::isfinite(g.r_second0) ? g.r_second0 : g.r_arc0;
+  const double free_far = g.free_along_slope + std::abs(g.slope) * half_a;
+  const double reach = std::min(g.r_end, std::max(reach_axis, free_far));
   // Octaves counted back from the far end, [reach/2, reach), [reach/4, reach/2), ...: an octave
   // traced every 2^k-th direction ends at reach/2^k, where those directions are as far apart as
   // the finest ones at the reach (0.9 cells), so no cell falls between two of them.
@@ -342,6 +355,7 @@ std::uint32_t FanModel::trace(const Geometry& g, CellReader& reader) {
           double& blocked = blocked_at(cb, ca);
           if (blocked <= r0) continue;
           const double theta = theta_of(ca);
+          const double free_end = std::max(r_free_end, g.free_along_slope + g.slope * theta);
           const int level = std::clamp(
               static_cast<int>(std::lround(pattern_b * two_way(theta, wa) * kPatternLevels)), 1,
               kPatternLevels);
@@ -362,7 +376,7 @@ std::uint32_t FanModel::trace(const Geometry& g, CellReader& reader) {
               blocked = t_in;  // a wall the map is sure of: not carved, nothing behind it
               return false;
             }
-            if (free_here && t_in >= r_near && t_out <= r_free_end) {
+            if (free_here && t_in >= r_near && t_out <= free_end) {
               if (scratch == nullptr) scratch = &brick_of_cell(key);
               scratch->touch(index, level);
             }
@@ -397,13 +411,15 @@ std::uint32_t FanModel::trace(const Geometry& g, CellReader& reader) {
     return read(key) < kUnknownCell;
   };
   // An arc: every fine direction within the occupied in-plane band that reaches it.
-  const auto arc_over = [&](double r0, double r1, std::vector<ArcCell>& out) {
-    if (!(r0 < g.r_end)) return;
+  const auto arc_over = [&](double r0_axis, double r1_axis, double slope,
+                            std::vector<ArcCell>& out) {
+    if (!(r0_axis < g.r_end)) return;
     for (int cb = 0; cb < nb; ++cb) {
       const double psi = psi_of(cb);
       const double pattern_b = two_way(psi, wb);
       for (int ca = 0; ca < na; ++ca) {
         const double theta = theta_of(ca);
+        const double r0 = r0_axis + slope * theta, r1 = r1_axis + slope * theta;
         if (std::abs(theta) > occupied_half_a || blocked_at(cb, ca) <= r0) continue;
         auto density = static_cast<float>(pattern_b * two_way(theta, wa));
         const Vec3 dir = direction(theta, psi);
@@ -420,8 +436,8 @@ std::uint32_t FanModel::trace(const Geometry& g, CellReader& reader) {
       }
     }
   };
-  arc_over(g.r_arc0, g.r_arc1, arc_);
-  arc_over(g.r_second0, g.r_second1, second_arc_);
+  arc_over(g.r_arc0, g.r_arc1, g.slope, arc_);
+  arc_over(g.r_second0, g.r_second1, 0.0, second_arc_);
   return sub_rays;
 }
 
@@ -480,8 +496,8 @@ bool FanModel::plan(const PlacedRay& ray, const void* map, Reader read, FanPingS
   const double max_range = ray.bin_length_m * static_cast<double>(ray.intensities.size());
   if (max_range > 1000.0 || norm(ray.origin) > 1e6) return false;
 
-  const PingReading reading =
-      ray.reading ? *ray.reading : detector_.read(ray.intensities, ray.bin_length_m);
+  const PingReading reading = ray.reading ? *ray.reading : reader_.read(ray);
+  last_slope_ = 0.0;
   if (reading.learning || reading.blocked_in_near_field) return false;
 
   Geometry g;
@@ -502,7 +518,14 @@ bool FanModel::plan(const PlacedRay& ray, const void* map, Reader read, FanPingS
     g.r_arc0 = centre - half;
     g.r_arc1 = centre + half;
     g.r_free_end = std::max(g.r_near, (r.first_bin - params_.free_margin_bins) * bin);
-    g.r_end = std::min(g.r_arc1, end);
+    g.slope = usable_wall_slope(reading.wall_slope, r.centroid_bin * bin,
+                                params_.slope_max_incidence_deg);
+    last_slope_ = g.slope;
+    const double shift = std::abs(g.slope) * params_.occupied_in_plane_half_deg * kRadPerDegree;
+    if (g.slope != 0.0 && params_.free_along_slope) {
+      g.free_along_slope = g.r_arc0 - params_.free_margin_bins * bin;
+    }
+    g.r_end = std::min(g.r_arc1 + shift, end);
     if (reading.second && params_.second_return_weight > 0.0) {
       const double c2 = reading.second->centroid_bin * bin + params_.arc_offset_m;
       g.r_second0 = c2 - half;

@@ -57,11 +57,13 @@ tl::expected<EchoReturn, std::string> decode_return(std::uint8_t peak, const std
   return e;
 }
 
-// Bytes 108..127 (and, from version 3, 128..143) of a ray; n is its bin count.
+// Bytes 108..127 (from version 3 also 128..143, from version 4 also 144..151) of a ray; n is
+// its bin count.
 tl::expected<std::optional<PingReading>, std::string> decode_reading(const std::uint8_t* p,
                                                                      std::size_t n) {
   const std::uint8_t flags = p[108];
   const bool v3 = p[0] >= 3;
+  const bool v4 = p[0] >= 4;
   const unsigned known = v3 ? 0x1Fu : 0x0Fu;
   if ((flags & ~known) != 0 || ((flags & 1) == 0 && flags != 0) ||
       ((flags & 16) != 0 && (flags & 8) == 0)) {
@@ -73,11 +75,14 @@ tl::expected<std::optional<PingReading>, std::string> decode_reading(const std::
   const auto all_zero = [&](std::size_t from, std::size_t to) {
     return std::all_of(p + from, p + to, [](std::uint8_t b) { return b == 0; });
   };
-  const std::size_t end = v3 ? kPlacedRayHeaderBytes : kPlacedRayV2HeaderBytes;
+  const std::size_t end = v4   ? kPlacedRayHeaderBytes
+                          : v3 ? kPlacedRayV3HeaderBytes
+                               : kPlacedRayV2HeaderBytes;
   if ((flags & 1) == 0 && !all_zero(109, end)) {
     return tl::unexpected(std::string("ray: reading fields without a reading"));
   }
-  if ((flags & 8) == 0 && (p[109] != 0 || !all_zero(112, 118) || !all_zero(120, 128))) {
+  if ((flags & 8) == 0 &&
+      (p[109] != 0 || !all_zero(112, 118) || !all_zero(120, 128) || (v4 && !all_zero(144, 152)))) {
     return tl::unexpected(std::string("ray: return fields without a return"));
   }
   if (v3 && p[129] != 0) return tl::unexpected(std::string("ray: reserved reading bytes"));
@@ -101,6 +106,12 @@ tl::expected<std::optional<PingReading>, std::string> decode_reading(const std::
     auto second = decode_return(p[128], p + 130, p + 136, n, r.first->last_bin + 1, "second");
     if (!second) return tl::unexpected(second.error());
     r.second = *second;
+  }
+  if (v4) {
+    r.wall_slope = get_raw<double>(p + 144);
+    if (!std::isfinite(r.wall_slope)) {
+      return tl::unexpected(fmt::format("ray: wall slope {} is not finite", r.wall_slope));
+    }
   }
   return std::optional<PingReading>{r};
 }
@@ -145,6 +156,7 @@ std::vector<std::uint8_t> encode_placed_ray(const PlacedRay& ray) {
     put_u16(out, static_cast<std::uint16_t>(std::clamp(bin, 0, 65535)));
   }
   put_raw(out, s.centroid_bin);
+  put_raw(out, ret && std::isfinite(r->wall_slope) ? r->wall_slope : 0.0);
   out.insert(out.end(), ray.intensities.begin(),
              ray.intensities.begin() + static_cast<std::ptrdiff_t>(n));
   return out;
@@ -162,6 +174,7 @@ tl::expected<PlacedRay, std::string> decode_placed_ray(std::span<const std::uint
   }
   const std::size_t header = p[0] == 1   ? kPlacedRayV1HeaderBytes
                              : p[0] == 2 ? kPlacedRayV2HeaderBytes
+                             : p[0] == 3 ? kPlacedRayV3HeaderBytes
                                          : kPlacedRayHeaderBytes;
   if (bytes.size() < header) {
     return tl::unexpected(

@@ -33,6 +33,7 @@ cavemap_add_gtest(test_videoray_unit LABEL unit
 cavemap_add_gtest(test_map LABEL unit
   SOURCES test_map_log_odds.cpp test_map_octree.cpp test_map_sharing.cpp test_map_beam.cpp
           test_map_file.cpp test_placed_ray_codec.cpp test_echo_detector.cpp test_fan_model.cpp
+          test_ping_reader.cpp
   LIBS cavemap::mapping ZLIB::ZLIB)
 find_package(octomap REQUIRED)  # a test-only baseline (Debian liboctomap-dev)
 cavemap_add_gtest(test_map_octomap_parity LABEL unit

@@ -591,6 +591,107 @@ TEST(FanModel, TwoMapsJudgeByThePriorAndWriteTheTarget) {
   EXPECT_EQ(target2.cells, target.cells);
 }
 
+// A flat vertical wall met at 60° incidence by the axis of the horizontal scan at 10 m: its normal
+// points back at the head, turned 60° towards −y. At bearing β (about z, towards +y) the wall lies
+// at 10 · cos 60° / cos(β − 60°): 10 m on the axis, farther at negative bearings. Its slope across
+// the beam on the axis, dr/dθ = 10 · cos 60° · sin(−60°) / cos²(60°) = −17.3 m a radian.
+constexpr double kIncidence = 60.0 * kDeg;
+const Vec3 kWallNormal{-std::cos(kIncidence), -std::sin(kIncidence), 0.0};
+const Vec3 kWallPoint = kHead + Vec3{10.0, 0.0, 0.0};
+const double kWallSlope = 10.0 * std::cos(kIncidence) * std::sin(-kIncidence) /
+                          (std::cos(kIncidence) * std::cos(kIncidence));
+double off_wall(Vec3 p) {
+  return std::abs(dot(p - kWallPoint, kWallNormal));
+}
+double wall_range(double bearing) {
+  return 10.0 * std::cos(kIncidence) / std::cos(bearing - kIncidence);
+}
+
+// The ping on the axis, read with `slope`: its leading edge where the beam's near side (+1.5°)
+// meets the wall, its centre of power at 10 m (the arc offset is 0 below).
+PlacedRay oblique_ping(double slope) {
+  PingReading r;
+  r.near_field_bins = 8;
+  const int lead = static_cast<int>(wall_range(1.5 * kDeg) / 0.1);
+  r.first = EchoReturn{lead, lead, 100.0, 100, 150};
+  r.wall_slope = slope;
+  return ray_with(r);
+}
+
+FanParams oblique_params() {
+  FanParams p = no_prior();
+  p.arc_offset_m = 0.0;
+  p.occupied_in_plane_half_deg = 1.5;  // the whole beam, so that the arc's sweep across it shows
+  return p;
+}
+
+// The farthest of the arc's cells in the scan plane from the wall.
+double arc_off_wall(const FanModel& model) {
+  double farthest = 0.0;
+  for (const auto& c : model.last_arc()) {
+    if (c.key.z == -51 && c.delta > 0) farthest = std::max(farthest, off_wall(centre(c.key)));
+  }
+  return farthest;
+}
+
+TEST(FanModel, TheArcFollowsTheSlopeOfAWallMetObliquely) {
+  FanModel model(oblique_params(), {}, kRes);
+  TestMap map;
+  model.integrate_into(oblique_ping(kWallSlope), map);
+  EXPECT_EQ(model.last_wall_slope(), kWallSlope);
+  // The arc lies on the wall: within a cell's half diagonal (0.071 m) and the arc's half depth
+  // (0.05 m, times cos 60° across the wall) of it, all across the beam, to within the line's
+  // curvature (2 mm at ±1.5°).
+  EXPECT_LE(arc_off_wall(model), 0.071 + 0.025 + 0.01);
+  // Without the slope the arc is a sphere at 10 m, 10 · sin 1.5° · sin 60° = 0.23 m off the wall
+  // at the beam's edges.
+  FanModel spherical(oblique_params(), {}, kRes);
+  TestMap other;
+  spherical.integrate_into(oblique_ping(0.0), other);
+  EXPECT_EQ(spherical.last_wall_slope(), 0.0);
+  EXPECT_GT(arc_off_wall(spherical), 0.18);
+}
+
+TEST(FanModel, FreeSpaceReachesTheSlopingWallOnTheBeamsFarSide) {
+  // 1.2° to the far side (−y) the wall lies at 10.38 m, 0.9 m beyond the leading edge (9.5 m);
+  // the cell 9.8 m along that direction (before the axis's arc at 9.95 m) is water when the
+  // slope is known, untouched without: free space then ends a bin before the leading edge.
+  const auto at_far_side = [](double slope, bool free_along_slope) {
+    FanParams p = oblique_params();
+    p.free_along_slope = free_along_slope;
+    FanModel model(p, {}, kRes);
+    TestMap map;
+    model.integrate_into(oblique_ping(slope), map);
+    const double a = -1.2 * kDeg;
+    const Vec3 q = kHead + Vec3{std::cos(a), std::sin(a), 0.0} * 9.8;
+    return map.get({static_cast<int>(std::floor(q.x / kRes)),
+                    static_cast<int>(std::floor(q.y / kRes)),
+                    static_cast<int>(std::floor(q.z / kRes))});
+  };
+  ASSERT_GT(wall_range(-1.2 * kDeg), 10.3);
+  EXPECT_LT(at_far_side(kWallSlope, true), kUnknownCell);
+  EXPECT_EQ(at_far_side(kWallSlope, false), kUnknownCell);
+  EXPECT_EQ(at_far_side(0.0, true), kUnknownCell);
+}
+
+TEST(FanModel, ASlopeSteeperThanTheLargestIncidenceOrNotFiniteIsNotFollowed) {
+  // A logged ray's slope is checked as the reader checks it: at 10 m a wall at 75° slopes by
+  // 37.3 m a radian at most.
+  for (const double slope : {40.0, -40.0, std::numeric_limits<double>::infinity(),
+                             std::numeric_limits<double>::quiet_NaN()}) {
+    FanModel model(oblique_params(), {}, kRes);
+    TestMap map;
+    model.integrate_into(oblique_ping(slope), map);
+    EXPECT_EQ(model.last_wall_slope(), 0.0) << slope;
+  }
+  FanParams off = oblique_params();
+  off.slope_max_incidence_deg = 0.0;
+  FanModel model(off, {}, kRes);
+  TestMap map;
+  model.integrate_into(oblique_ping(kWallSlope), map);
+  EXPECT_EQ(model.last_wall_slope(), 0.0) << "switched off";
+}
+
 TEST(FanModel, TheSameRaysGiveTheSameUpdates) {
   FanModel a({}, {}, kRes), b({}, {}, kRes);
   TestMap ma, mb;
@@ -670,6 +771,10 @@ TEST(FanModel, ValidateNamesEachBadParameter) {
       {[&](auto& p) { p.max_range_m = inf; }, "max range"},
       {[](auto& p) { p.second_return_weight = -0.1; }, "second_return_weight"},
       {[](auto& p) { p.second_return_weight = 1.1; }, "second_return_weight"},
+      {[](auto& p) { p.slope_max_incidence_deg = -1.0; }, "slope_max_incidence_deg"},
+      {[](auto& p) { p.slope_max_incidence_deg = 90.0; }, "slope_max_incidence_deg"},
+      {[&](auto& p) { p.slope_max_gap_s = nan; }, "slope_max_gap_s"},
+      {[](auto& p) { p.slope_max_gap_s = 61.0; }, "slope_max_gap_s"},
       {[](auto& p) { p.detection.min_run_bins = 0; }, "min_run_bins"},
   };
   for (const Case& c : cases) {
@@ -723,6 +828,9 @@ TEST(FanConfig, EveryKeyIsReadAndMissingOnesKeepTheDefaults) {
                   {"surface_margin_m", 0.3},
                   {"mirror_surface", false},
                   {"second_return_weight", 0.25},
+                  {"slope_max_incidence_deg", 60.0},
+                  {"slope_max_gap_s", 0.5},
+                  {"free_along_slope", false},
                   {"detection",
                    {{"adaptive", false},
                     {"min_threshold", 50.0},
@@ -757,6 +865,9 @@ TEST(FanConfig, EveryKeyIsReadAndMissingOnesKeepTheDefaults) {
   EXPECT_EQ(f.surface_margin_m, 0.3);
   EXPECT_FALSE(f.mirror_surface);
   EXPECT_EQ(f.second_return_weight, 0.25);
+  EXPECT_EQ(f.slope_max_incidence_deg, 60.0);
+  EXPECT_EQ(f.slope_max_gap_s, 0.5);
+  EXPECT_FALSE(f.free_along_slope);
   const EchoDetectorParams& d = f.detection;
   EXPECT_EQ(d.max_returns, 1);
   EXPECT_EQ(d.min_gap_bins, 4);

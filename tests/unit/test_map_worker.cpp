@@ -16,9 +16,9 @@
 #include "cavemap/daemon/watch_hub.hpp"
 #include "cavemap/drivers/bus.hpp"
 #include "cavemap/drivers/raw_sink.hpp"
-#include "cavemap/mapping/echo_detector.hpp"
 #include "cavemap/mapping/map_builder.hpp"
 #include "cavemap/mapping/map_file.hpp"
+#include "cavemap/mapping/ping_reader.hpp"
 #include "cavemap/mapping/ray_source.hpp"
 #include "map_workload.hpp"
 #include "test_support.hpp"
@@ -68,13 +68,14 @@ bool integrated(Harness& h, MapWorker& w, std::uint64_t n) {
       10s);
 }
 
-// The rays of a survey as the ray road hands them over: each with the echo detector's reading,
-// in order, so that a map continued across a restart still reads every ping the same.
+// The rays of a survey as the ray road hands them over: each with its reading (the echo detector's
+// and the wall's slope), in order, so that a map continued across a restart still reads every
+// ping the same.
 std::vector<mapping::PlacedRay> read_rays(const std::vector<mapping::PlacedRay>& rays) {
-  mapping::EchoDetector detector;
+  mapping::PingReader reader({}, {});
   std::vector<mapping::PlacedRay> read;
   for (mapping::PlacedRay r : rays) {
-    r.reading = detector.read(r.intensities, r.bin_length_m);
+    r.reading = reader.read(r);
     read.push_back(std::move(r));
   }
   return read;

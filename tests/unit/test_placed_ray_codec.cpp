@@ -61,7 +61,7 @@ TEST(PlacedRayCodec, RoundTripsExactly) {
 
 TEST(PlacedRayCodec, LayoutIsTheDocumentedOne) {
   const auto b = encode_placed_ray(sample_ray());
-  EXPECT_EQ(b[0], 3);  // version
+  EXPECT_EQ(b[0], 4);  // version
   EXPECT_EQ(b[1], 0);
   EXPECT_EQ(b[2] | b[3] << 8, 300);
   std::int64_t t = 0;
@@ -77,8 +77,8 @@ TEST(PlacedRayCodec, LayoutIsTheDocumentedOne) {
   EXPECT_EQ(sigma, 1.75);
   EXPECT_EQ(surface, 0.25);
   EXPECT_EQ(b[108], 0);  // no reading
-  EXPECT_EQ(b[144], 0);
-  EXPECT_EQ(b[145], 13);
+  EXPECT_EQ(b[152], 0);
+  EXPECT_EQ(b[153], 13);
 }
 
 TEST(PlacedRayCodec, TheEchoReadingTravelsWithTheRay) {
@@ -142,6 +142,28 @@ TEST(PlacedRayCodec, TheEchoReadingTravelsWithTheRay) {
   bad[129] = 1;
   EXPECT_NE(ray_codec_error_of(bad).find("reserved reading bytes"), std::string::npos);
 
+  // The wall's slope at the first return; finite, and zero without a return.
+  PlacedRay sloped = two;
+  sloped.reading->wall_slope = -18.25;
+  const auto sloped_bytes = encode_placed_ray(sloped);
+  double slope = 0;
+  std::memcpy(&slope, sloped_bytes.data() + 144, 8);
+  EXPECT_EQ(slope, -18.25);
+  const auto back_sloped = decode_placed_ray(sloped_bytes);
+  ASSERT_TRUE(back_sloped) << back_sloped.error();
+  expect_same(sloped, *back_sloped);
+  bad = sloped_bytes;
+  put_double(bad, 144, std::numeric_limits<double>::infinity());
+  EXPECT_NE(ray_codec_error_of(bad).find("wall slope"), std::string::npos);
+  PlacedRay no_return = sample_ray();
+  no_return.reading = PingReading{};
+  no_return.reading->wall_slope = 3.0;  // without a return there is no slope to keep
+  bad = encode_placed_ray(no_return);
+  std::memcpy(&slope, bad.data() + 144, 8);
+  EXPECT_EQ(slope, 0.0);
+  put_double(bad, 144, 3.0);
+  EXPECT_NE(ray_codec_error_of(bad).find("without a return"), std::string::npos);
+
   PlacedRay blocked = sample_ray();
   blocked.reading = PingReading{};
   blocked.reading->blocked_in_near_field = true;
@@ -159,13 +181,29 @@ TEST(PlacedRayCodec, AnUnknownSurfaceTravelsAsNaN) {
   expect_same(r, *back);
 }
 
+TEST(PlacedRayCodec, VersionThreeRaysStillDecodeWithoutASlope) {
+  // A version 3 ray is version 4 without bytes 144..151.
+  PlacedRay r = sample_ray();
+  r.reading = PingReading{};
+  r.reading->first = EchoReturn{40, 41, 40.9, 43, 120};
+  r.reading->second = EchoReturn{150, 152, 152.2, 155, 97};
+  r.reading->wall_slope = 7.5;
+  auto b = encode_placed_ray(r);
+  b.erase(b.begin() + 144, b.begin() + 152);
+  b[0] = 3;
+  const auto back = decode_placed_ray(b);
+  ASSERT_TRUE(back) << back.error();
+  r.reading->wall_slope = 0.0;
+  expect_same(r, *back);
+}
+
 TEST(PlacedRayCodec, VersionTwoRaysStillDecode) {
-  // A version 2 ray is version 3 without bytes 128..143: one return at most.
+  // A version 2 ray is version 4 without bytes 128..151: one return at most, no slope.
   PlacedRay r = sample_ray();
   r.reading = PingReading{};
   r.reading->first = EchoReturn{40, 41, 40.9, 43, 120};
   auto b = encode_placed_ray(r);
-  b.erase(b.begin() + 128, b.begin() + 144);
+  b.erase(b.begin() + 128, b.begin() + 152);
   b[0] = 2;
   const auto back = decode_placed_ray(b);
   ASSERT_TRUE(back) << back.error();
@@ -175,10 +213,10 @@ TEST(PlacedRayCodec, VersionTwoRaysStillDecode) {
 }
 
 TEST(PlacedRayCodec, VersionOneRaysStillDecodeWithTheSurfaceAtZero) {
-  // A version 1 ray is version 3 without bytes 100..143; only the pose estimator wrote them, in
+  // A version 1 ray is version 4 without bytes 100..151; only the pose estimator wrote them, in
   // a frame whose z = 0 is the sea surface.
   auto b = encode_placed_ray(sample_ray());
-  b.erase(b.begin() + 100, b.begin() + 144);
+  b.erase(b.begin() + 100, b.begin() + 152);
   b[0] = 1;
   const auto back = decode_placed_ray(b);
   ASSERT_TRUE(back) << back.error();
@@ -206,6 +244,10 @@ TEST(PlacedRayCodec, EveryTruncationIsRefused) {
   v3_short[0] = 3;
   EXPECT_NE(ray_codec_error_of(v3_short).find("shorter than the 144-byte header"),
             std::string::npos);
+  std::vector<std::uint8_t> v4_short(148, 0);
+  v4_short[0] = 4;
+  EXPECT_NE(ray_codec_error_of(v4_short).find("shorter than the 152-byte header"),
+            std::string::npos);
   auto longer = b;
   longer.push_back(7);
   EXPECT_NE(ray_codec_error_of(longer).find("bytes for 300 bins"), std::string::npos);
@@ -214,8 +256,8 @@ TEST(PlacedRayCodec, EveryTruncationIsRefused) {
 TEST(PlacedRayCodec, EveryFieldCheckNamesTheField) {
   const auto good = encode_placed_ray(sample_ray());
   auto b = good;
-  b[0] = 4;
-  EXPECT_NE(ray_codec_error_of(b).find("format version 4"), std::string::npos);
+  b[0] = 5;
+  EXPECT_NE(ray_codec_error_of(b).find("format version 5"), std::string::npos);
   b[0] = 0;
   EXPECT_NE(ray_codec_error_of(b).find("format version 0"), std::string::npos);
   b = good;
@@ -248,7 +290,7 @@ TEST(PlacedRayCodec, EveryFieldCheckNamesTheField) {
   // found a centre of power accepted without a reading).
   ASSERT_EQ(good[108], 0);  // the sample ray carries no reading
   for (const std::size_t at :
-       std::initializer_list<std::size_t>{109, 110, 113, 117, 120, 127, 128, 130, 143}) {
+       std::initializer_list<std::size_t>{109, 110, 113, 117, 120, 127, 128, 130, 143, 144, 151}) {
     b = good;
     b[at] = 1;
     EXPECT_NE(ray_codec_error_of(b).find("without a reading"), std::string::npos) << at;

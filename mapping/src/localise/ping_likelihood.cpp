@@ -42,11 +42,13 @@ std::string validate(const PingLikelihoodParams& p) {
   if (!(std::abs(p.return_offset_m) <= 1.0)) {
     return fmt::format("return_offset_m {} is not in -1..1", p.return_offset_m);
   }
+  if (std::string why = validate(p.wall_slope); !why.empty()) return why;
   return validate(p.detection);
 }
 
 void follow_sensor_model(PingLikelihoodParams& params, const BeamModelParams& beam) {
   params.detection = beam.fan.detection;
+  params.wall_slope = {beam.fan.slope_max_incidence_deg, beam.fan.slope_max_gap_s};
   params.no_return_range_m = beam.shape == BeamShape::fan ? beam.fan.free_without_return_m
                                                           : std::numeric_limits<double>::infinity();
   params.return_offset_m = beam.shape == BeamShape::fan ? beam.fan.arc_offset_m : 0.0;
@@ -71,7 +73,7 @@ PingLikelihood::PingLikelihood(PingLikelihoodParams params, LogOddsScale scale, 
       resolution_(resolution_m),
       occupied_value_(scale.value_for(params_.occupied_p)),
       free_value_(scale.value_for(params_.free_p)),
-      detector_(params_.detection) {
+      reader_(params_.detection, params_.wall_slope) {
   if (const std::string why = validate(params_); !why.empty()) throw std::invalid_argument(why);
   if (!(resolution_m > 0.0 && std::isfinite(resolution_m))) {
     throw std::invalid_argument(fmt::format("resolution {} m is not positive", resolution_m));
@@ -88,8 +90,7 @@ PingMeasurement PingLikelihood::read(const PlacedRay& ray) {
   if (ray.intensities.empty() || !(ray.bin_length_m > 0.0 && std::isfinite(ray.bin_length_m))) {
     return m;
   }
-  const PingReading r =
-      ray.reading ? *ray.reading : detector_.read(ray.intensities, ray.bin_length_m);
+  const PingReading r = ray.reading ? *ray.reading : reader_.read(ray);
   m.reading = r;
   m.end_m = ray.bin_length_m * static_cast<double>(ray.intensities.size());
   m.near_m = std::min(m.end_m, r.near_field_bins * ray.bin_length_m);

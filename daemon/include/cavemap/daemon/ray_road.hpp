@@ -3,7 +3,8 @@
 //
 //   placement (the pose estimator, or map.fixed_pose when pose.enabled is false)
 //     -> with localise.live.enabled, the localisation filter (localise_stage.hpp)
-//     -> reading: the echo detector reads the ping (the fan model's front end), once, here
+//     -> reading: the echo detector reads the ping (the fan model's front end), and the wall's
+//        slope against the previous ping is measured (ping_reader.hpp), once, here
 //     -> the acquisition log's /map/rays channel (every ray, with its reading)
 //     -> listeners (the live viewer's beam)
 //     -> MapWorker::submit
@@ -26,8 +27,8 @@
 #include <spdlog/logger.h>
 
 #include "cavemap/daemon/component.hpp"
-#include "cavemap/mapping/echo_detector.hpp"
 #include "cavemap/mapping/map_file.hpp"
+#include "cavemap/mapping/ping_reader.hpp"
 #include "cavemap/mapping/placed_ray.hpp"
 #include "cavemap/mapping/ray_source.hpp"
 
@@ -63,7 +64,7 @@ class RayRoad final : public Component {
   MapWorker* map_;
   AcquisitionLog& log_;
   std::unique_ptr<mapping::RaySource> fixed_source_;
-  std::optional<mapping::EchoDetector> detector_;  // when the map's model is the fan model
+  std::optional<mapping::PingReader> reader_;  // when the map's model is the fan model
   std::vector<Listener> listeners_;
   std::shared_ptr<spdlog::logger> logger_;
   std::optional<std::uint64_t> subscription_;

@@ -80,6 +80,10 @@ struct PingReading {
   bool blocked_in_near_field = false;
   // The adaptive threshold has not seen enough pings of this geometry yet: no evidence.
   bool learning = false;
+  // The slope across the beam of the wall the first return came from, in metres of range per
+  // radian of in-plane angle (towards the scan plane's normal × the beam's axis), measured
+  // against the previous ping of the same scan by the ping reader (ping_reader.hpp); 0: none.
+  double wall_slope = 0.0;
   friend bool operator==(const PingReading&, const PingReading&) = default;
 };
 

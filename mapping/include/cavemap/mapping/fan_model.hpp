@@ -22,6 +22,10 @@
 //    walls get much. A cell with share w has its odds multiplied by 1 + (λ − 1)·w, λ the odds of
 //    a return of that strength being a wall (return_p at the detection floor rising to
 //    strong_return_p at strong_return_counts);
+//  - a wall met obliquely lies at a range that changes across the beam: with the wall's slope
+//    (the ray's reading, measured against the previous ping of the scan: ping_reader.hpp) the
+//    arc's range follows it across the in-plane width, and free space goes on up to it on the
+//    beam's far side (free_along_slope) rather than stopping before the near side's echo;
 //  - a direction of the arc whose path does not end in known water (support_depth_m before the
 //    arc, a cell other pings carved free) has its share scaled by unsupported_share: the part of
 //    the fan under the floor or inside the rock is an unlikely way for the echo to have come;
@@ -51,6 +55,7 @@
 #include "cavemap/mapping/cell_key.hpp"
 #include "cavemap/mapping/echo_detector.hpp"
 #include "cavemap/mapping/log_odds.hpp"
+#include "cavemap/mapping/ping_reader.hpp"
 #include "cavemap/mapping/placed_ray.hpp"
 
 namespace cavemap::mapping {
@@ -92,6 +97,13 @@ struct FanParams {
   // A second return (detection.max_returns 2) puts evidence on its own arc, its odds' change
   // scaled by this (0: ignored).
   double second_return_weight = 0.5;
+  // The wall's slope across the beam (the ray's reading, ping_reader.hpp): a wall met obliquely
+  // lies at a range that changes across the beam's in-plane width, so the arc follows it instead
+  // of lying at one range. Measured up to a wall at this incidence (0: off), against a previous
+  // ping at most slope_max_gap_s earlier.
+  double slope_max_incidence_deg = 75.0;
+  double slope_max_gap_s = 1.0;
+  bool free_along_slope = true;  // free space, too, up to the sloping wall
   EchoDetectorParams detection;
   friend bool operator==(const FanParams&, const FanParams&) = default;
 };
@@ -125,7 +137,9 @@ class FanModel {
   };
   // The last ping's arc: its cells and their updates (tests, diagnostics).
   [[nodiscard]] const std::vector<ArcCell>& last_arc() const { return arc_; }
-  [[nodiscard]] const EchoDetector& detector() const { return detector_; }
+  [[nodiscard]] const EchoDetector& detector() const { return reader_.detector(); }
+  // The wall slope the last ping's arc followed (m per radian of in-plane angle; 0: none).
+  [[nodiscard]] double last_wall_slope() const { return last_slope_; }
 
   // Reads the ping and updates the map; returns the number of cell updates.
   template <class Map>
@@ -175,7 +189,7 @@ class FanModel {
   FanParams params_;
   LogOddsScale scale_;
   double resolution_;
-  EchoDetector detector_;
+  PingReader reader_;        // for rays that do not carry their reading
   int free_delta_[17] = {};  // by pattern level (sixteenths)
   std::uint8_t confident_value_ = 255;
   int prior_delta_ = 0;  // first_observation_p, in cell steps
@@ -188,6 +202,7 @@ class FanModel {
   std::vector<double> block_range_;  // per fine direction: where it was blocked
   std::vector<double> share_scratch_;
   std::array<std::uint8_t, 512> read_copy_{};  // the reader's copy of a block (maps without bricks)
+  double last_slope_ = 0.0;
 };
 
 template <class Prior, class Map>

@@ -3,10 +3,10 @@
 // `cavemap map` can rebuild, offline and bit for bit, the map the live daemon built
 // (docs/map.md "Reproducing the live map").
 //
-// Version 3, little-endian, 144 + n bytes:
+// Version 4, little-endian, 152 + n bytes:
 //
 //   offset size
-//        0    1  format version (2)
+//        0    1  format version (4)
 //        1    1  zero (reserved)
 //        2    2  bin count n (1 .. kMaxPlacedRayBins)
 //        4    8  time, UTC ns (i64)
@@ -26,9 +26,12 @@
 //      129    1  zero (reserved)
 //      130    6  the second return's first, peak and last bin (3 × u16), after the first's last
 //      136    8  the second return's centre of power, bins (f64)
-//      144    n  intensities
+//      144    8  the wall's slope across the beam at the first return, m per radian (f64,
+//                finite; zero without a return)
+//      152    n  intensities
 //
-// Version 2 is version 3 without the second return (128 + n bytes); version 1 is version 2
+// Version 3 is version 4 without the slope (144 + n bytes: it decodes with slope 0); version 2
+// is version 3 without the second return (128 + n bytes); version 1 is version 2
 // without the surface height (100 + n bytes). Only the pose estimator
 // wrote version 1 rays, in a frame whose z = 0 is the sea surface, so they decode with the
 // surface at z = 0.
@@ -49,8 +52,9 @@
 
 namespace cavemap::mapping {
 
-inline constexpr std::uint8_t kPlacedRayFormatVersion = 3;
-inline constexpr std::size_t kPlacedRayHeaderBytes = 144;
+inline constexpr std::uint8_t kPlacedRayFormatVersion = 4;
+inline constexpr std::size_t kPlacedRayHeaderBytes = 152;
+inline constexpr std::size_t kPlacedRayV3HeaderBytes = 144;
 inline constexpr std::size_t kPlacedRayV2HeaderBytes = 128;
 inline constexpr std::size_t kPlacedRayV1HeaderBytes = 100;
 // The largest SeaNet ping has 1500 bins (DST, docs/protocols/seanet.md §7); anything past this is

@@ -2,8 +2,11 @@
 // A 3-vector in the local frame: x east, y north, z up, metres.
 
 #include <cmath>
+#include <numbers>
 
 namespace cavemap::mapping {
+
+inline constexpr double kRadPerDegree = std::numbers::pi / 180.0;
 
 struct Vec3 {
   double x = 0.0, y = 0.0, z = 0.0;

@@ -47,6 +47,7 @@
 #include "cavemap/mapping/cell_walk.hpp"
 #include "cavemap/mapping/echo_detector.hpp"
 #include "cavemap/mapping/log_odds.hpp"
+#include "cavemap/mapping/ping_reader.hpp"
 #include "cavemap/mapping/placed_ray.hpp"
 
 namespace cavemap::mapping::localise {
@@ -65,6 +66,9 @@ struct PingLikelihoodParams {
   // The echo detector's, for rays that do not carry their reading: the map's fan model's
   // (map.beam.fan.detection), set by whoever builds the filter, not a setting of its own.
   EchoDetectorParams detection;
+  // The fan model's wall slope across the beam (ping_reader.hpp), measured when the ping is read
+  // and handed on in its reading; set with follow_sensor_model() like `detection`.
+  WallSlopeParams wall_slope;
   // How far a ping without a return is evidence of water: the map's sensor model's, set with
   // follow_sensor_model() like `detection` (infinity: the whole ping, the slice and laser models).
   double no_return_range_m = std::numeric_limits<double>::infinity();
@@ -100,7 +104,8 @@ class PingLikelihood {
 
   [[nodiscard]] const PingLikelihoodParams& params() const { return params_; }
   // Reads a ping (its own reading if it carries one; otherwise the detector reads it and learns
-  // its background from it): once per ping, whatever the number of hypotheses it is weighed for.
+  // its background from it, and the wall's slope is measured against the previous ping read):
+  // once per ping, whatever the number of hypotheses it is weighed for.
   PingMeasurement read(const PlacedRay& ray);
 
   // The log-likelihood of the reading for the beam placed as `beam` (its origin, direction and
@@ -124,7 +129,7 @@ class PingLikelihood {
   double resolution_;
   std::uint8_t occupied_value_;
   std::uint8_t free_value_;
-  EchoDetector detector_;
+  PingReader reader_;
   double sin_in_[8] = {}, cos_in_[8] = {};
   double sin_out_[8] = {}, cos_out_[8] = {};
 };
