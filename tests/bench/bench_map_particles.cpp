@@ -20,13 +20,6 @@ namespace {
 
 using mapping::CellKey;
 using mapping::DenseArrayMap;
-using mapping::MapParams;
-
-MapParams bench_params() {
-  MapParams p;
-  p.resolution_m = kBenchResolution;
-  return p;
-}
 
 // Resampling with equal weights: P draws with replacement. Maps drawn k times are kept once and
 // copied k − 1 times; maps never drawn are deleted first, so a deep-copying baseline frees

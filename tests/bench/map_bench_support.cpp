@@ -13,6 +13,8 @@
 #include <map>
 #include <memory>
 #include <new>
+#include <stdexcept>
+#include <string_view>
 
 #include <fmt/format.h>
 
@@ -41,28 +43,18 @@ std::optional<mapping::CellKey> first_cell_changed_by(const mapping::MapSnapshot
   return cell;
 }
 
-const MapWorkload& map_workload(const Context& ctx) {
-  static std::map<Size, std::unique_ptr<MapWorkload>> cache;
-  auto& slot = cache[ctx.size()];
-  if (slot) return *slot;
-  slot = std::make_unique<MapWorkload>();
-  MapWorkload& w = *slot;
+namespace {
+
+test::SurveyOptions bench_survey_options(const Context& ctx) {
   test::SurveyOptions o;
   o.stations = ctx.pick(1, 6, 16);
   o.pings_per_sweep = ctx.pick(40, 200, 200);
-  w.survey = test::make_survey(o);
-  const mapping::BeamModel& model = bench_beam_model();
+  return o;
+}
+
+// The counts, the bounding box and the description of a workload whose lists are made.
+void summarise(MapWorkload& w, const test::SurveyOptions& o, std::string_view model) {
   bool first = true;
-  w.beam_seconds = cpu_seconds([&] {
-    for (const test::Sweep& s : w.survey) {
-      auto& list = w.per_sweep.emplace_back();
-      for (const mapping::PlacedRay& r : s.rays) {
-        model.integrate(r, [&](mapping::CellKey k, int d) {
-          list.push_back({k, static_cast<std::int8_t>(d)});
-        });
-      }
-    }
-  });
   for (const test::Sweep& s : w.survey) {
     w.rays += s.rays.size();
     for (const auto& r : s.rays) w.bins += r.intensities.size();
@@ -79,10 +71,73 @@ const MapWorkload& map_workload(const Context& ctx) {
     }
   }
   w.description = fmt::format(
-      "{} sweeps x {} pings x {} bins ({} m range), 0.1 m cells, slice model 3 deg: {} updates, "
-      "box {}x{}x{} cells",
-      w.survey.size(), o.pings_per_sweep, o.bins, o.bins * o.bin_length_m, w.updates,
+      "{} sweeps x {} pings x {} bins ({:.0f} m range), 0.1 m cells, {}: {} updates, box "
+      "{}x{}x{} cells",
+      w.survey.size(), o.pings_per_sweep, o.bins, o.bins * o.bin_length_m, model, w.updates,
       w.hi.x - w.lo.x + 1, w.hi.y - w.lo.y + 1, w.hi.z - w.lo.z + 1);
+}
+
+// The map the fan model writes through its generic path (get and update: it offers no bricks),
+// forwarding to the octree and recording every update that changes something. The model adds
+// the first observation's prior to the delta before update(), so the record carries it; a zero
+// delta (a prior cancelling an arc's share) is not recorded, as update() does nothing with it.
+struct RecordingMap {
+  mapping::OctreeMap& map;
+  std::vector<CellUpdate>& out;
+  [[nodiscard]] std::uint8_t get(mapping::CellKey k) const { return map.get(k); }
+  void update(mapping::CellKey k, int delta) {
+    if (delta == 0) return;
+    if (delta < -128 || delta > 127) throw std::out_of_range("fan model delta beyond 8 bits");
+    out.push_back({k, static_cast<std::int8_t>(delta)});
+    map.update(k, delta);
+  }
+};
+
+}  // namespace
+
+mapping::FanModel bench_fan_model() {
+  return mapping::FanModel(mapping::FanParams{}, mapping::LogOddsScale{}, kBenchResolution);
+}
+
+const MapWorkload& map_workload(const Context& ctx) {
+  static std::map<Size, std::unique_ptr<MapWorkload>> cache;
+  auto& slot = cache[ctx.size()];
+  if (slot) return *slot;
+  slot = std::make_unique<MapWorkload>();
+  MapWorkload& w = *slot;
+  const test::SurveyOptions o = bench_survey_options(ctx);
+  w.survey = test::make_survey(o);
+  const mapping::BeamModel& model = bench_beam_model();
+  w.beam_seconds = cpu_seconds([&] {
+    for (const test::Sweep& s : w.survey) {
+      auto& list = w.per_sweep.emplace_back();
+      for (const mapping::PlacedRay& r : s.rays) {
+        model.integrate(r, [&](mapping::CellKey k, int d) {
+          list.push_back({k, static_cast<std::int8_t>(d)});
+        });
+      }
+    }
+  });
+  summarise(w, o, "slice model 3 deg");
+  return w;
+}
+
+const MapWorkload& fan_workload(const Context& ctx) {
+  static std::map<Size, std::unique_ptr<MapWorkload>> cache;
+  auto& slot = cache[ctx.size()];
+  if (slot) return *slot;
+  slot = std::make_unique<MapWorkload>();
+  MapWorkload& w = *slot;
+  w.survey = map_workload(ctx).survey;
+  mapping::FanModel model = bench_fan_model();
+  mapping::OctreeMap map(bench_params());
+  w.beam_seconds = cpu_seconds([&] {
+    for (const test::Sweep& s : w.survey) {
+      RecordingMap recorder{map, w.per_sweep.emplace_back()};
+      for (const mapping::PlacedRay& r : s.rays) model.integrate_into(r, map, recorder);
+    }
+  });
+  summarise(w, bench_survey_options(ctx), "fan model (defaults)");
   return w;
 }
 

@@ -1,7 +1,7 @@
 #pragma once
-// Shared pieces of the map benchmarks: the workload (a synthetic survey turned into cell-update
-// lists once, with cavemap's slice model, so every structure gets exactly the same work), the
-// OctoMap adapter, process memory figures, and running a measurement in a child process under a
+// Shared pieces of the map benchmarks: the workloads (a synthetic survey turned into cell-update
+// lists once, by the slice model or the fan model, so every structure gets exactly the same work),
+// the OctoMap adapter, process memory figures, and running a measurement in a child process under a
 // memory limit so that a baseline that runs out of memory reports it instead of taking the
 // machine down.
 
@@ -17,6 +17,7 @@
 #include "bench.hpp"
 #include "cavemap/mapping/beam_model.hpp"
 #include "cavemap/mapping/cell_key.hpp"
+#include "cavemap/mapping/fan_model.hpp"
 #include "cavemap/mapping/octree_map.hpp"
 #include "cavemap/mapping/placed_ray.hpp"
 #include "map_workload.hpp"
@@ -30,20 +31,35 @@ struct CellUpdate {
 
 struct MapWorkload {
   std::vector<test::Sweep> survey;
-  std::vector<std::vector<CellUpdate>> per_sweep;  // the slice model's updates, sweep by sweep
+  std::vector<std::vector<CellUpdate>> per_sweep;  // the model's updates, sweep by sweep, in order
   std::uint64_t updates = 0;
   std::uint64_t rays = 0;
   std::uint64_t bins = 0;
   mapping::CellKey lo, hi;  // bounding box of every update (inclusive)
-  double beam_seconds = 0;  // the beam model alone, producing the lists
+  double beam_seconds = 0;  // the model producing the lists (the fan model with its map)
   std::string description;
 };
 
-// Built once per size and shared by the map benchmarks of one run.
+// Built once per size and shared by the map benchmarks of one run: the survey through the slice
+// model, which reads nothing of the map, so its list does not depend on the structure it feeds.
 const MapWorkload& map_workload(const Context& ctx);
+// The same survey through the default sensor model, the fan model, into an octree that is also
+// its prior (as the map worker runs it): every update it applies to that map, in its order (a
+// ping's arc cells first, then its free cells a brick at a time), the first observation's prior
+// included. What users' maps get; replayed into a fresh octree it gives the model's map.
+const MapWorkload& fan_workload(const Context& ctx);
 // The beam model every benchmark uses (defaults, 0.1 m cells).
 const mapping::BeamModel& bench_beam_model();
+// A fresh fan model with the defaults (0.1 m cells). Fresh for every pass over a survey: it learns
+// the background from the pings it reads, so a pass from a used one would map differently.
+mapping::FanModel bench_fan_model();
 inline constexpr double kBenchResolution = 0.1;
+// The maps' parameters: the defaults with 0.1 m cells.
+inline mapping::MapParams bench_params() {
+  mapping::MapParams p;
+  p.resolution_m = kBenchResolution;
+  return p;
+}
 
 // The first cell (in brick order) that `ray`, through the bench's beam model, changes in the
 // map `latest`, found on a private copy: what a delay benchmark waits to see in a later
