@@ -6,6 +6,7 @@
 // into a pre-built array, and, for the slice model, against OctoMap's computeRayKeys on the same
 // chords.
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <limits>
 #include <optional>
@@ -83,69 +84,87 @@ struct Workload {
   }
 };
 
-// Every structure fed the workload's lists: update rates, memory, and that they agree.
+// Every structure fed the workload's lists: update rates, memory, and that they agree. In rounds
+// of every structure in turn, the best of each kept: a change of the machine's load between
+// rounds then reaches all of them, not one.
 void time_structures(Context& ctx, const Workload& wl, int reps) {
   const MapWorkload& w = wl.lists;
   const auto n = static_cast<double>(w.updates);
+  // The reference for the parity checks.
+  OctreeMap reference(bench_params());
+  time_lists(reference, w);
 
-  // The octree, at four brick sizes; the default's figures are the headline.
-  std::uint64_t touched = 0;
-  double octree_rate = 0;
-  double octree_bytes = 0;
-  const auto octree = [&]<int L>(std::integral_constant<int, L>) {
-    double best = kInf;
-    mapping::MapStats st;
-    for (int r = 0; r < reps; ++r) {
+  // The octree at four brick sizes (2^2 to 2^5 cells a side); the default's figures are the
+  // headline. The dense array over the workload's bounding box: from scratch (filling the box
+  // with unknown is part of making the map, as allocating bricks is the octree's), and again
+  // with the box already built and resident, the array at its best. OctoMap, fed the same list
+  // with updateNode (lazy), then updateInnerOccupancy().
+  std::array<double, 4> octree_best{kInf, kInf, kInf, kInf};
+  std::array<mapping::MapStats, 4> octree_stats{};
+  double array_fresh = kInf, array_warm = kInf, om_update = kInf, om_inner = kInf;
+  std::uint64_t array_bytes = 0, om_bytes = 0, om_leaves = 0;
+  std::uint64_t mismatches = 0, om_mismatch = 0;
+  DenseArrayMap warm = make_array(w);
+  time_lists(warm, w);  // every page the survey touches is resident now
+  for (int r = 0; r < reps; ++r) {
+    const auto octree = [&]<int L>(std::integral_constant<int, L>) {
       BasicOctreeMap<L> m(bench_params());
-      best = std::min(best, time_lists(m, w));
-      st = m.stats(true);
+      octree_best[L - 2] = std::min(octree_best[L - 2], time_lists(m, w));
+      octree_stats[L - 2] = m.stats(true);
+    };
+    octree(std::integral_constant<int, 2>{});
+    octree(std::integral_constant<int, 3>{});
+    octree(std::integral_constant<int, 4>{});
+    octree(std::integral_constant<int, 5>{});
+    {
+      std::optional<DenseArrayMap> made;
+      const double build = cpu_seconds([&] { made.emplace(make_array(w)); });
+      array_fresh = std::min(array_fresh, build + time_lists(*made, w));
+      array_bytes = made->stats().bytes;
+      if (r == 0) mismatches = cells_differ(reference, *made);  // must agree on every cell
     }
-    const double rate = n / best;
-    const int side = 1 << L;
-    const bool is_default = L == mapping::kDefaultBrickLog2;
-    ctx.row(wl.row(fmt::format("octree {}^3 bricks{}", side, is_default ? " (default)" : "")),
-            rate / 1e6, "M upd/s",
+    array_warm = std::min(array_warm, time_lists(warm, w));
+    if (r < ctx.pick(1, 1, 2)) {
+      octomap::OcTree tree(kBenchResolution);
+      configure_octomap(tree);
+      om_update = std::min(om_update, time_lists(tree, w));
+      om_inner = std::min(om_inner, cpu_seconds([&] { tree.updateInnerOccupancy(); }));
+      om_bytes = tree.memoryUsage();
+      om_leaves = tree.getNumLeafNodes();
+      if (r == 0) {
+        // Parity: OctoMap's log-odds against cavemap's cells (deltas of 1/32 nat are exact in
+        // float, so they must agree to rounding).
+        const double step = reference.scale().step;
+        for (auto it = tree.begin_leafs(); it != tree.end_leafs(); ++it) {
+          const octomap::OcTreeKey k = it.getKey();
+          const CellKey c{static_cast<int>(k[0]) - 32768, static_cast<int>(k[1]) - 32768,
+                          static_cast<int>(k[2]) - 32768};
+          const double ours = (static_cast<int>(reference.get(c)) - 128) * step;
+          const double theirs = static_cast<double>(it->getLogOdds());
+          if (it.getDepth() != 16 || std::abs(ours - theirs) > 1e-3) ++om_mismatch;
+        }
+      }
+    }
+  }
+
+  for (int i = 0; i < 4; ++i) {
+    const mapping::MapStats& st = octree_stats[static_cast<std::size_t>(i)];
+    const int side = 4 << i;
+    ctx.row(wl.row(fmt::format("octree {}^3 bricks{}", side,
+                               i + 2 == mapping::kDefaultBrickLog2 ? " (default)" : "")),
+            n / octree_best[static_cast<std::size_t>(i)] / 1e6, "M upd/s",
             fmt::format("{} bricks, {:.1f} B/touched cell", st.bricks,
                         static_cast<double>(st.bytes) / static_cast<double>(st.known_cells)));
-    if (is_default) {
-      octree_rate = rate;
-      touched = st.known_cells;
-      octree_bytes = static_cast<double>(st.bytes);
-    }
-    ctx.metric(wl.key(fmt::format("map_octree{}_updates_per_s", side)), rate);
-  };
-  octree(std::integral_constant<int, 2>{});
-  octree(std::integral_constant<int, 3>{});
-  octree(std::integral_constant<int, 4>{});
-  octree(std::integral_constant<int, 5>{});
-  const double t = static_cast<double>(touched);
+    ctx.metric(wl.key(fmt::format("map_octree{}_updates_per_s", side)),
+               n / octree_best[static_cast<std::size_t>(i)]);
+  }
+  constexpr auto kDefault = static_cast<std::size_t>(mapping::kDefaultBrickLog2 - 2);
+  const double octree_rate = n / octree_best[kDefault];
+  const double t = static_cast<double>(octree_stats[kDefault].known_cells);
+  const auto octree_bytes = static_cast<double>(octree_stats[kDefault].bytes);
   ctx.row(wl.row("touched cells"), t, "cells", "cells the survey changed");
   ctx.row(wl.row("octree bytes per touched cell"), octree_bytes / t, "B",
           "default bricks, all nodes");
-
-  // The dense array over the workload's bounding box: from scratch (filling the box with unknown
-  // is part of making the map, as allocating bricks is the octree's), and again with the box
-  // already built and resident, the array at its best.
-  double array_fresh = kInf, array_warm = kInf;
-  std::uint64_t array_bytes = 0;
-  std::uint64_t mismatches = 0;
-  for (int r = 0; r < reps; ++r) {
-    std::optional<DenseArrayMap> made;
-    const double build = cpu_seconds([&] { made.emplace(make_array(w)); });
-    DenseArrayMap& a = *made;
-    array_fresh = std::min(array_fresh, build + time_lists(a, w));
-    array_bytes = a.stats().bytes;
-    if (r == reps - 1) {
-      // The octree and the array must agree on every cell.
-      OctreeMap o(bench_params());
-      time_lists(o, w);
-      mismatches = cells_differ(o, a);
-    }
-    made.reset();
-    DenseArrayMap warm = make_array(w);
-    time_lists(warm, w);  // every page the survey touches is resident now
-    array_warm = std::min(array_warm, time_lists(warm, w));
-  }
   const double array_rate = n / array_fresh;
   const double array_warm_rate = n / array_warm;
   ctx.row(
@@ -157,32 +176,6 @@ void time_structures(Context& ctx, const Workload& wl, int reps) {
   ctx.row(wl.row("octree vs array: cells that differ"), static_cast<double>(mismatches), "cells",
           "must be 0");
 
-  // OctoMap, fed the same list with updateNode (lazy), then updateInnerOccupancy().
-  double om_update = kInf, om_inner = kInf;
-  std::uint64_t om_bytes = 0, om_leaves = 0, om_mismatch = 0;
-  for (int r = 0; r < std::min(reps, ctx.pick(1, 1, 2)); ++r) {
-    octomap::OcTree tree(kBenchResolution);
-    configure_octomap(tree);
-    om_update = std::min(om_update, time_lists(tree, w));
-    om_inner = std::min(om_inner, cpu_seconds([&] { tree.updateInnerOccupancy(); }));
-    om_bytes = tree.memoryUsage();
-    om_leaves = tree.getNumLeafNodes();
-    if (r == 0) {
-      // Parity: OctoMap's log-odds against cavemap's cells (deltas of 1/32 nat are exact in
-      // float, so they must agree to rounding).
-      OctreeMap o(bench_params());
-      time_lists(o, w);
-      const double step = o.scale().step;
-      for (auto it = tree.begin_leafs(); it != tree.end_leafs(); ++it) {
-        const octomap::OcTreeKey k = it.getKey();
-        const CellKey c{static_cast<int>(k[0]) - 32768, static_cast<int>(k[1]) - 32768,
-                        static_cast<int>(k[2]) - 32768};
-        const double ours = (static_cast<int>(o.get(c)) - 128) * step;
-        const double theirs = static_cast<double>(it->getLogOdds());
-        if (it.getDepth() != 16 || std::abs(ours - theirs) > 1e-3) ++om_mismatch;
-      }
-    }
-  }
   const double om_rate = n / (om_update + om_inner);
   ctx.row(wl.row("OctoMap updateNode (lazy)"), n / om_update / 1e6, "M upd/s", "");
   ctx.row(wl.row("OctoMap incl. updateInnerOccupancy"), om_rate / 1e6, "M upd/s",
@@ -234,15 +227,13 @@ Pipeline time_pipeline(Context& ctx, const Workload& wl, int reps, MakeModel&& m
       }
     });
   };
-  for (int r = 0; r < reps; ++r) {
-    p.octree.emplace(bench_params());
-    p.octree_seconds = std::min(p.octree_seconds, pass(*p.octree));
-  }
-  // The same pipeline into a pre-built, resident array, every cell unknown at the start of each
-  // pass: what the structure costs per ray.
+  // Into a fresh octree, and into a pre-built, resident array with every cell unknown at the
+  // start of each pass (what the structure costs per ray), in turn.
   p.array.emplace(make_array(w));
   time_lists(*p.array, w);  // fault every page in first
   for (int r = 0; r < reps; ++r) {
+    p.octree.emplace(bench_params());
+    p.octree_seconds = std::min(p.octree_seconds, pass(*p.octree));
     clear_cells(*p.array);
     p.array_seconds = std::min(p.array_seconds, pass(*p.array));
   }
