@@ -317,17 +317,17 @@ CAVEMAP_BENCH(map_update) {
           fmt::format("{:.0f} rays/s, {:.0f} updates/ping", rays / fan.lists.beam_seconds,
                       fan_n / rays));
   time_structures(ctx, fan, reps);
-  // Into the octree the model reads its prior a brick at a time (brick_cells) and writes a
-  // brick at a time (brick_for_write); into the array it reads each 8^3 block through get() and
-  // writes through update().
+  // Into the octree the model reads its prior a brick at a time (brick_cells) and writes its
+  // free cells a brick at a time (brick_for_write), its arc through update(); into the array it
+  // reads each 8^3 block through 512 get() calls and writes every cell through update().
   const Pipeline fan_pipe = time_pipeline(ctx, fan, reps, [] { return bench_fan_model(); });
   // The recorded list is what the model did: replayed, it makes the model's own map.
   OctreeMap replayed(bench_params());
   time_lists(replayed, fan.lists);
-  ctx.row(fan.row("replayed list vs the model's octree: cells that differ"),
-          static_cast<double>(cells_differ(replayed, *fan_pipe.octree)), "cells", "must be 0");
-  ctx.metric(fan.key("map_replay_mismatches"),
-             static_cast<double>(cells_differ(replayed, *fan_pipe.octree)));
+  const auto replay_differ = static_cast<double>(cells_differ(replayed, *fan_pipe.octree));
+  ctx.row(fan.row("replayed list vs the model's octree: cells that differ"), replay_differ, "cells",
+          "must be 0");
+  ctx.metric(fan.key("map_replay_mismatches"), replay_differ);
 }
 
 }  // namespace cavemap::bench
