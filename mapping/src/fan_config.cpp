@@ -47,6 +47,7 @@ const protocol::ConfigKeys<FanParams>& fan_keys() {
       key("surface_margin_m", &F::surface_margin_m, 0.0, 10.0),
       key("mirror_surface", &F::mirror_surface),
       key("second_return_weight", &F::second_return_weight, 0.0, 1.0),
+      key("first_before_second_weight", &F::first_before_second_weight, 0.0, 1.0),
       key("slope_max_incidence_deg", &F::slope_max_incidence_deg, 0.0, 89.0),
       key("slope_max_gap_s", &F::slope_max_gap_s, 0.0, 60.0),
       key("free_along_slope", &F::free_along_slope),

@@ -159,6 +159,10 @@ std::string validate(const FanParams& p) {
   if (!(p.second_return_weight >= 0.0 && p.second_return_weight <= 1.0)) {
     return fmt::format("fan second_return_weight {} is not in 0..1", p.second_return_weight);
   }
+  if (!(p.first_before_second_weight >= 0.0 && p.first_before_second_weight <= 1.0)) {
+    return fmt::format("fan first_before_second_weight {} is not in 0..1",
+                       p.first_before_second_weight);
+  }
   if (!(p.slope_max_incidence_deg >= 0.0 && p.slope_max_incidence_deg < 90.0)) {
     return fmt::format("fan slope_max_incidence_deg {} is not in [0, 90)",
                        p.slope_max_incidence_deg);
@@ -551,7 +555,8 @@ bool FanModel::plan(const PlacedRay& ray, const void* map, Reader read, FanPingS
   CellReader cells(map, read, read_copy_.data());
   st.sub_rays = trace(g, cells);
 
-  if (!arc_.empty()) share_arc(arc_, *reading.first, 1.0, cells, st);
+  const double first_weight = second_arc_.empty() ? 1.0 : params_.first_before_second_weight;
+  if (!arc_.empty()) share_arc(arc_, *reading.first, first_weight, cells, st);
   if (!second_arc_.empty()) {
     share_arc(second_arc_, *reading.second, params_.second_return_weight, cells, st);
     arc_.insert(arc_.end(), second_arc_.begin(), second_arc_.end());

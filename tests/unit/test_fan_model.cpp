@@ -8,9 +8,10 @@
 //   a return of peak 150 counts: p = 0.55 + (150 − 60)/(160 − 60) · (0.92 − 0.55) = 0.883,
 //                                                 logit(0.883) · 32 = 64.7 → 65 steps
 //   peak 200 (beyond strong_return_counts), p = 0.92: 78.1 → 78; peak 60 (the floor), 0.55: 6
-//   first_observation_p 0.33:                    logit(0.33) · 32 = −22.7 → −23 steps
-//   a second return of peak 150, second_return_weight 0.5: odds 0.883/0.117 = 7.547,
-//                                                 ln(1 + 0.5 · 6.547) · 32 = 46.5 → 46 steps
+//   first_observation_p 0.335:                   logit(0.335) · 32 = −21.9 → −22 steps
+//   a second return of peak 150, second_return_weight 0.6: odds 0.883/0.117 = 7.547,
+//                                                 ln(1 + 0.6 · 6.547) · 32 = 51.0 → 51 steps,
+//   and the first return before it, first_before_second_weight 0.6: the same 51 steps
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -184,8 +185,20 @@ TEST(FanModel, ASecondReturnMarksItsOwnArcWithLessWeightAndCarvesNothingBetween)
     (range < 12.5 ? first_arc : second_arc) =
         std::max(range < 12.5 ? first_arc : second_arc, c.delta);
   }
-  EXPECT_EQ(first_arc, 65);
-  EXPECT_EQ(second_arc, 46);
+  // Both odds' changes scaled by 0.6: the second return's (second_return_weight) and the first
+  // one's before it (first_before_second_weight).
+  EXPECT_EQ(first_arc, 51);
+  EXPECT_EQ(second_arc, 51);
+  FanParams as_any = no_prior();
+  as_any.first_before_second_weight = 1.0;
+  FanModel unscaled(as_any, {}, kRes);
+  TestMap other;
+  unscaled.integrate_into(ray_with(r), other);
+  int unscaled_first = 0;
+  for (const auto& c : unscaled.last_arc()) {
+    if (norm(centre(c.key) - kHead) < 12.5) unscaled_first = std::max(unscaled_first, c.delta);
+  }
+  EXPECT_EQ(unscaled_first, 65);
   // Between the two returns and behind the second, nothing: the first may have been the wall.
   const auto axis = [](int x) { return CellKey{x, 0, -51}; };
   for (int x = 102; x <= 147; ++x) EXPECT_EQ(map.get(axis(x)), kUnknownCell) << x;
@@ -565,7 +578,7 @@ TEST(FanModel, TheWaterSurfaceIsAMirror) {
 TEST(FanModel, TwoMapsJudgeByThePriorAndWriteTheTarget) {
   // The refinement pass: the first pass's map (a known wall 5 m ahead) judges the ping, an
   // empty map receives it.
-  FanModel model({}, {}, kRes);  // first_observation_p 0.33
+  FanModel model({}, {}, kRes);  // first_observation_p 0.335
   TestMap prior, target;
   known_wall(prior, 50);
   const auto prior_before = prior.cells;
@@ -577,11 +590,11 @@ TEST(FanModel, TwoMapsJudgeByThePriorAndWriteTheTarget) {
     EXPECT_LT(k.x, 50);
     EXPECT_LT(d, 0);
   }
-  // The target's cells were unknown: each started from first_observation_p (−23 steps) and
+  // The target's cells were unknown: each started from first_observation_p (−22 steps) and
   // took at most free_p's −13.
   for (const auto& [k, v] : target.cells) {
-    EXPECT_LE(v, 128 - 23 - 1);
-    EXPECT_GE(v, 128 - 23 - 13);
+    EXPECT_LE(v, 128 - 22 - 1);
+    EXPECT_GE(v, 128 - 22 - 13);
   }
   // The facade does the same.
   BeamModelParams bp;
@@ -771,6 +784,8 @@ TEST(FanModel, ValidateNamesEachBadParameter) {
       {[&](auto& p) { p.max_range_m = inf; }, "max range"},
       {[](auto& p) { p.second_return_weight = -0.1; }, "second_return_weight"},
       {[](auto& p) { p.second_return_weight = 1.1; }, "second_return_weight"},
+      {[](auto& p) { p.first_before_second_weight = -0.1; }, "first_before_second_weight"},
+      {[](auto& p) { p.first_before_second_weight = 1.1; }, "first_before_second_weight"},
       {[](auto& p) { p.slope_max_incidence_deg = -1.0; }, "slope_max_incidence_deg"},
       {[](auto& p) { p.slope_max_incidence_deg = 90.0; }, "slope_max_incidence_deg"},
       {[&](auto& p) { p.slope_max_gap_s = nan; }, "slope_max_gap_s"},
@@ -828,6 +843,7 @@ TEST(FanConfig, EveryKeyIsReadAndMissingOnesKeepTheDefaults) {
                   {"surface_margin_m", 0.3},
                   {"mirror_surface", false},
                   {"second_return_weight", 0.25},
+                  {"first_before_second_weight", 0.8},
                   {"slope_max_incidence_deg", 60.0},
                   {"slope_max_gap_s", 0.5},
                   {"free_along_slope", false},
@@ -865,6 +881,7 @@ TEST(FanConfig, EveryKeyIsReadAndMissingOnesKeepTheDefaults) {
   EXPECT_EQ(f.surface_margin_m, 0.3);
   EXPECT_FALSE(f.mirror_surface);
   EXPECT_EQ(f.second_return_weight, 0.25);
+  EXPECT_EQ(f.first_before_second_weight, 0.8);
   EXPECT_EQ(f.slope_max_incidence_deg, 60.0);
   EXPECT_EQ(f.slope_max_gap_s, 0.5);
   EXPECT_FALSE(f.free_along_slope);

@@ -10,7 +10,8 @@
 //  - but a second return, separated from the first by bins below the threshold, gets an arc of
 //    its own, its odds' change scaled by second_return_weight: the first return is the nearest
 //    thing anywhere in the fan (the floor at its lower edge, for a landed head) and the wall on
-//    the axis can come after it. Nothing between the two is carved;
+//    the axis can come after it. The first one's change is then scaled by
+//    first_before_second_weight. Nothing between the two is carved;
 //  - free space from the end of the near field to just before the return's leading edge (to the
 //    end of the ping without a return), over the beam's in-plane width and ±free_half_width_deg
 //    of its elevation, each cell weighted by the two-way beam pattern at its direction;
@@ -71,9 +72,9 @@ struct FanParams {
   double return_p = 0.55;                   // a return at the detection floor is this likely a wall
   double strong_return_p = 0.92;            // ... rising to this at strong_return_counts
   double strong_return_counts = 160.0;
-  double first_observation_p = 0.33;  // a cell's belief before its first observation
-  double confident_p = 0.80;          // a cell this likely occupied stops a direction
-  double prior_exponent = 2.0;        // how strongly the map's belief shapes the shares
+  double first_observation_p = 0.335;  // a cell's belief before its first observation
+  double confident_p = 0.80;           // a cell this likely occupied stops a direction
+  double prior_exponent = 2.0;         // how strongly the map's belief shapes the shares
   // The arc lies at the return's centre of power plus arc_offset_m, ± arc_half_depth_m (at
   // least half a bin). The off-axis part of the fan meets a wall facing the head later than the
   // axis, so the centre of power lies a little behind the nearest reflector: about half a
@@ -96,7 +97,11 @@ struct FanParams {
   bool mirror_surface = true;     // off: a path that meets the surface stops there
   // A second return (detection.max_returns 2) puts evidence on its own arc, its odds' change
   // scaled by this (0: ignored).
-  double second_return_weight = 0.5;
+  double second_return_weight = 0.6;
+  // A first return followed by a second has its odds' change scaled by this: in a tunnel the
+  // fan's edge meets the floor or the ceiling before the axis meets the wall, so such a first
+  // return is less likely the wall the arc puts most of its evidence on (1: as any return).
+  double first_before_second_weight = 0.6;
   // The wall's slope across the beam (the ray's reading, ping_reader.hpp): a wall met obliquely
   // lies at a range that changes across the beam's in-plane width, so the arc follows it instead
   // of lying at one range. Measured up to a wall at this incidence (0: off), against a previous
