@@ -60,7 +60,9 @@ PingReading PingReader::read(const PlacedRay& ray) {
   const double range = r.first->centroid_bin * ray.bin_length_m;
   const Vec3 point = ray.origin + d * range;
 
-  const double gap_s = static_cast<double>(ray.time_ns - previous_time_ns_) * 1e-9;
+  // In doubles: a log's times are not trusted not to overflow a difference of int64s.
+  const double gap_s =
+      (static_cast<double>(ray.time_ns) - static_cast<double>(previous_time_ns_)) * 1e-9;
   if (had_previous && gap_s > 0.0 && gap_s <= slope_.max_gap_s &&
       std::abs(dot(previous_normal_, n)) >= std::cos(kMaxPlaneTurn)) {
     const Vec3 q = previous_point_ - ray.origin;
