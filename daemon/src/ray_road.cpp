@@ -24,8 +24,7 @@ RayRoad::RayRoad(AppContext& context, MapWorker* map, AcquisitionLog& log,
       logger_(log::get("map")) {
   const mapping::BeamModelParams& beam = context.config.map.beam;
   if (beam.shape == mapping::BeamShape::fan) {
-    reader_.emplace(beam.fan.detection, mapping::WallSlopeParams{beam.fan.slope_max_incidence_deg,
-                                                                 beam.fan.slope_max_gap_s});
+    reader_.emplace(beam.fan.detection, mapping::wall_slope_params(beam.fan));
   }
 }
 

@@ -98,10 +98,7 @@ int BeamModel::taper_level(double x) const {
 }
 
 bool BeamModel::accepts(const PlacedRay& ray) const {
-  const auto finite = [](Vec3 v) {
-    return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z);
-  };
-  if (!finite(ray.origin) || !finite(ray.direction) || !finite(ray.plane_normal)) return false;
+  if (!has_finite_geometry(ray)) return false;
   if (!(ray.bin_length_m > 0.0 && std::isfinite(ray.bin_length_m))) return false;
   if (ray.bin_length_m * static_cast<double>(ray.intensities.size()) > kMaxRayRangeM) return false;
   // Unit vectors, within rounding, and a normal that is not along the beam.

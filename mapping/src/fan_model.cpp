@@ -180,7 +180,7 @@ FanModel::FanModel(FanParams params, LogOddsScale scale, double resolution_m)
     : params_(params),
       scale_(scale),
       resolution_(resolution_m),
-      reader_(params.detection, {params.slope_max_incidence_deg, params.slope_max_gap_s}) {
+      reader_(params.detection, wall_slope_params(params)) {
   if (const std::string why = validate(params_); !why.empty()) throw std::invalid_argument(why);
   if (!(resolution_m > 0.0 && std::isfinite(resolution_m))) {
     throw std::invalid_argument(fmt::format("resolution {} m is not positive", resolution_m));
@@ -491,12 +491,9 @@ void FanModel::share_arc(std::vector<ArcCell>& arc, const EchoReturn& echo, doub
 
 bool FanModel::plan(const PlacedRay& ray, const void* map, Reader read, FanPingStats& st) {
   clear_scratch();
-  const auto finite = [](Vec3 v) {
-    return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z);
-  };
   if (ray.intensities.empty() || !(ray.bin_length_m > 0.0 && std::isfinite(ray.bin_length_m)))
     return false;
-  if (!finite(ray.origin) || !finite(ray.direction) || !finite(ray.plane_normal)) return false;
+  if (!has_finite_geometry(ray)) return false;
   const double max_range = ray.bin_length_m * static_cast<double>(ray.intensities.size());
   if (max_range > 1000.0 || norm(ray.origin) > 1e6) return false;
 

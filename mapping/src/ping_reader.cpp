@@ -17,10 +17,6 @@ constexpr double kMaxOffPlaneM = 0.2;
 constexpr double kMinStep = 0.3 * kRadPerDegree;
 constexpr double kMaxStep = 4.0 * kRadPerDegree;
 
-bool finite(Vec3 v) {
-  return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z);
-}
-
 }  // namespace
 
 std::string validate(const WallSlopeParams& p) {
@@ -50,7 +46,7 @@ PingReading PingReader::read(const PlacedRay& ray) {
   const bool had_previous = previous_valid_;
   previous_valid_ = false;
   if (r.learning || r.blocked_in_near_field || !r.first) return r;
-  if (!finite(ray.origin) || !finite(ray.direction) || !finite(ray.plane_normal)) return r;
+  if (!has_finite_geometry(ray)) return r;
   if (!(norm(ray.direction) > 1e-9)) return r;
   const Vec3 d = normalized(ray.direction);
   const Vec3 n_off_axis = ray.plane_normal - d * dot(ray.plane_normal, d);

@@ -15,10 +15,7 @@ SonarModel::SonarModel(const BeamModelParams& params, LogOddsScale scale, double
 
 bool SonarModel::accepts(const PlacedRay& ray) const {
   if (slice_) return slice_->accepts(ray);
-  const auto finite = [](Vec3 v) {
-    return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z);
-  };
-  if (!finite(ray.origin) || !finite(ray.direction) || !finite(ray.plane_normal)) return false;
+  if (!has_finite_geometry(ray)) return false;
   if (!(ray.bin_length_m > 0.0 && std::isfinite(ray.bin_length_m))) return false;
   if (ray.intensities.empty()) return false;
   if (ray.bin_length_m * static_cast<double>(ray.intensities.size()) > BeamModel::kMaxRayRangeM) {

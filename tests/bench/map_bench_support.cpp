@@ -10,6 +10,7 @@
 #include <algorithm>
 #include <cstdio>
 #include <fstream>
+#include <functional>
 #include <map>
 #include <memory>
 #include <new>
@@ -99,46 +100,55 @@ mapping::FanModel bench_fan_model() {
   return mapping::FanModel(mapping::FanParams{}, mapping::LogOddsScale{}, kBenchResolution);
 }
 
+namespace {
+
+// The workload `cache` holds for the run's size, made by `build` on first use.
+const MapWorkload& cached(std::map<Size, std::unique_ptr<MapWorkload>>& cache, const Context& ctx,
+                          const std::function<void(MapWorkload&)>& build) {
+  auto& slot = cache[ctx.size()];
+  if (!slot) {
+    slot = std::make_unique<MapWorkload>();
+    build(*slot);
+  }
+  return *slot;
+}
+
+}  // namespace
+
 const MapWorkload& map_workload(const Context& ctx) {
   static std::map<Size, std::unique_ptr<MapWorkload>> cache;
-  auto& slot = cache[ctx.size()];
-  if (slot) return *slot;
-  slot = std::make_unique<MapWorkload>();
-  MapWorkload& w = *slot;
-  const test::SurveyOptions o = bench_survey_options(ctx);
-  w.survey = test::make_survey(o);
-  const mapping::BeamModel& model = bench_beam_model();
-  w.beam_seconds = cpu_seconds([&] {
-    for (const test::Sweep& s : w.survey) {
-      auto& list = w.per_sweep.emplace_back();
-      for (const mapping::PlacedRay& r : s.rays) {
-        model.integrate(r, [&](mapping::CellKey k, int d) {
-          list.push_back({k, static_cast<std::int8_t>(d)});
-        });
+  return cached(cache, ctx, [&](MapWorkload& w) {
+    const test::SurveyOptions o = bench_survey_options(ctx);
+    w.survey = test::make_survey(o);
+    const mapping::BeamModel& model = bench_beam_model();
+    w.beam_seconds = cpu_seconds([&] {
+      for (const test::Sweep& s : w.survey) {
+        auto& list = w.per_sweep.emplace_back();
+        for (const mapping::PlacedRay& r : s.rays) {
+          model.integrate(r, [&](mapping::CellKey k, int d) {
+            list.push_back({k, static_cast<std::int8_t>(d)});
+          });
+        }
       }
-    }
+    });
+    summarise(w, o, "slice model 3 deg");
   });
-  summarise(w, o, "slice model 3 deg");
-  return w;
 }
 
 const MapWorkload& fan_workload(const Context& ctx) {
   static std::map<Size, std::unique_ptr<MapWorkload>> cache;
-  auto& slot = cache[ctx.size()];
-  if (slot) return *slot;
-  slot = std::make_unique<MapWorkload>();
-  MapWorkload& w = *slot;
-  w.survey = map_workload(ctx).survey;
-  mapping::FanModel model = bench_fan_model();
-  mapping::OctreeMap map(bench_params());
-  w.beam_seconds = cpu_seconds([&] {
-    for (const test::Sweep& s : w.survey) {
-      RecordingMap recorder{map, w.per_sweep.emplace_back()};
-      for (const mapping::PlacedRay& r : s.rays) model.integrate_into(r, map, recorder);
-    }
+  return cached(cache, ctx, [&](MapWorkload& w) {
+    w.survey = map_workload(ctx).survey;
+    mapping::FanModel model = bench_fan_model();
+    mapping::OctreeMap map(bench_params());
+    w.beam_seconds = cpu_seconds([&] {
+      for (const test::Sweep& s : w.survey) {
+        RecordingMap recorder{map, w.per_sweep.emplace_back()};
+        for (const mapping::PlacedRay& r : s.rays) model.integrate_into(r, map, recorder);
+      }
+    });
+    summarise(w, bench_survey_options(ctx), "fan model (defaults)");
   });
-  summarise(w, bench_survey_options(ctx), "fan model (defaults)");
-  return w;
 }
 
 void configure_octomap(octomap::OcTree& tree) {

@@ -48,7 +48,7 @@ std::string validate(const PingLikelihoodParams& p) {
 
 void follow_sensor_model(PingLikelihoodParams& params, const BeamModelParams& beam) {
   params.detection = beam.fan.detection;
-  params.wall_slope = {beam.fan.slope_max_incidence_deg, beam.fan.slope_max_gap_s};
+  params.wall_slope = wall_slope_params(beam.fan);
   params.no_return_range_m = beam.shape == BeamShape::fan ? beam.fan.free_without_return_m
                                                           : std::numeric_limits<double>::infinity();
   params.return_offset_m = beam.shape == BeamShape::fan ? beam.fan.arc_offset_m : 0.0;

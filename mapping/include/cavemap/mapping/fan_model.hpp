@@ -115,6 +115,12 @@ struct FanParams {
 
 [[nodiscard]] std::string validate(const FanParams& params);
 
+// The wall slope's settings among the fan model's: what the ping reader that reads its pings
+// (the ray road, the localiser, the model itself) is made with.
+[[nodiscard]] inline WallSlopeParams wall_slope_params(const FanParams& p) {
+  return {p.slope_max_incidence_deg, p.slope_max_gap_s};
+}
+
 // What one ping did, for statistics and tests.
 struct FanPingStats {
   bool used = false;  // false: still learning the background, or blocked in the near field

@@ -33,4 +33,10 @@ struct PlacedRay {
   std::optional<PingReading> reading;
 };
 
+// Whether the ray's origin, direction and plane normal are all finite: what every sensor model
+// checks before it places anything.
+[[nodiscard]] inline bool has_finite_geometry(const PlacedRay& ray) {
+  return is_finite(ray.origin) && is_finite(ray.direction) && is_finite(ray.plane_normal);
+}
+
 }  // namespace cavemap::mapping

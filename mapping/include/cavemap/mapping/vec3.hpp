@@ -33,4 +33,8 @@ struct Vec3 {
   return n > 0.0 ? a * (1.0 / n) : a;
 }
 
+inline bool is_finite(Vec3 v) {
+  return std::isfinite(v.x) && std::isfinite(v.y) && std::isfinite(v.z);
+}
+
 }  // namespace cavemap::mapping

@@ -29,10 +29,6 @@ std::uint64_t pack(std::int64_t x, std::int64_t y, std::int64_t z) {
          static_cast<std::uint64_t>(z);
 }
 
-bool finite(Vec3 p) {
-  return std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z);
-}
-
 }  // namespace
 
 TruthSurface truth_of(const World& world, double spacing_m) {
@@ -64,7 +60,7 @@ AccuracyMeter::AccuracyMeter(const TruthSurface& truth, double cell_size_m, Accu
 
 tl::expected<void, std::string> AccuracyMeter::add(Vec3 centre) {
   std::int64_t b[3];
-  if (!finite(centre) || !bucket_of(centre, tolerance_m_, b)) {
+  if (!mapping::is_finite(centre) || !bucket_of(centre, tolerance_m_, b)) {
     return tl::unexpected(std::string("accuracy: cell centre is not finite or too far out"));
   }
   entries_.push_back({pack(b[0], b[1], b[2]), centre});
