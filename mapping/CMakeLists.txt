@@ -14,6 +14,7 @@ add_library(cavemap_mapping
   # Localisation against the map (docs/localisation.md).
   src/localise/localise_config.cpp
   src/localise/localiser.cpp
+  src/localise/localiser_kalman.cpp
   src/localise/localiser_scan.cpp
   src/localise/ping_likelihood.cpp
   src/localise/pose_offset.cpp

@@ -16,8 +16,9 @@
 // slow part) for the next run; CAVEMAP_LOCALISE_JSON='{"particles": ...}' overrides the filter's
 // settings (the `localise` config section, e.g. '{"method": "scan_match"}');
 // CAVEMAP_LOCALISE_WORLDS=cave picks worlds, CAVEMAP_LOCALISE_COUNTS=10,100 particle counts;
-// CAVEMAP_LOCALISE_SCANS=1 prints each completed scan's match (the scan matcher) and
-// CAVEMAP_LOCALISE_TRACK=PREFIX the tracks.
+// CAVEMAP_LOCALISE_SCANS=1 prints each completed scan's match (the scan matcher),
+// CAVEMAP_LOCALISE_TRACK=PREFIX the tracks, and CAVEMAP_LOCALISE_FROM_TRUTH=1 feeds the filter
+// every ping at its true pose: the position error is then what the filter itself adds.
 
 #include <cstdio>
 #include <cstdlib>
@@ -74,6 +75,9 @@ CAVEMAP_BENCH(localise) {
       counts.push_back(static_cast<std::uint32_t>(std::stoul(item)));
     }
   }
+  test::LocaliseRunOptions run_options;
+  run_options.progress = std::getenv("CAVEMAP_LOCALISE_PROGRESS") != nullptr;
+  run_options.from_truth = std::getenv("CAVEMAP_LOCALISE_FROM_TRUTH") != nullptr;
   for (const std::string& name : worlds(ctx)) {
     sw::SurveyRunOptions run;
     run.world = name;
@@ -96,15 +100,14 @@ CAVEMAP_BENCH(localise) {
     };
     const sw::AccuracyReport ideal = accuracy(*test::map_of_truth(placed, map_config));
     const sw::AccuracyReport raw = accuracy(*test::map_of_raw(placed, map_config));
-    const std::string w = name + " short";
+    const std::string w = name + (run_options.from_truth ? " short, from the true pose" : " short");
     ctx.row(w + ", ideal pose: coverage / precision", 100 * ideal.coverage, "%",
             fmt::format("precision {:.1f} %", 100 * ideal.precision));
     ctx.row(w + ", uncorrected: coverage / precision", 100 * raw.coverage, "%",
             fmt::format("precision {:.1f} %", 100 * raw.precision));
     for (const std::uint32_t n : counts) {
       const auto config = filter_config(n);
-      const test::LocaliseOutcome o =
-          test::run_localiser(placed, config, map_config, std::getenv("CAVEMAP_LOCALISE_PROGRESS"));
+      const test::LocaliseOutcome o = test::run_localiser(placed, config, map_config, run_options);
       const std::string what = fmt::format("{}, {} particles", w, config.particles);
       if (const char* dump = std::getenv("CAVEMAP_LOCALISE_TRACK")) {
         // One line per ping: time, span, truth, raw and corrected x y heading, spread, N_eff.

@@ -222,7 +222,8 @@ std::unique_ptr<mapping::OctreeMap> map_of_truth(const PlacedSurvey& placed,
 
 LocaliseOutcome run_localiser(const PlacedSurvey& placed,
                               const mapping::localise::LocaliseConfig& config,
-                              const mapping::MapConfig& map_config, bool progress) {
+                              const mapping::MapConfig& map_config,
+                              const LocaliseRunOptions& options) {
   LocaliseOutcome o;
   // Rays that do not carry their reading are read as the map's sensor model reads them.
   mapping::localise::LocaliseConfig filter_config = config;
@@ -267,11 +268,16 @@ LocaliseOutcome run_localiser(const PlacedSurvey& placed,
       span = p.span;
     }
     const double t0 = thread_cpu_s();
-    const auto e = filter->on_ray(p.ray, p.state, &corrected);
+    mapping::pose::RovState state = p.state;
+    if (options.from_truth) {
+      state.position = p.truth.position;
+      state.heading_deg = p.truth.heading_deg;
+    }
+    const auto e = filter->on_ray(options.from_truth ? p.truth_ray : p.ray, state, &corrected);
     o.filter_seconds += thread_cpu_s() - t0;
     if (model.accepts(corrected)) model.integrate_into(corrected, *o.corrected_map);
     o.corrected_track.push_back(pose_of(e.corrected));
-    raw_track.push_back(pose_of(p.state));
+    raw_track.push_back(pose_of(state));
     truth_track.push_back(p.truth);
     o.estimates.push_back(e);
     if (std::getenv("CAVEMAP_LOCALISE_SCANS") != nullptr) {
@@ -312,7 +318,7 @@ LocaliseOutcome run_localiser(const PlacedSurvey& placed,
     }
     if (i % 500 == 0)
       o.peak_map_bytes = std::max<std::int64_t>(o.peak_map_bytes, live.bytes.load());
-    if (progress && i % 2000 == 0) {
+    if (options.progress && i % 2000 == 0) {
       std::fprintf(stderr,
                    "  ping %zu/%zu: raw %.2f m, corrected %.2f m, spread %.2f m, %zu particles, "
                    "%.2f ms/ping\n",

@@ -71,10 +71,19 @@ struct LocaliseOutcome {
   std::uint64_t scans = 0, scans_matched = 0, scans_one_direction = 0;
 };
 
-// Runs the filter over the placed survey (`progress` prints a line every few thousand pings).
+struct LocaliseRunOptions {
+  bool progress = false;  // a line every few thousand pings
+  // Every ping at its true pose (the estimator's sigmas kept), so the raw track is the truth:
+  // what the filter then moves is its own error. A filter that cannot hold a perfect pose
+  // cannot correct a wrong one (docs/localisation.md, "Holding a perfect pose").
+  bool from_truth = false;
+};
+
+// Runs the filter over the placed survey.
 [[nodiscard]] LocaliseOutcome run_localiser(const PlacedSurvey& placed,
                                             const mapping::localise::LocaliseConfig& config,
-                                            const mapping::MapConfig& map, bool progress = false);
+                                            const mapping::MapConfig& map,
+                                            const LocaliseRunOptions& options = {});
 
 // Maps of the raw and the ideal-pose rays.
 [[nodiscard]] std::unique_ptr<mapping::OctreeMap> map_of_raw(const PlacedSurvey& placed,

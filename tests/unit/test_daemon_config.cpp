@@ -59,6 +59,12 @@ TEST(DaemonConfig, SampleConfigParsesAsIs) {
     EXPECT_TRUE(shown.at("likelihood").contains(key))
         << "localise.likelihood." << key << " is not in the sample";
   }
+  for (const char* key :
+       {"range_sigma_m", "measurement_weight", "gate_sigmas", "occupied_p", "out_of_plane_rays",
+        "surface_offset_cells", "lateral_step_m", "max_incidence_deg"}) {
+    EXPECT_TRUE(shown.at("kalman").contains(key))
+        << "localise.kalman." << key << " is not in the sample";
+  }
   for (const char* key : {"enabled", "max_lag_s", "min_particles"}) {
     EXPECT_TRUE(shown.at("live").contains(key))
         << "localise.live." << key << " is not in the sample";

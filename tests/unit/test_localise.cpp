@@ -657,6 +657,153 @@ TEST(ScanMatch, APriorOfNoSpreadGivesAFiniteMatch) {
   EXPECT_GT(r.overlap, 0.5);
 }
 
+// ---- The Kalman filter (method kalman): the position corrected ping by ping -------------------
+
+LocaliseConfig kalman_filter_config() {
+  LocaliseConfig c = filter_config(1);
+  c.method = LocaliseMethod::kalman;
+  return c;
+}
+
+double horizontal_error(const LocaliserEstimate& e, const BodyPose& truth) {
+  return std::hypot(e.corrected.position.x - truth.position.x,
+                    e.corrected.position.y - truth.position.y);
+}
+
+// The ROV landed in a mapped room, its estimated position 1 m off: the returns' ranges against
+// the map pull it back within a scan.
+TEST(KalmanLocaliser, PullsAnOffsetPositionBackOntoTheMap) {
+  const Walls room;
+  OctreeMap map = survey_map(room, kRoomStations, 2);
+  Filter f(kalman_filter_config());
+  f.localiser.start_from(map.snapshot());
+  const BodyPose truth{{1.0, 1.0, -2.0}, 20.0, 0.0, 0.0};
+  const BodyPose placed{{1.0 + 0.6, 1.0 - 0.8, -2.0}, 20.0, 0.0, 0.0};  // 1 m off
+  LocaliserEstimate last;
+  double worst_second_scan = 0.0;
+  for (int i = 0; i < 2 * kPingsPerScan; ++i) {
+    const Ping p = ping(room, truth, placed, i, 1.0, 0.5);
+    last = f.localiser.on_ray(p.ray, p.state);
+    if (i >= kPingsPerScan)
+      worst_second_scan = std::max(worst_second_scan, horizontal_error(last, truth));
+  }
+  EXPECT_LT(horizontal_error(last, truth), 0.15)
+      << "offset " << last.offset.shift.x << ", " << last.offset.shift.y;
+  EXPECT_LT(worst_second_scan, 0.3);
+  EXPECT_LT(last.spread_horizontal_m, 0.3) << "the filter knows it has been corrected";
+  EXPECT_EQ(last.offset.heading_deg, 0.0) << "the heading is the compass's";
+  EXPECT_EQ(last.offset.shift.z, 0.0) << "the depth is the gauge's";
+  EXPECT_GT(f.localiser.stats().weighed, 50U);
+}
+
+// A perfect estimate stays perfect: the map's pull must not move a pose that agrees with it.
+TEST(KalmanLocaliser, HoldsAPerfectPose) {
+  const Walls room;
+  OctreeMap map = survey_map(room, kRoomStations, 2);
+  Filter f(kalman_filter_config());
+  f.localiser.start_from(map.snapshot());
+  const BodyPose truth{{1.0, 1.0, -2.0}, 20.0, 0.0, 0.0};
+  double worst = 0.0;
+  for (int i = 0; i < 2 * kPingsPerScan; ++i) {
+    const Ping p = ping(room, truth, truth, i, 1.0, 0.5);
+    worst = std::max(worst, horizontal_error(f.localiser.on_ray(p.ray, p.state), truth));
+  }
+  EXPECT_LT(worst, 0.1);
+}
+
+// A straight featureless tunnel: the side walls fix the ROV across it; along it every range is
+// the same wherever the ROV is, so the along-tunnel offset stays at its prior.
+TEST(KalmanLocaliser, CorrectsAcrossAFeaturelessTunnelOnly) {
+  Walls tunnel;
+  tunnel.closed = false;
+  tunnel.pillar = false;
+  tunnel.x_min = -3.0;
+  tunnel.x_max = 3.0;
+  std::vector<BodyPose> stations;
+  for (double y = -12.0; y <= 16.0; y += 4.0) stations.push_back({{0.0, y, -2.0}, 0.0, 0.0, 0.0});
+  OctreeMap map = survey_map(tunnel, stations, 1);
+  Filter f(kalman_filter_config());
+  f.localiser.start_from(map.snapshot());
+  const BodyPose truth{{0.0, 2.0, -2.0}, 0.0, 0.0, 0.0};
+  const BodyPose placed{{0.5, 2.8, -2.0}, 0.0, 0.0, 0.0};  // 0.5 m across, 0.8 m along
+  LocaliserEstimate last;
+  for (int i = 0; i < 2 * kPingsPerScan; ++i) {
+    const Ping p = ping(tunnel, truth, placed, i, 1.0, 0.5);
+    last = f.localiser.on_ray(p.ray, p.state);
+  }
+  EXPECT_LT(std::abs(last.corrected.position.x - truth.position.x), 0.15);
+  EXPECT_LT(std::abs(last.offset.shift.y), 0.1) << "the along-tunnel offset moved";
+  EXPECT_GT(last.spread_horizontal_m, 0.5) << "along the tunnel the prior's spread remains";
+}
+
+// Open water: nothing to check a range against; the offset stays at zero, its spread the prior's.
+TEST(KalmanLocaliser, OpenWaterLeavesThePriorAlone) {
+  Walls none;
+  none.closed = false;
+  none.pillar = false;
+  none.x_min = -100.0;
+  none.x_max = 100.0;
+  OctreeMap map = survey_map(none, {{{0.0, 0.0, -2.0}, 0.0, 0.0, 0.0}}, 1);
+  Filter f(kalman_filter_config());
+  f.localiser.start_from(map.snapshot());
+  const BodyPose at{{0.0, 0.0, -2.0}, 0.0, 0.0, 0.0};
+  LocaliserEstimate last;
+  for (int i = 0; i < kPingsPerScan / 2; ++i) {
+    const Ping p = ping(none, at, at, i, 1.0, 3.0);
+    last = f.localiser.on_ray(p.ray, p.state);
+  }
+  EXPECT_EQ(f.localiser.stats().weighed, 0U);
+  EXPECT_EQ(last.offset, PoseOffset{});
+  EXPECT_GT(last.spread_horizontal_m, 1.0);
+}
+
+// A return far from where the map expects its surface (a ghost, a wall not yet mapped) is
+// refused by the gate instead of dragging the position metres away.
+TEST(KalmanLocaliser, RefusesAReturnOutsideTheGate) {
+  const Walls room;
+  OctreeMap map = survey_map(room, kRoomStations, 2);
+  LocaliseConfig c = kalman_filter_config();
+  Filter f(c);
+  f.localiser.start_from(map.snapshot());
+  // Placed 2.5 m off with a prior of 0.3 m: the map's walls are where the prior says they
+  // cannot be.
+  const BodyPose truth{{1.0, 1.0, -2.0}, 20.0, 0.0, 0.0};
+  const BodyPose placed{{3.5, 1.0, -2.0}, 20.0, 0.0, 0.0};
+  LocaliserEstimate last;
+  for (int i = 0; i < kPingsPerScan; ++i) {
+    const Ping p = ping(room, truth, placed, i, 0.3, 0.5);
+    last = f.localiser.on_ray(p.ray, p.state);
+  }
+  EXPECT_GT(f.localiser.stats().outside_gate, 10U);
+  EXPECT_LT(std::hypot(last.offset.shift.x, last.offset.shift.y), 1.0);
+}
+
+TEST(KalmanLocaliser, SwitchedOffRelaxesToZero) {
+  const Walls room;
+  OctreeMap map = survey_map(room, kRoomStations, 2);
+  Filter f(kalman_filter_config());
+  f.localiser.start_from(map.snapshot());
+  const BodyPose truth{{1.0, 1.0, -2.0}, 20.0, 0.0, 0.0};
+  const BodyPose placed{{1.6, 0.2, -2.0}, 20.0, 0.0, 0.0};
+  int i = 0;
+  LocaliserEstimate last;
+  for (; i < kPingsPerScan; ++i) {
+    const Ping p = ping(room, truth, placed, i, 1.0, 0.5);
+    last = f.localiser.on_ray(p.ray, p.state);
+  }
+  const double corrected = std::hypot(last.offset.shift.x, last.offset.shift.y);
+  EXPECT_GT(corrected, 0.5);
+  f.localiser.set_particle_count(0);
+  EXPECT_EQ(f.localiser.particle_count(), 0U);
+  EXPECT_EQ(f.localiser.best(), nullptr);
+  // Two minutes later (two correlation times of the default 60 s) the offset has relaxed.
+  Ping p = ping(room, truth, placed, i, 1.0, 0.5);
+  p.state.t_ns += 120'000'000'000;
+  last = f.localiser.on_ray(p.ray, p.state);
+  EXPECT_LT(std::hypot(last.offset.shift.x, last.offset.shift.y), 0.2 * corrected);
+  EXPECT_FALSE(last.weighed);
+}
+
 TEST(LocaliseConfig, DefaultsAndErrorsNameTheKey) {
   nlohmann::json empty = nlohmann::json::object();
   protocol::ConfigNode node(empty, "localise");
@@ -679,6 +826,13 @@ TEST(LocaliseConfig, DefaultsAndErrorsNameTheKey) {
   EXPECT_NE(error({{"method", "guess"}}).find("localise.method"), std::string::npos);
   EXPECT_NE(error({{"scan_match", {{"min_points", 0}}}}).find("localise.scan_match.min_points"),
             std::string::npos);
+  EXPECT_NE(error({{"kalman", {{"gate_sigmas", 0}}}}).find("localise.kalman.gate_sigmas"),
+            std::string::npos);
+  nlohmann::json kalman = {{"method", "kalman"}, {"kalman", {{"out_of_plane_rays", 3}}}};
+  protocol::ConfigNode k(kalman, "localise");
+  const LocaliseConfig parsed = parse_localise_config(k);
+  EXPECT_EQ(parsed.method, LocaliseMethod::kalman);
+  EXPECT_EQ(parsed.kalman.out_of_plane_rays, 3);
 }
 
 }  // namespace

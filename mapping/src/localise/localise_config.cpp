@@ -9,10 +9,12 @@ namespace {
 
 using protocol::key;
 
-constexpr EnumNames<LocaliseMethod, 2> kMethodNames{{{
+constexpr EnumNames<LocaliseMethod, 3> kMethodNames{{{
     {LocaliseMethod::particles, "particles"},
     {LocaliseMethod::scan_match, "scan_match"},
+    {LocaliseMethod::kalman, "kalman"},
 }}};
+static_assert(kMethodNames.names_each_value_once(static_cast<std::size_t>(LocaliseMethod::count_)));
 
 constexpr EnumNames<MatchScans, 4> kMatchScansNames{{{
     {MatchScans::all, "all"},
@@ -115,6 +117,28 @@ ScanMatchConfig parse_scan_match(protocol::ConfigNode& node) {
   return c;
 }
 
+const protocol::ConfigKeys<KalmanConfig>& kalman_keys() {
+  using K = KalmanConfig;
+  static const protocol::ConfigKeys<K> keys = {
+      key("range_sigma_m", &K::range_sigma_m, 0.01, 10.0),
+      key("measurement_weight", &K::measurement_weight, 1e-4, 100.0),
+      key("gate_sigmas", &K::gate_sigmas, 0.5, 100.0),
+      key("occupied_p", &K::occupied_p, 0.51, 0.99),
+      key("out_of_plane_rays", &K::out_of_plane_rays, 1, 8),
+      key("surface_offset_cells", &K::surface_offset_cells, -10.0, 10.0),
+      key("lateral_step_m", &K::lateral_step_m, 0.01, 10.0),
+      key("max_incidence_deg", &K::max_incidence_deg, 1.0, 89.0),
+  };
+  return keys;
+}
+
+KalmanConfig parse_kalman(protocol::ConfigNode& node) {
+  KalmanConfig k;
+  read_keys(node, kalman_keys(), k);
+  node.finish();
+  return k;
+}
+
 const protocol::ConfigKeys<LiveLocaliseConfig>& live_keys() {
   using L = LiveLocaliseConfig;
   static const protocol::ConfigKeys<L> keys = {
@@ -142,6 +166,10 @@ LocaliseConfig parse_localise_config(protocol::ConfigNode& node) {
     c.scan_match = parse_scan_match(m);
   }
   {
+    protocol::ConfigNode k = node.child("kalman");
+    c.kalman = parse_kalman(k);
+  }
+  {
     protocol::ConfigNode l = node.child("likelihood");
     c.likelihood = parse_likelihood(l);
   }
@@ -158,6 +186,7 @@ protocol::KeyDefaults localise_defaults() {
   add_defaults(out, "", localise_keys());
   add_defaults(out, "likelihood.", likelihood_keys());
   add_defaults(out, "scan_match.", scan_match_keys());
+  add_defaults(out, "kalman.", kalman_keys());
   add_defaults(out, "live.", live_keys());
   return out;
 }

@@ -15,14 +15,25 @@ double decay(double dt_s, double tau_s) {
   return std::exp(-dt_s / tau_s);
 }
 
+// The Kalman filter looks for the surface the map expects with its own threshold and sub-rays.
+PingLikelihoodParams measurement_params(const LocaliseConfig& c) {
+  PingLikelihoodParams p = c.likelihood;
+  if (c.method == LocaliseMethod::kalman) {
+    p.occupied_p = c.kalman.occupied_p;
+    p.out_of_plane_rays = c.kalman.out_of_plane_rays;
+  }
+  return p;
+}
+
 }  // namespace
 
 Localiser::Localiser(LocaliseConfig config, MapIntegrator integrate, MapParams map_params)
     : config_(std::move(config)),
       integrate_(std::move(integrate)),
-      likelihood_(config_.likelihood, map_params.scale, map_params.resolution_m),
-      random_(config_.seed) {
-  particles_.resize(scan_mode() ? 1 : std::max<std::size_t>(config_.particles, 1));
+      likelihood_(measurement_params(config_), map_params.scale, map_params.resolution_m),
+      random_(config_.seed),
+      resolution_m_(map_params.resolution_m) {
+  particles_.resize(scan_mode() || kalman_mode() ? 1 : std::max<std::size_t>(config_.particles, 1));
   for (Particle& p : particles_) p.map = OctreeMap(map_params);
 }
 
@@ -278,6 +289,7 @@ LocaliserEstimate Localiser::estimate(const PlacedRay& raw_ray, const pose::RovS
 LocaliserEstimate Localiser::on_ray(const PlacedRay& raw_ray, const pose::RovState& raw_state,
                                     PlacedRay* corrected) {
   if (scan_mode()) return scan_on_ray(raw_ray, raw_state, corrected);
+  if (kalman_mode()) return kalman_on_ray(raw_ray, raw_state, corrected);
   ++stats_.pings;
   if (!started_) {
     initialise(raw_state);
@@ -331,6 +343,17 @@ LocaliserEstimate Localiser::predict_only(const PlacedRay& raw_ray, const pose::
     e.predicted_only = true;
     return e;
   }
+  if (kalman_mode()) {
+    if (!started_) {
+      started_ = true;
+      last_t_ns_ = raw_state.t_ns;
+    } else {
+      kalman_predict(raw_state);
+    }
+    LocaliserEstimate e = kalman_estimate(raw_ray, raw_state, corrected);
+    e.predicted_only = true;
+    return e;
+  }
   if (!started_) {
     initialise(raw_state);
   } else {
@@ -343,11 +366,12 @@ LocaliserEstimate Localiser::predict_only(const PlacedRay& raw_ray, const pose::
 
 void Localiser::set_particle_count(std::size_t n) {
   if (n == particles_.size()) return;
-  if (scan_mode()) {
-    if (n != 0) return;  // one map: the matcher has no particles to add or drop
+  if (scan_mode() || kalman_mode()) {
+    if (n != 0) return;  // one map: no particles to add or drop
     fallback_ = particles_.empty() ? fallback_ : particles_[0].offset;
     particles_.clear();
     scan_.clear();
+    pending_.clear();
     return;
   }
   if (n == 0) {

@@ -23,9 +23,42 @@ enum class MatchScans : std::uint8_t {
   none,        // none: the filter only predicts (its corrected pose is the prior's)
 };
 
-// How the correction is found: the particle filter, or a match of each completed scan against
-// the map of the earlier scans (scan_match.hpp), which keeps one map.
-enum class LocaliseMethod : std::uint8_t { particles, scan_match };
+// How the correction is found: the particle filter, a match of each completed scan against the
+// map of the earlier scans (scan_match.hpp), or a Kalman filter that corrects the position ping
+// by ping against one map (localiser_kalman.cpp). The last two keep one map.
+enum class LocaliseMethod : std::uint8_t { particles, scan_match, kalman, count_ };
+
+// The Kalman filter's settings beyond the prior it shares with the particle filter
+// (horizontal_tau_s, sigma_scale, the floors). Its own measurement settings: the defaults are
+// the best of those tried on the simulated surveys (docs/localisation.md, "The Kalman filter").
+struct KalmanConfig {
+  // A return's spread about the map's surface, and the weight of one ping: the measurement's
+  // variance is range_sigma_m² / measurement_weight, because neighbouring pings share the map's
+  // errors and are not independent measurements.
+  double range_sigma_m = 0.15;
+  double measurement_weight = 0.05;
+  // A return further from the map's surface than this many sigmas of the predicted range (the
+  // position's uncertainty along the beam and the measurement's own) is not the surface the map
+  // expects (a ghost, a wall the map has not seen): it does not correct the position.
+  double gate_sigmas = 1.5;
+  // The surface the map expects: the first cell at least this likely occupied, on any of this
+  // many sub-rays spread over the beam's vertical width (a return comes from the nearest surface
+  // anywhere in the fan).
+  double occupied_p = 0.7;
+  int out_of_plane_rays = 5;
+  // ... and the wall lies this many cells beyond where that first cell begins: the march stops
+  // at the cell's near side, and the fan model's first occupied cell begins about a cell before
+  // the return's range (measured: with a perfect pose the filter walked 0.24 m off in the unit
+  // tests' room at 0, under 0.1 m at 1).
+  double surface_offset_cells = 1.0;
+  // The wall's slope across the beam is measured in the map by moving the beam this far to
+  // either side, in the scan plane: how much the range changes when the ROV moves sideways.
+  double lateral_step_m = 0.3;
+  // A wall met more obliquely than this changes the range by more than tan(this) a metre of
+  // sideways motion: the range says too little about the position for its errors.
+  double max_incidence_deg = 75.0;
+  friend bool operator==(const KalmanConfig&, const KalmanConfig&) = default;
+};
 
 // The scan matcher's settings beyond the match itself.
 struct ScanMatchConfig {
@@ -62,6 +95,7 @@ struct LiveLocaliseConfig {
 struct LocaliseConfig {
   LocaliseMethod method = LocaliseMethod::particles;
   ScanMatchConfig scan_match;
+  KalmanConfig kalman;
   std::uint32_t particles = 100;
   double resample_threshold = 0.5;  // resample when N_eff falls below this share of N ...
   // ... and at least this many pings have weighed the particles since the last resampling. A

@@ -27,7 +27,8 @@
 //
 // With `method: scan_match` (localiser_scan.cpp) the same interface runs scan-to-map matching
 // instead: one particle, whose offset is corrected once per completed scan (scan_match.hpp) and
-// whose map holds each scan at its matched pose.
+// whose map holds each scan at its matched pose. With `method: kalman` (localiser_kalman.cpp) a
+// Kalman filter of the horizontal position, one particle too, corrects the offset ping by ping.
 //
 // No clock, no threads, no I/O; deterministic for a seed (filter_random.hpp): the same rays and
 // states in the same order give the same corrections and maps.
@@ -92,6 +93,7 @@ struct LocaliserStats {
   std::uint64_t weighed = 0;         // pings that weighed the particles
   std::uint64_t not_usable = 0;      // the detector had nothing to say (learning, near field)
   std::uint64_t not_matched = 0;     // a scan `match` leaves out
+  std::uint64_t outside_gate = 0;    // the Kalman filter: a return too far from the map's surface
   std::uint64_t predicted_only = 0;  // placed with the prediction alone
   std::uint64_t resamplings = 0;
   std::uint64_t cell_updates = 0;  // into the particles' maps
@@ -171,6 +173,20 @@ class Localiser {
   std::optional<ScanMatchResult> scan_close(bool match);
   LocaliserEstimate scan_estimate(const PlacedRay& raw_ray, const pose::RovState& s,
                                   PlacedRay* corrected) const;
+  // The Kalman filter (method kalman, localiser_kalman.cpp): one particle, whose offset is the
+  // filter's mean and whose map holds every ping at the offset it corrected.
+  [[nodiscard]] bool kalman_mode() const { return config_.method == LocaliseMethod::kalman; }
+  LocaliserEstimate kalman_on_ray(const PlacedRay& raw_ray, const pose::RovState& s,
+                                  PlacedRay* corrected);
+  void kalman_predict(const pose::RovState& s);
+  // Corrects the offset with the ping's return; false when the ping says nothing the map can
+  // check (no return, no surface near it, a wall too oblique, a return outside the gate).
+  bool kalman_update(const PingMeasurement& m, const PlacedRay& raw_ray, const pose::RovState& s);
+  LocaliserEstimate kalman_estimate(const PlacedRay& raw_ray, const pose::RovState& s,
+                                    PlacedRay* corrected) const;
+  // The horizontal offset's covariance (m²).
+  double kalman_pxx_ = 0.0, kalman_pxy_ = 0.0, kalman_pyy_ = 0.0;
+
   struct ScanPing {
     PlacedRay ray;  // with its reading
     pose::RovState state;
@@ -188,6 +204,7 @@ class Localiser {
   MapIntegrator integrate_;
   PingLikelihood likelihood_;
   FilterRandom random_;
+  double resolution_m_;  // the maps' cell size
   std::vector<Particle> particles_;
   std::vector<double> weights_;  // scratch: normalised weights
   std::vector<double> log_likelihoods_;
