@@ -5,12 +5,13 @@
 // map holds every ping at the offset it corrected; one particle carries the offset and that
 // map, so the filter's interface (the estimate, the best particle's map) is unchanged.
 //
-// The measurement is linearised about the corrected pose: moving the ROV by δ changes the range
-// to a wall by −d·δ along the beam d, plus k·(u·δ) sideways, where u is the scan plane's
-// direction across the beam and k the change of range per metre of sideways motion, which the
-// map gives (the beam moved lateral_step_m to either side). For a flat wall met at incidence ψ,
-// k = tan ψ: a ping constrains the position along the wall's normal, which is what a range to a
-// wall can say. Heading and depth are not corrected: the compass and the depth gauge are
+// The measurement is linearised about the corrected pose: H, the change of the expected range
+// per metre of offset, is measured in the map by marching again with the beam moved
+// lateral_step_m to either side, across the beam and along it (horizontally). For a wall met at
+// incidence ψ, the range changes by −1 a metre along the beam and by tan ψ across it: a ping
+// constrains the position along the wall's normal. For the floor or the roof, met by the fan's
+// edge, moving along the beam changes the range by nothing, so neither is assumed. Heading and
+// depth are not corrected: the compass and the depth gauge are
 // better than a range can tell them.
 
 #include <algorithm>
@@ -52,19 +53,29 @@ bool Localiser::kalman_update(const PingMeasurement& m, const PlacedRay& raw_ray
   const double limit = r_m + k.gate_sigmas * std::sqrt(spread * spread + r_var);
   const auto expected = likelihood_.first_surface(m, scratch_, p.map, limit);
   if (!expected) return false;
+  // How the expected range changes when the ROV moves: the march repeated with the beam
+  // moved lateral_step_m to either side across it and along it, horizontally. Along the beam a
+  // wall's range changes by −1 a metre, a floor's or a roof's (met by the fan's edge) by
+  // nothing, so neither direction is assumed.
   const Vec3 origin = scratch_.origin;
-  scratch_.origin = origin + u * k.lateral_step_m;
   const double side_limit = limit + k.lateral_step_m * max_slope;
-  const auto right = likelihood_.first_surface(m, scratch_, p.map, side_limit);
-  scratch_.origin = origin - u * k.lateral_step_m;
-  const auto left = likelihood_.first_surface(m, scratch_, p.map, side_limit);
-  scratch_.origin = origin;
-  if (!right || !left) return false;
+  const auto moved = [&](Vec3 step) {
+    scratch_.origin = origin + step * k.lateral_step_m;
+    const auto r = likelihood_.first_surface(m, scratch_, p.map, side_limit);
+    scratch_.origin = origin;
+    return r;
+  };
+  const Vec3 across = normalized(Vec3{u.x, u.y, 0.0});
+  const Vec3 along = normalized(Vec3{d.x, d.y, 0.0});
+  const auto right = moved(across), left = moved(across * -1.0);
+  const auto ahead = moved(along), behind = moved(along * -1.0);
+  if (!right || !left || !ahead || !behind) return false;
   const double slope = (*right - *left) / (2.0 * k.lateral_step_m);
-  if (!(std::abs(slope) <= max_slope)) return false;
+  const double fall = (*ahead - *behind) / (2.0 * k.lateral_step_m);
+  if (!(std::abs(slope) <= max_slope && std::abs(fall) <= 1.0 + max_slope)) return false;
   // H: the change of the expected range per metre of offset, east and north.
-  const double hx = -d.x + slope * u.x;
-  const double hy = -d.y + slope * u.y;
+  const double hx = fall * along.x + slope * across.x;
+  const double hy = fall * along.y + slope * across.y;
   const double phx = kalman_pxx_ * hx + kalman_pxy_ * hy;
   const double phy = kalman_pxy_ * hx + kalman_pyy_ * hy;
   const double innovation_var = hx * phx + hy * phy + r_var;

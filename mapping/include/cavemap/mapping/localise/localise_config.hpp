@@ -51,8 +51,8 @@ struct KalmanConfig {
   // the return's range (measured: with a perfect pose the filter walked 0.24 m off in the unit
   // tests' room at 0, under 0.1 m at 1).
   double surface_offset_cells = 1.0;
-  // The wall's slope across the beam is measured in the map by moving the beam this far to
-  // either side, in the scan plane: how much the range changes when the ROV moves sideways.
+  // How the expected range changes when the ROV moves is measured in the map by moving the beam
+  // this far to either side, across it and along it.
   double lateral_step_m = 0.3;
   // A wall met more obliquely than this changes the range by more than tan(this) a metre of
   // sideways motion: the range says too little about the position for its errors.
