@@ -57,6 +57,8 @@ struct DemoOptions {
   double position_noise = 1.0;
   double config_sigma_scale = 1.0;
   std::string tether = "relative";
+  // The daemon's live localisation (docs/localisation.md): "off", or the method it runs.
+  std::string localise = "off";
   bool json = false;
   bool quiet = false;
 };
@@ -340,11 +342,15 @@ sw::SurveyRunOptions survey_options(const DemoOptions& o, const DemoPaths& paths
 // One cavemapd configuration per sonar mounting, all logging into the demo's log folder.
 std::vector<fs::path> write_configs(const sw::SurveyRunOptions& run, const sw::World& world,
                                     const std::vector<sw::MountingSpan>& spans,
-                                    const DemoPaths& paths) {
+                                    const DemoPaths& paths, const std::string& localise) {
   std::vector<fs::path> configs;
   for (std::size_t i = 0; i < spans.size(); ++i) {
     nlohmann::json c = sw::daemon_config(run, world, spans[i].mounting);
     c["acquisition_log"]["directory"] = paths.logs.string();
+    if (localise != "off") {
+      c["localise"]["method"] = localise;
+      c["localise"]["live"]["enabled"] = true;
+    }
     configs.push_back(paths.out / fmt::format("cavemapd-{}.json", i + 1));
     write_json(configs.back(), c);
   }
@@ -575,13 +581,17 @@ int run_demo(DemoOptions o) {
       sw::daemon_config(run, **world, spans[0].mounting)["map"].value("resolution_m", 0.1);
   const sw::TruthSurface truth = sw::truth_of(**world, resolution_m);
   VisibilityWork visibility(*world, *survey, truth);
-  const std::vector<fs::path> configs = write_configs(run, **world, spans, paths);
+  const std::vector<fs::path> configs = write_configs(run, **world, spans, paths, o.localise);
 
   std::printf(
       "cavemap demo: the %s world, survey \"%s\": %.1f min of survey at %gx real time (about "
       "%.0f s),\n%zu sonar mounting(s), a real cavemapd on simulated devices. Output: %s\n",
       std::string((*world)->name()).c_str(), run.survey.c_str(), duration / 60.0, o.speed,
       duration / o.speed, spans.size(), out.c_str());
+  if (o.localise != "off") {
+    std::printf("The daemon corrects the pose live against the map (localise.method \"%s\").\n",
+                o.localise.c_str());
+  }
   std::fflush(stdout);
 
   Daemon daemon(cavemapd, paths.state, out / "cavemapd.log");
@@ -630,6 +640,7 @@ int run_demo(DemoOptions o) {
   summary["position_noise"] = o.position_noise;
   summary["config_sigma_scale"] = o.config_sigma_scale;
   summary["tether"] = o.tether;
+  summary["localise"] = o.localise;
   summary["survey_duration_s"] = duration;
   summary["daemon_starts"] = daemon.starts();
   nlohmann::json devices = nlohmann::json::array();
@@ -700,7 +711,9 @@ void add_demo(CLI::App& app, Action& action) {
       ->capture_default_str();
   cmd->add_option("--survey", o->survey, "a survey of the world (see cavemap sim --help)")
       ->capture_default_str();
-  cmd->add_option("--speed", o->speed, "survey seconds per real second (default: pool 4, cave 6)")
+  cmd->add_option("--speed", o->speed,
+                  fmt::format("survey seconds per real second (default: pool {}, cave {})",
+                              default_speed("pool"), default_speed("cave")))
       ->check(CLI::Range(0.1, 100.0));
   cmd->add_option("--seed", o->seed, "world detail, motion and device noise")
       ->capture_default_str();
@@ -717,6 +730,11 @@ void add_demo(CLI::App& app, Action& action) {
       ->capture_default_str();
   cmd->add_option("--tether", o->tether, "relative or absolute")
       ->check(CLI::IsMember({"relative", "absolute"}))
+      ->capture_default_str();
+  cmd->add_option("--localise", o->localise,
+                  "the daemon corrects the pose live against the map with this method "
+                  "(docs/localisation.md), or not")
+      ->check(CLI::IsMember({"off", "particles", "scan_match", "kalman"}))
       ->capture_default_str();
   cmd->add_flag("--json", o->json, "print the summary as JSON");
   cmd->add_flag("--quiet", o->quiet, "no progress output");
