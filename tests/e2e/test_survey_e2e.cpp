@@ -134,6 +134,21 @@ std::vector<fs::path> log_files(const fs::path& dir) {
 
 }  // namespace
 
+// A method the daemon does not have is refused before anything starts, naming the option.
+TEST(DemoOptions, RefusesAnUnknownLocaliseMethod) {
+  test::TempDir dir;
+  auto child = sim::ChildProcess::spawn({(test::bin_dir() / "cavemap").string(), "demo",
+                                         "--localise", "guess", "--out", (dir / "demo").string()},
+                                        {}, dir / "demo.out");
+  ASSERT_TRUE(child) << child.error();
+  const auto rc = child->wait_for(30s);
+  ASSERT_TRUE(rc);
+  EXPECT_NE(*rc, 0);
+  EXPECT_NE(test::read_file(dir / "demo.out").find("--localise"), std::string::npos)
+      << test::read_file(dir / "demo.out");
+  EXPECT_FALSE(fs::exists(dir / "demo" / "cavemapd-1.json"));
+}
+
 TEST_F(SurveyE2e, TheMapMeetsTheAccuracyThresholds) {
   auto truth_file = sw::read_truth(out() / "truth.json");
   ASSERT_TRUE(truth_file) << truth_file.error();
@@ -201,6 +216,15 @@ TEST_F(SurveyE2e, EveryDeviceStreamedAndTheOutputsAreWritten) {
   std::sort(names.begin(), names.end());
   EXPECT_EQ(names, (std::vector<std::string>{"gps", "rov", "sonar", "tether"}));
   EXPECT_EQ(s["daemon_starts"], 2) << "one start per sonar mounting";
+  // The live localisation is off unless asked for (--localise), and the daemon was told so.
+  EXPECT_EQ(s["localise"], "off");
+  {
+    std::ifstream in(out() / "cavemapd-1.json");
+    const nlohmann::json config = nlohmann::json::parse(in, nullptr, false);
+    ASSERT_TRUE(config.is_object());
+    EXPECT_FALSE(config.contains("localise") && config["localise"].contains("live"))
+        << config["localise"].dump();
+  }
   EXPECT_GT(s["rays"]["integrated"].get<std::uint64_t>(), 1000u);
   EXPECT_EQ(s["rays"]["dropped"].get<std::uint64_t>(), 0u);
   // Every ray the pose estimator placed reached the map, those placed and integrated while the
