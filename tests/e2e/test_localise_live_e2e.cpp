@@ -169,8 +169,8 @@ TEST(LocaliseLiveE2e, TheFilterCorrectsEveryRayLiveAndTheMapIsTheCorrectedRays) 
   std::printf("corrected horizontal RMS %.3f m (raw %.3f m), largest correction %.3f m\n", rms,
               raw_rms, max_shift);
   // Regression bounds, not the target: the filter makes the pool's pose worse today (measured
-  // here 0.76 m RMS against the raw 0.12 m, corrections up to 1.47 m; the offline bench 0.31 m
-  // at ten particles). A correction that ran away from the prior would break them.
+  // here 0.76 to 0.83 m RMS against the raw 0.12 m, corrections up to 1.47 m; the offline bench
+  // 0.22 m at ten particles). A correction that ran away from the prior would break them.
   EXPECT_LE(rms, 1.2);
   EXPECT_LE(max_shift, 2.5);
 

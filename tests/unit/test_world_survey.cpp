@@ -10,6 +10,10 @@
 #include "cavemap/sim/world/pool_world.hpp"
 #include "cavemap/sim/world/survey.hpp"
 #include "cavemap/sim/world/survey_devices.hpp"
+#include "cavemap/sim/world/survey_run.hpp"
+
+#include "cavemap/mapping/localise/localise_config.hpp"
+#include "cavemap/protocol/common/config_reader.hpp"
 
 #include <GeographicLib/LocalCartesian.hpp>
 #include <memory>
@@ -259,6 +263,34 @@ TEST(SurveyDevices, TheBoatOnEarthAndTheRovFromTheBoat) {
     EXPECT_NEAR(o.east_m, st.rov.position.x - want.x, 1e-9);
     EXPECT_NEAR(o.down_m, st.depth_m, 1e-9);
   }
+}
+
+// At n times real time the estimator's errors change n times faster in the daemon's clock, so
+// the generated configuration divides the localisation's correlation times by n (and parses).
+TEST(GeneratedDaemonConfig, DividesTheLocalisationsTimeConstantsByTheSpeed) {
+  namespace sw = cavemap::sim::world;
+  namespace loc = cavemap::mapping::localise;
+  auto world = sw::make_world("pool", 1);
+  ASSERT_TRUE(world) << world.error();
+  auto survey = sw::make_survey(**world, "short", 1);
+  ASSERT_TRUE(survey) << survey.error();
+  const auto mounting = sw::mounting_spans(**survey).front().mounting;
+  const auto parsed = [&](double speed) {
+    sw::SurveyRunOptions o;
+    o.speed = speed;
+    nlohmann::json c = sw::daemon_config(o, **world, mounting);
+    cavemap::protocol::ConfigNode node(c.at("localise"), "localise");
+    return loc::parse_localise_config(node);
+  };
+  const loc::LocaliseConfig defaults;
+  EXPECT_EQ(parsed(1.0), defaults);
+  const loc::LocaliseConfig fast = parsed(6.0);
+  EXPECT_DOUBLE_EQ(fast.horizontal_tau_s, defaults.horizontal_tau_s / 6.0);
+  EXPECT_DOUBLE_EQ(fast.vertical_tau_s, defaults.vertical_tau_s / 6.0);
+  EXPECT_DOUBLE_EQ(fast.heading_tau_s, defaults.heading_tau_s / 6.0);
+  EXPECT_DOUBLE_EQ(fast.scan_match.max_gap_s, defaults.scan_match.max_gap_s / 6.0);
+  EXPECT_FALSE(fast.live.enabled);
+  EXPECT_EQ(fast.method, defaults.method);
 }
 
 }  // namespace

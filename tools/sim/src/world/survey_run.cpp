@@ -8,6 +8,7 @@
 
 #include <fmt/format.h>
 
+#include "cavemap/mapping/localise/localise_config.hpp"
 #include "cavemap/sim/gps_receiver.hpp"
 #include "cavemap/sim/rov/videoray_pro3_sim.hpp"
 #include "cavemap/sim/seanet_head.hpp"
@@ -188,6 +189,18 @@ nlohmann::json daemon_config(const SurveyRunOptions& o, const World& world,
       {"anchor",
        {{"lat_deg", anchor.lat_deg}, {"lon_deg", anchor.lon_deg}, {"height_m", anchor.height_m}}},
       {"beam", {{"min_range_m", kNearFieldCutM}}}};
+  // The localisation's prior follows the estimator's errors in the daemon's (wall-clock) time: at
+  // n times real time they change n times faster, so its correlation times are divided by n, as
+  // the rates above are multiplied (docs/localisation.md, "Live, in cavemapd"). Without this a
+  // live demo at 6x ran the filter as if its errors were six times slower than they are.
+  const mapping::localise::LocaliseConfig localise;
+  const auto scaled = [n](double seconds) { return std::max(seconds / n, 0.01); };
+  c["localise"] = {{"horizontal_tau_s", scaled(localise.horizontal_tau_s)},
+                   {"vertical_tau_s", scaled(localise.vertical_tau_s)},
+                   {"heading_tau_s", scaled(localise.heading_tau_s)},
+                   {"scan_match",
+                    {{"correction_smoothing_s", scaled(localise.scan_match.correction_smoothing_s)},
+                     {"max_gap_s", scaled(localise.scan_match.max_gap_s)}}}};
   return c;
 }
 

@@ -12,8 +12,8 @@
 // N × the time since start(); the head pings N times as often (SeanetHeadOptions::time_scale)
 // so that each scan still sees its turns; the tether's and GPS's error correlation times are
 // divided by N. The devices' own rates (GPS 1 Hz, tether 5 Hz, ROV 20 Hz) stay real-time rates:
-// they are what the host's timeouts expect. daemon_config() scales the host's rate limits to
-// match.
+// they are what the host's timeouts expect. daemon_config() scales the host's rate limits and
+// the localisation's correlation times to match.
 //
 // The truth (`truth_json`, `cavemap sim --truth FILE`) is what the accuracy measure needs to
 // rebuild the world (its name and seed), plus the run's parameters and the ROV's trajectory.
@@ -89,7 +89,8 @@ struct MountingSpan {
 
 // A cavemapd configuration for a run: the four devices on the run's ptys, the pose estimator
 // anchored at the world's origin (so map coordinates are world coordinates), the sonar set up
-// for the world, and every rate limit scaled by the speed. state_dir and the API port are the
+// for the world, every rate limit scaled by the speed and the localisation's correlation times
+// divided by it (live localisation stays off). state_dir and the API port are the
 // caller's (command line). Keys are the documented ones (docs/config.md).
 [[nodiscard]] nlohmann::json daemon_config(const SurveyRunOptions& options, const World& world,
                                            const protocol::SonarMounting& mounting);
