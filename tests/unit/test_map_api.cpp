@@ -432,11 +432,15 @@ TEST_F(MapApiTest, AClientThatNeverReadsIsDroppedWhileTheMapAndOthersCarryOn) {
         ASSERT_TRUE(reader.request({{"cmd", "map_info"}}, "MAP_INFO"));
       }
       // One more than the cap, now and then: refused at once with "busy", not queued.
+      // A send fails once the server has dropped the sleeper, which may be mid-burst: that ends
+      // the loop as the first send's failure does.
+      bool closed = false;
       if (sent % 5 == 1) {
-        for (std::size_t i = 0; i <= daemon::kMaxQueuedQueriesPerClient; ++i) {
-          ASSERT_TRUE(sleeper.send_line(big.dump()));
+        for (std::size_t i = 0; i <= daemon::kMaxQueuedQueriesPerClient && !closed; ++i) {
+          closed = !sleeper.send_line(big.dump());
         }
       }
+      if (closed) break;
     } else {
       std::this_thread::sleep_for(1ms);  // polling the query thread's progress
     }
