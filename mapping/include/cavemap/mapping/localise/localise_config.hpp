@@ -40,7 +40,7 @@ struct KalmanConfig {
   // A return further from the map's surface than this many sigmas of the predicted range (the
   // position's uncertainty along the beam and the measurement's own) is not the surface the map
   // expects (a ghost, a wall the map has not seen): it does not correct the position.
-  double gate_sigmas = 1.5;
+  double gate_sigmas = 1.0;
   // The surface the map expects: the first cell at least this likely occupied, on any of this
   // many sub-rays spread over the beam's vertical width (a return comes from the nearest surface
   // anywhere in the fan).
