@@ -13,10 +13,12 @@
 //   cavemap-bench --only localise           (10, 100 and 1000)
 //
 // CAVEMAP_LOCALISE_CACHE=DIR keeps the placed rays of each survey (rendering the echoes is the
-// slow part) for the next run; CAVEMAP_LOCALISE_JSON='{"particles": ...}' overrides the filter's
-// settings (the `localise` config section, e.g. '{"method": "scan_match"}');
-// CAVEMAP_LOCALISE_WORLDS=cave picks worlds, CAVEMAP_LOCALISE_COUNTS=10,100 particle counts;
-// CAVEMAP_LOCALISE_SCANS=1 prints each completed scan's match (the scan matcher),
+// slow part) for the next run; the file is named by the survey's options only, so empty DIR
+// after changing the simulator or the pose estimator (a day-old cache moved the Kalman filter's
+// cave figure from 2.48 to 2.77 m, docs/localisation.md); CAVEMAP_LOCALISE_JSON='{"particles":
+// ...}' overrides the filter's settings (the `localise` config section, e.g. '{"method":
+// "scan_match"}'); CAVEMAP_LOCALISE_WORLDS=cave picks worlds, CAVEMAP_LOCALISE_COUNTS=10,100
+// particle counts; CAVEMAP_LOCALISE_SCANS=1 prints each completed scan's match (the scan matcher),
 // CAVEMAP_LOCALISE_TRACK=PREFIX the tracks, and CAVEMAP_LOCALISE_FROM_TRUTH=1 feeds the filter
 // every ping at its true pose: the position error is then what the filter itself adds.
 
