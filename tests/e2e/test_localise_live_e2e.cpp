@@ -168,11 +168,14 @@ TEST(LocaliseLiveE2e, TheFilterCorrectsEveryRayLiveAndTheMapIsTheCorrectedRays) 
   const double raw_rms = std::sqrt(raw_sum2 / static_cast<double>(n));
   std::printf("corrected horizontal RMS %.3f m (raw %.3f m), largest correction %.3f m\n", rms,
               raw_rms, max_shift);
-  // Regression bounds, not the target: the filter makes the pool's pose worse today (measured
-  // here 0.76 to 0.83 m RMS against the raw 0.12 m, corrections up to 1.47 m; the offline bench
-  // 0.22 m at ten particles). A correction that ran away from the prior would break them.
-  EXPECT_LE(rms, 1.2);
-  EXPECT_LE(max_shift, 2.5);
+  // Regression bounds, not the target: the filter makes the pool's pose worse today. Measured
+  // here 0.32 to 0.76 m RMS against the raw 0.12 m with the prior's correlation times at wall
+  // clock, and 0.83 and 1.29 m (corrections up to 2.57 m) since the generated configuration
+  // divides them by the speed, as it must (docs/localisation.md, "Live, in cavemapd"); the
+  // offline bench 0.42 m at ten particles. A correction that ran away from the prior (metres a
+  // ping, tens of metres in all) would break them.
+  EXPECT_LE(rms, 2.0);
+  EXPECT_LE(max_shift, 4.0);
 
   // The map is the corrected rays': rebuilt from the log's /map/rays it is the daemon's.
   const fs::path offline = d.dir() / "offline.cvm";
