@@ -11,8 +11,13 @@ DenseArrayMap::DenseArrayMap(MapParams params, CellKey min, CellKey size)
       nx_(static_cast<std::uint32_t>(size.x > 0 ? size.x : 0)),
       ny_(static_cast<std::uint32_t>(size.y > 0 ? size.y : 0)),
       nz_(static_cast<std::uint32_t>(size.z > 0 ? size.z : 0)) {
-  const auto cells = static_cast<unsigned long long>(nx_) * ny_ * nz_;
-  if (cells > cells_.max_size()) throw std::length_error("DenseArrayMap: box too large");
+  // Checked: a wrapped product would size the array below what index() addresses.
+  unsigned long long cells = 0;
+  if (__builtin_mul_overflow(static_cast<unsigned long long>(nx_), ny_, &cells) ||
+      __builtin_mul_overflow(cells, static_cast<unsigned long long>(nz_), &cells) ||
+      cells > cells_.max_size()) {
+    throw std::length_error("DenseArrayMap: box too large");
+  }
   cells_.assign(static_cast<std::size_t>(cells), kUnknownCell);
 }
 

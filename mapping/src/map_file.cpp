@@ -513,13 +513,14 @@ tl::expected<DenseArrayMap, std::string> decode_dense_map(std::span<const std::u
     }
     any = true;
   }
-  const std::uint64_t box = static_cast<std::uint64_t>(hi[0] - lo[0]) *
-                            static_cast<std::uint64_t>(hi[1] - lo[1]) *
-                            static_cast<std::uint64_t>(hi[2] - lo[2]);
+  // The sides' product in doubles: three sides of up to 2^31 cells overflow 64 bits, and a
+  // wrapped product would pass the limit with an array far smaller than its sides.
+  const double box = static_cast<double>(hi[0] - lo[0]) * static_cast<double>(hi[1] - lo[1]) *
+                     static_cast<double>(hi[2] - lo[2]);
   constexpr std::int64_t kMaxSide = std::numeric_limits<std::int32_t>::max();
   if (hi[0] - lo[0] > kMaxSide || hi[1] - lo[1] > kMaxSide || hi[2] - lo[2] > kMaxSide ||
-      box > limits.max_cells) {
-    return tl::unexpected(fmt::format("an array over the map's box would need {} cells", box));
+      box > static_cast<double>(limits.max_cells)) {
+    return tl::unexpected(fmt::format("an array over the map's box would need {:.0f} cells", box));
   }
   DenseArrayMap map(
       h.params,

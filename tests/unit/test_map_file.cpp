@@ -3,7 +3,9 @@
 // valid checksum.
 #include <cstring>
 #include <filesystem>
+#include <limits>
 #include <random>
+#include <stdexcept>
 
 #include <gtest/gtest.h>
 #include <zlib.h>
@@ -287,6 +289,22 @@ TEST(MapFile, LoadLimitsBoundMemory) {
   auto r = decode_map<kDefaultBrickLog2>(bytes, tight);
   ASSERT_FALSE(r);
   EXPECT_NE(r.error().find("load limit"), std::string::npos) << r.error();
+}
+
+// Two cells at opposite corners of the key range: each side of the box around them fits in an
+// int32, but their product (about 2^93 cells) does not fit in 64 bits. Wrapped, it once passed
+// the limit and sized the array far below what its sides address (found by fuzz_map_file).
+TEST(MapFile, ADenseArrayWhoseCellCountOverflowsIsRefused) {
+  OctreeMap m;
+  constexpr int kFar = (1 << 30) - 64;
+  m.set({-kFar, -kFar, -kFar}, 200);
+  m.set({kFar, kFar, kFar}, 200);
+  auto r = decode_dense_map(encode_map(m.snapshot()));
+  ASSERT_FALSE(r);
+  EXPECT_NE(r.error().find("would need"), std::string::npos) << r.error();
+  constexpr int kLongestSide = std::numeric_limits<std::int32_t>::max();
+  EXPECT_THROW(DenseArrayMap(MapParams{}, {0, 0, 0}, {kLongestSide, kLongestSide, 4}),
+               std::length_error);
 }
 
 }  // namespace
