@@ -286,6 +286,24 @@ LocaliserEstimate Localiser::estimate(const PlacedRay& raw_ray, const pose::RovS
   return e;
 }
 
+LocaliserEstimate Localiser::one_map_estimate(const PlacedRay& raw_ray, const pose::RovState& s,
+                                              PlacedRay* corrected, double horizontal_variance,
+                                              double spread_heading_deg) const {
+  LocaliserEstimate e;
+  e.t_ns = s.t_ns;
+  e.utc_ns = raw_ray.time_ns;
+  e.raw = s;
+  e.particles = particles_.size();
+  e.offset = particles_.empty() ? fallback_ : particles_[0].offset;
+  e.spread_horizontal_m = std::sqrt(std::max(0.0, horizontal_variance));
+  e.spread_vertical_m = prior_sigmas(s).vertical_m;
+  e.spread_heading_deg = spread_heading_deg;
+  e.effective_particles = static_cast<double>(particles_.size());
+  e.corrected = corrected_state(s, e.offset);
+  if (corrected != nullptr) *corrected = corrected_ray(raw_ray, s, e.offset);
+  return e;
+}
+
 LocaliserEstimate Localiser::on_ray(const PlacedRay& raw_ray, const pose::RovState& raw_state,
                                     PlacedRay* corrected) {
   if (scan_mode()) return scan_on_ray(raw_ray, raw_state, corrected);
@@ -332,25 +350,17 @@ LocaliserEstimate Localiser::predict_only(const PlacedRay& raw_ray, const pose::
                                           PlacedRay* corrected) {
   ++stats_.pings;
   ++stats_.predicted_only;
-  if (scan_mode()) {
+  if (scan_mode() || kalman_mode()) {
     if (!started_) {
       started_ = true;
       last_t_ns_ = raw_state.t_ns;
-    } else {
+    } else if (scan_mode()) {
       scan_predict(raw_state);
-    }
-    LocaliserEstimate e = scan_estimate(raw_ray, raw_state, corrected);
-    e.predicted_only = true;
-    return e;
-  }
-  if (kalman_mode()) {
-    if (!started_) {
-      started_ = true;
-      last_t_ns_ = raw_state.t_ns;
     } else {
       kalman_predict(raw_state);
     }
-    LocaliserEstimate e = kalman_estimate(raw_ray, raw_state, corrected);
+    LocaliserEstimate e = scan_mode() ? scan_estimate(raw_ray, raw_state, corrected)
+                                      : kalman_estimate(raw_ray, raw_state, corrected);
     e.predicted_only = true;
     return e;
   }

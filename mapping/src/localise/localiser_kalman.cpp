@@ -97,19 +97,8 @@ bool Localiser::kalman_update(const PingMeasurement& m, const PlacedRay& raw_ray
 
 LocaliserEstimate Localiser::kalman_estimate(const PlacedRay& raw_ray, const pose::RovState& s,
                                              PlacedRay* corrected) const {
-  LocaliserEstimate e;
-  e.t_ns = s.t_ns;
-  e.utc_ns = raw_ray.time_ns;
-  e.raw = s;
-  e.particles = particles_.size();
-  e.offset = particles_.empty() ? fallback_ : particles_[0].offset;
-  e.spread_horizontal_m = std::sqrt(std::max(0.0, kalman_pxx_ + kalman_pyy_));
-  e.spread_vertical_m = prior_sigmas(s).vertical_m;
-  e.spread_heading_deg = prior_sigmas(s).heading_deg;
-  e.effective_particles = static_cast<double>(particles_.size());
-  e.corrected = corrected_state(s, e.offset);
-  if (corrected != nullptr) *corrected = corrected_ray(raw_ray, s, e.offset);
-  return e;
+  return one_map_estimate(raw_ray, s, corrected, kalman_pxx_ + kalman_pyy_,
+                          prior_sigmas(s).heading_deg);
 }
 
 LocaliserEstimate Localiser::kalman_on_ray(const PlacedRay& raw_ray, const pose::RovState& s,

@@ -134,19 +134,8 @@ std::optional<ScanMatchResult> Localiser::scan_close(bool match) {
 
 LocaliserEstimate Localiser::scan_estimate(const PlacedRay& raw_ray, const pose::RovState& s,
                                            PlacedRay* corrected) const {
-  LocaliserEstimate e;
-  e.t_ns = s.t_ns;
-  e.utc_ns = raw_ray.time_ns;
-  e.raw = s;
-  e.particles = particles_.size();
-  e.offset = particles_.empty() ? fallback_ : particles_[0].offset;
-  e.spread_horizontal_m = std::sqrt(std::max(0.0, scan_cov_xx_ + scan_cov_yy_));
-  e.spread_vertical_m = prior_sigmas(s).vertical_m;
-  e.spread_heading_deg = std::sqrt(std::max(0.0, scan_var_heading_));
-  e.effective_particles = static_cast<double>(particles_.size());
-  e.corrected = corrected_state(s, e.offset);
-  if (corrected != nullptr) *corrected = corrected_ray(raw_ray, s, e.offset);
-  return e;
+  return one_map_estimate(raw_ray, s, corrected, scan_cov_xx_ + scan_cov_yy_,
+                          std::sqrt(std::max(0.0, scan_var_heading_)));
 }
 
 LocaliserEstimate Localiser::scan_on_ray(const PlacedRay& raw_ray, const pose::RovState& s,

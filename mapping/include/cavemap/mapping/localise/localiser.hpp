@@ -163,6 +163,11 @@ class Localiser {
   LocaliserEstimate estimate(const PlacedRay& raw_ray, const pose::RovState& s,
                              PlacedRay* corrected) const;
 
+  // The estimate of the one-map methods (scan matcher, Kalman filter): the one particle's offset
+  // and the given spreads.
+  LocaliserEstimate one_map_estimate(const PlacedRay& raw_ray, const pose::RovState& s,
+                                     PlacedRay* corrected, double horizontal_variance,
+                                     double spread_heading_deg) const;
   // The scan matcher (method scan_match, localiser_scan.cpp): one particle, whose offset is
   // the smoothed correction and whose map holds each scan at its matched pose.
   [[nodiscard]] bool scan_mode() const { return config_.method == LocaliseMethod::scan_match; }
