@@ -52,15 +52,15 @@ namespace {
 
 // Thresholds for the short pool survey at the default noise (docs/accuracy.md, "The e2e
 // thresholds": measured figures less a margin for run-to-run variation).
-constexpr double kMinCoverage = 0.21;         // measured 0.263 (ideal pose: 0.259)
-constexpr double kMinCoverageInPlane = 0.58;  // of what a scan plane could see: measured 0.720
-constexpr double kMinCoverageFan = 0.33;      // of what the whole fan could see: measured 0.417
-constexpr double kMinPrecision = 0.66;        // measured 0.830 (ideal pose: 0.905)
+constexpr double kMinCoverage = 0.22;         // measured 0.280 (ideal pose: 0.288)
+constexpr double kMinCoverageInPlane = 0.59;  // of what a scan plane could see: measured 0.736
+constexpr double kMinCoverageFan = 0.35;      // of what the whole fan could see: measured 0.440
+constexpr double kMinPrecision = 0.66;        // measured 0.823 (ideal pose: 0.910)
 // Wall filling joins scan planes; the fan model's map already spreads each return over the fan,
-// so filling adds little (measured 1.02x the coverage, precision 0.801): it must not lose
+// so filling adds little (measured 1.02x the coverage, precision 0.820): it must not lose
 // coverage, and what it adds must stay near the walls.
 constexpr double kMinFillCoverageGain = 1.0;
-constexpr double kMinFilledPrecision = 0.64;
+constexpr double kMinFilledPrecision = 0.65;
 // What filling may cost in precision: measured 0.2-1.3 points in the pool (docs/accuracy.md).
 constexpr double kMaxFillPrecisionLoss = 0.03;
 // The share of the commanded pings the simulated head may lose by rendering late.

@@ -1,7 +1,8 @@
 // The echo detector (echo_detector.hpp) on synthetic pings whose backgrounds have a median and
 // 16th percentile known by construction, so every threshold below is worked out by hand from
 // the documented rule max(min_threshold, median + sigma_factor · max(median − q16, min_spread))
-// with the defaults (60 counts, 3.5, 6 counts).
+// with `worked_rule()`'s parameters (60 counts, 3.5, 6 counts; runs of 2 bins). The shipped
+// defaults are tuned on the simulated surveys (docs/accuracy.md); the rule is what these tests pin.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -20,6 +21,17 @@ using Ping = std::vector<std::uint8_t>;
 constexpr double kBin = 0.1;  // m: 300 bins are 30 m
 constexpr int kBins = 300;
 constexpr int kWarmup = 64;  // the default warm-up
+
+// The parameters every hand-worked figure below uses, with `change` applied.
+EchoDetectorParams worked_rule(const std::function<void(EchoDetectorParams&)>& change = {}) {
+  EchoDetectorParams p;
+  p.min_threshold = 60.0;
+  p.sigma_factor = 3.5;
+  p.min_spread = 6.0;
+  p.min_run_bins = 2;
+  if (change) change(p);
+  return p;
+}
 
 // A quarter of the pings (k % 4 == 0) low, the rest high: over the 64 warm-up pings 16 low and
 // 48 high, so the median is `high` and the 16th percentile (the 11th of 64) is `low`.
@@ -48,7 +60,7 @@ void warm_up(EchoDetector& d, const std::function<Ping(int)>& background, int n 
 }
 
 TEST(EchoDetector, LearnsForItsWarmUpPingsThenFindsTheWallAtBin150) {
-  EchoDetector d;
+  EchoDetector d(worked_rule());
   for (int k = 0; k < kWarmup; ++k) {
     const PingReading r = d.read(floor_ping(k), kBin);
     EXPECT_TRUE(r.learning) << k;
@@ -82,7 +94,7 @@ TEST(EchoDetector, LearnsForItsWarmUpPingsThenFindsTheWallAtBin150) {
 }
 
 TEST(EchoDetector, ACentroidIsWeightedByPowerNotByCounts) {
-  EchoDetector d({.adaptive = false});
+  EchoDetector d(worked_rule([](auto& q) { q.adaptive = false; }));
   Ping p(kBins, 20);
   put(p, 100, {150, 150});  // two equal bins: the boundary between them
   put(p, 200, {150, 150, 118});
@@ -103,7 +115,7 @@ TEST(EchoDetector, WallsInTheUpperHalfOfThePingsDoNotRaiseTheThreshold) {
   // A wall at bins 150..152 in an eighth of the warm-up pings (k % 8 == 1, all high-floor
   // pings): those bins hold 16 × 40, 40 × 50 and 8 × the wall, the median is still 50 and the
   // 16th percentile 40.
-  EchoDetector d;
+  EchoDetector d(worked_rule());
   warm_up(d, [](int k) {
     Ping p = floor_ping(k);
     if (k % 8 == 1) put(p, 150, {200, 220, 200});
@@ -123,7 +135,7 @@ TEST(EchoDetector, AWallInEveryPingIsBackgroundButDoesNotMakeThePingNearField) {
   // (above ring_down_counts) and 130 + 21. The wall is the background now; but the bins before
   // it are as quiet as ever, and a wall that comes nearer is a return, not a wall inside a
   // near field reaching out to 15 m.
-  EchoDetector d;
+  EchoDetector d(worked_rule());
   warm_up(d, [](int k) {
     Ping p = floor_ping(k);
     put(p, 150, {120, 150, 130});
@@ -147,7 +159,7 @@ TEST(EchoDetector, AWallInEveryPingIsBackgroundButDoesNotMakeThePingNearField) {
 }
 
 TEST(EchoDetector, TheThresholdIsReachedAtItsValueAndNotBelow) {
-  EchoDetector d;
+  EchoDetector d(worked_rule());
   warm_up(d, floor_ping);
   Ping p = floor_ping(kWarmup);
   put(p, 150, {84, 84});
@@ -169,7 +181,7 @@ TEST(EchoDetector, AReturnIsTheFirstRunOfMinRunBins) {
     return p;
   };
   {
-    EchoDetector d;  // min_run_bins = 2
+    EchoDetector d(worked_rule());  // min_run_bins = 2
     warm_up(d, floor_ping);
     const PingReading r = d.read(ping(), kBin);
     ASSERT_TRUE(r.first);
@@ -177,7 +189,7 @@ TEST(EchoDetector, AReturnIsTheFirstRunOfMinRunBins) {
     EXPECT_EQ(r.first->last_bin, 141);
   }
   {
-    EchoDetector d({.min_run_bins = 1});
+    EchoDetector d(worked_rule([](auto& q) { q.min_run_bins = 1; }));
     warm_up(d, floor_ping);
     const PingReading r = d.read(ping(), kBin);
     ASSERT_TRUE(r.first);
@@ -187,7 +199,7 @@ TEST(EchoDetector, AReturnIsTheFirstRunOfMinRunBins) {
     EXPECT_DOUBLE_EQ(r.first->centroid_bin, 100.5);
   }
   {
-    EchoDetector d({.min_run_bins = 3});
+    EchoDetector d(worked_rule([](auto& q) { q.min_run_bins = 3; }));
     warm_up(d, floor_ping);
     const PingReading r = d.read(ping(), kBin);
     ASSERT_TRUE(r.first);
@@ -208,7 +220,7 @@ TEST(EchoDetector, ASecondReturnIsTheNextRunAfterAGapBelowTheThreshold) {
   put(p, 150, {120, 160, 50});
   put(p, 170, {200, 220, 200});
   {
-    EchoDetector d;  // max_returns 2, min_gap_bins 2
+    EchoDetector d(worked_rule());  // max_returns 2, min_gap_bins 2
     warm_up(d, floor_ping);
     const PingReading r = d.read(p, kBin);
     ASSERT_TRUE(r.first);
@@ -222,7 +234,8 @@ TEST(EchoDetector, ASecondReturnIsTheNextRunAfterAGapBelowTheThreshold) {
     EXPECT_EQ(r.second->peak, 160);
   }
   {
-    EchoDetector d({.min_gap_bins = 8});  // 143..149 holds 5 below: 170 is the second
+    EchoDetector d(worked_rule(
+        [](auto& q) { q.min_gap_bins = 8; }));  // 143..149 holds 5 below: 170 is the second
     warm_up(d, floor_ping);
     const PingReading r = d.read(p, kBin);
     ASSERT_TRUE(r.second);
@@ -230,7 +243,7 @@ TEST(EchoDetector, ASecondReturnIsTheNextRunAfterAGapBelowTheThreshold) {
     EXPECT_EQ(r.second->peak, 220);
   }
   {
-    EchoDetector d({.max_returns = 1});
+    EchoDetector d(worked_rule([](auto& q) { q.max_returns = 1; }));
     warm_up(d, floor_ping);
     const PingReading r = d.read(p, kBin);
     ASSERT_TRUE(r.first);
@@ -238,7 +251,7 @@ TEST(EchoDetector, ASecondReturnIsTheNextRunAfterAGapBelowTheThreshold) {
   }
   {
     // No second without a first, and none when nothing follows the first.
-    EchoDetector d;
+    EchoDetector d(worked_rule());
     warm_up(d, floor_ping);
     EXPECT_FALSE(d.read(floor_ping(kWarmup), kBin).second);
     Ping one = floor_ping(kWarmup);
@@ -268,7 +281,7 @@ Ping ranges_ping(int k) {
 }
 
 TEST(EchoDetector, TheThresholdFollowsEachRangesOwnBackground) {
-  EchoDetector d;
+  EchoDetector d(worked_rule());
   warm_up(d, ranges_ping);
   EXPECT_EQ(d.threshold(50), 85.0);
   EXPECT_EQ(d.threshold(150), 71.0);
@@ -312,7 +325,7 @@ Ping ring_down_ping(int k) {
 }
 
 TEST(EchoDetector, TheRingDownIsNearFieldAndItsFittedTailRaisesTheThreshold) {
-  EchoDetector d;
+  EchoDetector d(worked_rule());
   warm_up(d, ring_down_ping);
   EXPECT_EQ(d.near_field_bins(), 20);
   EXPECT_EQ(d.threshold(7), 235.0);
@@ -342,7 +355,7 @@ TEST(EchoDetector, TheRingDownIsNearFieldAndItsFittedTailRaisesTheThreshold) {
 }
 
 TEST(EchoDetector, AWallInsideTheNearFieldBlocksThePing) {
-  EchoDetector d;
+  EchoDetector d(worked_rule());
   warm_up(d, ring_down_ping);
   const auto read_with = [&](int bin) {
     Ping p = ring_down_ping(kWarmup + 1);
@@ -369,7 +382,7 @@ TEST(EchoDetector, AWallInsideTheNearFieldBlocksThePing) {
 }
 
 TEST(EchoDetector, ANewGeometryStartsTheLearningOver) {
-  EchoDetector d;
+  EchoDetector d(worked_rule());
   warm_up(d, floor_ping);
   ASSERT_EQ(d.threshold(20), 85.0);
   // Fewer bins.
@@ -398,7 +411,7 @@ TEST(EchoDetector, ANewGeometryStartsTheLearningOver) {
 }
 
 TEST(EchoDetector, WithoutAdaptationTheFloorAndNearFieldAloneAreUsed) {
-  EchoDetector d({.adaptive = false});
+  EchoDetector d(worked_rule([](auto& q) { q.adaptive = false; }));
   // The very first ping is read, against 60 counts at every range.
   Ping p(kBins, 50);
   put(p, 150, {61, 61});
@@ -423,7 +436,7 @@ TEST(EchoDetector, AnOldBackgroundIsForgottenWithinItsMemory) {
   // histogram is halved: at the refresh after ping 2592 it holds 244 old and 300 new, so the
   // median is 20 and the threshold the floor, 60. A detector that never forgot would still
   // hold 2000 old against 592 new: median 50, q16 20, a threshold of 155.
-  EchoDetector d;
+  EchoDetector d(worked_rule());
   for (int k = 0; k < 2000; ++k) d.read(floor_ping(k), kBin);
   Ping probe = floor_ping(1);
   put(probe, 150, {70, 70});
@@ -450,7 +463,7 @@ TEST(EchoDetector, TheSamePingsGiveTheSameReadings) {
 }
 
 TEST(EchoDetector, ABinLengthThatIsNotALengthGivesNoEvidence) {
-  EchoDetector d({.adaptive = false});
+  EchoDetector d(worked_rule([](auto& q) { q.adaptive = false; }));
   Ping p(kBins, 20);
   put(p, 150, {200, 200});
   for (const double bad : {0.0, -0.1, std::numeric_limits<double>::quiet_NaN(),
@@ -465,6 +478,37 @@ TEST(EchoDetector, ABinLengthThatIsNotALengthGivesNoEvidence) {
   EXPECT_EQ(r.first->first_bin, 150);
   // An empty ping has nothing to read.
   EXPECT_EQ(d.read({}, kBin), PingReading{});
+}
+
+// The shipped defaults against a floor that rises with range, as a head's gain does (the
+// simulated head's noise, docs/worlds.md): 20/30 counts to bin 149, 8/28 beyond. Speckle's
+// spread in counts is about the same at any level (its spread in dB is), so 3.5 spreads put
+// the far threshold at 28 + 3.5 · 20 = 98 counts, above a far wall met obliquely; the
+// defaults' 2 spreads at 28 + 2 · 20 = 68, and a run of 3 bins keeps a two-bin spike out.
+TEST(EchoDetector, TheDefaultsFindAWeakFarWallOverARisingFloor) {
+  const auto rising = [](int k) {
+    Ping p(kBins);
+    for (int i = 0; i < kBins; ++i) {
+      p[static_cast<std::size_t>(i)] = i < 150 ? two_level(k, 20, 30) : two_level(k, 8, 28);
+    }
+    return p;
+  };
+  EchoDetector d;
+  warm_up(d, rising);
+  EXPECT_EQ(d.threshold(100), 62.0);  // max(62, 30 + 2 · 10)
+  EXPECT_EQ(d.threshold(250), 68.0);
+  Ping far_wall = rising(kWarmup + 1);
+  put(far_wall, 250, {80, 85, 80});
+  const PingReading r = d.read(far_wall, kBin);
+  ASSERT_TRUE(r.first);
+  EXPECT_EQ(r.first->first_bin, 250);
+  Ping spike = rising(kWarmup + 1);
+  put(spike, 250, {80, 85});
+  EXPECT_FALSE(d.read(spike, kBin).first);
+  EchoDetector strict(worked_rule());
+  warm_up(strict, rising);
+  EXPECT_EQ(strict.threshold(250), 98.0);
+  EXPECT_FALSE(strict.read(far_wall, kBin).first);
 }
 
 TEST(EchoDetector, ValidateNamesEachBadParameter) {

@@ -81,8 +81,17 @@ PlacedRay ray_with(const PingReading& r, Vec3 origin = kHead, Vec3 direction = {
   return ray;
 }
 
-FanParams no_prior() {
+// The parameters the figures worked out above use (the shipped defaults are tuned on the
+// simulated surveys, docs/accuracy.md).
+FanParams worked_figures() {
   FanParams p;
+  p.detection.min_threshold = 60.0;
+  p.first_before_second_weight = 0.6;
+  return p;
+}
+
+FanParams no_prior() {
+  FanParams p = worked_figures();
   p.first_observation_p = 0.5;  // the updates recorded are the model's own
   return p;
 }
@@ -304,8 +313,10 @@ TEST(FanModel, ItsOwnDetectorLearns64PingsThenPlacesTheWall) {
   for (int k = 0; k <= 64; ++k) {
     PlacedRay ray = ray_with({});
     ray.reading.reset();
-    for (auto& v : ray.intensities) v = k % 4 == 0 ? 40 : 50;  // threshold 85 once learnt
-    if (k == 64) ray.intensities[100] = ray.intensities[101] = 150;
+    // The defaults' threshold once learnt: 50 + 2 · (50 − 40) = 70 counts.
+    for (auto& v : ray.intensities) v = k % 4 == 0 ? 40 : 50;
+    // A return is min_run_bins (3) in a row.
+    if (k == 64) ray.intensities[100] = ray.intensities[101] = ray.intensities[102] = 150;
     FanPingStats st;
     const std::uint64_t n = model.integrate_into(ray, map, &st);
     if (k < 64) {
@@ -317,7 +328,7 @@ TEST(FanModel, ItsOwnDetectorLearns64PingsThenPlacesTheWall) {
     EXPECT_TRUE(st.has_return);
   }
   EXPECT_EQ(model.detector().pings_learnt(), 65u);
-  // Two equal bins 100 and 101: the centre of power at 10.1 m, the arc 10.0 .. 10.1 m, free
+  // Three equal bins 100 to 102: the centre of power at 10.15 m, the arc about 10.1 m, free
   // space to 9.9 m.
   EXPECT_LT(map.get({50, 0, -51}), kUnknownCell);
   EXPECT_GT(map.get({100, 0, -51}), kUnknownCell);
@@ -466,7 +477,7 @@ TEST(FanModel, AConfidentWallOnTheArcTakesTheFullUpdate) {
 TEST(FanModel, ACellFirstObservedStartsFromFirstObservationP) {
   const CellKey water{50, 0, -51};
   const auto twice = [&](double first_p) {
-    FanParams p;
+    FanParams p = worked_figures();
     p.first_observation_p = first_p;
     FanModel model(p, {}, kRes);
     TestMap map;
@@ -578,7 +589,7 @@ TEST(FanModel, TheWaterSurfaceIsAMirror) {
 TEST(FanModel, TwoMapsJudgeByThePriorAndWriteTheTarget) {
   // The refinement pass: the first pass's map (a known wall 5 m ahead) judges the ping, an
   // empty map receives it.
-  FanModel model({}, {}, kRes);  // first_observation_p 0.335
+  FanModel model(worked_figures(), {}, kRes);  // first_observation_p 0.335
   TestMap prior, target;
   known_wall(prior, 50);
   const auto prior_before = prior.cells;

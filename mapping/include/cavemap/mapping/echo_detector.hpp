@@ -42,12 +42,12 @@ namespace cavemap::mapping {
 
 struct EchoDetectorParams {
   bool adaptive = true;
-  double min_threshold = 60.0;      // counts: no return is weaker than this
-  double sigma_factor = 3.5;        // how many spreads above the background's median
+  double min_threshold = 62.0;      // counts: no return is weaker than this
+  double sigma_factor = 2.0;        // how many spreads above the background's median
   double min_spread = 6.0;          // counts: the spread is never taken as less than this
   double ring_down_counts = 160.0;  // a threshold above this marks the bin as near field
   double min_range_m = 0.75;        // bins nearer than this are near field whatever the background
-  int min_run_bins = 2;             // bins in a row at or above the threshold to confirm a return
+  int min_run_bins = 3;             // bins in a row at or above the threshold to confirm a return
   int warmup_pings = 64;
   int memory_pings = 512;
   // Returns read per ping: 1, or 2 for a second run after at least min_gap_bins below the

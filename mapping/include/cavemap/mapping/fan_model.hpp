@@ -101,7 +101,7 @@ struct FanParams {
   // A first return followed by a second has its odds' change scaled by this: in a tunnel the
   // fan's edge meets the floor or the ceiling before the axis meets the wall, so such a first
   // return is less likely the wall the arc puts most of its evidence on (1: as any return).
-  double first_before_second_weight = 0.6;
+  double first_before_second_weight = 0.45;
   // The wall's slope across the beam (the ray's reading, ping_reader.hpp): a wall met obliquely
   // lies at a range that changes across the beam's in-plane width, so the arc follows it instead
   // of lying at one range. Measured up to a wall at this incidence (0: off), against a previous
