@@ -587,6 +587,23 @@ TEST_F(PoseRejections, TetherFixFarFromTheBoatIsRejected) {
   EXPECT_EQ(abs.ingest("tether", offset(2 * kSecond, 1, 1, 1)).reason, Rejection::wrong_mode);
 }
 
+TEST_F(PoseRejections, AbsoluteTetherFixThatJumpsIsRejectedAndNamed) {
+  PoseEstimator abs({});
+  abs.ingest("gps", boat_at(0, 0, 0));
+  const Geo near = offset_geo(kLat0, kLon0, kGeoid, 0.0, 30.0);
+  ASSERT_EQ(abs.ingest("tether", fix(0, near.lat, near.lon)).kind, Kind::accepted);
+  // 20 m in a second from the last fix: faster than tether.rov_speed_mps allows.
+  const Geo jumped = offset_geo(kLat0, kLon0, kGeoid, 20.0, 30.0);
+  const IngestOutcome o = abs.ingest("tether", fix(kSecond, jumped.lat, jumped.lon));
+  EXPECT_EQ(o.kind, Kind::rejected);
+  EXPECT_EQ(o.reason, Rejection::jump);
+  EXPECT_NE(o.detail.find("tether fix 20.0 m from the last one 1.00 s before"), std::string::npos)
+      << o.detail;
+  // A step the speed allows is a fix.
+  const Geo moved = offset_geo(kLat0, kLon0, kGeoid, 0.5, 30.0);
+  EXPECT_EQ(abs.ingest("tether", fix(2 * kSecond, moved.lat, moved.lon)).kind, Kind::accepted);
+}
+
 // The names STATUS, the API and the logs print (docs/api.md): one table each, read both ways.
 TEST(PoseEstimator, NamesOfSourcesRejectionsAndUnknownReasons) {
   using namespace cavemap::mapping::pose;

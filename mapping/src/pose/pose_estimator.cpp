@@ -300,6 +300,24 @@ IngestOutcome PoseEstimator::reject(Source s, Rejection why, std::string detail)
   return {IngestOutcome::Kind::rejected, why, std::move(detail)};
 }
 
+std::optional<IngestOutcome> PoseEstimator::jump_check(Source s, JumpGate& gate,
+                                                       const SampleSeries<EastNorth>& series,
+                                                       EastNorth at, double sigma, std::int64_t t,
+                                                       double hold_max_s, double max_speed_mps,
+                                                       std::string_view what) {
+  const auto* last = series.latest();
+  if (last == nullptr) return std::nullopt;
+  const double dt = to_s(t - last->t_ns);
+  const double distance = std::hypot(at.east - last->value.east, at.north - last->value.north);
+  if (dt > hold_max_s ||
+      gate.passes(distance, dt, max_speed_mps, kJumpSigmas * (sigma + last->sigma))) {
+    return std::nullopt;
+  }
+  return reject(s, Rejection::jump,
+                fmt::format("{} {:.1f} m from the last one {:.2f} s before (limit {} m/s)", what,
+                            distance, dt, max_speed_mps));
+}
+
 IngestOutcome PoseEstimator::accept(Source s) {
   ++counters_[index(s)].accepted;
   return {IngestOutcome::Kind::accepted, Rejection::bad_time, {}};
@@ -386,17 +404,9 @@ IngestOutcome PoseEstimator::on_boat_fix(const protocol::GnssFix& fix, std::int6
   if (auto o = order_check(kS, boat_position_, t, "boat fix")) return *o;
   const Vec3 p = frame_->to_local({*fix.lat_deg, *fix.lon_deg, frame_->anchor().height_m});
   const double sigma = config_.boat.gps_sigma_m * fix.hdop.value_or(1.0);
-  if (const auto* last = boat_position_.latest()) {
-    const double dt = to_s(t - last->t_ns);
-    const double distance = std::hypot(p.x - last->value.east, p.y - last->value.north);
-    if (dt <= config_.boat.hold_max_s &&
-        !boat_gate_.passes(distance, dt, config_.boat.max_speed_mps,
-                           kJumpSigmas * (sigma + last->sigma))) {
-      return reject(kS, Rejection::jump,
-                    fmt::format("boat fix {:.1f} m from the last one {:.2f} s before (limit {} "
-                                "m/s)",
-                                distance, dt, config_.boat.max_speed_mps));
-    }
+  if (auto j = jump_check(kS, boat_gate_, boat_position_, {p.x, p.y}, sigma, t,
+                          config_.boat.hold_max_s, config_.boat.max_speed_mps, "boat fix")) {
+    return *j;
   }
   fix_back(kS, t, "boat GPS");
   boat_position_.push({t, {p.x, p.y}, sigma});
@@ -458,17 +468,9 @@ IngestOutcome PoseEstimator::on_tether_fix(const protocol::GnssFix& fix, std::in
     }
   }
   const double sigma = config_.tether.sigma_m;
-  if (const auto* last = tether_absolute_.latest()) {
-    const double dt = to_s(t - last->t_ns);
-    const double distance = std::hypot(p.x - last->value.east, p.y - last->value.north);
-    if (dt <= config_.tether.hold_max_s &&
-        !tether_gate_.passes(distance, dt, config_.tether.rov_speed_mps,
-                             kJumpSigmas * (sigma + last->sigma))) {
-      return reject(kS, Rejection::jump,
-                    fmt::format("tether fix {:.1f} m from the last one {:.2f} s before (limit {} "
-                                "m/s)",
-                                distance, dt, config_.tether.rov_speed_mps));
-    }
+  if (auto j = jump_check(kS, tether_gate_, tether_absolute_, {p.x, p.y}, sigma, t,
+                          config_.tether.hold_max_s, config_.tether.rov_speed_mps, "tether fix")) {
+    return *j;
   }
   fix_back(kS, t, "tether");
   tether_absolute_.push({t, {p.x, p.y}, sigma});

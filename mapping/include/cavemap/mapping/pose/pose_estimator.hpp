@@ -197,6 +197,13 @@ class PoseEstimator {
   template <class T>
   [[nodiscard]] std::optional<IngestOutcome> order_check(Source s, const SampleSeries<T>& series,
                                                          std::int64_t t, std::string_view what);
+  // A horizontal fix at (east, north) farther from the series' latest than `max_speed_mps` and
+  // both sigmas allow (when the latest is at most hold_max_s older): the rejection, naming `what`.
+  [[nodiscard]] std::optional<IngestOutcome> jump_check(Source s, JumpGate& gate,
+                                                        const SampleSeries<EastNorth>& series,
+                                                        EastNorth at, double sigma, std::int64_t t,
+                                                        double hold_max_s, double max_speed_mps,
+                                                        std::string_view what);
 
   [[nodiscard]] std::optional<Reading<EastNorth>> boat_at(std::int64_t t) const;
   [[nodiscard]] std::optional<Heading> boat_heading_at(std::int64_t t) const;
