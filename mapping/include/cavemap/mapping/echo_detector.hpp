@@ -24,11 +24,14 @@
 // whose median and 16th percentile describe the background; the threshold is
 //   max(min_threshold, median + sigma_factor · max(median − q16, min_spread)),
 // the lower half's spread standing for the background's: for a Gaussian spread in dB (the
-// ring-down) median − q16 is one σ. Only the lower half is used because walls occupy a good part
-// of the pings at some ranges (a landed station scans the same walls at the same ranges for
-// minutes), and they lie in the upper half. Until `warmup_pings` pings of one geometry (bin count
-// and length) have been seen, or with `adaptive` off, the configured floor and near field are used
-// alone.
+// ring-down) median − q16 is one σ. Counts are decibels, and speckle's spread in dB does not
+// depend on its level, so sigma_factor fixes how far above the floor's median the threshold
+// stands wherever that exceeds min_threshold: at long range, where a head's gain raises its floor.
+// The shipped 2 finds walls met obliquely 20–30 m out that 3.5 lost (docs/map.md, "The echo
+// detector"). Only the lower half is used because walls occupy a good part of the pings at some
+// ranges (a landed station scans the same walls at the same ranges for minutes), and they lie in
+// the upper half. Until `warmup_pings` pings of one geometry (bin count and length) have been
+// seen, or with `adaptive` off, the configured floor and near field are used alone.
 //
 // Deterministic: the same pings in the same order give the same readings.
 
