@@ -21,6 +21,10 @@
 // particle counts; CAVEMAP_LOCALISE_SCANS=1 prints each completed scan's match (the scan matcher),
 // CAVEMAP_LOCALISE_TRACK=PREFIX the tracks, and CAVEMAP_LOCALISE_FROM_TRUTH=1 feeds the filter
 // every ping at its true pose: the position error is then what the filter itself adds.
+// CAVEMAP_LOCALISE_SMOOTH_S=2,5 also maps the raw rays with their horizontal positions replaced
+// by a centred moving average over ±each many seconds (within a mounting span), and reports that
+// track's error and map beside the raw ones: what a two-sided smoother of the pose would give
+// (docs/localisation.md, "Smoothing the raw track").
 
 #include <cstdio>
 #include <cstdlib>
@@ -60,6 +64,42 @@ std::vector<std::string> worlds(const Context& ctx) {
   }
   return ctx.size() == Size::tiny ? std::vector<std::string>{"pool"}
                                   : std::vector<std::string>{"pool", "cave"};
+}
+
+// The placed survey with each ray moved horizontally to the centred average of the raw track
+// over ±half_window_s (the pings of its own mounting span), and that track's error.
+test::PlacedSurvey smoothed(const test::PlacedSurvey& in, double half_window_s,
+                            test::TrackError* error) {
+  test::PlacedSurvey out = in;
+  const auto& p = in.pings;
+  const auto window_ns = static_cast<std::int64_t>(half_window_s * 1e9);
+  std::size_t lo = 0, hi = 0;
+  double sx = 0.0, sy = 0.0;
+  std::vector<mapping::BodyPose> track, truth;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    const std::int64_t t = p[i].state.t_ns;
+    while (hi < p.size() && p[hi].span == p[i].span && p[hi].state.t_ns <= t + window_ns) {
+      sx += p[hi].state.position.x;
+      sy += p[hi].state.position.y;
+      ++hi;
+    }
+    while (lo < i && (p[lo].span != p[i].span || p[lo].state.t_ns < t - window_ns)) {
+      sx -= p[lo].state.position.x;
+      sy -= p[lo].state.position.y;
+      ++lo;
+    }
+    const double n = static_cast<double>(hi - lo);
+    const mapping::Vec3 shift{sx / n - p[i].state.position.x, sy / n - p[i].state.position.y, 0.0};
+    out.pings[i].ray.origin = out.pings[i].ray.origin + shift;
+    out.pings[i].state.position = out.pings[i].state.position + shift;
+    mapping::BodyPose b = p[i].truth;
+    b.position = out.pings[i].state.position;
+    b.heading_deg = p[i].state.heading_deg;
+    track.push_back(b);
+    truth.push_back(p[i].truth);
+  }
+  *error = test::track_error(track, truth);
+  return out;
 }
 
 }  // namespace
@@ -107,6 +147,20 @@ CAVEMAP_BENCH(localise) {
             fmt::format("precision {:.1f} %", 100 * ideal.precision));
     ctx.row(w + ", uncorrected: coverage / precision", 100 * raw.coverage, "%",
             fmt::format("precision {:.1f} %", 100 * raw.precision));
+    if (const char* smooth = std::getenv("CAVEMAP_LOCALISE_SMOOTH_S")) {
+      std::stringstream list(smooth);
+      for (std::string item; std::getline(list, item, ',');) {
+        const double half = std::stod(item);
+        test::TrackError e;
+        const test::PlacedSurvey moved = smoothed(placed, half, &e);
+        const sw::AccuracyReport a = accuracy(*test::map_of_raw(moved, map_config));
+        const std::string what = fmt::format("{}, raw track averaged over +-{} s", w, item);
+        ctx.row(what + ": position error RMS", e.rms_m, "m",
+                fmt::format("95th percentile {:.2f} m", e.p95_m));
+        ctx.row(what + ": coverage / precision", 100 * a.coverage, "%",
+                fmt::format("precision {:.1f} %", 100 * a.precision));
+      }
+    }
     for (const std::uint32_t n : counts) {
       const auto config = filter_config(n);
       const test::LocaliseOutcome o = test::run_localiser(placed, config, map_config, run_options);
