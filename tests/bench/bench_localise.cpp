@@ -24,7 +24,8 @@
 // CAVEMAP_LOCALISE_SMOOTH_S=2,5 also maps the raw rays with their horizontal positions replaced
 // by a centred moving average over ±each many seconds (within a mounting span), and reports that
 // track's error and map beside the raw ones: what a two-sided smoother of the pose would give
-// (docs/localisation.md, "Smoothing the raw track").
+// (docs/localisation.md, "Smoothing the raw track, measured": the track improves, the maps do
+// not).
 
 #include <cstdio>
 #include <cstdlib>
