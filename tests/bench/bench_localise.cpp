@@ -21,12 +21,14 @@
 // particle counts; CAVEMAP_LOCALISE_SCANS=1 prints each completed scan's match (the scan matcher),
 // CAVEMAP_LOCALISE_TRACK=PREFIX the tracks, and CAVEMAP_LOCALISE_FROM_TRUTH=1 feeds the filter
 // every ping at its true pose: the position error is then what the filter itself adds.
+// CAVEMAP_LOCALISE_SURVEY=full picks the survey (short by default).
 // CAVEMAP_LOCALISE_SMOOTH_S=2,5 also maps the raw rays with their horizontal positions replaced
 // by a centred moving average over ±each many seconds (within a mounting span), and reports that
 // track's error and map beside the raw ones: what a two-sided smoother of the pose would give
 // (docs/localisation.md, "Smoothing the raw track, measured": the track improves, the maps do
 // not).
 
+#include <algorithm>
 #include <cstdio>
 #include <cstdlib>
 #include <optional>
@@ -39,6 +41,7 @@
 
 #include "bench.hpp"
 #include "cavemap/mapping/localise/localise_config.hpp"
+#include "cavemap/mapping/localise/pose_offset.hpp"
 #include "cavemap/protocol/common/config_reader.hpp"
 #include "cavemap/sim/world/map_accuracy.hpp"
 #include "localise_run.hpp"
@@ -54,6 +57,11 @@ mapping::localise::LocaliseConfig filter_config(std::uint32_t particles) {
   if (!j.contains("particles")) j["particles"] = particles;
   protocol::ConfigNode node(j, "localise");
   return mapping::localise::parse_localise_config(node);
+}
+
+std::string survey_name() {
+  const char* s = std::getenv("CAVEMAP_LOCALISE_SURVEY");
+  return s != nullptr ? s : "short";
 }
 
 std::vector<std::string> worlds(const Context& ctx) {
@@ -103,6 +111,84 @@ test::PlacedSurvey smoothed(const test::PlacedSurvey& in, double half_window_s,
   return out;
 }
 
+// The floor of a first dive: the sonar tells the map's parts apart but not where the whole map
+// lies, which only the GPS and the tether say (docs/localisation.md, "The floor a first dive
+// cannot go below"). So the best any estimator can do is know the ROV's motion exactly and
+// place the whole track by averaging the raw track's error: the survey's mean error offline
+// (`causal` false), the mean of the errors so far live (`causal` true). The placed survey with
+// each ray at the head's true pose shifted horizontally by that mean, and that track's error.
+test::PlacedSurvey at_the_floor(const test::PlacedSurvey& in, bool causal,
+                                test::TrackError* error) {
+  test::PlacedSurvey out = in;
+  const auto& p = in.pings;
+  double mean_x = 0.0, mean_y = 0.0;
+  if (!causal) {
+    for (const auto& ping : p) {
+      mean_x += ping.state.position.x - ping.truth.position.x;
+      mean_y += ping.state.position.y - ping.truth.position.y;
+    }
+    mean_x /= std::max<double>(1.0, static_cast<double>(p.size()));
+    mean_y /= std::max<double>(1.0, static_cast<double>(p.size()));
+  }
+  double sum_x = 0.0, sum_y = 0.0;
+  std::vector<mapping::BodyPose> track, truth;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    if (causal) {
+      sum_x += p[i].state.position.x - p[i].truth.position.x;
+      sum_y += p[i].state.position.y - p[i].truth.position.y;
+      mean_x = sum_x / static_cast<double>(i + 1);
+      mean_y = sum_y / static_cast<double>(i + 1);
+    }
+    const mapping::Vec3 shift{mean_x, mean_y, 0.0};
+    out.pings[i].ray = p[i].truth_ray;
+    out.pings[i].ray.origin = p[i].truth_ray.origin + shift;
+    mapping::BodyPose b = p[i].truth;
+    b.position = p[i].truth.position + shift;
+    out.pings[i].state.position = b.position;
+    track.push_back(b);
+    truth.push_back(p[i].truth);
+  }
+  *error = test::track_error(track, truth);
+  return out;
+}
+
+// What no first dive can observe taken out (see at_the_floor): the survey with each ray placed at
+// the raw pose corrected by `offsets` (none: the raw track), then all moved horizontally by the
+// mean of that track's error against the truth. Its map scores the track's consistency, walls
+// drawn once or twice, apart from where the whole map lies; `error` is the track's error about
+// its mean.
+test::PlacedSurvey without_mean_error(const test::PlacedSurvey& in,
+                                      const std::vector<mapping::localise::PoseOffset>& offsets,
+                                      test::TrackError* error) {
+  const auto& p = in.pings;
+  const auto offset_of = [&](std::size_t i) {
+    return i < offsets.size() ? offsets[i] : mapping::localise::PoseOffset{};
+  };
+  double mean_x = 0.0, mean_y = 0.0;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    const auto state = mapping::localise::corrected_state(p[i].state, offset_of(i));
+    mean_x += state.position.x - p[i].truth.position.x;
+    mean_y += state.position.y - p[i].truth.position.y;
+  }
+  mean_x /= std::max<double>(1.0, static_cast<double>(p.size()));
+  mean_y /= std::max<double>(1.0, static_cast<double>(p.size()));
+  test::PlacedSurvey out = in;
+  std::vector<mapping::BodyPose> track, truth;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    mapping::localise::PoseOffset o = offset_of(i);
+    o.shift = o.shift - mapping::Vec3{mean_x, mean_y, 0.0};
+    out.pings[i].ray = mapping::localise::corrected_ray(p[i].ray, p[i].state, o);
+    out.pings[i].state = mapping::localise::corrected_state(p[i].state, o);
+    mapping::BodyPose b = p[i].truth;
+    b.position = out.pings[i].state.position;
+    b.heading_deg = out.pings[i].state.heading_deg;
+    track.push_back(b);
+    truth.push_back(p[i].truth);
+  }
+  *error = test::track_error(track, truth);
+  return out;
+}
+
 }  // namespace
 
 CAVEMAP_BENCH(localise) {
@@ -124,7 +210,7 @@ CAVEMAP_BENCH(localise) {
   for (const std::string& name : worlds(ctx)) {
     sw::SurveyRunOptions run;
     run.world = name;
-    run.survey = "short";
+    run.survey = survey_name();
     sw::SurveyFeedOptions fo;
     if (ctx.size() == Size::tiny) fo.end_s = 60.0;
     auto feed = sw::SurveyFeed::create(run, fo).value();
@@ -134,20 +220,56 @@ CAVEMAP_BENCH(localise) {
     const double place_s = seconds([&] { placed = test::place_survey(*feed, pose, cache); });
     const double sonar_period_s =
         placed.survey_s / std::max(1.0, static_cast<double>(placed.pings.size()));
-    ctx.note(
-        fmt::format("{} short: {} pings placed ({} unknown) over {:.0f} s of survey in {:.1f} s",
-                    name, placed.pings.size(), placed.unknown, placed.survey_s, place_s));
+    ctx.note(fmt::format("{} {}: {} pings placed ({} unknown) over {:.0f} s of survey in {:.1f} s",
+                         name, survey_name(), placed.pings.size(), placed.unknown, placed.survey_s,
+                         place_s));
     const sw::TruthSurface truth = sw::truth_of(feed->world(), 0.1);
     const auto accuracy = [&](const mapping::OctreeMap& m) {
       return sw::map_accuracy(truth, m).value_or(sw::AccuracyReport{});
     };
     const sw::AccuracyReport ideal = accuracy(*test::map_of_truth(placed, map_config));
     const sw::AccuracyReport raw = accuracy(*test::map_of_raw(placed, map_config));
-    const std::string w = name + (run_options.from_truth ? " short, from the true pose" : " short");
+    const std::string w = fmt::format("{} {}{}", name, survey_name(),
+                                      run_options.from_truth ? ", from the true pose" : "");
     ctx.row(w + ", ideal pose: coverage / precision", 100 * ideal.coverage, "%",
             fmt::format("precision {:.1f} %", 100 * ideal.precision));
     ctx.row(w + ", uncorrected: coverage / precision", 100 * raw.coverage, "%",
             fmt::format("precision {:.1f} %", 100 * raw.precision));
+    {
+      std::vector<mapping::BodyPose> track, truth_track;
+      for (const auto& ping : placed.pings) {
+        mapping::BodyPose b = ping.truth;
+        b.position = ping.state.position;
+        b.heading_deg = ping.state.heading_deg;
+        track.push_back(b);
+        truth_track.push_back(ping.truth);
+      }
+      const test::TrackError e = test::track_error(track, truth_track);
+      ctx.row(w + ", uncorrected: position error RMS", e.rms_m, "m",
+              fmt::format("95th percentile {:.2f} m", e.p95_m));
+    }
+    test::TrackError raw_about_mean;
+    const sw::AccuracyReport raw_consistent =
+        accuracy(*test::map_of_raw(without_mean_error(placed, {}, &raw_about_mean), map_config));
+    ctx.row(w + ", uncorrected, its mean error taken out: position error RMS", raw_about_mean.rms_m,
+            "m", fmt::format("95th percentile {:.2f} m", raw_about_mean.p95_m));
+    ctx.row(w + ", uncorrected, its mean error taken out: coverage / precision",
+            100 * raw_consistent.coverage, "%",
+            fmt::format("precision {:.1f} %", 100 * raw_consistent.precision));
+    for (const bool causal : {false, true}) {
+      test::TrackError e;
+      const test::PlacedSurvey floor = at_the_floor(placed, causal, &e);
+      const sw::AccuracyReport a = accuracy(*test::map_of_raw(floor, map_config));
+      const std::string what = fmt::format(
+          "{}, the floor {}", w,
+          causal ? "live (the mean error so far)" : "offline (the survey's mean error)");
+      ctx.row(what + ": position error RMS", e.rms_m, "m",
+              fmt::format("95th percentile {:.2f} m; exact motion, placed by the GPS and tether",
+                          e.p95_m));
+      ctx.row(what + ": coverage / precision", 100 * a.coverage, "%",
+              fmt::format("precision {:.1f} %", 100 * a.precision));
+      ctx.metric(fmt::format("{}_floor_{}_rms_m", name, causal ? "live" : "offline"), e.rms_m);
+    }
     if (const char* smooth = std::getenv("CAVEMAP_LOCALISE_SMOOTH_S")) {
       std::stringstream list(smooth);
       for (std::string item; std::getline(list, item, ',');) {
@@ -204,6 +326,20 @@ CAVEMAP_BENCH(localise) {
                           "{:.1f} %)",
                           100 * served.precision, 100 * raw.coverage, 100 * raw.precision,
                           100 * ideal.coverage, 100 * ideal.precision));
+      {
+        std::vector<mapping::localise::PoseOffset> offsets;
+        for (const auto& e : o.estimates) offsets.push_back(e.offset);
+        test::TrackError about_mean;
+        const sw::AccuracyReport consistent = accuracy(
+            *test::map_of_raw(without_mean_error(placed, offsets, &about_mean), map_config));
+        ctx.row(what + ", its mean error taken out: position error RMS", about_mean.rms_m, "m",
+                fmt::format("uncorrected {:.2f} m", raw_about_mean.rms_m));
+        ctx.row(what + ", its mean error taken out: coverage / precision",
+                100 * consistent.coverage, "%",
+                fmt::format("precision {:.1f} % (uncorrected {:.1f} / {:.1f} %)",
+                            100 * consistent.precision, 100 * raw_consistent.coverage,
+                            100 * raw_consistent.precision));
+      }
       if (o.best_map) {
         const sw::AccuracyReport best = accuracy(*o.best_map);
         ctx.row(what + ": best particle's map coverage / precision", 100 * best.coverage, "%",
