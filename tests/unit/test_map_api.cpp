@@ -9,6 +9,7 @@
 #include <cstdio>
 #include <fstream>
 #include <future>
+#include <iterator>
 #include <thread>
 
 #include <gtest/gtest.h>
@@ -504,7 +505,33 @@ std::optional<Png> read_png(const std::filesystem::path& path) {
   out.height = static_cast<int>(img.height);
   out.rgb.resize(PNG_IMAGE_SIZE(img));
   if (!png_image_finish_read(&img, nullptr, out.rgb.data(), 0, nullptr)) return std::nullopt;
+  // The tEXt chunks (keyword, NUL, text), which the simplified API does not read: walked from
+  // the 8-byte signature, each chunk a 4-byte big-endian length, its type, data and CRC.
+  std::ifstream in(path, std::ios::binary);
+  const std::string file((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  for (std::size_t at = 8; at + 12 <= file.size();) {
+    const auto byte = [&](std::size_t i) {
+      return static_cast<std::uint32_t>(static_cast<unsigned char>(file[i]));
+    };
+    const std::uint32_t len =
+        byte(at) << 24 | byte(at + 1) << 16 | byte(at + 2) << 8 | byte(at + 3);
+    if (at + 12 + len > file.size()) break;
+    if (file.compare(at + 4, 4, "tEXt") == 0) {
+      const std::string data = file.substr(at + 8, len);
+      const std::size_t nul = data.find('\0');
+      if (nul != std::string::npos) out.text[data.substr(0, nul)] = data.substr(nul + 1);
+    }
+    at += 12 + len;
+  }
   return out;
+}
+
+// The width an image needs for its title (tools/src/slice_output.cpp: drawn at x = 64 in the
+// 5×7 font at 2×, 6 font pixels a character, with the 24-pixel right margin).
+int title_width(const Png& png) {
+  const auto it = png.text.find("Title");
+  const int chars = it == png.text.end() ? 0 : static_cast<int>(it->second.size());
+  return 64 + (chars * 6 - 1) * 2 + 24;
 }
 
 }  // namespace
@@ -529,7 +556,7 @@ TEST_F(MapApiTest, CliSlicesAndExportsTheLiveMapAndMapFiles) {
   // The layout of tools/src/slice_output.cpp: the plot's top left at (64, 32), cells zoomed to
   // make the longest side at least 512 pixels (at most 16×).
   const int zoom = std::clamp(512 / std::max(slice->width, slice->height), 1, 16);
-  EXPECT_EQ(png->width, 64 + slice->width * zoom + 24);
+  EXPECT_EQ(png->width, std::max(64 + slice->width * zoom + 24, title_width(*png)));
   EXPECT_EQ(png->height, 32 + slice->height * zoom + 72);
   const mapping::LogOddsScale scale = snap->scale();
   for (int row = 0; row < slice->height; row += 3) {
@@ -543,6 +570,27 @@ TEST_F(MapApiTest, CliSlicesAndExportsTheLiveMapAndMapFiles) {
       ASSERT_TRUE(got.r == want.r && got.g == want.g && got.b == want.b) << col << "," << row;
     }
   }
+
+  // A narrow slice (a tunnel's cross-section) is widened to its title, which holds the map
+  // version: nothing is cut off at the right edge.
+  r = cavemap_cli("slice " + live + " --axis x --at 0.05 --bounds 0,0,0.5,5 -o " +
+                  (d / "narrow.png").string());
+  ASSERT_EQ(r.status, 0) << r.out;
+  auto narrow = read_png(d / "narrow.png");
+  ASSERT_TRUE(narrow);
+  ASSERT_NE(narrow->text["Title"].find("map version"), std::string::npos);
+  EXPECT_EQ(narrow->width, title_width(*narrow));
+  bool title_inked_to_its_end = false;
+  for (int y = 6; y < 6 + 14; ++y) {
+    const mapping::Rgb c = narrow->at(narrow->width - 24 - 1, y);
+    title_inked_to_its_end = title_inked_to_its_end || (c.r == 0 && c.g == 0 && c.b == 0);
+    for (int x = narrow->width - 24; x < narrow->width; ++x) {
+      const mapping::Rgb m = narrow->at(x, y);
+      ASSERT_TRUE(m.r == 255 && m.g == 255 && m.b == 255)
+          << "ink in the margin at " << x << "," << y;
+    }
+  }
+  EXPECT_TRUE(title_inked_to_its_end) << "the title's last character is not where it should end";
 
   // Terminal art from the live daemon.
   r = cavemap_cli("slice " + live + " --axis x --at 0.05 --columns 60");

@@ -49,7 +49,11 @@ RgbImage render_slice(const SliceView& view, int min_plot_px) {
   const mapping::Slice& s = view.slice;
   const PlotGeometry g = plot_geometry(s, min_plot_px);
   const int pw = s.width * g.zoom, ph = s.height * g.zoom;
-  RgbImage img(kLeft + pw + kRight, kTop + ph + kBottom, kBackground);
+  // A narrow plot (a cross-section of a tunnel) is widened to its title, which says what and
+  // which map version the picture is: cut off, it would lose the version.
+  const int width =
+      std::max(kLeft + pw + kRight, kLeft + RgbImage::text_width(view.title, 2) + kRight);
+  RgbImage img(width, kTop + ph + kBottom, kBackground);
   // Cells: row 0 of the slice is the lowest v, drawn at the bottom.
   for (int r = 0; r < s.height; ++r) {
     for (int c = 0; c < s.width; ++c) {
