@@ -526,14 +526,6 @@ std::optional<Png> read_png(const std::filesystem::path& path) {
   return out;
 }
 
-// The width an image needs for its title (tools/src/slice_output.cpp: drawn at x = 64 in the
-// 5×7 font at 2×, 6 font pixels a character, with the 24-pixel right margin).
-int title_width(const Png& png) {
-  const auto it = png.text.find("Title");
-  const int chars = it == png.text.end() ? 0 : static_cast<int>(it->second.size());
-  return 64 + (chars * 6 - 1) * 2 + 24;
-}
-
 }  // namespace
 
 TEST_F(MapApiTest, CliSlicesAndExportsTheLiveMapAndMapFiles) {
@@ -553,11 +545,23 @@ TEST_F(MapApiTest, CliSlicesAndExportsTheLiveMapAndMapFiles) {
   req.position_m = 0.05;
   const auto slice = mapping::extract_slice(*snap, req);
   ASSERT_TRUE(slice);
-  // The layout of tools/src/slice_output.cpp: the plot's top left at (64, 32), cells zoomed to
-  // make the longest side at least 512 pixels (at most 16×).
+  // The layout of tools/src/slice_output.cpp: the plot's left edge at x = 64, cells zoomed to
+  // make the longest side at least 512 pixels (at most 16×), its top 32 pixels down, 18 more for
+  // each further line of the title (found here by the frame's top line, all ink, just above).
   const int zoom = std::clamp(512 / std::max(slice->width, slice->height), 1, 16);
-  EXPECT_EQ(png->width, std::max(64 + slice->width * zoom + 24, title_width(*png)));
-  EXPECT_EQ(png->height, 32 + slice->height * zoom + 72);
+  const int plot_px = slice->width * zoom;
+  int top = -1;
+  for (int y = 0; y < png->height && top < 0; ++y) {
+    bool frame = true;
+    for (int x = 63; x <= 64 + plot_px && frame; ++x) {
+      const mapping::Rgb c = png->at(x, y);
+      frame = c.r == 0 && c.g == 0 && c.b == 0;
+    }
+    if (frame) top = y + 1;
+  }
+  ASSERT_TRUE(top == 32 || top == 32 + 18 || top == 32 + 36) << top;
+  EXPECT_EQ(png->width, 64 + plot_px + 24);
+  EXPECT_EQ(png->height, top + slice->height * zoom + 72);
   const mapping::LogOddsScale scale = snap->scale();
   for (int row = 0; row < slice->height; row += 3) {
     for (int col = 0; col < slice->width; col += 3) {
@@ -566,31 +570,43 @@ TEST_F(MapApiTest, CliSlicesAndExportsTheLiveMapAndMapFiles) {
                                     ? mapping::Rgb{128, 128, 128}
                                     : mapping::probability_colour(scale.probability(v));
       const mapping::Rgb got =
-          png->at(64 + col * zoom + zoom / 2, 32 + (slice->height - 1 - row) * zoom + zoom / 2);
+          png->at(64 + col * zoom + zoom / 2, top + (slice->height - 1 - row) * zoom + zoom / 2);
       ASSERT_TRUE(got.r == want.r && got.g == want.g && got.b == want.b) << col << "," << row;
     }
   }
 
-  // A narrow slice (a tunnel's cross-section) is widened to its title, which holds the map
-  // version: nothing is cut off at the right edge.
+  // A narrow slice (a tunnel's cross-section): its title, which ends with the map version, is
+  // broken after its commas into lines that fit, and the plot moves down under them; nothing is
+  // cut off at the right edge.
   r = cavemap_cli("slice " + live + " --axis x --at 0.05 --bounds 0,0,0.5,5 -o " +
                   (d / "narrow.png").string());
   ASSERT_EQ(r.status, 0) << r.out;
   auto narrow = read_png(d / "narrow.png");
   ASSERT_TRUE(narrow);
-  ASSERT_NE(narrow->text["Title"].find("map version"), std::string::npos);
-  EXPECT_EQ(narrow->width, title_width(*narrow));
-  bool title_inked_to_its_end = false;
-  for (int y = 6; y < 6 + 14; ++y) {
-    const mapping::Rgb c = narrow->at(narrow->width - 24 - 1, y);
-    title_inked_to_its_end = title_inked_to_its_end || (c.r == 0 && c.g == 0 && c.b == 0);
-    for (int x = narrow->width - 24; x < narrow->width; ++x) {
-      const mapping::Rgb m = narrow->at(x, y);
-      ASSERT_TRUE(m.r == 255 && m.g == 255 && m.b == 255)
-          << "ink in the margin at " << x << "," << y;
+  const std::string& narrow_title = narrow->text["Title"];
+  ASSERT_NE(narrow_title.find(", map version "), std::string::npos) << narrow_title;
+  const auto inked_rows = [&](int from_y, int to_y, int from_x, int to_x) {
+    int rows = 0;
+    for (int y = from_y; y < to_y; ++y) {
+      bool ink = false;
+      for (int x = from_x; x < to_x; ++x) {
+        const mapping::Rgb c = narrow->at(x, y);
+        ink = ink || (c.r == 0 && c.g == 0 && c.b == 0);
+      }
+      rows += ink ? 1 : 0;
     }
-  }
-  EXPECT_TRUE(title_inked_to_its_end) << "the title's last character is not where it should end";
+    return rows;
+  };
+  // Three lines of 2× text (14 pixels each, 18 apart) from y = 6, the plot's frame below them.
+  EXPECT_EQ(inked_rows(6, 6 + 14, 64, narrow->width), 14);
+  EXPECT_GT(inked_rows(6 + 18, 6 + 18 + 14, 64, narrow->width), 10);
+  EXPECT_GT(inked_rows(6 + 36, 6 + 36 + 14, 64, narrow->width), 10);
+  EXPECT_EQ(inked_rows(0, 6 + 54, narrow->width - 24, narrow->width), 0)
+      << "ink in the right margin: the title runs off the image";
+  // Not widened for the whole title on one line: at most its widest piece, "map version N".
+  const int widest_piece_px =
+      (static_cast<int>(narrow_title.size() - narrow_title.find("map version")) * 6 - 1) * 2;
+  EXPECT_LE(narrow->width, 64 + std::max(widest_piece_px, 14 * 6 * 2) + 24);
 
   // Terminal art from the live daemon.
   r = cavemap_cli("slice " + live + " --axis x --at 0.05 --columns 60");

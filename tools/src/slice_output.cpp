@@ -4,6 +4,8 @@
 #include <cmath>
 #include <fstream>
 #include <sstream>
+#include <string>
+#include <vector>
 
 #include <fmt/format.h>
 
@@ -32,6 +34,32 @@ std::string metres(double v, double step) {
   return fmt::format("{:.{}f}", std::abs(v) < step * 1e-6 ? 0.0 : v, decimals);
 }
 
+// The title in lines that fit `width` pixels at 2×, broken after its commas ("z = -5.35 m,",
+// "0.10 m pixels,", "map version 3221"): a cross-section of a tunnel is narrower than the whole
+// title, and the map version at its end must not be cut off. A piece wider than `width` gets a
+// line of its own (the image is then widened to it).
+std::vector<std::string> title_lines(const std::string& title, int width) {
+  std::vector<std::string> pieces;
+  for (std::size_t at = 0; at < title.size();) {
+    const std::size_t comma = title.find(", ", at);
+    const std::size_t end = comma == std::string::npos ? title.size() : comma + 1;
+    pieces.push_back(title.substr(at, end - at));
+    at = comma == std::string::npos ? title.size() : comma + 2;
+  }
+  std::vector<std::string> lines;
+  for (const std::string& piece : pieces) {
+    if (!lines.empty() && RgbImage::text_width(lines.back() + " " + piece, 2) <= width) {
+      lines.back() += " " + piece;
+    } else {
+      lines.push_back(piece);
+    }
+  }
+  if (lines.empty()) lines.emplace_back();
+  return lines;
+}
+
+constexpr int kTitleLinePx = 18;  // a 2× line of the 5×7 font and its gap
+
 }  // namespace
 
 mapping::Rgb cell_colour(std::uint8_t value, const mapping::LogOddsScale& scale) {
@@ -39,21 +67,23 @@ mapping::Rgb cell_colour(std::uint8_t value, const mapping::LogOddsScale& scale)
   return mapping::probability_colour(scale.probability(value));
 }
 
-PlotGeometry plot_geometry(const mapping::Slice& s, int min_plot_px) {
+PlotGeometry plot_geometry(const mapping::Slice& s, const std::string& title, int min_plot_px) {
   const int longest = std::max(1, std::max(s.width, s.height));
   const int zoom = std::clamp(min_plot_px / longest, 1, 16);
-  return {kLeft, kTop, zoom};
+  const auto lines = static_cast<int>(title_lines(title, s.width * zoom).size());
+  return {kLeft, kTop + (lines - 1) * kTitleLinePx, zoom};
 }
 
 RgbImage render_slice(const SliceView& view, int min_plot_px) {
   const mapping::Slice& s = view.slice;
-  const PlotGeometry g = plot_geometry(s, min_plot_px);
+  const PlotGeometry g = plot_geometry(s, view.title, min_plot_px);
   const int pw = s.width * g.zoom, ph = s.height * g.zoom;
-  // A narrow plot (a cross-section of a tunnel) is widened to its title, which says what and
-  // which map version the picture is: cut off, it would lose the version.
-  const int width =
-      std::max(kLeft + pw + kRight, kLeft + RgbImage::text_width(view.title, 2) + kRight);
-  RgbImage img(width, kTop + ph + kBottom, kBackground);
+  const std::vector<std::string> title = title_lines(view.title, pw);
+  int width = kLeft + pw + kRight;
+  for (const std::string& line : title) {
+    width = std::max(width, kLeft + RgbImage::text_width(line, 2) + kRight);
+  }
+  RgbImage img(width, g.top + ph + kBottom, kBackground);
   // Cells: row 0 of the slice is the lowest v, drawn at the bottom.
   for (int r = 0; r < s.height; ++r) {
     for (int c = 0; c < s.width; ++c) {
@@ -97,7 +127,9 @@ RgbImage render_slice(const SliceView& view, int min_plot_px) {
   const std::string ulabel = fmt::format("{} (m)", un), vlabel = fmt::format("{} (m)", vn);
   img.text(g.left + pw / 2 - RgbImage::text_width(ulabel) / 2, g.top + ph + 18, ulabel, kInk);
   img.text(4, g.top - 12, vlabel, kInk);
-  img.text(g.left, 6, view.title, kInk, 2);
+  for (std::size_t i = 0; i < title.size(); ++i) {
+    img.text(g.left, 6 + static_cast<int>(i) * kTitleLinePx, title[i], kInk, 2);
+  }
 
   // Scale bar, bottom right: a nice length about a fifth of the plot.
   const double bar_m = nice_step((u1 - u0) / 5.0, 1);
