@@ -63,6 +63,12 @@ constexpr double kMinFillCoverageGain = 1.0;
 constexpr double kMinFilledPrecision = 0.65;
 // What filling may cost in precision: measured 0.2-1.3 points in the pool (docs/accuracy.md).
 constexpr double kMaxFillPrecisionLoss = 0.03;
+// The second pass from the logs (`cavemap map --refine`, run by the demo) refuses what the live
+// map took before it knew better (the floor seen late, from the vertical scans): it must be
+// sharper than the live map by this much, and keep this share of its in-plane coverage
+// (measured: docs/accuracy.md, "A second pass, end to end").
+constexpr double kMinRefinedPrecisionGain = 0.02;
+constexpr double kMinRefinedInPlaneShare = 0.9;
 // The share of the commanded pings the simulated head may lose by rendering late.
 constexpr double kMaxLostPings = 0.05;
 
@@ -71,6 +77,8 @@ constexpr double kMaxLostPings = 0.05;
 // (tools/CMakeLists.txt), so at 3x the head keeps up and the same thresholds apply: measured
 // coverage 0.243, in-plane 0.713, precision 0.801.
 constexpr const char* kDefaultSpeed = test::kAddressSanitized ? "3" : "6";
+// The demo's second pass over the logs (see SetUpTestSuite).
+constexpr bool kRefine = !test::kAddressSanitized;
 
 std::string speed() {
   const char* s = std::getenv("CAVEMAP_E2E_SPEED");
@@ -96,11 +104,23 @@ class SurveyE2e : public ::testing::Test {
   static void SetUpTestSuite() {
     g_run = new DemoRun;
     g_run->out = g_run->dir / "demo";
-    auto child =
-        sim::ChildProcess::spawn({(test::bin_dir() / "cavemap").string(), "demo", "--world", "pool",
-                                  "--survey", "short", "--speed", speed(), "--config-sigma-scale",
-                                  config_sigma_scale(), "--out", g_run->out.string(), "--quiet"},
-                                 {}, g_run->dir / "demo.out");
+    std::vector<std::string> args{(test::bin_dir() / "cavemap").string(),
+                                  "demo",
+                                  "--world",
+                                  "pool",
+                                  "--survey",
+                                  "short",
+                                  "--speed",
+                                  speed(),
+                                  "--config-sigma-scale",
+                                  config_sigma_scale(),
+                                  "--out",
+                                  g_run->out.string(),
+                                  "--quiet"};
+    // Under ASan the second pass takes 45 s more of both cores; its code runs under ASan in the
+    // fan model's unit tests (FanModel.TwoMapsJudgeByThePriorAndWriteTheTarget).
+    if (!kRefine) args.push_back("--no-refine");
+    auto child = sim::ChildProcess::spawn(args, {}, g_run->dir / "demo.out");
     ASSERT_TRUE(child) << child.error();
     // 7.3 min of survey at 6x is 73 s; the rest is start-up, the restart and the measure. The
     // sanitizer build needs longer (docs/testing.md).
@@ -205,6 +225,38 @@ TEST_F(SurveyE2e, WallFillingRaisesCoverageAndKeepsPrecision) {
   EXPECT_GT(f["cells_filled"].get<std::uint64_t>(), 0u);
 }
 
+// The map re-made from the acquisition logs with a second pass, measured here against the
+// ground truth, not taken from the demo's summary (which must report the same figures).
+TEST_F(SurveyE2e, TheSecondPassFromTheLogsIsSharperThanTheLiveMap) {
+  if (!kRefine) GTEST_SKIP() << "the sanitizer build's demo runs without the second pass";
+  auto truth_file = sw::read_truth(out() / "truth.json");
+  ASSERT_TRUE(truth_file) << truth_file.error();
+  auto live = mapping::load_map<mapping::OctreeMap::kBrickLog2>(out() / "state" / "map.cvm");
+  ASSERT_TRUE(live) << live.error();
+  auto refined = mapping::load_map<mapping::OctreeMap::kBrickLog2>(out() / "map-refined.cvm");
+  ASSERT_TRUE(refined) << refined.error();
+  const sw::TruthSurface truth = sw::truth_of(*truth_file->world, live->resolution());
+  auto before = sw::map_accuracy(truth, *live);
+  auto after = sw::map_accuracy(truth, *refined);
+  ASSERT_TRUE(before && after);
+  const nlohmann::json& r = g_run->summary["accuracy_refined"];
+  const double in_plane_live = g_run->summary["accuracy"]["coverage_in_plane"].get<double>();
+  const double in_plane = r["coverage_in_plane"].get<double>();
+  std::printf(
+      "second pass: coverage %.4f (live %.4f), precision %.4f (live %.4f), in-plane %.4f (live "
+      "%.4f), fan-visible %.4f\n",
+      after->coverage, before->coverage, after->precision, before->precision, in_plane,
+      in_plane_live, r["coverage_fan"].get<double>());
+  EXPECT_GE(after->precision, before->precision + kMinRefinedPrecisionGain);
+  EXPECT_GE(in_plane, in_plane_live * kMinRefinedInPlaneShare);
+  EXPECT_GE(after->coverage, kMinCoverage);
+  EXPECT_NEAR(r["coverage"].get<double>(), after->coverage, 1e-12);
+  EXPECT_NEAR(r["precision"].get<double>(), after->precision, 1e-12);
+  EXPECT_EQ(r["occupied_cells"].get<std::size_t>(), after->occupied_cells);
+  // Fewer cells, not more: the second pass only withholds what the first pass refutes.
+  EXPECT_LT(after->occupied_cells, before->occupied_cells);
+}
+
 TEST_F(SurveyE2e, EveryDeviceStreamedAndTheOutputsAreWritten) {
   const nlohmann::json& s = g_run->summary;
   std::vector<std::string> names;
@@ -239,6 +291,10 @@ TEST_F(SurveyE2e, EveryDeviceStreamedAndTheOutputsAreWritten) {
     ASSERT_TRUE(fs::exists(out() / f)) << f;
     EXPECT_GT(fs::file_size(out() / f), 100u) << f;
   }
+  for (const char* f : {"map-refined.cvm", "slice-z-refined.png"}) {
+    EXPECT_EQ(fs::exists(out() / f), kRefine) << f;
+  }
+  EXPECT_EQ(s.contains("accuracy_refined"), kRefine);
 }
 
 // Every device of a log the daemon wrote decodes with `cavemap decode LOG --device D` and no

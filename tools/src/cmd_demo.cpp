@@ -59,6 +59,7 @@ struct DemoOptions {
   std::string tether = "relative";
   // The daemon's live localisation (docs/localisation.md): "off", or the method it runs.
   std::string localise = "off";
+  bool refine = true;  // the second pass over the logs after the survey
   bool json = false;
   bool quiet = false;
 };
@@ -317,7 +318,8 @@ DemoPaths prepare_output(const std::string& folder) {
   p.ptys = p.out / "pty";
   for (const fs::path& d : {p.state, p.logs, p.ptys}) fs::remove_all(d);
   for (const char* f : {"cavemapd.log", "sim.log", "sim-stats.json", "summary.json", "truth.json",
-                        "fill.cvm", "map-filled.cvm", "map-filled.ply", "fill.json"}) {
+                        "fill.cvm", "map-filled.cvm", "map-filled.ply", "fill.json",
+                        "map-refined.cvm", "slice-z-refined.png", "refine.log"}) {
     fs::remove(p.out / f);
   }
   fs::create_directories(p.state);
@@ -516,9 +518,46 @@ FillResult fill_and_measure(const fs::path& cavemap, const fs::path& map_file,
   return r;
 }
 
+struct RefineResult {
+  sw::AccuracyReport accuracy;
+  std::vector<std::string> outputs;
+};
+
+// The map a team makes after the dive: `cavemap map --refine` over the acquisition logs, a
+// second pass judged against the first pass's map (docs/map.md, "A second pass"), measured like
+// the live map, with a slice at the live slice-z's height to set beside it. What the live map
+// cannot do, the second pass can: a wall seen late (the pool's floor from the vertical scans)
+// stops the beams of the pings that came before it.
+RefineResult refine_and_measure(const fs::path& cavemap, const std::vector<std::string>& logs,
+                                const fs::path& config, const sw::TruthSurface& truth,
+                                const std::optional<std::vector<std::uint8_t>>& visible,
+                                double slice_z, const fs::path& out) {
+  RefineResult r;
+  const fs::path refined = out / "map-refined.cvm";
+  std::vector<std::string> args{"map"};
+  args.insert(args.end(), logs.begin(), logs.end());
+  args.insert(args.end(),
+              {"-o", refined.string(), "--config", config.string(), "--refine", "--force"});
+  run_tool(cavemap, args, out / "refine.log");
+  auto map = mapping::load_map<mapping::OctreeMap::kBrickLog2>(refined);
+  if (!map) throw CommandError(fmt::format("the refined map: {}", map.error()));
+  auto a = sw::map_accuracy(truth, *map, visible ? &*visible : nullptr);
+  if (!a) throw CommandError(fmt::format("accuracy of the refined map: {}", a.error()));
+  r.accuracy = *a;
+  const fs::path slice = out / "slice-z-refined.png";
+  run_tool(cavemap,
+           {"slice", "--map", refined.string(), "--axis", "z", "--at",
+            fmt::format("{:.3f}", slice_z), "--factor", "1", "-o", slice.string()},
+           out / "exports.log");
+  r.outputs = {refined.filename().string(),
+               fmt::format("{} (z = {:.2f} m)", slice.filename().string(), slice_z)};
+  return r;
+}
+
 void print_summary(const nlohmann::json& summary, const DemoOptions& o, const DemoPaths& paths,
                    const mapping::MapStats& ms, const sw::AccuracyReport& acc,
-                   const std::optional<FillResult>& fill) {
+                   const std::optional<FillResult>& fill,
+                   const std::optional<RefineResult>& refined) {
   std::printf("\nDevices (during the survey):\n");
   for (const auto& d : summary["devices"]) {
     std::printf("  %-7s %-14s %-10s %8llu frames, %llu decode errors\n",
@@ -554,6 +593,10 @@ void print_summary(const nlohmann::json& summary, const DemoOptions& o, const De
     std::printf("After wall filling (cavemap fill, its defaults: %llu cells filled):\n",
                 static_cast<unsigned long long>(fill->cells_filled));
     print_accuracy(fill->accuracy);
+  }
+  if (refined) {
+    std::printf("Re-mapped from the logs with a second pass (cavemap map --refine):\n");
+    print_accuracy(refined->accuracy);
   }
   std::printf("Acquisition log: %zu file(s) in %s\n", summary["logs"].size(), paths.logs.c_str());
   std::printf("Exports (cavemap export, cavemap slice) in %s:\n", paths.out.c_str());
@@ -630,6 +673,14 @@ int run_demo(DemoOptions o) {
     if (e.path().extension() == ".mcap") log_files.push_back(e.path().filename().string());
   }
   std::sort(log_files.begin(), log_files.end());
+  std::optional<RefineResult> refined;
+  if (o.refine && ms.bricks > 0) {
+    std::vector<std::string> logs;
+    for (const auto& f : log_files) logs.push_back((paths.logs / f).string());
+    refined = refine_and_measure(cavemap, logs, configs[0], truth, visible,
+                                 densest_layer(*map, 'z', sw::kOccupiedAbove), out);
+    outputs.insert(outputs.end(), refined->outputs.begin(), refined->outputs.end());
+  }
 
   nlohmann::json summary;
   summary["world"] = run.world;
@@ -687,6 +738,10 @@ int run_demo(DemoOptions o) {
     summary["accuracy_filled"]["cells_filled"] = fill->cells_filled;
     summary["accuracy_filled"]["wall_filling"] = true;
   }
+  if (refined) {
+    summary["accuracy_refined"] = accuracy_json(refined->accuracy);
+    summary["accuracy_refined"]["wall_filling"] = false;
+  }
   summary["logs"] = log_files;
   summary["exports"] = outputs;
   write_json(out / "summary.json", summary);
@@ -695,7 +750,7 @@ int run_demo(DemoOptions o) {
     std::printf("%s\n", summary.dump(2).c_str());
     return 0;
   }
-  print_summary(summary, o, paths, ms, *acc, fill);
+  print_summary(summary, o, paths, ms, *acc, fill, refined);
   return 0;
 }
 
@@ -736,6 +791,8 @@ void add_demo(CLI::App& app, Action& action) {
                   "(docs/localisation.md), or not")
       ->check(CLI::IsMember({"off", "particles", "scan_match", "kalman"}))
       ->capture_default_str();
+  cmd->add_flag("!--no-refine", o->refine,
+                "skip the second pass over the logs after the survey (cavemap map --refine)");
   cmd->add_flag("--json", o->json, "print the summary as JSON");
   cmd->add_flag("--quiet", o->quiet, "no progress output");
   cmd->callback([&action, o] { action = [o] { return run_demo(*o); }; });
