@@ -1,4 +1,5 @@
 #include "cavemap/mapping/beam_model.hpp"
+#include "cavemap/mapping/vec3.hpp"
 
 #include <stdexcept>
 
@@ -67,7 +68,7 @@ BeamModel::BeamModel(BeamModelParams params, LogOddsScale scale, double resoluti
   if (!(resolution_m > 0.0 && std::isfinite(resolution_m))) {
     throw std::invalid_argument(fmt::format("resolution {} m is not positive", resolution_m));
   }
-  const double half = 0.5 * params_.in_plane_width_deg * std::numbers::pi / 180.0;
+  const double half = 0.5 * params_.in_plane_width_deg * kRadPerDegree;
   half_width_cos_ = std::cos(half);
   half_width_sin_ = std::sin(half);
   for (int i = 0; i < 256; ++i) {

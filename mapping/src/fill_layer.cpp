@@ -1,9 +1,9 @@
 #include "cavemap/mapping/fill_layer.hpp"
+#include "cavemap/mapping/vec3.hpp"
 
 #include <algorithm>
 #include <cmath>
 #include <limits>
-#include <numbers>
 #include <numeric>
 #include <tuple>
 #include <unordered_map>
@@ -142,7 +142,7 @@ std::vector<Pair> pair_clusters(const std::vector<Cluster>& clusters,
     double distance;
     std::size_t a, b;
   };
-  const double cos_cutoff = std::cos(cutoff_deg * std::numbers::pi / 180.0);
+  const double cos_cutoff = std::cos(cutoff_deg * kRadPerDegree);
   std::vector<Candidate> candidates;
   const auto consider = [&](std::size_t a, std::size_t b) {
     const Vec2 d = clusters[b].centroid - clusters[a].centroid;

@@ -1,12 +1,10 @@
 #include "cavemap/mapping/head_geometry.hpp"
 
 #include <cmath>
-#include <numbers>
 
 namespace cavemap::mapping {
 namespace {
 
-constexpr double kDeg = std::numbers::pi / 180.0;
 // Body axes: forward, starboard, down.
 constexpr Vec3 kForward{1.0, 0.0, 0.0};
 constexpr Vec3 kStarboard{0.0, 1.0, 0.0};
@@ -15,9 +13,10 @@ constexpr Vec3 kUp{0.0, 0.0, -1.0};
 }  // namespace
 
 Vec3 body_to_local(Vec3 v, double heading_deg, double pitch_deg, double roll_deg) {
-  const double cy = std::cos(heading_deg * kDeg), sy = std::sin(heading_deg * kDeg);
-  const double cp = std::cos(pitch_deg * kDeg), sp = std::sin(pitch_deg * kDeg);
-  const double cr = std::cos(roll_deg * kDeg), sr = std::sin(roll_deg * kDeg);
+  const double cy = std::cos(heading_deg * kRadPerDegree),
+               sy = std::sin(heading_deg * kRadPerDegree);
+  const double cp = std::cos(pitch_deg * kRadPerDegree), sp = std::sin(pitch_deg * kRadPerDegree);
+  const double cr = std::cos(roll_deg * kRadPerDegree), sr = std::sin(roll_deg * kRadPerDegree);
   // R = Rz(heading) Ry(pitch) Rx(roll): body (forward, starboard, down) to north-east-down.
   const double north =
       cy * cp * v.x + (cy * sp * sr - sy * cr) * v.y + (cy * sp * cr + sy * sr) * v.z;
@@ -43,8 +42,8 @@ HeadFrame head_frame(const BodyPose& rov, const protocol::SonarMounting& mountin
   }
   // The alignment offset turns both axes about the scan plane's normal, towards the vehicle's
   // right; then an inverted head's bearings run the other way.
-  const double c = std::cos(mounting.bearing_offset_deg * kDeg);
-  const double s = std::sin(mounting.bearing_offset_deg * kDeg);
+  const double c = std::cos(mounting.bearing_offset_deg * kRadPerDegree);
+  const double s = std::sin(mounting.bearing_offset_deg * kRadPerDegree);
   const Vec3 a0 = ahead, r0 = right;
   ahead = a0 * c + r0 * s;
   right = r0 * c - a0 * s;

@@ -6,7 +6,6 @@
 #include <functional>
 #include <limits>
 #include <map>
-#include <numbers>
 #include <unordered_map>
 
 #include "cavemap/protocol/api/base64.hpp"
@@ -15,7 +14,7 @@ namespace cavemap::viewer::foxglove {
 namespace {
 
 using nlohmann::json;
-constexpr double kDeg = std::numbers::pi / 180.0;
+constexpr double kDeg = mapping::kRadPerDegree;
 constexpr int kFloat32 = 7;  // foxglove.NumericType FLOAT32
 
 // --- JSON Schemas, built from small parts so each definition is written once ------------------

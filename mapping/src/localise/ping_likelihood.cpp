@@ -1,4 +1,5 @@
 #include "cavemap/mapping/localise/ping_likelihood.hpp"
+#include "cavemap/mapping/vec3.hpp"
 
 #include <cmath>
 #include <stdexcept>
@@ -60,7 +61,7 @@ namespace {
 void spread(int n, double width_deg, double* sines, double* cosines) {
   for (int i = 0; i < n; ++i) {
     const double f = n == 1 ? 0.0 : -0.5 + static_cast<double>(i) / (n - 1);
-    const double a = f * width_deg * std::numbers::pi / 180.0;
+    const double a = f * width_deg * kRadPerDegree;
     sines[i] = std::sin(a);
     cosines[i] = std::cos(a);
   }

@@ -1,13 +1,12 @@
 #include "cavemap/mapping/localise/pose_offset.hpp"
 
 #include <cmath>
-#include <numbers>
 
 namespace cavemap::mapping::localise {
 
 Vec3 turn_by_heading(Vec3 v, double heading_deg) {
   // Heading is clockwise from north: a larger heading turns east-north vectors clockwise.
-  const double a = heading_deg * std::numbers::pi / 180.0;
+  const double a = heading_deg * kRadPerDegree;
   const double c = std::cos(a), s = std::sin(a);
   return {c * v.x + s * v.y, -s * v.x + c * v.y, v.z};
 }

@@ -3,15 +3,12 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
-#include <numbers>
 
 #include "cavemap/mapping/cell_key.hpp"
 #include "cavemap/mapping/localise/pose_offset.hpp"
 
 namespace cavemap::mapping::localise {
 namespace {
-
-constexpr double kDegToRad = std::numbers::pi / 180.0;
 
 // The exact squared Euclidean distance transform along one line (Felzenszwalb and Huttenlocher,
 // "Distance transforms of sampled functions", 2012): f holds 0 at surfaces and a large value
@@ -234,7 +231,7 @@ ScanMatchResult match_scan(const std::vector<Vec3>& points, Vec3 pivot, const Sc
     hi = {std::max(hi.x, q.x), std::max(hi.y, q.y), std::max(hi.z, q.z)};
     reach = std::max(reach, std::hypot(q.x - pivot.x, q.y - pivot.y));
   }
-  const double turn_reach = reach * std::sin(half_deg * kDegToRad);
+  const double turn_reach = reach * std::sin(half_deg * kRadPerDegree);
   const double margin = half_m + turn_reach + 3.0 * params.point_sigma_m + 2.0 * res;
   const double zmargin = 3.0 * params.point_sigma_m + 2.0 * res;
   LikelihoodField field;

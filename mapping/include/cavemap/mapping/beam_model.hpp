@@ -23,7 +23,6 @@
 #include <array>
 #include <cmath>
 #include <cstdint>
-#include <numbers>
 #include <string>
 #include <utility>
 #include <vector>
@@ -184,7 +183,7 @@ std::uint64_t BeamModel::integrate(const PlacedRay& ray, Sink&& sink) const {
   const Vec3 d = normalized(ray.direction);
   const Vec3 n = normalized(ray.plane_normal);
   const Vec3 u = normalized(cross(n, d));
-  const double spread_rad = params_.out_of_plane_width_deg * std::numbers::pi / 180.0;
+  const double spread_rad = params_.out_of_plane_width_deg * kRadPerDegree;
   for_each_bin(ray, [&](double r, std::uint8_t intensity, int) {
     const Vec3 across = u * (r * half_width_sin_);
     // Copies of the chord across the out-of-plane width, no more than half a cell apart.

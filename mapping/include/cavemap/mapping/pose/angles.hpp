@@ -5,10 +5,12 @@
 #include <cmath>
 #include <numbers>
 
+#include "cavemap/mapping/vec3.hpp"
+
 namespace cavemap::mapping::pose {
 
 [[nodiscard]] constexpr double deg_to_rad(double deg) {
-  return deg * (std::numbers::pi / 180.0);
+  return deg * kRadPerDegree;
 }
 [[nodiscard]] constexpr double rad_to_deg(double rad) {
   return rad * (180.0 / std::numbers::pi);
