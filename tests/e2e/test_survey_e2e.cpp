@@ -31,7 +31,9 @@
 #include <memory>
 #include <vector>
 
+#include <fmt/format.h>
 #include <nlohmann/json.hpp>
+#include <tl/expected.hpp>
 
 #include <GeographicLib/LocalCartesian.hpp>
 
@@ -152,6 +154,16 @@ std::vector<fs::path> log_files(const fs::path& dir) {
   return files;
 }
 
+// A map file of the demo's measured here against the world's ground truth (the truth.json the
+// demo wrote), not taken from the demo's summary.
+tl::expected<sw::AccuracyReport, std::string> measured(const fs::path& map_file) {
+  auto truth_file = sw::read_truth(g_run->out / "truth.json");
+  if (!truth_file) return tl::unexpected(truth_file.error());
+  auto map = mapping::load_map<mapping::OctreeMap::kBrickLog2>(map_file);
+  if (!map) return tl::unexpected(fmt::format("{}: {}", map_file.string(), map.error()));
+  return sw::map_accuracy(sw::truth_of(*truth_file->world, map->resolution()), *map);
+}
+
 }  // namespace
 
 // A method the daemon does not have is refused before anything starts, naming the option.
@@ -170,12 +182,7 @@ TEST(DemoOptions, RefusesAnUnknownLocaliseMethod) {
 }
 
 TEST_F(SurveyE2e, TheMapMeetsTheAccuracyThresholds) {
-  auto truth_file = sw::read_truth(out() / "truth.json");
-  ASSERT_TRUE(truth_file) << truth_file.error();
-  auto map = mapping::load_map<mapping::OctreeMap::kBrickLog2>(out() / "state" / "map.cvm");
-  ASSERT_TRUE(map) << map.error();
-  const sw::TruthSurface truth = sw::truth_of(*truth_file->world, map->resolution());
-  auto acc = sw::map_accuracy(truth, *map);
+  auto acc = measured(out() / "state" / "map.cvm");
   ASSERT_TRUE(acc) << acc.error();
   RecordProperty("coverage", std::to_string(acc->coverage));
   RecordProperty("precision", std::to_string(acc->precision));
@@ -201,16 +208,10 @@ TEST_F(SurveyE2e, TheMapMeetsTheAccuracyThresholds) {
 // merged map covers more of the true wall than the measured one, and what the fill invents stays
 // near the walls (docs/accuracy.md, "After wall filling").
 TEST_F(SurveyE2e, WallFillingRaisesCoverageAndKeepsPrecision) {
-  auto truth_file = sw::read_truth(out() / "truth.json");
-  ASSERT_TRUE(truth_file) << truth_file.error();
-  auto map = mapping::load_map<mapping::OctreeMap::kBrickLog2>(out() / "state" / "map.cvm");
-  ASSERT_TRUE(map) << map.error();
-  auto merged = mapping::load_map<mapping::OctreeMap::kBrickLog2>(out() / "map-filled.cvm");
-  ASSERT_TRUE(merged) << merged.error();
-  const sw::TruthSurface truth = sw::truth_of(*truth_file->world, map->resolution());
-  auto before = sw::map_accuracy(truth, *map);
-  auto after = sw::map_accuracy(truth, *merged);
-  ASSERT_TRUE(before && after);
+  auto before = measured(out() / "state" / "map.cvm");
+  ASSERT_TRUE(before) << before.error();
+  auto after = measured(out() / "map-filled.cvm");
+  ASSERT_TRUE(after) << after.error();
   std::printf("after filling: coverage %.4f (before %.4f), precision %.4f (before %.4f)\n",
               after->coverage, before->coverage, after->precision, before->precision);
   EXPECT_GE(after->coverage, before->coverage * kMinFillCoverageGain);
@@ -225,20 +226,14 @@ TEST_F(SurveyE2e, WallFillingRaisesCoverageAndKeepsPrecision) {
   EXPECT_GT(f["cells_filled"].get<std::uint64_t>(), 0u);
 }
 
-// The map re-made from the acquisition logs with a second pass, measured here against the
-// ground truth, not taken from the demo's summary (which must report the same figures).
+// The map re-made from the acquisition logs with a second pass; the demo's summary must report
+// the same figures as the test measures.
 TEST_F(SurveyE2e, TheSecondPassFromTheLogsIsSharperThanTheLiveMap) {
   if (!kRefine) GTEST_SKIP() << "the sanitizer build's demo runs without the second pass";
-  auto truth_file = sw::read_truth(out() / "truth.json");
-  ASSERT_TRUE(truth_file) << truth_file.error();
-  auto live = mapping::load_map<mapping::OctreeMap::kBrickLog2>(out() / "state" / "map.cvm");
-  ASSERT_TRUE(live) << live.error();
-  auto refined = mapping::load_map<mapping::OctreeMap::kBrickLog2>(out() / "map-refined.cvm");
-  ASSERT_TRUE(refined) << refined.error();
-  const sw::TruthSurface truth = sw::truth_of(*truth_file->world, live->resolution());
-  auto before = sw::map_accuracy(truth, *live);
-  auto after = sw::map_accuracy(truth, *refined);
-  ASSERT_TRUE(before && after);
+  auto before = measured(out() / "state" / "map.cvm");
+  ASSERT_TRUE(before) << before.error();
+  auto after = measured(out() / "map-refined.cvm");
+  ASSERT_TRUE(after) << after.error();
   const nlohmann::json& r = g_run->summary["accuracy_refined"];
   const double in_plane_live = g_run->summary["accuracy"]["coverage_in_plane"].get<double>();
   const double in_plane = r["coverage_in_plane"].get<double>();
