@@ -14,6 +14,7 @@
 #include <algorithm>
 #include <array>
 #include <atomic>
+#include <chrono>
 #include <cstdint>
 #include <cstdio>
 #include <filesystem>
@@ -210,11 +211,12 @@ std::string bar(double fraction, int width) {
          std::string(static_cast<std::size_t>(width - n), '.');
 }
 
-void run_tool(const fs::path& cavemap, std::vector<std::string> args, const fs::path& output) {
+void run_tool(const fs::path& cavemap, std::vector<std::string> args, const fs::path& output,
+              std::chrono::seconds timeout = 120s) {
   args.insert(args.begin(), cavemap.string());
   auto child = sim::ChildProcess::spawn(args, {}, output);
   if (!child) throw CommandError(child.error());
-  const auto rc = child->wait_for(120s);
+  const auto rc = child->wait_for(timeout);
   if (!rc || *rc != 0) {
     throw CommandError(fmt::format("{} failed (see {})", fmt::join(args, " "), output.string()));
   }
@@ -538,7 +540,9 @@ RefineResult refine_and_measure(const fs::path& cavemap, const std::vector<std::
   args.insert(args.end(), logs.begin(), logs.end());
   args.insert(args.end(),
               {"-o", refined.string(), "--config", config.string(), "--refine", "--force"});
-  run_tool(cavemap, args, out / "refine.log");
+  // Two passes over every ray: seconds for the short surveys, a minute or two for the full cave
+  // survey's 84,000 pings on a slow machine.
+  run_tool(cavemap, args, out / "refine.log", 900s);
   auto map = mapping::load_map<mapping::OctreeMap::kBrickLog2>(refined);
   if (!map) throw CommandError(fmt::format("the refined map: {}", map.error()));
   auto a = sw::map_accuracy(truth, *map, visible ? &*visible : nullptr);
