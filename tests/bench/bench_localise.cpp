@@ -75,16 +75,27 @@ std::vector<std::string> worlds(const Context& ctx) {
                                   : std::vector<std::string>{"pool", "cave"};
 }
 
+// The placed survey's track (each ping's state) against the truth.
+test::TrackError error_of(const test::PlacedSurvey& s) {
+  std::vector<mapping::BodyPose> track, truth;
+  for (const auto& ping : s.pings) {
+    mapping::BodyPose b = ping.truth;
+    b.position = ping.state.position;
+    b.heading_deg = ping.state.heading_deg;
+    track.push_back(b);
+    truth.push_back(ping.truth);
+  }
+  return test::track_error(track, truth);
+}
+
 // The placed survey with each ray moved horizontally to the centred average of the raw track
-// over ±half_window_s (the pings of its own mounting span), and that track's error.
-test::PlacedSurvey smoothed(const test::PlacedSurvey& in, double half_window_s,
-                            test::TrackError* error) {
+// over ±half_window_s (the pings of its own mounting span).
+test::PlacedSurvey smoothed(const test::PlacedSurvey& in, double half_window_s) {
   test::PlacedSurvey out = in;
   const auto& p = in.pings;
   const auto window_ns = static_cast<std::int64_t>(half_window_s * 1e9);
   std::size_t lo = 0, hi = 0;
   double sx = 0.0, sy = 0.0;
-  std::vector<mapping::BodyPose> track, truth;
   for (std::size_t i = 0; i < p.size(); ++i) {
     const std::int64_t t = p[i].state.t_ns;
     while (hi < p.size() && p[hi].span == p[i].span && p[hi].state.t_ns <= t + window_ns) {
@@ -101,13 +112,7 @@ test::PlacedSurvey smoothed(const test::PlacedSurvey& in, double half_window_s,
     const mapping::Vec3 shift{sx / n - p[i].state.position.x, sy / n - p[i].state.position.y, 0.0};
     out.pings[i].ray.origin = out.pings[i].ray.origin + shift;
     out.pings[i].state.position = out.pings[i].state.position + shift;
-    mapping::BodyPose b = p[i].truth;
-    b.position = out.pings[i].state.position;
-    b.heading_deg = p[i].state.heading_deg;
-    track.push_back(b);
-    truth.push_back(p[i].truth);
   }
-  *error = test::track_error(track, truth);
   return out;
 }
 
@@ -116,9 +121,8 @@ test::PlacedSurvey smoothed(const test::PlacedSurvey& in, double half_window_s,
 // cannot go below"). So the best any estimator can do is know the ROV's motion exactly and
 // place the whole track by averaging the raw track's error: the survey's mean error offline
 // (`causal` false), the mean of the errors so far live (`causal` true). The placed survey with
-// each ray at the head's true pose shifted horizontally by that mean, and that track's error.
-test::PlacedSurvey at_the_floor(const test::PlacedSurvey& in, bool causal,
-                                test::TrackError* error) {
+// each ray (and state) at the head's true pose shifted horizontally by that mean.
+test::PlacedSurvey at_the_floor(const test::PlacedSurvey& in, bool causal) {
   test::PlacedSurvey out = in;
   const auto& p = in.pings;
   double mean_x = 0.0, mean_y = 0.0;
@@ -131,7 +135,6 @@ test::PlacedSurvey at_the_floor(const test::PlacedSurvey& in, bool causal,
     mean_y /= std::max<double>(1.0, static_cast<double>(p.size()));
   }
   double sum_x = 0.0, sum_y = 0.0;
-  std::vector<mapping::BodyPose> track, truth;
   for (std::size_t i = 0; i < p.size(); ++i) {
     if (causal) {
       sum_x += p[i].state.position.x - p[i].truth.position.x;
@@ -142,24 +145,19 @@ test::PlacedSurvey at_the_floor(const test::PlacedSurvey& in, bool causal,
     const mapping::Vec3 shift{mean_x, mean_y, 0.0};
     out.pings[i].ray = p[i].truth_ray;
     out.pings[i].ray.origin = p[i].truth_ray.origin + shift;
-    mapping::BodyPose b = p[i].truth;
-    b.position = p[i].truth.position + shift;
-    out.pings[i].state.position = b.position;
-    track.push_back(b);
-    truth.push_back(p[i].truth);
+    out.pings[i].state.position = p[i].truth.position + shift;
+    out.pings[i].state.heading_deg = p[i].truth.heading_deg;
   }
-  *error = test::track_error(track, truth);
   return out;
 }
 
 // What no first dive can observe taken out (see at_the_floor): the survey with each ray placed at
 // the raw pose corrected by `offsets` (none: the raw track), then all moved horizontally by the
 // mean of that track's error against the truth. Its map scores the track's consistency, walls
-// drawn once or twice, apart from where the whole map lies; `error` is the track's error about
-// its mean.
+// drawn once or twice, apart from where the whole map lies; its track's error is the error
+// about the mean.
 test::PlacedSurvey without_mean_error(const test::PlacedSurvey& in,
-                                      const std::vector<mapping::localise::PoseOffset>& offsets,
-                                      test::TrackError* error) {
+                                      const std::vector<mapping::localise::PoseOffset>& offsets) {
   const auto& p = in.pings;
   const auto offset_of = [&](std::size_t i) {
     return i < offsets.size() ? offsets[i] : mapping::localise::PoseOffset{};
@@ -173,19 +171,12 @@ test::PlacedSurvey without_mean_error(const test::PlacedSurvey& in,
   mean_x /= std::max<double>(1.0, static_cast<double>(p.size()));
   mean_y /= std::max<double>(1.0, static_cast<double>(p.size()));
   test::PlacedSurvey out = in;
-  std::vector<mapping::BodyPose> track, truth;
   for (std::size_t i = 0; i < p.size(); ++i) {
     mapping::localise::PoseOffset o = offset_of(i);
     o.shift = o.shift - mapping::Vec3{mean_x, mean_y, 0.0};
     out.pings[i].ray = mapping::localise::corrected_ray(p[i].ray, p[i].state, o);
     out.pings[i].state = mapping::localise::corrected_state(p[i].state, o);
-    mapping::BodyPose b = p[i].truth;
-    b.position = out.pings[i].state.position;
-    b.heading_deg = out.pings[i].state.heading_deg;
-    track.push_back(b);
-    truth.push_back(p[i].truth);
   }
-  *error = test::track_error(track, truth);
   return out;
 }
 
@@ -236,29 +227,21 @@ CAVEMAP_BENCH(localise) {
     ctx.row(w + ", uncorrected: coverage / precision", 100 * raw.coverage, "%",
             fmt::format("precision {:.1f} %", 100 * raw.precision));
     {
-      std::vector<mapping::BodyPose> track, truth_track;
-      for (const auto& ping : placed.pings) {
-        mapping::BodyPose b = ping.truth;
-        b.position = ping.state.position;
-        b.heading_deg = ping.state.heading_deg;
-        track.push_back(b);
-        truth_track.push_back(ping.truth);
-      }
-      const test::TrackError e = test::track_error(track, truth_track);
+      const test::TrackError e = error_of(placed);
       ctx.row(w + ", uncorrected: position error RMS", e.rms_m, "m",
               fmt::format("95th percentile {:.2f} m", e.p95_m));
     }
-    test::TrackError raw_about_mean;
-    const sw::AccuracyReport raw_consistent =
-        accuracy(*test::map_of_raw(without_mean_error(placed, {}, &raw_about_mean), map_config));
+    const test::PlacedSurvey raw_moved = without_mean_error(placed, {});
+    const test::TrackError raw_about_mean = error_of(raw_moved);
+    const sw::AccuracyReport raw_consistent = accuracy(*test::map_of_raw(raw_moved, map_config));
     ctx.row(w + ", uncorrected, its mean error taken out: position error RMS", raw_about_mean.rms_m,
             "m", fmt::format("95th percentile {:.2f} m", raw_about_mean.p95_m));
     ctx.row(w + ", uncorrected, its mean error taken out: coverage / precision",
             100 * raw_consistent.coverage, "%",
             fmt::format("precision {:.1f} %", 100 * raw_consistent.precision));
     for (const bool causal : {false, true}) {
-      test::TrackError e;
-      const test::PlacedSurvey floor = at_the_floor(placed, causal, &e);
+      const test::PlacedSurvey floor = at_the_floor(placed, causal);
+      const test::TrackError e = error_of(floor);
       const sw::AccuracyReport a = accuracy(*test::map_of_raw(floor, map_config));
       const std::string what = fmt::format(
           "{}, the floor {}", w,
@@ -274,8 +257,8 @@ CAVEMAP_BENCH(localise) {
       std::stringstream list(smooth);
       for (std::string item; std::getline(list, item, ',');) {
         const double half = std::stod(item);
-        test::TrackError e;
-        const test::PlacedSurvey moved = smoothed(placed, half, &e);
+        const test::PlacedSurvey moved = smoothed(placed, half);
+        const test::TrackError e = error_of(moved);
         const sw::AccuracyReport a = accuracy(*test::map_of_raw(moved, map_config));
         const std::string what = fmt::format("{}, raw track averaged over +-{} s", w, item);
         ctx.row(what + ": position error RMS", e.rms_m, "m",
@@ -329,9 +312,9 @@ CAVEMAP_BENCH(localise) {
       {
         std::vector<mapping::localise::PoseOffset> offsets;
         for (const auto& e : o.estimates) offsets.push_back(e.offset);
-        test::TrackError about_mean;
-        const sw::AccuracyReport consistent = accuracy(
-            *test::map_of_raw(without_mean_error(placed, offsets, &about_mean), map_config));
+        const test::PlacedSurvey moved = without_mean_error(placed, offsets);
+        const test::TrackError about_mean = error_of(moved);
+        const sw::AccuracyReport consistent = accuracy(*test::map_of_raw(moved, map_config));
         ctx.row(what + ", its mean error taken out: position error RMS", about_mean.rms_m, "m",
                 fmt::format("uncorrected {:.2f} m", raw_about_mean.rms_m));
         ctx.row(what + ", its mean error taken out: coverage / precision",

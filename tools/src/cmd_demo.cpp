@@ -526,7 +526,7 @@ struct RefineResult {
 };
 
 // The map a team makes after the dive: `cavemap map --refine` over the acquisition logs, a
-// second pass judged against the first pass's map (docs/map.md, "A second pass"), measured like
+// second pass judged against the first pass's map (docs/map.md, "Refinement"), measured like
 // the live map, with a slice at the live slice-z's height to set beside it. What the live map
 // cannot do, the second pass can: a wall seen late (the pool's floor from the vertical scans)
 // stops the beams of the pings that came before it.
