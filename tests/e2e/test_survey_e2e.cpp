@@ -17,7 +17,7 @@
 //    it, and in the UTM PLY as CloudCompare loads it with its global shift; the ROV track
 //    exported from the logs' /pose follows the simulator's true track.
 //
-// CAVEMAP_E2E_SPEED overrides the survey speed (default 6: about 75 s of survey; 3 under ASan).
+// CAVEMAP_E2E_SPEED overrides the survey speed (default 6: about 75 s of survey; 4 under ASan).
 // CAVEMAP_E2E_CONFIG_SIGMA_SCALE mis-sets the daemon's GPS and tether sigma by that factor (the
 // robustness runs of docs/accuracy.md: 0.5 and 2 pass the same thresholds).
 
@@ -74,11 +74,12 @@ constexpr double kMinRefinedInPlaneShare = 0.9;
 // The share of the commanded pings the simulated head may lose by rendering late.
 constexpr double kMaxLostPings = 0.05;
 
-// Under AddressSanitizer the survey runs at 3x: at 6x the sanitized daemon falls behind and the
-// head is commanded a quarter fewer pings. The simulated worlds are optimised in that build
-// (tools/CMakeLists.txt), so at 3x the head keeps up and the same thresholds apply: measured
-// coverage 0.243, in-plane 0.713, precision 0.801.
-constexpr const char* kDefaultSpeed = test::kAddressSanitized ? "3" : "6";
+// Under AddressSanitizer the survey runs at 4x: at 6x the sanitized daemon falls behind and the
+// head is commanded a quarter fewer pings (4,746), at 4x 5 % fewer (5,811; 161 s against 214 s
+// at 3x). The simulated worlds are optimised in that build (tools/CMakeLists.txt), so the head
+// keeps up (none lost) and the same thresholds apply: measured at 4x coverage 0.288, in-plane
+// 0.771, precision 0.840.
+constexpr const char* kDefaultSpeed = test::kAddressSanitized ? "4" : "6";
 // The demo's second pass over the logs (see SetUpTestSuite).
 constexpr bool kRefine = !test::kAddressSanitized;
 
