@@ -60,7 +60,7 @@ struct DemoOptions {
   std::string tether = "relative";
   // The daemon's live localisation (docs/localisation.md): "off", or the method it runs.
   std::string localise = "off";
-  bool refine = true;  // the second pass over the logs after the survey
+  bool no_refine = false;  // skip the second pass over the logs after the survey
   bool json = false;
   bool quiet = false;
 };
@@ -678,7 +678,7 @@ int run_demo(DemoOptions o) {
   }
   std::sort(log_files.begin(), log_files.end());
   std::optional<RefineResult> refined;
-  if (o.refine && ms.bricks > 0) {
+  if (!o.no_refine && ms.bricks > 0) {
     std::vector<std::string> logs;
     for (const auto& f : log_files) logs.push_back((paths.logs / f).string());
     refined = refine_and_measure(cavemap, logs, configs[0], truth, visible,
@@ -795,7 +795,7 @@ void add_demo(CLI::App& app, Action& action) {
                   "(docs/localisation.md), or not")
       ->check(CLI::IsMember({"off", "particles", "scan_match", "kalman"}))
       ->capture_default_str();
-  cmd->add_flag("!--no-refine", o->refine,
+  cmd->add_flag("--no-refine", o->no_refine,
                 "skip the second pass over the logs after the survey (cavemap map --refine)");
   cmd->add_flag("--json", o->json, "print the summary as JSON");
   cmd->add_flag("--quiet", o->quiet, "no progress output");
