@@ -6,10 +6,10 @@
 #include <png.h>
 #include <sys/wait.h>
 
+#include <csetjmp>
 #include <cstdio>
 #include <fstream>
 #include <future>
-#include <iterator>
 #include <thread>
 
 #include <gtest/gtest.h>
@@ -505,24 +505,23 @@ std::optional<Png> read_png(const std::filesystem::path& path) {
   out.height = static_cast<int>(img.height);
   out.rgb.resize(PNG_IMAGE_SIZE(img));
   if (!png_image_finish_read(&img, nullptr, out.rgb.data(), 0, nullptr)) return std::nullopt;
-  // The tEXt chunks (keyword, NUL, text), which the simplified API does not read: walked from
-  // the 8-byte signature, each chunk a 4-byte big-endian length, its type, data and CRC.
-  std::ifstream in(path, std::ios::binary);
-  const std::string file((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  for (std::size_t at = 8; at + 12 <= file.size();) {
-    const auto byte = [&](std::size_t i) {
-      return static_cast<std::uint32_t>(static_cast<unsigned char>(file[i]));
-    };
-    const std::uint32_t len =
-        byte(at) << 24 | byte(at + 1) << 16 | byte(at + 2) << 8 | byte(at + 3);
-    if (at + 12 + len > file.size()) break;
-    if (file.compare(at + 4, 4, "tEXt") == 0) {
-      const std::string data = file.substr(at + 8, len);
-      const std::size_t nul = data.find('\0');
-      if (nul != std::string::npos) out.text[data.substr(0, nul)] = data.substr(nul + 1);
-    }
-    at += 12 + len;
+  // The text chunks, which the simplified API does not read: libpng's full reader.
+  std::FILE* f = std::fopen(path.c_str(), "rb");
+  if (f == nullptr) return std::nullopt;
+  png_structp png = png_create_read_struct(PNG_LIBPNG_VER_STRING, nullptr, nullptr, nullptr);
+  png_infop info = png != nullptr ? png_create_info_struct(png) : nullptr;
+  volatile bool read = false;  // set between setjmp and a longjmp
+  if (info != nullptr && setjmp(png_jmpbuf(png)) == 0) {
+    png_init_io(png, f);
+    png_read_png(png, info, PNG_TRANSFORM_IDENTITY, nullptr);
+    png_textp text = nullptr;
+    const int n = png_get_text(png, info, &text, nullptr);
+    for (int i = 0; i < n; ++i) out.text[text[i].key] = text[i].text;
+    read = true;
   }
+  png_destroy_read_struct(&png, &info, nullptr);
+  std::fclose(f);
+  if (!read) return std::nullopt;
   return out;
 }
 

@@ -24,6 +24,7 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <thread>
 
 #include <fmt/format.h>
@@ -463,6 +464,26 @@ nlohmann::json follow_survey(const DemoOptions& o, const DemoPaths& paths, sim::
   return live_devices;
 }
 
+// `cavemap slice` of a map file through `axis` at `at`, one cell a pixel, as a PNG.
+void write_slice(const fs::path& cavemap, const fs::path& map_file, char axis, double at,
+                 const fs::path& png, const fs::path& tool_log) {
+  run_tool(cavemap,
+           {"slice", "--map", map_file.string(), "--axis", std::string(1, axis), "--at",
+            fmt::format("{:.3f}", at), "--factor", "1", "-o", png.string()},
+           tool_log);
+}
+
+// A map file the demo's tools wrote, measured against the ground truth like the live map.
+sw::AccuracyReport measure_map_file(const fs::path& map_file, const sw::TruthSurface& truth,
+                                    const std::optional<std::vector<std::uint8_t>>& visible,
+                                    std::string_view what) {
+  auto map = mapping::load_map<mapping::OctreeMap::kBrickLog2>(map_file);
+  if (!map) throw CommandError(fmt::format("{}: {}", what, map.error()));
+  auto a = sw::map_accuracy(truth, *map, visible ? &*visible : nullptr);
+  if (!a) throw CommandError(fmt::format("accuracy of {}: {}", what, a.error()));
+  return *a;
+}
+
 // The map's exports, as a user makes them: PLY and OctoMap files, and a slice through each
 // axis's densest layer. Returns the files written, for the summary.
 std::vector<std::string> export_map(const fs::path& cavemap, const fs::path& map_file,
@@ -478,10 +499,7 @@ std::vector<std::string> export_map(const fs::path& cavemap, const fs::path& map
   for (const char axis : std::array<char, 3>{'z', 'x', 'y'}) {
     const double at = densest_layer(map, axis, sw::kOccupiedAbove);
     const fs::path p = out / fmt::format("slice-{}.png", axis);
-    run_tool(cavemap,
-             {"slice", "--map", map_file.string(), "--axis", std::string(1, axis), "--at",
-              fmt::format("{:.3f}", at), "--factor", "1", "-o", p.string()},
-             tool_log);
+    write_slice(cavemap, map_file, axis, at, p, tool_log);
     outputs.push_back(fmt::format("{} ({} = {:.2f} m)", p.filename().string(), axis, at));
   }
   return outputs;
@@ -507,11 +525,7 @@ FillResult fill_and_measure(const fs::path& cavemap, const fs::path& map_file,
             "--json"},
            fill_json);
   r.cells_filled = read_fill_cells(fill_json);
-  auto merged = mapping::load_map<mapping::OctreeMap::kBrickLog2>(merged_file);
-  if (!merged) throw CommandError(fmt::format("the filled map: {}", merged.error()));
-  auto a = sw::map_accuracy(truth, *merged, visible ? &*visible : nullptr);
-  if (!a) throw CommandError(fmt::format("accuracy after filling: {}", a.error()));
-  r.accuracy = *a;
+  r.accuracy = measure_map_file(merged_file, truth, visible, "the filled map");
   const fs::path ply = out / "map-filled.ply";
   run_tool(cavemap, {"export", "--map", merged_file.string(), "-o", ply.string()},
            out / "exports.log");
@@ -543,16 +557,9 @@ RefineResult refine_and_measure(const fs::path& cavemap, const std::vector<std::
   // Two passes over every ray: seconds for the short surveys, a minute or two for the full cave
   // survey's 84,000 pings on a slow machine.
   run_tool(cavemap, args, out / "refine.log", 900s);
-  auto map = mapping::load_map<mapping::OctreeMap::kBrickLog2>(refined);
-  if (!map) throw CommandError(fmt::format("the refined map: {}", map.error()));
-  auto a = sw::map_accuracy(truth, *map, visible ? &*visible : nullptr);
-  if (!a) throw CommandError(fmt::format("accuracy of the refined map: {}", a.error()));
-  r.accuracy = *a;
+  r.accuracy = measure_map_file(refined, truth, visible, "the refined map");
   const fs::path slice = out / "slice-z-refined.png";
-  run_tool(cavemap,
-           {"slice", "--map", refined.string(), "--axis", "z", "--at",
-            fmt::format("{:.3f}", slice_z), "--factor", "1", "-o", slice.string()},
-           out / "exports.log");
+  write_slice(cavemap, refined, 'z', slice_z, slice, out / "exports.log");
   r.outputs = {refined.filename().string(),
                fmt::format("{} (z = {:.2f} m)", slice.filename().string(), slice_z)};
   return r;
