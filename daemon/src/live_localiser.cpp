@@ -116,13 +116,33 @@ void LiveLocaliser::keep_up(std::chrono::steady_clock::duration lag) {
   const std::size_t count = filter_->particle_count();
   if (count == 0) return;
   bool give_up = false;
+  std::size_t waiting = 0;
   {
     std::lock_guard lock(mutex_);
     give_up = give_up_;
+    waiting = inbox_.size();
   }
-  const auto max_lag = std::chrono::duration<double>(limits_.max_lag_s);
-  if (!give_up && (lag <= max_lag || now - last_degradation_ < max_lag)) return;
-  last_degradation_ = now;
+  const auto max_lag = std::chrono::duration_cast<std::chrono::steady_clock::duration>(
+      std::chrono::duration<double>(limits_.max_lag_s));
+  if (!give_up) {
+    if (lag <= max_lag) {
+      behind_since_.reset();
+      return;
+    }
+    // Behind: a stall of the machine or a burst of rays looks the same as a filter too slow for
+    // the sonar. Only the next max_lag_s tells them apart: a filter that can keep up has fewer
+    // rays waiting by then, one that cannot has as many or more.
+    if (!behind_since_) {
+      behind_since_ = now;
+      waiting_when_behind_ = waiting;
+      return;
+    }
+    if (now - *behind_since_ < max_lag) return;
+    const bool catching_up = waiting < waiting_when_behind_;
+    behind_since_ = now;
+    waiting_when_behind_ = waiting;
+    if (catching_up) return;
+  }
   const double lag_s = std::chrono::duration<double>(lag).count();
   const std::size_t fewer = count / 2;
   if (give_up || fewer < limits_.min_particles) {
@@ -130,11 +150,13 @@ void LiveLocaliser::keep_up(std::chrono::steady_clock::duration lag) {
     logger_->warn(
         "the filter cannot keep up ({} particles, a ray waited {:.3f} s, {} waiting): switched "
         "off; rays go on to the map at the last correction, relaxing to zero",
-        count, lag_s, stats().waiting);
+        count, lag_s, waiting);
   } else {
     filter_->set_particle_count(fewer);
-    logger_->warn("the filter cannot keep up (a ray waited {:.3f} s): {} particles instead of {}",
-                  lag_s, fewer, count);
+    logger_->warn(
+        "the filter cannot keep up (a ray waited {:.3f} s; {} rays waiting, not fewer than {:g} "
+        "s earlier): {} particles instead of {}",
+        lag_s, waiting, limits_.max_lag_s, fewer, count);
   }
   std::lock_guard lock(mutex_);
   ++stats_.degradations;

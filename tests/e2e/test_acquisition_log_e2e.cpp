@@ -21,6 +21,7 @@
 #include <map>
 #include <random>
 #include <set>
+#include <thread>
 
 #include <fmt/format.h>
 #include <fmt/ranges.h>
@@ -233,18 +234,26 @@ TEST(AcquisitionLogE2E, RoundTripThroughReplayIsByteExactAndKeepsTheTiming) {
   ASSERT_TRUE(replay);
   std::mt19937 probe_rng(7);
   protocol::ByteVector sent_probe;
-  std::vector<std::int64_t> handed_probe;  // per probe byte, when it was handed to the pty
+  // Per probe byte, the moment it was meant to be handed to the pty. Like the replay, the probe
+  // sleeps until a planned moment and then writes, so its error holds the same wake-up lateness
+  // the replay suffers on a busy machine, not only the pty-to-daemon path.
+  std::vector<std::int64_t> planned_probe;
   std::optional<int> replay_rc;
   const auto replay_deadline = Clock::now() + 30s;
+  auto planned = Clock::now();
   while (!(replay_rc = replay->wait_for(0ms)) && Clock::now() < replay_deadline) {
+    planned += std::chrono::milliseconds(3 + probe_rng() % 10);
+    io.restart();
+    io.poll();
+    std::this_thread::sleep_until(planned);
     const auto bytes = random_bytes(probe_rng, 1 + probe_rng() % 64);
-    handed_probe.insert(
-        handed_probe.end(), bytes.size(),
-        std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now().time_since_epoch())
-            .count());
+    planned_probe.insert(
+        planned_probe.end(), bytes.size(),
+        std::chrono::duration_cast<std::chrono::nanoseconds>(planned.time_since_epoch()).count());
     (*probe)->write(bytes);
+    io.restart();
+    io.poll();
     sent_probe.insert(sent_probe.end(), bytes.begin(), bytes.end());
-    test::run_for(io, std::chrono::milliseconds(3 + probe_rng() % 10));
   }
   ASSERT_EQ(replay_rc, std::optional<int>(0)) << test::read_file(replay_out);
   ASSERT_TRUE(wait_status(
@@ -262,9 +271,9 @@ TEST(AcquisitionLogE2E, RoundTripThroughReplayIsByteExactAndKeepsTheTiming) {
   ASSERT_EQ(files_b.size(), 1u);
   const test::LogContents log_b = test::read_log(files_b[0]);
   ASSERT_EQ(log_b.concatenated("/rov/rx"), sent_probe);
-  // The probe's timing error: the noise this machine put on a pty-to-daemon-B path while the
-  // replay played, which no replay controls.
-  const TimingError noise = timing_error(handed_probe, byte_times(log_b.topics.at("/rov/rx")));
+  // The probe's timing error: the noise this machine put on a sleep-then-write into a pty read
+  // by daemon B while the replay played, which no replay controls.
+  const TimingError noise = timing_error(planned_probe, byte_times(log_b.topics.at("/rov/rx")));
   for (const std::string topic : {"/sonar/rx", "/gps/rx"}) {
     ASSERT_EQ(log_b.concatenated(topic), log_a.concatenated(topic)) << topic;
     const auto ta = byte_times(log_a.topics.at(topic));

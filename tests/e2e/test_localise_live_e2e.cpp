@@ -39,10 +39,14 @@ using namespace std::chrono_literals;
 namespace {
 
 constexpr double kSpeed = 8.0;
+// 12 particles at 8x cost what 100 cost at 1x, the load the filter must carry live
+// (docs/localisation.md). It may halve its particles once or twice (a pool station whose pings
+// all carve the whole fan, a busy machine), down to kMinParticles, and must not switch off.
 // Under AddressSanitizer the filter is several times slower and may fall behind the survey at
 // 8x: it then halves its particles or switches off, which this test also holds to (every ray
-// still reaches the map); in the optimised build it keeps up.
-constexpr int kParticles = test::kAddressSanitized ? 4 : 20;
+// still reaches the map).
+constexpr int kParticles = test::kAddressSanitized ? 4 : 12;
+constexpr int kMinParticles = 3;
 constexpr bool kMustKeepUp = !test::kAddressSanitized;
 
 struct TrackSample {
@@ -74,12 +78,13 @@ TEST(LocaliseLiveE2e, TheFilterCorrectsEveryRayLiveAndTheMapIsTheCorrectedRays) 
   o.survey = "short";
   o.speed = kSpeed;
   o.seed = 1;
-  ASSERT_EQ(
-      sd.set_up(o,
-                [](nlohmann::json& config) {
-                  config["localise"] = {{"particles", kParticles}, {"live", {{"enabled", true}}}};
-                }),
-      "");
+  ASSERT_EQ(sd.set_up(o,
+                      [](nlohmann::json& config) {
+                        config["localise"] = {
+                            {"particles", kParticles},
+                            {"live", {{"enabled", true}, {"min_particles", kMinParticles}}}};
+                      }),
+            "");
   test::DaemonProcess& d = sd.daemon;
   const sw::Survey& survey = sd.survey();
   const double end_s = sd.end_s;

@@ -133,29 +133,57 @@ TEST(LiveLocaliser, EveryRayComesBackCorrectedInOrderOnTheLoop) {
   EXPECT_GT(s.weighed, 0u) << "the room's returns weighed the particles";
 }
 
-// Hundreds of particles, and a lag bound far below what one ray costs them: the filter halves
-// its particles (800, 400, 200) and then, below min_particles, switches off, rather than fall
+// Hundreds of particles, and rays coming faster than they can weigh one: the filter halves its
+// particles (800, 400, 200) and then, below min_particles, switches off, rather than fall
 // further behind; every ray still comes back, in order.
 TEST(LiveLocaliser, HalvesItsParticlesThenSwitchesOffWhenItCannotKeepUp) {
   loc::LiveLocaliseConfig limits;
-  limits.max_lag_s = 0.001;
+  limits.max_lag_s = 0.05;
   limits.min_particles = 150;
   Live f(800, limits);
   f.live->start();
-  f.submit(0, 200);
-  ASSERT_TRUE(f.run_until_delivered(200));
+  // 500 rays a second, as a sonar would hand them over, until it is off: each costs 200
+  // particles far more than the 2 ms until the next.
+  int rays = 0;
+  const auto give_up = std::chrono::steady_clock::now() + 60s;
+  while (!f.live->stats().off && std::chrono::steady_clock::now() < give_up) {
+    f.submit(rays++, 1);
+    f.io.poll();
+    f.io.restart();
+    std::this_thread::sleep_for(2ms);
+  }
+  ASSERT_TRUE(f.run_until_delivered(static_cast<std::size_t>(rays)));
   EXPECT_TRUE(f.in_order());
   const daemon::LiveLocaliserStats s = f.live->stats();
   EXPECT_TRUE(s.off);
   EXPECT_EQ(s.particles, 0u);
   EXPECT_EQ(s.degradations, 3u) << "800 -> 400 -> 200 -> off";
-  EXPECT_GE(f.particles.front(), 400u) << "the first ray may already have waited too long";
+  EXPECT_EQ(f.particles.front(), 800u);
   EXPECT_EQ(f.particles.back(), 0u);
   // The counts only ever fall, by halves.
   for (std::size_t i = 1; i < f.particles.size(); ++i) {
     const std::size_t a = f.particles[i - 1], b = f.particles[i];
     EXPECT_TRUE(b == a || b == a / 2 || b == 0) << a << " -> " << b;
   }
+}
+
+// A burst of rays handed over at once (the pose estimator releasing what waited for a fix, or
+// the machine stalling the filter's thread) makes the last of them wait far longer than
+// max_lag_s, but the filter works it off, the rays waiting falling all the while: that is not
+// a filter too slow for the sonar, and it keeps its particles.
+TEST(LiveLocaliser, ABurstItWorksOffIsNotFallingBehind) {
+  loc::LiveLocaliseConfig limits;
+  limits.max_lag_s = 0.01;
+  Live f(20, limits);
+  f.live->start();
+  f.submit(0, 300);
+  ASSERT_TRUE(f.run_until_delivered(300));
+  EXPECT_TRUE(f.in_order());
+  const daemon::LiveLocaliserStats s = f.live->stats();
+  EXPECT_GT(s.max_lag_s, 5.0 * limits.max_lag_s) << "the burst took longer than the bound";
+  EXPECT_EQ(s.degradations, 0u);
+  EXPECT_FALSE(s.off);
+  EXPECT_EQ(f.particles.back(), 20u);
 }
 
 // Shutdown while rays wait: stop() corrects them by the prediction alone and delivers them all

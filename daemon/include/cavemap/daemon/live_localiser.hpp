@@ -5,9 +5,10 @@
 // The event loop hands each placed ray over (submit: a push under a mutex, never a wait) and
 // gets it back corrected, in ping order, through `deliver` on the loop (posted there by the
 // filter's thread). A filter that cannot keep up never delays acquisition or loses a ray: when
-// the ray it takes next has waited longer than max_lag_s it halves its particles (at most once
-// per max_lag_s), below min_particles it switches off, and with kMaxWaiting rays waiting it
-// switches off at once; switched off, a ray costs microseconds (the last correction, relaxing
+// the ray it takes next has waited longer than max_lag_s, and max_lag_s later it is still behind
+// with no fewer rays waiting (not a stall or a burst it is working off), it halves its
+// particles; below min_particles it switches off, and with kMaxWaiting rays waiting it switches
+// off at once; switched off, a ray costs microseconds (the last correction, relaxing
 // to zero). stop() corrects what is still waiting with the prediction alone and delivers it
 // before it returns, so nothing placed before shutdown misses the map.
 
@@ -19,6 +20,7 @@
 #include <functional>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <thread>
 
 #include <spdlog/logger.h>
@@ -110,7 +112,9 @@ class LiveLocaliser {
   bool stopped_ = false;
   bool give_up_ = false;  // too many waiting: off at the next ray
   LiveLocaliserStats stats_;
-  std::chrono::steady_clock::time_point last_degradation_{};
+  // Since when the ray taken next has waited longer than max_lag_s, and how many waited then.
+  std::optional<std::chrono::steady_clock::time_point> behind_since_;
+  std::size_t waiting_when_behind_ = 0;
   std::thread thread_;
 };
 

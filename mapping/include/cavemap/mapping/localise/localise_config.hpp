@@ -83,8 +83,8 @@ struct ScanMatchConfig {
 // does not yet correct the pose better than the pose estimator alone.
 struct LiveLocaliseConfig {
   bool enabled = false;
-  // When the ping the filter takes next has waited longer than this, the filter halves its
-  // particles (at most once in this time) ...
+  // When the ping the filter takes next has waited longer than this, and this long afterwards
+  // it is still behind with no fewer pings waiting, the filter halves its particles ...
   double max_lag_s = 2.0;
   // ... and below this many it switches off: rays go on to the map at the last correction,
   // relaxing to zero as its prior does.
