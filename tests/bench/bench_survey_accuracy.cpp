@@ -212,15 +212,40 @@ void arc_diagnostic(const sw::World& world, const sw::TruthSurface& truth, const
   };
   std::array<Tally, kPsiBuckets> by_psi{};
   std::array<Tally, kRangeBuckets> by_range{};
+  // The occupied updates more than 0.2 m inside a wall or the floor, by what the ping's axis
+  // met: a return from beyond the first wall the axis meets, at the range of the path mirrored
+  // in that wall and on to the next, is a reflection the map took for a wall (the pool's tiled
+  // end wall, met at 55-65 degrees from every station, returns nothing the detector sees and
+  // sends the beam on to a side wall).
+  enum Behind : std::uint8_t { kAxisOpen, kAtAxisWall, kMirrorPath, kBeyondOther, kBehindKinds };
+  std::array<double, kBehindKinds> behind_by{};
   const double half = 0.5 * config.beam.fan.out_of_plane_width_deg;
   for (const auto& ray : in.rays) {
     fan.integrate_into(ray, map);
+    const double max_range = ray.bin_length_m * static_cast<double>(ray.intensities.size());
+    const std::optional<sw::Hit> axis = world.cast(ray.origin, ray.direction, max_range);
+    std::optional<double> mirrored;  // the range of the path mirrored in the axis's wall
+    if (axis) {
+      const mapping::Vec3 n = axis->normal;
+      const mapping::Vec3 d2 = ray.direction - n * (2.0 * mapping::dot(ray.direction, n));
+      if (auto next = world.cast(axis->point + n * 0.01, d2, max_range)) {
+        mirrored = axis->range_m + next->range_m;
+      }
+    }
     for (const auto& c : fan.last_arc()) {
       if (c.delta <= 0) continue;
       const mapping::Vec3 centre{(c.key.x + 0.5) * config.resolution_m,
                                  (c.key.y + 0.5) * config.resolution_m,
                                  (c.key.z + 0.5) * config.resolution_m};
       const double d = world.wall_signed_distance(centre);
+      if (d < -0.2) {
+        const double r = mapping::norm(centre - ray.origin);
+        const Behind kind = !axis                                       ? kAxisOpen
+                            : r < axis->range_m + 0.3                   ? kAtAxisWall
+                            : mirrored && std::abs(r - *mirrored) < 0.5 ? kMirrorPath
+                                                                        : kBeyondOther;
+        behind_by[kind] += 1;
+      }
       const double psi = std::abs(static_cast<double>(c.psi)) * 180.0 / std::numbers::pi;
       const int b = std::clamp(static_cast<int>(psi / half * kPsiBuckets), 0, kPsiBuckets - 1);
       const double range = mapping::norm(centre - ray.origin);
@@ -248,6 +273,16 @@ void arc_diagnostic(const sw::World& world, const sw::TruthSurface& truth, const
   };
   print("|psi| deg", 0.0, half / kPsiBuckets, by_psi);
   print("range m  ", 0.0, 5.0, by_range);
+  double behind = 0;
+  for (const double n : behind_by) behind += n;
+  if (behind > 0) {
+    fmt::print(
+        "  {:.0f} updates behind a wall or the floor: the axis met no wall {:.1f} %; at the "
+        "wall the axis met {:.1f} %; beyond it, at the range of the path mirrored in it and on "
+        "to the next wall {:.1f} %, elsewhere {:.1f} %\n",
+        behind, 100 * behind_by[kAxisOpen] / behind, 100 * behind_by[kAtAxisWall] / behind,
+        100 * behind_by[kMirrorPath] / behind, 100 * behind_by[kBeyondOther] / behind);
+  }
   // The in-plane-visible surface the map misses: what the map holds within the two cells.
   const double res = config.resolution_m;
   std::array<double, 6> missed{};  // never seen; p < .2; < .33; < .45; <= .5 (seen); covered
