@@ -495,6 +495,20 @@ struct Png {
   }
 };
 
+// The PNG's text chunks, which libpng's simplified API does not read: its full reader, which
+// reports an error by longjmp back here. Nothing in this frame changes after the setjmp and no
+// C++ object lives across it, so a longjmp clobbers nothing and skips no destructor.
+bool read_png_text(png_structp png, png_infop info, std::FILE* f,
+                   std::map<std::string, std::string>* out) {
+  if (setjmp(png_jmpbuf(png)) != 0) return false;
+  png_init_io(png, f);
+  png_read_png(png, info, PNG_TRANSFORM_IDENTITY, nullptr);
+  png_textp text = nullptr;
+  const int n = png_get_text(png, info, &text, nullptr);
+  for (int i = 0; i < n; ++i) (*out)[text[i].key] = text[i].text;
+  return true;
+}
+
 std::optional<Png> read_png(const std::filesystem::path& path) {
   png_image img{};
   img.version = PNG_IMAGE_VERSION;
@@ -505,20 +519,11 @@ std::optional<Png> read_png(const std::filesystem::path& path) {
   out.height = static_cast<int>(img.height);
   out.rgb.resize(PNG_IMAGE_SIZE(img));
   if (!png_image_finish_read(&img, nullptr, out.rgb.data(), 0, nullptr)) return std::nullopt;
-  // The text chunks, which the simplified API does not read: libpng's full reader.
   std::FILE* f = std::fopen(path.c_str(), "rb");
   if (f == nullptr) return std::nullopt;
   png_structp png = png_create_read_struct(PNG_LIBPNG_VER_STRING, nullptr, nullptr, nullptr);
   png_infop info = png != nullptr ? png_create_info_struct(png) : nullptr;
-  volatile bool read = false;  // set between setjmp and a longjmp
-  if (info != nullptr && setjmp(png_jmpbuf(png)) == 0) {
-    png_init_io(png, f);
-    png_read_png(png, info, PNG_TRANSFORM_IDENTITY, nullptr);
-    png_textp text = nullptr;
-    const int n = png_get_text(png, info, &text, nullptr);
-    for (int i = 0; i < n; ++i) out.text[text[i].key] = text[i].text;
-    read = true;
-  }
+  const bool read = info != nullptr && read_png_text(png, info, f, &out.text);
   png_destroy_read_struct(&png, &info, nullptr);
   std::fclose(f);
   if (!read) return std::nullopt;
