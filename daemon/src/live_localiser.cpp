@@ -125,13 +125,15 @@ void LiveLocaliser::keep_up(std::chrono::steady_clock::duration lag) {
   const auto max_lag = std::chrono::duration_cast<std::chrono::steady_clock::duration>(
       std::chrono::duration<double>(limits_.max_lag_s));
   if (!give_up) {
-    if (lag <= max_lag) {
+    // Caught up: in time, or nothing left waiting (the last ray of a burst worked off).
+    if (lag <= max_lag || waiting == 0) {
       behind_since_.reset();
       return;
     }
     // Behind: a stall of the machine or a burst of rays looks the same as a filter too slow for
     // the sonar. Only the next max_lag_s tells them apart: a filter that can keep up has fewer
-    // rays waiting by then, one that cannot has as many or more.
+    // rays waiting by then, one that cannot has as many or more. A filter with no headroom
+    // (as many waiting as before) counts as one that cannot: it would never work a backlog off.
     if (!behind_since_) {
       behind_since_ = now;
       waiting_when_behind_ = waiting;

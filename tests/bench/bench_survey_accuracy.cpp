@@ -213,8 +213,9 @@ void arc_diagnostic(const sw::World& world, const sw::TruthSurface& truth, const
   std::array<Tally, kPsiBuckets> by_psi{};
   std::array<Tally, kRangeBuckets> by_range{};
   // The occupied updates more than 0.2 m inside a wall or the floor, by what the ping's axis
-  // met: a return from beyond the first wall the axis meets, at the range of the path mirrored
-  // in that wall and on to the next, is a reflection the map took for a wall (the pool's tiled
+  // met first (world.cast: a wall, the floor or the water surface): a return from beyond it, at
+  // the range of the path mirrored in it and on to the next, is a reflection the map took for a
+  // wall (the pool's tiled
   // end wall, met at 55-65 degrees from every station, returns nothing the detector sees and
   // sends the beam on to a side wall).
   enum Behind : std::uint8_t { kAxisOpen, kAtAxisWall, kMirrorPath, kBeyondOther, kBehindKinds };
@@ -277,9 +278,10 @@ void arc_diagnostic(const sw::World& world, const sw::TruthSurface& truth, const
   for (const double n : behind_by) behind += n;
   if (behind > 0) {
     fmt::print(
-        "  {:.0f} updates behind a wall or the floor: the axis met no wall {:.1f} %; at the "
-        "wall the axis met {:.1f} %; beyond it, at the range of the path mirrored in it and on "
-        "to the next wall {:.1f} %, elsewhere {:.1f} %\n",
+        "  {:.0f} updates behind a wall or the floor: the axis met nothing {:.1f} %; at or "
+        "before the boundary the axis met (a wall, the floor or the water surface) {:.1f} %; "
+        "beyond it, at the range of the path mirrored in it and on to the next {:.1f} %, "
+        "elsewhere {:.1f} %\n",
         behind, 100 * behind_by[kAxisOpen] / behind, 100 * behind_by[kAtAxisWall] / behind,
         100 * behind_by[kMirrorPath] / behind, 100 * behind_by[kBeyondOther] / behind);
   }

@@ -12,6 +12,8 @@
 
 #include <gtest/gtest.h>
 
+#include <pthread.h>
+#include <sched.h>
 #include <signal.h>
 #include <sys/mount.h>
 #include <unistd.h>
@@ -108,6 +110,30 @@ std::vector<std::int64_t> byte_times(const std::vector<test::LoggedPiece>& piece
     t.insert(t.end(), p.bytes.size(), static_cast<std::int64_t>(p.mono_ns));
   return t;
 }
+
+// The calling thread at the real-time priority `cavemap replay --realtime` takes (SCHED_FIFO
+// 10), back to normal at end() or when it goes out of scope.
+class RealTimeScope {
+ public:
+  explicit RealTimeScope(bool on) {
+    if (!on) return;
+    sched_param p{};
+    p.sched_priority = 10;
+    raised_ = ::pthread_setschedparam(::pthread_self(), SCHED_FIFO, &p) == 0;
+  }
+  ~RealTimeScope() { end(); }
+  RealTimeScope(const RealTimeScope&) = delete;
+  RealTimeScope& operator=(const RealTimeScope&) = delete;
+  void end() {
+    if (!raised_) return;
+    sched_param p{};
+    ::pthread_setschedparam(::pthread_self(), SCHED_OTHER, &p);
+    raised_ = false;
+  }
+
+ private:
+  bool raised_ = false;
+};
 
 }  // namespace
 
@@ -235,8 +261,10 @@ TEST(AcquisitionLogE2E, RoundTripThroughReplayIsByteExactAndKeepsTheTiming) {
   std::mt19937 probe_rng(7);
   protocol::ByteVector sent_probe;
   // Per probe byte, the moment it was meant to be handed to the pty. Like the replay, the probe
-  // sleeps until a planned moment and then writes, so its error holds the same wake-up lateness
-  // the replay suffers on a busy machine, not only the pty-to-daemon path.
+  // sleeps until a planned moment and then writes, at the replay's priority, so its error holds
+  // the same wake-up lateness the replay suffers on a busy machine, not only the pty-to-daemon
+  // path.
+  RealTimeScope probe_priority(realtime);
   std::vector<std::int64_t> planned_probe;
   std::optional<int> replay_rc;
   const auto replay_deadline = Clock::now() + 30s;
@@ -255,6 +283,7 @@ TEST(AcquisitionLogE2E, RoundTripThroughReplayIsByteExactAndKeepsTheTiming) {
     io.poll();
     sent_probe.insert(sent_probe.end(), bytes.begin(), bytes.end());
   }
+  probe_priority.end();
   ASSERT_EQ(replay_rc, std::optional<int>(0)) << test::read_file(replay_out);
   ASSERT_TRUE(wait_status(
       io, *b_api, [&](const nlohmann::json& st) { return probe_in(st) == sent_probe.size(); },

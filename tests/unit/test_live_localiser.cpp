@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <memory>
@@ -65,7 +66,11 @@ struct Live {
     loc::follow_sensor_model(c.likelihood, map_config.beam);
     auto filter = std::make_unique<loc::Localiser>(
         c,
-        [m = model.get()](const mapping::PlacedRay& ray, mapping::OctreeMap& map) {
+        [this, m = model.get()](const mapping::PlacedRay& ray, mapping::OctreeMap& map) {
+          if (ray.time_ns == hold_at.load()) {
+            ++holds;
+            while (ray.time_ns == hold_at.load()) std::this_thread::sleep_for(1ms);
+          }
           return m->integrate_into(ray, map);
         },
         map_config.map_params());
@@ -107,6 +112,17 @@ struct Live {
   std::unique_ptr<mapping::SonarModel> model;
   std::unique_ptr<daemon::LiveLocaliser> live;
   std::thread::id loop_thread = std::this_thread::get_id();
+  // The filter's thread waits in the map update of the ray with this time until it changes
+  // (a machine stalling it there); `holds` counts the waits begun.
+  std::atomic<std::int64_t> hold_at{-1};
+  std::atomic<int> holds{0};
+  bool wait_for_holds(int n) const {
+    const auto end = std::chrono::steady_clock::now() + 60s;
+    while (holds.load() < n && std::chrono::steady_clock::now() < end) {
+      std::this_thread::sleep_for(1ms);
+    }
+    return holds.load() >= n;
+  }
   bool wrong_thread = false;
   std::vector<std::int64_t> times;
   std::vector<std::size_t> particles;
@@ -170,17 +186,29 @@ TEST(LiveLocaliser, HalvesItsParticlesThenSwitchesOffWhenItCannotKeepUp) {
 // A burst of rays handed over at once (the pose estimator releasing what waited for a fix, or
 // the machine stalling the filter's thread) makes the last of them wait far longer than
 // max_lag_s, but the filter works it off, the rays waiting falling all the while: that is not
-// a filter too slow for the sonar, and it keeps its particles.
+// a filter too slow for the sonar, and it keeps its particles. Nor is a second stall later,
+// after the first burst was worked off: it is judged on its own.
 TEST(LiveLocaliser, ABurstItWorksOffIsNotFallingBehind) {
   loc::LiveLocaliseConfig limits;
   limits.max_lag_s = 0.01;
   Live f(20, limits);
+  // The first ray holds the filter until all 300 are in (a loop thread descheduled mid-burst
+  // would otherwise make it two bursts); then the last one holds it, stalled.
+  f.hold_at = room_ping(0).ray.time_ns;
   f.live->start();
   f.submit(0, 300);
-  ASSERT_TRUE(f.run_until_delivered(300));
+  ASSERT_TRUE(f.wait_for_holds(1));
+  f.hold_at = room_ping(299).ray.time_ns;
+  ASSERT_TRUE(f.wait_for_holds(2));
+  EXPECT_GT(f.live->stats().max_lag_s, 5.0 * limits.max_lag_s) << "it took longer than the bound";
+  // More rays than ever waited at one look while the burst was worked off arrive during the
+  // stall: they wait past the bound, and are judged from here, not against the burst's looks.
+  f.submit(300, 30);
+  std::this_thread::sleep_for(std::chrono::duration<double>(5.0 * limits.max_lag_s));
+  f.hold_at = -1;
+  ASSERT_TRUE(f.run_until_delivered(330));
   EXPECT_TRUE(f.in_order());
   const daemon::LiveLocaliserStats s = f.live->stats();
-  EXPECT_GT(s.max_lag_s, 5.0 * limits.max_lag_s) << "the burst took longer than the bound";
   EXPECT_EQ(s.degradations, 0u);
   EXPECT_FALSE(s.off);
   EXPECT_EQ(f.particles.back(), 20u);

@@ -112,7 +112,8 @@ class LiveLocaliser {
   bool stopped_ = false;
   bool give_up_ = false;  // too many waiting: off at the next ray
   LiveLocaliserStats stats_;
-  // Since when the ray taken next has waited longer than max_lag_s, and how many waited then.
+  // While the rays taken have waited longer than max_lag_s: when the filter last looked at how
+  // many were waiting (at first falling behind, then every max_lag_s), and how many did then.
   std::optional<std::chrono::steady_clock::time_point> behind_since_;
   std::size_t waiting_when_behind_ = 0;
   std::thread thread_;
