@@ -26,6 +26,7 @@
 #include <string>
 #include <string_view>
 #include <thread>
+#include <utility>
 
 #include <fmt/format.h>
 #include <fmt/ranges.h>
@@ -484,11 +485,17 @@ sw::AccuracyReport measure_map_file(const fs::path& map_file, const sw::TruthSur
   return *a;
 }
 
+struct Exports {
+  std::vector<std::string> outputs;  // the files written, for the summary
+  double slice_z_m = 0.0;            // the height of slice-z.png
+};
+
 // The map's exports, as a user makes them: PLY and OctoMap files, and a slice through each
-// axis's densest layer. Returns the files written, for the summary.
-std::vector<std::string> export_map(const fs::path& cavemap, const fs::path& map_file,
-                                    const mapping::OctreeMap& map, const fs::path& out) {
-  std::vector<std::string> outputs;
+// axis's densest layer.
+Exports export_map(const fs::path& cavemap, const fs::path& map_file, const mapping::OctreeMap& map,
+                   const fs::path& out) {
+  Exports e;
+  std::vector<std::string>& outputs = e.outputs;
   const fs::path tool_log = out / "exports.log";
   fs::remove(tool_log);
   for (const char* ext : {"ply", "bt"}) {
@@ -501,8 +508,9 @@ std::vector<std::string> export_map(const fs::path& cavemap, const fs::path& map
     const fs::path p = out / fmt::format("slice-{}.png", axis);
     write_slice(cavemap, map_file, axis, at, p, tool_log);
     outputs.push_back(fmt::format("{} ({} = {:.2f} m)", p.filename().string(), axis, at));
+    if (axis == 'z') e.slice_z_m = at;
   }
-  return outputs;
+  return e;
 }
 
 struct FillResult {
@@ -674,8 +682,11 @@ int run_demo(DemoOptions o) {
 
   std::vector<std::string> outputs;
   std::optional<FillResult> fill;
+  double slice_z_m = 0.0;
   if (ms.bricks > 0) {
-    outputs = export_map(cavemap, map_file, *map, out);
+    Exports exports = export_map(cavemap, map_file, *map, out);
+    outputs = std::move(exports.outputs);
+    slice_z_m = exports.slice_z_m;
     fill = fill_and_measure(cavemap, map_file, truth, visible, out);
     outputs.insert(outputs.end(), fill->outputs.begin(), fill->outputs.end());
   }
@@ -688,8 +699,7 @@ int run_demo(DemoOptions o) {
   if (!o.no_refine && ms.bricks > 0) {
     std::vector<std::string> logs;
     for (const auto& f : log_files) logs.push_back((paths.logs / f).string());
-    refined = refine_and_measure(cavemap, logs, configs[0], truth, visible,
-                                 densest_layer(*map, 'z', sw::kOccupiedAbove), out);
+    refined = refine_and_measure(cavemap, logs, configs[0], truth, visible, slice_z_m, out);
     outputs.insert(outputs.end(), refined->outputs.begin(), refined->outputs.end());
   }
 

@@ -67,18 +67,15 @@ mapping::Rgb cell_colour(std::uint8_t value, const mapping::LogOddsScale& scale)
   return mapping::probability_colour(scale.probability(value));
 }
 
-PlotGeometry plot_geometry(const mapping::Slice& s, const std::string& title, int min_plot_px) {
-  const int longest = std::max(1, std::max(s.width, s.height));
-  const int zoom = std::clamp(min_plot_px / longest, 1, 16);
-  const auto lines = static_cast<int>(title_lines(title, s.width * zoom).size());
-  return {kLeft, kTop + (lines - 1) * kTitleLinePx, zoom};
-}
-
 RgbImage render_slice(const SliceView& view, int min_plot_px) {
   const mapping::Slice& s = view.slice;
-  const PlotGeometry g = plot_geometry(s, view.title, min_plot_px);
+  struct {
+    int left, top, zoom;
+  } g{kLeft, kTop, std::clamp(min_plot_px / std::max(1, std::max(s.width, s.height)), 1, 16)};
   const int pw = s.width * g.zoom, ph = s.height * g.zoom;
+  // The plot moves down by a line for each further line of the title.
   const std::vector<std::string> title = title_lines(view.title, pw);
+  g.top += (static_cast<int>(title.size()) - 1) * kTitleLinePx;
   int width = kLeft + pw + kRight;
   for (const std::string& line : title) {
     width = std::max(width, kLeft + RgbImage::text_width(line, 2) + kRight);

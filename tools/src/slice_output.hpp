@@ -25,13 +25,6 @@ struct SliceView {
 // The slice at an integer zoom (so cells stay square and sharp), with the colour map, axes in
 // metres with ticks, a scale bar, a colour legend and the track.
 [[nodiscard]] RgbImage render_slice(const SliceView& view, int min_plot_px = 512);
-// The pixel of the plot where slice pixel (0, 0) begins, and the zoom: for tests. The plot
-// moves down by a line for each line the title is broken into to fit the plot's width.
-struct PlotGeometry {
-  int left, top, zoom;
-};
-[[nodiscard]] PlotGeometry plot_geometry(const mapping::Slice& slice, const std::string& title,
-                                         int min_plot_px = 512);
 
 // "x,y,z,value,probability": one row per pixel, the pixel centre in metres.
 [[nodiscard]] std::string slice_csv(const SliceView& view);
