@@ -18,7 +18,9 @@ add_library(cavemap_mapping
   src/localise/localiser_scan.cpp
   src/localise/ping_likelihood.cpp
   src/localise/pose_offset.cpp
+  src/localise/scan_graph.cpp
   src/localise/scan_match.cpp
+  src/localise/scan_segmenter.cpp
   # The map core: octree, array baseline, beam model, map files, ray placement.
   src/beam_model.cpp
   src/sonar_model.cpp

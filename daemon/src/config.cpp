@@ -232,6 +232,12 @@ DaemonConfig parse_root(ConfigNode& root) {
                 "live.enabled needs pose.enabled: the filter corrects the pose "
                 "estimator's pose");
     }
+    if (c.localise.live.enabled &&
+        c.localise.method == mapping::localise::LocaliseMethod::scan_graph) {
+      root.fail("localise",
+                "method scan_graph solves a whole dive at once: offline only (cavemap map "
+                "--localise), not with live.enabled");
+    }
   }
   root.finish();
   return c;

@@ -17,6 +17,9 @@
 #include <chrono>
 #include <cmath>
 #include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
 #include <thread>
 #include <vector>
 
@@ -190,4 +193,47 @@ TEST(LocaliseLiveE2e, TheFilterCorrectsEveryRayLiveAndTheMapIsTheCorrectedRays) 
                         d.dir() / "map.out");
   ASSERT_TRUE(fs::exists(offline)) << out;
   test::expect_same_map(test::read_map(d.state_dir() / "map.cvm"), test::read_map(offline));
+
+  // The same log re-placed offline by the scan graph (docs/localisation.md, "The scan graph"):
+  // every ray gets a corrected pose within a metre of its raw one. The bound on the track is a
+  // regression bound, not the target: on this short run (11 scans, two stations, time constants
+  // divided by the speed) the graph measured 0.187 m against the raw 0.145 m; on the bench's
+  // whole short survey at 1x it is 0.114 m against 0.119 m.
+  nlohmann::json graph_config = nlohmann::json::parse(test::read_file(d.dir() / "cavemapd.json"));
+  graph_config["localise"] = {{"method", "scan_graph"}};
+  const fs::path graph_json = d.dir() / "graph.json";
+  std::ofstream(graph_json) << graph_config.dump();
+  const fs::path graph_csv = d.dir() / "graph.csv";
+  const std::string graph_out = test::run_cavemap(
+      {"map", logs.front().string(), "--localise", "--config", graph_json.string(), "--track",
+       graph_csv.string(), "-o", (d.dir() / "graph.cvm").string()},
+      d.dir() / "graph.out");
+  ASSERT_TRUE(fs::exists(d.dir() / "graph.cvm")) << graph_out;
+  EXPECT_NE(graph_out.find("scan graph: "), std::string::npos) << graph_out;
+  double graph_sum2 = 0.0, graph_raw_sum2 = 0.0;
+  std::size_t rows = 0;
+  std::istringstream csv(test::read_file(graph_csv));
+  std::string line;
+  std::getline(csv, line);  // the header
+  while (std::getline(csv, line)) {
+    std::vector<double> v;
+    std::istringstream fields(line);
+    for (std::string f; std::getline(fields, f, ',');) v.push_back(std::stod(f));
+    ASSERT_EQ(v.size(), 12u) << line;
+    const double t_s = sd.survey_time(v[0] * 1e-9);
+    if (t_s < 0.0 || t_s >= end_s) continue;
+    const sw::SurveyState truth = survey.at(t_s);
+    graph_raw_sum2 +=
+        std::pow(v[1] - truth.rov.position.x, 2) + std::pow(v[2] - truth.rov.position.y, 2);
+    graph_sum2 +=
+        std::pow(v[5] - truth.rov.position.x, 2) + std::pow(v[6] - truth.rov.position.y, 2);
+    EXPECT_LT(std::hypot(v[5] - v[1], v[6] - v[2]), 1.0) << line;
+    ++rows;
+  }
+  ASSERT_GT(rows, 500u);
+  const double graph_rms = std::sqrt(graph_sum2 / static_cast<double>(rows));
+  const double graph_raw_rms = std::sqrt(graph_raw_sum2 / static_cast<double>(rows));
+  std::printf("scan graph offline: horizontal RMS %.3f m (raw %.3f m) over %zu rays\n%s", graph_rms,
+              graph_raw_rms, rows, graph_out.c_str());
+  EXPECT_LE(graph_rms, 2.0 * graph_raw_rms + 0.05);
 }

@@ -16,6 +16,7 @@
 #include <nlohmann/json.hpp>
 
 #include "cavemap/mapping/head_geometry.hpp"
+#include "cavemap/mapping/localise/scan_graph.hpp"
 #include "cavemap/mapping/octree_node.hpp"
 #include "cavemap/mapping/placed_ray_codec.hpp"
 #include "cavemap/mapping/pose/pose_pipeline.hpp"
@@ -220,10 +221,105 @@ std::unique_ptr<mapping::OctreeMap> map_of_truth(const PlacedSurvey& placed,
   return map_of(placed, map, true);
 }
 
+namespace {
+
+// The scan graph (offline only): each mounting span solved as a whole, then its pings corrected.
+LocaliseOutcome run_scan_graph(const PlacedSurvey& placed,
+                               const mapping::localise::LocaliseConfig& config,
+                               const mapping::MapConfig& map_config,
+                               const LocaliseRunOptions& options) {
+  LocaliseOutcome o;
+  o.corrected_map = std::make_unique<mapping::OctreeMap>(map_config.map_params());
+  mapping::SonarModel model(map_config.beam, o.corrected_map->scale(),
+                            o.corrected_map->resolution());
+  std::vector<mapping::BodyPose> raw_track, truth_track;
+  std::size_t begin = 0;
+  while (begin < placed.pings.size()) {
+    std::size_t end = begin;
+    std::vector<PlacedRay> rays;
+    std::vector<mapping::pose::RovState> states;
+    while (end < placed.pings.size() && placed.pings[end].span == placed.pings[begin].span) {
+      const PlacedPing& p = placed.pings[end];
+      mapping::pose::RovState state = p.state;
+      if (options.from_truth) {
+        state.position = p.truth.position;
+        state.heading_deg = p.truth.heading_deg;
+      }
+      rays.push_back(options.from_truth ? p.truth_ray : p.ray);
+      states.push_back(state);
+      ++end;
+    }
+    const double t0 = thread_cpu_s();
+    mapping::localise::ScanGraphReport report;
+    const auto offsets =
+        mapping::localise::solve_scan_graph(rays, states, config, map_config.map_params(), &report);
+    o.filter_seconds += thread_cpu_s() - t0;
+    o.scans += report.scans;
+    o.scans_matched += report.pairs_matched;
+    o.scans_one_direction += report.pairs_one_direction;
+    {
+      std::fprintf(stderr,
+                   "  scan graph: %zu scans, %zu pairs tried, %zu matched (%zu one direction), "
+                   "%zu down-weighted\n",
+                   report.scans, report.pairs_tried, report.pairs_matched,
+                   report.pairs_one_direction, report.pairs_down_weighted);
+    }
+    if (std::getenv("CAVEMAP_GRAPH_DEBUG") != nullptr) {
+      // Each scan's true correction (the truth less the raw position, averaged over the scan)
+      // beside the solved one; each pair's measurement beside the truth's difference.
+      std::vector<mapping::Vec3> truth_of(report.nodes.size());
+      for (std::size_t k = 0; k < report.nodes.size(); ++k) {
+        const auto& n = report.nodes[k];
+        mapping::Vec3 sum;
+        for (std::size_t i = n.begin; i < n.end; ++i) {
+          sum = sum + (placed.pings[begin + i].truth.position - states[i].position);
+        }
+        truth_of[k] = sum * (1.0 / static_cast<double>(n.end - n.begin));
+        std::fprintf(stderr, "node %zu: truth %.2f %.2f solved %.2f %.2f\n", k, truth_of[k].x,
+                     truth_of[k].y, n.correction.x, n.correction.y);
+      }
+      for (const auto& e : report.edges) {
+        const mapping::Vec3 t = truth_of[e.later] - truth_of[e.earlier];
+        std::fprintf(stderr,
+                     "edge %zu-%zu (%d axes, weight %.2f): measured %.2f %.2f truth %.2f %.2f\n",
+                     e.earlier, e.later, e.constrained_axes, e.weight, e.dx, e.dy, t.x, t.y);
+      }
+    }
+    for (std::size_t i = 0; i < rays.size(); ++i) {
+      const PlacedRay corrected = mapping::localise::corrected_ray(rays[i], states[i], offsets[i]);
+      if (model.accepts(corrected)) model.integrate_into(corrected, *o.corrected_map);
+      mapping::localise::LocaliserEstimate e;
+      e.t_ns = states[i].t_ns;
+      e.raw = states[i];
+      e.corrected = mapping::localise::corrected_state(states[i], offsets[i]);
+      e.offset = offsets[i];
+      e.particles = 1;
+      o.corrected_track.push_back(pose_of(e.corrected));
+      raw_track.push_back(pose_of(states[i]));
+      truth_track.push_back(placed.pings[begin + i].truth);
+      o.estimates.push_back(e);
+    }
+    o.pings += rays.size();
+    begin = end;
+  }
+  o.raw = track_error(raw_track, truth_track);
+  o.corrected = track_error(o.corrected_track, truth_track);
+  o.seconds_per_ping =
+      placed.pings.empty() ? 0.0 : o.filter_seconds / static_cast<double>(placed.pings.size());
+  return o;
+}
+
+}  // namespace
+
 LocaliseOutcome run_localiser(const PlacedSurvey& placed,
                               const mapping::localise::LocaliseConfig& config,
                               const mapping::MapConfig& map_config,
                               const LocaliseRunOptions& options) {
+  if (config.method == mapping::localise::LocaliseMethod::scan_graph) {
+    mapping::localise::LocaliseConfig graph_config = config;
+    mapping::localise::follow_sensor_model(graph_config.likelihood, map_config.beam);
+    return run_scan_graph(placed, graph_config, map_config, options);
+  }
   LocaliseOutcome o;
   // Rays that do not carry their reading are read as the map's sensor model reads them.
   mapping::localise::LocaliseConfig filter_config = config;

@@ -108,6 +108,11 @@ TEST(DaemonConfig, ErrorsNameTheKeyPath) {
   EXPECT_EQ(error_of(R"({"pose":{"enabled":false},"localise":{"live":{"enabled":true}}})"),
             "localise: live.enabled needs pose.enabled: the filter corrects the pose estimator's "
             "pose");
+  EXPECT_EQ(error_of(R"({"localise":{"method":"scan_graph","live":{"enabled":true}}})"),
+            "localise: method scan_graph solves a whole dive at once: offline only (cavemap map "
+            "--localise), not with live.enabled");
+  EXPECT_EQ(error_of(R"({"localise":{"scan_graph":{"planes":"some"}}})"),
+            "localise.scan_graph.planes: \"some\" is not one of all, horizontal, vertical, none");
   EXPECT_EQ(error_of(R"({"localise":{"live":{"max_lag_s":0}}})"),
             "localise.live.max_lag_s: 0 is out of range (0.01..3600)");
   EXPECT_EQ(error_of(R"({"api":[]})"), "api: expected an object, got an array");

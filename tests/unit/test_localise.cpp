@@ -7,6 +7,7 @@
 #include <limits>
 #include <numbers>
 #include <optional>
+#include <stdexcept>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -16,6 +17,7 @@
 #include "cavemap/mapping/localise/localise_config.hpp"
 #include "cavemap/mapping/localise/localiser.hpp"
 #include "cavemap/mapping/localise/pose_offset.hpp"
+#include "cavemap/mapping/localise/scan_graph.hpp"
 #include "cavemap/mapping/map_config.hpp"
 #include "cavemap/mapping/octree_map.hpp"
 #include "cavemap/mapping/sonar_model.hpp"
@@ -655,6 +657,115 @@ TEST(ScanMatch, APriorOfNoSpreadGivesAFiniteMatch) {
   EXPECT_TRUE(std::isfinite(r.dx) && std::isfinite(r.dy) && std::isfinite(r.cov_xx));
   EXPECT_LT(std::hypot(r.dx, r.dy), 0.1);
   EXPECT_GT(r.overlap, 0.5);
+}
+
+// ---- The scan graph (method scan_graph): a whole dive's scans placed against each other -------
+
+struct GraphDive {
+  std::vector<PlacedRay> rays;
+  std::vector<pose::RovState> states;
+  std::vector<BodyPose> truth;
+};
+
+// Appends `scans` full turns at `truth`, placed at `truth` shifted by `error`.
+void add_scans(GraphDive& dive, const Walls& walls, const BodyPose& truth, Vec3 error, int scans,
+               double sigma_h_m) {
+  BodyPose placed = truth;
+  placed.position = placed.position + error;
+  for (int i = 0; i < scans * (kPingsPerScan + 1); ++i) {
+    const Ping p = ping(walls, truth, placed, static_cast<int>(dive.rays.size()), sigma_h_m, 0.5);
+    dive.rays.push_back(p.ray);
+    dive.states.push_back(p.state);
+    dive.truth.push_back(truth);
+  }
+}
+
+LocaliseConfig graph_config() {
+  LocaliseConfig c = filter_config(1);
+  c.method = LocaliseMethod::scan_graph;
+  c.horizontal_tau_s = 3600.0;
+  return c;
+}
+
+// The horizontal error of each ping, corrected by `offsets`, against its truth.
+Vec3 corrected_error(const GraphDive& dive, const std::vector<PoseOffset>& offsets, std::size_t i) {
+  const Vec3 e = dive.states[i].position + offsets[i].shift - dive.truth[i].position;
+  return {e.x, e.y, 0.0};
+}
+
+// A first dive: two scans from one station placed well (sigma 0.2 m), then two from another
+// whose estimate has drifted 0.8 m (sigma 1 m). The graph puts the second station's scans back
+// onto the first's walls; without the pairs (the prior alone) they stay 0.8 m off.
+TEST(ScanGraph, PlacesADriftedStationOntoTheFirst) {
+  const Walls room;
+  const Vec3 drift{0.48, -0.64, 0.0};
+  GraphDive dive;
+  add_scans(dive, room, kRoomStations[0], {}, 2, 0.2);
+  const std::size_t second = dive.rays.size();
+  add_scans(dive, room, {{-2.0, 3.0, -2.0}, 40.0, 0.0, 0.0}, drift, 2, 1.0);
+  const MapParams params = scene_map_config().map_params();
+  ScanGraphReport report;
+  const auto offsets = solve_scan_graph(dive.rays, dive.states, graph_config(), params, &report);
+  ASSERT_EQ(offsets.size(), dive.rays.size());
+  EXPECT_EQ(report.scans, 4U);
+  EXPECT_GE(report.pairs_matched, 4U);
+  EXPECT_EQ(report.pairs_down_weighted, 0U);
+  for (const std::size_t i : {second, dive.rays.size() - 1}) {
+    EXPECT_LT(norm(corrected_error(dive, offsets, i)), 0.15) << "ping " << i;
+  }
+  EXPECT_LT(norm(corrected_error(dive, offsets, 0)), 0.15);
+
+  LocaliseConfig prior_only = graph_config();
+  prior_only.scan_graph.max_pairs_per_scan = 0;
+  const auto unmatched = solve_scan_graph(dive.rays, dive.states, prior_only, params);
+  EXPECT_GT(norm(corrected_error(dive, unmatched, dive.rays.size() - 1)), 0.7);
+}
+
+// Along a featureless tunnel the pairs fix the stations across it, never along: the second
+// station's across error is taken out, its along error is left (the prior's zero).
+TEST(ScanGraph, CorrectsAcrossAFeaturelessTunnelOnly) {
+  Walls tunnel;
+  tunnel.closed = false;
+  tunnel.pillar = false;
+  tunnel.x_min = -3.0;
+  tunnel.x_max = 3.0;
+  GraphDive dive;
+  add_scans(dive, tunnel, {{0.0, 0.0, -2.0}, 0.0, 0.0, 0.0}, {}, 2, 0.2);
+  add_scans(dive, tunnel, {{0.0, 2.0, -2.0}, 0.0, 0.0, 0.0}, {0.5, 0.8, 0.0}, 2, 1.0);
+  ScanGraphReport report;
+  const auto offsets = solve_scan_graph(dive.rays, dive.states, graph_config(),
+                                        scene_map_config().map_params(), &report);
+  EXPECT_GT(report.pairs_one_direction, 0U);
+  const std::size_t last = dive.rays.size() - 1;
+  EXPECT_LT(std::abs(corrected_error(dive, offsets, last).x), 0.1);
+  EXPECT_LT(std::abs(offsets[last].shift.y), 0.05) << "the along-tunnel offset moved";
+}
+
+// Only the scan planes asked for become nodes; with none, every correction is zero.
+TEST(ScanGraph, WithoutNodesChangesNothingAndIsDeterministic) {
+  const Walls room;
+  GraphDive dive;
+  add_scans(dive, room, kRoomStations[0], {}, 1, 0.2);
+  add_scans(dive, room, {{-2.0, 3.0, -2.0}, 40.0, 0.0, 0.0}, {0.3, 0.2, 0.0}, 1, 1.0);
+  const MapParams params = scene_map_config().map_params();
+  LocaliseConfig none = graph_config();
+  none.scan_graph.planes = MatchScans::vertical;  // the scene's scans are horizontal
+  ScanGraphReport report;
+  const auto unchanged = solve_scan_graph(dive.rays, dive.states, none, params, &report);
+  EXPECT_EQ(report.scans, 0U);
+  for (const PoseOffset& o : unchanged) EXPECT_EQ(o, PoseOffset{});
+  EXPECT_EQ(solve_scan_graph(dive.rays, dive.states, graph_config(), params),
+            solve_scan_graph(dive.rays, dive.states, graph_config(), params));
+  // Mismatched inputs: no correction, not a crash.
+  dive.states.pop_back();
+  for (const PoseOffset& o : solve_scan_graph(dive.rays, dive.states, graph_config(), params)) {
+    EXPECT_EQ(o, PoseOffset{});
+  }
+}
+
+// The filter's interface refuses it: the graph needs the whole dive.
+TEST(ScanGraph, IsNotAPingByPingMethod) {
+  EXPECT_THROW(Filter f(graph_config()), std::invalid_argument);
 }
 
 // ---- The Kalman filter (method kalman): the position corrected ping by ping -------------------

@@ -4,12 +4,14 @@
 #include <cstdio>
 #include <fstream>
 #include <memory>
+#include <vector>
 
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
 #include "cavemap/daemon/config.hpp"
 #include "cavemap/mapping/localise/localiser.hpp"
+#include "cavemap/mapping/localise/scan_graph.hpp"
 #include "cavemap/mapping/map_builder.hpp"
 #include "cavemap/mapping/map_file.hpp"
 #include "cavemap/mapping/pose/pose_pipeline.hpp"
@@ -54,7 +56,10 @@ nlohmann::json effective_config(nlohmann::json logged, const std::optional<nlohm
 struct RunPipeline {
   std::unique_ptr<mapping::pose::PosePipeline> pose;
   std::unique_ptr<mapping::SonarModel> particle_model;
-  std::unique_ptr<loc::Localiser> filter;
+  std::unique_ptr<loc::Localiser> filter;  // none with the scan graph, which solves the run ...
+  loc::LocaliseConfig localise;
+  std::vector<mapping::PlacedRay> rays;  // ... from all its rays, once they are in
+  std::vector<mapping::pose::RovState> states;
 };
 
 }  // namespace
@@ -79,11 +84,46 @@ int run_map_localise(const MapLocaliseOptions& o) {
   std::int64_t covered_ns = 0;
   mapping::PlacedRay corrected;
 
+  const auto write_track = [&](const mapping::PlacedRay& ray, const mapping::pose::RovState& state,
+                               const loc::LocaliserEstimate& e) {
+    ++rays;
+    spread_sum += e.spread_horizontal_m;
+    offset_sum += std::hypot(e.offset.shift.x, e.offset.shift.y);
+    if (!track) return;
+    *track << fmt::format(
+        "{},{:.3f},{:.3f},{:.3f},{:.2f},{:.3f},{:.3f},{:.3f},{:.2f},{:.3f},"
+        "{:.2f},{:.1f}\n",
+        ray.time_ns, state.position.x, state.position.y, state.position.z, state.heading_deg,
+        e.corrected.position.x, e.corrected.position.y, e.corrected.position.z,
+        e.corrected.heading_deg, e.spread_horizontal_m, e.spread_heading_deg,
+        e.effective_particles);
+  };
   const auto finish_run = [&] {
     if (!run.pose) return;
     run.pose->flush();
-    weighed += run.filter->stats().weighed;
-    resamplings += run.filter->stats().resamplings;
+    if (run.filter) {
+      weighed += run.filter->stats().weighed;
+      resamplings += run.filter->stats().resamplings;
+    } else {
+      loc::ScanGraphReport report;
+      const std::vector<loc::PoseOffset> offsets = loc::solve_scan_graph(
+          run.rays, run.states, run.localise, builder->map().params(), &report);
+      weighed += report.pairs_matched;
+      for (std::size_t i = 0; i < run.rays.size(); ++i) {
+        loc::LocaliserEstimate e;
+        e.offset = offsets[i];
+        e.corrected = loc::corrected_state(run.states[i], offsets[i]);
+        e.particles = 1;
+        e.effective_particles = 1.0;
+        builder->add(loc::corrected_ray(run.rays[i], run.states[i], offsets[i]));
+        write_track(run.rays[i], run.states[i], e);
+      }
+      std::fprintf(stderr,
+                   "cavemap map: scan graph: %zu scans, %zu pairs matched (%zu across one "
+                   "direction only) of %zu tried\n",
+                   report.scans, report.pairs_matched, report.pairs_one_direction,
+                   report.pairs_tried);
+    }
     run = {};
   };
 
@@ -136,32 +176,30 @@ int run_map_localise(const MapLocaliseOptions& o) {
       run.particle_model = std::make_unique<mapping::SonarModel>(config->map.beam, params.scale,
                                                                  params.resolution_m);
       mapping::SonarModel* model = run.particle_model.get();
-      run.filter = std::make_unique<loc::Localiser>(
-          localise,
-          [model](const mapping::PlacedRay& ray, mapping::OctreeMap& map) {
-            return model->accepts(ray) ? model->integrate_into(ray, map) : std::uint64_t{0};
-          },
-          params);
-      run.filter->start_from(builder->map().snapshot());
+      run.localise = localise;
       mapping::pose::PosePipeline* pose = run.pose.get();
-      loc::Localiser* filter = run.filter.get();
-      pose->add_ray_sink([&, pose, filter](const mapping::PlacedRay& ray) {
-        const mapping::pose::RovState& state = *pose->last_placed_state();
-        const loc::LocaliserEstimate e = filter->on_ray(ray, state, &corrected);
-        builder->add(corrected);
-        ++rays;
-        spread_sum += e.spread_horizontal_m;
-        offset_sum += std::hypot(e.offset.shift.x, e.offset.shift.y);
-        if (track) {
-          *track << fmt::format(
-              "{},{:.3f},{:.3f},{:.3f},{:.2f},{:.3f},{:.3f},{:.3f},{:.2f},{:.3f},"
-              "{:.2f},{:.1f}\n",
-              ray.time_ns, state.position.x, state.position.y, state.position.z, state.heading_deg,
-              e.corrected.position.x, e.corrected.position.y, e.corrected.position.z,
-              e.corrected.heading_deg, e.spread_horizontal_m, e.spread_heading_deg,
-              e.effective_particles);
-        }
-      });
+      if (localise.method == loc::LocaliseMethod::scan_graph) {
+        // Every ray of the run is held until the run ends: the graph is solved over them all.
+        pose->add_ray_sink([&, pose](const mapping::PlacedRay& ray) {
+          run.rays.push_back(ray);
+          run.states.push_back(*pose->last_placed_state());
+        });
+      } else {
+        run.filter = std::make_unique<loc::Localiser>(
+            localise,
+            [model](const mapping::PlacedRay& ray, mapping::OctreeMap& map) {
+              return model->accepts(ray) ? model->integrate_into(ray, map) : std::uint64_t{0};
+            },
+            params);
+        run.filter->start_from(builder->map().snapshot());
+        loc::Localiser* filter = run.filter.get();
+        pose->add_ray_sink([&, pose, filter](const mapping::PlacedRay& ray) {
+          const mapping::pose::RovState& state = *pose->last_placed_state();
+          const loc::LocaliserEstimate e = filter->on_ray(ray, state, &corrected);
+          builder->add(corrected);
+          write_track(ray, state, e);
+        });
+      }
     }
     auto replayed = replay_log_records(
         file->bytes(), config_json, [&](std::string_view device, const protocol::Record& record) {

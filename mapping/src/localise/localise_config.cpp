@@ -9,10 +9,11 @@ namespace {
 
 using protocol::key;
 
-constexpr EnumNames<LocaliseMethod, 3> kMethodNames{{{
+constexpr EnumNames<LocaliseMethod, 4> kMethodNames{{{
     {LocaliseMethod::particles, "particles"},
     {LocaliseMethod::scan_match, "scan_match"},
     {LocaliseMethod::kalman, "kalman"},
+    {LocaliseMethod::scan_graph, "scan_graph"},
 }}};
 static_assert(kMethodNames.names_each_value_once(static_cast<std::size_t>(LocaliseMethod::count_)));
 
@@ -139,6 +140,28 @@ KalmanConfig parse_kalman(protocol::ConfigNode& node) {
   return k;
 }
 
+const protocol::ConfigKeys<ScanGraphConfig>& scan_graph_keys() {
+  using G = ScanGraphConfig;
+  static const protocol::ConfigKeys<G> keys = {
+      key("max_pair_distance_m", &G::max_pair_distance_m, 0.1, 1000.0),
+      key("planes", &G::planes, kMatchScansNames),
+      key("max_pairs_per_scan", &G::max_pairs_per_scan, 0, 100),
+      key("band_m", &G::band_m, 0.0, 10.0),
+      key("robust_sigmas", &G::robust_sigmas, 0.1, 100.0),
+      key("robust_iterations", &G::robust_iterations, 0, 100),
+      key("max_scans", &G::max_scans, 1, 5000),
+      key("fit_scan_motion", &G::fit_scan_motion),
+  };
+  return keys;
+}
+
+ScanGraphConfig parse_scan_graph(protocol::ConfigNode& node) {
+  ScanGraphConfig g;
+  read_keys(node, scan_graph_keys(), g);
+  node.finish();
+  return g;
+}
+
 const protocol::ConfigKeys<LiveLocaliseConfig>& live_keys() {
   using L = LiveLocaliseConfig;
   static const protocol::ConfigKeys<L> keys = {
@@ -166,6 +189,10 @@ LocaliseConfig parse_localise_config(protocol::ConfigNode& node) {
     c.scan_match = parse_scan_match(m);
   }
   {
+    protocol::ConfigNode g = node.child("scan_graph");
+    c.scan_graph = parse_scan_graph(g);
+  }
+  {
     protocol::ConfigNode k = node.child("kalman");
     c.kalman = parse_kalman(k);
   }
@@ -186,6 +213,7 @@ protocol::KeyDefaults localise_defaults() {
   add_defaults(out, "", localise_keys());
   add_defaults(out, "likelihood.", likelihood_keys());
   add_defaults(out, "scan_match.", scan_match_keys());
+  add_defaults(out, "scan_graph.", scan_graph_keys());
   add_defaults(out, "kalman.", kalman_keys());
   add_defaults(out, "live.", live_keys());
   return out;

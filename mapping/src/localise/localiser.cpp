@@ -3,13 +3,11 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <stdexcept>
 #include <utility>
 
 namespace cavemap::mapping::localise {
 namespace {
-
-// A horizontal scan plane has a near-vertical normal.
-constexpr double kHorizontalPlaneNormalZ = 0.7071;
 
 double decay(double dt_s, double tau_s) {
   return std::exp(-dt_s / tau_s);
@@ -32,7 +30,13 @@ Localiser::Localiser(LocaliseConfig config, MapIntegrator integrate, MapParams m
       integrate_(std::move(integrate)),
       likelihood_(measurement_params(config_), map_params.scale, map_params.resolution_m),
       random_(config_.seed),
-      resolution_m_(map_params.resolution_m) {
+      resolution_m_(map_params.resolution_m),
+      segmenter_(config_.scan_match) {
+  if (config_.method == LocaliseMethod::scan_graph) {
+    throw std::invalid_argument(
+        "localise method scan_graph solves a whole dive at once (scan_graph.hpp), not ping by "
+        "ping");
+  }
   particles_.resize(scan_mode() || kalman_mode() ? 1 : std::max<std::size_t>(config_.particles, 1));
   for (Particle& p : particles_) p.map = OctreeMap(map_params);
 }
@@ -40,7 +44,7 @@ Localiser::Localiser(LocaliseConfig config, MapIntegrator integrate, MapParams m
 void Localiser::start_from(const MapSnapshot& map) {
   pending_.clear();
   scan_.clear();
-  scan_turned_deg_ = 0.0;
+  segmenter_.reset();
   for (Particle& p : particles_) {
     p.map = OctreeMap(map);
     p.pending.clear();
@@ -134,17 +138,7 @@ void Localiser::predict(const pose::RovState& s) {
 }
 
 bool Localiser::matches(const PlacedRay& ray) const {
-  switch (config_.match) {
-    case MatchScans::all:
-      return true;
-    case MatchScans::none:
-      return false;
-    case MatchScans::horizontal:
-      return std::abs(normalized(ray.plane_normal).z) >= kHorizontalPlaneNormalZ;
-    case MatchScans::vertical:
-      return std::abs(normalized(ray.plane_normal).z) < kHorizontalPlaneNormalZ;
-  }
-  return false;
+  return plane_is_matched(config_.match, ray);
 }
 
 bool Localiser::weigh(const PingMeasurement& m, const PlacedRay& raw_ray, const pose::RovState& s) {

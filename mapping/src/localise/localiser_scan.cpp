@@ -8,19 +8,10 @@
 
 #include <algorithm>
 #include <cmath>
-#include <numbers>
 
 #include "cavemap/mapping/localise/localiser.hpp"
 
 namespace cavemap::mapping::localise {
-namespace {
-
-constexpr double kRadToDeg = 180.0 / std::numbers::pi;
-// A scan plane turned further than this (in the ROV's frame) is a new scan: the head remounted.
-constexpr double kSamePlaneCos = 0.94;  // 20°
-
-}  // namespace
-
 void Localiser::scan_predict(const pose::RovState& s) {
   const double dt = std::max<double>(0.0, static_cast<double>(s.t_ns - last_t_ns_) * 1e-9);
   last_t_ns_ = std::max(last_t_ns_, s.t_ns);
@@ -54,34 +45,16 @@ std::optional<ScanMatchResult> Localiser::scan_close(bool match) {
   std::optional<ScanMatchResult> result;
   if (particles_.empty() || scan_.empty()) {
     scan_.clear();
-    scan_turned_deg_ = 0.0;
     return result;
   }
   Particle& p = particles_[0];
   // Each ping's offset from the estimator's position to where the scan places it: a straight
   // line fitted to the scan's positions (least squares in time), or nothing.
   scan_motion_.assign(scan_.size(), Vec3{});
-  if (config_.scan_match.fit_scan_motion && scan_.size() >= 2) {
-    const double t0 = static_cast<double>(scan_.front().state.t_ns) * 1e-9;
-    double st = 0, stt = 0;
-    Vec3 sp, stp;
-    for (const ScanPing& ping : scan_) {
-      const double t = static_cast<double>(ping.state.t_ns) * 1e-9 - t0;
-      const Vec3 q{ping.state.position.x, ping.state.position.y, 0.0};
-      st += t;
-      stt += t * t;
-      sp = sp + q;
-      stp = stp + q * t;
-    }
-    const double n = static_cast<double>(scan_.size());
-    const double var = stt - st * st / n;
-    const Vec3 mean = sp * (1.0 / n);
-    const Vec3 slope = var > 1e-9 ? (stp - sp * (st / n)) * (1.0 / var) : Vec3{};
-    for (std::size_t i = 0; i < scan_.size(); ++i) {
-      const double t = static_cast<double>(scan_[i].state.t_ns) * 1e-9 - t0;
-      const Vec3 fit = mean + slope * (t - st / n);
-      scan_motion_[i] = {fit.x - scan_[i].state.position.x, fit.y - scan_[i].state.position.y, 0.0};
-    }
+  if (config_.scan_match.fit_scan_motion) {
+    scan_states_.clear();
+    for (const ScanPing& ping : scan_) scan_states_.push_back(ping.state);
+    scan_motion_ = scan_motion_offsets(scan_states_);
   }
   const auto placed = [&](std::size_t i) {
     return PoseOffset{scan_target_.shift + scan_motion_[i], scan_target_.heading_deg};
@@ -128,7 +101,6 @@ std::optional<ScanMatchResult> Localiser::scan_close(bool match) {
   }
   map_empty_ = false;
   scan_.clear();
-  scan_turned_deg_ = 0.0;
   return result;
 }
 
@@ -159,29 +131,15 @@ LocaliserEstimate Localiser::scan_on_ray(const PlacedRay& raw_ray, const pose::R
   if (particles_.empty()) return e;
   if (!m.usable) ++stats_.not_usable;
 
-  // Which scan the ping belongs to: the head's turn is followed in the ROV's frame, so the
-  // ROV's own turns do not count.
-  const Vec3 d = turn_by_heading(normalized(raw_ray.direction), -s.heading_deg);
-  const Vec3 n = turn_by_heading(normalized(raw_ray.plane_normal), -s.heading_deg);
-  if (!scan_.empty()) {
-    const double gap_s = static_cast<double>(s.t_ns - scan_.back().state.t_ns) * 1e-9;
-    if (gap_s > config_.scan_match.max_gap_s ||
-        std::abs(dot(n, scan_last_normal_)) < kSamePlaneCos ||
-        scan_.size() >= config_.scan_match.max_scan_pings) {
-      ++stats_.scans_broken;
-      scan_close(false);
-    } else {
-      scan_turned_deg_ +=
-          std::acos(std::clamp(dot(d, scan_last_direction_), -1.0, 1.0)) * kRadToDeg;
-    }
+  const ScanSegmenter::Step step = segmenter_.add(raw_ray, s);
+  if (step.broke) {
+    ++stats_.scans_broken;
+    scan_close(false);
   }
-  scan_last_direction_ = d;
-  scan_last_normal_ = n;
   ScanPing& ping = scan_.emplace_back(ScanPing{raw_ray, s, std::nullopt});
   ping.ray.reading = m.reading;
   if (m.usable && m.return_m) ping.return_m = m.return_m;
-  // (a hundredth of a degree short of it is the arc-cosines' rounding, not a missing ping)
-  if (scan_turned_deg_ >= config_.scan_match.scan_turn_deg - 0.01) {
+  if (step.completed) {
     ++stats_.scans;
     e.scan_completed = true;
     const bool match = matches(raw_ray);

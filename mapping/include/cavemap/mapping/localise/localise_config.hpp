@@ -26,7 +26,7 @@ enum class MatchScans : std::uint8_t {
 // How the correction is found: the particle filter, a match of each completed scan against the
 // map of the earlier scans (scan_match.hpp), or a Kalman filter that corrects the position ping
 // by ping against one map (localiser_kalman.cpp). The last two keep one map.
-enum class LocaliseMethod : std::uint8_t { particles, scan_match, kalman, count_ };
+enum class LocaliseMethod : std::uint8_t { particles, scan_match, kalman, scan_graph, count_ };
 
 // The Kalman filter's settings beyond the prior it shares with the particle filter
 // (horizontal_tau_s, sigma_scale, the floors). Its own measurement settings: the defaults are
@@ -79,6 +79,32 @@ struct ScanMatchConfig {
   friend bool operator==(const ScanMatchConfig&, const ScanMatchConfig&) = default;
 };
 
+// The scan graph's settings (offline only, scan_graph.hpp): the scans are cut and matched with
+// the scan matcher's settings (`scan_match`), each pair without its correction gate.
+struct ScanGraphConfig {
+  // A scan is matched against the earlier scans whose centres are within this distance and
+  // whose returns' bounds overlap its own, the nearest this many.
+  double max_pair_distance_m = 20.0;
+  // Which scans become nodes: a horizontal scan fixes x and y where a cross-section fixes one
+  // direction, and in the pool the cross-sections' matches were wrong by up to 0.7 m.
+  MatchScans planes = MatchScans::horizontal;
+  std::uint32_t max_pairs_per_scan = 8;
+  // A scan's returns are matched against another's returns drawn on this far either side of its
+  // scan plane.
+  double band_m = 1.0;
+  // A pair further from the solution than this many of its match's sigmas counts for less and
+  // less (a Cauchy weight), re-solved this many times.
+  double robust_sigmas = 3.0;
+  int robust_iterations = 8;
+  // The survey is solved in independent blocks of at most this many scans.
+  std::uint32_t max_scans = 2000;
+  // Each scan's pings on a straight line fitted to its positions (as the scan matcher's
+  // fit_scan_motion), or each at its own estimate. Off: with the line the pool's track and both
+  // worlds' maps came out worse (docs/localisation.md, "The scan graph").
+  bool fit_scan_motion = false;
+  friend bool operator==(const ScanGraphConfig&, const ScanGraphConfig&) = default;
+};
+
 // cavemapd's live stage (docs/localisation.md, "Live, in cavemapd"). Off by default: the filter
 // does not yet correct the pose better than the pose estimator alone.
 struct LiveLocaliseConfig {
@@ -95,6 +121,7 @@ struct LiveLocaliseConfig {
 struct LocaliseConfig {
   LocaliseMethod method = LocaliseMethod::particles;
   ScanMatchConfig scan_match;
+  ScanGraphConfig scan_graph;
   KalmanConfig kalman;
   std::uint32_t particles = 100;
   double resample_threshold = 0.5;  // resample when N_eff falls below this share of N ...

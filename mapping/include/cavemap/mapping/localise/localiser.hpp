@@ -45,6 +45,7 @@
 #include "cavemap/mapping/localise/ping_likelihood.hpp"
 #include "cavemap/mapping/localise/pose_offset.hpp"
 #include "cavemap/mapping/localise/scan_match.hpp"
+#include "cavemap/mapping/localise/scan_segmenter.hpp"
 #include "cavemap/mapping/octree_map.hpp"
 #include "cavemap/mapping/placed_ray.hpp"
 #include "cavemap/mapping/pose/rov_state.hpp"
@@ -199,9 +200,8 @@ class Localiser {
   };
   std::vector<ScanPing> scan_;     // the scan being collected
   std::vector<Vec3> scan_motion_;  // scratch: each ping's shift onto the scan's fitted motion
-  double scan_turned_deg_ = 0.0;
-  Vec3 scan_last_direction_, scan_last_normal_;  // in the ROV's frame
-  PoseOffset scan_target_;                       // the correction the matches found
+  std::vector<pose::RovState> scan_states_;  // scratch: the scan's states
+  PoseOffset scan_target_;                   // the correction the matches found
   // Its covariance (horizontal, m²; heading, deg²).
   double scan_cov_xx_ = 0.0, scan_cov_xy_ = 0.0, scan_cov_yy_ = 0.0, scan_var_heading_ = 0.0;
 
@@ -210,6 +210,7 @@ class Localiser {
   PingLikelihood likelihood_;
   FilterRandom random_;
   double resolution_m_;  // the maps' cell size
+  ScanSegmenter segmenter_;
   std::vector<Particle> particles_;
   std::vector<double> weights_;  // scratch: normalised weights
   std::vector<double> log_likelihoods_;
