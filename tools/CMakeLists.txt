@@ -81,6 +81,7 @@ add_executable(cavemap
   # Localisation against the map, offline (docs/localisation.md).
   src/log_records.cpp
   src/map_localise.cpp
+  src/map_refine.cpp
   src/cmd_fill.cpp
   src/cmd_status.cpp
   src/cmd_log.cpp

@@ -71,6 +71,14 @@ constexpr double kMaxFillPrecisionLoss = 0.03;
 // (measured: docs/accuracy.md, "A second pass, end to end").
 constexpr double kMinRefinedPrecisionGain = 0.02;
 constexpr double kMinRefinedInPlaneShare = 0.9;
+// The scan graph's map (`cavemap map --localise --refine`, run by the demo) against the second
+// pass over the logged rays in the same run: measured at 6x 0.875 against 0.879 precision and
+// 0.740 against 0.749 in-plane; at 4x (the demo's speed) 0.905 against 0.885 and 0.777 against
+// 0.760 (docs/accuracy.md, "The scan graph, end to end"). The bounds catch a graph that moves
+// whole scans wrongly (with the time constants left at 1x it measured 0.815 at 6x).
+constexpr double kMaxGraphPrecisionLoss = 0.02;
+constexpr double kMinGraphPrecision = 0.80;
+constexpr double kMaxGraphInPlaneLoss = 0.03;
 // The share of the commanded pings the simulated head may lose by rendering late.
 constexpr double kMaxLostPings = 0.05;
 
@@ -253,6 +261,32 @@ TEST_F(SurveyE2e, TheSecondPassFromTheLogsIsSharperThanTheLiveMap) {
   EXPECT_LT(after->occupied_cells, before->occupied_cells);
 }
 
+// The map re-placed by the scan graph and re-made in two passes (`cavemap map --localise
+// --refine`, run by the demo): the pose error between stations, which the live map and the
+// second pass keep, is what the graph takes out; it must not be less sharp than the second pass
+// nor cover less, beyond a run's variation.
+TEST_F(SurveyE2e, TheScanGraphsMapIsAsSharpAsTheSecondPassAndCoversAsMuch) {
+  if (!kRefine) GTEST_SKIP() << "the sanitizer build's demo runs without the passes from the logs";
+  auto refined = measured(out() / "map-refined.cvm");
+  ASSERT_TRUE(refined) << refined.error();
+  auto graph = measured(out() / "map-graph.cvm");
+  ASSERT_TRUE(graph) << graph.error();
+  const nlohmann::json& g = g_run->summary["accuracy_graph"];
+  const nlohmann::json& r = g_run->summary["accuracy_refined"];
+  std::printf(
+      "scan graph, two passes: coverage %.4f (second pass %.4f), precision %.4f (%.4f), in-plane "
+      "%.4f (%.4f), fan-visible %.4f (%.4f)\n",
+      graph->coverage, refined->coverage, graph->precision, refined->precision,
+      g["coverage_in_plane"].get<double>(), r["coverage_in_plane"].get<double>(),
+      g["coverage_fan"].get<double>(), r["coverage_fan"].get<double>());
+  EXPECT_GE(graph->precision, refined->precision - kMaxGraphPrecisionLoss);
+  EXPECT_GE(graph->precision, kMinGraphPrecision);
+  EXPECT_GE(g["coverage_in_plane"].get<double>(),
+            r["coverage_in_plane"].get<double>() - kMaxGraphInPlaneLoss);
+  EXPECT_NEAR(g["precision"].get<double>(), graph->precision, 1e-12);
+  EXPECT_NEAR(g["coverage"].get<double>(), graph->coverage, 1e-12);
+}
+
 TEST_F(SurveyE2e, EveryDeviceStreamedAndTheOutputsAreWritten) {
   const nlohmann::json& s = g_run->summary;
   std::vector<std::string> names;
@@ -287,10 +321,12 @@ TEST_F(SurveyE2e, EveryDeviceStreamedAndTheOutputsAreWritten) {
     ASSERT_TRUE(fs::exists(out() / f)) << f;
     EXPECT_GT(fs::file_size(out() / f), 100u) << f;
   }
-  for (const char* f : {"map-refined.cvm", "slice-z-refined.png"}) {
+  for (const char* f :
+       {"map-refined.cvm", "slice-z-refined.png", "map-graph.cvm", "slice-z-graph.png"}) {
     EXPECT_EQ(fs::exists(out() / f), kRefine) << f;
   }
   EXPECT_EQ(s.contains("accuracy_refined"), kRefine);
+  EXPECT_EQ(s.contains("accuracy_graph"), kRefine);
 }
 
 // Every device of a log the daemon wrote decodes with `cavemap decode LOG --device D` and no

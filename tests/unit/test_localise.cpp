@@ -756,6 +756,15 @@ TEST(ScanGraph, WithoutNodesChangesNothingAndIsDeterministic) {
   for (const PoseOffset& o : unchanged) EXPECT_EQ(o, PoseOffset{});
   EXPECT_EQ(solve_scan_graph(dive.rays, dive.states, graph_config(), params),
             solve_scan_graph(dive.rays, dive.states, graph_config(), params));
+  // A state that is not finite costs its scan its node, and every correction stays finite.
+  GraphDive broken = dive;
+  broken.states[10].position.x = std::numeric_limits<double>::quiet_NaN();
+  ScanGraphReport broken_report;
+  for (const PoseOffset& o :
+       solve_scan_graph(broken.rays, broken.states, graph_config(), params, &broken_report)) {
+    EXPECT_TRUE(std::isfinite(o.shift.x) && std::isfinite(o.shift.y));
+  }
+  EXPECT_EQ(broken_report.scans, 1U);
   // Mismatched inputs: no correction, not a crash.
   dive.states.pop_back();
   for (const PoseOffset& o : solve_scan_graph(dive.rays, dive.states, graph_config(), params)) {

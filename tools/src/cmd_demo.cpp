@@ -62,7 +62,7 @@ struct DemoOptions {
   std::string tether = "relative";
   // The daemon's live localisation (docs/localisation.md): "off", or the method it runs.
   std::string localise = "off";
-  bool no_refine = false;  // skip the second pass over the logs after the survey
+  bool no_refine = false;  // skip the maps re-made from the logs after the survey
   bool json = false;
   bool quiet = false;
 };
@@ -323,7 +323,8 @@ DemoPaths prepare_output(const std::string& folder) {
   for (const fs::path& d : {p.state, p.logs, p.ptys}) fs::remove_all(d);
   for (const char* f : {"cavemapd.log", "sim.log", "sim-stats.json", "summary.json", "truth.json",
                         "fill.cvm", "map-filled.cvm", "map-filled.ply", "fill.json",
-                        "map-refined.cvm", "slice-z-refined.png", "refine.log"}) {
+                        "map-refined.cvm", "slice-z-refined.png", "refine.log", "map-graph.cvm",
+                        "slice-z-graph.png", "graph.log", "graph.json", "graph-track.csv"}) {
     fs::remove(p.out / f);
   }
   fs::create_directories(p.state);
@@ -547,28 +548,48 @@ struct RefineResult {
   std::vector<std::string> outputs;
 };
 
-// The map a team makes after the dive: `cavemap map --refine` over the acquisition logs, a
-// second pass judged against the first pass's map (docs/map.md, "Refinement"), measured like
-// the live map, with a slice at the live slice-z's height to set beside it. What the live map
-// cannot do, the second pass can: a wall seen late (the pool's floor from the vertical scans)
-// stops the beams of the pings that came before it.
-RefineResult refine_and_measure(const fs::path& cavemap, const std::vector<std::string>& logs,
-                                const fs::path& config, const sw::TruthSurface& truth,
-                                const std::optional<std::vector<std::uint8_t>>& visible,
-                                double slice_z, const fs::path& out) {
+// The maps a team makes after the dive from the acquisition logs, measured like the live map,
+// each with a slice at the live slice-z's height to set beside it:
+//   - `cavemap map --refine` over the logged rays: a second pass judged against the first pass's
+//     map (docs/map.md, "Refinement"). What the live map cannot do, the second pass can: a wall
+//     seen late (the pool's floor from the vertical scans) stops the beams of the pings before.
+//   - `cavemap map --localise --refine` with the scan graph (docs/localisation.md, "The scan
+//     graph"): the pose estimator re-run from the device bytes, every scan placed against the
+//     others, then the same two passes over the re-placed rays.
+enum class OfflinePass { refine, scan_graph };
+
+RefineResult offline_and_measure(OfflinePass pass, const fs::path& cavemap,
+                                 const std::vector<std::string>& logs, const fs::path& config,
+                                 const sw::TruthSurface& truth,
+                                 const std::optional<std::vector<std::uint8_t>>& visible,
+                                 double slice_z, const fs::path& out) {
   RefineResult r;
-  const fs::path refined = out / "map-refined.cvm";
+  const bool graph = pass == OfflinePass::scan_graph;
+  const fs::path map = out / (graph ? "map-graph.cvm" : "map-refined.cvm");
   std::vector<std::string> args{"map"};
   args.insert(args.end(), logs.begin(), logs.end());
+  fs::path pass_config = config;
+  if (graph) {
+    // The generated configuration (its time constants at the survey's speed) with the scan
+    // graph as its localisation method.
+    std::ifstream in(config);
+    nlohmann::json j = nlohmann::json::parse(in, nullptr, false, /*ignore_comments=*/true);
+    if (!j.is_object()) throw CommandError(fmt::format("{}: not valid JSON", config.string()));
+    j["localise"]["method"] = "scan_graph";
+    pass_config = out / "graph.json";
+    write_json(pass_config, j);
+    args.insert(args.end(), {"--localise", "--track", (out / "graph-track.csv").string()});
+  }
   args.insert(args.end(),
-              {"-o", refined.string(), "--config", config.string(), "--refine", "--force"});
+              {"-o", map.string(), "--config", pass_config.string(), "--refine", "--force"});
   // Two passes over every ray: seconds for the short surveys, a minute or two for the full cave
-  // survey's 84,000 pings on a slow machine.
-  run_tool(cavemap, args, out / "refine.log", 900s);
-  r.accuracy = measure_map_file(refined, truth, visible, "the refined map");
-  const fs::path slice = out / "slice-z-refined.png";
-  write_slice(cavemap, refined, 'z', slice_z, slice, out / "exports.log");
-  r.outputs = {refined.filename().string(),
+  // survey's 84,000 pings on a slow machine (the scan graph as long again).
+  run_tool(cavemap, args, out / (graph ? "graph.log" : "refine.log"), 900s);
+  r.accuracy =
+      measure_map_file(map, truth, visible, graph ? "the scan graph's map" : "the refined map");
+  const fs::path slice = out / (graph ? "slice-z-graph.png" : "slice-z-refined.png");
+  write_slice(cavemap, map, 'z', slice_z, slice, out / "exports.log");
+  r.outputs = {map.filename().string(),
                fmt::format("{} (z = {:.2f} m)", slice.filename().string(), slice_z)};
   return r;
 }
@@ -576,7 +597,8 @@ RefineResult refine_and_measure(const fs::path& cavemap, const std::vector<std::
 void print_summary(const nlohmann::json& summary, const DemoOptions& o, const DemoPaths& paths,
                    const mapping::MapStats& ms, const sw::AccuracyReport& acc,
                    const std::optional<FillResult>& fill,
-                   const std::optional<RefineResult>& refined) {
+                   const std::optional<RefineResult>& refined,
+                   const std::optional<RefineResult>& graph) {
   std::printf("\nDevices (during the survey):\n");
   for (const auto& d : summary["devices"]) {
     std::printf("  %-7s %-14s %-10s %8llu frames, %llu decode errors\n",
@@ -616,6 +638,12 @@ void print_summary(const nlohmann::json& summary, const DemoOptions& o, const De
   if (refined) {
     std::printf("Re-mapped from the logs with a second pass (cavemap map --refine):\n");
     print_accuracy(refined->accuracy);
+  }
+  if (graph) {
+    std::printf(
+        "Re-placed by the scan graph, then two passes (cavemap map --localise --refine, "
+        "localise.method scan_graph):\n");
+    print_accuracy(graph->accuracy);
   }
   std::printf("Acquisition log: %zu file(s) in %s\n", summary["logs"].size(), paths.logs.c_str());
   std::printf("Exports (cavemap export, cavemap slice) in %s:\n", paths.out.c_str());
@@ -695,12 +723,16 @@ int run_demo(DemoOptions o) {
     if (e.path().extension() == ".mcap") log_files.push_back(e.path().filename().string());
   }
   std::sort(log_files.begin(), log_files.end());
-  std::optional<RefineResult> refined;
+  std::optional<RefineResult> refined, graph;
   if (!o.no_refine && ms.bricks > 0) {
     std::vector<std::string> logs;
     for (const auto& f : log_files) logs.push_back((paths.logs / f).string());
-    refined = refine_and_measure(cavemap, logs, configs[0], truth, visible, slice_z_m, out);
+    refined = offline_and_measure(OfflinePass::refine, cavemap, logs, configs[0], truth, visible,
+                                  slice_z_m, out);
     outputs.insert(outputs.end(), refined->outputs.begin(), refined->outputs.end());
+    graph = offline_and_measure(OfflinePass::scan_graph, cavemap, logs, configs[0], truth, visible,
+                                slice_z_m, out);
+    outputs.insert(outputs.end(), graph->outputs.begin(), graph->outputs.end());
   }
 
   nlohmann::json summary;
@@ -763,6 +795,10 @@ int run_demo(DemoOptions o) {
     summary["accuracy_refined"] = accuracy_json(refined->accuracy);
     summary["accuracy_refined"]["wall_filling"] = false;
   }
+  if (graph) {
+    summary["accuracy_graph"] = accuracy_json(graph->accuracy);
+    summary["accuracy_graph"]["wall_filling"] = false;
+  }
   summary["logs"] = log_files;
   summary["exports"] = outputs;
   write_json(out / "summary.json", summary);
@@ -771,7 +807,7 @@ int run_demo(DemoOptions o) {
     std::printf("%s\n", summary.dump(2).c_str());
     return 0;
   }
-  print_summary(summary, o, paths, ms, *acc, fill, refined);
+  print_summary(summary, o, paths, ms, *acc, fill, refined, graph);
   return 0;
 }
 
@@ -813,7 +849,8 @@ void add_demo(CLI::App& app, Action& action) {
       ->check(CLI::IsMember({"off", "particles", "scan_match", "kalman"}))
       ->capture_default_str();
   cmd->add_flag("--no-refine", o->no_refine,
-                "skip the second pass over the logs after the survey (cavemap map --refine)");
+                "skip the maps re-made from the logs after the survey (cavemap map --refine, and "
+                "--localise --refine with the scan graph)");
   cmd->add_flag("--json", o->json, "print the summary as JSON");
   cmd->add_flag("--quiet", o->quiet, "no progress output");
   cmd->callback([&action, o] { action = [o] { return run_demo(*o); }; });

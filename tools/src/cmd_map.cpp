@@ -38,6 +38,7 @@
 #include "cavemap/protocol/acqlog/mcap_reader.hpp"
 #include "cavemap/protocol/wire_formats.hpp"
 #include "map_localise.hpp"
+#include "map_refine.hpp"
 #include "mapped_file.hpp"
 #include "subcommands.hpp"
 
@@ -163,15 +164,9 @@ int run_map_logs(const MapOptions& o) {
         o.inputs.front(), protocol::acqlog::kPlacedRaysTopic));
   }
   std::optional<mapping::MapBuilder> refined;
-  if (o.refine) {
-    refined.emplace(*config);
-    if (builder->map().params().anchor) refined->map().set_anchor(builder->map().params().anchor);
-    const mapping::OctreeMap& first_pass = builder->finish();
-    refined->judge_against(&first_pass);
-    for (const mapping::PlacedRay& ray : kept) refined->add(ray);
-  }
+  mapping::OctreeMap& map =
+      o.refine ? refine_pass(*config, *builder, kept, refined) : builder->finish();
   mapping::MapBuilder& done = refined ? *refined : *builder;
-  mapping::OctreeMap& map = done.finish();
   auto saved = mapping::save_map(map.snapshot(), o.output);
   if (!saved) throw CommandError(saved.error());
   const double seconds =
@@ -232,11 +227,8 @@ int run_map(const MapOptions& o) {
     if (is_log(input)) ++logs;
   if (o.localise) {
     if (logs != o.inputs.size()) throw CommandError("--localise reads acquisition logs only");
-    if (o.refine)
-      throw CommandError(
-          "--refine re-integrates the logged rays, --localise re-places them: pick one");
     return run_map_localise(
-        MapLocaliseOptions{o.inputs, o.output, o.config, o.seed, o.particles, o.track});
+        MapLocaliseOptions{o.inputs, o.output, o.config, o.seed, o.particles, o.track, o.refine});
   }
   if (o.seed || o.particles || !o.track.empty()) {
     throw CommandError("--seed, --particles and --track apply with --localise only");
@@ -344,8 +336,9 @@ void add_map(CLI::App& app, Action& action) {
                   "the head's mounting: horizontal, vertical_athwartships, vertical_fore_aft");
   cmd->add_flag("--force", o->force, "replace the output file if it exists");
   cmd->add_flag("--refine", o->refine,
-                "logs only: a second pass over the rays, judged against the first pass's map "
-                "(the fan model; sharper walls, less coverage: docs/map.md)");
+                "logs only: a second pass over the rays (the logged ones, or with --localise the "
+                "re-placed ones), judged against the first pass's map (the fan model; sharper "
+                "walls, less coverage: docs/map.md)");
   cmd->add_flag("--localise", o->localise,
                 "re-run the pose estimator and the localisation filter from the logs' device "
                 "bytes (docs/localisation.md)");

@@ -18,6 +18,7 @@
 #include "cavemap/mapping/sonar_model.hpp"
 #include "cavemap/protocol/common/config_reader.hpp"
 #include "log_records.hpp"
+#include "map_refine.hpp"
 #include "mapped_file.hpp"
 #include "subcommands.hpp"
 
@@ -83,6 +84,8 @@ int run_map_localise(const MapLocaliseOptions& o) {
   double spread_sum = 0.0, offset_sum = 0.0;
   std::int64_t covered_ns = 0;
   mapping::PlacedRay corrected;
+  std::vector<mapping::PlacedRay> kept;  // the corrected rays, for the second pass of --refine
+  std::optional<mapping::MapConfig> map_config;
 
   const auto write_track = [&](const mapping::PlacedRay& ray, const mapping::pose::RovState& state,
                                const loc::LocaliserEstimate& e) {
@@ -115,7 +118,9 @@ int run_map_localise(const MapLocaliseOptions& o) {
         e.corrected = loc::corrected_state(run.states[i], offsets[i]);
         e.particles = 1;
         e.effective_particles = 1.0;
-        builder->add(loc::corrected_ray(run.rays[i], run.states[i], offsets[i]));
+        mapping::PlacedRay placed = loc::corrected_ray(run.rays[i], run.states[i], offsets[i]);
+        builder->add(placed);
+        if (o.refine) kept.push_back(std::move(placed));
         write_track(run.rays[i], run.states[i], e);
       }
       std::fprintf(stderr,
@@ -161,6 +166,7 @@ int run_map_localise(const MapLocaliseOptions& o) {
       config->pose.anchor = a;
     }
     if (!builder) {
+      map_config = config->map;
       builder.emplace(config->map);
       if (log_run->anchor && !builder->map().params().anchor) {
         builder->map().set_anchor(log_run->anchor);
@@ -197,6 +203,7 @@ int run_map_localise(const MapLocaliseOptions& o) {
           const mapping::pose::RovState& state = *pose->last_placed_state();
           const loc::LocaliserEstimate e = filter->on_ray(ray, state, &corrected);
           builder->add(corrected);
+          if (o.refine) kept.push_back(corrected);
           write_track(ray, state, e);
         });
       }
@@ -214,7 +221,9 @@ int run_map_localise(const MapLocaliseOptions& o) {
         fmt::format("{}: no sonar ping could be placed (no sonar bytes, or no position fix)",
                     o.inputs.front()));
   }
-  mapping::OctreeMap& map = builder->finish();
+  std::optional<mapping::MapBuilder> refined;
+  mapping::OctreeMap& map =
+      o.refine ? refine_pass(*map_config, *builder, kept, refined) : builder->finish();
   auto saved = mapping::save_map(map.snapshot(), o.output);
   if (!saved) throw CommandError(saved.error());
   const double seconds =
@@ -222,14 +231,15 @@ int run_map_localise(const MapLocaliseOptions& o) {
   const double logged_s = static_cast<double>(covered_ns) * 1e-9;
   const mapping::MapStats st = map.stats(true);
   std::printf(
-      "%s: %llu rays localised in %llu run(s) (%llu weighed, %llu resamplings), mean correction "
+      "%s: %llu rays localised in %llu run(s)%s (%llu weighed, %llu resamplings), mean correction "
       "%.2f m, mean spread %.2f m, %llu known cells, %.1f s for %.0f s of log (%.1fx real "
       "time)\n",
       o.output.c_str(), static_cast<unsigned long long>(rays),
-      static_cast<unsigned long long>(runs), static_cast<unsigned long long>(weighed),
-      static_cast<unsigned long long>(resamplings), offset_sum / static_cast<double>(rays),
-      spread_sum / static_cast<double>(rays), static_cast<unsigned long long>(st.known_cells),
-      seconds, logged_s, seconds > 0.0 ? logged_s / seconds : 0.0);
+      static_cast<unsigned long long>(runs), o.refine ? ", two passes" : "",
+      static_cast<unsigned long long>(weighed), static_cast<unsigned long long>(resamplings),
+      offset_sum / static_cast<double>(rays), spread_sum / static_cast<double>(rays),
+      static_cast<unsigned long long>(st.known_cells), seconds, logged_s,
+      seconds > 0.0 ? logged_s / seconds : 0.0);
   return 0;
 }
 

@@ -15,7 +15,8 @@ struct MapLocaliseOptions {
   std::string config;  // a cavemapd.json whose pose, map and localise sections replace the log's
   std::optional<std::uint64_t> seed;
   std::optional<std::uint32_t> particles;
-  std::string track;  // a CSV of the raw and corrected pose at every ray, when given
+  std::string track;    // a CSV of the raw and corrected pose at every ray, when given
+  bool refine = false;  // a second pass over the corrected rays (map_refine.hpp)
 };
 
 // Returns the exit code; throws CommandError.

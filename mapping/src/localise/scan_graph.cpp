@@ -135,6 +135,7 @@ class GraphBuilder {
       correct_geometry(rays_[i], states_[i], PoseOffset{shift, 0.0}, placed);
       const Vec3 p =
           placed.origin + normalized(placed.direction) * std::max(0.0, returns_[i] + offset_m);
+      if (!(std::isfinite(p.x) && std::isfinite(p.y) && std::isfinite(p.z))) continue;
       s.points.push_back(p);
       s.normals.push_back(normalized(placed.plane_normal));
       s.lo = {std::min(s.lo.x, p.x), std::min(s.lo.y, p.y), std::min(s.lo.z, p.z)};
@@ -144,7 +145,10 @@ class GraphBuilder {
     s.pivot = s.pivot * (1.0 / n);
     s.sigma_m = sigma / n;
     s.t_s = seconds(states_[(begin + end) / 2].t_ns);
-    if (s.points.size() >= config_.scan_match.match.min_points &&
+    // A scan with a state that is not finite makes no node (its pings are interpolated).
+    const bool finite = std::isfinite(s.pivot.x) && std::isfinite(s.pivot.y) &&
+                        std::isfinite(s.sigma_m) && std::isfinite(s.t_s);
+    if (finite && s.points.size() >= config_.scan_match.match.min_points &&
         plane_is_matched(graph_.planes, rays_[begin])) {
       scans_.push_back(std::move(s));
     }
