@@ -195,12 +195,12 @@ TEST(LocaliseLiveE2e, TheFilterCorrectsEveryRayLiveAndTheMapIsTheCorrectedRays) 
   test::expect_same_map(test::read_map(d.state_dir() / "map.cvm"), test::read_map(offline));
 
   // The same log re-placed offline by the scan graph (docs/localisation.md, "The scan graph"):
-  // every ray gets a corrected pose within a metre of its raw one. The bound on the track is a
-  // regression bound, not the target: on this short run (11 scans, two stations, time constants
-  // divided by the speed) the graph measured 0.187 m against the raw 0.145 m; on the bench's
-  // whole short survey at 1x it is 0.114 m against 0.119 m.
+  // its pairs match, every ray gets a corrected pose within a metre of its raw one, and the
+  // track is no worse than the raw one (the pool's target; measured 0.091 m against 0.125 m).
+  // Its prior's correlation time at the survey's speed, as the generated configuration sets it
+  // (the section above replaced the generated one).
   nlohmann::json graph_config = nlohmann::json::parse(test::read_file(d.dir() / "cavemapd.json"));
-  graph_config["localise"] = {{"method", "scan_graph"}};
+  graph_config["localise"] = {{"method", "scan_graph"}, {"horizontal_tau_s", 60.0 / kSpeed}};
   const fs::path graph_json = d.dir() / "graph.json";
   std::ofstream(graph_json) << graph_config.dump();
   const fs::path graph_csv = d.dir() / "graph.csv";
@@ -209,7 +209,7 @@ TEST(LocaliseLiveE2e, TheFilterCorrectsEveryRayLiveAndTheMapIsTheCorrectedRays) 
        graph_csv.string(), "-o", (d.dir() / "graph.cvm").string()},
       d.dir() / "graph.out");
   ASSERT_TRUE(fs::exists(d.dir() / "graph.cvm")) << graph_out;
-  EXPECT_NE(graph_out.find("scan graph: "), std::string::npos) << graph_out;
+  EXPECT_GT(test::scan_graph_pairs_matched(graph_out), 0) << graph_out;
   double graph_sum2 = 0.0, graph_raw_sum2 = 0.0;
   std::size_t rows = 0;
   std::istringstream csv(test::read_file(graph_csv));
@@ -235,5 +235,5 @@ TEST(LocaliseLiveE2e, TheFilterCorrectsEveryRayLiveAndTheMapIsTheCorrectedRays) 
   const double graph_raw_rms = std::sqrt(graph_raw_sum2 / static_cast<double>(rows));
   std::printf("scan graph offline: horizontal RMS %.3f m (raw %.3f m) over %zu rays\n%s", graph_rms,
               graph_raw_rms, rows, graph_out.c_str());
-  EXPECT_LE(graph_rms, 2.0 * graph_raw_rms + 0.05);
+  EXPECT_LE(graph_rms, graph_raw_rms + 0.02);
 }

@@ -72,9 +72,9 @@ constexpr double kMaxFillPrecisionLoss = 0.03;
 constexpr double kMinRefinedPrecisionGain = 0.02;
 constexpr double kMinRefinedInPlaneShare = 0.9;
 // The scan graph's map (`cavemap map --localise --refine`, run by the demo) against the second
-// pass over the logged rays in the same run: measured at 6x 0.875 against 0.879 precision and
-// 0.740 against 0.749 in-plane; at 4x (the demo's speed) 0.905 against 0.885 and 0.777 against
-// 0.760 (docs/accuracy.md, "The scan graph, end to end"). The bounds catch a graph that moves
+// pass over the logged rays in the same run: measured at 6x 0.884 against 0.869 precision and
+// 0.747 against 0.737 in-plane; at 4x (the demo's speed) 0.902 against 0.885 and 0.782 against
+// 0.759 (docs/accuracy.md, "The scan graph, end to end"). The bounds catch a graph that moves
 // whole scans wrongly (with the time constants left at 1x it measured 0.815 at 6x).
 constexpr double kMaxGraphPrecisionLoss = 0.02;
 constexpr double kMinGraphPrecision = 0.80;
@@ -283,6 +283,8 @@ TEST_F(SurveyE2e, TheScanGraphsMapIsAsSharpAsTheSecondPassAndCoversAsMuch) {
   EXPECT_GE(graph->precision, kMinGraphPrecision);
   EXPECT_GE(g["coverage_in_plane"].get<double>(),
             r["coverage_in_plane"].get<double>() - kMaxGraphInPlaneLoss);
+  // The graph did something: its pairs matched (the horizontal scans' run).
+  EXPECT_GT(test::scan_graph_pairs_matched(test::read_file(out() / "graph.log")), 0);
   EXPECT_NEAR(g["precision"].get<double>(), graph->precision, 1e-12);
   EXPECT_NEAR(g["coverage"].get<double>(), graph->coverage, 1e-12);
 }

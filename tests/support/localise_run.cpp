@@ -285,8 +285,11 @@ LocaliseOutcome run_scan_graph(const PlacedSurvey& placed,
                      e.earlier, e.later, e.constrained_axes, e.weight, e.dx, e.dy, t.x, t.y);
       }
     }
+    mapping::localise::PingLikelihood reader(config.likelihood, o.corrected_map->scale(),
+                                             o.corrected_map->resolution());
     for (std::size_t i = 0; i < rays.size(); ++i) {
-      const PlacedRay corrected = mapping::localise::corrected_ray(rays[i], states[i], offsets[i]);
+      PlacedRay corrected = mapping::localise::corrected_ray(rays[i], states[i], offsets[i]);
+      corrected.reading = reader.read(rays[i]).reading;
       if (model.accepts(corrected)) model.integrate_into(corrected, *o.corrected_map);
       mapping::localise::LocaliserEstimate e;
       e.t_ns = states[i].t_ns;

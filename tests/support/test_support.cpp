@@ -90,6 +90,14 @@ unsigned recently_free_tcp_port() {
   return held.port();
 }
 
+int scan_graph_pairs_matched(const std::string& report) {
+  const std::size_t at = report.find("scan graph: ");
+  if (at == std::string::npos) return -1;
+  const std::size_t comma = report.find(", ", at);
+  if (comma == std::string::npos) return -1;
+  return std::atoi(report.c_str() + comma + 2);
+}
+
 std::string read_file(const std::filesystem::path& p) {
   std::ifstream in(p, std::ios::binary);
   std::ostringstream s;

@@ -85,6 +85,10 @@ class RefusingPort {
 // Reads a whole file; empty if missing.
 [[nodiscard]] std::string read_file(const std::filesystem::path& p);
 
+// The pairs the scan graph matched in the first run `cavemap map --localise` reported ("scan
+// graph: N scans, M pairs matched ..."); -1 when it reported none.
+[[nodiscard]] int scan_graph_pairs_matched(const std::string& report);
+
 // Runs the built `cavemap` with `args`, its stdout and stderr into `output`, and returns what
 // it printed; a test failure if it does not exit with `expect_rc` within 60 s.
 std::string run_cavemap(const std::vector<std::string>& args, const std::filesystem::path& output,

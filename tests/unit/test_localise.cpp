@@ -667,13 +667,16 @@ struct GraphDive {
   std::vector<BodyPose> truth;
 };
 
-// Appends `scans` full turns at `truth`, placed at `truth` shifted by `error`.
+// Appends `scans` full turns at `truth`, placed at `truth` shifted by `error`, `delay_ns` later
+// than the pings' own schedule.
 void add_scans(GraphDive& dive, const Walls& walls, const BodyPose& truth, Vec3 error, int scans,
-               double sigma_h_m) {
+               double sigma_h_m, std::int64_t delay_ns = 0) {
   BodyPose placed = truth;
   placed.position = placed.position + error;
   for (int i = 0; i < scans * (kPingsPerScan + 1); ++i) {
-    const Ping p = ping(walls, truth, placed, static_cast<int>(dive.rays.size()), sigma_h_m, 0.5);
+    Ping p = ping(walls, truth, placed, static_cast<int>(dive.rays.size()), sigma_h_m, 0.5);
+    p.ray.time_ns += delay_ns;
+    p.state.t_ns += delay_ns;
     dive.rays.push_back(p.ray);
     dive.states.push_back(p.state);
     dive.truth.push_back(truth);
@@ -719,6 +722,61 @@ TEST(ScanGraph, PlacesADriftedStationOntoTheFirst) {
   prior_only.scan_graph.max_pairs_per_scan = 0;
   const auto unmatched = solve_scan_graph(dive.rays, dive.states, prior_only, params);
   EXPECT_GT(norm(corrected_error(dive, unmatched, dive.rays.size() - 1)), 0.7);
+
+  // Solved in blocks of two scans, the stations are separate graphs: no pair joins them.
+  LocaliseConfig blocks = graph_config();
+  blocks.scan_graph.max_scans = 2;
+  ScanGraphReport block_report;
+  const auto apart = solve_scan_graph(dive.rays, dive.states, blocks, params, &block_report);
+  EXPECT_EQ(block_report.blocks, 2U);
+  EXPECT_GT(norm(corrected_error(dive, apart, dive.rays.size() - 1)), 0.7);
+}
+
+// The pings of a transit between two stations belong to no scan (a pause in the pings before
+// and after it breaks the scans it would join): they take the corrections of the scans on
+// either side, interpolated in time.
+TEST(ScanGraph, InterpolatesTheTransitBetweenTwoScans) {
+  const Walls room;
+  const Vec3 drift{0.48, -0.64, 0.0};
+  const BodyPose a = kRoomStations[0];
+  const BodyPose b{{-2.0, 3.0, -2.0}, 40.0, 0.0, 0.0};
+  GraphDive dive;
+  add_scans(dive, room, a, {}, 2, 0.2);
+  const std::size_t transit = dive.rays.size();
+  constexpr int kTransit = 60;                    // less than a turn: no scan completes
+  constexpr std::int64_t kPause = 6'000'000'000;  // more than scan_match.max_gap_s
+  for (int i = 0; i < kTransit; ++i) {
+    const double k = static_cast<double>(i + 1) / kTransit;
+    const BodyPose truth{a.position + (b.position - a.position) * k,
+                         a.heading_deg + (b.heading_deg - a.heading_deg) * k, 0.0, 0.0};
+    BodyPose placed = truth;
+    placed.position = placed.position + drift * k;
+    Ping p = ping(room, truth, placed, static_cast<int>(dive.rays.size()), 0.2 + 0.8 * k, 0.5);
+    p.ray.time_ns += kPause;
+    p.state.t_ns += kPause;
+    dive.rays.push_back(p.ray);
+    dive.states.push_back(p.state);
+    dive.truth.push_back(truth);
+  }
+  add_scans(dive, room, b, drift, 2, 1.0, 2 * kPause);
+  ScanGraphReport report;
+  const auto offsets = solve_scan_graph(dive.rays, dive.states, graph_config(),
+                                        scene_map_config().map_params(), &report);
+  ASSERT_EQ(report.nodes.size(), 4U);
+  const Vec3 before = report.nodes[1].correction, after = report.nodes[2].correction;
+  ASSERT_GT(norm(after - before), 0.5);
+  // Each transit ping's correction lies on the way from the one scan's to the other's, and
+  // further along it the later it is.
+  double last_f = -1.0;
+  for (int i = 0; i < kTransit; i += 10) {
+    const Vec3 c = offsets[transit + static_cast<std::size_t>(i)].shift;
+    const double f = dot(c - before, after - before) / dot(after - before, after - before);
+    EXPECT_GE(f, 0.0);
+    EXPECT_LE(f, 1.0);
+    EXPECT_GT(f, last_f);
+    EXPECT_LT(norm(c - (before + (after - before) * f)), 1e-9);
+    last_f = f;
+  }
 }
 
 // Along a featureless tunnel the pairs fix the stations across it, never along: the second

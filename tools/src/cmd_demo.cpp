@@ -572,10 +572,13 @@ RefineResult offline_and_measure(OfflinePass pass, const fs::path& cavemap,
   if (graph) {
     // The generated configuration (its time constants at the survey's speed) with the scan
     // graph as its localisation method.
+    // The live filter the survey may have run (--localise) is not this pass's.
     std::ifstream in(config);
+    if (!in) throw CommandError(fmt::format("{}: cannot open", config.string()));
     nlohmann::json j = nlohmann::json::parse(in, nullptr, false, /*ignore_comments=*/true);
     if (!j.is_object()) throw CommandError(fmt::format("{}: not valid JSON", config.string()));
     j["localise"]["method"] = "scan_graph";
+    j["localise"].erase("live");
     pass_config = out / "graph.json";
     write_json(pass_config, j);
     args.insert(args.end(), {"--localise", "--track", (out / "graph-track.csv").string()});

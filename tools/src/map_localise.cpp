@@ -109,8 +109,11 @@ int run_map_localise(const MapLocaliseOptions& o) {
       resamplings += run.filter->stats().resamplings;
     } else {
       loc::ScanGraphReport report;
-      const std::vector<loc::PoseOffset> offsets = loc::solve_scan_graph(
-          run.rays, run.states, run.localise, builder->map().params(), &report);
+      const mapping::MapParams params = builder->map().params();
+      const std::vector<loc::PoseOffset> offsets =
+          loc::solve_scan_graph(run.rays, run.states, run.localise, params, &report);
+      // Each ray read once by a detector of this run's own, as the daemon's ray road reads it.
+      loc::PingLikelihood reader(run.localise.likelihood, params.scale, params.resolution_m);
       weighed += report.pairs_matched;
       for (std::size_t i = 0; i < run.rays.size(); ++i) {
         loc::LocaliserEstimate e;
@@ -119,15 +122,17 @@ int run_map_localise(const MapLocaliseOptions& o) {
         e.particles = 1;
         e.effective_particles = 1.0;
         mapping::PlacedRay placed = loc::corrected_ray(run.rays[i], run.states[i], offsets[i]);
+        placed.reading = reader.read(run.rays[i]).reading;
         builder->add(placed);
         if (o.refine) kept.push_back(std::move(placed));
         write_track(run.rays[i], run.states[i], e);
       }
       std::fprintf(stderr,
                    "cavemap map: scan graph: %zu scans, %zu pairs matched (%zu across one "
-                   "direction only) of %zu tried\n",
+                   "direction only, %zu down-weighted) of %zu tried%s\n",
                    report.scans, report.pairs_matched, report.pairs_one_direction,
-                   report.pairs_tried);
+                   report.pairs_down_weighted, report.pairs_tried,
+                   report.failed_solves > 0 ? "; a block's system was not definite" : "");
     }
     run = {};
   };

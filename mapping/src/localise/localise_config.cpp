@@ -149,7 +149,7 @@ const protocol::ConfigKeys<ScanGraphConfig>& scan_graph_keys() {
       key("band_m", &G::band_m, 0.0, 10.0),
       key("robust_sigmas", &G::robust_sigmas, 0.1, 100.0),
       key("robust_iterations", &G::robust_iterations, 0, 100),
-      key("max_scans", &G::max_scans, 1, 5000),
+      key("max_scans", &G::max_scans, 1, 2000),
       key("fit_scan_motion", &G::fit_scan_motion),
   };
   return keys;

@@ -43,6 +43,8 @@ void Localiser::scan_predict(const pose::RovState& s) {
 
 std::optional<ScanMatchResult> Localiser::scan_close(bool match) {
   std::optional<ScanMatchResult> result;
+  // The scan ends here however it ended: the next ping begins a new one.
+  segmenter_.reset();
   if (particles_.empty() || scan_.empty()) {
     scan_.clear();
     return result;

@@ -196,6 +196,8 @@ class GraphBuilder {
     }
     ScanMatchParams match = config_.scan_match.match;
     match.min_correction_sigmas = 0.0;  // a pair that agrees (no correction) says so too
+    // A measurement of the two scans' difference: the graph adds the prior itself.
+    match.peak_with_prior = false;
     std::vector<Pair> pairs;
     for (std::size_t j = first; j < last; ++j) {
       if (partners[j - first].empty()) continue;
@@ -212,6 +214,10 @@ class GraphBuilder {
         const ScanMatchPrior prior{var, 0.0, var, 0.0};
         const ScanMatchResult r = match_scan(a.points, a.pivot, prior, snapshot, match);
         if (r.status != ScanMatchStatus::matched) continue;
+        // A spread of zero would be infinite information: not a measurement to trust.
+        if (!(r.sigma_sharp_m > 0.0) || (r.constrained_axes == 2 && !(r.sigma_flat_m > 0.0))) {
+          continue;
+        }
         ++report.pairs_matched;
         if (r.constrained_axes == 1) ++report.pairs_one_direction;
         Pair p;
@@ -241,7 +247,7 @@ class GraphBuilder {
   void solve_block(std::size_t first, std::size_t last, std::vector<Pair>& pairs,
                    std::vector<Vec3>& corrections, ScanGraphReport& report) const {
     const std::size_t n = 2 * (last - first);
-    std::vector<double> h, g;
+    std::vector<double> h, g, solved(n, 0.0);
     const auto at = [&](std::size_t scan, int axis) {
       return 2 * (scan - first) + static_cast<std::size_t>(axis);
     };
@@ -284,7 +290,14 @@ class GraphBuilder {
           }
         }
       }
-      if (!solve_spd(h, g, n)) return;  // (cannot happen: the prior alone is definite)
+      if (!solve_spd(h, g, n)) {
+        // Only a pair's information that is not finite can do this (the prior alone is
+        // definite): the last solution stands, or none.
+        ++report.failed_solves;
+        g = solved;
+        break;
+      }
+      solved = g;
       if (iteration == graph_.robust_iterations) break;
       // Each pair's weight from its disagreement with the solution: a Cauchy kernel in the
       // match's own sigmas.

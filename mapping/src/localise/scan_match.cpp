@@ -295,6 +295,10 @@ ScanMatchResult match_scan(const std::vector<Vec3>& points, Vec3 pivot, const Sc
   const auto prior_ll = [&](double dx, double dy, double dh) {
     return -0.5 * (dx * dx * ixx + 2.0 * dx * dy * ixy + dy * dy * iyy) - 0.5 * dh * dh / sh2;
   };
+  // The peak: with the prior (the posterior's), or the likelihood's alone.
+  const auto peak_prior = [&](double dx, double dy, double dh) {
+    return params.peak_with_prior ? prior_ll(dx, dy, dh) : 0.0;
+  };
   double top_l = -std::numeric_limits<double>::infinity();
   double top_post = top_l;
   int best_h = heading_steps, best_x = 0, best_y = 0;
@@ -304,7 +308,7 @@ ScanMatchResult match_scan(const std::vector<Vec3>& points, Vec3 pivot, const Sc
         const double l = w * score[slot(h, sy, sx)];
         top_l = std::max(top_l, l);
         const double post =
-            l + prior_ll(sx * res, sy * res, (h - heading_steps) * params.heading_step_deg);
+            l + peak_prior(sx * res, sy * res, (h - heading_steps) * params.heading_step_deg);
         if (post > top_post) {
           top_post = post;
           best_h = h;
@@ -368,7 +372,7 @@ ScanMatchResult match_scan(const std::vector<Vec3>& points, Vec3 pivot, const Sc
           const double dy = best_y * res + fy * res / kFine;
           double s = 0.0;
           for (const Vec3& c : turned) s += field.at(c + Vec3{dx / res, dy / res, 0.0});
-          const double post = w * s + prior_ll(dx, dy, deg);
+          const double post = w * s + peak_prior(dx, dy, deg);
           if (post > top) {
             top = post;
             fdx = dx;

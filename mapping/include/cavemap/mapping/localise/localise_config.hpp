@@ -96,8 +96,10 @@ struct ScanGraphConfig {
   // less (a Cauchy weight), re-solved this many times.
   double robust_sigmas = 3.0;
   int robust_iterations = 8;
-  // The survey is solved in independent blocks of at most this many scans.
-  std::uint32_t max_scans = 2000;
+  // The survey is solved in independent blocks of at most this many scans: a dense system of
+  // twice as many unknowns, solved once per robust iteration (1000 scans: 32 MB, about a second
+  // each; 1000 scans are four hours of a 16 s scan).
+  std::uint32_t max_scans = 1000;
   // Each scan's pings on a straight line fitted to its positions (as the scan matcher's
   // fit_scan_motion), or each at its own estimate. Off: with the line the pool's track and both
   // worlds' maps came out worse (docs/localisation.md, "The scan graph").

@@ -54,6 +54,7 @@ struct ScanGraphReport {
   std::size_t pairs_one_direction = 0;
   std::size_t pairs_down_weighted = 0;  // ... that ended with a weight below a half
   std::size_t blocks = 0;               // independent graphs solved
+  std::size_t failed_solves = 0;        // ... whose system was not positive definite
 };
 
 // The correction of every ping (in order, the states the estimator placed them with), found

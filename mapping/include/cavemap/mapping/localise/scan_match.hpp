@@ -51,6 +51,11 @@ struct ScanMatchParams {
   // already as good (the pool's, whose scans agree to a few centimetres).
   double min_correction_sigmas = 2.0;
   std::size_t max_field_cells = std::size_t{1} << 24;
+  // The correction is the peak of the likelihood times the prior (a posterior, for a filter that
+  // uses the match alone), or of the likelihood alone (a measurement, for a caller that combines
+  // it with the prior itself: the scan graph). The prior sizes the window either way. Not a
+  // configuration key.
+  bool peak_with_prior = true;
   friend bool operator==(const ScanMatchParams&, const ScanMatchParams&) = default;
 };
 

@@ -23,12 +23,10 @@ class ScanSegmenter {
     bool broke = false;      // the open scan ended unfinished before this ping: it starts anew
     bool completed = false;  // this ping completes the open scan (it is its last)
   };
-  // The next ping, placed with `state`.
+  // The next ping, placed with `state`. After `completed` the next ping begins a new scan.
   Step add(const PlacedRay& ray, const pose::RovState& state);
-  // The open scan is closed by the caller (a scan it ends by itself: add() resets after
-  // `completed`).
+  // Forgets the open scan (its caller ended it some other way): the next ping begins a new one.
   void reset();
-  [[nodiscard]] std::uint32_t pings() const { return pings_; }
 
  private:
   ScanMatchConfig config_;
