@@ -1,5 +1,7 @@
 #include "cavemap/mapping/localise/localise_config.hpp"
 
+#include <algorithm>
+
 #include "cavemap/protocol/common/config_keys.hpp"
 #include "cavemap/protocol/common/config_reader.hpp"
 #include "cavemap/protocol/common/enum_names.hpp"
@@ -206,6 +208,13 @@ LocaliseConfig parse_localise_config(protocol::ConfigNode& node) {
   }
   node.finish();
   return c;
+}
+
+PriorSigmas prior_sigmas(const LocaliseConfig& config, const pose::RovState& s) {
+  const double k = config.sigma_scale;
+  return {std::max(config.min_horizontal_sigma_m, k * s.sigma_horizontal_m),
+          std::max(config.min_vertical_sigma_m, k * s.sigma_vertical_m),
+          std::max(config.min_heading_sigma_deg, k * s.sigma_heading_deg)};
 }
 
 protocol::KeyDefaults localise_defaults() {

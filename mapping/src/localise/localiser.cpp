@@ -52,13 +52,6 @@ void Localiser::start_from(const MapSnapshot& map) {
   map_empty_ = map.empty();
 }
 
-Localiser::Sigmas Localiser::prior_sigmas(const pose::RovState& s) const {
-  const double k = config_.sigma_scale;
-  return {std::max(config_.min_horizontal_sigma_m, k * s.sigma_horizontal_m),
-          std::max(config_.min_vertical_sigma_m, k * s.sigma_vertical_m),
-          std::max(config_.min_heading_sigma_deg, k * s.sigma_heading_deg)};
-}
-
 PoseOffset Localiser::applied(const PoseOffset& particle) const {
   return {particle.shift + motion_shift_, particle.heading_deg};
 }

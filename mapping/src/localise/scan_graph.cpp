@@ -93,10 +93,6 @@ class GraphBuilder {
   }
 
  private:
-  double sigma_of(const pose::RovState& s) const {
-    return std::max(config_.min_horizontal_sigma_m, config_.sigma_scale * s.sigma_horizontal_m);
-  }
-
   void cut_into_scans() {
     PingLikelihood reader(config_.likelihood, map_params_.scale, map_params_.resolution_m);
     ScanSegmenter segmenter(config_.scan_match);
@@ -130,7 +126,7 @@ class GraphBuilder {
     for (std::size_t i = begin; i < end; ++i) {
       const Vec3 shift = s.motion[i - begin];
       s.pivot = s.pivot + states_[i].position + shift;
-      sigma += sigma_of(states_[i]);
+      sigma += prior_sigmas(config_, states_[i]).horizontal_m;
       if (std::isnan(returns_[i])) continue;
       correct_geometry(rays_[i], states_[i], PoseOffset{shift, 0.0}, placed);
       const Vec3 p =

@@ -10,6 +10,7 @@
 
 #include "cavemap/mapping/localise/ping_likelihood.hpp"
 #include "cavemap/mapping/localise/scan_match.hpp"
+#include "cavemap/mapping/pose/rov_state.hpp"
 
 #include "cavemap/protocol/common/config_keys.hpp"
 
@@ -173,5 +174,12 @@ struct LocaliseConfig {
 [[nodiscard]] LocaliseConfig parse_localise_config(protocol::ConfigNode& node);
 // The section's keys and defaults ("likelihood.free_p"), for the docs and sample check.
 [[nodiscard]] protocol::KeyDefaults localise_defaults();
+
+// The correction's prior at a ping: the pose estimator's own sigmas times sigma_scale, never
+// below the floors. One rule for every method.
+struct PriorSigmas {
+  double horizontal_m, vertical_m, heading_deg;
+};
+[[nodiscard]] PriorSigmas prior_sigmas(const LocaliseConfig& config, const pose::RovState& s);
 
 }  // namespace cavemap::mapping::localise

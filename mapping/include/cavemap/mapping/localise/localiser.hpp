@@ -143,10 +143,10 @@ class Localiser {
   [[nodiscard]] const PingLikelihood& likelihood() const { return likelihood_; }
 
  private:
-  struct Sigmas {
-    double horizontal_m, vertical_m, heading_deg;
-  };
-  [[nodiscard]] Sigmas prior_sigmas(const pose::RovState& s) const;
+  using Sigmas = PriorSigmas;
+  [[nodiscard]] Sigmas prior_sigmas(const pose::RovState& s) const {
+    return localise::prior_sigmas(config_, s);
+  }
   // The offset a particle's pose gets: its own, plus the smoothed motion's.
   [[nodiscard]] PoseOffset applied(const PoseOffset& particle) const;
   [[nodiscard]] PoseOffset mean_offset() const;
