@@ -82,6 +82,17 @@ struct Walls {
   }
 };
 
+// A straight tunnel along y, 6 m wide, with nothing on its walls: the walls fix a position across
+// it, nothing fixes one along it.
+Walls featureless_tunnel() {
+  Walls tunnel;
+  tunnel.closed = false;
+  tunnel.pillar = false;
+  tunnel.x_min = -3.0;
+  tunnel.x_max = 3.0;
+  return tunnel;
+}
+
 // The scene's echoes for the beam at the ROV's true pose: a faint background, a strong return
 // of three bins at the wall, then the wall's shadow.
 std::vector<std::uint8_t> echoes(const Walls& walls, const Beam& beam) {
@@ -244,11 +255,7 @@ TEST(Localiser, WithoutMapMatchingTheOffsetStays) {
 // along. There the correction must stay at its prior (zero mean, the prior's spread), neither
 // drifting nor collapsing onto a guess, while the cross-tunnel error is corrected.
 TEST(Localiser, StaysAtThePriorAlongAFeaturelessTunnel) {
-  Walls tunnel;
-  tunnel.closed = false;
-  tunnel.pillar = false;
-  tunnel.x_min = -3.0;
-  tunnel.x_max = 3.0;
+  const Walls tunnel = featureless_tunnel();
   // Mapped along its length, so that no stretch of it is better known than another.
   std::vector<BodyPose> stations;
   for (double y = -12.0; y <= 16.0; y += 4.0) stations.push_back({{0.0, y, -2.0}, 0.0, 0.0, 0.0});
@@ -541,11 +548,7 @@ TEST(ScanMatch, RecoversAKnownOffsetInARoom) {
 // A straight featureless tunnel fixes the ROV across, not along: the across-tunnel error is
 // corrected, the along-tunnel offset is left untouched (and its spread stays the prior's).
 TEST(ScanMatch, LeavesTheAlongTunnelOffsetUntouched) {
-  Walls tunnel;
-  tunnel.closed = false;
-  tunnel.pillar = false;
-  tunnel.x_min = -3.0;
-  tunnel.x_max = 3.0;
+  const Walls tunnel = featureless_tunnel();
   std::vector<BodyPose> stations;
   for (double y = -12.0; y <= 16.0; y += 4.0) stations.push_back({{0.0, y, -2.0}, 0.0, 0.0, 0.0});
   OctreeMap map = survey_map(tunnel, stations, 1);
@@ -782,11 +785,7 @@ TEST(ScanGraph, InterpolatesTheTransitBetweenTwoScans) {
 // Along a featureless tunnel the pairs fix the stations across it, never along: the second
 // station's across error is taken out, its along error is left (the prior's zero).
 TEST(ScanGraph, CorrectsAcrossAFeaturelessTunnelOnly) {
-  Walls tunnel;
-  tunnel.closed = false;
-  tunnel.pillar = false;
-  tunnel.x_min = -3.0;
-  tunnel.x_max = 3.0;
+  const Walls tunnel = featureless_tunnel();
   GraphDive dive;
   add_scans(dive, tunnel, {{0.0, 0.0, -2.0}, 0.0, 0.0, 0.0}, {}, 2, 0.2);
   add_scans(dive, tunnel, {{0.0, 2.0, -2.0}, 0.0, 0.0, 0.0}, {0.5, 0.8, 0.0}, 2, 1.0);
@@ -892,11 +891,7 @@ TEST(KalmanLocaliser, HoldsAPerfectPose) {
 // A straight featureless tunnel: the side walls fix the ROV across it; along it every range is
 // the same wherever the ROV is, so the along-tunnel offset stays at its prior.
 TEST(KalmanLocaliser, CorrectsAcrossAFeaturelessTunnelOnly) {
-  Walls tunnel;
-  tunnel.closed = false;
-  tunnel.pillar = false;
-  tunnel.x_min = -3.0;
-  tunnel.x_max = 3.0;
+  const Walls tunnel = featureless_tunnel();
   std::vector<BodyPose> stations;
   for (double y = -12.0; y <= 16.0; y += 4.0) stations.push_back({{0.0, y, -2.0}, 0.0, 0.0, 0.0});
   OctreeMap map = survey_map(tunnel, stations, 1);
